@@ -1,0 +1,251 @@
+"""Typed view of ``params.yaml``: one pydantic model per section, every knob with its meaning.
+
+Units used everywhere in the package:
+
+* lengths in canvas pixels (px), the paper's 800 x 600 canvas;
+* time in simulation steps (``step``), the world's fixed time step; speeds in px/step;
+* one agent *decision* lasts ``steps_per_action`` simulation steps;
+* headings in degrees, mathematical convention: 0 = +x (east), counter-clockwise positive,
+  with y pointing up (north) in the world frame. Images are drawn with north at the top.
+
+Every model forbids unknown keys, so a typo in ``params.yaml`` stops a stage with a message that
+names the key instead of being silently ignored.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+#: The paper's CNN (figure 2: 8x8/4, 4x4/2, 3x3/1) needs at least this many pixels per side.
+MIN_IMAGE_SIZE = 36
+
+
+class StrictModel(BaseModel):
+    """Base for every config section: unknown keys are errors, values are validated on assignment."""
+
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, frozen=False)
+
+
+class WorldConfig(StrictModel):
+    """The airspace: canvas, separation minima and the decision interval (paper section 3.2.1)."""
+
+    width: float = Field(800.0, gt=0, description="Canvas width in px (paper: 800).")
+    height: float = Field(600.0, gt=0, description="Canvas height in px (paper: 600).")
+    steps_per_action: int = Field(
+        6,
+        ge=1,
+        description=(
+            "Simulation steps per agent decision. With the default speeds and target distances a "
+            "nominal flight lasts 17-30 decisions, inside the ~20-decision horizon that the "
+            "paper's discount of 0.95 sees."
+        ),
+    )
+    separation_px: float = Field(
+        40.0, gt=0, description="Separation minimum R: closer than this is a loss of separation."
+    )
+    collision_radius_px: float = Field(
+        12.0, gt=0, description="Closer than this is a collision (episode ends)."
+    )
+    d_critical_px: float = Field(
+        80.0, gt=0, description="Paper's d_critical: the proximity penalty starts inside it."
+    )
+    target_radius_px: float = Field(
+        15.0, gt=0, description="The target counts as reached within this distance."
+    )
+    lookahead_steps: float = Field(
+        120.0, gt=0, description="Conflict-detection look-ahead in steps (used by MVP)."
+    )
+    max_episode_factor: float = Field(
+        3.0, gt=1, description="An episode is truncated after this many times its nominal decisions."
+    )
+
+    @model_validator(mode="after")
+    def _radii_nest(self) -> WorldConfig:
+        if self.collision_radius_px >= self.separation_px:
+            raise ValueError(
+                f"collision_radius_px ({self.collision_radius_px}) must be smaller than "
+                f"separation_px ({self.separation_px})"
+            )
+        return self
+
+
+class RewardConfig(StrictModel):
+    """The paper's reward terms (section 3.2.1); the magnitudes are this study's choice."""
+
+    proximity_weight: float = Field(
+        1.0, ge=0, description="Scale of the per-intruder -(d_critical - d)/d_critical penalty."
+    )
+    collision: float = Field(-10.0, le=0, description="Reward on collision (episode ends).")
+    out_of_bounds: float = Field(-5.0, le=0, description="Reward on leaving the canvas (ends).")
+    target: float = Field(10.0, ge=0, description="Reward on reaching the target (ends).")
+    time_penalty: float = Field(
+        0.1, ge=0, description="Penalty per decision once the nominal flight time has passed."
+    )
+
+
+class ObservationConfig(StrictModel):
+    """How a state is shown to the agent: stacked frames, or stacked positions."""
+
+    n_frames: int = Field(4, ge=1, description="Frames stacked (paper: current + three before).")
+    image_height: int = Field(84, ge=MIN_IMAGE_SIZE, description="Image rows (Atari: 84).")
+    image_width: int = Field(84, ge=MIN_IMAGE_SIZE, description="Image columns (Atari: 84).")
+    marker_half_size: int = Field(
+        1, ge=0, description="Aircraft and target are drawn as squares of side 2h+1 pixels."
+    )
+    ownship_intensity: int = Field(255, ge=1, le=255, description="Grey level of the ownship.")
+    intruder_intensity: int = Field(170, ge=1, le=255, description="Grey level of intruders.")
+    target_intensity: int = Field(85, ge=1, le=255, description="Grey level of the target.")
+    max_intruders: int = Field(
+        8, ge=1, description="Slots in the positions observation (absent ones are masked)."
+    )
+
+    @model_validator(mode="after")
+    def _distinct_intensities(self) -> ObservationConfig:
+        levels = (self.ownship_intensity, self.intruder_intensity, self.target_intensity)
+        if len(set(levels)) != 3:
+            raise ValueError(f"ownship, intruder and target intensities must differ, got {levels}")
+        return self
+
+
+class EnvConfig(StrictModel):
+    """Everything :class:`cdr.env.ConflictEnv` needs besides the scenario."""
+
+    world: WorldConfig = Field(default_factory=WorldConfig)
+    reward: RewardConfig = Field(default_factory=RewardConfig)
+    observation: ObservationConfig = Field(default_factory=ObservationConfig)
+
+
+class ScenarioConfig(StrictModel):
+    """The synthetic traffic generator (paper sections 3.2.1 and 4)."""
+
+    own_speed_min: float = Field(2.5, gt=0, description="Ownship speed range, px/step.")
+    own_speed_max: float = Field(2.5, gt=0, description="Ownship speed range, px/step.")
+    intruder_speed_min: float = Field(2.0, gt=0, description="Intruder speed range, px/step.")
+    intruder_speed_max: float = Field(3.5, gt=0, description="Intruder speed range, px/step.")
+    own_margin_px: float = Field(
+        60.0, ge=0, description="Ownship start and target stay this far inside the canvas."
+    )
+    target_distance_min_px: float = Field(250.0, gt=0, description="Start-to-target distance.")
+    target_distance_max_px: float = Field(450.0, gt=0, description="Start-to-target distance.")
+    outer_band_px: float = Field(
+        120.0, gt=0, description="Intruders start in this band along the canvas edges."
+    )
+    p_conflict: float = Field(
+        0.8,
+        ge=0,
+        le=1,
+        description="Probability that an intruder is aimed at the ownship's nominal route.",
+    )
+    min_conflicts: int = Field(
+        1, ge=0, description="Every scenario has at least this many aimed intruders."
+    )
+    conflict_fraction_min: float = Field(
+        0.3, ge=0, le=1, description="Where along the nominal route an aimed conflict happens."
+    )
+    conflict_fraction_max: float = Field(
+        0.7, ge=0, le=1, description="Where along the nominal route an aimed conflict happens."
+    )
+    miss_distance_max_frac: float = Field(
+        0.5,
+        ge=0,
+        lt=1,
+        description="Aimed intruders miss the conflict point by up to this fraction of R.",
+    )
+    spawn_max_steps: int = Field(
+        90, ge=0, description="Latest spawn step of an intruder (the paper's time of action)."
+    )
+    min_start_separation_px: float = Field(
+        120.0,
+        ge=0,
+        description="An intruder appears at least this far from the ownship's position then.",
+    )
+
+    @model_validator(mode="after")
+    def _ranges_ordered(self) -> ScenarioConfig:
+        for lo, hi in (
+            ("own_speed_min", "own_speed_max"),
+            ("intruder_speed_min", "intruder_speed_max"),
+            ("target_distance_min_px", "target_distance_max_px"),
+            ("conflict_fraction_min", "conflict_fraction_max"),
+        ):
+            if getattr(self, lo) > getattr(self, hi):
+                raise ValueError(
+                    f"{lo} ({getattr(self, lo)}) must not exceed {hi} ({getattr(self, hi)})"
+                )
+        return self
+
+
+class SplitSpec(StrictModel):
+    """Size and seed of one dataset split."""
+
+    count: int = Field(gt=0, description="Number of scenarios.")
+    seed: int = Field(ge=0, description="Seed of this split's stream (disjoint per split).")
+
+
+class GenerateConfig(StrictModel):
+    """The ``generate`` stage: which datasets to write."""
+
+    intruders: list[int] = Field([1, 2, 3, 4], min_length=1, description="Intruder counts.")
+    out_dir: str = Field("data/scenarios", description="Where the Parquet files go.")
+    splits: dict[Literal["train", "val", "test"], SplitSpec] = Field(
+        default_factory=lambda: {
+            "train": SplitSpec(count=5000, seed=1000),
+            "val": SplitSpec(count=200, seed=2000),
+            "test": SplitSpec(count=1000, seed=3000),
+        }
+    )
+
+    @model_validator(mode="after")
+    def _positive_intruders(self) -> GenerateConfig:
+        bad = [n for n in self.intruders if n < 1]
+        if bad:
+            raise ValueError(f"intruders must all be >= 1, got {bad}")
+        return self
+
+
+class Params(StrictModel):
+    """The whole ``params.yaml``."""
+
+    env: EnvConfig = Field(default_factory=EnvConfig)
+    scenarios: ScenarioConfig = Field(default_factory=ScenarioConfig)
+    generate: GenerateConfig = Field(default_factory=GenerateConfig)
+
+
+class ConfigError(ValueError):
+    """A params file that cannot be used; the message names the file and the offending key."""
+
+
+def _format_validation_error(source: str, err: ValidationError) -> str:
+    lines = [f"invalid parameters in {source}:"]
+    for e in err.errors():
+        key = ".".join(str(p) for p in e["loc"]) or "<root>"
+        value = e.get("input")
+        shown = "" if isinstance(value, dict) else f" (got {value!r})"
+        lines.append(f"  {key}: {e['msg']}{shown}")
+    return "\n".join(lines)
+
+
+def validate(model: type[StrictModel], data: Any, source: str = "parameters") -> Any:
+    """Return ``model`` validated from ``data``, or raise :class:`ConfigError` naming the keys."""
+    try:
+        return model.model_validate(data if data is not None else {})
+    except ValidationError as err:
+        raise ConfigError(_format_validation_error(source, err)) from None
+
+
+def load_params(path: str | Path = "params.yaml") -> Params:
+    """Return the validated :class:`Params` read from ``path``."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"params file not found: {path}")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as err:
+        raise ConfigError(f"{path} is not valid YAML: {err}") from None
+    if data is not None and not isinstance(data, dict):
+        raise ConfigError(f"{path} must hold a mapping of sections, got {type(data).__name__}")
+    return validate(Params, data, source=str(path))

@@ -1,0 +1,511 @@
+"""The conflict-resolution environment of the paper (section 3.2.1), as a Gymnasium ``Env``."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Any, Literal
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from cdr import geometry
+from cdr.config import EnvConfig, ScenarioConfig, validate
+from cdr.env.observations import ImageObservation, PositionObservation
+from cdr.scenarios import (
+    Scenario,
+    ScenarioSet,
+    generate_scenarios,
+    intruder_exit_step,
+    nominal_encounters,
+    nominal_flight,
+)
+
+ObservationMode = Literal["image", "positions"]
+OBSERVATION_MODES = ("image", "positions")
+TURN_DEG = 30.0
+_TURN_RAD = math.radians(TURN_DEG)
+_TWO_PI = 2.0 * math.pi
+REWARD_TERMS = ("proximity", "collision", "out_of_bounds", "target", "time")
+#: Scenarios drawn per batch when the environment generates its own traffic.
+_GENERATED_POOL = 256
+
+
+@dataclass
+class EpisodeAccounting:
+    """What one episode did, in the study's terms (definitions in the README, "Metrics")."""
+
+    success: bool
+    collision: bool
+    out_of_bounds: bool
+    timeout: bool
+    n_intruders: int
+    nominal_conflicts: int
+    resolved_conflicts: int
+    los_events: int
+    los_intruders: int
+    induced_los_intruders: int
+    min_separation: float
+    decisions: int
+    flight_time: float
+    nominal_flight_time: float
+    path_length: float
+    nominal_path_length: float
+    extra_time_pct: float
+    extra_path_pct: float
+    heading_changes: int
+    episode_return: float
+    reward_proximity: float
+    reward_collision: float
+    reward_out_of_bounds: float
+    reward_target: float
+    reward_time: float
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return the accounting as a flat dict of plain Python scalars."""
+        return asdict(self)
+
+
+class ConflictEnv(gym.Env):
+    """Steer the ownship to its target while keeping separation from 1 to N intruders.
+
+    ## Description
+
+    The paper's 2-D airspace: an 800 x 600 px canvas (world frame, y up) with the ownship, its
+    target and ``n_intruders`` intruders that appear at their spawn step and fly straight at
+    constant speed until they leave the canvas. Motion is integrated exactly: within a decision
+    every aircraft flies a straight segment, so losses of separation, collisions, reaching the
+    target and leaving the canvas are detected at the exact time they happen between decisions
+    (closest point of approach over the segment), not only at sampled instants.
+
+    ## Action Space
+
+    ``Discrete(4)``, the paper's heading actions, applied at the start of a decision:
+
+    | Num | Action                                      |
+    |-----|---------------------------------------------|
+    | 0   | keep the current heading                    |
+    | 1   | heading +30 degrees (counter-clockwise)      |
+    | 2   | heading -30 degrees (clockwise)             |
+    | 3   | head straight for the target                |
+
+    A decision lasts ``world.steps_per_action`` simulation steps (default 6): at the default
+    speed a nominal flight takes 17-30 decisions, so the target's reward lies inside the
+    ~20-decision horizon of the paper's discount (0.95^20 = 0.36).
+
+    ## Observation Space
+
+    ``observation="image"`` (the paper's CNN state): ``Box(0, 255, (n_frames, H, W), uint8)``,
+    the current frame and the three before it, drawn directly at ``H x W`` (default 84 x 84):
+
+    | Element  | Grey level (default) | Shape                       |
+    |----------|----------------------|-----------------------------|
+    | ownship  | 255                  | 3 x 3 px square, drawn last |
+    | intruder | 170                  | 3 x 3 px square             |
+    | target   | 85                   | 3 x 3 px square             |
+
+    ``observation="positions"`` (the paper's baseline state):
+    ``Box(-1, 1, (n_frames * (4 + 3 * max_intruders),), float32)``, per frame
+
+    | Index          | Observation                                    |
+    |----------------|------------------------------------------------|
+    | 0, 1           | ownship x, y                                   |
+    | 2, 3           | target x, y (a documented deviation: the paper |
+    |                | lists only aircraft, but an agent cannot find a|
+    |                | target it is not shown)                        |
+    | 4 + 3i, 5 + 3i | intruder i x, y (0 when absent)                |
+    | 6 + 3i         | intruder i present (1) or absent (0)           |
+
+    with positions scaled to [-1, 1]. At reset the first frame is repeated to fill the stack.
+
+    ## Rewards
+
+    Per decision, each term reported in ``info["reward_terms"]``:
+
+    | Term            | Value                                                            |
+    |-----------------|------------------------------------------------------------------|
+    | `proximity`     | sum over intruders with d <= d_critical of -(d_critical - d) /    |
+    |                 | d_critical (the paper's r(a)), d at the end of the decision      |
+    | `collision`     | `reward.collision` (-10) when d < collision radius; ends episode |
+    | `out_of_bounds` | `reward.out_of_bounds` (-5) on leaving the canvas; ends episode  |
+    | `target`        | `reward.target` (+10) on reaching the target; ends episode       |
+    | `time`          | -`reward.time_penalty` (0.1) per decision past the nominal count |
+
+    ## Starting State
+
+    A scenario (:class:`cdr.scenarios.Scenario`): passed as ``reset(options={"scenario": s})``
+    to replay it exactly; otherwise drawn uniformly from ``scenarios`` (a stored set) or, without
+    one, from the generator seeded by the environment's own ``np_random``.
+
+    ## Episode End
+
+    Terminated on collision, leaving the canvas, or reaching the target (within
+    ``target_radius_px``); truncated after ``max_episode_factor`` times the nominal number of
+    decisions. At the end, ``info["episode_metrics"]`` holds the :class:`EpisodeAccounting`.
+
+    ## Arguments
+
+    ``n_intruders`` (1 to any; positions mode up to ``observation.max_intruders``),
+    ``observation`` (``"image"`` or ``"positions"``), ``config`` (:class:`cdr.config.EnvConfig`
+    or a dict of its sections), ``generator`` (:class:`cdr.config.ScenarioConfig` or dict),
+    ``scenarios`` (a :class:`cdr.scenarios.ScenarioSet`), ``render_mode`` (``"rgb_array"``).
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+
+    def __init__(
+        self,
+        n_intruders: int = 1,
+        observation: ObservationMode = "image",
+        config: EnvConfig | dict | None = None,
+        generator: ScenarioConfig | dict | None = None,
+        scenarios: ScenarioSet | None = None,
+        render_mode: str | None = None,
+    ) -> None:
+        if isinstance(n_intruders, bool) or not isinstance(n_intruders, int | np.integer):
+            raise TypeError(f"n_intruders must be an integer, got {n_intruders!r}")
+        if n_intruders < 1:
+            raise ValueError(f"n_intruders must be >= 1, got {n_intruders}")
+        if observation not in OBSERVATION_MODES:
+            raise ValueError(f"observation must be one of {OBSERVATION_MODES}, got {observation!r}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode must be None or one of {self.metadata['render_modes']}, "
+                f"got {render_mode!r}"
+            )
+        self.cfg: EnvConfig = config if isinstance(config, EnvConfig) else validate(EnvConfig, config, "config")
+        self.generator_cfg: ScenarioConfig = (
+            generator
+            if isinstance(generator, ScenarioConfig)
+            else validate(ScenarioConfig, generator, "generator")
+        )
+        if scenarios is not None and scenarios.n_intruders != n_intruders:
+            raise ValueError(
+                f"scenarios hold {scenarios.n_intruders} intruders, the environment has "
+                f"n_intruders={n_intruders}"
+            )
+        self.n_intruders = int(n_intruders)
+        self.observation_mode = observation
+        self.render_mode = render_mode
+        self.scenarios = scenarios
+        w = self.cfg.world
+        self._T = float(w.steps_per_action)
+        self._r_sep, self._r_col = w.separation_px, w.collision_radius_px
+        self._d_crit, self._r_tgt = w.d_critical_px, w.target_radius_px
+        self._W, self._H = w.width, w.height
+        if observation == "image":
+            self._obs = ImageObservation(self.cfg.observation, w)
+        else:
+            self._obs = PositionObservation(self.cfg.observation, w, self.n_intruders)
+        self.observation_space = self._obs.space
+        self.action_space = spaces.Discrete(4)
+        self._pool: ScenarioSet | None = None
+        self._pool_next = 0
+        self.scenario: Scenario | None = None
+
+    # ----------------------------------------------------------------------------------------
+    # Episode start
+    # ----------------------------------------------------------------------------------------
+
+    def _draw_scenario(self) -> Scenario:
+        if self.scenarios is not None:
+            return self.scenarios[int(self.np_random.integers(len(self.scenarios)))]
+        if self._pool is None or self._pool_next >= len(self._pool):
+            self._pool = generate_scenarios(
+                _GENERATED_POOL,
+                self.n_intruders,
+                seed=int(self.np_random.integers(2**62)),
+                config=self.generator_cfg,
+                world=self.cfg.world,
+            )
+            self._pool_next = 0
+        self._pool_next += 1
+        return self._pool[self._pool_next - 1]
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        s = (options or {}).get("scenario")
+        if s is None:
+            s = self._draw_scenario()
+        elif not isinstance(s, Scenario):
+            raise TypeError(f"options['scenario'] must be a cdr.scenarios.Scenario, got {type(s)}")
+        elif s.n_intruders != self.n_intruders:
+            raise ValueError(
+                f"options['scenario'] has {s.n_intruders} intruders, the environment has "
+                f"n_intruders={self.n_intruders}"
+            )
+        self.scenario = s
+        world = self.cfg.world
+        self._x, self._y = float(s.own_x), float(s.own_y)
+        self._heading = math.radians(float(s.own_heading_deg))
+        self._speed = float(s.own_speed)
+        self._target = (float(s.target_x), float(s.target_y))
+        ivx, ivy = geometry.heading_vector(s.intruder_heading_deg)
+        self._ivx, self._ivy = ivx * s.intruder_speed, ivy * s.intruder_speed
+        self._spawn = s.intruder_spawn.astype(np.float64)
+        # Positions referred to t = 0, so that p_i(t) = p0_i + v_i t.
+        self._ix0 = s.intruder_x - self._ivx * self._spawn
+        self._iy0 = s.intruder_y - self._ivy * self._spawn
+        self._exit = intruder_exit_step(s, world)
+        nominal = nominal_encounters(_as_set(s), world)
+        self._nominal_conflict = nominal.conflict[0]
+        self._nominal_t_los = nominal.t_los[0]
+        self._nominal_path, self._nominal_time = nominal_flight(
+            s.own_x, s.own_y, s.target_x, s.target_y, s.own_speed, world.target_radius_px
+        )
+        self._nominal_decisions = max(1, math.ceil(self._nominal_time / self._T))
+        self._max_decisions = max(2, math.ceil(world.max_episode_factor * self._nominal_decisions))
+
+        self._t = 0.0
+        self._decisions = 0
+        self._path = 0.0
+        self._heading_changes = 0
+        self._return = 0.0
+        self._term_sums = dict.fromkeys(REWARD_TERMS, 0.0)
+        # Per-intruder state as Python lists: with 1-8 intruders numpy's per-call overhead would
+        # dominate the step; cdr.geometry holds the vectorized forms these loops are tested on.
+        self._tracks = list(
+            zip(
+                self._ix0.tolist(),
+                self._iy0.tolist(),
+                self._ivx.tolist(),
+                self._ivy.tolist(),
+                self._spawn.tolist(),
+                self._exit.tolist(),
+                strict=True,
+            )
+        )
+        m = self.n_intruders
+        self._in_los = [False] * m
+        self._had_los = [False] * m
+        self._los_events = 0
+        self.trajectory: list[tuple[float, float, float]] = [(0.0, self._x, self._y)]
+
+        ix, iy, active = self._intruders_at(0.0)
+        self._min_sep = [
+            math.hypot(xi - self._x, yi - self._y) if on else math.inf
+            for xi, yi, on in zip(ix, iy, active, strict=True)
+        ]
+        obs = self._obs.reset((self._x, self._y), self._target, ix, iy, active)
+        return obs, {"nominal_conflicts": int(self._nominal_conflict.sum())}
+
+    def _intruders_at(self, t: float) -> tuple[list[float], list[float], list[bool]]:
+        """Return the intruders' positions at step ``t`` and whether each is on the canvas."""
+        ix = [x0 + vx * t for x0, _, vx, _, _, _ in self._tracks]
+        iy = [y0 + vy * t for _, y0, _, vy, _, _ in self._tracks]
+        active = [spawn <= t <= gone for _, _, _, _, spawn, gone in self._tracks]
+        return ix, iy, active
+
+    # ----------------------------------------------------------------------------------------
+    # Dynamics
+    # ----------------------------------------------------------------------------------------
+
+    def step(self, action: int) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        a = int(action)
+        if not 0 <= a <= 3:
+            raise ValueError(f"action must be 0, 1, 2 or 3, got {action!r}")
+        old = self._heading
+        if a == 1:
+            self._heading = old + _TURN_RAD
+        elif a == 2:
+            self._heading = old - _TURN_RAD
+        elif a == 3:
+            self._heading = math.atan2(self._target[1] - self._y, self._target[0] - self._x)
+        if abs((self._heading - old + math.pi) % _TWO_PI - math.pi) > 1e-9:
+            self._heading_changes += 1
+        self._heading %= _TWO_PI
+        vx = self._speed * math.cos(self._heading)
+        vy = self._speed * math.sin(self._heading)
+        T, t0, x, y = self._T, self._t, self._x, self._y
+
+        # Ownship-only events within the decision: target reached, canvas left.
+        tx, ty = self._target
+        t_target = _entry_time(tx - x, ty - y, -vx, -vy, self._r_tgt, 0.0, T)
+        t_exit = _exit_time(x, y, vx, vy, self._W, self._H, T)
+
+        # Intruders: separation d(tau) = (p_i(t0) - p_own(t0)) + (v_i - v_own) tau over the
+        # part [lo, hi] of the decision during which the intruder is on the canvas.
+        segments = []
+        t_collision = math.inf
+        for x0, y0, ivx, ivy, spawn, gone in self._tracks:
+            lo = max(spawn - t0, 0.0)
+            hi = min(gone - t0, T)
+            if hi < lo:
+                segments.append(None)
+                continue
+            dx, dy = x0 + ivx * t0 - x, y0 + ivy * t0 - y
+            dvx, dvy = ivx - vx, ivy - vy
+            segments.append((dx, dy, dvx, dvy, lo, hi))
+            t_collision = min(t_collision, _entry_time(dx, dy, dvx, dvy, self._r_col, lo, hi))
+
+        t_end = min(T, t_target, t_exit, t_collision)
+        collided = t_collision <= t_end < math.inf
+        reached = not collided and t_target <= t_end < math.inf
+        left = not collided and not reached and t_exit <= t_end < math.inf
+
+        # Smallest separation over the part of each window that was flown; losses of separation.
+        for i, seg in enumerate(segments):
+            if seg is None or seg[4] > t_end:
+                continue
+            dx, dy, dvx, dvy, lo, hi = seg
+            d = _min_distance(dx, dy, dvx, dvy, lo, min(hi, t_end))
+            if d < self._min_sep[i]:
+                self._min_sep[i] = d
+            if d < self._r_sep:
+                if not self._in_los[i]:
+                    self._los_events += 1
+                self._had_los[i] = True
+
+        self._x = x + vx * t_end
+        self._y = y + vy * t_end
+        self._t = t0 + t_end
+        self._path += self._speed * t_end
+        self._decisions += 1
+        self.trajectory.append((self._t, self._x, self._y))
+
+        ix, iy, active = self._intruders_at(self._t)
+        proximity = 0.0
+        d_crit = self._d_crit
+        for i in range(self.n_intruders):
+            if not active[i]:
+                self._in_los[i] = False
+                continue
+            d = math.hypot(ix[i] - self._x, iy[i] - self._y)
+            self._in_los[i] = d < self._r_sep
+            if d <= d_crit:
+                proximity -= (d_crit - d) / d_crit
+        rw = self.cfg.reward
+        terms = {
+            "proximity": rw.proximity_weight * proximity,
+            "collision": rw.collision if collided else 0.0,
+            "out_of_bounds": rw.out_of_bounds if left else 0.0,
+            "target": rw.target if reached else 0.0,
+            "time": -rw.time_penalty if self._decisions > self._nominal_decisions else 0.0,
+        }
+        reward = sum(terms.values())
+        self._return += reward
+        for k, v in terms.items():
+            self._term_sums[k] += v
+        terminated = collided or reached or left
+        truncated = not terminated and self._decisions >= self._max_decisions
+        obs = self._obs.step((self._x, self._y), self._target, ix, iy, active)
+        info: dict[str, Any] = {"reward_terms": terms}
+        if terminated or truncated:
+            info["episode_metrics"] = self.accounting(reached, collided, left, truncated).to_dict()
+            info["min_separation_per_intruder"] = list(self._min_sep)
+        return obs, reward, terminated, truncated, info
+
+    def accounting(
+        self, reached: bool, collided: bool, left: bool, truncated: bool
+    ) -> EpisodeAccounting:
+        """Return the episode's accounting so far (called by :meth:`step` at the episode end)."""
+        nominal = self._nominal_conflict
+        had_los = np.array(self._had_los)
+        # A nominal conflict is resolved when separation with that intruder was never lost and
+        # the episode did not end (by failure) before the conflict would have happened.
+        lived_past = reached | (self._t >= self._nominal_t_los)
+        resolved = nominal & ~had_los & lived_past
+        flight_time, path = self._t, self._path
+        nominal_time, nominal_path = float(self._nominal_time), float(self._nominal_path)
+        min_sep = min(self._min_sep)
+        return EpisodeAccounting(
+            success=bool(reached and not collided),
+            collision=bool(collided),
+            out_of_bounds=bool(left),
+            timeout=bool(truncated),
+            n_intruders=self.n_intruders,
+            nominal_conflicts=int(nominal.sum()),
+            resolved_conflicts=int(resolved.sum()),
+            los_events=int(self._los_events),
+            los_intruders=int(had_los.sum()),
+            induced_los_intruders=int((had_los & ~nominal).sum()),
+            min_separation=min_sep if math.isfinite(min_sep) else float("nan"),
+            decisions=int(self._decisions),
+            flight_time=float(flight_time),
+            nominal_flight_time=nominal_time,
+            path_length=float(path),
+            nominal_path_length=nominal_path,
+            extra_time_pct=_pct_over(flight_time, nominal_time) if reached else float("nan"),
+            extra_path_pct=_pct_over(path, nominal_path) if reached else float("nan"),
+            heading_changes=int(self._heading_changes),
+            episode_return=float(self._return),
+            reward_proximity=self._term_sums["proximity"],
+            reward_collision=self._term_sums["collision"],
+            reward_out_of_bounds=self._term_sums["out_of_bounds"],
+            reward_target=self._term_sums["target"],
+            reward_time=self._term_sums["time"],
+        )
+
+    # ----------------------------------------------------------------------------------------
+    # Rendering
+    # ----------------------------------------------------------------------------------------
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            gym.logger.warn("render() called without render_mode; use render_mode='rgb_array'")
+            return None
+        if self.scenario is None:
+            raise RuntimeError("render() called before reset()")
+        from cdr.env.rendering import render_frame
+
+        return render_frame(self)
+
+
+def _entry_time(
+    dx: float, dy: float, dvx: float, dvy: float, radius: float, lo: float, hi: float
+) -> float:
+    """Return the first time in ``[lo, hi]`` with ``|d + dv t| < radius``, else +inf.
+
+    The scalar form of :func:`cdr.geometry.first_entry_on_interval`.
+    """
+    px, py = dx + dvx * lo, dy + dvy * lo
+    c = px * px + py * py - radius * radius
+    if c < 0.0:
+        return lo
+    a = dvx * dvx + dvy * dvy
+    b = px * dvx + py * dvy
+    disc = b * b - a * c
+    if a == 0.0 or b >= 0.0 or disc <= 0.0:
+        return math.inf
+    t = lo + (-b - math.sqrt(disc)) / a
+    return t if t <= hi else math.inf
+
+
+def _min_distance(dx: float, dy: float, dvx: float, dvy: float, lo: float, hi: float) -> float:
+    """Return the smallest ``|d + dv t|`` over ``[lo, hi]`` (scalar form of the geometry one)."""
+    a = dvx * dvx + dvy * dvy
+    t = -(dx * dvx + dy * dvy) / a if a > 0.0 else lo
+    t = lo if t < lo else (hi if t > hi else t)
+    return math.hypot(dx + dvx * t, dy + dvy * t)
+
+
+def _exit_time(x: float, y: float, vx: float, vy: float, w: float, h: float, horizon: float) -> float:
+    """Return when a point inside [0, w] x [0, h] leaves it, if within horizon, else +inf."""
+    tx = (w - x) / vx if vx > 0 else (-x / vx if vx < 0 else math.inf)
+    ty = (h - y) / vy if vy > 0 else (-y / vy if vy < 0 else math.inf)
+    t = max(min(tx, ty), 0.0)
+    return t if t < horizon else math.inf
+
+
+def _pct_over(actual: float, nominal: float) -> float:
+    return 100.0 * (actual / nominal - 1.0) if nominal > 0 else float("nan")
+
+
+def _as_set(s: Scenario) -> ScenarioSet:
+    return ScenarioSet(
+        own_x=np.array([s.own_x]),
+        own_y=np.array([s.own_y]),
+        own_heading_deg=np.array([s.own_heading_deg]),
+        own_speed=np.array([s.own_speed]),
+        target_x=np.array([s.target_x]),
+        target_y=np.array([s.target_y]),
+        intruder_x=s.intruder_x[None],
+        intruder_y=s.intruder_y[None],
+        intruder_heading_deg=s.intruder_heading_deg[None],
+        intruder_speed=s.intruder_speed[None],
+        intruder_spawn=s.intruder_spawn[None],
+        intruder_aimed=np.zeros((1, s.n_intruders), dtype=bool),
+    )

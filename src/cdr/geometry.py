@@ -1,0 +1,175 @@
+"""State-based conflict detection: closest point of approach, protected-zone crossings, events.
+
+Pure numpy, no knowledge of gymnasium. Every function broadcasts over its arguments, so the same
+call serves one intruder, all intruders of a scenario, or a batch of scenarios.
+
+Conventions: ``(dx, dy)`` is the intruder's position *relative to the ownship* and
+``(dvx, dvy)`` the intruder's velocity relative to the ownship, so the separation vector at time
+``t`` (in the same unit as the velocities, here simulation steps) is ``(dx + dvx t, dy + dvy t)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+FloatArray = NDArray[np.float64]
+
+#: Relative speeds squared below this are treated as zero (parallel flight at equal speed).
+_EPS_SPEED2 = 1e-12
+
+
+def cpa(dx: ArrayLike, dy: ArrayLike, dvx: ArrayLike, dvy: ArrayLike) -> tuple[FloatArray, FloatArray]:
+    """Return ``(tcpa, dcpa)``: time to and distance at the closest point of approach.
+
+    ``tcpa`` is negative when the aircraft are already diverging. With zero relative velocity the
+    distance never changes: ``tcpa = 0`` and ``dcpa`` is the current distance.
+    """
+    dx, dy, dvx, dvy = (np.asarray(a, dtype=np.float64) for a in (dx, dy, dvx, dvy))
+    dv2 = dvx * dvx + dvy * dvy
+    moving = dv2 > _EPS_SPEED2
+    tcpa = np.where(moving, -(dx * dvx + dy * dvy) / np.where(moving, dv2, 1.0), 0.0)
+    dcpa = np.hypot(dx + dvx * tcpa, dy + dvy * tcpa)
+    return tcpa, dcpa
+
+
+def zone_crossing(
+    dx: ArrayLike, dy: ArrayLike, dvx: ArrayLike, dvy: ArrayLike, radius: ArrayLike
+) -> tuple[FloatArray, FloatArray]:
+    """Return ``(t_in, t_out)``: when the separation enters and leaves a circle of ``radius``.
+
+    Solves ``|d + dv t| = radius``. Where the straight relative track never comes within
+    ``radius`` (or the aircraft do not move relative to each other and are outside it),
+    ``t_in = +inf`` and ``t_out = -inf``. Relative rest inside the circle gives
+    ``(-inf, +inf)``. Times may be negative (the crossing lies in the past).
+    """
+    dx, dy, dvx, dvy, radius = (np.asarray(a, dtype=np.float64) for a in (dx, dy, dvx, dvy, radius))
+    tcpa, dcpa = cpa(dx, dy, dvx, dvy)
+    dv2 = dvx * dvx + dvy * dvy
+    moving = dv2 > _EPS_SPEED2
+    inside = dcpa < radius
+    half = np.sqrt(np.maximum(radius * radius - dcpa * dcpa, 0.0) / np.where(moving, dv2, 1.0))
+    t_in = np.where(inside, np.where(moving, tcpa - half, -np.inf), np.inf)
+    t_out = np.where(inside, np.where(moving, tcpa + half, np.inf), -np.inf)
+    return t_in, t_out
+
+
+def in_conflict(
+    dx: ArrayLike,
+    dy: ArrayLike,
+    dvx: ArrayLike,
+    dvy: ArrayLike,
+    separation: ArrayLike,
+    lookahead: ArrayLike,
+) -> NDArray[np.bool_]:
+    """Return whether a loss of separation is predicted within ``lookahead``.
+
+    The standard state-based test: ``dcpa < R``, the zone is not already behind
+    (``t_out > 0``) and it is entered before the look-ahead ends (``t_in < lookahead``). An
+    ongoing loss of separation is a conflict.
+    """
+    t_in, t_out = zone_crossing(dx, dy, dvx, dvy, separation)
+    return (t_out > 0.0) & (t_in < np.asarray(lookahead, dtype=np.float64))
+
+
+def min_distance_on_interval(
+    dx: ArrayLike,
+    dy: ArrayLike,
+    dvx: ArrayLike,
+    dvy: ArrayLike,
+    t0: ArrayLike,
+    t1: ArrayLike,
+) -> tuple[FloatArray, FloatArray]:
+    """Return ``(t_min, d_min)``: the smallest separation over ``t0 <= t <= t1`` and its time.
+
+    This is the exact minimum of a straight relative track over a window, used to detect events
+    that happen between two decisions. Empty windows (``t1 < t0``) give ``d_min = +inf``.
+    """
+    dx, dy, dvx, dvy, t0, t1 = (np.asarray(a, dtype=np.float64) for a in (dx, dy, dvx, dvy, t0, t1))
+    tcpa, _ = cpa(dx, dy, dvx, dvy)
+    t_min = np.clip(tcpa, t0, np.maximum(t0, t1))
+    d_min = np.hypot(dx + dvx * t_min, dy + dvy * t_min)
+    d_min = np.where(t1 >= t0, d_min, np.inf)
+    return t_min, d_min
+
+
+def first_entry_on_interval(
+    dx: ArrayLike,
+    dy: ArrayLike,
+    dvx: ArrayLike,
+    dvy: ArrayLike,
+    radius: ArrayLike,
+    t0: ArrayLike,
+    t1: ArrayLike,
+) -> FloatArray:
+    """Return the first time in ``[t0, t1]`` at which the separation is below ``radius``.
+
+    ``t0`` itself when already inside at ``t0``; ``+inf`` when never inside within the window.
+    """
+    t_in, t_out = zone_crossing(dx, dy, dvx, dvy, radius)
+    t0 = np.asarray(t0, dtype=np.float64)
+    t1 = np.asarray(t1, dtype=np.float64)
+    start = np.maximum(t_in, t0)
+    hit = (start <= np.minimum(t_out, t1)) & (start < t_out) & (t1 >= t0)
+    return np.where(hit, start, np.inf)
+
+
+def window_encounter(
+    dx: np.ndarray,
+    dy: np.ndarray,
+    dvx: np.ndarray,
+    dvy: np.ndarray,
+    t0: np.ndarray,
+    t1: np.ndarray,
+    radius: float,
+) -> tuple[FloatArray, FloatArray]:
+    """Return ``(tcpa_in_window, t_entry)`` for straight tracks over windows ``[t0, t1]``.
+
+    The fused form of :func:`min_distance_on_interval` and :func:`first_entry_on_interval`
+    that the environment calls every decision: ``tcpa_in_window`` is the time of the smallest
+    separation within the window (evaluate the separation there, or clip it to a shorter
+    window), ``t_entry`` the first time the separation is below ``radius`` (``+inf`` if never).
+    Arguments must be float arrays of one shape; empty windows (``t1 < t0``) never enter.
+    """
+    dv2 = dvx * dvx + dvy * dvy
+    moving = dv2 > _EPS_SPEED2
+    safe = np.where(moving, dv2, 1.0)
+    tcpa = np.where(moving, (dx * dvx + dy * dvy) / -safe, 0.0)
+    cx, cy = dx + dvx * tcpa, dy + dvy * tcpa
+    gap = radius * radius - (cx * cx + cy * cy)
+    half = np.sqrt(np.maximum(gap, 0.0) / safe)
+    t_in = np.where(moving, tcpa - half, -np.inf)
+    t_out = np.where(moving, tcpa + half, np.inf)
+    start = np.maximum(t_in, t0)
+    hit = (gap > 0.0) & (start <= np.minimum(t_out, t1)) & (start < t_out)
+    return np.clip(tcpa, t0, np.maximum(t0, t1)), np.where(hit, start, np.inf)
+
+
+def loss_of_separation(distance: ArrayLike, separation: ArrayLike) -> NDArray[np.bool_]:
+    """Return whether ``distance`` is below the separation minimum (a loss of separation)."""
+    return np.asarray(distance) < np.asarray(separation)
+
+
+def collision(distance: ArrayLike, collision_radius: ArrayLike) -> NDArray[np.bool_]:
+    """Return whether ``distance`` is below the collision radius."""
+    return np.asarray(distance) < np.asarray(collision_radius)
+
+
+def heading_vector(heading_deg: ArrayLike) -> tuple[FloatArray, FloatArray]:
+    """Return the unit vector ``(cos, sin)`` of a heading in degrees (0 = +x, counter-clockwise)."""
+    rad = np.deg2rad(np.asarray(heading_deg, dtype=np.float64))
+    return np.cos(rad), np.sin(rad)
+
+
+def time_to_exit_box(
+    x: ArrayLike, y: ArrayLike, vx: ArrayLike, vy: ArrayLike, width: float, height: float
+) -> FloatArray:
+    """Return the time at which a point at ``(x, y)`` inside ``[0, W] x [0, H]`` leaves it.
+
+    ``+inf`` for a point at rest. A point already outside gives ``0``.
+    """
+    x, y, vx, vy = (np.asarray(a, dtype=np.float64) for a in (x, y, vx, vy))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        tx = np.where(vx > 0, (width - x) / vx, np.where(vx < 0, -x / vx, np.inf))
+        ty = np.where(vy > 0, (height - y) / vy, np.where(vy < 0, -y / vy, np.inf))
+    return np.maximum(np.minimum(tx, ty), 0.0)
