@@ -16,8 +16,6 @@ route. Non-aimed intruders fly a random heading into the airspace. Every scenari
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from dataclasses import dataclass, fields
 from pathlib import Path
 
@@ -27,6 +25,7 @@ import pyarrow.parquet as pq
 from numpy.typing import NDArray
 
 from cdr import geometry
+from cdr.atomic import atomic_path
 from cdr.config import ScenarioConfig, WorldConfig
 
 SCHEMA_VERSION = 1
@@ -384,7 +383,6 @@ _SCHEMA = pa.schema(
 def write_scenarios(s: ScenarioSet, path: str | Path, info: dict | None = None) -> Path:
     """Write ``s`` to a Parquet file atomically (temporary name, then rename); return the path."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     n, m = len(s), s.n_intruders
     columns = {"scenario_id": pa.array(np.arange(n, dtype=np.int64))}
     for c in _SCALAR_COLUMNS:
@@ -400,14 +398,8 @@ def write_scenarios(s: ScenarioSet, path: str | Path, info: dict | None = None) 
         _META_INFO: json.dumps({"n_intruders": m, **(info or {})}, sort_keys=True).encode(),
     }
     table = pa.table(columns, schema=_SCHEMA.with_metadata(meta))
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
+    with atomic_path(path) as tmp:
         pq.write_table(table, tmp, compression="zstd")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
     return path
 
 
@@ -503,3 +495,41 @@ def _validate_values(s: ScenarioSet, world: WorldConfig, path: Path) -> None:
     if (s.intruder_spawn < 0).any():
         row = int(np.argwhere(s.intruder_spawn < 0)[0][0])
         raise ScenarioFileError(f"{path}: intruder_spawn must be >= 0 (scenario {row})")
+
+
+# --------------------------------------------------------------------------------------------
+# The study's datasets
+# --------------------------------------------------------------------------------------------
+
+
+def dataset_path(out_dir: str | Path, split: str, n_intruders: int) -> Path:
+    """Return where the ``split`` set for ``n_intruders`` lives (``<out_dir>/<split>_<n>.parquet``)."""
+    return Path(out_dir) / f"{split}_{n_intruders}.parquet"
+
+
+def split_seed(base_seed: int, n_intruders: int) -> int:
+    """Return the seed of one (split, intruder count) set.
+
+    Each split has its own base seed in ``params.yaml``; the intruder count is mixed in through
+    a ``SeedSequence`` so that every set draws from its own, non-overlapping stream.
+    """
+    return int(np.random.SeedSequence([base_seed, n_intruders]).generate_state(1)[0])
+
+
+def generate_set(
+    n_scenarios: int,
+    n_intruders: int,
+    seed: int,
+    out: str | Path,
+    config: ScenarioConfig,
+    world: WorldConfig,
+) -> tuple[Path, ScenarioSet]:
+    """Generate one set, write it atomically to ``out``; return the path and the set."""
+    s = generate_scenarios(n_scenarios, n_intruders, seed, config=config, world=world)
+    info = {
+        "seed": seed,
+        "count": n_scenarios,
+        "generator": config.model_dump(mode="json"),
+        "world": world.model_dump(mode="json"),
+    }
+    return write_scenarios(s, out, info=info), s

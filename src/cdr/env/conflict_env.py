@@ -67,6 +67,23 @@ class EpisodeAccounting:
         return asdict(self)
 
 
+@dataclass(frozen=True)
+class Traffic:
+    """The true traffic picture at the current decision, for geometric policies such as MVP."""
+
+    own_x: float
+    own_y: float
+    own_heading_deg: float
+    own_speed: float
+    target_x: float
+    target_y: float
+    intruder_x: np.ndarray
+    intruder_y: np.ndarray
+    intruder_vx: np.ndarray
+    intruder_vy: np.ndarray
+    intruder_active: np.ndarray
+
+
 class ConflictEnv(gym.Env):
     """Steer the ownship to its target while keeping separation from 1 to N intruders.
 
@@ -291,6 +308,25 @@ class ConflictEnv(gym.Env):
         ]
         obs = self._obs.reset((self._x, self._y), self._target, ix, iy, active)
         return obs, {"nominal_conflicts": int(self._nominal_conflict.sum())}
+
+    def traffic(self) -> Traffic:
+        """Return the true state (positions in px, velocities in px/step) at this decision."""
+        if self.scenario is None:
+            raise RuntimeError("traffic() called before reset()")
+        ix, iy, active = self._intruders_at(self._t)
+        return Traffic(
+            own_x=self._x,
+            own_y=self._y,
+            own_heading_deg=math.degrees(self._heading) % 360.0,
+            own_speed=self._speed,
+            target_x=self._target[0],
+            target_y=self._target[1],
+            intruder_x=np.array(ix),
+            intruder_y=np.array(iy),
+            intruder_vx=self._ivx.copy(),
+            intruder_vy=self._ivy.copy(),
+            intruder_active=np.array(active, dtype=bool),
+        )
 
     def _intruders_at(self, t: float) -> tuple[list[float], list[float], list[bool]]:
         """Return the intruders' positions at step ``t`` and whether each is on the canvas."""

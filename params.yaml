@@ -1,0 +1,55 @@
+# Every knob of the study. Validated by cdr.config at the start of every stage: an unknown key,
+# a wrong type or an out-of-range value stops the stage with a message naming the key.
+# Units: px (canvas pixels), steps (simulation time steps), px/step, degrees.
+
+env:
+  world:                      # the paper's airspace (section 3.2.1)
+    width: 800                # canvas width, px (paper: 800)
+    height: 600               # canvas height, px (paper: 600)
+    steps_per_action: 6       # simulation steps per decision: nominal flights of 17-30 decisions
+    separation_px: 40         # separation minimum R: closer is a loss of separation
+    collision_radius_px: 12   # closer is a collision (episode ends)
+    d_critical_px: 80         # paper's d_critical: the proximity penalty starts inside it
+    target_radius_px: 15      # the target is reached within this distance
+    lookahead_steps: 120      # conflict-detection look-ahead (MVP baseline)
+    max_episode_factor: 3.0   # truncate after this many times the nominal decisions
+  reward:                     # the paper's terms; magnitudes are this study's choice
+    proximity_weight: 1.0     # scale of -(d_critical - d) / d_critical per intruder
+    collision: -10.0
+    out_of_bounds: -5.0
+    target: 10.0
+    time_penalty: 0.1         # per decision past the nominal flight time
+  observation:
+    n_frames: 4               # paper: the current frame and the three before it
+    image_height: 84          # Atari-style 84 x 84, drawn directly at this size
+    image_width: 84
+    marker_half_size: 1       # elements are (2h+1)-pixel squares
+    ownship_intensity: 255
+    intruder_intensity: 170
+    target_intensity: 85
+    max_intruders: 8          # slots of the positions observation (absent ones masked)
+
+scenarios:                    # the synthetic traffic generator (paper sections 3.2.1 and 4)
+  own_speed_min: 2.5          # px/step
+  own_speed_max: 2.5
+  intruder_speed_min: 2.0
+  intruder_speed_max: 3.5
+  own_margin_px: 60           # ownship start and target stay this far inside the canvas
+  target_distance_min_px: 250
+  target_distance_max_px: 450
+  outer_band_px: 120          # intruders start in this band along the edges
+  p_conflict: 0.8             # paper's p: probability an intruder is aimed at the nominal route
+  min_conflicts: 1            # like the paper's data, every scenario has at least one conflict
+  conflict_fraction_min: 0.3  # aimed conflicts happen between 30% and 70% of the route
+  conflict_fraction_max: 0.7
+  miss_distance_max_frac: 0.5 # aimed intruders miss the route by up to 0.5 R
+  spawn_max_steps: 90         # latest spawn step (the paper's "time of action")
+  min_start_separation_px: 120
+
+generate:                     # the datasets: one Parquet file per split and intruder count
+  intruders: [1, 2, 3, 4]
+  out_dir: data/scenarios
+  splits:
+    train: {count: 5000, seed: 1000}
+    val: {count: 200, seed: 2000}
+    test: {count: 1000, seed: 3000}
