@@ -44,6 +44,7 @@ scenarios:                    # the synthetic traffic generator (paper sections 
   conflict_fraction_max: 0.7
   miss_distance_max_frac: 0.5 # aimed intruders miss the route by up to 0.5 R
   spawn_max_steps: 90         # latest spawn step (the paper's "time of action")
+  min_warning_steps: 48       # aimed intruders appear >= 8 decisions before their conflict
   min_start_separation_px: 120
 
 generate:                     # the datasets: one Parquet file per split and intruder count
@@ -53,3 +54,44 @@ generate:                     # the datasets: one Parquet file per split and int
     train: {count: 5000, seed: 1000}
     val: {count: 200, seed: 2000}
     test: {count: 1000, seed: 3000}
+
+agent:                        # DQN hyperparameters: the `paper` preset (Table 1 where it has them)
+  learning_rate: 0.025        # Table 1
+  gamma: 0.95                 # Table 1
+  exploration: paper          # per-episode decay after a threshold (section 3.2.1); or `linear`
+  eps0: 0.9                   # Table 1
+  eps_min: 0.05               # Table 1
+  eps_decay: 0.0009           # Table 1: epsilon *= (1 - eps_decay) per episode
+  eps_threshold_episodes: 50  # episodes at eps0 before the decay (not in the paper)
+  exploration_fraction: 0.1   # `linear` only (SB3 default)
+  adam_beta1: 0.9             # Table 1
+  adam_beta2: 0.999           # Table 1
+  adam_eps: 1.0e-5            # SB3's DQN value
+  buffer_size: 50000          # transitions; 2.8 GB for images (see README, Memory)
+  batch_size: 32              # SB3 / rl-baselines3-zoo Atari
+  learning_starts: 1000
+  target_update_interval: 1000  # rl-baselines3-zoo Atari
+  train_freq: 4               # SB3 / rl-baselines3-zoo Atari
+  gradient_steps: 1
+  optimize_memory_usage: false
+  max_grad_norm: 10.0         # SB3 default
+
+train:                        # the run matrix and its budget
+  models: [cnn, mlp]
+  intruders: [1, 2, 3, 4]
+  seeds: [0, 1, 2]
+  preset: paper               # `tuned` once the tune stage has written reports/tuned.yaml
+  timesteps: 30000            # environment steps (decisions) per run
+  eval_every_steps: 5000      # greedy evaluation on the validation set
+  eval_episodes: 200
+  eval_envs: 8
+  eval_bootstrap: 200
+  checkpoint_every_steps: 10000
+  checkpoint_replay_buffer: true
+  rolling_window: 100         # episodes in the rolling success rate / CRR
+  mlflow_episode_every: 1
+  torch_threads: 1
+  out_dir: runs
+
+tune:
+  best_params_path: reports/tuned.yaml

@@ -60,3 +60,97 @@ def bench_env(
             env.reset()
     seconds = time.perf_counter() - start
     return EnvBenchResult(observation, n_intruders, steps, episodes, seconds)
+
+
+def _trivial_env(observation_space, episode_length: int):
+    """Return a gymnasium env with the given observation space and no dynamics to speak of."""
+    import gymnasium as gym
+
+    class TrivialEnv(gym.Env):
+        def __init__(self) -> None:
+            self.observation_space = observation_space
+            self.action_space = gym.spaces.Discrete(4)
+            self._obs = np.zeros(observation_space.shape, dtype=observation_space.dtype)
+            self._t = 0
+
+        def reset(self, *, seed=None, options=None):
+            super().reset(seed=seed)
+            self._t = 0
+            return self._obs.copy(), {}
+
+        def step(self, action):
+            self._t += 1
+            return self._obs.copy(), 0.0, self._t >= episode_length, False, {}
+
+    return TrivialEnv()
+
+
+@dataclass(frozen=True)
+class TrainBenchResult:
+    """Training throughput of the project's loop beside bare SB3 on a trivial environment."""
+
+    model: str
+    timesteps: int
+    project_steps_per_second: float
+    bare_steps_per_second: float
+
+    @property
+    def ratio(self) -> float:
+        """Return the project's throughput as a fraction of bare SB3's."""
+        return self.project_steps_per_second / self.bare_steps_per_second
+
+
+def bench_train(model: str, timesteps: int, params, workdir) -> TrainBenchResult:
+    """Return the training throughput of ``cdr train`` and of bare SB3, measured in one run.
+
+    Both use the same DQN settings (``params.agent``, one torch thread per
+    ``params.train.torch_threads``). The project's figure is the whole :func:`cdr.training.train`
+    call, with its environment, episode CSV, MLflow logging, periodic validation and final
+    evaluation; bare SB3 is ``DQN(policy).learn`` on an environment that returns zeros.
+    """
+    import os
+    from pathlib import Path
+
+    import torch
+    from stable_baselines3 import DQN
+
+    from cdr.agents import policy_kwargs, policy_name
+    from cdr.env import ConflictEnv
+    from cdr.training import OBSERVATION_OF, RunSpec, train
+
+    workdir = Path(workdir)
+    os.environ.setdefault("MLFLOW_TRACKING_URI", f"sqlite:///{workdir / 'mlflow.db'}")
+    torch.set_num_threads(params.train.torch_threads)
+    spec = RunSpec(
+        model=model,
+        n_intruders=1,
+        seed=0,
+        preset="paper",
+        timesteps=timesteps,
+        out=workdir / f"bench_{model}",
+    )
+    start = time.perf_counter()
+    train(spec, params, progress=False)
+    project = timesteps / (time.perf_counter() - start)
+
+    space = ConflictEnv(1, OBSERVATION_OF[model], config=params.env).observation_space
+    a = params.agent
+    bare = DQN(
+        policy_name(model),
+        _trivial_env(space, episode_length=25),
+        learning_rate=a.learning_rate,
+        buffer_size=a.buffer_size,
+        learning_starts=a.learning_starts,
+        batch_size=a.batch_size,
+        gamma=a.gamma,
+        train_freq=a.train_freq,
+        gradient_steps=a.gradient_steps,
+        target_update_interval=a.target_update_interval,
+        policy_kwargs=policy_kwargs(model),
+        seed=0,
+        device="cpu",
+    )
+    start = time.perf_counter()
+    bare.learn(timesteps)
+    bare_sps = timesteps / (time.perf_counter() - start)
+    return TrainBenchResult(model, timesteps, project, bare_sps)

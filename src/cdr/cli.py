@@ -77,6 +77,70 @@ def generate(
         )
 
 
+@app.command()
+def train(
+    model: Annotated[
+        str, typer.Option(help="cnn (images, the paper's CNN-DQN) or mlp (positions).")
+    ],
+    intruders: Annotated[int, typer.Option(min=1, help="Intruders per scenario.")],
+    seed: Annotated[int, typer.Option(min=0, help="Seeds Python, numpy, torch and the env.")] = 0,
+    preset: Annotated[
+        str | None,
+        typer.Option(
+            help="paper (Table 1) or tuned (needs the tune stage); default: params' train.preset."
+        ),
+    ] = None,
+    episodes: Annotated[
+        int | None, typer.Option(min=1, help="Train for this many episodes (instead of steps).")
+    ] = None,
+    timesteps: Annotated[
+        int | None,
+        typer.Option(min=1, help="Train for this many steps; default: params' train.timesteps."),
+    ] = None,
+    out: Annotated[
+        Path | None,
+        typer.Option(help="Run directory; default: <train.out_dir>/<model>_<intruders>_s<seed>."),
+    ] = None,
+    resume: Annotated[
+        bool, typer.Option(help="Continue the run in --out from its last checkpoint.")
+    ] = False,
+    params: ParamsOption = Path("params.yaml"),
+) -> None:
+    """Train one DQN (SB3) on the training scenarios, evaluating on the validation set."""
+    from cdr.agents import MODELS, PRESETS
+    from cdr.training import RunSpec, run_dir
+    from cdr.training import train as train_run
+
+    p = _params(params)
+    if model not in MODELS:
+        _fail(f"--model must be one of {MODELS}, got {model!r}")
+    preset = preset or p.train.preset
+    if preset not in PRESETS:
+        _fail(f"--preset must be one of {PRESETS}, got {preset!r}")
+    if episodes is not None and timesteps is not None:
+        _fail("give --episodes or --timesteps, not both")
+    spec = RunSpec(
+        model=model,
+        n_intruders=intruders,
+        seed=seed,
+        preset=preset,
+        episodes=episodes,
+        timesteps=timesteps,
+        out=out or run_dir(p, model, intruders, seed),
+    )
+    try:
+        result = train_run(spec, p, resume=resume)
+    except (ConfigError, ValueError, FileNotFoundError) as err:
+        _fail(str(err))
+    f = result.final
+    typer.echo(
+        f"\n{spec.name}: {result.episodes} episodes, {result.timesteps} steps in {result.seconds:.0f} s\n"
+        f"  validation: success {f.get('success_rate', float('nan')):.3f}, "
+        f"CRR {f.get('crr', float('nan')):.3f}, collisions {f.get('collision_rate', float('nan')):.3f}\n"
+        f"  best model: {result.out / 'model_best.zip'}  (MLflow run {result.run_id})"
+    )
+
+
 @bench_app.command("env")
 def bench_env_command(
     params: ParamsOption = Path("params.yaml"),
@@ -96,6 +160,30 @@ def bench_env_command(
         for n in intruders or [1, 2, 4, 8]:
             r = bench_env(mode, n, steps=steps, env_config=env_cfg, generator=gen)
             typer.echo(f"{mode:<12} {n:>9} {r.steps_per_second:>10,.0f} {r.episodes:>9}")
+
+
+@bench_app.command("train")
+def bench_train_command(
+    params: ParamsOption = Path("params.yaml"),
+    timesteps: Annotated[int, typer.Option(min=1, help="Steps per measurement.")] = 6_000,
+    models: Annotated[
+        list[str] | None, typer.Option("--model", help="cnn and/or mlp (repeatable).")
+    ] = None,
+) -> None:
+    """Print training steps/s of `cdr train` next to bare SB3 DQN on a trivial env."""
+    import tempfile
+
+    from cdr.bench import bench_train
+
+    p = _params(params)
+    typer.echo(f"{'model':<6} {'cdr train':>10} {'bare SB3':>10} {'ratio':>6}")
+    with tempfile.TemporaryDirectory() as tmp:
+        for m in models or ["mlp", "cnn"]:
+            r = bench_train(m, timesteps, p, tmp)
+            typer.echo(
+                f"{m:<6} {r.project_steps_per_second:>10.0f} {r.bare_steps_per_second:>10.0f} "
+                f"{r.ratio:>6.2f}"
+            )
 
 
 if __name__ == "__main__":

@@ -25,7 +25,7 @@ MIN_IMAGE_SIZE = 36
 
 
 class StrictModel(BaseModel):
-    """Base for every config section: unknown keys are errors, values are validated on assignment."""
+    """Base of every config section: unknown keys are errors, assignments are validated."""
 
     model_config = ConfigDict(extra="forbid", validate_assignment=True, frozen=False)
 
@@ -60,7 +60,9 @@ class WorldConfig(StrictModel):
         120.0, gt=0, description="Conflict-detection look-ahead in steps (used by MVP)."
     )
     max_episode_factor: float = Field(
-        3.0, gt=1, description="An episode is truncated after this many times its nominal decisions."
+        3.0,
+        gt=1,
+        description="An episode is truncated after this many times its nominal decisions.",
     )
 
     @model_validator(mode="after")
@@ -158,6 +160,14 @@ class ScenarioConfig(StrictModel):
     spawn_max_steps: int = Field(
         90, ge=0, description="Latest spawn step of an intruder (the paper's time of action)."
     )
+    min_warning_steps: float = Field(
+        48.0,
+        ge=0,
+        description=(
+            "An aimed intruder appears at least this many steps before its conflict (default: "
+            "8 decisions), so that the conflict can be seen coming, as in the paper's figure 1."
+        ),
+    )
     min_start_separation_px: float = Field(
         120.0,
         ge=0,
@@ -207,12 +217,177 @@ class GenerateConfig(StrictModel):
         return self
 
 
+class AgentConfig(StrictModel):
+    """The DQN's hyperparameters; the defaults are the ``paper`` preset."""
+
+    learning_rate: float = Field(0.025, gt=0, description="Adam step size α (paper Table 1).")
+    gamma: float = Field(0.95, ge=0, le=1, description="Discount factor γ (paper Table 1).")
+    exploration: Literal["paper", "linear"] = Field(
+        "paper",
+        description=(
+            "Epsilon schedule: 'paper' decays per episode after a threshold (section 3.2.1); "
+            "'linear' is SB3's anneal over the first exploration_fraction of training."
+        ),
+    )
+    eps0: float = Field(
+        0.9,
+        ge=0,
+        le=1,
+        description="Initial epsilon ϵ0 (paper Table 1); SB3's exploration_initial_eps.",
+    )
+    eps_min: float = Field(
+        0.05,
+        ge=0,
+        le=1,
+        description="Minimum epsilon ϵmin (paper Table 1); SB3's exploration_final_eps.",
+    )
+    eps_decay: float = Field(
+        0.0009,
+        ge=0,
+        lt=1,
+        description="Per-episode decay ϵdecay: epsilon is multiplied by 1 - ϵdecay (Table 1).",
+    )
+    eps_threshold_episodes: int = Field(
+        50,
+        ge=0,
+        description=(
+            "Episodes at eps0 before the decay starts; not given by the paper, which says the "
+            "decay starts when learning does. This study's choice: 50 episodes of 17-30 decisions "
+            "are about 1000-1500 steps, the same as learning_starts, so the decay and the "
+            "gradient updates begin together; epsilon then reaches eps_min 3211 episodes later."
+        ),
+    )
+    exploration_fraction: float = Field(
+        0.1,
+        gt=0,
+        le=1,
+        description=(
+            "Fraction of training over which the 'linear' schedule anneals "
+            "(SB3 default and rl-baselines3-zoo Atari: 0.1); unused by 'paper'."
+        ),
+    )
+    adam_beta1: float = Field(0.9, ge=0, lt=1, description="Adam's β1 (paper Table 1).")
+    adam_beta2: float = Field(0.999, ge=0, lt=1, description="Adam's β2 (paper Table 1).")
+    adam_eps: float = Field(
+        1e-5,
+        gt=0,
+        description=(
+            "Adam's epsilon, not given by the paper. SB3 uses 1e-5 only when a policy gets no "
+            "optimizer_kwargs; passing the betas would silently fall back to torch's 1e-8, so "
+            "SB3's value is set explicitly."
+        ),
+    )
+    buffer_size: int = Field(
+        50_000,
+        ge=1,
+        description=(
+            "Replay buffer capacity in transitions; not given by the paper. This study's choice, "
+            "sized for memory: SB3 stores obs and next_obs, 2 x 4 x 84 x 84 uint8 = 56 KB per "
+            "image transition, so 50 000 transitions take 2.8 GB (1.4 GB with "
+            "optimize_memory_usage), which keeps a CNN run under 4 GB of RAM. "
+            "rl-baselines3-zoo Atari uses 1e4-1e6 depending on version."
+        ),
+    )
+    batch_size: int = Field(
+        32, ge=1, description="Minibatch size (SB3 default and rl-baselines3-zoo Atari: 32)."
+    )
+    learning_starts: int = Field(
+        1000,
+        ge=0,
+        description=(
+            "Steps of uniformly random play that fill the buffer before the first update "
+            "(SB3 uses 100, rl-baselines3-zoo Atari 1e5; 1000 suits runs of 1e4-1e5 steps)."
+        ),
+    )
+    target_update_interval: int = Field(
+        1000,
+        ge=1,
+        description="Steps between hard target-network updates (rl-baselines3-zoo Atari: 1000).",
+    )
+    train_freq: int = Field(
+        4, ge=1, description="Environment steps between updates (SB3 and rl-baselines3-zoo: 4)."
+    )
+    gradient_steps: int = Field(
+        1, ge=1, description="Gradient steps per update (SB3 and rl-baselines3-zoo: 1)."
+    )
+    optimize_memory_usage: bool = Field(
+        False,
+        description=(
+            "Store each observation once (halves the buffer). SB3 then cannot tell truncation "
+            "from termination (handle_timeout_termination must be off), so time-outs would be "
+            "learned as terminal states; off by default (SB3 default)."
+        ),
+    )
+    max_grad_norm: float = Field(
+        10.0, gt=0, description="Gradient-norm clip (SB3 DQN default: 10)."
+    )
+
+    @model_validator(mode="after")
+    def _consistent(self) -> AgentConfig:
+        if self.eps_min > self.eps0:
+            raise ValueError(f"eps_min ({self.eps_min}) must not exceed eps0 ({self.eps0})")
+        if self.batch_size > self.buffer_size:
+            raise ValueError(
+                f"batch_size ({self.batch_size}) must not exceed buffer_size ({self.buffer_size})"
+            )
+        return self
+
+
+class TrainConfig(StrictModel):
+    """The ``train`` stage: the run matrix, its budget, evaluation and checkpoints."""
+
+    models: list[Literal["cnn", "mlp"]] = Field(
+        ["cnn", "mlp"], min_length=1, description="Models of the train matrix."
+    )
+    intruders: list[int] = Field([1, 2, 3, 4], min_length=1, description="Intruder counts.")
+    seeds: list[int] = Field([0, 1, 2], min_length=1, description="Seeds per (model, count).")
+    preset: Literal["paper", "tuned"] = Field(
+        "tuned", description="Agent preset: Table 1 ('paper') or the tuning stage's ('tuned')."
+    )
+    timesteps: int = Field(30_000, ge=1, description="Environment steps per run.")
+    eval_every_steps: int = Field(5_000, ge=1, description="Steps between validation runs.")
+    eval_episodes: int = Field(
+        200, ge=1, description="Validation scenarios per evaluation (the first ones of val)."
+    )
+    eval_envs: int = Field(8, ge=1, description="Environments of the evaluation VecEnv.")
+    eval_bootstrap: int = Field(
+        200, ge=1, description="Bootstrap resamples of the periodic evaluations' intervals."
+    )
+    checkpoint_every_steps: int = Field(
+        10_000, ge=1, description="Steps between checkpoints for --resume."
+    )
+    checkpoint_replay_buffer: bool = Field(
+        True, description="Checkpoint the replay buffer too (an exact resume needs it)."
+    )
+    rolling_window: int = Field(
+        100, ge=1, description="Episodes in the rolling success rate and CRR (figures 3-5)."
+    )
+    mlflow_episode_every: int = Field(
+        1, ge=1, description="Log every n-th episode row to MLflow (1 = every episode)."
+    )
+    torch_threads: int = Field(
+        1, ge=1, description="torch CPU threads (1: two runs share a 2-core machine)."
+    )
+    out_dir: str = Field("runs", description="Where run directories go.")
+
+
+class TuneConfig(StrictModel):
+    """The ``tune`` stage (Optuna)."""
+
+    best_params_path: str = Field(
+        "reports/tuned.yaml", description="Where the best parameters go; the tuned preset reads it."
+    )
+
+
 class Params(StrictModel):
     """The whole ``params.yaml``."""
 
     env: EnvConfig = Field(default_factory=EnvConfig)
     scenarios: ScenarioConfig = Field(default_factory=ScenarioConfig)
     generate: GenerateConfig = Field(default_factory=GenerateConfig)
+    agent: AgentConfig = Field(default_factory=AgentConfig)
+    train: TrainConfig = Field(default_factory=TrainConfig)
+    tune: TuneConfig = Field(default_factory=TuneConfig)
 
 
 class ConfigError(ValueError):

@@ -19,7 +19,9 @@ FloatArray = NDArray[np.float64]
 _EPS_SPEED2 = 1e-12
 
 
-def cpa(dx: ArrayLike, dy: ArrayLike, dvx: ArrayLike, dvy: ArrayLike) -> tuple[FloatArray, FloatArray]:
+def cpa(
+    dx: ArrayLike, dy: ArrayLike, dvx: ArrayLike, dvy: ArrayLike
+) -> tuple[FloatArray, FloatArray]:
     """Return ``(tcpa, dcpa)``: time to and distance at the closest point of approach.
 
     ``tcpa`` is negative when the aircraft are already diverging. With zero relative velocity the
@@ -172,4 +174,5 @@ def time_to_exit_box(
     with np.errstate(divide="ignore", invalid="ignore"):
         tx = np.where(vx > 0, (width - x) / vx, np.where(vx < 0, -x / vx, np.inf))
         ty = np.where(vy > 0, (height - y) / vy, np.where(vy < 0, -y / vy, np.inf))
-    return np.maximum(np.minimum(tx, ty), 0.0)
+    outside = (x < 0) | (x > width) | (y < 0) | (y > height)
+    return np.where(outside, 0.0, np.maximum(np.minimum(tx, ty), 0.0))

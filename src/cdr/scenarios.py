@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
+import pyarrow.compute as pc
 import pyarrow.parquet as pq
 from numpy.typing import NDArray
 
@@ -138,7 +139,9 @@ def intruder_exit_step(s: ScenarioSet | Scenario, world: WorldConfig) -> np.ndar
     """Return the step at which each intruder leaves the canvas (it is gone afterwards)."""
     vx, vy = geometry.heading_vector(s.intruder_heading_deg)
     vx, vy = vx * s.intruder_speed, vy * s.intruder_speed
-    transit = geometry.time_to_exit_box(s.intruder_x, s.intruder_y, vx, vy, world.width, world.height)
+    transit = geometry.time_to_exit_box(
+        s.intruder_x, s.intruder_y, vx, vy, world.width, world.height
+    )
     return s.intruder_spawn + transit
 
 
@@ -147,7 +150,9 @@ def nominal_encounters(s: ScenarioSet, world: WorldConfig) -> NominalEncounters:
     ox, oy = s.own_x[:, None], s.own_y[:, None]
     ovx, ovy = geometry.heading_vector(s.own_heading_deg)
     ovx, ovy = (ovx * s.own_speed)[:, None], (ovy * s.own_speed)[:, None]
-    _, t_nom = nominal_flight(s.own_x, s.own_y, s.target_x, s.target_y, s.own_speed, world.target_radius_px)
+    _, t_nom = nominal_flight(
+        s.own_x, s.own_y, s.target_x, s.target_y, s.own_speed, world.target_radius_px
+    )
     ivx, ivy = geometry.heading_vector(s.intruder_heading_deg)
     ivx, ivy = ivx * s.intruder_speed, ivy * s.intruder_speed
     spawn = s.intruder_spawn.astype(np.float64)
@@ -173,9 +178,7 @@ def _check_feasible(cfg: ScenarioConfig, world: WorldConfig, n_intruders: int) -
     if n_intruders < 1:
         raise ValueError(f"n_intruders must be >= 1, got {n_intruders}")
     if cfg.min_conflicts > n_intruders:
-        raise ValueError(
-            f"min_conflicts ({cfg.min_conflicts}) exceeds n_intruders ({n_intruders})"
-        )
+        raise ValueError(f"min_conflicts ({cfg.min_conflicts}) exceeds n_intruders ({n_intruders})")
     inner_w = world.width - 2 * cfg.own_margin_px
     inner_h = world.height - 2 * cfg.own_margin_px
     if inner_w <= 0 or inner_h <= 0:
@@ -218,10 +221,19 @@ def _sample_ownship(rng: np.random.Generator, n: int, cfg: ScenarioConfig, world
         valid = (tx >= m) & (tx <= world.width - m) & (ty >= m) & (ty <= world.height - m)
         ok, k = _first_valid(valid)
         rows = np.arange(todo.size)[ok]
-        for key, arr in (("x", x), ("y", y), ("heading", heading), ("speed", speed), ("tx", tx), ("ty", ty)):
+        for key, arr in (
+            ("x", x),
+            ("y", y),
+            ("heading", heading),
+            ("speed", speed),
+            ("tx", tx),
+            ("ty", ty),
+        ):
             out[key][todo[ok]] = arr[rows, k[ok]]
         todo = todo[~ok]
-    raise ValueError("could not place the ownship and target: relax own_margin_px or target distances")
+    raise ValueError(
+        "could not place the ownship and target: relax own_margin_px or target distances"
+    )
 
 
 def _aimed_mask(rng: np.random.Generator, n: int, m: int, cfg: ScenarioConfig) -> np.ndarray:
@@ -272,6 +284,7 @@ def _sample_intruders(
             px = own["x"][sel] + ospeed * t_c * ohx[sel] - miss * ohy[sel]
             py = own["y"][sel] + ospeed * t_c * ohy[sel] + miss * ohx[sel]
             dt = t_c - spawn
+            warned = dt >= cfg.min_warning_steps
             with np.errstate(divide="ignore", invalid="ignore"):
                 aimed_speed = np.where(dt > 0, np.hypot(px - x, py - y) / dt, np.inf)
             aimed_heading = np.rad2deg(np.arctan2(py - y, px - x))
@@ -281,6 +294,7 @@ def _sample_intruders(
             heading = np.where(is_aimed, aimed_heading, free_heading) % 360.0
             speed = np.where(is_aimed, aimed_speed, free_speed)
             speed_ok = (speed >= cfg.intruder_speed_min) & (speed <= cfg.intruder_speed_max)
+            speed_ok &= warned | ~is_aimed
             # Spawn clear of the ownship's nominal position at that moment.
             t_s = np.minimum(spawn, t_nom[sel])
             ox = own["x"][sel] + ospeed * t_s * ohx[sel]
@@ -288,7 +302,13 @@ def _sample_intruders(
             clear = np.hypot(x - ox, y - oy) >= cfg.min_start_separation_px
             ok, k = _first_valid(in_band & speed_ok & clear)
             rows, pick = np.nonzero(ok)[0], k[ok]
-            for key, arr in (("x", x), ("y", y), ("heading", heading), ("speed", speed), ("spawn", spawn)):
+            for key, arr in (
+                ("x", x),
+                ("y", y),
+                ("heading", heading),
+                ("speed", speed),
+                ("spawn", spawn),
+            ):
                 out[key][todo[ok], j] = arr[rows, pick]
             todo = todo[~ok]
         placed[todo] = False
@@ -328,7 +348,9 @@ def generate_scenarios(
         if todo.size == 0:
             break
         o = _sample_ownship(rng, todo.size, cfg, world)
-        _, t_nom = nominal_flight(o["x"], o["y"], o["tx"], o["ty"], o["speed"], world.target_radius_px)
+        _, t_nom = nominal_flight(
+            o["x"], o["y"], o["tx"], o["ty"], o["speed"], world.target_radius_px
+        )
         a = _aimed_mask(rng, todo.size, m, cfg)
         i, placed = _sample_intruders(rng, o, t_nom, a, cfg, world)
         dest = todo[placed]
@@ -395,7 +417,7 @@ def write_scenarios(s: ScenarioSet, path: str | Path, info: dict | None = None) 
         columns[c] = pa.FixedSizeListArray.from_arrays(flat, m).cast(pa.list_(typ))
     meta = {
         _META_VERSION: str(SCHEMA_VERSION).encode(),
-        _META_INFO: json.dumps({"n_intruders": m, **(info or {})}, sort_keys=True).encode(),
+        _META_INFO: json.dumps({**(info or {}), "n_intruders": m}, sort_keys=True).encode(),
     }
     table = pa.table(columns, schema=_SCHEMA.with_metadata(meta))
     with atomic_path(path) as tmp:
@@ -445,7 +467,11 @@ def load_scenarios(path: str | Path, world: WorldConfig | None = None) -> Scenar
             raise ScenarioFileError(
                 f"{path}: column {field.name!r} has type {got}, expected {field.type}"
             )
-        if table.column(field.name).null_count:
+        column = table.column(field.name)
+        nulls = column.null_count
+        if pa.types.is_list(field.type):
+            nulls += pc.list_flatten(column).null_count
+        if nulls:
             raise ScenarioFileError(f"{path}: column {field.name!r} has missing values")
     n = table.num_rows
     if n == 0:
@@ -503,7 +529,7 @@ def _validate_values(s: ScenarioSet, world: WorldConfig, path: Path) -> None:
 
 
 def dataset_path(out_dir: str | Path, split: str, n_intruders: int) -> Path:
-    """Return where the ``split`` set for ``n_intruders`` lives (``<out_dir>/<split>_<n>.parquet``)."""
+    """Return the path of the ``split`` set for ``n_intruders``: ``<out>/<split>_<n>.parquet``."""
     return Path(out_dir) / f"{split}_{n_intruders}.parquet"
 
 

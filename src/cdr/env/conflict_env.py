@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 import gymnasium as gym
 import numpy as np
@@ -27,6 +27,9 @@ OBSERVATION_MODES = ("image", "positions")
 TURN_DEG = 30.0
 _TURN_RAD = math.radians(TURN_DEG)
 _TWO_PI = 2.0 * math.pi
+#: Heading changes smaller than this are not counted: stored scenarios are rounded to 1e-6, so
+#: "head for the target" on the nominal route differs from the stored heading by ~1e-8 rad.
+_HEADING_TOL_RAD = 1e-6
 REWARD_TERMS = ("proximity", "collision", "out_of_bounds", "target", "time")
 #: Scenarios drawn per batch when the environment generates its own traffic.
 _GENERATED_POOL = 256
@@ -169,7 +172,7 @@ class ConflictEnv(gym.Env):
     ``scenarios`` (a :class:`cdr.scenarios.ScenarioSet`), ``render_mode`` (``"rgb_array"``).
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 10}
 
     def __init__(
         self,
@@ -191,7 +194,9 @@ class ConflictEnv(gym.Env):
                 f"render_mode must be None or one of {self.metadata['render_modes']}, "
                 f"got {render_mode!r}"
             )
-        self.cfg: EnvConfig = config if isinstance(config, EnvConfig) else validate(EnvConfig, config, "config")
+        self.cfg: EnvConfig = (
+            config if isinstance(config, EnvConfig) else validate(EnvConfig, config, "config")
+        )
         self.generator_cfg: ScenarioConfig = (
             generator
             if isinstance(generator, ScenarioConfig)
@@ -244,6 +249,9 @@ class ConflictEnv(gym.Env):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
+        if seed is not None:
+            # A new seed restarts the generated traffic too, so reset(seed=s) replays exactly.
+            self._pool = None
         s = (options or {}).get("scenario")
         if s is None:
             s = self._draw_scenario()
@@ -350,7 +358,7 @@ class ConflictEnv(gym.Env):
             self._heading = old - _TURN_RAD
         elif a == 3:
             self._heading = math.atan2(self._target[1] - self._y, self._target[0] - self._x)
-        if abs((self._heading - old + math.pi) % _TWO_PI - math.pi) > 1e-9:
+        if abs((self._heading - old + math.pi) % _TWO_PI - math.pi) > _HEADING_TOL_RAD:
             self._heading_changes += 1
         self._heading %= _TWO_PI
         vx = self._speed * math.cos(self._heading)
@@ -518,7 +526,9 @@ def _min_distance(dx: float, dy: float, dvx: float, dvy: float, lo: float, hi: f
     return math.hypot(dx + dvx * t, dy + dvy * t)
 
 
-def _exit_time(x: float, y: float, vx: float, vy: float, w: float, h: float, horizon: float) -> float:
+def _exit_time(
+    x: float, y: float, vx: float, vy: float, w: float, h: float, horizon: float
+) -> float:
     """Return when a point inside [0, w] x [0, h] leaves it, if within horizon, else +inf."""
     tx = (w - x) / vx if vx > 0 else (-x / vx if vx < 0 else math.inf)
     ty = (h - y) / vy if vy > 0 else (-y / vy if vy < 0 else math.inf)

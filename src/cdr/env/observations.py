@@ -90,8 +90,14 @@ class PositionObservation:
         row[2] = target[0] * self.ax - 1.0
         row[3] = target[1] * self.ay - 1.0
         ax, ay = self.ax, self.ay
-        row[self._xs] = [min(max(x * ax - 1.0, -1.0), 1.0) if on else 0.0 for x, on in zip(ix, active, strict=True)]
-        row[self._ys] = [min(max(y * ay - 1.0, -1.0), 1.0) if on else 0.0 for y, on in zip(iy, active, strict=True)]
+        row[self._xs] = [
+            min(max(x * ax - 1.0, -1.0), 1.0) if on else 0.0
+            for x, on in zip(ix, active, strict=True)
+        ]
+        row[self._ys] = [
+            min(max(y * ay - 1.0, -1.0), 1.0) if on else 0.0
+            for y, on in zip(iy, active, strict=True)
+        ]
         row[self._present] = active
 
     def reset(self, own, target, ix, iy, active) -> np.ndarray:

@@ -37,7 +37,9 @@ def render_frame(env: ConflictEnv) -> np.ndarray:
     times = np.array([t for t, _, _ in env.trajectory])
     for i in range(env.n_intruders):
         seen = (times >= env._spawn[i]) & (times <= env._exit[i])
-        pts = [px(env._ix0[i] + env._ivx[i] * t, env._iy0[i] + env._ivy[i] * t) for t in times[seen]]
+        pts = [
+            px(env._ix0[i] + env._ivx[i] * t, env._iy0[i] + env._ivy[i] * t) for t in times[seen]
+        ]
         if len(pts) > 1:
             draw.line(pts, fill=INTRUDER, width=2)
     ix, iy, active = env._intruders_at(env._t)

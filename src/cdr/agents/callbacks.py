@@ -1,0 +1,323 @@
+"""Training callbacks (SB3's extension point): episode rows, periodic evaluation, checkpoints,
+a progress bar with the live success rate, and an episode budget."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from collections import deque
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+from tqdm.auto import tqdm
+
+from cdr.atomic import atomic_path, write_text
+
+#: Columns of the per-episode CSV, in order (the environment's accounting, renamed for plots).
+EPISODE_COLUMNS = (
+    "episode",
+    "timesteps",
+    "return",
+    "length",
+    "success",
+    "collision",
+    "out_of_bounds",
+    "timeout",
+    "nominal_conflicts",
+    "resolved_conflicts",
+    "los_events",
+    "min_separation",
+    "extra_path_pct",
+    "extra_time_pct",
+    "heading_changes",
+    "epsilon",
+    "reward_proximity",
+    "reward_collision",
+    "reward_out_of_bounds",
+    "reward_target",
+    "reward_time",
+    "success_rate",
+    "crr",
+)
+
+
+def truncate_csv(path: Path, n_rows: int) -> None:
+    """Keep the header and the first ``n_rows`` data rows of ``path`` (atomically)."""
+    if not path.exists():
+        return
+    with path.open(newline="") as f:
+        lines = f.readlines()
+    with atomic_path(path) as tmp:
+        tmp.write_text("".join(lines[: n_rows + 1]))
+
+
+def count_csv_rows(path: Path) -> int:
+    """Return the number of data rows in a CSV with a header (0 if missing)."""
+    if not path.exists():
+        return 0
+    with path.open(newline="") as f:
+        return max(sum(1 for _ in f) - 1, 0)
+
+
+class CsvRows:
+    """An append-only CSV with a fixed header, flushed after every row."""
+
+    def __init__(self, path: Path, columns: tuple[str, ...]) -> None:
+        self.path, self.columns = path, columns
+        new = not path.exists() or path.stat().st_size == 0
+        path.parent.mkdir(parents=True, exist_ok=True)
+        self._file = path.open("a", newline="")
+        self._writer = csv.DictWriter(self._file, fieldnames=columns, extrasaction="ignore")
+        if new:
+            self._writer.writeheader()
+            self._file.flush()
+
+    def write(self, row: dict[str, Any]) -> None:
+        """Append ``row`` and flush it to disk."""
+        self._writer.writerow({k: _csv_value(row.get(k)) for k in self.columns})
+        self._file.flush()
+
+    def close(self) -> None:
+        """Close the file."""
+        self._file.close()
+
+
+def _csv_value(v: Any) -> Any:
+    if isinstance(v, bool | np.bool_):
+        return int(v)
+    if isinstance(v, float) and not math.isfinite(v):
+        return ""
+    if isinstance(v, float):
+        return round(v, 6)
+    return v
+
+
+class EpisodeRecorder(BaseCallback):
+    """Write one CSV row per finished episode and keep rolling success rate and CRR.
+
+    :param csv_path: the per-episode CSV (appended to, so a resumed run continues it).
+    :param window: episodes in the rolling success rate and CRR (figures 3 and 4).
+    :param start_episode: episodes already written (resume).
+    :param on_episode: called with each row, e.g. to log it to MLflow.
+    """
+
+    def __init__(
+        self,
+        csv_path: Path,
+        window: int,
+        start_episode: int = 0,
+        on_episode: Callable[[dict[str, Any]], None] | None = None,
+    ) -> None:
+        super().__init__()
+        self.rows = CsvRows(csv_path, EPISODE_COLUMNS)
+        self.episodes = start_episode
+        self._success: deque[int] = deque(maxlen=window)
+        self._resolved: deque[int] = deque(maxlen=window)
+        self._nominal: deque[int] = deque(maxlen=window)
+        self.on_episode = on_episode
+        if start_episode:
+            self._refill(csv_path, window)
+
+    def _refill(self, path: Path, window: int) -> None:
+        with path.open(newline="") as f:
+            tail = deque(csv.DictReader(f), maxlen=window)
+        for r in tail:
+            self._success.append(int(r["success"]))
+            self._resolved.append(int(r["resolved_conflicts"]))
+            self._nominal.append(int(r["nominal_conflicts"]))
+
+    @property
+    def success_rate(self) -> float:
+        """Return the rolling success rate (NaN before the first episode)."""
+        return float(np.mean(self._success)) if self._success else float("nan")
+
+    @property
+    def crr(self) -> float:
+        """Return the rolling conflict resolution rate (NaN without conflicts)."""
+        nominal = sum(self._nominal)
+        return sum(self._resolved) / nominal if nominal else float("nan")
+
+    def _on_step(self) -> bool:
+        for info in self.locals["infos"]:
+            m = info.get("episode_metrics")
+            if m is None:
+                continue
+            self.episodes += 1
+            self._success.append(int(m["success"]))
+            self._resolved.append(m["resolved_conflicts"])
+            self._nominal.append(m["nominal_conflicts"])
+            row = {
+                **m,
+                "episode": self.episodes,
+                "timesteps": self.num_timesteps,
+                "return": m["episode_return"],
+                "length": m["decisions"],
+                "epsilon": float(self.model.exploration_rate),
+                "success_rate": self.success_rate,
+                "crr": self.crr,
+            }
+            self.rows.write(row)
+            if self.on_episode is not None:
+                self.on_episode(row)
+        return True
+
+    def _on_training_end(self) -> None:
+        self.rows.close()
+
+
+class EpisodeBudget(BaseCallback):
+    """Stop training once ``recorder`` has counted ``episodes`` episodes."""
+
+    def __init__(self, recorder: EpisodeRecorder, episodes: int) -> None:
+        super().__init__()
+        self.recorder, self.episodes = recorder, episodes
+
+    def _on_step(self) -> bool:
+        return self.recorder.episodes < self.episodes
+
+
+class ProgressBar(BaseCallback):
+    """A tqdm bar over the budget (episodes or timesteps) showing live success rate and CRR."""
+
+    def __init__(self, recorder: EpisodeRecorder, total: int, unit: str, initial: int = 0) -> None:
+        super().__init__()
+        self.recorder, self.total, self.unit, self.initial = recorder, total, unit, initial
+        self.bar: tqdm | None = None
+
+    def _on_training_start(self) -> None:
+        self.bar = tqdm(total=self.total, initial=self.initial, unit=self.unit, dynamic_ncols=True)
+        self._last = self.initial
+
+    def _on_step(self) -> bool:
+        now = self.recorder.episodes if self.unit == "episode" else self.num_timesteps
+        if now != self._last and self.bar is not None:
+            self.bar.update(now - self._last)
+            self._last = now
+            sr, crr = self.recorder.success_rate, self.recorder.crr
+            self.bar.set_postfix(
+                success=f"{sr:.2f}",
+                crr=f"{crr:.2f}",
+                eps=f"{self.model.exploration_rate:.2f}",
+                refresh=False,
+            )
+        return True
+
+    def _on_training_end(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+class PeriodicEvaluation(BaseCallback):
+    """Every ``every_steps``, evaluate the greedy policy on the validation set; keep the best.
+
+    :param evaluate: returns the summary dict of an evaluation of the model (``success_rate``
+        and ``crr`` at least).
+    :param csv_path: one row per evaluation (appended).
+    :param best_path: where the best model so far is saved (by success rate, then CRR).
+    :param on_evaluation: called with ``(index, row)``; may raise to stop (Optuna pruning).
+    """
+
+    def __init__(
+        self,
+        evaluate: Callable[[Any], dict[str, float]],
+        every_steps: int,
+        csv_path: Path,
+        best_path: Path,
+        start_index: int = 0,
+        best_score: tuple[float, float] | None = None,
+        on_evaluation: Callable[[int, dict[str, Any]], None] | None = None,
+    ) -> None:
+        super().__init__()
+        self.evaluate, self.every = evaluate, every_steps
+        self.csv_path, self.best_path = csv_path, best_path
+        self.index = start_index
+        self.best_score = best_score
+        self.on_evaluation = on_evaluation
+        self.last_row: dict[str, Any] | None = None
+        self.columns: tuple[str, ...] | None = None
+        self._next = (start_index + 1) * every_steps
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps >= self._next:
+            self._next += self.every
+            self.run_evaluation()
+        return True
+
+    def run_evaluation(self) -> dict[str, Any]:
+        """Evaluate now, write the row, save the model if it is the best; return the row."""
+        summary = self.evaluate(self.model)
+        self.index += 1
+        row = {"evaluation": self.index, "timesteps": self.num_timesteps, **summary}
+        if self.columns is None:
+            self.columns = tuple(row)
+        rows = CsvRows(self.csv_path, self.columns)
+        rows.write(row)
+        rows.close()
+        score = (_nan_to(summary["success_rate"]), _nan_to(summary["crr"]))
+        if self.best_score is None or score > self.best_score:
+            self.best_score = score
+            with atomic_path(self.best_path) as tmp:
+                self.model.save(tmp)
+        self.last_row = row
+        if self.on_evaluation is not None:
+            self.on_evaluation(self.index, row)
+        return row
+
+
+def _nan_to(v: float, fill: float = -1.0) -> float:
+    return fill if v is None or not math.isfinite(v) else float(v)
+
+
+class Checkpointer(BaseCallback):
+    """At the first episode end after every ``every_steps``, save what a resume needs.
+
+    Model, replay buffer, then ``state.json`` last: the state file is the commit point, so a
+    run killed while writing a checkpoint resumes from the previous complete one.
+    """
+
+    def __init__(
+        self,
+        folder: Path,
+        every_steps: int,
+        recorder: EpisodeRecorder,
+        evaluation: PeriodicEvaluation | None,
+        extra_state: Callable[[], dict[str, Any]],
+        save_buffer: bool = True,
+    ) -> None:
+        super().__init__()
+        self.folder, self.every, self.recorder = folder, every_steps, recorder
+        self.evaluation, self.extra_state, self.save_buffer = evaluation, extra_state, save_buffer
+        self._next = every_steps
+
+    def _on_training_start(self) -> None:
+        self._next = (self.num_timesteps // self.every + 1) * self.every
+
+    def _on_step(self) -> bool:
+        ended = any(info.get("episode_metrics") for info in self.locals["infos"])
+        if ended and self.num_timesteps >= self._next:
+            self._next = (self.num_timesteps // self.every + 1) * self.every
+            self.save()
+        return True
+
+    def save(self) -> None:
+        """Write the checkpoint now (call at an episode boundary)."""
+        self.folder.mkdir(parents=True, exist_ok=True)
+        with atomic_path(self.folder / "model.zip") as tmp:
+            self.model.save(tmp)
+        if self.save_buffer:
+            with atomic_path(self.folder / "replay_buffer.pkl") as tmp:
+                self.model.save_replay_buffer(tmp)
+        ev = self.evaluation
+        state = {
+            "num_timesteps": int(self.num_timesteps),
+            "episodes": self.recorder.episodes,
+            "evaluations": ev.index if ev else 0,
+            "best_score": list(ev.best_score) if ev and ev.best_score else None,
+            "eval_next": ev._next if ev else None,
+            **self.extra_state(),
+        }
+        write_text(self.folder / "state.json", json.dumps(state, indent=2, sort_keys=True))

@@ -1,0 +1,428 @@
+"""Evaluation: one deterministic episode per stored scenario, metrics with bootstrap intervals.
+
+## Protocol
+
+Every scenario of a stored :class:`cdr.scenarios.ScenarioSet` is flown exactly once, replayed
+exactly (``reset(options={"scenario": s})``), with deterministic actions: a baseline's
+:meth:`act` on the true traffic, or an SB3 model's ``predict(obs, deterministic=True)``. The
+episodes run in a stable-baselines3 :class:`DummyVecEnv` of ``n_envs`` environments, each
+replaying its own queue of scenarios (environment ``i`` flies scenarios ``i, i + n_envs, ...``);
+an episode's result does not depend on ``n_envs``.
+
+## Metrics
+
+Per episode, :class:`cdr.env.EpisodeAccounting` records what happened. A *nominal conflict* is
+an intruder that would come closer than the separation minimum ``R`` if the ownship flew its
+nominal straight route to the target (:func:`cdr.scenarios.nominal_encounters`); it is
+*resolved* when separation with that intruder is never lost during the episode and the episode
+did not end (by failure) before the nominal loss of separation would have happened. Over the
+``N`` episodes of an evaluation:
+
+| Statistic                     | Definition                                                      |
+|-------------------------------|-----------------------------------------------------------------|
+| `success_rate`                | episodes that reach the target without collision / N (the      |
+|                               | paper's success rate)                                           |
+| `crr`                         | sum of resolved nominal conflicts / sum of nominal conflicts    |
+|                               | (the paper's conflict resolution rate, pooled over episodes)    |
+| `collision_rate`              | episodes ending in a collision (d < collision radius) / N      |
+| `out_of_bounds_rate`          | episodes ending with the ownship off the canvas / N             |
+| `timeout_rate`                | episodes truncated at the decision limit / N                    |
+| `los_per_episode`             | mean number of loss-of-separation events (entries into R, an    |
+|                               | intruder re-entering counts again)                              |
+| `induced_los_per_episode`     | mean number of intruders that were no nominal conflict but      |
+|                               | with which separation was lost (conflicts the policy created)   |
+| `mean_min_separation`         | mean over episodes of the smallest distance to any intruder     |
+|                               | while both flew (px); episodes without one are left out         |
+| `extra_path_pct`              | mean over successful episodes of 100 (path / nominal path - 1)  |
+| `extra_time_pct`              | mean over successful episodes of 100 (time / nominal time - 1)  |
+| `heading_changes_per_episode` | mean number of decisions that changed the heading               |
+| `n_episodes`                  | N                                                               |
+| `n_nominal_conflicts`         | sum of nominal conflicts                                        |
+
+Each statistic except the two counts comes with a percentile bootstrap interval
+(``<name>_ci_low``, ``<name>_ci_high``): episodes are resampled with replacement ``n_boot``
+times and the statistic is recomputed on each resample the way it is defined (a ratio of sums
+stays a ratio of sums). A statistic undefined on the data (no nominal conflict, no successful
+episode) is NaN, and so are its bounds; resamples on which it is undefined are left out of the
+interval.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+import warnings
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, fields
+from functools import partial
+from pathlib import Path
+from typing import Any, Literal, Protocol, overload
+
+import gymnasium as gym
+import numpy as np
+import pandas as pd
+from gymnasium import spaces
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+from cdr.baselines import Baseline
+from cdr.config import EnvConfig
+from cdr.env import ConflictEnv, EpisodeAccounting
+from cdr.env.conflict_env import ObservationMode
+from cdr.scenarios import ScenarioSet
+
+#: The columns of :func:`run_episodes`' table, in order.
+EPISODE_COLUMNS = ("scenario_id", *(f.name for f in fields(EpisodeAccounting)))
+#: Statistics of :func:`summarize` that come with a bootstrap interval, in order.
+STATISTICS = (
+    "success_rate",
+    "crr",
+    "collision_rate",
+    "out_of_bounds_rate",
+    "timeout_rate",
+    "los_per_episode",
+    "induced_los_per_episode",
+    "mean_min_separation",
+    "extra_path_pct",
+    "extra_time_pct",
+    "heading_changes_per_episode",
+)
+#: Bootstrap resamples are drawn in blocks of about this many episode indices, which bounds the
+#: memory of the resample matrix for large evaluations.
+_BOOTSTRAP_BLOCK = 4_000_000
+
+
+class Predictor(Protocol):
+    """A trained model or policy with SB3's ``predict`` (``stable_baselines3.DQN`` and others)."""
+
+    observation_space: spaces.Space
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = False,
+    ) -> tuple[np.ndarray, Any]:
+        """Return the actions for a batch of observations and the recurrent state."""
+        ...
+
+
+@dataclass(frozen=True)
+class EvaluationResult:
+    """An evaluation's episodes and, per ``scenario_id``, the ownship's flown trajectory."""
+
+    episodes: pd.DataFrame
+    """One row per scenario, columns :data:`EPISODE_COLUMNS`."""
+    trajectories: dict[int, np.ndarray] = field(default_factory=dict)
+    """``(n_points, 3)`` arrays of ``(t, x, y)`` (steps, px), one point per decision boundary."""
+
+
+class ScenarioReplay(gym.Wrapper):
+    """Replay a fixed queue of scenarios, one per reset, and tag each finished episode.
+
+    At the end of an episode ``info["scenario_id"]`` is the index (in ``scenarios``) of the
+    scenario just flown, and, with ``record_trajectory``, ``info["trajectory"]`` the ownship's
+    ``(t, x, y)`` array. Once the queue is exhausted the last scenario is flown again as filler,
+    tagged ``scenario_id = None``: a vectorized environment resets on its own and needs one.
+    """
+
+    def __init__(
+        self,
+        env: ConflictEnv,
+        scenarios: ScenarioSet,
+        queue: Sequence[int],
+        record_trajectory: bool = False,
+    ) -> None:
+        super().__init__(env)
+        if len(queue) == 0:
+            raise ValueError("queue must hold at least one scenario index")
+        self.scenarios = scenarios
+        self.queue = [int(i) for i in queue]
+        self.record_trajectory = record_trajectory
+        self._next = 0
+        self.scenario_id: int | None = None
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        if self._next < len(self.queue):
+            self.scenario_id = self.queue[self._next]
+            self._next += 1
+            index = self.scenario_id
+        else:
+            self.scenario_id = None
+            index = self.queue[-1]
+        return self.env.reset(
+            seed=seed, options={**(options or {}), "scenario": self.scenarios[index]}
+        )
+
+    def step(self, action: int) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        if terminated or truncated:
+            info["scenario_id"] = self.scenario_id
+            if self.record_trajectory:
+                info["trajectory"] = np.array(self.env.unwrapped.trajectory, dtype=np.float64)
+        return obs, reward, terminated, truncated, info
+
+
+def _make_replay_env(
+    scenarios: ScenarioSet,
+    queue: Sequence[int],
+    observation: ObservationMode,
+    env_config: EnvConfig,
+    record_trajectory: bool,
+) -> ScenarioReplay:
+    env = ConflictEnv(
+        n_intruders=scenarios.n_intruders,
+        observation=observation,
+        config=env_config,
+        scenarios=scenarios,
+    )
+    return ScenarioReplay(env, scenarios, queue, record_trajectory)
+
+
+def _check_observation_space(model: Predictor, env_space: spaces.Space, observation: str) -> None:
+    model_space = model.observation_space
+    if model_space != env_space:
+        raise ValueError(
+            f"the model's observation space {model_space} (shape {model_space.shape}) does not "
+            f"match the environment's {env_space} (shape {env_space.shape}) for "
+            f"observation={observation!r}"
+        )
+
+
+@overload
+def run_episodes(
+    policy: Baseline | Predictor,
+    scenarios: ScenarioSet,
+    observation: ObservationMode,
+    env_config: EnvConfig,
+    n_envs: int = ...,
+    record_trajectories: Literal[False] = ...,
+) -> pd.DataFrame: ...
+
+
+@overload
+def run_episodes(
+    policy: Baseline | Predictor,
+    scenarios: ScenarioSet,
+    observation: ObservationMode,
+    env_config: EnvConfig,
+    n_envs: int = ...,
+    *,
+    record_trajectories: Literal[True],
+) -> EvaluationResult: ...
+
+
+def run_episodes(
+    policy: Baseline | Predictor,
+    scenarios: ScenarioSet,
+    observation: ObservationMode,
+    env_config: EnvConfig,
+    n_envs: int = 8,
+    record_trajectories: bool = False,
+) -> pd.DataFrame | EvaluationResult:
+    """Return one row per scenario (``scenario_id`` and the episode metrics), in scenario order.
+
+    ``policy`` is a baseline (:mod:`cdr.baselines`, anything with ``act(traffic)``) or an SB3
+    model (anything with ``predict``; its observation space must equal the environment's).
+    With ``record_trajectories`` an :class:`EvaluationResult` is returned instead, holding the
+    same table and each episode's ownship trajectory.
+    """
+    n = len(scenarios)
+    if n == 0:
+        raise ValueError("scenarios is empty: nothing to evaluate")
+    if n_envs < 1:
+        raise ValueError(f"n_envs must be >= 1, got {n_envs}")
+    n_envs = min(n_envs, n)
+    uses_traffic = hasattr(policy, "act")
+    if not uses_traffic and not hasattr(policy, "predict"):
+        raise TypeError(
+            f"policy must have act(traffic) (a baseline) or predict(obs) (an SB3 model), "
+            f"got {type(policy).__name__}"
+        )
+    vec_env = DummyVecEnv(
+        [
+            partial(
+                _make_replay_env,
+                scenarios,
+                range(i, n, n_envs),
+                observation,
+                env_config,
+                record_trajectories,
+            )
+            for i in range(n_envs)
+        ]
+    )
+    try:
+        if not uses_traffic:
+            _check_observation_space(policy, vec_env.observation_space, observation)
+        rows: dict[int, dict[str, Any]] = {}
+        trajectories: dict[int, np.ndarray] = {}
+        obs = vec_env.reset()
+        while len(rows) < n:
+            if uses_traffic:
+                actions = np.array([policy.act(t) for t in vec_env.env_method("traffic")])
+            else:
+                actions, _ = policy.predict(obs, deterministic=True)
+            obs, _, dones, infos = vec_env.step(actions)
+            for i in np.flatnonzero(dones):
+                sid = infos[i]["scenario_id"]
+                if sid is None:
+                    continue
+                rows[sid] = {"scenario_id": sid, **infos[i]["episode_metrics"]}
+                if record_trajectories:
+                    trajectories[sid] = infos[i]["trajectory"]
+    finally:
+        vec_env.close()
+    episodes = pd.DataFrame([rows[i] for i in range(n)], columns=list(EPISODE_COLUMNS))
+    if record_trajectories:
+        return EvaluationResult(episodes, dict(sorted(trajectories.items())))
+    return episodes
+
+
+# --------------------------------------------------------------------------------------------
+# Statistics
+# --------------------------------------------------------------------------------------------
+
+
+def _ratio_terms(episodes: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
+    """Return ``(num, den)``, ``N x len(STATISTICS)``: each statistic is ``sum(num) / sum(den)``."""
+    missing = [c for c in EPISODE_COLUMNS[1:] if c not in episodes.columns]
+    if missing:
+        raise ValueError(f"episodes lack the columns {missing}; expected those of run_episodes")
+    n = len(episodes)
+    ones = np.ones(n)
+    success = episodes["success"].to_numpy(dtype=bool)
+
+    def col(name: str) -> np.ndarray:
+        return episodes[name].to_numpy(dtype=np.float64)
+
+    def mean_of(name: str, where: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        v = col(name)
+        ok = np.isfinite(v) & where
+        return np.where(ok, v, 0.0), ok.astype(np.float64)
+
+    terms = {
+        "success_rate": (success.astype(np.float64), ones),
+        "crr": (col("resolved_conflicts"), col("nominal_conflicts")),
+        "collision_rate": (col("collision"), ones),
+        "out_of_bounds_rate": (col("out_of_bounds"), ones),
+        "timeout_rate": (col("timeout"), ones),
+        "los_per_episode": (col("los_events"), ones),
+        "induced_los_per_episode": (col("induced_los_intruders"), ones),
+        "mean_min_separation": mean_of("min_separation", np.ones(n, dtype=bool)),
+        "extra_path_pct": mean_of("extra_path_pct", success),
+        "extra_time_pct": mean_of("extra_time_pct", success),
+        "heading_changes_per_episode": (col("heading_changes"), ones),
+    }
+    num = np.column_stack([terms[s][0] for s in STATISTICS]).reshape(n, len(STATISTICS))
+    den = np.column_stack([terms[s][1] for s in STATISTICS]).reshape(n, len(STATISTICS))
+    return num, den
+
+
+def _ratio(num: np.ndarray, den: np.ndarray) -> np.ndarray:
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(den > 0, num / np.where(den > 0, den, 1.0), np.nan)
+
+
+def _bootstrap(
+    num: np.ndarray, den: np.ndarray, n_boot: int, rng: np.random.Generator
+) -> np.ndarray:
+    """Return ``n_boot x k`` bootstrap replicates of the ratio statistics."""
+    n = num.shape[0]
+    out = np.empty((n_boot, num.shape[1]))
+    block = max(1, _BOOTSTRAP_BLOCK // max(n, 1))
+    for start in range(0, n_boot, block):
+        b = min(block, n_boot - start)
+        idx = rng.integers(0, n, size=(b, n))
+        # Each resample as counts per episode: one matrix product gives every statistic's sums.
+        counts = np.bincount((idx + n * np.arange(b)[:, None]).ravel(), minlength=b * n)
+        counts = counts.reshape(b, n).astype(np.float64)
+        out[start : start + b] = _ratio(counts @ num, counts @ den)
+    return out
+
+
+def summarize(
+    episodes: pd.DataFrame, n_boot: int = 1000, seed: int = 0, confidence: float = 0.95
+) -> dict[str, float]:
+    """Return the statistics of :data:`STATISTICS` with bootstrap intervals, and the counts.
+
+    Definitions in the module docstring. The interval is the percentile bootstrap at level
+    ``confidence`` over ``n_boot`` resamples of the episodes, drawn from ``seed``.
+    """
+    if n_boot < 1:
+        raise ValueError(f"n_boot must be >= 1, got {n_boot}")
+    if not 0.0 < confidence < 1.0:
+        raise ValueError(f"confidence must be strictly between 0 and 1, got {confidence}")
+    num, den = _ratio_terms(episodes)
+    n = num.shape[0]
+    point = _ratio(num.sum(axis=0), den.sum(axis=0))
+    if n > 0:
+        boot = _bootstrap(num, den, n_boot, np.random.default_rng(seed))
+        alpha = 100.0 * (1.0 - confidence) / 2.0
+        with warnings.catch_warnings():
+            # A statistic undefined on every resample gives NaN bounds, which is what we want.
+            warnings.simplefilter("ignore", RuntimeWarning)
+            low, high = np.nanpercentile(boot, [alpha, 100.0 - alpha], axis=0)
+    else:
+        low = high = np.full(len(STATISTICS), np.nan)
+    summary: dict[str, float] = {}
+    for k, name in enumerate(STATISTICS):
+        summary[name] = float(point[k])
+        summary[f"{name}_ci_low"] = float(low[k])
+        summary[f"{name}_ci_high"] = float(high[k])
+    summary["n_episodes"] = n
+    summary["n_nominal_conflicts"] = int(episodes["nominal_conflicts"].sum()) if n else 0
+    return summary
+
+
+# --------------------------------------------------------------------------------------------
+# Storage
+# --------------------------------------------------------------------------------------------
+
+
+def _jsonable(value: Any) -> Any:
+    """Return ``value`` as plain JSON types; NaN and infinities become ``None`` (null)."""
+    if isinstance(value, Mapping):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple | np.ndarray):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, bool | np.bool_):
+        return bool(value)
+    if isinstance(value, int | np.integer):
+        return int(value)
+    if isinstance(value, float | np.floating):
+        return float(value) if math.isfinite(value) else None
+    if value is None or isinstance(value, str):
+        return value
+    if value is pd.NA:
+        return None
+    raise TypeError(f"cannot write a {type(value).__name__} ({value!r}) to JSON")
+
+
+def _write_json_atomic(data: Any, path: str | Path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    text = json.dumps(_jsonable(data), sort_keys=True, indent=2, allow_nan=False) + "\n"
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def write_summary(summary: Mapping[str, float], path: str | Path) -> Path:
+    """Write ``summary`` as a JSON object (sorted keys, NaN as null) atomically; return the path."""
+    return _write_json_atomic(dict(summary), path)
+
+
+def write_episodes(episodes: pd.DataFrame, path: str | Path) -> Path:
+    """Write ``episodes`` as a JSON list of row objects (sorted keys, NaN as null) atomically."""
+    return _write_json_atomic(episodes.to_dict(orient="records"), path)

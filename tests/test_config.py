@@ -1,0 +1,193 @@
+"""Tests of cdr.config: defaults, load_params and its error messages, cross-field validators."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pydantic
+import pytest
+import yaml
+
+from cdr.config import (
+    MIN_IMAGE_SIZE,
+    ConfigError,
+    EnvConfig,
+    GenerateConfig,
+    ObservationConfig,
+    Params,
+    ScenarioConfig,
+    WorldConfig,
+    load_params,
+    validate,
+)
+
+
+def write_params(tmp_path: Path, data) -> Path:
+    path = tmp_path / "params.yaml"
+    path.write_text(yaml.safe_dump(data) if not isinstance(data, str) else data)
+    return path
+
+
+def test_defaults_validate_and_match_the_paper():
+    p = Params()
+    assert validate(Params, {}) == p
+    assert validate(Params, None) == p
+    assert (p.env.world.width, p.env.world.height) == (800.0, 600.0)
+    assert p.env.observation.n_frames == 4
+    assert (p.env.observation.image_height, p.env.observation.image_width) == (84, 84)
+    assert p.env.world.collision_radius_px < p.env.world.separation_px
+    assert set(p.generate.splits) == {"train", "val", "test"}
+    assert p.generate.splits["test"].count == 1000
+
+
+def test_load_params_of_an_empty_file_gives_the_defaults(tmp_path):
+    assert load_params(write_params(tmp_path, "")) == Params()
+
+
+def test_load_params_reads_nested_values(tmp_path):
+    path = write_params(
+        tmp_path,
+        {
+            "env": {"world": {"steps_per_action": 4}, "reward": {"target": 20.0}},
+            "scenarios": {"p_conflict": 0.5},
+            "generate": {"intruders": [1, 2], "splits": {"train": {"count": 10, "seed": 1}}},
+        },
+    )
+    p = load_params(path)
+    assert p.env.world.steps_per_action == 4
+    assert p.env.reward.target == 20.0
+    assert p.scenarios.p_conflict == 0.5
+    assert p.generate.intruders == [1, 2]
+    assert p.generate.splits["train"].count == 10
+    # Untouched knobs keep their defaults.
+    assert p.env.world.separation_px == 40.0
+
+
+@pytest.mark.parametrize(
+    ("data", "message"),
+    [
+        ({"env": {"world": {"widht": 900}}}, "env.world.widht: Extra inputs are not permitted"),
+        ({"envv": {}}, "envv: Extra inputs are not permitted"),
+        ({"env": {"world": {"width": "wide"}}}, "env.world.width: Input should be a valid number"),
+        (
+            {"env": {"world": {"steps_per_action": 2.5}}},
+            "env.world.steps_per_action: Input should be a valid integer",
+        ),
+        (
+            {"env": {"world": {"steps_per_action": 0}}},
+            "env.world.steps_per_action: Input should be greater than or equal to 1 (got 0)",
+        ),
+        (
+            {"env": {"observation": {"image_height": MIN_IMAGE_SIZE - 1}}},
+            "env.observation.image_height: Input should be greater than or equal to 36 (got 35)",
+        ),
+        (
+            {"env": {"reward": {"collision": 5.0}}},
+            "env.reward.collision: Input should be less than or equal to 0 (got 5.0)",
+        ),
+        (
+            {"scenarios": {"p_conflict": 1.5}},
+            "scenarios.p_conflict: Input should be less than or equal to 1 (got 1.5)",
+        ),
+        (
+            {"generate": {"splits": {"train": {"count": 0, "seed": 1}}}},
+            "generate.splits.train.count: Input should be greater than 0 (got 0)",
+        ),
+        (
+            {"generate": {"splits": {"holdout": {"count": 5, "seed": 1}}}},
+            "generate.splits.holdout",
+        ),
+    ],
+)
+def test_load_params_names_the_offending_key(tmp_path, data, message):
+    path = write_params(tmp_path, data)
+    with pytest.raises(ConfigError) as err:
+        load_params(path)
+    text = str(err.value)
+    assert text.startswith(f"invalid parameters in {path}:")
+    assert message in text
+
+
+def test_load_params_lists_every_problem(tmp_path):
+    path = write_params(tmp_path, {"env": {"world": {"width": -1, "height": -1}}})
+    with pytest.raises(ConfigError, match=r"(?s)env\.world\.width: .*env\.world\.height: "):
+        load_params(path)
+
+
+def test_load_params_refuses_a_missing_file(tmp_path):
+    with pytest.raises(
+        ConfigError, match=re.escape(f"params file not found: {tmp_path / 'x.yaml'}")
+    ):
+        load_params(tmp_path / "x.yaml")
+
+
+def test_load_params_refuses_invalid_yaml(tmp_path):
+    path = write_params(tmp_path, "env: [unclosed\n")
+    with pytest.raises(ConfigError, match="is not valid YAML"):
+        load_params(path)
+
+
+def test_load_params_refuses_a_non_mapping(tmp_path):
+    path = write_params(tmp_path, "- 1\n- 2\n")
+    with pytest.raises(ConfigError, match="must hold a mapping of sections, got list"):
+        load_params(path)
+
+
+def test_collision_radius_must_be_smaller_than_the_separation():
+    with pytest.raises(
+        pydantic.ValidationError, match=r"collision_radius_px \(40.0\) must be smaller"
+    ):
+        WorldConfig(collision_radius_px=40.0, separation_px=40.0)
+    with pytest.raises(ConfigError, match=r"env\.world: Value error, collision_radius_px \(50.0\)"):
+        validate(Params, {"env": {"world": {"collision_radius_px": 50.0}}})
+    assert WorldConfig(collision_radius_px=39.0).collision_radius_px == 39.0
+
+
+@pytest.mark.parametrize(
+    ("lo", "hi"),
+    [
+        ("own_speed_min", "own_speed_max"),
+        ("intruder_speed_min", "intruder_speed_max"),
+        ("target_distance_min_px", "target_distance_max_px"),
+        ("conflict_fraction_min", "conflict_fraction_max"),
+    ],
+)
+def test_ranges_must_be_ordered(lo, hi):
+    with pytest.raises(
+        ConfigError, match=rf"scenarios: Value error, {lo} \(0.9\) must not exceed {hi} \(0.8\)"
+    ):
+        validate(Params, {"scenarios": {lo: 0.9, hi: 0.8}})
+    # Equal ends are a fixed value, allowed (the default ownship speed is 2.5 to 2.5).
+    assert getattr(ScenarioConfig(**{lo: 0.8, hi: 0.8}), lo) == 0.8
+
+
+def test_intensities_must_differ():
+    with pytest.raises(
+        pydantic.ValidationError, match=r"intensities must differ, got \(170, 170, 85\)"
+    ):
+        ObservationConfig(ownship_intensity=170)
+    with pytest.raises(ConfigError, match=r"env\.observation: Value error"):
+        validate(Params, {"env": {"observation": {"target_intensity": 255}}})
+
+
+def test_intruder_counts_must_be_positive():
+    with pytest.raises(ConfigError, match=r"intruders must all be >= 1, got \[0\]"):
+        validate(GenerateConfig, {"intruders": [1, 0]})
+    with pytest.raises(ConfigError, match="intruders: List should have at least 1 item"):
+        validate(GenerateConfig, {"intruders": []})
+
+
+def test_assignment_is_validated():
+    world = WorldConfig()
+    with pytest.raises(pydantic.ValidationError, match="greater than 0"):
+        world.width = -5.0
+    with pytest.raises(pydantic.ValidationError, match="must be smaller than separation_px"):
+        world.collision_radius_px = 45.0
+
+
+def test_env_config_accepts_partial_sections():
+    cfg = validate(EnvConfig, {"observation": {"image_width": 64}}, "config")
+    assert cfg.observation.image_width == 64
+    assert cfg.observation.image_height == 84
+    assert cfg.world == WorldConfig()

@@ -1,0 +1,720 @@
+"""Tests of cdr.env.ConflictEnv: the Gymnasium contract, determinism, and hand-made encounters
+whose outcome can be worked out on paper.
+
+Most encounters use the same ownship: it starts at (100, 300) flying east (heading 0) at
+2.5 px/step towards a target 400 px away at (500, 300). With the 15 px target radius its nominal
+flight is 385 px, 154 steps, ceil(154 / 6) = 26 decisions of 6 steps.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env as gym_check_env
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+import cdr
+from cdr import geometry
+from cdr.config import ConfigError, EnvConfig
+from cdr.env import REWARD_TERMS, ConflictEnv
+from cdr.env.conflict_env import _entry_time, _min_distance
+from cdr.scenarios import Scenario, generate_scenarios, load_scenarios, write_scenarios
+
+OWN = (100.0, 300.0, 0.0, 2.5)
+TARGET = (500.0, 300.0)
+NOMINAL_DECISIONS = 26
+#: An intruder in the top-right corner flying out of the canvas: gone after 5.7 steps, never
+#: within 740 px of the ownship.
+FAR_AWAY = (790.0, 590.0, 45.0, 2.5, 0)
+#: Head-on from (700, 300) at 2.5 px/step: the gap of 600 px closes at 5 px/step.
+HEAD_ON = (700.0, 300.0, 180.0, 2.5, 0)
+
+
+def scenario(own=OWN, target=TARGET, intruders=(FAR_AWAY,)) -> Scenario:
+    """Return a hand-made scenario; ``own`` is (x, y, heading, speed), each intruder
+    (x, y, heading, speed, spawn step)."""
+    i = np.array(intruders, dtype=np.float64)
+    return Scenario(
+        own_x=own[0],
+        own_y=own[1],
+        own_heading_deg=own[2],
+        own_speed=own[3],
+        target_x=target[0],
+        target_y=target[1],
+        intruder_x=i[:, 0],
+        intruder_y=i[:, 1],
+        intruder_heading_deg=i[:, 2],
+        intruder_speed=i[:, 3],
+        intruder_spawn=i[:, 4].astype(np.int64),
+    )
+
+
+def run_episode(env: ConflictEnv, actions, options=None, seed=None):
+    """Reset and play ``actions`` (an iterable, cycled by the caller if needed) to the end."""
+    obs, info = env.reset(seed=seed, options=options)
+    observations, rewards, infos = [obs], [], [info]
+    for a in actions:
+        obs, reward, terminated, truncated, info = env.step(a)
+        observations.append(obs)
+        rewards.append(reward)
+        infos.append(info)
+        if terminated or truncated:
+            return observations, rewards, infos, terminated, truncated
+    raise AssertionError("the episode did not end")
+
+
+def forever(action: int):
+    while True:
+        yield action
+
+
+def assert_infos_equal(a: dict, b: dict) -> None:
+    """Compare infos, NaN equal to NaN (the accounting reports NaN for undefined metrics)."""
+    assert a.keys() == b.keys()
+    np.testing.assert_equal(a, b)
+
+
+# --------------------------------------------------------------------------------------------
+# The Gymnasium and stable-baselines3 contracts
+# --------------------------------------------------------------------------------------------
+
+
+@pytest.mark.filterwarnings("ignore:.*alternative render modes")
+@pytest.mark.parametrize("mode", ["image", "positions"])
+def test_gymnasium_env_checker_with_stored_scenarios(mode):
+    scenarios = generate_scenarios(20, 2, seed=0)
+    gym_check_env(ConflictEnv(2, mode, scenarios=scenarios, render_mode="rgb_array"))
+
+
+@pytest.mark.parametrize("mode", ["image", "positions"])
+def test_gymnasium_env_checker_with_generated_traffic(mode):
+    gym_check_env(ConflictEnv(2, mode))
+
+
+def test_reset_with_the_same_seed_on_one_instance_replays_the_same_scenario():
+    env = ConflictEnv(1)
+    first, _ = env.reset(seed=5)
+    again, _ = env.reset(seed=5)
+    np.testing.assert_array_equal(first, again)
+
+
+@pytest.mark.parametrize("mode", ["image", "positions"])
+def test_stable_baselines3_env_checker(mode):
+    sb3_check_env(ConflictEnv(2, mode), warn=True)
+
+
+@pytest.mark.parametrize("mode", ["image", "positions"])
+def test_registered_environment(mode):
+    assert cdr.ENV_ID == "cdr/ConflictResolution-v0"
+    env = gym.make(
+        "cdr/ConflictResolution-v0",
+        n_intruders=3,
+        observation=mode,
+        scenarios=generate_scenarios(10, 3, seed=1),
+        render_mode="rgb_array",
+    )
+    assert isinstance(env.unwrapped, ConflictEnv)
+    assert env.unwrapped.n_intruders == 3
+    gym_check_env(env.unwrapped)
+    obs, _ = env.reset(seed=0)
+    assert env.observation_space.contains(obs)
+    env.close()
+
+
+def test_observation_spaces():
+    image = ConflictEnv(1, "image")
+    assert image.observation_space.shape == (4, 84, 84)
+    assert image.observation_space.dtype == np.uint8
+    positions = ConflictEnv(3, "positions")
+    # 4 frames of [own x, y, target x, y] + 8 slots of (x, y, present).
+    assert positions.observation_space.shape == (4 * (4 + 3 * 8),)
+    assert positions.observation_space.dtype == np.float32
+    assert image.action_space == gym.spaces.Discrete(4)
+
+
+@pytest.mark.parametrize("mode", ["image", "positions"])
+def test_observations_stay_in_their_space(mode):
+    env = ConflictEnv(3, mode)
+    rng = np.random.default_rng(0)
+    obs, _ = env.reset(seed=0)
+    for _ in range(150):
+        assert env.observation_space.contains(obs)
+        obs, _, terminated, truncated, _ = env.step(int(rng.integers(4)))
+        if terminated or truncated:
+            obs, _ = env.reset()
+    if mode == "positions":
+        assert obs.dtype == np.float32
+        assert obs.min() >= -1.0
+        assert obs.max() <= 1.0
+    else:
+        assert obs.dtype == np.uint8
+
+
+# --------------------------------------------------------------------------------------------
+# Determinism and replay
+# --------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("mode", ["image", "positions"])
+def test_same_seed_and_actions_give_identical_episodes(mode):
+    actions = np.random.default_rng(3).integers(4, size=200).tolist()
+    runs = []
+    for _ in range(2):
+        env = ConflictEnv(2, mode)
+        obs, info = env.reset(seed=123)
+        trace = [(obs.tobytes(), info)]
+        for a in actions:
+            obs, reward, terminated, truncated, info = env.step(a)
+            trace.append((obs.tobytes(), reward, terminated, truncated, info))
+            if terminated or truncated:
+                obs, info = env.reset()
+                trace.append((obs.tobytes(), info))
+        runs.append(trace)
+    assert len(runs[0]) == len(runs[1])
+    for a, b in zip(*runs, strict=True):
+        assert a[0] == b[0]
+        assert a[1:-1] == b[1:-1]
+        assert_infos_equal(a[-1], b[-1])
+
+
+def test_replaying_a_stored_scenario_gives_the_same_episode(tmp_path):
+    generated = generate_scenarios(5, 2, seed=9)
+    stored = load_scenarios(write_scenarios(generated, tmp_path / "s.parquet"))
+    actions = np.random.default_rng(1).integers(4, size=300).tolist()
+    for i in range(len(generated)):
+        a = run_episode(ConflictEnv(2), actions, options={"scenario": generated[i]})
+        b = run_episode(ConflictEnv(2), actions, options={"scenario": stored[i]})
+        assert [o.tobytes() for o in a[0]] == [o.tobytes() for o in b[0]]
+        assert a[1] == b[1]
+        assert a[3:] == b[3:]
+        for ia, ib in zip(a[2], b[2], strict=True):
+            assert_infos_equal(ia, ib)
+
+
+def test_stored_scenarios_are_drawn_with_the_environment_seed():
+    scenarios = generate_scenarios(30, 1, seed=2)
+    a, b = ConflictEnv(1, scenarios=scenarios), ConflictEnv(1, scenarios=scenarios)
+    a.reset(seed=4)
+    b.reset(seed=4)
+    assert a.scenario.own_x == b.scenario.own_x
+    assert a.scenario.own_x in scenarios.own_x
+
+
+# --------------------------------------------------------------------------------------------
+# Hand-made encounters
+# --------------------------------------------------------------------------------------------
+
+
+def test_head_on_intruder_collides_when_nobody_turns():
+    # The gap reaches the 12 px collision radius at t = (600 - 12) / 5 = 117.6 steps, in
+    # decision ceil(117.6 / 6) = 20. Separation (40 px) is lost at t = 112.
+    env = ConflictEnv(1)
+    _, rewards, infos, terminated, truncated = run_episode(
+        env, forever(0), options={"scenario": scenario(intruders=(HEAD_ON,))}
+    )
+    assert infos[0]["nominal_conflicts"] == 1
+    assert (terminated, truncated) == (True, False)
+    assert len(rewards) == 20
+    last = infos[-1]
+    assert last["reward_terms"]["collision"] == -10.0
+    # Proximity at the collision instant: -(80 - 12) / 80.
+    assert last["reward_terms"]["proximity"] == pytest.approx(-0.85)
+    m = last["episode_metrics"]
+    assert m["collision"] is True
+    assert m["success"] is False
+    assert m["nominal_conflicts"] == 1
+    assert m["resolved_conflicts"] == 0
+    assert m["los_events"] == 1
+    assert m["los_intruders"] == 1
+    assert m["induced_los_intruders"] == 0
+    assert m["decisions"] == 20
+    assert m["flight_time"] == pytest.approx(117.6)
+    assert m["min_separation"] == pytest.approx(12.0)
+    # Proximity in decisions 18, 19, 20 (gaps 60, 30, 12 px): -0.25 - 0.625 - 0.85.
+    assert m["reward_proximity"] == pytest.approx(-1.725)
+    assert m["episode_return"] == pytest.approx(-11.725)
+    assert math.isnan(m["extra_path_pct"])
+
+
+def test_direct_flight_reaches_the_target_on_time():
+    env = ConflictEnv(1)
+    _, rewards, infos, terminated, truncated = run_episode(
+        env, forever(3), options={"scenario": scenario()}
+    )
+    m = infos[-1]["episode_metrics"]
+    assert (terminated, truncated) == (True, False)
+    assert m["nominal_flight_time"] == pytest.approx(154.0)
+    assert len(rewards) == math.ceil(m["nominal_flight_time"] / 6) == NOMINAL_DECISIONS
+    assert m["success"] is True
+    assert m["decisions"] == NOMINAL_DECISIONS
+    assert m["flight_time"] == pytest.approx(154.0)
+    assert m["path_length"] == pytest.approx(385.0)
+    assert m["extra_path_pct"] == pytest.approx(0.0, abs=1e-9)
+    assert m["extra_time_pct"] == pytest.approx(0.0, abs=1e-9)
+    assert m["reward_target"] == 10.0
+    assert infos[-1]["reward_terms"]["target"] == 10.0
+    assert m["episode_return"] == pytest.approx(10.0)
+    assert m["heading_changes"] == 0
+    assert m["nominal_conflicts"] == 0
+    assert m["los_events"] == 0
+
+
+def test_direct_flight_on_a_diagonal():
+    # From (100, 100) to (400, 500): 500 px, minus 15, at 2.5 px/step = 194 steps, 33 decisions.
+    heading = math.degrees(math.atan2(400.0, 300.0))
+    s = scenario(own=(100.0, 100.0, heading, 2.5), target=(400.0, 500.0))
+    _, rewards, infos, _, _ = run_episode(ConflictEnv(1), forever(3), options={"scenario": s})
+    m = infos[-1]["episode_metrics"]
+    assert m["success"] is True
+    assert len(rewards) == math.ceil(194.0 / 6) == 33
+    assert m["path_length"] == pytest.approx(485.0)
+    assert m["extra_path_pct"] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_a_collision_between_two_decisions_is_caught():
+    # A fast intruder (10 px/step) crossing the route: 33.5 px apart at t = 0 and 30 px at
+    # t = 6, but |(15 - 2.5 t, 10 t - 30)| = 12 at t = (675 - sqrt(38700)) / 212.5 = 2.2507.
+    fast = (115.0, 270.0, 90.0, 10.0, 0)
+    _, rewards, infos, terminated, _ = run_episode(
+        ConflictEnv(1), forever(0), options={"scenario": scenario(intruders=(fast,))}
+    )
+    m = infos[-1]["episode_metrics"]
+    assert terminated
+    assert len(rewards) == 1
+    assert m["collision"] is True
+    assert m["flight_time"] == pytest.approx((675 - math.sqrt(38700)) / 212.5)
+    assert m["path_length"] == pytest.approx(2.5 * m["flight_time"])
+    assert infos[-1]["min_separation_per_intruder"] == [pytest.approx(12.0)]
+
+
+def test_an_intruder_is_ignored_before_it_spawns():
+    # Spawned at step 60 at (300, 300) flying east at 5 px/step. Its track extended backwards
+    # would meet the ownship at t = 40 (x = 200), but it only exists from t = 60, when it is
+    # 50 px ahead and pulling away: no collision, no loss of separation, closest 50 px.
+    late = (300.0, 300.0, 0.0, 5.0, 60)
+    _, rewards, infos, _, _ = run_episode(
+        ConflictEnv(1), forever(0), options={"scenario": scenario(intruders=(late,))}
+    )
+    m = infos[-1]["episode_metrics"]
+    assert m["success"] is True
+    assert m["nominal_conflicts"] == 0
+    assert m["los_events"] == 0
+    assert m["min_separation"] == pytest.approx(50.0)
+    # Proximity at the ends of decisions 10 (50 px) and 11 (65 px): -30/80 - 15/80.
+    assert rewards[9] == pytest.approx(-0.375)
+    assert rewards[10] == pytest.approx(-0.1875)
+    assert m["reward_proximity"] == pytest.approx(-0.5625)
+
+
+def test_a_turn_resolves_the_head_on_conflict():
+    # Turning 30 degrees left once, holding it for 24 decisions, then heading for the target:
+    # the intruder passes far abeam (the separation never drops below 155 px).
+    actions = [1] + [0] * 24
+    _, rewards, infos, _, _ = run_episode(
+        ConflictEnv(1),
+        (*actions, *[3] * 100),
+        options={"scenario": scenario(intruders=(HEAD_ON,))},
+    )
+    m = infos[-1]["episode_metrics"]
+    assert m["success"] is True
+    assert m["nominal_conflicts"] == 1
+    assert m["resolved_conflicts"] == 1
+    assert m["los_events"] == 0
+    assert m["heading_changes"] == 2
+    assert m["extra_path_pct"] > 0
+    assert m["extra_path_pct"] == pytest.approx(m["extra_time_pct"])
+    # 38 decisions, the last 12 past the nominal 26.
+    assert len(rewards) == 38
+    assert m["reward_time"] == pytest.approx(-1.2)
+
+
+def test_turning_into_a_harmless_intruder_is_an_induced_loss_of_separation():
+    # The intruder alongside (60 px north, no nominal conflict); the ownship turns 60 degrees
+    # left across its track and leaves the canvas at the top.
+    alongside = (100.0, 360.0, 0.0, 2.5, 0)
+    _, _, infos, _, _ = run_episode(
+        ConflictEnv(1), (1, 1, *[0] * 100), options={"scenario": scenario(intruders=(alongside,))}
+    )
+    m = infos[-1]["episode_metrics"]
+    assert m["out_of_bounds"] is True
+    assert m["nominal_conflicts"] == 0
+    assert m["los_events"] == 1
+    assert m["los_intruders"] == 1
+    assert m["induced_los_intruders"] == 1
+    assert 12.0 < m["min_separation"] < 40.0
+
+
+def test_an_intruder_that_never_appears():
+    never = (300.0, 300.0, 0.0, 5.0, 10**6)
+    _, _, infos, _, _ = run_episode(
+        ConflictEnv(1), forever(3), options={"scenario": scenario(intruders=(never,))}
+    )
+    m = infos[-1]["episode_metrics"]
+    assert m["success"] is True
+    assert math.isnan(m["min_separation"])
+    assert m["reward_proximity"] == 0.0
+
+
+def test_episode_metrics_are_plain_python_scalars():
+    _, _, infos, _, _ = run_episode(ConflictEnv(2), forever(3), seed=1)
+    for key, value in infos[-1]["episode_metrics"].items():
+        assert type(value) in (bool, int, float), key
+
+
+def test_flying_away_from_the_target_leaves_the_canvas():
+    # Heading west from x = 100: the edge is reached at t = 40, in decision 7.
+    s = scenario(own=(100.0, 300.0, 180.0, 2.5))
+    _, rewards, infos, terminated, truncated = run_episode(
+        ConflictEnv(1), forever(0), options={"scenario": s}
+    )
+    m = infos[-1]["episode_metrics"]
+    assert (terminated, truncated) == (True, False)
+    assert len(rewards) == 7
+    assert m["out_of_bounds"] is True
+    assert m["success"] is False
+    assert m["flight_time"] == pytest.approx(40.0)
+    assert infos[-1]["reward_terms"]["out_of_bounds"] == -5.0
+    assert rewards[-1] == pytest.approx(-5.0)
+
+
+def test_circling_is_truncated_after_three_times_the_nominal_decisions():
+    # Turning 30 degrees every decision flies a 12-sided polygon of 15 px sides near the start.
+    _, rewards, infos, terminated, truncated = run_episode(
+        ConflictEnv(1), forever(1), options={"scenario": scenario()}
+    )
+    m = infos[-1]["episode_metrics"]
+    assert (terminated, truncated) == (False, True)
+    assert len(rewards) == 3 * NOMINAL_DECISIONS == 78
+    assert m["timeout"] is True
+    assert m["success"] is False
+    assert m["heading_changes"] == 78
+    # -0.1 for every decision past the 26th.
+    assert m["reward_time"] == pytest.approx(-0.1 * (78 - 26))
+    assert all(i["reward_terms"]["time"] == 0.0 for i in infos[1 : NOMINAL_DECISIONS + 1])
+    assert all(i["reward_terms"]["time"] == -0.1 for i in infos[NOMINAL_DECISIONS + 1 :])
+
+
+def test_proximity_penalty_of_an_intruder_alongside():
+    # An intruder flying the same course 60 px to the north: -(80 - 60) / 80 = -0.25 per
+    # decision, 26 decisions, never a loss of separation.
+    alongside = (100.0, 360.0, 0.0, 2.5, 0)
+    _, rewards, infos, _, _ = run_episode(
+        ConflictEnv(1), forever(3), options={"scenario": scenario(intruders=(alongside,))}
+    )
+    assert len(rewards) == NOMINAL_DECISIONS
+    for info in infos[1:]:
+        assert info["reward_terms"]["proximity"] == pytest.approx(-0.25)
+    m = infos[-1]["episode_metrics"]
+    assert m["reward_proximity"] == pytest.approx(-0.25 * NOMINAL_DECISIONS)
+    assert m["episode_return"] == pytest.approx(10.0 - 6.5)
+    assert m["min_separation"] == pytest.approx(60.0)
+    assert m["los_events"] == 0
+    assert m["nominal_conflicts"] == 0
+
+
+def test_proximity_penalty_scales_with_the_weight_and_sums_over_intruders():
+    # Two intruders alongside, 60 px north and 50 px south: -(20 + 30) / 80 = -0.625, times 2.
+    alongside = ((100.0, 360.0, 0.0, 2.5, 0), (100.0, 250.0, 0.0, 2.5, 0))
+    env = ConflictEnv(2, config={"reward": {"proximity_weight": 2.0}})
+    env.reset(options={"scenario": scenario(intruders=alongside)})
+    _, reward, _, _, info = env.step(3)
+    assert info["reward_terms"]["proximity"] == pytest.approx(-1.25)
+    assert reward == pytest.approx(-1.25)
+
+
+def test_reward_terms_add_up_to_the_episode_return():
+    env = ConflictEnv(3)
+    rng = np.random.default_rng(5)
+    env.reset(seed=8)
+    for _ in range(6):
+        sums = dict.fromkeys(REWARD_TERMS, 0.0)
+        total = 0.0
+        while True:
+            _, reward, terminated, truncated, info = env.step(int(rng.choice([0, 1, 2, 3, 3, 3])))
+            assert set(info["reward_terms"]) == set(REWARD_TERMS)
+            assert reward == pytest.approx(sum(info["reward_terms"].values()))
+            for k, v in info["reward_terms"].items():
+                sums[k] += v
+            total += reward
+            if terminated or truncated:
+                break
+        m = info["episode_metrics"]
+        assert m["episode_return"] == pytest.approx(total)
+        for k in REWARD_TERMS:
+            assert m[f"reward_{k}"] == pytest.approx(sums[k])
+        assert sum(m[f"reward_{k}"] for k in REWARD_TERMS) == pytest.approx(total)
+        env.reset()
+
+
+def test_turn_actions_change_the_heading_by_thirty_degrees():
+    env = ConflictEnv(1)
+    env.reset(options={"scenario": scenario()})
+    headings = []
+    for a in (1, 1, 2, 2, 2, 0, 3):
+        env.step(a)
+        headings.append(env.traffic().own_heading_deg)
+    # 0 -> 30 -> 60 -> 30 -> 0 -> -30 (330) -> keep -> back towards the target (north-east).
+    np.testing.assert_allclose(headings[:6], [30.0, 60.0, 30.0, 0.0, 330.0, 330.0], atol=1e-9)
+    t = env.traffic()
+    expected = math.degrees(math.atan2(t.target_y - t.own_y, t.target_x - t.own_x))
+    assert math.isclose(headings[6], expected % 360.0, abs_tol=1e-9)
+    _, _, _, _, info = run_rest(env)
+    assert info["episode_metrics"]["heading_changes"] == 6
+
+
+def run_rest(env: ConflictEnv):
+    """Fly straight to the target until the episode ends; return the last step's result."""
+    while True:
+        result = env.step(3)
+        if result[2] or result[3]:
+            return result
+
+
+def test_traffic_reports_the_true_state():
+    env = ConflictEnv(1)
+    with pytest.raises(RuntimeError, match=r"traffic\(\) called before reset\(\)"):
+        env.traffic()
+    env.reset(options={"scenario": scenario(intruders=(HEAD_ON,))})
+    env.step(0)
+    t = env.traffic()
+    # One decision of 6 steps: each has flown 15 px towards the other.
+    assert (t.own_x, t.own_y) == pytest.approx((115.0, 300.0))
+    assert (t.intruder_x[0], t.intruder_y[0]) == pytest.approx((685.0, 300.0))
+    assert (t.intruder_vx[0], t.intruder_vy[0]) == pytest.approx((-2.5, 0.0), abs=1e-12)
+    assert t.intruder_active.tolist() == [True]
+    assert (t.target_x, t.target_y, t.own_speed) == (500.0, 300.0, 2.5)
+
+
+def test_image_observation_draws_each_element_at_its_pixel():
+    # An 84 x 84 image of the 800 x 600 canvas: column = floor(x * 84 / 800), row =
+    # floor((600 - y) * 84 / 600), north at the top. Ownship (100, 425) -> row 24, column 10;
+    # target (500, 425) -> row 24, column 52; intruder (300, 125) -> row 66, column 31.
+    s = scenario(
+        own=(100.0, 425.0, 0.0, 2.5),
+        target=(500.0, 425.0),
+        intruders=((300.0, 125.0, 270.0, 2.5, 0),),
+    )
+    env = ConflictEnv(1, "image")
+    obs, _ = env.reset(options={"scenario": s})
+    assert obs.shape == (4, 84, 84)
+    for frame in obs:  # the first frame repeated to fill the stack
+        np.testing.assert_array_equal(frame, obs[0])
+    frame = obs[-1]
+    np.testing.assert_array_equal(frame[23:26, 9:12], 255)  # 3 x 3 squares
+    np.testing.assert_array_equal(frame[23:26, 51:54], 85)
+    np.testing.assert_array_equal(frame[65:68, 30:33], 170)
+    assert np.count_nonzero(frame) == 3 * 9
+    # One decision later the ownship is at x = 115 (column 12) and the intruder at y = 110
+    # (row 68); the three older frames shift down the stack.
+    after, _, _, _, _ = env.step(0)
+    np.testing.assert_array_equal(after[:3], obs[1:])
+    assert after[-1][24, 12] == 255
+    assert after[-1][24, 10] == 0
+    assert after[-1][68, 31] == 170
+    assert after[-1][24, 52] == 85
+
+
+def test_image_observation_draws_the_ownship_over_an_intruder():
+    s = scenario(intruders=((100.0, 300.0, 90.0, 2.5, 0),))
+    obs, _ = ConflictEnv(1, "image").reset(options={"scenario": s})
+    row, col = int(300 * 84 / 600), int(100 * 84 / 800)
+    assert obs[-1][row, col] == 255
+
+
+def test_image_observation_uses_the_configured_intensities():
+    levels = {"ownship_intensity": 200, "intruder_intensity": 100, "target_intensity": 50}
+    env = ConflictEnv(1, "image", config={"observation": levels})
+    obs, _ = env.reset(options={"scenario": scenario(intruders=((300.0, 125.0, 270.0, 2.5, 0),))})
+    assert sorted(np.unique(obs[-1]).tolist()) == [0, 50, 100, 200]
+
+
+def test_positions_observation_masks_intruders_until_they_spawn():
+    # Intruder spawned at step 12 (the end of decision 2) at (700, 500).
+    s = scenario(intruders=((700.0, 500.0, 180.0, 2.5, 12),))
+    env = ConflictEnv(1, "positions")
+    per_frame = 4 + 3 * 8
+    obs, _ = env.reset(options={"scenario": s})
+    frames = [obs.reshape(4, per_frame)]
+    for _ in range(2):
+        obs, _, _, _, _ = env.step(0)
+        frames.append(obs.reshape(4, per_frame))
+    reset, step1, step2 = (f[-1] for f in frames)
+    assert reset[6] == 0.0
+    assert step1[6] == 0.0
+    assert (reset[4], reset[5]) == (0.0, 0.0)
+    assert step2[6] == 1.0
+    # Scaled to [-1, 1]: 2 * 700 / 800 - 1 = 0.75, 2 * 500 / 600 - 1 = 2/3.
+    assert step2[4:6] == pytest.approx([0.75, 2.0 / 3.0])
+    # Ownship at x = 100 + 12 * 2.5 = 130: 2 * 130 / 800 - 1 = -0.675; target at (500, 300).
+    assert step2[:4] == pytest.approx([-0.675, 0.0, 0.25, 0.0])
+    # The seven unused slots stay zero.
+    np.testing.assert_array_equal(step2[7:], 0.0)
+    # The stack holds [reset, reset, decision 1, decision 2].
+    np.testing.assert_array_equal(frames[2][:2], np.stack([reset, reset]))
+    np.testing.assert_array_equal(frames[2][2], step1)
+
+
+def test_positions_observation_masks_intruders_that_left():
+    env = ConflictEnv(1, "positions")
+    obs, _ = env.reset(options={"scenario": scenario()})
+    assert obs[-28 + 6] == 1.0  # FAR_AWAY is on the canvas at t = 0 ...
+    obs, _, _, _, _ = env.step(0)
+    assert obs[-28 + 4 : -28 + 7].tolist() == [0.0, 0.0, 0.0]  # ... and gone at t = 6
+
+
+def test_render_rgb_array():
+    env = ConflictEnv(2, render_mode="rgb_array")
+    with pytest.raises(RuntimeError, match="before reset"):
+        env.render()
+    env.reset(seed=0)
+    env.step(0)
+    frame = env.render()
+    assert frame.shape == (600, 800, 3)
+    assert frame.dtype == np.uint8
+    assert (frame != 255).any()
+
+
+def test_render_without_a_render_mode_returns_none():
+    env = ConflictEnv(1)
+    env.reset(seed=0)
+    with pytest.warns(UserWarning, match="render_mode"):
+        assert env.render() is None
+
+
+@pytest.mark.parametrize("n_intruders", range(1, 9))
+def test_one_to_eight_intruders_in_image_mode(n_intruders):
+    env = ConflictEnv(n_intruders, "image")
+    obs, info = env.reset(seed=n_intruders)
+    assert obs.shape == (4, 84, 84)
+    assert 1 <= info["nominal_conflicts"] <= n_intruders
+    for _ in range(5):
+        obs, _, terminated, truncated, info = env.step(0)
+        assert obs.shape == (4, 84, 84)
+        if terminated or truncated:
+            assert info["episode_metrics"]["n_intruders"] == n_intruders
+            break
+
+
+def test_positions_mode_with_eight_intruders():
+    env = ConflictEnv(8, "positions")
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (112,)
+
+
+def test_config_changes_the_decision_length_and_image_size():
+    env = ConflictEnv(
+        1, config={"world": {"steps_per_action": 3}, "observation": {"image_height": 36}}
+    )
+    assert env.observation_space.shape == (4, 36, 84)
+    env.reset(options={"scenario": scenario()})
+    env.step(0)
+    assert env.traffic().own_x == pytest.approx(107.5)
+    env = ConflictEnv(1, config=EnvConfig(), generator={"p_conflict": 1.0})
+    assert env.generator_cfg.p_conflict == 1.0
+
+
+# --------------------------------------------------------------------------------------------
+# Bad input
+# --------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "message"),
+    [
+        ({"n_intruders": 0}, ValueError, "n_intruders must be >= 1, got 0"),
+        ({"n_intruders": 1.5}, TypeError, "n_intruders must be an integer"),
+        ({"observation": "foo"}, ValueError, "observation must be one of"),
+        ({"render_mode": "human"}, ValueError, "render_mode must be None or one of"),
+        (
+            {"n_intruders": 9, "observation": "positions"},
+            ValueError,
+            "n_intruders (9) exceeds observation.max_intruders (8)",
+        ),
+        (
+            {"config": {"observation": {"image_height": 20}}},
+            ConfigError,
+            "observation.image_height: Input should be greater than or equal to 36",
+        ),
+        (
+            {"config": {"observation": {"image_width": 20}}},
+            ConfigError,
+            "observation.image_width",
+        ),
+        ({"config": {"world": {"widht": 900}}}, ConfigError, "world.widht: Extra inputs"),
+        (
+            {"generator": {"intruder_speed_min": -1.0}},
+            ConfigError,
+            "intruder_speed_min: Input should be greater than 0",
+        ),
+        ({"generator": {"p_conflict": 1.5}}, ConfigError, "p_conflict"),
+        ({"generator": {"p_conflict": -0.1}}, ConfigError, "p_conflict"),
+        (
+            {"n_intruders": 2, "scenarios": generate_scenarios(3, 1, seed=0)},
+            ValueError,
+            "scenarios hold 1 intruders, the environment has n_intruders=2",
+        ),
+    ],
+)
+def test_bad_constructor_arguments(kwargs, error, message):
+    with pytest.raises(error, match=re.escape(message)):
+        ConflictEnv(**kwargs)
+
+
+def test_bad_generator_settings_are_named_in_the_error():
+    with pytest.raises(ConfigError, match=r"invalid parameters in generator:"):
+        ConflictEnv(generator={"intruder_speed_min": -1.0})
+
+
+def test_a_scenario_with_the_wrong_intruder_count_is_refused():
+    env = ConflictEnv(2)
+    with pytest.raises(
+        ValueError,
+        match=re.escape("options['scenario'] has 1 intruders, the environment has n_intruders=2"),
+    ):
+        env.reset(options={"scenario": scenario()})
+    with pytest.raises(
+        TypeError, match=re.escape("options['scenario'] must be a cdr.scenarios.Scenario")
+    ):
+        env.reset(options={"scenario": {"own_x": 1.0}})
+
+
+@pytest.mark.parametrize("action", [7, -1, 4])
+def test_an_action_outside_the_space_is_refused(action):
+    env = ConflictEnv(1)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=re.escape(f"action must be 0, 1, 2 or 3, got {action}")):
+        env.step(action)
+
+
+def test_numpy_actions_are_accepted():
+    env = ConflictEnv(1)
+    env.reset(options={"scenario": scenario()})
+    env.step(np.int64(1))
+    assert env.traffic().own_heading_deg == pytest.approx(30.0)
+
+
+# --------------------------------------------------------------------------------------------
+# The environment's scalar event detection agrees with cdr.geometry
+# --------------------------------------------------------------------------------------------
+
+position = st.floats(-300.0, 300.0)
+velocity = st.one_of(st.just(0.0), st.floats(-6.0, 6.0).filter(lambda v: abs(v) >= 1e-3))
+window = st.tuples(st.floats(0.0, 6.0), st.floats(0.0, 6.0)).map(sorted)
+
+
+@settings(max_examples=200, deadline=None)
+@given(position, position, velocity, velocity, st.floats(1.0, 80.0), window)
+def test_scalar_event_detection_matches_geometry(dx, dy, dvx, dvy, radius, lo_hi):
+    lo, hi = lo_hi
+    expected_entry = geometry.first_entry_on_interval(dx, dy, dvx, dvy, radius, lo, hi)
+    _, expected_min = geometry.min_distance_on_interval(dx, dy, dvx, dvy, lo, hi)
+    assert _entry_time(dx, dy, dvx, dvy, radius, lo, hi) == pytest.approx(
+        float(expected_entry), abs=1e-9
+    )
+    assert _min_distance(dx, dy, dvx, dvy, lo, hi) == pytest.approx(float(expected_min), abs=1e-9)
