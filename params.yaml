@@ -74,6 +74,7 @@ agent:                        # DQN hyperparameters: the `paper` preset (Table 1
   train_freq: 4               # SB3 / rl-baselines3-zoo Atari
   gradient_steps: 1
   optimize_memory_usage: false
+  n_steps: 1                  # one-step Q-learning, as in the paper
   max_grad_norm: 10.0         # SB3 default
 
 train:                        # the run matrix and its budget
@@ -90,8 +91,15 @@ train:                        # the run matrix and its budget
   checkpoint_replay_buffer: true
   rolling_window: 100         # episodes in the rolling success rate / CRR
   mlflow_episode_every: 1
+  mlflow_flush_every: 50
   torch_threads: 1
   out_dir: runs
+
+evaluate:                     # test-set evaluation (every policy, every intruder count)
+  n_envs: 16
+  n_boot: 1000                # bootstrap resamples of the 95% intervals
+  seed: 0
+  test_scenarios: null        # null: all of the test set
 
 tune:
   best_params_path: reports/tuned.yaml

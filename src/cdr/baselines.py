@@ -28,7 +28,7 @@ from cdr.config import WorldConfig
 from cdr.env import Traffic
 from cdr.env.conflict_env import TURN_DEG
 
-BASELINES = ("direct", "mvp")
+BASELINES = ("direct", "mvp", "mvp_turn")
 
 KEEP_HEADING, TURN_LEFT, TURN_RIGHT, HEAD_FOR_TARGET = 0, 1, 2, 3
 
@@ -206,9 +206,16 @@ class MVPPolicy:
 
 
 def make_baseline(name: str, world: WorldConfig) -> DirectPolicy | MVPPolicy:
-    """Return the baseline called ``name`` (one of :data:`BASELINES`) for ``world``."""
+    """Return the baseline called ``name`` (one of :data:`BASELINES`) for ``world``.
+
+    ``mvp`` is BlueSky's MVP snapped to the nearest of the four actions, as the study specifies;
+    ``mvp_turn`` answers every detected conflict with the +-30 degree turn nearest to MVP's
+    heading (snapping often rounds MVP's small heading change to "keep heading").
+    """
     if name == "direct":
         return DirectPolicy()
     if name == "mvp":
         return MVPPolicy(world)
+    if name == "mvp_turn":
+        return MVPPolicy(world, turn_in_conflict=True)
     raise ValueError(f"unknown baseline {name!r}; expected one of {BASELINES}")

@@ -132,12 +132,44 @@ def train(
         result = train_run(spec, p, resume=resume)
     except (ConfigError, ValueError, FileNotFoundError) as err:
         _fail(str(err))
+    nan = float("nan")
     f = result.final
     typer.echo(
-        f"\n{spec.name}: {result.episodes} episodes, {result.timesteps} steps in {result.seconds:.0f} s\n"
-        f"  validation: success {f.get('success_rate', float('nan')):.3f}, "
-        f"CRR {f.get('crr', float('nan')):.3f}, collisions {f.get('collision_rate', float('nan')):.3f}\n"
+        f"\n{spec.name}: {result.episodes} episodes, {result.timesteps} steps "
+        f"in {result.seconds:.0f} s\n"
+        f"  validation: success {f.get('success_rate', nan):.3f}, CRR {f.get('crr', nan):.3f}, "
+        f"collisions {f.get('collision_rate', nan):.3f}\n"
         f"  best model: {result.out / 'model_best.zip'}  (MLflow run {result.run_id})"
+    )
+
+
+@app.command()
+def evaluate(
+    policy: Annotated[str, typer.Option(help="cnn, mlp (need --model), direct or mvp.")],
+    scenarios: Annotated[Path, typer.Option(help="A stored scenario set (Parquet).")],
+    out: Annotated[Path, typer.Option(help="Summary JSON (rates with 95% bootstrap CIs).")],
+    model: Annotated[Path | None, typer.Option(help="Trained model zip (cnn, mlp).")] = None,
+    episodes_csv: Annotated[
+        Path | None, typer.Option(help="Also write one row per episode here (CSV).")
+    ] = None,
+    params: ParamsOption = Path("params.yaml"),
+) -> None:
+    """Fly a policy deterministically over every scenario of a set; write its metrics."""
+    from cdr.evaluation import evaluate_policy
+    from cdr.scenarios import ScenarioFileError
+
+    p = _params(params)
+    try:
+        s = evaluate_policy(
+            policy, scenarios, out, p, model, episodes_csv, limit=p.evaluate.test_scenarios
+        )
+    except (ScenarioFileError, ValueError, FileNotFoundError) as err:
+        _fail(str(err))
+    typer.echo(
+        f"{policy} on {scenarios} ({s['n_episodes']} episodes): "
+        f"success {s['success_rate']:.3f} [{s['success_rate_ci_low']:.3f}, "
+        f"{s['success_rate_ci_high']:.3f}], CRR {s['crr']:.3f} [{s['crr_ci_low']:.3f}, "
+        f"{s['crr_ci_high']:.3f}], collisions {s['collision_rate']:.3f} -> {out}"
     )
 
 

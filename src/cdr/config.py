@@ -318,6 +318,14 @@ class AgentConfig(StrictModel):
             "learned as terminal states; off by default (SB3 default)."
         ),
     )
+    n_steps: int = Field(
+        1,
+        ge=1,
+        description=(
+            "n-step returns (SB3's NStepReplayBuffer); 1 is the paper's one-step Q-learning "
+            "update. A tuning knob: longer returns carry the target's reward further back."
+        ),
+    )
     max_grad_norm: float = Field(
         10.0, gt=0, description="Gradient-norm clip (SB3 DQN default: 10)."
     )
@@ -365,10 +373,24 @@ class TrainConfig(StrictModel):
     mlflow_episode_every: int = Field(
         1, ge=1, description="Log every n-th episode row to MLflow (1 = every episode)."
     )
+    mlflow_flush_every: int = Field(
+        50, ge=1, description="Episode rows sent to MLflow per batch (one database write each)."
+    )
     torch_threads: int = Field(
         1, ge=1, description="torch CPU threads (1: two runs share a 2-core machine)."
     )
     out_dir: str = Field("runs", description="Where run directories go.")
+
+
+class EvaluateConfig(StrictModel):
+    """The ``evaluate`` stage: how test sets are flown and summarized."""
+
+    n_envs: int = Field(16, ge=1, description="Environments of the evaluation VecEnv.")
+    n_boot: int = Field(1000, ge=1, description="Bootstrap resamples of the 95% intervals.")
+    seed: int = Field(0, ge=0, description="Seed of the bootstrap resampling.")
+    test_scenarios: int | None = Field(
+        None, ge=1, description="Evaluate the first n test scenarios only (None: all)."
+    )
 
 
 class TuneConfig(StrictModel):
@@ -387,6 +409,7 @@ class Params(StrictModel):
     generate: GenerateConfig = Field(default_factory=GenerateConfig)
     agent: AgentConfig = Field(default_factory=AgentConfig)
     train: TrainConfig = Field(default_factory=TrainConfig)
+    evaluate: EvaluateConfig = Field(default_factory=EvaluateConfig)
     tune: TuneConfig = Field(default_factory=TuneConfig)
 
 

@@ -51,8 +51,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields
@@ -66,8 +64,9 @@ import pandas as pd
 from gymnasium import spaces
 from stable_baselines3.common.vec_env import DummyVecEnv
 
+from cdr.atomic import atomic_path, write_text
 from cdr.baselines import Baseline
-from cdr.config import EnvConfig
+from cdr.config import EnvConfig, Params
 from cdr.env import ConflictEnv, EpisodeAccounting
 from cdr.env.conflict_env import ObservationMode
 from cdr.scenarios import ScenarioSet
@@ -404,18 +403,8 @@ def _jsonable(value: Any) -> Any:
 
 
 def _write_json_atomic(data: Any, path: str | Path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     text = json.dumps(_jsonable(data), sort_keys=True, indent=2, allow_nan=False) + "\n"
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    return write_text(path, text)
 
 
 def write_summary(summary: Mapping[str, float], path: str | Path) -> Path:
@@ -424,5 +413,97 @@ def write_summary(summary: Mapping[str, float], path: str | Path) -> Path:
 
 
 def write_episodes(episodes: pd.DataFrame, path: str | Path) -> Path:
-    """Write ``episodes`` as a JSON list of row objects (sorted keys, NaN as null) atomically."""
+    """Write ``episodes`` atomically: CSV for a ``.csv`` path, else a JSON list of rows."""
+    if Path(path).suffix == ".csv":
+        with atomic_path(path) as tmp:
+            episodes.to_csv(tmp, index=False)
+        return Path(path)
     return _write_json_atomic(episodes.to_dict(orient="records"), path)
+
+
+# --------------------------------------------------------------------------------------------
+# The evaluate stage
+# --------------------------------------------------------------------------------------------
+
+#: Policies ``cdr evaluate`` knows: the two learning agents and the geometric baselines.
+LEARNED = ("cnn", "mlp")
+EXPERIMENT = "evaluate"
+_OBSERVATION_OF = {"cnn": "image", "mlp": "positions"}
+
+
+def evaluate_policy(
+    policy: str,
+    scenarios_path: str | Path,
+    out: str | Path,
+    params: Params,
+    model_path: str | Path | None = None,
+    episodes_csv: str | Path | None = None,
+    limit: int | None = None,
+) -> dict[str, Any]:
+    """Evaluate ``policy`` on every scenario of a stored set, log it to MLflow; return the summary.
+
+    The summary (the statistics of :func:`summarize` plus what was evaluated) goes to ``out`` as
+    JSON and the per-episode table to ``episodes_csv``, both written atomically, so a failed run
+    leaves no partial file.
+    """
+    from cdr import tracking
+    from cdr.agents import load_model
+    from cdr.baselines import BASELINES, make_baseline
+    from cdr.scenarios import load_scenarios
+
+    if policy not in LEARNED + BASELINES:
+        raise ValueError(f"unknown policy {policy!r}: expected one of {LEARNED + BASELINES}")
+    if policy in LEARNED and model_path is None:
+        raise ValueError(f"policy {policy!r} needs --model PATH (a trained model zip)")
+    if policy in BASELINES and model_path is not None:
+        raise ValueError(f"policy {policy!r} is a baseline and takes no --model")
+    cfg = params.evaluate
+    scenarios = load_scenarios(scenarios_path, params.env.world)
+    if limit is not None and limit < len(scenarios):
+        scenarios = scenarios.head(limit)
+    if policy in LEARNED:
+        agent = load_model(model_path, policy)
+        observation = _OBSERVATION_OF[policy]
+        trained = _trained_info(Path(model_path))
+    else:
+        agent = make_baseline(policy, params.env.world)
+        observation = "positions"
+        trained = {}
+    info = {
+        "policy": policy,
+        "n_intruders": scenarios.n_intruders,
+        "n_scenarios": len(scenarios),
+        "scenarios": str(scenarios_path),
+        "model": str(model_path) if model_path else None,
+        "train_intruders": trained.get("n_intruders"),
+        "train_seed": trained.get("seed"),
+    }
+    tags = {k: str(v) for k, v in info.items() if v is not None and k != "scenarios"}
+    with tracking.tracked_run(
+        EXPERIMENT,
+        run_name=f"{policy}-{scenarios.n_intruders}i"
+        + (f"-{Path(model_path).parent.name}" if model_path else ""),
+        params={"evaluation": info, "evaluate": cfg.model_dump(), "env": params.env.model_dump()},
+        tags=tags,
+    ) as run:
+        episodes = run_episodes(agent, scenarios, observation, params.env, n_envs=cfg.n_envs)
+        summary = summarize(episodes, n_boot=cfg.n_boot, seed=cfg.seed)
+        summary.update({k: v for k, v in info.items() if v is not None})
+        write_summary(summary, out)
+        if episodes_csv is not None:
+            write_episodes(episodes, episodes_csv)
+        run_id = run.info.run_id
+        tracking.log_metrics_row(summary, step=0, run_id=run_id)
+        tracking.log_artifact_if_exists(out, run_id=run_id)
+        if episodes_csv is not None:
+            tracking.log_artifact_if_exists(episodes_csv, run_id=run_id)
+    return summary
+
+
+def _trained_info(model_path: Path) -> dict[str, Any]:
+    """Return the run.json written beside a trained model, if any."""
+    meta = model_path.parent / "run.json"
+    try:
+        return json.loads(meta.read_text()) if meta.exists() else {}
+    except json.JSONDecodeError:
+        return {}

@@ -91,6 +91,10 @@ class ScenarioSet:
         """Return the number of intruders per scenario."""
         return int(self.intruder_x.shape[1])
 
+    def head(self, n: int) -> ScenarioSet:
+        """Return the first ``n`` scenarios as a new set."""
+        return ScenarioSet(**{f.name: getattr(self, f.name)[:n] for f in fields(self)})
+
     def __getitem__(self, i: int) -> Scenario:
         n = len(self)
         if not -n <= i < n:

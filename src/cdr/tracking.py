@@ -21,6 +21,7 @@ import platform
 import re
 import subprocess
 import sys
+import time
 import warnings
 from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
@@ -30,11 +31,12 @@ from typing import Any
 
 import mlflow
 import numpy as np
-from mlflow.entities import Param, RunStatus
+from mlflow.entities import Metric, Param, RunStatus
 from mlflow.exceptions import MlflowException
 from mlflow.tracking import MlflowClient
 from mlflow.utils.validation import (
     MAX_ENTITY_KEY_LENGTH,
+    MAX_METRICS_PER_BATCH,
     MAX_PARAM_VAL_LENGTH,
     MAX_PARAMS_TAGS_PER_BATCH,
 )
@@ -358,6 +360,43 @@ def log_metrics_row(
     if metrics:
         mlflow.log_metrics(metrics, step=step, run_id=target)
     return metrics
+
+
+class MetricsBuffer:
+    """Collects metric rows and sends them to one run in batches (one database write per batch).
+
+    Logging every training episode with :func:`log_metrics_row` costs one store round trip per
+    episode, several milliseconds with SQLite; batching keeps the training loop near bare SB3.
+
+    :param run_id: run to log to.
+    :param flush_every: rows kept before they are sent.
+    """
+
+    def __init__(self, run_id: str, flush_every: int = 50) -> None:
+        self.run_id, self.flush_every = run_id, flush_every
+        self._metrics: list[Metric] = []
+        self._rows = 0
+
+    def add(self, row: Mapping[str, Any], step: int, prefix: str = "") -> None:
+        """Queue the finite numeric entries of ``row`` at ``step``; flush when the batch is full."""
+        head = prefix.rstrip("/")
+        now = int(time.time() * 1000)
+        for key, value in row.items():
+            number = _as_metric_value(value)
+            if number is not None:
+                name = _mlflow_key(f"{head}/{key}" if head else str(key))
+                self._metrics.append(Metric(name, number, now, int(step)))
+        self._rows += 1
+        if self._rows >= self.flush_every:
+            self.flush()
+
+    def flush(self) -> None:
+        """Send the queued metrics (in chunks MLflow accepts)."""
+        client = MlflowClient()
+        for i in range(0, len(self._metrics), MAX_METRICS_PER_BATCH):
+            client.log_batch(self.run_id, metrics=self._metrics[i : i + MAX_METRICS_PER_BATCH])
+        self._metrics.clear()
+        self._rows = 0
 
 
 class MLflowOutputFormat(KVWriter):

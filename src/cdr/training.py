@@ -17,7 +17,7 @@ import json
 import shutil
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
@@ -46,6 +46,19 @@ from cdr.scenarios import ScenarioSet, dataset_path, load_scenarios
 Model = Literal["cnn", "mlp"]
 OBSERVATION_OF: dict[str, str] = {"cnn": "image", "mlp": "positions"}
 EXPERIMENT = "train"
+#: Episode columns also logged to MLflow (the rest stay in the CSV).
+MLFLOW_EPISODE_KEYS = (
+    "return",
+    "length",
+    "success",
+    "collision",
+    "nominal_conflicts",
+    "resolved_conflicts",
+    "los_events",
+    "epsilon",
+    "success_rate",
+    "crr",
+)
 
 
 @dataclass(frozen=True)
@@ -101,9 +114,7 @@ def load_split(
     """Return the stored ``split`` scenarios for ``n_intruders`` (first ``limit`` of them)."""
     path = dataset_path(params.generate.out_dir, split, n_intruders)
     s = load_scenarios(path, params.env.world)
-    if limit is not None and limit < len(s):
-        s = ScenarioSet(**{k: v[:limit] for k, v in asdict(s).items()})
-    return s
+    return s.head(limit) if limit is not None and limit < len(s) else s
 
 
 def validation_evaluator(
@@ -205,13 +216,14 @@ def train(
         model.set_logger(
             tracking.sb3_logger_with_mlflow(out / "sb3", formats=("csv",), run_id=run_id)
         )
+        episode_metrics = tracking.MetricsBuffer(run_id, flush_every=cfg.mlflow_flush_every)
 
         # Loop: SB3's DQN, observed by the callbacks.
         recorder = EpisodeRecorder(
             out / "episodes.csv",
             window=cfg.rolling_window,
             start_episode=state["episodes"] if state else 0,
-            on_episode=_episode_logger(run_id, cfg.mlflow_episode_every),
+            on_episode=_episode_logger(episode_metrics, cfg.mlflow_episode_every),
         )
         evaluation = PeriodicEvaluation(
             validation_evaluator(params, spec, val_set),
@@ -243,6 +255,7 @@ def train(
         model.learn(remaining, callback=CallbackList(callbacks), reset_num_timesteps=state is None)
 
         # Log: the last model, a final evaluation, the artifacts.
+        episode_metrics.flush()
         _save(model, out / "model_last.zip")
         final = evaluation.run_evaluation() if recorder.episodes else {}
         if not (out / "model_best.zip").exists():
@@ -285,24 +298,11 @@ def _max_decisions_bound(params: Params) -> int:
     return int(np.ceil(w.max_episode_factor * np.ceil(longest / w.steps_per_action))) + 1
 
 
-def _episode_logger(run_id: str, every: int) -> Callable[[dict[str, Any]], None]:
-    keys = (
-        "return",
-        "length",
-        "success",
-        "collision",
-        "nominal_conflicts",
-        "resolved_conflicts",
-        "los_events",
-        "epsilon",
-        "success_rate",
-        "crr",
-    )
-
+def _episode_logger(buffer: tracking.MetricsBuffer, every: int) -> Callable[[dict[str, Any]], None]:
     def log(row: dict[str, Any]) -> None:
         if row["episode"] % every == 0:
-            tracking.log_metrics_row(
-                {k: row[k] for k in keys}, step=row["episode"], prefix="episode", run_id=run_id
+            buffer.add(
+                {k: row[k] for k in MLFLOW_EPISODE_KEYS}, step=row["episode"], prefix="episode"
             )
 
     return log

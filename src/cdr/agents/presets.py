@@ -139,6 +139,7 @@ def build_model(
         exploration_initial_eps=agent.eps0,
         exploration_final_eps=agent.eps_min,
         max_grad_norm=agent.max_grad_norm,
+        n_steps=agent.n_steps,
         policy_kwargs=kwargs,
         seed=seed,
         device=device,
