@@ -8,7 +8,7 @@ STAMP := $(VENV)/.installed
 # Stage commands call `cdr`: put the environment's scripts first on PATH.
 export PATH := $(abspath $(BIN)):$(PATH)
 
-.PHONY: setup repro test lint format type ui clean-venv
+.PHONY: setup system-deps repro test lint format ui clean-venv
 
 setup: $(STAMP)
 
@@ -22,7 +22,15 @@ $(STAMP): requirements.lock pyproject.toml
 repro: $(STAMP)
 	dvc repro
 
-test: $(STAMP)
+# The tuning test starts a real PostgreSQL server on loopback: install it where it is missing.
+SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+system-deps:
+	@command -v initdb >/dev/null 2>&1 || ls /usr/lib/postgresql/*/bin/initdb >/dev/null 2>&1 || { \
+	  echo "Installing PostgreSQL (for the multi-worker tuning test)"; \
+	  $(SUDO) apt-get update -qq && \
+	  DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq postgresql >/dev/null; }
+
+test: $(STAMP) system-deps
 	$(BIN)/pytest -n 2 --dist loadfile
 
 lint: $(STAMP)

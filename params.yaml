@@ -101,5 +101,29 @@ evaluate:                     # test-set evaluation (every policy, every intrude
   seed: 0
   test_scenarios: null        # null: all of the test set
 
-tune:
-  best_params_path: reports/tuned.yaml
+tune:                         # one Optuna study per model; best values -> the `tuned` preset
+  best_params_dir: reports/tuned
+  summary_dir: reports/metrics/tune
+  storage: sqlite:///optuna.db  # or journal:optuna.journal, or postgresql://user@host/db
+  intruders: 1                # trials train with 1 intruder; the tuned values serve all counts
+  seed: 0                     # TPE sampler (worker i: seed + i)
+  train_seed: 0
+  eval_episodes: 100          # validation scenarios per pruning evaluation
+  n_workers: 1
+  n_startup_trials: 3         # median pruner
+  n_warmup_evaluations: 1
+  tie_break_weight: 0.001     # objective = success_rate + 0.001 * crr
+  models:
+    cnn: {n_trials: 4, timesteps: 6000, eval_every_steps: 2000}
+    mlp: {n_trials: 12, timesteps: 20000, eval_every_steps: 5000}
+  search_space:               # AgentConfig fields and their ranges
+    learning_rate: {low: 1.0e-5, high: 3.0e-2, log: true}   # includes Table 1's 0.025
+    gamma: {low: 0.9, high: 0.995}
+    batch_size: {choices: [32, 64, 128]}
+    buffer_size: {choices: [10000, 25000, 50000]}
+    learning_starts: {choices: [500, 1000, 2000]}
+    target_update_interval: {choices: [250, 500, 1000, 2000]}
+    train_freq: {choices: [1, 2, 4, 8]}
+    eps_decay: {low: 1.0e-4, high: 2.0e-2, log: true}
+    eps_threshold_episodes: {choices: [0, 25, 50, 100]}
+    n_steps: {choices: [1, 3, 5]}

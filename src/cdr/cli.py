@@ -173,6 +173,43 @@ def evaluate(
     )
 
 
+@app.command()
+def tune(
+    model: Annotated[str, typer.Option(help="cnn or mlp: one Optuna study per model.")],
+    n_trials: Annotated[
+        int | None, typer.Option(min=1, help="Trials to run now; default: tune.models.<model>.")
+    ] = None,
+    storage: Annotated[
+        str | None,
+        typer.Option(
+            help="sqlite:///optuna.db (default), journal:FILE (several local processes) or a "
+            "PostgreSQL URL (several machines, each running cdr tune on the same study)."
+        ),
+    ] = None,
+    n_workers: Annotated[
+        int | None, typer.Option(min=1, help="Local worker processes sharing the trials.")
+    ] = None,
+    study: Annotated[str | None, typer.Option(help="Study name; default cdr-<model>-<k>i.")] = None,
+    params: ParamsOption = Path("params.yaml"),
+) -> None:
+    """Tune the DQN's hyperparameters with Optuna; write the tuned preset."""
+    from cdr.agents import MODELS
+    from cdr.tuning import tune as run_tune
+
+    p = _params(params)
+    if model not in MODELS:
+        _fail(f"--model must be one of {MODELS}, got {model!r}")
+    try:
+        s = run_tune(p, model, n_trials, storage, n_workers, study)
+    except (ValueError, RuntimeError, FileNotFoundError) as err:
+        _fail(str(err))
+    typer.echo(
+        f"study {s['study']}: {s['n_trials']} trials ({s['n_complete']} complete, "
+        f"{s['n_pruned']} pruned, {s['n_failed']} failed); best value {s['best_value']:.4f} "
+        f"(trial {s['best_trial']}): {s['best_params']}"
+    )
+
+
 @bench_app.command("env")
 def bench_env_command(
     params: ParamsOption = Path("params.yaml"),

@@ -393,12 +393,104 @@ class EvaluateConfig(StrictModel):
     )
 
 
-class TuneConfig(StrictModel):
-    """The ``tune`` stage (Optuna)."""
+class SearchDimension(StrictModel):
+    """One hyperparameter's search range: ``choices``, or ``low``..``high`` (``log`` scale)."""
 
-    best_params_path: str = Field(
-        "reports/tuned.yaml", description="Where the best parameters go; the tuned preset reads it."
+    low: float | None = Field(None, description="Lower bound (numeric ranges).")
+    high: float | None = Field(None, description="Upper bound (numeric ranges).")
+    log: bool = Field(False, description="Sample on a log scale.")
+    choices: list[float | int | str | bool] | None = Field(
+        None, min_length=1, description="Categorical choices (instead of a range)."
     )
+
+    @model_validator(mode="after")
+    def _range_or_choices(self) -> SearchDimension:
+        ranged = self.low is not None or self.high is not None
+        if ranged == (self.choices is not None):
+            raise ValueError("give either choices or both low and high")
+        if ranged:
+            if self.low is None or self.high is None or self.low > self.high:
+                raise ValueError(f"need low <= high, got low={self.low}, high={self.high}")
+            if self.log and self.low <= 0:
+                raise ValueError(f"a log range needs low > 0, got {self.low}")
+        return self
+
+
+class TuneBudget(StrictModel):
+    """The tuning budget of one model."""
+
+    n_trials: int = Field(ge=1, description="Trials of the study (split across local workers).")
+    timesteps: int = Field(ge=1, description="Training steps per trial.")
+    eval_every_steps: int = Field(ge=1, description="Steps between the pruner's evaluations.")
+
+
+def _default_search_space() -> dict[str, SearchDimension]:
+    d = SearchDimension
+    return {
+        "learning_rate": d(low=1e-5, high=3e-2, log=True),
+        "gamma": d(low=0.9, high=0.995),
+        "batch_size": d(choices=[32, 64, 128]),
+        "buffer_size": d(choices=[10_000, 25_000, 50_000]),
+        "learning_starts": d(choices=[500, 1000, 2000]),
+        "target_update_interval": d(choices=[250, 500, 1000, 2000]),
+        "train_freq": d(choices=[1, 2, 4, 8]),
+        "eps_decay": d(low=1e-4, high=2e-2, log=True),
+        "eps_threshold_episodes": d(choices=[0, 25, 50, 100]),
+        "n_steps": d(choices=[1, 3, 5]),
+    }
+
+
+class TuneConfig(StrictModel):
+    """The ``tune`` stage: one Optuna study per model (seeded TPE, median pruner)."""
+
+    best_params_dir: str = Field(
+        "reports/tuned", description="<dir>/<model>.yaml holds the best parameters (tuned preset)."
+    )
+    summary_dir: str = Field(
+        "reports/metrics/tune", description="<dir>/<model>.json summarizes each study."
+    )
+    storage: str = Field(
+        "sqlite:///optuna.db",
+        description="Optuna storage: sqlite:///FILE, journal:FILE, or postgresql://...",
+    )
+    intruders: int = Field(1, ge=1, description="Intruder count the trials train on.")
+    seed: int = Field(0, ge=0, description="Seed of the TPE sampler (worker i uses seed + i).")
+    train_seed: int = Field(0, ge=0, description="Seed of every trial's training run.")
+    eval_episodes: int = Field(100, ge=1, description="Validation scenarios per evaluation.")
+    n_workers: int = Field(1, ge=1, description="Local worker processes.")
+    n_startup_trials: int = Field(3, ge=0, description="Median pruner: trials never pruned.")
+    n_warmup_evaluations: int = Field(
+        1, ge=0, description="Median pruner: evaluations of a trial before it can be pruned."
+    )
+    tie_break_weight: float = Field(
+        1e-3,
+        gt=0,
+        description=(
+            "Objective = success_rate + weight * crr: success first, CRR breaks ties (success "
+            "rates move in steps of 1/eval_episodes, larger than the weight)."
+        ),
+    )
+    models: dict[Literal["cnn", "mlp"], TuneBudget] = Field(
+        default_factory=lambda: {
+            "cnn": TuneBudget(n_trials=4, timesteps=6000, eval_every_steps=2000),
+            "mlp": TuneBudget(n_trials=12, timesteps=20000, eval_every_steps=5000),
+        },
+        description="Budget per model.",
+    )
+    search_space: dict[str, SearchDimension] = Field(
+        default_factory=_default_search_space,
+        description="AgentConfig fields searched, with their ranges.",
+    )
+
+    @model_validator(mode="after")
+    def _known_fields(self) -> TuneConfig:
+        unknown = sorted(set(self.search_space) - set(AgentConfig.model_fields))
+        if unknown:
+            raise ValueError(
+                f"search_space names unknown agent parameters {unknown}; "
+                f"expected AgentConfig fields"
+            )
+        return self
 
 
 class Params(StrictModel):

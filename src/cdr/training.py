@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
+import mlflow
 import numpy as np
 import torch
 from stable_baselines3.common.callbacks import CallbackList
@@ -97,6 +98,11 @@ class TrainResult:
     best_score: tuple[float, float] | None
 
 
+def tuned_params_path(params: Params, model: str) -> Path:
+    """Return the file the tune stage writes for ``model`` and the ``tuned`` preset reads."""
+    return Path(params.tune.best_params_dir) / f"{model}.yaml"
+
+
 def run_dir(params: Params, model: str, n_intruders: int, seed: int) -> Path:
     """Return the default run directory ``<train.out_dir>/<model>_<n>_s<seed>``."""
     return Path(params.train.out_dir) / f"{model}_{n_intruders}_s{seed}"
@@ -137,7 +143,8 @@ def train(
     params: Params,
     resume: bool = False,
     on_evaluation: Callable[[int, dict[str, Any]], None] | None = None,
-    mlflow_parent: bool = False,
+    parent_run_id: str | None = None,
+    experiment: str = EXPERIMENT,
     progress: bool = True,
 ) -> TrainResult:
     """Train one DQN run as described by ``spec`` and ``params``; return its result.
@@ -145,7 +152,9 @@ def train(
     :param resume: continue the run in ``spec.out`` from its last checkpoint (after a crash or
         ``kill -9``): the same MLflow run, episode rows cut back to the checkpoint and continued.
     :param on_evaluation: called after each periodic evaluation (Optuna pruning raises there).
-    :param mlflow_parent: log as a nested run of the active MLflow run (tuning trials).
+    :param parent_run_id: log as a child of this MLflow run (a tuning trial under its study),
+        also from another process: MLflow nests runs by the ``mlflow.parentRunId`` tag.
+    :param experiment: the MLflow experiment of the run.
     """
     cfg = params.train
     out = spec.out
@@ -164,7 +173,7 @@ def train(
     train_set = load_split(params, "train", spec.n_intruders)
     val_set = load_split(params, "val", spec.n_intruders, cfg.eval_episodes)
     agent = load_preset(
-        spec.preset, spec.model, params.tune.best_params_path, params.agent.model_dump()
+        spec.preset, spec.model, tuned_params_path(params, spec.model), params.agent.model_dump()
     )
     env = Monitor(
         ConflictEnv(spec.n_intruders, spec.observation, config=params.env, scenarios=train_set)
@@ -202,14 +211,17 @@ def train(
     tags = {
         k: str(v) for k, v in run_info.items() if k in ("model", "n_intruders", "seed", "preset")
     }
+    if parent_run_id is not None:
+        tags["mlflow.parentRunId"] = parent_run_id
     started = time.perf_counter()
     with tracking.tracked_run(
-        EXPERIMENT,
+        experiment,
         run_name=spec.name,
         params=mlflow_params,
         tags=tags,
         run_id=state["mlflow_run_id"] if state else None,
-        nested=mlflow_parent,
+        # In the study's own process MLflow needs nesting; a worker process only has the tag.
+        nested=parent_run_id is not None and mlflow.active_run() is not None,
     ) as run:
         run_id = run.info.run_id
         _write_json(out / "run.json", {**run_info, "mlflow_run_id": run_id})

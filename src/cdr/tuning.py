@@ -1,0 +1,360 @@
+"""``cdr tune``: an Optuna study per model over the DQN's hyperparameters.
+
+A trial is a short ``cdr train`` run (1 intruder by default) whose periodic validation
+evaluations feed a median pruner, as rl-baselines3-zoo does; its value is the last validation
+success rate, ties broken by CRR (``success_rate + tie_break_weight * crr``). The sampler is a
+seeded TPE (worker ``i`` of a study uses ``seed + i``, so parallel workers do not propose the
+same points).
+
+Storage: ``sqlite:///optuna.db`` (default, one process), ``journal:FILE`` (several processes on
+one machine) or a PostgreSQL URL (several machines, each running ``cdr tune`` against the same
+study). ``--n-workers W`` starts W local worker processes that share the study and split
+``n_trials`` between them, so exactly ``n_trials`` trials run.
+
+MLflow: the study is a parent run (experiment ``tune``) holding the best parameters and
+Optuna's plots; each trial's training run is nested under it and, once the trial ends, carries
+the trial's parameters, intermediate values, state and final value (:class:`MLflowTrialLogger`).
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing as mp
+import shutil
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import mlflow
+import optuna
+import yaml
+from mlflow.tracking import MlflowClient
+
+from cdr import tracking
+from cdr.atomic import atomic_path, write_text
+from cdr.config import AgentConfig, Params, SearchDimension
+from cdr.training import RunSpec, train, tuned_params_path
+
+EXPERIMENT = "tune"
+_PARENT_ATTR = "mlflow_parent_run_id"
+_RUN_ATTR = "mlflow_run_id"
+
+
+def make_storage(url: str) -> optuna.storages.BaseStorage | str:
+    """Return the Optuna storage for ``url``: ``journal:FILE``, or an RDB URL as is."""
+    if url.startswith("journal:"):
+        path = url.removeprefix("journal:")
+        backend = optuna.storages.journal.JournalFileBackend(path)
+        return optuna.storages.JournalStorage(backend)
+    if url.startswith("postgresql://"):
+        # SQLAlchemy 2.1 defaults to psycopg 3; the pinned driver is psycopg2.
+        url = "postgresql+psycopg2://" + url.removeprefix("postgresql://")
+    if url.startswith(("sqlite:", "postgresql", "mysql")):
+        return optuna.storages.RDBStorage(url, engine_kwargs={"pool_pre_ping": True})
+    raise ValueError(
+        f"unsupported Optuna storage {url!r}: expected sqlite:///FILE, journal:FILE or "
+        "postgresql://..."
+    )
+
+
+def study_name(model: str, n_intruders: int) -> str:
+    """Return the default study name, e.g. ``cdr-cnn-1i``."""
+    return f"cdr-{model}-{n_intruders}i"
+
+
+def suggest(trial: optuna.Trial, space: dict[str, SearchDimension]) -> dict[str, Any]:
+    """Return the agent parameters of ``trial``, drawn from ``space``."""
+    values: dict[str, Any] = {}
+    for name, dim in space.items():
+        if dim.choices is not None:
+            values[name] = trial.suggest_categorical(name, dim.choices)
+        elif AgentConfig.model_fields[name].annotation is int:
+            values[name] = trial.suggest_int(name, int(dim.low), int(dim.high), log=dim.log)
+        else:
+            values[name] = trial.suggest_float(name, dim.low, dim.high, log=dim.log)
+    return values
+
+
+def objective_value(summary: dict[str, float], tie_break_weight: float) -> float:
+    """Return the trial value of a validation summary: success rate, ties broken by CRR."""
+    crr = summary.get("crr")
+    crr = 0.0 if crr is None or crr != crr else crr
+    return float(summary["success_rate"]) + tie_break_weight * float(crr)
+
+
+class Objective:
+    """One trial: a short training run with the trial's agent parameters, pruned on validation."""
+
+    def __init__(self, params: Params, model: str, workdir: Path, worker: int = 0) -> None:
+        self.params, self.model, self.workdir, self.worker = params, model, workdir, worker
+
+    def __call__(self, trial: optuna.Trial) -> float:
+        trial.set_user_attr("worker", self.worker)
+        cfg = self.params.tune
+        budget = cfg.models[self.model]
+        agent = self.params.agent.model_copy(update=suggest(trial, cfg.search_space))
+        if agent.batch_size > agent.buffer_size:
+            raise optuna.TrialPruned(f"batch_size {agent.batch_size} > buffer_size")
+        params = self.params.model_copy(
+            update={
+                "agent": agent,
+                "train": self.params.train.model_copy(
+                    update={
+                        "eval_every_steps": budget.eval_every_steps,
+                        "eval_episodes": cfg.eval_episodes,
+                        "checkpoint_every_steps": budget.timesteps + 1,
+                        "checkpoint_replay_buffer": False,
+                    }
+                ),
+            }
+        )
+        spec = RunSpec(
+            model=self.model,
+            n_intruders=cfg.intruders,
+            seed=cfg.train_seed,
+            preset="paper",
+            timesteps=budget.timesteps,
+            out=self.workdir / f"trial_{trial.number}",
+        )
+        parent = trial.study.user_attrs.get(_PARENT_ATTR)
+        last: dict[str, float] = {}
+
+        def report(index: int, row: dict[str, Any]) -> None:
+            value = objective_value(row, cfg.tie_break_weight)
+            last.update(row)
+            trial.report(value, step=index)
+            if trial.should_prune():
+                raise optuna.TrialPruned(f"pruned at evaluation {index} (value {value:.3f})")
+
+        try:
+            result = train(
+                spec,
+                params,
+                on_evaluation=report,
+                parent_run_id=parent,
+                experiment=EXPERIMENT,
+                progress=False,
+            )
+            trial.set_user_attr(_RUN_ATTR, result.run_id)
+            return objective_value(result.final or last, cfg.tie_break_weight)
+        finally:
+            run_json = spec.out / "run.json"
+            if run_json.exists():
+                trial.set_user_attr(_RUN_ATTR, json.loads(run_json.read_text())["mlflow_run_id"])
+            shutil.rmtree(spec.out, ignore_errors=True)
+
+
+class MLflowTrialLogger:
+    """Optuna callback: when a trial ends, record it in its MLflow run (nested in the study's).
+
+    The trial's training run already holds the training metrics; this adds the trial number,
+    its sampled parameters (``trial.<name>``), its intermediate values (metric
+    ``trial/intermediate_value`` at each evaluation), its state and final value. A trial that
+    failed before training started gets a run of its own, so no trial is missing from MLflow.
+    """
+
+    def __init__(self, parent_run_id: str) -> None:
+        self.parent_run_id = parent_run_id
+
+    def __call__(self, study: optuna.Study, trial: optuna.trial.FrozenTrial) -> None:
+        client = MlflowClient()
+        run_id = trial.user_attrs.get(_RUN_ATTR)
+        if run_id is None:
+            experiment = client.get_run(self.parent_run_id).info.experiment_id
+            run_id = client.create_run(
+                experiment,
+                run_name=f"trial-{trial.number}",
+                tags={"mlflow.parentRunId": self.parent_run_id},
+            ).info.run_id
+            client.set_terminated(run_id, "FAILED")
+        client.set_tag(run_id, "optuna.trial", str(trial.number))
+        client.set_tag(run_id, "optuna.state", trial.state.name)
+        client.set_tag(run_id, "optuna.study", study.study_name)
+        existing = client.get_run(run_id).data.params
+        for k, v in trial.params.items():
+            if f"trial.{k}" not in existing:
+                client.log_param(run_id, f"trial.{k}", v)
+        for step, value in sorted(trial.intermediate_values.items()):
+            client.log_metric(run_id, "trial/intermediate_value", value, step=step)
+        if trial.value is not None:
+            client.log_metric(run_id, "trial/value", trial.value)
+
+
+def _sampler(seed: int) -> optuna.samplers.TPESampler:
+    return optuna.samplers.TPESampler(seed=seed)
+
+
+def _pruner(params: Params) -> optuna.pruners.MedianPruner:
+    cfg = params.tune
+    return optuna.pruners.MedianPruner(
+        n_startup_trials=cfg.n_startup_trials, n_warmup_steps=cfg.n_warmup_evaluations
+    )
+
+
+def _load_study(params: Params, name: str, storage_url: str, worker: int) -> optuna.Study:
+    return optuna.load_study(
+        study_name=name,
+        storage=make_storage(storage_url),
+        sampler=_sampler(params.tune.seed + worker),
+        pruner=_pruner(params),
+    )
+
+
+def run_worker(
+    params: Params, model: str, name: str, storage_url: str, n_trials: int, worker: int
+) -> None:
+    """Run ``n_trials`` trials of the study in this process (worker ``worker``)."""
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    study = _load_study(params, name, storage_url, worker)
+    parent = study.user_attrs[_PARENT_ATTR]
+    with tempfile.TemporaryDirectory(prefix=f"cdr-tune-{model}-") as tmp:
+        study.optimize(
+            Objective(params, model, Path(tmp), worker),
+            n_trials=n_trials,
+            callbacks=[MLflowTrialLogger(parent)],
+            catch=(ValueError, RuntimeError),
+        )
+
+
+def _worker_entry(params_json: str, model: str, name: str, storage: str, n: int, i: int) -> None:
+    run_worker(Params.model_validate_json(params_json), model, name, storage, n, i)
+
+
+def tune(
+    params: Params,
+    model: str,
+    n_trials: int | None = None,
+    storage: str | None = None,
+    n_workers: int | None = None,
+    name: str | None = None,
+) -> dict[str, Any]:
+    """Run (or continue) the study of ``model``; write the best parameters; return the summary.
+
+    The best parameters go to ``<tune.best_params_dir>/<model>.yaml`` (what the ``tuned`` preset
+    reads) and a summary to ``<tune.summary_dir>/<model>.json``, both atomically.
+    """
+    cfg = params.tune
+    if model not in cfg.models:
+        raise ValueError(f"no tuning budget for model {model!r} in tune.models")
+    n_trials = n_trials or cfg.models[model].n_trials
+    storage = storage or cfg.storage
+    n_workers = n_workers or cfg.n_workers
+    name = name or study_name(model, cfg.intruders)
+    started = time.perf_counter()
+    study = optuna.create_study(
+        study_name=name,
+        storage=make_storage(storage),
+        direction="maximize",
+        sampler=_sampler(cfg.seed),
+        pruner=_pruner(params),
+        load_if_exists=True,
+    )
+    parent_id = study.user_attrs.get(_PARENT_ATTR)
+    with tracking.tracked_run(
+        EXPERIMENT,
+        run_name=f"study-{name}",
+        params={"tune": cfg.model_dump(), "study": {"name": name, "model": model}},
+        tags={"model": model, "optuna.study": name},
+        run_id=parent_id,
+    ) as parent:
+        if parent_id is None:
+            study.set_user_attr(_PARENT_ATTR, parent.info.run_id)
+        before = len(study.trials)
+        shares = [n_trials // n_workers + (i < n_trials % n_workers) for i in range(n_workers)]
+        if n_workers == 1:
+            run_worker(params, model, name, storage, n_trials, 0)
+        else:
+            ctx = mp.get_context("spawn")
+            procs = [
+                ctx.Process(
+                    target=_worker_entry,
+                    args=(params.model_dump_json(), model, name, storage, share, i),
+                )
+                for i, share in enumerate(shares)
+                if share
+            ]
+            for p in procs:
+                p.start()
+            for p in procs:
+                p.join()
+            failed = [p.exitcode for p in procs if p.exitcode]
+            if failed:
+                raise RuntimeError(f"{len(failed)} tuning worker(s) failed (exit codes {failed})")
+        study = optuna.load_study(study_name=name, storage=make_storage(storage))
+        summary = _summarize(study, model, n_trials, len(study.trials) - before, started)
+        _write_best(params, model, summary)
+        run_id = parent.info.run_id
+        client = MlflowClient()
+        for k, v in summary["best_params"].items():
+            client.set_tag(run_id, f"best.{k}", str(v))
+        if summary["best_value"] is not None:
+            mlflow.log_metric("best_value", summary["best_value"], run_id=run_id)
+        _log_plots(study, run_id)
+    return summary
+
+
+def _summarize(
+    study: optuna.Study, model: str, requested: int, ran: int, started: float
+) -> dict[str, Any]:
+    states = optuna.trial.TrialState
+    done = [t for t in study.trials if t.state == states.COMPLETE]
+    best = max(done, key=lambda t: t.value) if done else None
+    return {
+        "model": model,
+        "study": study.study_name,
+        "n_trials": len(study.trials),
+        "n_requested": requested,
+        "n_ran": ran,
+        "n_complete": len(done),
+        "n_pruned": sum(t.state == states.PRUNED for t in study.trials),
+        "n_failed": sum(t.state == states.FAIL for t in study.trials),
+        "best_trial": best.number if best else None,
+        "best_value": best.value if best else None,
+        "best_params": dict(best.params) if best else {},
+        "seconds": round(time.perf_counter() - started, 1),
+    }
+
+
+def _write_best(params: Params, model: str, summary: dict[str, Any]) -> None:
+    if not summary["best_params"]:
+        raise RuntimeError(
+            f"study {summary['study']} has no completed trial: nothing to write for the tuned "
+            "preset (all trials pruned or failed)"
+        )
+    header = (
+        f"# Best parameters of Optuna study {summary['study']} (trial {summary['best_trial']}, "
+        f"value {summary['best_value']:.4f}), written by `cdr tune`; read by the tuned preset.\n"
+    )
+    write_text(
+        tuned_params_path(params, model),
+        header + yaml.safe_dump(summary["best_params"], sort_keys=True),
+    )
+    out = Path(params.tune.summary_dir) / f"{model}.json"
+    write_text(out, json.dumps(summary, indent=2, sort_keys=True) + "\n")
+
+
+def _log_plots(study: optuna.Study, run_id: str) -> None:
+    """Log Optuna's optimization history and parameter importances as PNG artifacts."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from optuna.visualization import matplotlib as ovm
+
+    complete = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
+    plots = {"optimization_history.png": ovm.plot_optimization_history}
+    if len(complete) >= 2:
+        plots["param_importances.png"] = ovm.plot_param_importances
+    with tempfile.TemporaryDirectory() as tmp:
+        for filename, plot in plots.items():
+            try:
+                ax = plot(study)
+            except (ValueError, RuntimeError) as err:  # e.g. importances of constant values
+                optuna.logging.get_logger(__name__).warning("no %s: %s", filename, err)
+                continue
+            path = Path(tmp) / filename
+            with atomic_path(path) as part:
+                ax.figure.savefig(part, format="png", dpi=110, bbox_inches="tight")
+            plt.close(ax.figure)
+            MlflowClient().log_artifact(run_id, str(path), artifact_path="optuna")
