@@ -2,17 +2,20 @@
 # a wrong type or an out-of-range value stops the stage with a message naming the key.
 # Units: px (canvas pixels), steps (simulation time steps), px/step, degrees.
 
+profile: default              # the study's default profile (`dvc repro` in about an hour)
+baselines: [direct, mvp, mvp_turn]   # geometric policies evaluated beside the DQNs
+
 env:
   world:                      # the paper's airspace (section 3.2.1)
     width: 800                # canvas width, px (paper: 800)
     height: 600               # canvas height, px (paper: 600)
-    steps_per_action: 6       # simulation steps per decision: nominal flights of 17-30 decisions
+    steps_per_action: 8       # simulation steps per decision: nominal flights of 13-23 decisions
     separation_px: 40         # separation minimum R: closer is a loss of separation
     collision_radius_px: 12   # closer is a collision (episode ends)
     d_critical_px: 80         # paper's d_critical: the proximity penalty starts inside it
     target_radius_px: 15      # the target is reached within this distance
     lookahead_steps: 120      # conflict-detection look-ahead (MVP baseline)
-    max_episode_factor: 3.0   # truncate after this many times the nominal decisions
+    max_episode_factor: 2.0   # truncate after twice the nominal number of decisions
   reward:                     # the paper's terms; magnitudes are this study's choice
     proximity_weight: 1.0     # scale of -(d_critical - d) / d_critical per intruder
     collision: -10.0
@@ -81,7 +84,7 @@ train:                        # the run matrix and its budget
   models: [cnn, mlp]
   intruders: [1, 2, 3, 4]
   seeds: [0, 1, 2]
-  preset: paper               # `tuned` once the tune stage has written reports/tuned.yaml
+  preset: tuned               # the tune stage's best values (reports/tuned/<model>.yaml)
   timesteps: 30000            # environment steps (decisions) per run
   eval_every_steps: 5000      # greedy evaluation on the validation set
   eval_episodes: 200

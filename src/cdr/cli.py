@@ -145,32 +145,62 @@ def train(
 
 @app.command()
 def evaluate(
-    policy: Annotated[str, typer.Option(help="cnn, mlp (need --model), direct or mvp.")],
-    scenarios: Annotated[Path, typer.Option(help="A stored scenario set (Parquet).")],
-    out: Annotated[Path, typer.Option(help="Summary JSON (rates with 95% bootstrap CIs).")],
+    policy: Annotated[str, typer.Option(help="cnn, mlp (need --model), direct, mvp, mvp_turn.")],
+    scenarios: Annotated[
+        Path | None, typer.Option(help="A stored scenario set (Parquet); or use --all-tests.")
+    ] = None,
+    out: Annotated[
+        Path | None, typer.Option(help="Summary JSON (rates with 95% bootstrap CIs).")
+    ] = None,
     model: Annotated[Path | None, typer.Option(help="Trained model zip (cnn, mlp).")] = None,
     episodes_csv: Annotated[
         Path | None, typer.Option(help="Also write one row per episode here (CSV).")
+    ] = None,
+    all_tests: Annotated[
+        Path | None,
+        typer.Option(
+            help="Evaluate on every test set of params' generate.intruders; write "
+            "DIR/test_<k>.json."
+        ),
+    ] = None,
+    episodes_dir: Annotated[
+        Path | None, typer.Option(help="With --all-tests: also write DIR/test_<k>.csv episodes.")
     ] = None,
     params: ParamsOption = Path("params.yaml"),
 ) -> None:
     """Fly a policy deterministically over every scenario of a set; write its metrics."""
     from cdr.evaluation import evaluate_policy
-    from cdr.scenarios import ScenarioFileError
+    from cdr.scenarios import ScenarioFileError, dataset_path
 
     p = _params(params)
-    try:
-        s = evaluate_policy(
-            policy, scenarios, out, p, model, episodes_csv, limit=p.evaluate.test_scenarios
+    if all_tests is not None:
+        if scenarios is not None or out is not None or episodes_csv is not None:
+            _fail("--all-tests DIR replaces --scenarios, --out and --episodes-csv")
+        jobs = [
+            (
+                dataset_path(p.generate.out_dir, "test", k),
+                all_tests / f"test_{k}.json",
+                episodes_dir / f"test_{k}.csv" if episodes_dir else None,
+            )
+            for k in p.generate.intruders
+        ]
+    elif scenarios is None or out is None:
+        _fail("give --scenarios FILE and --out FILE.json, or --all-tests DIR")
+    else:
+        jobs = [(scenarios, out, episodes_csv)]
+    for set_path, out_path, csv_path in jobs:
+        try:
+            s = evaluate_policy(
+                policy, set_path, out_path, p, model, csv_path, limit=p.evaluate.test_scenarios
+            )
+        except (ScenarioFileError, ValueError, FileNotFoundError) as err:
+            _fail(str(err))
+        typer.echo(
+            f"{policy} on {set_path} ({s['n_episodes']} episodes): "
+            f"success {s['success_rate']:.3f} [{s['success_rate_ci_low']:.3f}, "
+            f"{s['success_rate_ci_high']:.3f}], CRR {s['crr']:.3f} [{s['crr_ci_low']:.3f}, "
+            f"{s['crr_ci_high']:.3f}], collisions {s['collision_rate']:.3f} -> {out_path}"
         )
-    except (ScenarioFileError, ValueError, FileNotFoundError) as err:
-        _fail(str(err))
-    typer.echo(
-        f"{policy} on {scenarios} ({s['n_episodes']} episodes): "
-        f"success {s['success_rate']:.3f} [{s['success_rate_ci_low']:.3f}, "
-        f"{s['success_rate_ci_high']:.3f}], CRR {s['crr']:.3f} [{s['crr_ci_low']:.3f}, "
-        f"{s['crr_ci_high']:.3f}], collisions {s['collision_rate']:.3f} -> {out}"
-    )
 
 
 @app.command()
@@ -190,6 +220,9 @@ def tune(
         int | None, typer.Option(min=1, help="Local worker processes sharing the trials.")
     ] = None,
     study: Annotated[str | None, typer.Option(help="Study name; default cdr-<model>-<k>i.")] = None,
+    fresh: Annotated[
+        bool, typer.Option(help="Delete an existing study of that name first (the DVC stage).")
+    ] = False,
     params: ParamsOption = Path("params.yaml"),
 ) -> None:
     """Tune the DQN's hyperparameters with Optuna; write the tuned preset."""
@@ -200,7 +233,7 @@ def tune(
     if model not in MODELS:
         _fail(f"--model must be one of {MODELS}, got {model!r}")
     try:
-        s = run_tune(p, model, n_trials, storage, n_workers, study)
+        s = run_tune(p, model, n_trials, storage, n_workers, study, fresh=fresh)
     except (ValueError, RuntimeError, FileNotFoundError) as err:
         _fail(str(err))
     typer.echo(
@@ -208,6 +241,49 @@ def tune(
         f"{s['n_pruned']} pruned, {s['n_failed']} failed); best value {s['best_value']:.4f} "
         f"(trial {s['best_trial']}): {s['best_params']}"
     )
+
+
+@app.command()
+def figures(
+    params: ParamsOption = Path("params.yaml"),
+    metrics_dir: Annotated[Path, typer.Option(help="Test-set summaries.")] = Path(
+        "reports/metrics"
+    ),
+    out_dir: Annotated[Path, typer.Option(help="Where the figures go.")] = Path("reports/figures"),
+) -> None:
+    """Draw the paper's figures 3-6 and this study's extra figures from the study's outputs."""
+    from cdr.plots import make_figures
+
+    p = _params(params)
+    written = make_figures(p, Path(p.train.out_dir), metrics_dir, out_dir, p.train.seeds)
+    for path in written:
+        typer.echo(f"wrote {path}")
+
+
+@app.command()
+def report(
+    params: ParamsOption = Path("params.yaml"),
+    metrics_dir: Annotated[Path, typer.Option(help="Test-set summaries.")] = Path(
+        "reports/metrics"
+    ),
+    figures_dir: Annotated[Path, typer.Option(help="The figures.")] = Path("reports/figures"),
+    out: Annotated[Path, typer.Option(help="The report.")] = Path("reports/README.md"),
+) -> None:
+    """Write reports/README.md: what was run, results with CIs, the paper's claims checked."""
+    from cdr.report import build_report
+
+    p = _params(params)
+    path = build_report(
+        p,
+        runs_dir=Path(p.train.out_dir),
+        metrics_dir=metrics_dir,
+        figures_dir=figures_dir,
+        tuned_path=Path(p.tune.best_params_dir),
+        tune_dir=Path(p.tune.summary_dir),
+        out=out,
+        profile=p.profile,
+    )
+    typer.echo(f"wrote {path}")
 
 
 @bench_app.command("env")

@@ -36,11 +36,11 @@ class WorldConfig(StrictModel):
     width: float = Field(800.0, gt=0, description="Canvas width in px (paper: 800).")
     height: float = Field(600.0, gt=0, description="Canvas height in px (paper: 600).")
     steps_per_action: int = Field(
-        6,
+        8,
         ge=1,
         description=(
             "Simulation steps per agent decision. With the default speeds and target distances a "
-            "nominal flight lasts 17-30 decisions, inside the ~20-decision horizon that the "
+            "nominal flight lasts 13-23 decisions, inside the ~20-decision horizon that the "
             "paper's discount of 0.95 sees."
         ),
     )
@@ -60,7 +60,7 @@ class WorldConfig(StrictModel):
         120.0, gt=0, description="Conflict-detection look-ahead in steps (used by MVP)."
     )
     max_episode_factor: float = Field(
-        3.0,
+        2.0,
         gt=1,
         description="An episode is truncated after this many times its nominal decisions.",
     )
@@ -350,7 +350,7 @@ class TrainConfig(StrictModel):
     intruders: list[int] = Field([1, 2, 3, 4], min_length=1, description="Intruder counts.")
     seeds: list[int] = Field([0, 1, 2], min_length=1, description="Seeds per (model, count).")
     preset: Literal["paper", "tuned"] = Field(
-        "tuned", description="Agent preset: Table 1 ('paper') or the tuning stage's ('tuned')."
+        "tuned", description="Agent preset: the tuning stage's ('tuned', default) or Table 1's."
     )
     timesteps: int = Field(30_000, ge=1, description="Environment steps per run.")
     eval_every_steps: int = Field(5_000, ge=1, description="Steps between validation runs.")
@@ -496,6 +496,12 @@ class TuneConfig(StrictModel):
 class Params(StrictModel):
     """The whole ``params.yaml``."""
 
+    profile: str = Field(
+        "default", min_length=1, description="Name of this parameter set (shown in the report)."
+    )
+    baselines: list[Literal["direct", "mvp", "mvp_turn"]] = Field(
+        ["direct", "mvp", "mvp_turn"], description="Geometric baselines evaluated on the test sets."
+    )
     env: EnvConfig = Field(default_factory=EnvConfig)
     scenarios: ScenarioConfig = Field(default_factory=ScenarioConfig)
     generate: GenerateConfig = Field(default_factory=GenerateConfig)

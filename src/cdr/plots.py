@@ -6,17 +6,17 @@ and leaves no figure open) in seaborn's style, saves it atomically and returns i
 whose inputs are all missing is skipped with a logged warning and ``None``: no empty picture is
 written. The figures depend on their inputs only.
 
-| File                        | Function                  | What it shows                          |
-|-----------------------------|---------------------------|----------------------------------------|
-| `figure3_success_rate.png`  | `figure3_success_rate`    | paper figure 3: training success rate  |
-|                             |                           | per intruder count                     |
-| `figure4_crr.png`           | `figure4_crr`             | paper figure 4: training CRR, 1 intruder|
-| `figure4_crr_panels.png`    | `figure4_crr_panels`      | the same for every intruder count      |
-| `figure5_cnn_vs_mlp.png`    | `figure5_cnn_vs_mlp`      | paper figure 5: CNN-DQN vs MLP-DQN     |
-| `figure6_trajectories.png`  | `figure6_trajectories`    | paper figure 6: flown trajectories     |
-| `test_success_crr.png`      | `figure_test_bars`        | test success rate and CRR per policy   |
-| `generalization.png`        | `figure_generalization`   | train-on-k, test-on-k' success rate    |
-| `episode_cnn.gif`, `..mlp`  | `episode_gif`             | one episode, animated                  |
+| File                       | Function                | What it shows                           |
+|----------------------------|-------------------------|-----------------------------------------|
+| `figure3_success_rate.png` | `figure3_success_rate`  | paper figure 3: training success rate,  |
+|                            |                         | a line per intruder count               |
+| `figure4_crr.png`          | `figure4_crr`           | paper figure 4: training CRR, 1 intruder|
+| `figure4_crr_panels.png`   | `figure4_crr_panels`    | the same, a panel per intruder count    |
+| `figure5_cnn_vs_mlp.png`   | `figure5_cnn_vs_mlp`    | paper figure 5: CNN-DQN vs MLP-DQN      |
+| `figure6_trajectories.png` | `figure6_trajectories`  | paper figure 6: flown trajectories      |
+| `test_success_crr.png`     | `figure_test_bars`      | test success rate and CRR per policy    |
+| `generalization.png`       | `figure_generalization` | train-on-k, test-on-k' success rate     |
+| `episode_{cnn,mlp}.gif`    | `episode_gif`           | one test episode, animated              |
 
 Inputs (the layout of the other stages' outputs):
 
@@ -460,7 +460,7 @@ def figure4_crr(
         _draw_curve(ax, band, display_name(model), POLICY_COLORS.get(model, _PALETTE[0]))
         _rate_axes(ax, "conflict resolution rate (%)")
         ax.set_title(
-            f"Evolution of the conflict resolution rate for the {_intruders_label(n_intruders)} "
+            f"Evolution of the conflict resolution rate for the {n_intruders}-intruder "
             f"scenario ({display_name(model)})"
         )
         _note(fig, _band_note(band, window))
@@ -506,7 +506,7 @@ def figure5_cnn_vs_mlp(
     *,
     out_path: Path,
 ) -> Path | None:
-    """Return the path of the paper's figure 5: CNN-DQN vs MLP-DQN success rate, a panel per count."""
+    """Return the path of the paper's figure 5: CNN-DQN vs MLP-DQN success rate, per count."""
     curves = _curves_or_skip("figure 5", runs_dir, models, intruders, window, seeds)
     if curves is None:
         return None
@@ -683,9 +683,31 @@ def _draw_episode(ax: Axes, scenario: Scenario, trajectory: np.ndarray, world: W
         flown_until = min(max(t_end, spawn[i]), gone[i])
         for a, b, style in ((spawn[i], flown_until, "-"), (flown_until, gone[i], ":")):
             if b > a:
-                xs, ys = intruder_position(scenario, np.array([a, b]))
+                xs, ys = intruder_position(scenario, np.array([a, b])[:, None])
                 ax.plot(xs[:, i], ys[:, i], style, color=INTRUDER_COLOR, lw=1.8)
-        ax.plot(scenario.intruder_x[i], scenario.intruder_y[i], "o", color=INTRUDER_COLOR, ms=4)
+        # An arrowhead halfway along the track shows the direction of flight.
+        mid = (spawn[i] + gone[i]) / 2
+        xs, ys = intruder_position(scenario, np.array([mid - 1.0, mid])[:, None])
+        ax.annotate(
+            "",
+            xy=(xs[1, i], ys[1, i]),
+            xytext=(xs[0, i], ys[0, i]),
+            arrowprops={
+                "arrowstyle": "-|>",
+                "color": INTRUDER_COLOR,
+                "lw": 0,
+                "mutation_scale": 14,
+            },
+        )
+        ax.plot(
+            scenario.intruder_x[i],
+            scenario.intruder_y[i],
+            "o",
+            mfc="white",
+            mec=INTRUDER_COLOR,
+            mew=1.5,
+            ms=5,
+        )
     cpa = closest_approach(trajectory, scenario, world)
     for i in range(scenario.n_intruders):
         if np.isfinite(cpa.t[i]):
@@ -709,11 +731,27 @@ def _legend_handles() -> list[Line2D]:
     return [
         Line2D([], [], color=OWNSHIP_COLOR, lw=2.2, marker="s", label="ownship (from its start)"),
         Line2D(
-            [], [], color=INTRUDER_COLOR, lw=1.8, marker="o", ms=4, label="intruders (from spawn)"
+            [],
+            [],
+            color=INTRUDER_COLOR,
+            lw=1.8,
+            marker="o",
+            mfc="white",
+            ms=5,
+            label="intruders (from spawn)",
         ),
         Line2D([], [], color=INTRUDER_COLOR, lw=1.8, ls=":", label="intruders after the episode"),
         Line2D([], [], ls="none", marker="x", color=TARGET_COLOR, ms=10, mew=3, label="target"),
-        Line2D([], [], ls="--", color=ZONE_COLOR, label="protected zone at the closest approach"),
+        Line2D(
+            [],
+            [],
+            ls="--",
+            color=ZONE_COLOR,
+            marker="o",
+            mfc=INTRUDER_COLOR,
+            mec=INTRUDER_COLOR,
+            label="intruder and its protected zone (radius R) at the closest approach",
+        ),
         Line2D([], [], ls="none", marker="o", mfc="none", mec=OWNSHIP_COLOR, label="ownship then"),
     ]
 
@@ -742,7 +780,7 @@ def figure6_trajectories(
     index.update({k: v for k, v in (scenario_index or {}).items() if k in index})
     labels = list(policies)
     with _styled():
-        fig = Figure(figsize=(4.8 * len(labels), 4.3 * len(rows)), layout="constrained")
+        fig = Figure(figsize=(4.8 * len(labels), 4.6 * len(rows)), layout="constrained")
         axes = fig.subplots(len(rows), len(labels), squeeze=False)
         for r, k in enumerate(rows):
             scenario = scenarios[k][index[k]]
@@ -757,12 +795,19 @@ def figure6_trajectories(
                     continue
                 trajectory, row = fly(policy, scenarios[k], index[k], params.env)
                 _draw_episode(ax, scenario, trajectory, world)
+                if r < len(rows) - 1:
+                    ax.set_xlabel("")
+                if c > 0:
+                    ax.set_ylabel("")
                 ax.set_title(f"{head}\n{_outcome(row)}", fontsize="medium")
         fig.legend(handles=_legend_handles(), loc="outside lower center", ncols=3, fontsize="small")
         fig.suptitle(
-            "Trajectories on the same test scenarios (scenario "
-            + ", ".join(f"{index[k]} of the {k}-intruder set" for k in rows)
-            + f"); protected zone radius R = {world.separation_px:g} px"
+            "Trajectories on the same test scenarios\n"
+            + "; ".join(
+                f"({_PANEL_LETTERS[r]}) scenario {index[k]} of the {k}-intruder test set"
+                for r, k in enumerate(rows)
+            )
+            + f"; R = {world.separation_px:g} px"
         )
         return _save(fig, out_path)
 
@@ -927,10 +972,11 @@ def figure_generalization(
         _skip("generalization", f"no learned-policy test_<k>.json under {metrics_dir}")
         return None
     with _styled():
-        fig = Figure(figsize=(5.2 * len(matrices) + 1, 4.4), layout="constrained")
-        axes = fig.subplots(1, len(matrices), squeeze=False).ravel()
+        n = len(matrices)
+        fig = Figure(figsize=(4.6 * n + 0.8, 4.4), layout="constrained")
+        *axes, cbar_ax = fig.subplots(1, n + 1, width_ratios=[1.0] * n + [0.05])
         for i, (ax, (model, matrix)) in enumerate(zip(axes, matrices.items(), strict=True)):
-            last = i == len(matrices) - 1
+            last = i == n - 1
             sns.heatmap(
                 100 * matrix,
                 ax=ax,
@@ -942,11 +988,13 @@ def figure_generalization(
                 square=True,
                 linewidths=0.5,
                 cbar=last,
-                cbar_kws={"label": "test success rate (%)"} if last else None,
+                cbar_ax=cbar_ax if last else None,
+                cbar_kws={"label": "test success rate (%)"},
             )
             ax.set_title(display_name(model))
             ax.set_xlabel("intruders in the test set (k')")
             ax.set_ylabel("intruders in training (k)")
+            ax.tick_params(axis="y", rotation=0)
         fig.suptitle("Generalization across intruder counts: test success rate, mean over seeds")
         return _save(fig, out_path)
 
@@ -1045,6 +1093,12 @@ class _ModelCache:
     def __init__(self, runs_dir: Path, counts: Sequence[int], seed: int) -> None:
         self.runs_dir, self.counts, self.seed = runs_dir, sorted(counts), seed
         self._loaded: dict[Path, Predictor] = {}
+        self._warned: set[str] = set()
+
+    def _warn(self, message: str) -> None:
+        if message not in self._warned:
+            self._warned.add(message)
+            logger.warning(message)
 
     def path(self, model: str, k: int) -> Path | None:
         """Return the best model of ``model`` trained on ``k`` intruders, else the nearest count."""
@@ -1052,17 +1106,15 @@ class _ModelCache:
             p = self.runs_dir / f"{model}_{j}_s{self.seed}" / "model_best.zip"
             if p.is_file():
                 if j != k:
-                    logger.warning("no %s for %d intruders: using %s", model, k, p)
+                    self._warn(f"no {model} model trained on {k} intruders: using {p}")
                 return p
+        self._warn(f"no {model}_<k>_s{self.seed}/model_best.zip under {self.runs_dir}")
         return None
 
     def get(self, model: str, k: int) -> Predictor | None:
         """Return the loaded model for ``k`` intruders, or None when there is none."""
         p = self.path(model, k)
         if p is None:
-            logger.warning(
-                "no %s model_best.zip with seed %d under %s", model, self.seed, self.runs_dir
-            )
             return None
         if p not in self._loaded:
             self._loaded[p] = load_model(p, model)

@@ -228,8 +228,13 @@ def tune(
     storage: str | None = None,
     n_workers: int | None = None,
     name: str | None = None,
+    fresh: bool = False,
 ) -> dict[str, Any]:
     """Run (or continue) the study of ``model``; write the best parameters; return the summary.
+
+    ``fresh`` deletes a study of the same name first (what the DVC stage does, so that a rerun
+    after a parameter change never mixes in trials of the old parameters); without it, trials
+    are added to an existing study, which is how several machines share one.
 
     The best parameters go to ``<tune.best_params_dir>/<model>.yaml`` (what the ``tuned`` preset
     reads) and a summary to ``<tune.summary_dir>/<model>.json``, both atomically.
@@ -242,6 +247,11 @@ def tune(
     n_workers = n_workers or cfg.n_workers
     name = name or study_name(model, cfg.intruders)
     started = time.perf_counter()
+    if fresh:
+        try:
+            optuna.delete_study(study_name=name, storage=make_storage(storage))
+        except KeyError:
+            pass
     study = optuna.create_study(
         study_name=name,
         storage=make_storage(storage),

@@ -110,8 +110,8 @@ class ConflictEnv(gym.Env):
     | 2   | heading -30 degrees (clockwise)             |
     | 3   | head straight for the target                |
 
-    A decision lasts ``world.steps_per_action`` simulation steps (default 6): at the default
-    speed a nominal flight takes 17-30 decisions, so the target's reward lies inside the
+    A decision lasts ``world.steps_per_action`` simulation steps (default 8): at the default
+    speed a nominal flight takes 13-23 decisions, so the target's reward lies inside the
     ~20-decision horizon of the paper's discount (0.95^20 = 0.36).
 
     ## Observation Space

@@ -1,0 +1,440 @@
+"""Tests for the report: loaders, the comparison rules, the claims and the written README."""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+
+from cdr.config import Params
+from cdr.evaluation import STATISTICS
+from cdr.report import (
+    Claim,
+    build_report,
+    claim_cnn_vs_mlp,
+    claim_crr_converges,
+    claim_fewer_turns,
+    claim_slower_with_more_intruders,
+    claim_success_converges,
+    claim_success_speed,
+    compare_intervals,
+    convergence_episode,
+    fmt_ci,
+    load_test_metrics,
+    load_training_curves,
+    load_tuned,
+    own_test_results,
+    results_table,
+    rolling_rates,
+    seed_mean_curve,
+)
+
+WINDOW = 10
+EPISODES = 60
+
+
+def _params() -> Params:
+    return Params.model_validate(
+        {
+            "train": {
+                "models": ["cnn", "mlp"],
+                "intruders": [1, 2],
+                "seeds": [0, 1],
+                "preset": "paper",
+                "timesteps": 1000,
+                "rolling_window": WINDOW,
+            }
+        }
+    )
+
+
+def _steps(first_good: int) -> list[int]:
+    """Return 0 for episodes 1..first_good-1, then 1 up to EPISODES."""
+    return [int(e >= first_good) for e in range(1, EPISODES + 1)]
+
+
+def _write_run(
+    runs: Path, model: str, k: int, seed: int, success: list[int], resolved: list[int], secs: float
+) -> None:
+    run = runs / f"{model}_{k}_s{seed}"
+    run.mkdir(parents=True)
+    n = len(success)
+    pd.DataFrame(
+        {
+            "episode": np.arange(1, n + 1),
+            "success": success,
+            "nominal_conflicts": [1] * n,
+            "resolved_conflicts": resolved,
+        }
+    ).to_csv(run / "episodes.csv", index=False)
+    summary = {
+        "model": model,
+        "observation": "image" if model == "cnn" else "positions",
+        "n_intruders": k,
+        "seed": seed,
+        "preset": "paper",
+        "episodes_trained": n,
+        "timesteps_trained": 20 * n,
+        "train_seconds": secs,
+        "final_val": {"success_rate": 0.9, "crr": 0.95},
+        "best_val_score": [0.9, 0.95],
+    }
+    (run / "summary.json").write_text(json.dumps(summary))
+
+
+def _test_json(
+    metrics: Path, label: str, k: int, success: tuple, crr: tuple, turns: tuple = (3.0, 2.5, 3.5)
+) -> None:
+    data: dict = {}
+    for stat in STATISTICS:
+        data.update({stat: 0.0, f"{stat}_ci_low": 0.0, f"{stat}_ci_high": 0.0})
+    for stat, (v, lo, hi) in (
+        ("success_rate", success),
+        ("crr", crr),
+        ("heading_changes_per_episode", turns),
+    ):
+        data.update({stat: v, f"{stat}_ci_low": lo, f"{stat}_ci_high": hi})
+    data["extra_path_pct"] = data["extra_path_pct_ci_low"] = data["extra_path_pct_ci_high"] = None
+    match = re.match(r"^(cnn|mlp)_(\d+)_s(\d+)$", label)
+    data.update({"n_episodes": 1000, "n_nominal_conflicts": 1200, "n_intruders": k})
+    data["policy"] = match[1] if match else label
+    if match:
+        data.update({"train_intruders": int(match[2]), "train_seed": int(match[3])})
+    (metrics / label).mkdir(parents=True, exist_ok=True)
+    (metrics / label / f"test_{k}.json").write_text(json.dumps(data))
+
+
+@pytest.fixture
+def study(tmp_path: Path) -> dict[str, Path]:
+    """Write a small synthetic study; return its input paths and the report path.
+
+    cnn, 1 intruder: success turns on at episode 16 (seed 0) / 26 (seed 1), resolved conflicts
+    at 21 / 31, so with a 10-episode window the seed-mean rolling success first reaches 0.95 at
+    episode 34 ((10 + 9) / 20) and the CRR at episode 39. cnn, 2 intruders never succeeds.
+    """
+    runs, metrics = tmp_path / "runs", tmp_path / "metrics"
+    reports = tmp_path / "reports"
+    _write_run(runs, "cnn", 1, 0, _steps(16), _steps(21), 100.0)
+    _write_run(runs, "cnn", 1, 1, _steps(26), _steps(31), 200.0)
+    _write_run(runs, "cnn", 2, 0, [0] * EPISODES, _steps(11), 300.0)
+    _write_run(runs, "cnn", 2, 1, [0] * EPISODES, _steps(11), 400.0)
+    _write_run(runs, "mlp", 1, 0, _steps(5), _steps(5), 500.0)
+    (runs / "mlp_2_s0").mkdir()  # unfinished: no summary.json
+
+    _test_json(metrics, "cnn_1_s0", 1, (0.950, 0.935, 0.965), (0.990, 0.980, 0.996))
+    _test_json(metrics, "cnn_1_s1", 1, (0.960, 0.945, 0.975), (0.994, 0.986, 0.999))
+    _test_json(metrics, "cnn_1_s0", 2, (0.800, 0.770, 0.830), (0.900, 0.880, 0.920))
+    _test_json(metrics, "cnn_2_s0", 2, (0.700, 0.670, 0.730), (0.850, 0.830, 0.870))
+    _test_json(metrics, "mlp_1_s0", 1, (0.953, 0.940, 0.965), (0.970, 0.960, 0.980))
+    _test_json(metrics, "direct", 1, (0.500, 0.470, 0.530), (0.400, 0.370, 0.430))
+    _test_json(metrics, "mvp", 1, (0.900, 0.880, 0.920), (0.985, 0.975, 0.992))
+    _test_json(metrics, "mvp_turn", 1, (0.990, 0.980, 0.997), (0.999, 0.997, 1.000))
+
+    tuned = reports / "tuned.yaml"
+    tuned.parent.mkdir(parents=True)
+    tuned.write_text(
+        yaml.safe_dump(
+            {"cnn": {"learning_rate": 0.001, "n_steps": 3}, "mlp": {"learning_rate": 0.0005}}
+        )
+    )
+    tune = reports / "metrics" / "tune"
+    tune.mkdir(parents=True)
+    (tune / "cnn.json").write_text(
+        json.dumps(
+            {
+                "best_value": 0.951,
+                "best_params": {"learning_rate": 0.001, "n_steps": 3},
+                "n_trials": 4,
+                "n_complete": 3,
+                "n_pruned": 1,
+                "seconds": 120.4,
+            }
+        )
+    )
+    figures = reports / "figures"
+    figures.mkdir()
+    (figures / "figure3_success_rate.png").write_bytes(b"\x89PNG\r\n\x1a\n")
+    (figures / "notes.txt").write_text("not a figure")
+    return {
+        "runs_dir": runs,
+        "metrics_dir": metrics,
+        "figures_dir": figures,
+        "tuned_path": tuned,
+        "tune_dir": tune,
+        "out": reports / "README.md",
+    }
+
+
+@pytest.fixture
+def report(study: dict[str, Path]) -> str:
+    return build_report(_params(), **study).read_text()
+
+
+# --- pieces -----------------------------------------------------------------------------------
+
+
+def test_fmt_ci_fixed_format():
+    assert fmt_ci(0.9531, 0.94, 0.965) == "0.953 [0.940, 0.965]"
+    assert fmt_ci(0.955, 0.935, 0.975, spread=0.00707) == "0.955 ± 0.007 [0.935, 0.975]"
+    assert fmt_ci(math.nan, math.nan, math.nan) == "n/a"
+
+
+def test_compare_intervals_rules():
+    assert compare_intervals((0.94, 0.97), (0.88, 0.92)) == "better"
+    assert compare_intervals((0.88, 0.92), (0.94, 0.97)) == "worse"
+    assert compare_intervals((0.90, 0.95), (0.94, 0.97)) == "not distinguishable"
+    assert compare_intervals((math.nan, math.nan), (0.1, 0.2)) == "not distinguishable"
+    # Fewer heading changes are better.
+    assert compare_intervals((1.0, 2.0), (3.0, 4.0), higher_is_better=False) == "better"
+
+
+def test_rolling_crr_is_a_ratio_of_sums():
+    episodes = pd.DataFrame(
+        {"success": [1, 0, 1], "nominal_conflicts": [1, 2, 0], "resolved_conflicts": [1, 1, 0]}
+    )
+    rates = rolling_rates(episodes, window=2)
+    assert rates["episode"].tolist() == [1, 2, 3]
+    assert math.isnan(rates["crr"][0])  # no full window yet
+    assert rates["crr"][1] == pytest.approx(2 / 3)
+    assert rates["crr"][2] == pytest.approx(1 / 2)
+    assert rates["success_rate"][2] == pytest.approx(0.5)
+
+
+def test_convergence_episode_needs_the_rate_to_stay():
+    episodes = [1, 2, 3, 4, 5]
+    assert convergence_episode(episodes, [math.nan, 0.96, 0.5, 0.96, 0.97]) == 4
+    assert convergence_episode(episodes, [0.96, 0.96, 0.96, 0.96, 0.90]) is None
+    assert convergence_episode(episodes, [0.95] * 5) == 1
+    assert convergence_episode([], []) is None
+
+
+def test_seed_mean_curve_reaches_threshold_at_hand_computed_episodes(study):
+    curves = load_training_curves(study["runs_dir"], WINDOW)
+    mean = seed_mean_curve(curves, "cnn", 1)
+    assert mean["n_seeds"].eq(2).all()
+    assert convergence_episode(mean["episode"], mean["success_rate"]) == 34
+    assert convergence_episode(mean["episode"], mean["crr"]) == 39
+
+
+def test_load_test_metrics_one_row_per_label_and_k(study):
+    tests = load_test_metrics(study["metrics_dir"])
+    assert len(tests) == 8
+    assert tests["policy"].tolist()[:4] == ["cnn"] * 4
+    row = tests[(tests["label"] == "cnn_1_s0") & (tests["k"] == 2)].iloc[0]
+    assert (row["train_intruders"], row["seed"], row["success_rate"]) == (1, 0, 0.8)
+    assert math.isnan(row["extra_path_pct"])  # null in the file
+    assert math.isnan(tests.loc[tests["label"] == "mvp", "seed"].iloc[0])
+
+
+def test_own_test_results_mean_spread_and_envelope(study):
+    own = own_test_results(load_test_metrics(study["metrics_dir"]))
+    cnn = own[(own["policy"] == "cnn") & (own["k"] == 1)].iloc[0]
+    assert cnn["n_seeds"] == 2
+    assert cnn["success_rate"] == pytest.approx(0.955)
+    assert cnn["success_rate_std"] == pytest.approx(math.sqrt(2) * 0.005)
+    assert (cnn["success_rate_ci_low"], cnn["success_rate_ci_high"]) == (0.935, 0.975)
+    # cnn_1_s0 on the 2-intruder test set is generalization, not cnn's own k = 2 result.
+    cnn2 = own[(own["policy"] == "cnn") & (own["k"] == 2)].iloc[0]
+    assert (cnn2["n_seeds"], cnn2["success_rate"]) == (1, 0.7)
+
+
+def test_results_table_rows(study):
+    table = results_table(load_test_metrics(study["metrics_dir"]))
+    lines = table.splitlines()
+    assert lines[2].startswith("| `cnn` | 1 | 2 | 1000 | 0.955 ± 0.007 [0.935, 0.975] |")
+    mlp = next(line for line in lines if line.startswith("| `mlp` | 1 |"))
+    assert "| 0.953 [0.940, 0.965] | 0.970 [0.960, 0.980] |" in mlp
+    assert "| `mvp` | 1 | – | 1000 | 0.900 [0.880, 0.920] | 0.985 [0.975, 0.992] |" in table
+    order = [line.split("|")[1].strip() for line in lines[2:]]
+    assert order == ["`cnn`", "`cnn`", "`mlp`", "`direct`", "`mvp`", "`mvp_turn`"]
+    assert results_table(load_test_metrics(study["metrics_dir"] / "nowhere")).startswith("_Not run")
+
+
+def test_load_tuned_file_or_folder(tmp_path):
+    (tmp_path / "tuned").mkdir()
+    (tmp_path / "tuned" / "cnn.yaml").write_text("learning_rate: 0.001\n")
+    assert load_tuned(tmp_path / "tuned") == {"cnn": {"learning_rate": 0.001}}
+    (tmp_path / "flat.yaml").write_text("gamma: 0.99\n")
+    assert load_tuned(tmp_path / "flat.yaml") == {"cnn": {"gamma": 0.99}, "mlp": {"gamma": 0.99}}
+    assert load_tuned(tmp_path / "missing.yaml") == {}
+
+
+# --- claims -----------------------------------------------------------------------------------
+
+
+def test_crr_claim_episode_and_verdict(study):
+    curves = load_training_curves(study["runs_dir"], WINDOW)
+    tests = load_test_metrics(study["metrics_dir"])
+    claim = claim_crr_converges(curves, tests, WINDOW)
+    assert isinstance(claim, Claim)
+    assert "converges at episode 39 (seeds: episode 30, episode 40)" in claim.measured
+    assert "0.992" in claim.measured  # the test CRR, mean over seeds
+    assert claim.verdict == "reproduced"
+    assert "0.95" in claim.rule
+
+
+def test_success_claims(study):
+    curves = load_training_curves(study["runs_dir"], WINDOW)
+    tests = load_test_metrics(study["metrics_dir"])
+    speed = claim_success_speed(curves, WINDOW)
+    assert "converges at episode 34" in speed.measured
+    assert speed.verdict == "reproduced"
+    # cnn with 2 intruders never succeeds in training: not 100% everywhere ...
+    converges = claim_success_converges(curves, tests, WINDOW)
+    assert converges.verdict == "not reproduced"
+    assert "before the ~2,000 episodes" in converges.measured
+    # ... but with 1 intruder both the training tail (1.0) and the test rate (0.955) pass.
+    one = claim_success_converges(
+        curves[curves["n_intruders"] == 1], tests[tests["k"] == 1], WINDOW
+    )
+    assert one.verdict == "reproduced"
+    # 1 intruder converges at 34, 2 intruders never: slower with more intruders.
+    slower = claim_slower_with_more_intruders(curves, WINDOW)
+    assert slower.verdict == "reproduced"
+    assert "2 intruders: never" in slower.measured
+
+
+def test_cnn_vs_mlp_claim_needs_the_papers_ordering(study):
+    tests = load_test_metrics(study["metrics_dir"])
+    claim = claim_cnn_vs_mlp(tests)
+    # Overlapping with 1 intruder where the paper has cnn ahead.
+    assert "not distinguishable (paper: better)" in claim.measured
+    assert claim.verdict == "not reproduced"
+    raised = tests.copy()
+    mlp = raised["policy"] == "mlp"
+    raised.loc[mlp, ["success_rate", "success_rate_ci_low", "success_rate_ci_high"]] = [
+        0.8,
+        0.78,
+        0.82,
+    ]
+    assert claim_cnn_vs_mlp(raised).verdict == "reproduced"
+
+
+def test_timing_claim_is_not_tested_when_runs_end_too_early(study):
+    curves = load_training_curves(study["runs_dir"], WINDOW)
+    failing = curves.assign(success_rate=0.5, crr=0.5)
+    # Never converged, but the runs (60 episodes) end long before 1.5 x 1000 episodes.
+    claim = claim_success_speed(failing, WINDOW)
+    assert claim.verdict == "not tested"
+    assert "converges at never" not in claim.measured and "never" in claim.measured
+    # Runs of 2000 episodes that never converge do refute the claim.
+    long = failing.assign(episode=failing["episode"] * 40)
+    assert claim_success_speed(long, WINDOW).verdict == "not reproduced"
+
+
+def test_fewer_turns_claim(tmp_path):
+    metrics = tmp_path / "metrics"
+    ok = (0.9, 0.88, 0.92)
+    _test_json(metrics, "cnn_2_s0", 2, ok, ok, turns=(2.0, 1.8, 2.2))
+    _test_json(metrics, "mlp_2_s0", 2, ok, ok, turns=(3.0, 2.8, 3.2))
+    _test_json(metrics, "cnn_3_s0", 3, ok, ok, turns=(3.0, 2.8, 3.2))
+    _test_json(metrics, "mlp_3_s0", 3, ok, ok, turns=(3.1, 2.9, 3.3))
+    claim = claim_fewer_turns(load_test_metrics(metrics))
+    assert "2 intruders: cnn 2.00 [1.80, 2.20] vs mlp 3.00 [2.80, 3.20]: fewer turns" in (
+        claim.measured
+    )
+    assert claim.verdict == "reproduced"
+
+
+def test_claims_without_inputs_are_not_tested(tmp_path):
+    curves = load_training_curves(tmp_path / "no_runs", WINDOW)
+    tests = load_test_metrics(tmp_path / "no_metrics")
+    for claim in (
+        claim_success_converges(curves, tests, WINDOW),
+        claim_crr_converges(curves, tests, WINDOW),
+        claim_success_speed(curves, WINDOW),
+        claim_slower_with_more_intruders(curves, WINDOW),
+        claim_cnn_vs_mlp(tests),
+    ):
+        assert claim.verdict == "not tested"
+
+
+# --- the written report -----------------------------------------------------------------------
+
+
+def test_report_header_and_sections(report):
+    assert report.startswith("# Reproduction report")
+    assert "| Profile | `default` |" in report
+    assert "| Seeds | 0, 1 |" in report
+    assert "| Training budget | 1,000 environment steps (decisions) per run |" in report
+    assert "| Training runs finished | 5 of 8 in the matrix |" in report
+    assert "| Total training time | 0 h 25 min (1,500 s) |" in report
+    assert "`mlp_2_s0`" in report  # in the list of runs not run
+    assert "numpy " in report  # package versions
+    for heading in (
+        "## What was run",
+        "## Results on the test sets",
+        "## Learned agents against the MVP baselines",
+        "## Generalization across intruder counts",
+        "## Hyperparameters",
+        "## The paper's claims",
+        "## Figures",
+        "## How to regenerate",
+    ):
+        assert heading in report
+    assert "Every number in this file comes from the pipeline" in report
+
+
+def test_report_verdicts_against_mvp(report):
+    sentence = next(s for s in report.splitlines() if s.startswith("- With 1 intruder, `cnn`"))
+    assert (
+        "is **better than** `mvp` on success rate (0.955 [0.935, 0.975] vs 0.900 [0.880, 0.920])"
+        in sentence
+    )
+    assert "and **not distinguishable from** `mvp` on CRR" in sentence
+    worse = next(s for s in report.splitlines() if "`mvp_turn` on success rate" in s)
+    assert "`cnn` is **worse than** `mvp_turn` on success rate" in worse
+
+
+def test_report_generalization_and_hyperparameters(report):
+    assert "| trained on 1 | **0.955 ± 0.007** | 0.800 |" in report
+    assert "| trained on 2 | – | **0.700** |" in report
+    assert "| `learning_rate` (α, learning rate) | 0.025 | 0.025 | 0.001 | 0.0005 |" in report
+    assert "| `n_steps` | – | 1 | 3 | – |" in report
+    assert "| `cnn` | 4 | 3 | 1 | 0.9510 | 120 |" in report
+
+
+def test_report_figure_links_point_to_existing_files(report, study):
+    links = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", report)
+    assert links == ["figures/figure3_success_rate.png"]
+    base = study["out"].parent
+    assert all((base / link).is_file() for link in links)
+    assert "(paper Fig. 3)" in report
+    assert "figure4_crr.png" not in report and "notes.txt" not in report
+
+
+def test_report_is_deterministic(study):
+    first = build_report(_params(), **study).read_bytes()
+    second = build_report(_params(), **study).read_bytes()
+    assert first == second
+
+
+def test_report_with_no_inputs_says_not_run(tmp_path):
+    missing = tmp_path / "nothing"
+    out = build_report(
+        _params(),
+        runs_dir=missing / "runs",
+        metrics_dir=missing / "metrics",
+        figures_dir=missing / "figures",
+        tuned_path=missing / "tuned.yaml",
+        tune_dir=missing / "tune",
+        out=tmp_path / "reports" / "README.md",
+        profile="smoke",
+    )
+    text = out.read_text()
+    assert "| Profile | `smoke` |" in text
+    assert "Not run (no summary.json found)" in text
+    assert "_Not run: no test metrics._" in text
+    assert "_Not run: no tuned parameters._" in text
+    assert "_Not run: no tuning summaries._" in text
+    assert "_Not run: no figures" in text
+    assert "**not tested**" in text
+    assert "reproduced**" not in text.replace("not reproduced", "")
+    # Table 1 is always there: it comes from AgentConfig's defaults.
+    assert "| `gamma` (γ, discount factor) | 0.95 | 0.95 |" in text
