@@ -9,7 +9,7 @@ env:
   world:                      # the paper's airspace (section 3.2.1)
     width: 800                # canvas width, px (paper: 800)
     height: 600               # canvas height, px (paper: 600)
-    steps_per_action: 8       # simulation steps per decision: nominal flights of 13-23 decisions
+    steps_per_action: 8       # simulation steps per decision: nominal flights of 12-22 decisions
     separation_px: 40         # separation minimum R: closer is a loss of separation
     collision_radius_px: 12   # closer is a collision (episode ends)
     d_critical_px: 80         # paper's d_critical: the proximity penalty starts inside it

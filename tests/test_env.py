@@ -1,9 +1,14 @@
 """Tests of cdr.env.ConflictEnv: the Gymnasium contract, determinism, and hand-made encounters
 whose outcome can be worked out on paper.
 
+The hand-made encounters are worked out for a pinned world, ``HAND``: decisions of 6 steps and
+truncation after 3 times the nominal decisions (the defaults were later changed to 8 steps and a
+factor of 2.0; ``test_the_default_world_is_the_documented_one`` checks those). Passing
+``config=HAND`` keeps the hand computations valid whatever the defaults become.
+
 Most encounters use the same ownship: it starts at (100, 300) flying east (heading 0) at
 2.5 px/step towards a target 400 px away at (500, 300). With the 15 px target radius its nominal
-flight is 385 px, 154 steps, ceil(154 / 6) = 26 decisions of 6 steps.
+flight is 385 px, 154 steps, ceil(154 / 6) = 26 decisions of 6 steps in the ``HAND`` world.
 """
 
 from __future__ import annotations
@@ -21,13 +26,23 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import cdr
 from cdr import geometry
-from cdr.config import ConfigError, EnvConfig
+from cdr.config import ConfigError, EnvConfig, ScenarioConfig, WorldConfig
 from cdr.env import REWARD_TERMS, ConflictEnv
 from cdr.env.conflict_env import _entry_time, _min_distance
-from cdr.scenarios import Scenario, generate_scenarios, load_scenarios, write_scenarios
+from cdr.scenarios import (
+    Scenario,
+    generate_scenarios,
+    load_scenarios,
+    nominal_flight,
+    write_scenarios,
+)
 
+#: The world the hand-made encounters are computed for: 6-step decisions, truncation after 3 times
+#: the nominal decisions. Every other setting is the default.
+HAND = EnvConfig(world=WorldConfig(steps_per_action=6, max_episode_factor=3.0))
 OWN = (100.0, 300.0, 0.0, 2.5)
 TARGET = (500.0, 300.0)
+#: Nominal decisions of the standard ownship in the ``HAND`` world: ceil(154 / 6).
 NOMINAL_DECISIONS = 26
 #: An intruder in the top-right corner flying out of the canvas: gone after 5.7 steps, never
 #: within 740 px of the ownship.
@@ -207,14 +222,56 @@ def test_stored_scenarios_are_drawn_with_the_environment_seed():
 
 
 # --------------------------------------------------------------------------------------------
+# The default world
+# --------------------------------------------------------------------------------------------
+
+
+def test_the_default_world_is_the_documented_one():
+    world, generator = WorldConfig(), ScenarioConfig()
+    assert EnvConfig().world == world
+    assert ConflictEnv(1).cfg.world == world
+    assert (world.steps_per_action, world.max_episode_factor) == (8, 2.0)
+    assert world.target_radius_px == 15.0
+    assert (generator.own_speed_min, generator.own_speed_max) == (2.5, 2.5)
+    assert (generator.target_distance_min_px, generator.target_distance_max_px) == (250.0, 450.0)
+
+    # Nominal decisions of the shortest and the longest default route: (250 - 15) / 2.5 = 94
+    # steps, ceil(94 / 8) = ceil(11.75) = 12; (450 - 15) / 2.5 = 174 steps, ceil(21.75) = 22.
+    def decisions(distance: float) -> int:
+        steps = (distance - world.target_radius_px) / generator.own_speed_min
+        return math.ceil(steps / world.steps_per_action)
+
+    assert (decisions(250.0), decisions(450.0)) == (12, 22)
+    # 500 generated scenarios (seed 0) cover exactly that range, every count from 12 to 22.
+    s = generate_scenarios(500, 1, seed=0)
+    _, time = nominal_flight(s.own_x, s.own_y, s.target_x, s.target_y, s.own_speed, 15.0)
+    n = np.ceil(time / world.steps_per_action).astype(int)
+    assert np.unique(n).tolist() == list(range(12, 23))
+
+    # The standard ownship (154 steps) needs ceil(154 / 8) = 20 decisions in the default world,
+    # and circling is truncated after 2.0 x 20 = 40.
+    _, rewards, infos, terminated, _ = run_episode(
+        ConflictEnv(1), forever(3), options={"scenario": scenario()}
+    )
+    assert terminated
+    assert infos[-1]["episode_metrics"]["success"] is True
+    assert len(rewards) == math.ceil(154.0 / 8) == 20
+    _, rewards, _, _, truncated = run_episode(
+        ConflictEnv(1), forever(1), options={"scenario": scenario()}
+    )
+    assert truncated
+    assert len(rewards) == math.ceil(2.0 * 20) == 40
+
+
+# --------------------------------------------------------------------------------------------
 # Hand-made encounters
 # --------------------------------------------------------------------------------------------
 
 
-def test_head_on_intruder_collides_when_nobody_turns():
+def test_head_on_intruder_collides_when_nobody_turns_in_the_hand_world():
     # The gap reaches the 12 px collision radius at t = (600 - 12) / 5 = 117.6 steps, in
-    # decision ceil(117.6 / 6) = 20. Separation (40 px) is lost at t = 112.
-    env = ConflictEnv(1)
+    # decision ceil(117.6 / 6) = 20 of the HAND world. Separation (40 px) is lost at t = 112.
+    env = ConflictEnv(1, config=HAND)
     _, rewards, infos, terminated, truncated = run_episode(
         env, forever(0), options={"scenario": scenario(intruders=(HEAD_ON,))}
     )
@@ -236,20 +293,22 @@ def test_head_on_intruder_collides_when_nobody_turns():
     assert m["decisions"] == 20
     assert m["flight_time"] == pytest.approx(117.6)
     assert m["min_separation"] == pytest.approx(12.0)
-    # Proximity in decisions 18, 19, 20 (gaps 60, 30, 12 px): -0.25 - 0.625 - 0.85.
+    # Proximity at the ends of decisions 18, 19 (t = 108, 114: gaps 60, 30 px) and at the
+    # collision (12 px): -0.25 - 0.625 - 0.85.
     assert m["reward_proximity"] == pytest.approx(-1.725)
     assert m["episode_return"] == pytest.approx(-11.725)
     assert math.isnan(m["extra_path_pct"])
 
 
-def test_direct_flight_reaches_the_target_on_time():
-    env = ConflictEnv(1)
+def test_direct_flight_reaches_the_target_on_time_in_the_hand_world():
+    env = ConflictEnv(1, config=HAND)
     _, rewards, infos, terminated, truncated = run_episode(
         env, forever(3), options={"scenario": scenario()}
     )
     m = infos[-1]["episode_metrics"]
     assert (terminated, truncated) == (True, False)
     assert m["nominal_flight_time"] == pytest.approx(154.0)
+    assert HAND.world.steps_per_action == 6
     assert len(rewards) == math.ceil(m["nominal_flight_time"] / 6) == NOMINAL_DECISIONS
     assert m["success"] is True
     assert m["decisions"] == NOMINAL_DECISIONS
@@ -265,11 +324,14 @@ def test_direct_flight_reaches_the_target_on_time():
     assert m["los_events"] == 0
 
 
-def test_direct_flight_on_a_diagonal():
-    # From (100, 100) to (400, 500): 500 px, minus 15, at 2.5 px/step = 194 steps, 33 decisions.
+def test_direct_flight_on_a_diagonal_in_the_hand_world():
+    # From (100, 100) to (400, 500): 500 px, minus 15, at 2.5 px/step = 194 steps, 33 decisions
+    # of 6 steps.
     heading = math.degrees(math.atan2(400.0, 300.0))
     s = scenario(own=(100.0, 100.0, heading, 2.5), target=(400.0, 500.0))
-    _, rewards, infos, _, _ = run_episode(ConflictEnv(1), forever(3), options={"scenario": s})
+    _, rewards, infos, _, _ = run_episode(
+        ConflictEnv(1, config=HAND), forever(3), options={"scenario": s}
+    )
     m = infos[-1]["episode_metrics"]
     assert m["success"] is True
     assert len(rewards) == math.ceil(194.0 / 6) == 33
@@ -277,12 +339,13 @@ def test_direct_flight_on_a_diagonal():
     assert m["extra_path_pct"] == pytest.approx(0.0, abs=1e-9)
 
 
-def test_a_collision_between_two_decisions_is_caught():
+def test_a_collision_between_two_decisions_is_caught_in_the_hand_world():
     # A fast intruder (10 px/step) crossing the route: 33.5 px apart at t = 0 and 30 px at
-    # t = 6, but |(15 - 2.5 t, 10 t - 30)| = 12 at t = (675 - sqrt(38700)) / 212.5 = 2.2507.
+    # t = 6 (the end of the first HAND decision), but |(15 - 2.5 t, 10 t - 30)| = 12 at
+    # t = (675 - sqrt(38700)) / 212.5 = 2.2507.
     fast = (115.0, 270.0, 90.0, 10.0, 0)
     _, rewards, infos, terminated, _ = run_episode(
-        ConflictEnv(1), forever(0), options={"scenario": scenario(intruders=(fast,))}
+        ConflictEnv(1, config=HAND), forever(0), options={"scenario": scenario(intruders=(fast,))}
     )
     m = infos[-1]["episode_metrics"]
     assert terminated
@@ -293,31 +356,32 @@ def test_a_collision_between_two_decisions_is_caught():
     assert infos[-1]["min_separation_per_intruder"] == [pytest.approx(12.0)]
 
 
-def test_an_intruder_is_ignored_before_it_spawns():
+def test_an_intruder_is_ignored_before_it_spawns_in_the_hand_world():
     # Spawned at step 60 at (300, 300) flying east at 5 px/step. Its track extended backwards
     # would meet the ownship at t = 40 (x = 200), but it only exists from t = 60, when it is
     # 50 px ahead and pulling away: no collision, no loss of separation, closest 50 px.
     late = (300.0, 300.0, 0.0, 5.0, 60)
     _, rewards, infos, _, _ = run_episode(
-        ConflictEnv(1), forever(0), options={"scenario": scenario(intruders=(late,))}
+        ConflictEnv(1, config=HAND), forever(0), options={"scenario": scenario(intruders=(late,))}
     )
     m = infos[-1]["episode_metrics"]
     assert m["success"] is True
     assert m["nominal_conflicts"] == 0
     assert m["los_events"] == 0
     assert m["min_separation"] == pytest.approx(50.0)
-    # Proximity at the ends of decisions 10 (50 px) and 11 (65 px): -30/80 - 15/80.
+    # Proximity at the ends of HAND decisions 10 (t = 60: 50 px) and 11 (t = 66: 65 px):
+    # -30/80 - 15/80.
     assert rewards[9] == pytest.approx(-0.375)
     assert rewards[10] == pytest.approx(-0.1875)
     assert m["reward_proximity"] == pytest.approx(-0.5625)
 
 
-def test_a_turn_resolves_the_head_on_conflict():
-    # Turning 30 degrees left once, holding it for 24 decisions, then heading for the target:
-    # the intruder passes far abeam (the separation never drops below 155 px).
+def test_a_turn_resolves_the_head_on_conflict_in_the_hand_world():
+    # Turning 30 degrees left once, holding it for 24 decisions of 6 steps, then heading for the
+    # target: the intruder passes far abeam (the separation never drops below 155 px).
     actions = [1] + [0] * 24
     _, rewards, infos, _, _ = run_episode(
-        ConflictEnv(1),
+        ConflictEnv(1, config=HAND),
         (*actions, *[3] * 100),
         options={"scenario": scenario(intruders=(HEAD_ON,))},
     )
@@ -329,7 +393,7 @@ def test_a_turn_resolves_the_head_on_conflict():
     assert m["heading_changes"] == 2
     assert m["extra_path_pct"] > 0
     assert m["extra_path_pct"] == pytest.approx(m["extra_time_pct"])
-    # 38 decisions, the last 12 past the nominal 26.
+    # 38 decisions, the last 12 past the nominal 26: -0.1 each.
     assert len(rewards) == 38
     assert m["reward_time"] == pytest.approx(-1.2)
 
@@ -367,11 +431,11 @@ def test_episode_metrics_are_plain_python_scalars():
         assert type(value) in (bool, int, float), key
 
 
-def test_flying_away_from_the_target_leaves_the_canvas():
-    # Heading west from x = 100: the edge is reached at t = 40, in decision 7.
+def test_flying_away_from_the_target_leaves_the_canvas_in_the_hand_world():
+    # Heading west from x = 100: the edge is reached at t = 40, in decision ceil(40 / 6) = 7.
     s = scenario(own=(100.0, 300.0, 180.0, 2.5))
     _, rewards, infos, terminated, truncated = run_episode(
-        ConflictEnv(1), forever(0), options={"scenario": s}
+        ConflictEnv(1, config=HAND), forever(0), options={"scenario": s}
     )
     m = infos[-1]["episode_metrics"]
     assert (terminated, truncated) == (True, False)
@@ -383,14 +447,16 @@ def test_flying_away_from_the_target_leaves_the_canvas():
     assert rewards[-1] == pytest.approx(-5.0)
 
 
-def test_circling_is_truncated_after_three_times_the_nominal_decisions():
-    # Turning 30 degrees every decision flies a 12-sided polygon of 15 px sides near the start.
+def test_circling_is_truncated_after_max_episode_factor_times_the_nominal_decisions():
+    # HAND world: turning 30 degrees every 6-step decision flies a 12-sided polygon of 15 px
+    # sides near the start, until truncation after 3.0 x 26 = 78 decisions.
     _, rewards, infos, terminated, truncated = run_episode(
-        ConflictEnv(1), forever(1), options={"scenario": scenario()}
+        ConflictEnv(1, config=HAND), forever(1), options={"scenario": scenario()}
     )
     m = infos[-1]["episode_metrics"]
     assert (terminated, truncated) == (False, True)
-    assert len(rewards) == 3 * NOMINAL_DECISIONS == 78
+    assert HAND.world.max_episode_factor == 3.0
+    assert len(rewards) == math.ceil(HAND.world.max_episode_factor * NOMINAL_DECISIONS) == 78
     assert m["timeout"] is True
     assert m["success"] is False
     assert m["heading_changes"] == 78
@@ -400,19 +466,21 @@ def test_circling_is_truncated_after_three_times_the_nominal_decisions():
     assert all(i["reward_terms"]["time"] == -0.1 for i in infos[NOMINAL_DECISIONS + 1 :])
 
 
-def test_proximity_penalty_of_an_intruder_alongside():
+def test_proximity_penalty_of_an_intruder_alongside_in_the_hand_world():
     # An intruder flying the same course 60 px to the north: -(80 - 60) / 80 = -0.25 per
-    # decision, 26 decisions, never a loss of separation.
+    # decision, 26 decisions of 6 steps, never a loss of separation.
     alongside = (100.0, 360.0, 0.0, 2.5, 0)
     _, rewards, infos, _, _ = run_episode(
-        ConflictEnv(1), forever(3), options={"scenario": scenario(intruders=(alongside,))}
+        ConflictEnv(1, config=HAND),
+        forever(3),
+        options={"scenario": scenario(intruders=(alongside,))},
     )
     assert len(rewards) == NOMINAL_DECISIONS
     for info in infos[1:]:
         assert info["reward_terms"]["proximity"] == pytest.approx(-0.25)
     m = infos[-1]["episode_metrics"]
     assert m["reward_proximity"] == pytest.approx(-0.25 * NOMINAL_DECISIONS)
-    assert m["episode_return"] == pytest.approx(10.0 - 6.5)
+    assert m["episode_return"] == pytest.approx(10.0 - 0.25 * 26)
     assert m["min_separation"] == pytest.approx(60.0)
     assert m["los_events"] == 0
     assert m["nominal_conflicts"] == 0
@@ -476,14 +544,14 @@ def run_rest(env: ConflictEnv):
             return result
 
 
-def test_traffic_reports_the_true_state():
-    env = ConflictEnv(1)
+def test_traffic_reports_the_true_state_in_the_hand_world():
+    env = ConflictEnv(1, config=HAND)
     with pytest.raises(RuntimeError, match=r"traffic\(\) called before reset\(\)"):
         env.traffic()
     env.reset(options={"scenario": scenario(intruders=(HEAD_ON,))})
     env.step(0)
     t = env.traffic()
-    # One decision of 6 steps: each has flown 15 px towards the other.
+    # One HAND decision of 6 steps: each has flown 15 px towards the other.
     assert (t.own_x, t.own_y) == pytest.approx((115.0, 300.0))
     assert (t.intruder_x[0], t.intruder_y[0]) == pytest.approx((685.0, 300.0))
     assert (t.intruder_vx[0], t.intruder_vy[0]) == pytest.approx((-2.5, 0.0), abs=1e-12)
@@ -491,7 +559,7 @@ def test_traffic_reports_the_true_state():
     assert (t.target_x, t.target_y, t.own_speed) == (500.0, 300.0, 2.5)
 
 
-def test_image_observation_draws_each_element_at_its_pixel():
+def test_image_observation_draws_each_element_at_its_pixel_in_the_hand_world():
     # An 84 x 84 image of the 800 x 600 canvas: column = floor(x * 84 / 800), row =
     # floor((600 - y) * 84 / 600), north at the top. Ownship (100, 425) -> row 24, column 10;
     # target (500, 425) -> row 24, column 52; intruder (300, 125) -> row 66, column 31.
@@ -500,7 +568,7 @@ def test_image_observation_draws_each_element_at_its_pixel():
         target=(500.0, 425.0),
         intruders=((300.0, 125.0, 270.0, 2.5, 0),),
     )
-    env = ConflictEnv(1, "image")
+    env = ConflictEnv(1, "image", config=HAND)
     obs, _ = env.reset(options={"scenario": s})
     assert obs.shape == (4, 84, 84)
     for frame in obs:  # the first frame repeated to fill the stack
@@ -510,8 +578,8 @@ def test_image_observation_draws_each_element_at_its_pixel():
     np.testing.assert_array_equal(frame[23:26, 51:54], 85)
     np.testing.assert_array_equal(frame[65:68, 30:33], 170)
     assert np.count_nonzero(frame) == 3 * 9
-    # One decision later the ownship is at x = 115 (column 12) and the intruder at y = 110
-    # (row 68); the three older frames shift down the stack.
+    # One HAND decision (6 steps) later the ownship is at x = 115 (column 12) and the intruder
+    # at y = 110 (row 68); the three older frames shift down the stack.
     after, _, _, _, _ = env.step(0)
     np.testing.assert_array_equal(after[:3], obs[1:])
     assert after[-1][24, 12] == 255
@@ -534,10 +602,10 @@ def test_image_observation_uses_the_configured_intensities():
     assert sorted(np.unique(obs[-1]).tolist()) == [0, 50, 100, 200]
 
 
-def test_positions_observation_masks_intruders_until_they_spawn():
-    # Intruder spawned at step 12 (the end of decision 2) at (700, 500).
+def test_positions_observation_masks_intruders_until_they_spawn_in_the_hand_world():
+    # Intruder spawned at step 12 (the end of HAND decision 2) at (700, 500).
     s = scenario(intruders=((700.0, 500.0, 180.0, 2.5, 12),))
-    env = ConflictEnv(1, "positions")
+    env = ConflictEnv(1, "positions", config=HAND)
     per_frame = 4 + 3 * 8
     obs, _ = env.reset(options={"scenario": s})
     frames = [obs.reshape(4, per_frame)]
@@ -560,12 +628,12 @@ def test_positions_observation_masks_intruders_until_they_spawn():
     np.testing.assert_array_equal(frames[2][2], step1)
 
 
-def test_positions_observation_masks_intruders_that_left():
-    env = ConflictEnv(1, "positions")
+def test_positions_observation_masks_intruders_that_left_in_the_hand_world():
+    env = ConflictEnv(1, "positions", config=HAND)
     obs, _ = env.reset(options={"scenario": scenario()})
     assert obs[-28 + 6] == 1.0  # FAR_AWAY is on the canvas at t = 0 ...
     obs, _, _, _, _ = env.step(0)
-    assert obs[-28 + 4 : -28 + 7].tolist() == [0.0, 0.0, 0.0]  # ... and gone at t = 6
+    assert obs[-28 + 4 : -28 + 7].tolist() == [0.0, 0.0, 0.0]  # ... and gone at t = 6 (HAND)
 
 
 def test_render_rgb_array():

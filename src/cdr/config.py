@@ -40,7 +40,7 @@ class WorldConfig(StrictModel):
         ge=1,
         description=(
             "Simulation steps per agent decision. With the default speeds and target distances a "
-            "nominal flight lasts 13-23 decisions, inside the ~20-decision horizon that the "
+            "nominal flight lasts 12-22 decisions, inside the ~20-decision horizon that the "
             "paper's discount of 0.95 sees."
         ),
     )

@@ -51,6 +51,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields
@@ -419,6 +420,58 @@ def write_episodes(episodes: pd.DataFrame, path: str | Path) -> Path:
             episodes.to_csv(tmp, index=False)
         return Path(path)
     return _write_json_atomic(episodes.to_dict(orient="records"), path)
+
+
+# --------------------------------------------------------------------------------------------
+# Reading the stage's outputs back
+# --------------------------------------------------------------------------------------------
+
+_RUN_NAME = re.compile(r"^(?P<model>[a-z]+)_(?P<k>\d+)_s(?P<seed>\d+)$")
+_TEST_FILE = re.compile(r"^test_(?P<k>\d+)\.json$")
+#: Columns of :func:`load_test_metrics` besides the statistics and their intervals.
+TEST_KEY_COLUMNS = ("label", "policy", "n_intruders", "train_intruders", "train_seed", "n_episodes")
+
+
+def _float(value: Any) -> float:
+    return float("nan") if value is None else float(value)
+
+
+def load_test_metrics(metrics_dir: str | Path) -> pd.DataFrame:
+    """Return one row per ``<metrics_dir>/<label>/test_<k>.json``.
+
+    Columns ``label, policy, n_intruders`` (of the test set), ``train_intruders, train_seed``
+    (NaN for baselines) and every statistic of :data:`cdr.evaluation.STATISTICS` with its
+    ``_ci_low`` / ``_ci_high`` (JSON null -> NaN). A missing folder gives an empty table; an
+    unreadable file raises ``ValueError`` naming it.
+    """
+    stat_columns = [f"{s}{suffix}" for s in STATISTICS for suffix in ("", "_ci_low", "_ci_high")]
+    columns = [*TEST_KEY_COLUMNS, *stat_columns]
+    metrics_dir = Path(metrics_dir)
+    rows = []
+    paths = sorted(metrics_dir.glob("*/test_*.json")) if metrics_dir.is_dir() else []
+    for path in paths:
+        name = _TEST_FILE.match(path.name)
+        if name is None:
+            continue
+        try:
+            data = json.loads(path.read_text())
+        except json.JSONDecodeError as err:
+            raise ValueError(f"{path}: not valid JSON ({err})") from None
+        if not isinstance(data, dict):
+            raise ValueError(f"{path}: expected a JSON object, got {type(data).__name__}")
+        label = path.parent.name
+        run = _RUN_NAME.match(label)
+        row = {
+            "label": label,
+            "policy": data.get("policy") or (run["model"] if run else label),
+            "n_intruders": int(data.get("n_intruders") or name["k"]),
+            "train_intruders": _float(data.get("train_intruders", int(run["k"]) if run else None)),
+            "train_seed": _float(data.get("train_seed", int(run["seed"]) if run else None)),
+            "n_episodes": _float(data.get("n_episodes")),
+        }
+        row.update({c: _float(data.get(c)) for c in stat_columns})
+        rows.append(row)
+    return pd.DataFrame(rows, columns=columns)
 
 
 # --------------------------------------------------------------------------------------------

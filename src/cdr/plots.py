@@ -37,7 +37,6 @@ episode over the episodes every seed reached, with a 95% Student-t confidence ba
 from __future__ import annotations
 
 import contextlib
-import json
 import logging
 import math
 import re
@@ -63,7 +62,7 @@ from cdr.baselines import BASELINES, Baseline, make_baseline
 from cdr.config import EnvConfig, Params, TrainConfig, WorldConfig
 from cdr.env import ConflictEnv, rendering
 from cdr.env.conflict_env import ObservationMode
-from cdr.evaluation import LEARNED, STATISTICS, Predictor, run_episodes
+from cdr.evaluation import LEARNED, Predictor, load_test_metrics, run_episodes
 from cdr.scenarios import (
     Scenario,
     ScenarioSet,
@@ -125,7 +124,6 @@ _PALETTE = sns.color_palette("colorblind", 10)
 POLICY_COLORS = {name: _PALETTE[i] for i, name in enumerate(POLICY_ORDER)}
 
 _RUN_NAME = re.compile(r"^(?P<model>[a-z]+)_(?P<k>\d+)_s(?P<seed>\d+)$")
-_TEST_FILE = re.compile(r"^test_(?P<k>\d+)\.json$")
 _PANEL_LETTERS = "abcdefghijklmnopqrstuvwxyz"
 
 
@@ -815,47 +813,6 @@ def figure6_trajectories(
 # --------------------------------------------------------------------------------------------
 # Test-set figures
 # --------------------------------------------------------------------------------------------
-
-
-def _float(value: Any) -> float:
-    return float("nan") if value is None else float(value)
-
-
-def load_test_metrics(metrics_dir: Path) -> pd.DataFrame:
-    """Return one row per ``<metrics_dir>/<label>/test_<k>.json``.
-
-    Columns ``label, policy, n_intruders`` (of the test set), ``train_intruders, train_seed``
-    (NaN for baselines) and every statistic of :data:`cdr.evaluation.STATISTICS` with its
-    ``_ci_low`` / ``_ci_high`` (JSON null -> NaN). A missing folder gives an empty table; an
-    unreadable file raises ``ValueError`` naming it.
-    """
-    stat_columns = [f"{s}{suffix}" for s in STATISTICS for suffix in ("", "_ci_low", "_ci_high")]
-    columns = ["label", "policy", "n_intruders", "train_intruders", "train_seed", *stat_columns]
-    metrics_dir = Path(metrics_dir)
-    rows = []
-    paths = sorted(metrics_dir.glob("*/test_*.json")) if metrics_dir.is_dir() else []
-    for path in paths:
-        name = _TEST_FILE.match(path.name)
-        if name is None:
-            continue
-        try:
-            data = json.loads(path.read_text())
-        except json.JSONDecodeError as err:
-            raise ValueError(f"{path}: not valid JSON ({err})") from None
-        if not isinstance(data, dict):
-            raise ValueError(f"{path}: expected a JSON object, got {type(data).__name__}")
-        label = path.parent.name
-        run = _RUN_NAME.match(label)
-        row = {
-            "label": label,
-            "policy": data.get("policy") or (run["model"] if run else label),
-            "n_intruders": int(data.get("n_intruders") or name["k"]),
-            "train_intruders": _float(data.get("train_intruders", int(run["k"]) if run else None)),
-            "train_seed": _float(data.get("train_seed", int(run["seed"]) if run else None)),
-        }
-        row.update({c: _float(data.get(c)) for c in stat_columns})
-        rows.append(row)
-    return pd.DataFrame(rows, columns=columns)
 
 
 def own_count_summary(metrics: pd.DataFrame, stat: str) -> pd.DataFrame:

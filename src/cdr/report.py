@@ -46,6 +46,7 @@ import numpy as np
 import pandas as pd
 import yaml
 
+from cdr import evaluation
 from cdr.atomic import write_text
 from cdr.baselines import BASELINES
 from cdr.config import AgentConfig, Params
@@ -131,7 +132,6 @@ FIGURES = (
 )
 _FIGURE_SUFFIXES = (".png", ".gif")
 _RUN_LABEL = re.compile(r"^(?P<model>[a-z]+)_(?P<k>\d+)_s(?P<seed>\d+)$")
-_TEST_FILE = re.compile(r"^test_(?P<k>\d+)\.json$")
 NOT_RUN = "Not run"
 
 
@@ -368,41 +368,15 @@ TEST_KEY_COLUMNS = ("label", "policy", "k", "train_intruders", "seed", "n_episod
 
 
 def load_test_metrics(metrics_dir: str | Path) -> pd.DataFrame:
-    """Return one row per test evaluation ``<metrics_dir>/<label>/test_<k>.json``.
+    """Return :func:`cdr.evaluation.load_test_metrics` in the report's terms and order.
 
-    Columns :data:`TEST_KEY_COLUMNS` (``k``: intruders of the test set; ``train_intruders`` and
-    ``seed``: NaN for a baseline), then every statistic of :data:`cdr.evaluation.STATISTICS`
-    with its ``_ci_low`` / ``_ci_high`` bounds (NaN where the file has null). Sorted by policy
-    (learned agents, then baselines), training intruders, seed and ``k``.
+    ``k`` is the test set's intruder count and ``seed`` the training seed (NaN for a
+    baseline); rows are sorted by policy (learned agents, then baselines), training intruders,
+    seed and ``k``.
     """
-    stat_columns = [f"{s}{suffix}" for s in STATISTICS for suffix in ("", "_ci_low", "_ci_high")]
-    rows = []
-    root = Path(metrics_dir)
-    paths = sorted(root.glob("*/test_*.json")) if root.is_dir() else []
-    for path in paths:
-        match = _TEST_FILE.match(path.name)
-        data = _read_json(path) if match else None
-        if data is None:
-            continue
-        label = path.parent.name
-        parsed = parse_run_label(label)
-        policy = str(data.get("policy") or (parsed[0] if parsed else label))
-        train_k = data.get("train_intruders", parsed[1] if parsed else None)
-        seed = data.get("train_seed", parsed[2] if parsed else None)
-        if policy in LEARNED and parsed is not None:
-            train_k = parsed[1] if train_k is None else train_k
-            seed = parsed[2] if seed is None else seed
-        row = {
-            "label": label,
-            "policy": policy,
-            "k": int(match["k"]),
-            "train_intruders": _number(train_k),
-            "seed": _number(seed),
-            "n_episodes": _number(data.get("n_episodes")),
-        }
-        row.update({c: _number(data.get(c)) for c in stat_columns})
-        rows.append(row)
-    frame = pd.DataFrame(rows, columns=[*TEST_KEY_COLUMNS, *stat_columns])
+    frame = evaluation.load_test_metrics(metrics_dir).rename(
+        columns={"n_intruders": "k", "train_seed": "seed"}
+    )
     if frame.empty:
         return frame
     frame["_order"] = [_policy_order(p) for p in frame["policy"]]

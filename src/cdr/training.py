@@ -17,7 +17,7 @@ import json
 import shutil
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Literal
 
@@ -31,6 +31,7 @@ from stable_baselines3.common.utils import set_random_seed
 from cdr import tracking
 from cdr.agents import EpisodicEpsilonDQN, build_model, load_preset
 from cdr.agents.callbacks import (
+    BEST_MODEL,
     Checkpointer,
     EpisodeBudget,
     EpisodeRecorder,
@@ -39,6 +40,7 @@ from cdr.agents.callbacks import (
     count_csv_rows,
     truncate_csv,
 )
+from cdr.atomic import atomic_path, write_text
 from cdr.config import Params
 from cdr.env import ConflictEnv
 from cdr.evaluation import run_episodes, summarize
@@ -155,6 +157,9 @@ def train(
     :param parent_run_id: log as a child of this MLflow run (a tuning trial under its study),
         also from another process: MLflow nests runs by the ``mlflow.parentRunId`` tag.
     :param experiment: the MLflow experiment of the run.
+
+    Everything the run reads (data, preset) is loaded before ``spec.out`` is touched, so a
+    refused run leaves the previous run there as it was.
     """
     cfg = params.train
     out = spec.out
@@ -162,9 +167,8 @@ def train(
     state = _read_state(ckpt) if resume else None
     if resume and state is None:
         raise FileNotFoundError(f"--resume: no checkpoint in {ckpt} (nothing to resume)")
-    if not resume and out.exists():
-        shutil.rmtree(out)
-    out.mkdir(parents=True, exist_ok=True)
+    if state is not None:
+        spec = _resumed_spec(spec, out)
 
     # Seed.
     seed_everything(spec.seed, cfg.torch_threads)
@@ -175,19 +179,30 @@ def train(
     agent = load_preset(
         spec.preset, spec.model, tuned_params_path(params, spec.model), params.agent.model_dump()
     )
+    if state is None:
+        _clear_run_dir(out)
+    out.mkdir(parents=True, exist_ok=True)
     env = Monitor(
         ConflictEnv(spec.n_intruders, spec.observation, config=params.env, scenarios=train_set)
     )
     if state is None:
         model = build_model(spec.model, env, agent, seed=spec.seed)
     else:
-        model = EpisodicEpsilonDQN.load(ckpt / "model.zip", env=env, device="cpu")
-        if (ckpt / "replay_buffer.pkl").exists():
-            model.load_replay_buffer(ckpt / "replay_buffer.pkl")
+        # Checkpoints before snapshot folders kept their files in the checkpoint folder itself.
+        snapshot = ckpt / state["snapshot"] if "snapshot" in state else ckpt
+        model = EpisodicEpsilonDQN.load(snapshot / "model.zip", env=env, device="cpu")
+        if (snapshot / "replay_buffer.pkl").exists():
+            model.load_replay_buffer(snapshot / "replay_buffer.pkl")
         # A fresh, deterministic stream of training scenarios after the checkpoint.
         model.set_random_seed(spec.seed + state["episodes"])
         truncate_csv(out / "episodes.csv", state["episodes"])
         truncate_csv(out / "evaluations.csv", state["evaluations"])
+        # The best model of the checkpoint's past, not one of the killed run's later evaluations.
+        if (snapshot / BEST_MODEL).exists():
+            with atomic_path(out / "model_best.zip") as tmp:
+                shutil.copyfile(snapshot / BEST_MODEL, tmp)
+        else:
+            (out / "model_best.zip").unlink(missing_ok=True)
 
     budget_steps = spec.timesteps or cfg.timesteps
     if spec.episodes is not None:
@@ -245,6 +260,8 @@ def train(
             start_index=state["evaluations"] if state else 0,
             best_score=tuple(state["best_score"]) if state and state["best_score"] else None,
             on_evaluation=_evaluation_logger(run_id, on_evaluation),
+            # The final evaluation below covers the last step of a step budget.
+            stop_at=budget_steps if spec.episodes is None else None,
         )
         checkpointer = Checkpointer(
             ckpt,
@@ -332,15 +349,11 @@ def _evaluation_logger(
 
 
 def _save(model: Any, path: Path) -> None:
-    from cdr.atomic import atomic_path
-
     with atomic_path(path) as tmp:
         model.save(tmp)
 
 
 def _write_json(path: Path, data: dict[str, Any]) -> None:
-    from cdr.atomic import write_text
-
     write_text(path, json.dumps(data, indent=2, sort_keys=True, default=_json_default) + "\n")
 
 
@@ -350,6 +363,38 @@ def _json_default(v: Any) -> Any:
     if isinstance(v, Path):
         return str(v)
     raise TypeError(f"not JSON serializable: {type(v).__name__}")
+
+
+def _clear_run_dir(out: Path) -> None:
+    """Delete the previous run in ``out``; refuse a folder that holds something else."""
+    if not out.exists():
+        return
+    if not out.is_dir():
+        raise ValueError(f"--out {out} is a file, not a run directory")
+    if any(out.iterdir()) and not (out / "run.json").is_file():
+        raise ValueError(
+            f"--out {out} is not a run directory (it holds no run.json) and is not empty; "
+            "refusing to delete it: choose another --out"
+        )
+    shutil.rmtree(out)
+
+
+def _resumed_spec(spec: RunSpec, out: Path) -> RunSpec:
+    """Return ``spec`` checked against the run in ``out``, with its budget if none was given."""
+    path = out / "run.json"
+    try:
+        recorded = json.loads(path.read_text()) if path.exists() else {}
+    except json.JSONDecodeError as err:
+        raise ValueError(f"{path}: corrupt run description ({err})") from None
+    for key in ("model", "n_intruders", "seed", "preset"):
+        if key in recorded and recorded[key] != getattr(spec, key):
+            raise ValueError(
+                f"--resume: the run in {out} has {key} {recorded[key]!r}, "
+                f"not {getattr(spec, key)!r}"
+            )
+    if spec.episodes is None and spec.timesteps is None:
+        spec = replace(spec, episodes=recorded.get("episodes"), timesteps=recorded.get("timesteps"))
+    return spec
 
 
 def _read_state(ckpt: Path) -> dict[str, Any] | None:

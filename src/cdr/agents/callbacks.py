@@ -6,6 +6,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import shutil
 from collections import deque
 from collections.abc import Callable
 from pathlib import Path
@@ -43,6 +44,9 @@ EPISODE_COLUMNS = (
     "success_rate",
     "crr",
 )
+
+#: File name of the best model inside a checkpoint snapshot.
+BEST_MODEL = "model_best.zip"
 
 
 def truncate_csv(path: Path, n_rows: int) -> None:
@@ -219,6 +223,9 @@ class PeriodicEvaluation(BaseCallback):
     :param csv_path: one row per evaluation (appended).
     :param best_path: where the best model so far is saved (by success rate, then CRR).
     :param on_evaluation: called with ``(index, row)``; may raise to stop (Optuna pruning).
+    :param stop_at: no periodic evaluation from this timestep on: the run's final evaluation
+        (:meth:`run_evaluation` after ``learn``) covers the end of training, so the last step
+        is not evaluated twice, once before and once after SB3's last gradient update.
     """
 
     def __init__(
@@ -230,6 +237,7 @@ class PeriodicEvaluation(BaseCallback):
         start_index: int = 0,
         best_score: tuple[float, float] | None = None,
         on_evaluation: Callable[[int, dict[str, Any]], None] | None = None,
+        stop_at: int | None = None,
     ) -> None:
         super().__init__()
         self.evaluate, self.every = evaluate, every_steps
@@ -237,6 +245,7 @@ class PeriodicEvaluation(BaseCallback):
         self.index = start_index
         self.best_score = best_score
         self.on_evaluation = on_evaluation
+        self.stop_at = stop_at
         self.last_row: dict[str, Any] | None = None
         self.columns: tuple[str, ...] | None = None
         self._next = (start_index + 1) * every_steps
@@ -244,7 +253,8 @@ class PeriodicEvaluation(BaseCallback):
     def _on_step(self) -> bool:
         if self.num_timesteps >= self._next:
             self._next += self.every
-            self.run_evaluation()
+            if self.stop_at is None or self.num_timesteps < self.stop_at:
+                self.run_evaluation()
         return True
 
     def run_evaluation(self) -> dict[str, Any]:
@@ -273,10 +283,21 @@ def _nan_to(v: float, fill: float = -1.0) -> float:
 
 
 class Checkpointer(BaseCallback):
-    """At the first episode end after every ``every_steps``, save what a resume needs.
+    """At the first episode boundary after every ``every_steps``, save what a resume needs.
 
-    Model, replay buffer, then ``state.json`` last: the state file is the commit point, so a
-    run killed while writing a checkpoint resumes from the previous complete one.
+    SB3 calls the callbacks' ``on_step`` *before* it stores the step's transition in the replay
+    buffer, counts the episode that the step ended (the clock of the paper's epsilon schedule)
+    and runs DQN's own step hook. A checkpoint taken there would lose the episode's terminal
+    transition and resume the schedule one episode late. So the checkpoint is taken at the start
+    of the next rollout, after SB3's gradient update, and only when the previous rollout's last
+    step ended an episode (a resumed run starts a fresh one): then the model, its replay buffer
+    and the episode rows agree.
+
+    Each checkpoint is written to a new snapshot folder (model, replay buffer, best model so
+    far), then ``state.json`` naming it is replaced: the state file is the commit point, so a
+    run killed while writing a checkpoint resumes from the previous complete one, never from a
+    mix of the two. Older snapshots are removed after the commit. The best model is in the
+    snapshot so that a resumed run also goes back to the best model of the checkpoint's past.
     """
 
     def __init__(
@@ -292,28 +313,37 @@ class Checkpointer(BaseCallback):
         self.folder, self.every, self.recorder = folder, every_steps, recorder
         self.evaluation, self.extra_state, self.save_buffer = evaluation, extra_state, save_buffer
         self._next = every_steps
+        self._at_episode_end = False
 
     def _on_training_start(self) -> None:
         self._next = (self.num_timesteps // self.every + 1) * self.every
+        self._at_episode_end = False
 
     def _on_step(self) -> bool:
-        ended = any(info.get("episode_metrics") for info in self.locals["infos"])
-        if ended and self.num_timesteps >= self._next:
-            self._next = (self.num_timesteps // self.every + 1) * self.every
-            self.save()
+        self._at_episode_end = any(info.get("episode_metrics") for info in self.locals["infos"])
         return True
 
+    def _on_rollout_start(self) -> None:
+        if self._at_episode_end and self.num_timesteps >= self._next:
+            self._next = (self.num_timesteps // self.every + 1) * self.every
+            self.save()
+
     def save(self) -> None:
-        """Write the checkpoint now (call at an episode boundary)."""
-        self.folder.mkdir(parents=True, exist_ok=True)
-        with atomic_path(self.folder / "model.zip") as tmp:
-            self.model.save(tmp)
+        """Write a checkpoint now (call at an episode boundary, between SB3's rollouts)."""
+        step = int(self.num_timesteps)
+        snapshot = self.folder / f"step_{step}"
+        # Not committed until state.json names it: a leftover of a killed run is overwritten.
+        shutil.rmtree(snapshot, ignore_errors=True)
+        snapshot.mkdir(parents=True)
+        self.model.save(snapshot / "model.zip")
         if self.save_buffer:
-            with atomic_path(self.folder / "replay_buffer.pkl") as tmp:
-                self.model.save_replay_buffer(tmp)
+            self.model.save_replay_buffer(snapshot / "replay_buffer.pkl")
         ev = self.evaluation
+        if ev is not None and ev.best_path.exists():
+            shutil.copyfile(ev.best_path, snapshot / BEST_MODEL)
         state = {
-            "num_timesteps": int(self.num_timesteps),
+            "snapshot": snapshot.name,
+            "num_timesteps": step,
             "episodes": self.recorder.episodes,
             "evaluations": ev.index if ev else 0,
             "best_score": list(ev.best_score) if ev and ev.best_score else None,
@@ -321,3 +351,6 @@ class Checkpointer(BaseCallback):
             **self.extra_state(),
         }
         write_text(self.folder / "state.json", json.dumps(state, indent=2, sort_keys=True))
+        for old in self.folder.glob("step_*"):
+            if old != snapshot:
+                shutil.rmtree(old, ignore_errors=True)

@@ -111,7 +111,7 @@ class ConflictEnv(gym.Env):
     | 3   | head straight for the target                |
 
     A decision lasts ``world.steps_per_action`` simulation steps (default 8): at the default
-    speed a nominal flight takes 13-23 decisions, so the target's reward lies inside the
+    speed a nominal flight takes 12-22 decisions, so the target's reward lies inside the
     ~20-decision horizon of the paper's discount (0.95^20 = 0.36).
 
     ## Observation Space
@@ -511,10 +511,15 @@ def _entry_time(
         return lo
     a = dvx * dvx + dvy * dvy
     b = px * dvx + py * dvy
-    disc = b * b - a * c
-    if a == 0.0 or b >= 0.0 or disc <= 0.0:
+    if a == 0.0 or b >= 0.0:
         return math.inf
-    t = lo + (-b - math.sqrt(disc)) / a
+    # The same form as the vectorized geometry: the gap at the closest point decides.
+    t_cpa = -b / a
+    cx, cy = px + dvx * t_cpa, py + dvy * t_cpa
+    gap = radius * radius - (cx * cx + cy * cy)
+    if gap <= 0.0:
+        return math.inf
+    t = lo + t_cpa - math.sqrt(gap / a)
     return t if t <= hi else math.inf
 
 

@@ -1,0 +1,293 @@
+"""Tests of the ``cdr`` command line (cdr.cli) on the tiny profile: help, generate, evaluate,
+bench env. Training commands are tested in test_training.py."""
+
+from __future__ import annotations
+
+import json
+import re
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import click
+import mlflow
+import numpy as np
+import pandas as pd
+import pytest
+import typer
+from tiny_profile import INTRUDERS, SPLITS, cdr, isolated_mlflow, ok, tmp_files, write_params
+
+from cdr.agents import build_model
+from cdr.cli import app
+from cdr.config import load_params
+from cdr.env import ConflictEnv
+from cdr.scenarios import dataset_path, load_scenarios
+
+
+def _commands(group: click.Group, prefix: tuple[str, ...] = ()) -> list[tuple[str, ...]]:
+    """Return the path of every command under ``group``, e.g. ``("bench", "env")``."""
+    paths = []
+    for name, command in sorted(group.commands.items()):
+        paths.append((*prefix, name))
+        if isinstance(command, click.Group):
+            paths.extend(_commands(command, (*prefix, name)))
+    return paths
+
+
+CLI = typer.main.get_command(app)
+COMMANDS = _commands(CLI)
+
+
+@dataclass(frozen=True)
+class Tiny:
+    """The module's tiny study: its folder, params file, and the output of ``cdr generate``."""
+
+    root: Path
+    params: Path
+    generated: str
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Tiny]:
+    """Return the tiny profile with every dataset generated and MLflow isolated."""
+    root = tmp_path_factory.mktemp("cli")
+    with isolated_mlflow(root):
+        params = write_params(root)
+        generated = ok(cdr("generate", "--params", params)).output
+        yield Tiny(root, params, generated)
+
+
+def _evaluate(tiny: Tiny, policy: str, scenarios: Path, name: str, *extra: str | Path):
+    out = tiny.root / "eval" / f"{name}.json"
+    episodes = tiny.root / "eval" / f"{name}.csv"
+    result = cdr(
+        "evaluate",
+        "--policy",
+        policy,
+        "--scenarios",
+        scenarios,
+        "--out",
+        out,
+        "--episodes-csv",
+        episodes,
+        "--params",
+        tiny.params,
+        *extra,
+    )
+    return result, out, episodes
+
+
+@pytest.fixture(scope="module")
+def baselines(tiny: Tiny) -> dict[str, tuple[dict, pd.DataFrame]]:
+    """Return the summary and episode rows of direct and mvp on the 1-intruder test set."""
+    test_1 = dataset_path(tiny.root / "data", "test", 1)
+    flown = {}
+    for policy in ("direct", "mvp"):
+        result, out, episodes = _evaluate(tiny, policy, test_1, policy)
+        ok(result)
+        flown[policy] = json.loads(out.read_text()), pd.read_csv(episodes)
+    return flown
+
+
+@pytest.fixture(scope="module")
+def mlp_model(tiny: Tiny) -> Path:
+    """Return an (untrained) MLP DQN saved as a model zip."""
+    p = load_params(tiny.params)
+    env = ConflictEnv(1, "positions", config=p.env)
+    path = tiny.root / "models" / "mlp.zip"
+    build_model("mlp", env, p.agent, seed=0).save(path)
+    return path
+
+
+# --------------------------------------------------------------------------------------------
+# Help
+# --------------------------------------------------------------------------------------------
+
+
+def test_top_level_help_lists_every_command() -> None:
+    result = ok(cdr("--help"))
+
+    assert "Reproducibility study" in result.output
+    for name in CLI.commands:
+        assert name in result.output
+    assert {"generate", "train", "evaluate", "bench"} <= set(CLI.commands)
+    assert {"env", "train"} <= set(CLI.commands["bench"].commands)
+
+
+@pytest.mark.parametrize("path", COMMANDS, ids=" ".join)
+def test_every_command_help_names_its_options(path: tuple[str, ...]) -> None:
+    command = CLI
+    for name in path:
+        command = command.commands[name]
+
+    result = ok(cdr(*path, "--help"))
+
+    assert f"Usage: cdr {' '.join(path)}" in result.output
+    for param in command.params:
+        for option in param.opts:
+            assert option in result.output, f"{option} missing from `cdr {' '.join(path)} --help`"
+
+
+# --------------------------------------------------------------------------------------------
+# generate
+# --------------------------------------------------------------------------------------------
+
+
+def test_generate_one_set_is_loadable_and_byte_reproducible(tiny: Tiny) -> None:
+    out = tiny.root / "one" / "set.parquet"
+    args = ["generate", "--intruders", "2", "--count", "30", "--seed", "5", "--out", out]
+
+    result = ok(cdr(*args, "--params", tiny.params))
+    first = out.read_bytes()
+    ok(cdr(*args, "--params", tiny.params))
+
+    s = load_scenarios(out)
+    assert (len(s), s.n_intruders) == (30, 2)
+    assert f"{out}: 30 scenarios, 2 intruder(s), seed 5" in result.output
+    assert out.read_bytes() == first
+    assert tmp_files(out.parent) == []
+
+
+def test_generate_one_set_needs_a_seed(tiny: Tiny) -> None:
+    out = tiny.root / "unseeded" / "set.parquet"
+
+    result = cdr("generate", "--intruders", "2", "--count", "30", "--out", out)
+
+    assert result.exit_code == 2
+    assert "--out needs --intruders, --count and --seed" in result.output
+    assert not out.exists()
+
+
+def test_generate_all_sets_writes_every_split_and_intruder_count(tiny: Tiny) -> None:
+    data = tiny.root / "data"
+    expected = {f"{split}_{n}.parquet" for split in SPLITS for n in INTRUDERS}
+
+    assert {p.name for p in data.iterdir()} == expected
+    for split, (count, _) in SPLITS.items():
+        for n in INTRUDERS:
+            s = load_scenarios(dataset_path(data, split, n))
+            assert (len(s), s.n_intruders) == (count, n)
+            assert f"{dataset_path(data, split, n)}: {count} scenarios, {n} intruder(s)" in (
+                tiny.generated
+            )
+
+
+# --------------------------------------------------------------------------------------------
+# evaluate
+# --------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("policy", ["direct", "mvp"])
+def test_evaluate_writes_rates_with_intervals_and_one_row_per_scenario(
+    baselines: dict[str, tuple[dict, pd.DataFrame]], policy: str
+) -> None:
+    summary, episodes = baselines[policy]
+    n = SPLITS["test"][0]
+
+    assert summary["n_episodes"] == n
+    assert summary["policy"] == policy
+    assert summary["n_intruders"] == 1
+    for rate in ("success_rate", "crr"):
+        assert 0.0 <= summary[f"{rate}_ci_low"] <= summary[rate] <= summary[f"{rate}_ci_high"] <= 1
+    assert len(episodes) == n
+    assert summary["success_rate"] == pytest.approx(episodes["success"].mean())
+    assert summary["crr"] == pytest.approx(
+        episodes["resolved_conflicts"].sum() / episodes["nominal_conflicts"].sum()
+    )
+
+
+def test_mvp_resolves_more_conflicts_than_flying_direct(
+    baselines: dict[str, tuple[dict, pd.DataFrame]],
+) -> None:
+    direct, mvp = baselines["direct"][0], baselines["mvp"][0]
+
+    # Every 1-intruder scenario holds one nominal conflict (min_conflicts = 1), 20 in all.
+    assert direct["n_nominal_conflicts"] == mvp["n_nominal_conflicts"] == SPLITS["test"][0]
+    assert mvp["crr"] > direct["crr"]
+    assert mvp["success_rate"] > direct["success_rate"]
+
+
+def test_evaluate_logs_a_finished_mlflow_run(
+    tiny: Tiny, baselines: dict[str, tuple[dict, pd.DataFrame]]
+) -> None:
+    runs = mlflow.search_runs(
+        experiment_names=["evaluate"], filter_string="tags.policy = 'mvp'", output_format="list"
+    )
+
+    assert len(runs) == 1
+    run = runs[0]
+    assert run.info.status == "FINISHED"
+    assert run.data.metrics["success_rate"] == pytest.approx(baselines["mvp"][0]["success_rate"])
+    assert run.data.params["evaluation.n_scenarios"] == str(SPLITS["test"][0])
+    artifacts = {a.path for a in mlflow.MlflowClient().list_artifacts(run.info.run_id)}
+    assert {"mvp.json", "mvp.csv"} <= artifacts
+
+
+def test_evaluate_a_model_zip(tiny: Tiny, mlp_model: Path) -> None:
+    test_2 = dataset_path(tiny.root / "data", "test", 2)
+
+    result, out, episodes = _evaluate(tiny, "mlp", test_2, "mlp", "--model", mlp_model)
+
+    ok(result)
+    summary = json.loads(out.read_text())
+    assert (summary["policy"], summary["n_intruders"]) == ("mlp", 2)
+    assert summary["n_episodes"] == len(pd.read_csv(episodes)) == SPLITS["test"][0]
+    assert summary["model"] == str(mlp_model)
+
+
+@pytest.fixture(scope="module")
+def corrupt_model(tiny: Tiny) -> Path:
+    """Return a file of random bytes named like a model zip."""
+    path = tiny.root / "models" / "corrupt.zip"
+    path.parent.mkdir(exist_ok=True)
+    path.write_bytes(np.random.default_rng(0).bytes(4096))
+    return path
+
+
+@pytest.mark.parametrize(
+    ("case", "policy", "messages"),
+    [
+        ("no model", "mlp", ["policy 'mlp' needs --model"]),
+        ("wrong kind", "cnn", ["mlp.zip", "holds a mlp", "--policy cnn"]),
+        ("corrupt", "mlp", ["corrupt.zip", "not a stable-baselines3 model file"]),
+        ("no scenarios", "mvp", ["missing.parquet", "scenario file not found"]),
+        ("unknown policy", "foo", ["unknown policy 'foo'", "'direct'", "'mvp'", "'cnn'", "'mlp'"]),
+    ],
+)
+def test_evaluate_refuses_bad_inputs_and_writes_nothing(
+    tiny: Tiny, mlp_model: Path, corrupt_model: Path, case: str, policy: str, messages: list[str]
+) -> None:
+    scenarios = dataset_path(tiny.root / "data", "test", 1)
+    if case == "no scenarios":
+        scenarios = tiny.root / "missing.parquet"
+    model = {"wrong kind": mlp_model, "corrupt": corrupt_model}.get(case)
+    extra = ["--model", model] if model else []
+    name = f"refused_{case.replace(' ', '_')}"
+
+    result, out, episodes = _evaluate(tiny, policy, scenarios, name, *extra)
+
+    assert result.exit_code == 2
+    for message in messages:
+        assert message in result.output
+    assert not out.exists()
+    assert not episodes.exists()
+    assert tmp_files(tiny.root / "eval") == []
+
+
+# --------------------------------------------------------------------------------------------
+# bench env
+# --------------------------------------------------------------------------------------------
+
+
+def test_bench_env_prints_steps_per_second_of_both_observations(tiny: Tiny) -> None:
+    result = ok(cdr("bench", "env", "--steps", "500", "--intruders", "1", "--params", tiny.params))
+
+    lines = result.output.strip().splitlines()
+    assert lines[0].split() == ["observation", "intruders", "steps/s", "episodes"]
+    rows = [re.fullmatch(r"(\w+)\s+(\d+)\s+([\d,]+)\s+(\d+)", line.strip()) for line in lines[1:]]
+    assert all(rows), lines
+    assert [(m[1], int(m[2])) for m in rows] == [("positions", 1), ("image", 1)]
+    for m in rows:
+        assert int(m[3].replace(",", "")) > 0
+        # 500 steps of flights that last at most a few dozen decisions: several episodes.
+        assert 1 <= int(m[4]) < 500

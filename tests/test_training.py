@@ -1,0 +1,423 @@
+"""Tests of ``cdr train`` (cdr.training and cdr.agents.callbacks) on the tiny profile.
+
+One MLP run (1 intruder) and one CNN run (2 intruders, 36 x 36 images) of 600 steps are trained
+once per module; the tests read what they wrote: the episode and evaluation CSVs, the models, the
+JSON files and the MLflow run. Then determinism, kill-and-resume and refused inputs.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+from mlflow.tracking import MlflowClient
+from stable_baselines3.common.save_util import load_from_pkl
+from tiny_profile import (
+    EPS0,
+    EPS_DECAY,
+    EPS_MIN,
+    EPS_THRESHOLD,
+    EVAL_EPISODES,
+    EVAL_EVERY,
+    IMAGE_PX,
+    TIMESTEPS,
+    cdr,
+    isolated_mlflow,
+    ok,
+    tmp_files,
+    write_params,
+)
+
+from cdr import tracking
+from cdr.agents import load_model, paper_epsilon
+from cdr.agents.callbacks import EPISODE_COLUMNS
+
+#: The two runs trained once for the module: model -> intruders.
+RUNS = {"mlp": 1, "cnn": 2}
+
+
+@dataclass(frozen=True)
+class Tiny:
+    """The module's tiny study: its folder, params file and MLflow URI."""
+
+    root: Path
+    params: Path
+    mlflow_uri: str
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Tiny]:
+    """Return the tiny profile with its datasets generated and MLflow isolated."""
+    root = tmp_path_factory.mktemp("train")
+    with isolated_mlflow(root) as uri:
+        params = write_params(root)
+        ok(cdr("generate", "--params", params))
+        yield Tiny(root, params, uri)
+
+
+def _train(tiny: Tiny, model: str, intruders: int, out: Path, *extra: str | Path):
+    return cdr(
+        "train",
+        "--model",
+        model,
+        "--intruders",
+        intruders,
+        "--out",
+        out,
+        "--params",
+        tiny.params,
+        *extra,
+    )
+
+
+@pytest.fixture(scope="module")
+def runs(tiny: Tiny) -> dict[str, Path]:
+    """Return the run directory of each model's 600-step run (seed 0)."""
+    out = {}
+    for model, intruders in RUNS.items():
+        out[model] = tiny.root / "runs" / model
+        ok(_train(tiny, model, intruders, out[model]))
+    return out
+
+
+def _episodes(run: Path) -> pd.DataFrame:
+    return pd.read_csv(run / "episodes.csv")
+
+
+def _history(run_id: str, key: str) -> list[tuple[int, float]]:
+    return [(m.step, m.value) for m in MlflowClient().get_metric_history(run_id, key)]
+
+
+# --------------------------------------------------------------------------------------------
+# What a run writes
+# --------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("model", RUNS)
+def test_episode_rows_count_every_episode_and_its_steps(runs: dict[str, Path], model: str) -> None:
+    df = _episodes(runs[model])
+
+    assert tuple(df.columns) == EPISODE_COLUMNS
+    n = len(df)
+    # Nominal flights last 17-30 decisions and are cut at 3x, so 600 steps hold 7-35 episodes.
+    assert 7 <= n <= 35
+    assert df["episode"].tolist() == list(range(1, n + 1))
+    # One environment: each episode ends `length` steps after the previous one ended.
+    assert (
+        df["timesteps"].diff().fillna(df["timesteps"]).astype(int).tolist() == df["length"].tolist()
+    )
+    assert df["timesteps"].is_monotonic_increasing
+    assert df["timesteps"].iloc[-1] <= TIMESTEPS
+    terms = ["reward_proximity", "reward_collision", "reward_out_of_bounds", "reward_target"]
+    np.testing.assert_allclose(df["return"], df[[*terms, "reward_time"]].sum(axis=1), atol=1e-5)
+    assert set(df["success"]) <= {0, 1}
+    assert (df["reward_target"] == 10.0 * df["success"]).all()
+    # Fewer than rolling_window (100) episodes: the rolling rates are the running ones.
+    np.testing.assert_allclose(df["success_rate"], df["success"].expanding().mean(), atol=1e-6)
+    crr = df["resolved_conflicts"].cumsum() / df["nominal_conflicts"].cumsum()
+    np.testing.assert_allclose(df["crr"], crr, atol=1e-6)
+
+
+def test_epsilon_follows_the_paper_schedule(runs: dict[str, Path]) -> None:
+    eps = _episodes(runs["mlp"])["epsilon"].tolist()
+
+    # Episodes 1-5 are below the threshold; episode 6 (index 5) starts the decay at exponent 0.
+    assert eps[:6] == [0.9] * 6
+    assert eps[6:9] == pytest.approx([0.855, 0.81225, 0.7716375])
+    expected = [paper_epsilon(i, EPS0, EPS_MIN, EPS_DECAY, EPS_THRESHOLD) for i in range(len(eps))]
+    assert eps == pytest.approx(expected, abs=1e-6)
+
+
+@pytest.mark.parametrize("model", RUNS)
+def test_evaluations_run_every_eval_every_steps_then_once_at_the_end(
+    runs: dict[str, Path], model: str
+) -> None:
+    ev = pd.read_csv(runs[model] / "evaluations.csv")
+    summary = json.loads((runs[model] / "summary.json").read_text())
+
+    # Periodic at 300; the one at the end of training (600) is the final one, not two.
+    assert ev["evaluation"].tolist() == [1, 2]
+    assert ev["timesteps"].tolist() == [EVAL_EVERY, TIMESTEPS]
+    assert (ev["n_episodes"] == EVAL_EPISODES).all()
+    for rate in ("success_rate", "crr", "collision_rate"):
+        assert ((ev[f"{rate}_ci_low"] <= ev[rate]) & (ev[rate] <= ev[f"{rate}_ci_high"])).all()
+    final = summary["final_val"]
+    assert final["success_rate"] == pytest.approx(ev["success_rate"].iloc[-1])
+    assert final["crr"] == pytest.approx(ev["crr"].iloc[-1])
+    best = max(zip(ev["success_rate"], ev["crr"], strict=True))
+    assert summary["best_val_score"] == pytest.approx(list(best))
+
+
+@pytest.mark.parametrize("model", RUNS)
+def test_best_and_last_models_load_as_their_kind(runs: dict[str, Path], model: str) -> None:
+    best = load_model(runs[model] / "model_best.zip", model)
+    last = load_model(runs[model] / "model_last.zip", model)
+
+    assert last.num_timesteps == TIMESTEPS
+    assert 0 < best.num_timesteps <= TIMESTEPS
+    if model == "cnn":
+        assert last.observation_space.shape == (4, IMAGE_PX, IMAGE_PX)
+    else:
+        assert len(last.observation_space.shape) == 1
+    # The last model counted every episode of the CSV (the epsilon schedule's clock).
+    assert last._episode_num == len(_episodes(runs[model]))
+    other = "mlp" if model == "cnn" else "cnn"
+    with pytest.raises(ValueError, match=f"holds a {model}"):
+        load_model(runs[model] / "model_last.zip", other)
+
+
+@pytest.mark.parametrize("model", RUNS)
+def test_run_and_summary_json_describe_the_run(runs: dict[str, Path], model: str) -> None:
+    run = json.loads((runs[model] / "run.json").read_text())
+    summary = json.loads((runs[model] / "summary.json").read_text())
+
+    observation = {"mlp": "positions", "cnn": "image"}[model]
+    assert {k: run[k] for k in ("model", "n_intruders", "seed", "preset", "observation")} == {
+        "model": model,
+        "n_intruders": RUNS[model],
+        "seed": 0,
+        "preset": "paper",
+        "observation": observation,
+    }
+    assert run["timesteps"] == TIMESTEPS
+    assert len(run["mlflow_run_id"]) == 32
+    assert summary["episodes_trained"] == len(_episodes(runs[model]))
+    assert summary["timesteps_trained"] == TIMESTEPS
+    assert summary["final_val"]["n_episodes"] == EVAL_EPISODES
+    assert not (runs[model] / "checkpoint").exists()  # removed at the end
+    assert tmp_files(runs[model]) == []
+
+
+@pytest.mark.parametrize("model", RUNS)
+def test_mlflow_run_holds_params_tags_metrics_and_artifacts(
+    runs: dict[str, Path], model: str
+) -> None:
+    run_id = json.loads((runs[model] / "run.json").read_text())["mlflow_run_id"]
+    run = MlflowClient().get_run(run_id)
+    df = _episodes(runs[model])
+    ev = pd.read_csv(runs[model] / "evaluations.csv")
+
+    assert MlflowClient().get_experiment(run.info.experiment_id).name == "train"
+    assert run.info.status == "FINISHED"
+    assert run.info.run_name == f"{model}-{RUNS[model]}i-s0"
+    assert run.data.params["agent.learning_rate"] == "0.025"  # Table 1
+    assert run.data.params["agent.eps_threshold_episodes"] == str(EPS_THRESHOLD)
+    assert run.data.params["run.model"] == model
+    assert run.data.params["train.timesteps"] == str(TIMESTEPS)
+    tags = run.data.tags
+    assert (tags["model"], tags["seed"], tags["n_intruders"]) == (model, "0", str(RUNS[model]))
+    assert tags["git.commit"] == tracking.run_tags()["git.commit"]
+    # One point per episode, at the episode's number.
+    assert _history(run_id, "episode/success") == list(
+        zip(df["episode"], df["success"].astype(float), strict=True)
+    )
+    assert [s for s, _ in _history(run_id, "episode/epsilon")] == df["episode"].tolist()
+    assert _history(run_id, "val/success_rate") == list(
+        zip(ev["timesteps"], ev["success_rate"], strict=True)
+    )
+    # SB3's logger: gradient updates start after learning_starts (100 steps).
+    losses = _history(run_id, "train/loss")
+    assert losses and all(100 < step <= TIMESTEPS for step, _ in losses)
+    assert _history(run_id, "rollout/exploration_rate")
+    artifacts = {a.path for a in MlflowClient().list_artifacts(run_id)}
+    assert {"episodes.csv", "evaluations.csv", "model_best.zip", "summary.json"} <= artifacts
+
+
+# --------------------------------------------------------------------------------------------
+# Determinism
+# --------------------------------------------------------------------------------------------
+
+
+def test_same_seed_gives_identical_episodes_and_another_seed_does_not(
+    tiny: Tiny, runs: dict[str, Path]
+) -> None:
+    again, other = tiny.root / "again", tiny.root / "seed1"
+    ok(_train(tiny, "mlp", 1, again))
+    ok(_train(tiny, "mlp", 1, other, "--seed", 1))
+
+    first = (runs["mlp"] / "episodes.csv").read_bytes()
+    assert (again / "episodes.csv").read_bytes() == first
+    assert (other / "episodes.csv").read_bytes() != first
+
+
+# --------------------------------------------------------------------------------------------
+# Kill and resume
+# --------------------------------------------------------------------------------------------
+
+
+def _rows(path: Path) -> int:
+    return max(sum(1 for _ in path.open()) - 1, 0) if path.exists() else 0
+
+
+def test_killed_run_resumes_into_the_same_run(tiny: Tiny) -> None:
+    out = tiny.root / "killed"
+    ckpt = out / "checkpoint"
+    cmd = [sys.executable, "-m", "cdr.cli", "train", "--model", "mlp", "--intruders", "1"]
+    cmd += ["--timesteps", "1500", "--out", str(out), "--params", str(tiny.params)]
+    log = tiny.root / "killed.log"
+    with log.open("wb") as stderr:
+        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=stderr)
+        killed = False
+        deadline = time.monotonic() + 120
+        try:
+            # Kill -9 once a checkpoint exists and episodes were written after it.
+            while time.monotonic() < deadline and proc.poll() is None:
+                if (ckpt / "state.json").exists():
+                    state = json.loads((ckpt / "state.json").read_text())
+                    if _rows(out / "episodes.csv") > state["episodes"]:
+                        os.kill(proc.pid, signal.SIGKILL)
+                        killed = True
+                        break
+                time.sleep(0.01)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+            proc.wait()
+    assert killed, f"the run ended before it could be killed:\n{log.read_text()[-2000:]}"
+
+    state = json.loads((ckpt / "state.json").read_text())
+    written = _rows(out / "episodes.csv")
+    assert written >= state["episodes"] > 0
+    run_id = json.loads((out / "run.json").read_text())["mlflow_run_id"]
+    assert state["mlflow_run_id"] == run_id
+    assert MlflowClient().get_run(run_id).info.status == "RUNNING"  # nobody ended it
+    # The checkpoint is taken after SB3 finished the episode's last step: the buffer holds
+    # every transition (2000 > 1500 slots) and the model counted every episode of the state.
+    snapshot = ckpt / state["snapshot"]
+    saved = load_model(snapshot / "model.zip", "mlp")
+    assert (saved.num_timesteps, saved._episode_num) == (state["num_timesteps"], state["episodes"])
+    assert load_from_pkl(snapshot / "replay_buffer.pkl").size() == state["num_timesteps"]
+    assert (snapshot / "model_best.zip").is_file() == (state["best_score"] is not None)
+
+    ok(_train(tiny, "mlp", 1, out, "--timesteps", 1500, "--resume"))
+
+    df = _episodes(out)
+    n = len(df)
+    assert n > state["episodes"]
+    assert df["episode"].tolist() == list(range(1, n + 1))  # contiguous, no duplicates
+    assert df["timesteps"].is_monotonic_increasing
+    assert df["timesteps"].iloc[state["episodes"]] > state["num_timesteps"]
+    # The epsilon schedule continues from the checkpoint's episode count, without a lag.
+    expected = [paper_epsilon(i, EPS0, EPS_MIN, EPS_DECAY, EPS_THRESHOLD) for i in range(n)]
+    assert df["epsilon"].tolist() == pytest.approx(expected, abs=1e-6)
+    assert json.loads((out / "run.json").read_text())["mlflow_run_id"] == run_id
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["episodes_trained"] == n
+    assert summary["timesteps_trained"] >= 1500
+    assert MlflowClient().get_run(run_id).info.status == "FINISHED"
+    assert not ckpt.exists()
+    assert tmp_files(out) == []
+    ev = pd.read_csv(out / "evaluations.csv")
+    assert ev["evaluation"].tolist() == list(range(1, len(ev) + 1))
+    assert ev["timesteps"].is_monotonic_increasing
+
+
+def test_resume_without_a_checkpoint_is_refused(tiny: Tiny, runs: dict[str, Path]) -> None:
+    before = (runs["mlp"] / "episodes.csv").read_bytes()
+
+    result = _train(tiny, "mlp", 1, runs["mlp"], "--resume")
+
+    assert result.exit_code == 2
+    assert f"no checkpoint in {runs['mlp'] / 'checkpoint'}" in result.output
+    assert (runs["mlp"] / "episodes.csv").read_bytes() == before  # the finished run is intact
+
+
+# --------------------------------------------------------------------------------------------
+# Refused inputs
+# --------------------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def no_train_set(tiny: Tiny) -> Path:
+    """Return a params file whose data folder lacks the 1-intruder training set."""
+    root = tiny.root / "partial"
+    root.mkdir()
+    shutil.copytree(tiny.root / "data", root / "data")
+    (root / "data" / "train_1.parquet").unlink()
+    return write_params(root)
+
+
+@pytest.fixture(scope="module")
+def unknown_key(tiny: Tiny) -> Path:
+    """Return a params file with a misspelt key, ``train.timestep``."""
+    data = yaml.safe_load(tiny.params.read_text())
+    data["train"]["timestep"] = 100
+    path = tiny.root / "typo.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+@pytest.mark.parametrize(
+    ("case", "args", "messages"),
+    [
+        ("model", ["--model", "rnn"], ["--model must be one of", "'cnn'", "'mlp'", "'rnn'"]),
+        ("preset", ["--preset", "tuned"], ["tuned/mlp.yaml", "does not exist", "cdr tune"]),
+        ("both budgets", ["--episodes", "5", "--timesteps", "50"], ["not both"]),
+        ("no train set", [], ["train_1.parquet", "not found"]),
+        ("unknown key", [], ["train.timestep", "Extra inputs are not permitted"]),
+    ],
+)
+def test_bad_inputs_are_refused_and_write_nothing(
+    tiny: Tiny,
+    no_train_set: Path,
+    unknown_key: Path,
+    case: str,
+    args: list[str],
+    messages: list[str],
+) -> None:
+    params = {"no train set": no_train_set, "unknown key": unknown_key}.get(case, tiny.params)
+    out = tiny.root / "refused" / case.replace(" ", "_")
+    argv = ["train", "--model", "mlp", "--intruders", "1", "--out", out, "--params", params]
+    if args[:1] == ["--model"]:
+        argv[1:3] = args
+        args = []
+
+    result = cdr(*argv, *args)
+
+    assert result.exit_code != 0
+    for message in messages:
+        assert message in result.output
+    assert not out.exists()
+    assert tmp_files(tiny.root / "refused") == []
+
+
+def test_a_refused_run_leaves_the_previous_run_in_its_folder(
+    tiny: Tiny, runs: dict[str, Path], no_train_set: Path
+) -> None:
+    out = tiny.root / "previous"
+    shutil.copytree(runs["mlp"], out)
+    before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
+
+    result = _train(tiny, "mlp", 1, out, "--preset", "tuned")
+    assert result.exit_code == 2
+    result = cdr(
+        "train", "--model", "mlp", "--intruders", "1", "--out", out, "--params", no_train_set
+    )
+    assert result.exit_code == 2
+
+    assert {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()} == before
+
+
+def test_a_folder_that_is_not_a_run_is_not_replaced(tiny: Tiny) -> None:
+    out = tiny.root / "not_a_run"
+    out.mkdir()
+    (out / "notes.txt").write_text("keep me\n")
+
+    result = _train(tiny, "mlp", 1, out)
+
+    assert result.exit_code == 2
+    assert str(out) in result.output
+    assert "not a run directory" in result.output
+    assert (out / "notes.txt").read_text() == "keep me\n"
