@@ -130,6 +130,9 @@ stages:
       - reports/metrics
       - data/scenarios
       - src/cdr/plots.py
+      - src/cdr/evaluation.py
+      - src/cdr/baselines.py
+      - src/cdr/env
     params:
       - train
       - env

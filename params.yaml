@@ -85,7 +85,7 @@ train:                        # the run matrix and its budget
   intruders: [1, 2, 3, 4]
   seeds: [0, 1, 2]
   preset: tuned               # the tune stage's best values (reports/tuned/<model>.yaml)
-  timesteps: 30000            # environment steps (decisions) per run
+  timesteps: 16000            # environment steps (decisions) per run: ~1000 episodes
   eval_every_steps: 5000      # greedy evaluation on the validation set
   eval_episodes: 200
   eval_envs: 8
@@ -95,14 +95,14 @@ train:                        # the run matrix and its budget
   rolling_window: 100         # episodes in the rolling success rate / CRR
   mlflow_episode_every: 1
   mlflow_flush_every: 50
-  torch_threads: 1
+  torch_threads: 2            # DVC runs one stage at a time: both cores
   out_dir: runs
 
 evaluate:                     # test-set evaluation (every policy, every intruder count)
   n_envs: 16
   n_boot: 1000                # bootstrap resamples of the 95% intervals
   seed: 0
-  test_scenarios: null        # null: all of the test set
+  test_scenarios: 500         # the first 500 of each test set (null: all 1000)
 
 tune:                         # one Optuna study per model; best values -> the `tuned` preset
   best_params_dir: reports/tuned
@@ -113,12 +113,13 @@ tune:                         # one Optuna study per model; best values -> the `
   train_seed: 0
   eval_episodes: 100          # validation scenarios per pruning evaluation
   n_workers: 1
+  enqueue_paper_preset: true  # trial 0 = the agent section above (Table 1): the paper's values
   n_startup_trials: 3         # median pruner
   n_warmup_evaluations: 1
   tie_break_weight: 0.001     # objective = success_rate + 0.001 * crr
   models:
-    cnn: {n_trials: 4, timesteps: 6000, eval_every_steps: 2000}
-    mlp: {n_trials: 12, timesteps: 20000, eval_every_steps: 5000}
+    cnn: {n_trials: 4, timesteps: 5000, eval_every_steps: 2500}
+    mlp: {n_trials: 10, timesteps: 15000, eval_every_steps: 5000}
   search_space:               # AgentConfig fields and their ranges
     learning_rate: {low: 1.0e-5, high: 3.0e-2, log: true}   # includes Table 1's 0.025
     gamma: {low: 0.9, high: 0.995}

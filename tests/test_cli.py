@@ -95,6 +95,7 @@ def mlp_model(tiny: Tiny) -> Path:
     p = load_params(tiny.params)
     env = ConflictEnv(1, "positions", config=p.env)
     path = tiny.root / "models" / "mlp.zip"
+    path.parent.mkdir(exist_ok=True)
     build_model("mlp", env, p.agent, seed=0).save(path)
     return path
 

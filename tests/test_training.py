@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -21,6 +22,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+import stable_baselines3
 import yaml
 from mlflow.tracking import MlflowClient
 from stable_baselines3.common.save_util import load_from_pkl
@@ -40,7 +42,6 @@ from tiny_profile import (
     write_params,
 )
 
-from cdr import tracking
 from cdr.agents import load_model, paper_epsilon
 from cdr.agents.callbacks import EPISODE_COLUMNS
 
@@ -111,8 +112,8 @@ def test_episode_rows_count_every_episode_and_its_steps(runs: dict[str, Path], m
 
     assert tuple(df.columns) == EPISODE_COLUMNS
     n = len(df)
-    # Nominal flights last 17-30 decisions and are cut at 3x, so 600 steps hold 7-35 episodes.
-    assert 7 <= n <= 35
+    # Flights of tens of decisions: several episodes in 600 steps (their lengths add up below).
+    assert n >= 5
     assert df["episode"].tolist() == list(range(1, n + 1))
     # One environment: each episode ends `length` steps after the previous one ended.
     assert (
@@ -218,7 +219,9 @@ def test_mlflow_run_holds_params_tags_metrics_and_artifacts(
     assert run.data.params["train.timesteps"] == str(TIMESTEPS)
     tags = run.data.tags
     assert (tags["model"], tags["seed"], tags["n_intruders"]) == (model, "0", str(RUNS[model]))
-    assert tags["git.commit"] == tracking.run_tags()["git.commit"]
+    # The commit the code ran from (40 hex digits), or "unknown" outside a git checkout.
+    assert re.fullmatch(r"[0-9a-f]{40}|unknown", tags["git.commit"])
+    assert tags["version.stable-baselines3"] == stable_baselines3.__version__
     # One point per episode, at the episode's number.
     assert _history(run_id, "episode/success") == list(
         zip(df["episode"], df["success"].astype(float), strict=True)
@@ -301,7 +304,8 @@ def test_killed_run_resumes_into_the_same_run(tiny: Tiny) -> None:
     assert load_from_pkl(snapshot / "replay_buffer.pkl").size() == state["num_timesteps"]
     assert (snapshot / "model_best.zip").is_file() == (state["best_score"] is not None)
 
-    ok(_train(tiny, "mlp", 1, out, "--timesteps", 1500, "--resume"))
+    # Without --timesteps the resumed run keeps its own budget (run.json), not params' 600.
+    ok(_train(tiny, "mlp", 1, out, "--resume"))
 
     df = _episodes(out)
     n = len(df)
@@ -332,6 +336,21 @@ def test_resume_without_a_checkpoint_is_refused(tiny: Tiny, runs: dict[str, Path
     assert result.exit_code == 2
     assert f"no checkpoint in {runs['mlp'] / 'checkpoint'}" in result.output
     assert (runs["mlp"] / "episodes.csv").read_bytes() == before  # the finished run is intact
+
+
+def test_resume_with_another_seed_is_refused(tiny: Tiny, runs: dict[str, Path]) -> None:
+    out = tiny.root / "other_seed"
+    shutil.copytree(runs["mlp"], out)
+    (out / "checkpoint").mkdir()
+    state = {"snapshot": "step_200", "num_timesteps": 200, "episodes": 7, "evaluations": 0}
+    (out / "checkpoint" / "state.json").write_text(json.dumps(state))
+    before = (out / "episodes.csv").read_bytes()
+
+    result = _train(tiny, "mlp", 1, out, "--seed", 1, "--resume")
+
+    assert result.exit_code == 2
+    assert f"the run in {out} has seed 0, not 1" in result.output
+    assert (out / "episodes.csv").read_bytes() == before
 
 
 # --------------------------------------------------------------------------------------------

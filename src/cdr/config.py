@@ -458,6 +458,9 @@ class TuneConfig(StrictModel):
     train_seed: int = Field(0, ge=0, description="Seed of every trial's training run.")
     eval_episodes: int = Field(100, ge=1, description="Validation scenarios per evaluation.")
     n_workers: int = Field(1, ge=1, description="Local worker processes.")
+    enqueue_paper_preset: bool = Field(
+        True, description="Run the params.yaml agent (Table 1) as trial 0 of a new study."
+    )
     n_startup_trials: int = Field(3, ge=0, description="Median pruner: trials never pruned.")
     n_warmup_evaluations: int = Field(
         1, ge=0, description="Median pruner: evaluations of a trial before it can be pruned."
@@ -472,8 +475,8 @@ class TuneConfig(StrictModel):
     )
     models: dict[Literal["cnn", "mlp"], TuneBudget] = Field(
         default_factory=lambda: {
-            "cnn": TuneBudget(n_trials=4, timesteps=6000, eval_every_steps=2000),
-            "mlp": TuneBudget(n_trials=12, timesteps=20000, eval_every_steps=5000),
+            "cnn": TuneBudget(n_trials=4, timesteps=5000, eval_every_steps=2500),
+            "mlp": TuneBudget(n_trials=10, timesteps=15000, eval_every_steps=5000),
         },
         description="Budget per model.",
     )

@@ -195,6 +195,9 @@ def train(
             model.load_replay_buffer(snapshot / "replay_buffer.pkl")
         # A fresh, deterministic stream of training scenarios after the checkpoint.
         model.set_random_seed(spec.seed + state["episodes"])
+        # What a kill -9 left half-written: temporaries of atomic writes (cdr.atomic).
+        for stale in [*out.glob(".*.tmp"), *ckpt.glob(".*.tmp")]:
+            stale.unlink()
         truncate_csv(out / "episodes.csv", state["episodes"])
         truncate_csv(out / "evaluations.csv", state["evaluations"])
         # The best model of the checkpoint's past, not one of the killed run's later evaluations.

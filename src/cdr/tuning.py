@@ -260,6 +260,13 @@ def tune(
         pruner=_pruner(params),
         load_if_exists=True,
     )
+    before = len(study.trials)
+    if cfg.enqueue_paper_preset and not study.trials:
+        # Trial 0 is the params.yaml agent (Table 1 for the paper preset): its value says how
+        # the paper's hyperparameters do under the same budget, next to the searched ones.
+        study.enqueue_trial(
+            {k: getattr(params.agent, k) for k in cfg.search_space}, user_attrs={"preset": "paper"}
+        )
     parent_id = study.user_attrs.get(_PARENT_ATTR)
     with tracking.tracked_run(
         EXPERIMENT,
@@ -270,7 +277,6 @@ def tune(
     ) as parent:
         if parent_id is None:
             study.set_user_attr(_PARENT_ATTR, parent.info.run_id)
-        before = len(study.trials)
         shares = [n_trials // n_workers + (i < n_trials % n_workers) for i in range(n_workers)]
         if n_workers == 1:
             run_worker(params, model, name, storage, n_trials, 0)
@@ -310,7 +316,10 @@ def _summarize(
     states = optuna.trial.TrialState
     done = [t for t in study.trials if t.state == states.COMPLETE]
     best = max(done, key=lambda t: t.value) if done else None
+    paper = [t for t in study.trials if t.user_attrs.get("preset") == "paper"]
     return {
+        "paper_preset_state": paper[0].state.name if paper else None,
+        "paper_preset_value": paper[0].value if paper else None,
         "model": model,
         "study": study.study_name,
         "n_trials": len(study.trials),
