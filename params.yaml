@@ -85,7 +85,7 @@ train:                        # the run matrix and its budget
   intruders: [1, 2, 3, 4]
   seeds: [0, 1, 2]
   preset: tuned               # the tune stage's best values (reports/tuned/<model>.yaml)
-  timesteps: 16000            # environment steps (decisions) per run: ~1000 episodes
+  timesteps: 10000            # environment steps (decisions) per run: ~650 episodes
   eval_every_steps: 5000      # greedy evaluation on the validation set
   eval_episodes: 200
   eval_envs: 8
@@ -102,7 +102,7 @@ evaluate:                     # test-set evaluation (every policy, every intrude
   n_envs: 16
   n_boot: 1000                # bootstrap resamples of the 95% intervals
   seed: 0
-  test_scenarios: 500         # the first 500 of each test set (null: all 1000)
+  test_scenarios: 300         # the first 300 of each test set (null: all 1000)
 
 tune:                         # one Optuna study per model; best values -> the `tuned` preset
   best_params_dir: reports/tuned
@@ -118,8 +118,8 @@ tune:                         # one Optuna study per model; best values -> the `
   n_warmup_evaluations: 1
   tie_break_weight: 0.001     # objective = success_rate + 0.001 * crr
   models:
-    cnn: {n_trials: 4, timesteps: 5000, eval_every_steps: 2500}
-    mlp: {n_trials: 10, timesteps: 15000, eval_every_steps: 5000}
+    cnn: {n_trials: 3, timesteps: 4000, eval_every_steps: 2000}
+    mlp: {n_trials: 8, timesteps: 12000, eval_every_steps: 4000}
   search_space:               # AgentConfig fields and their ranges
     learning_rate: {low: 1.0e-5, high: 3.0e-2, log: true}   # includes Table 1's 0.025
     gamma: {low: 0.9, high: 0.995}

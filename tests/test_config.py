@@ -191,3 +191,10 @@ def test_env_config_accepts_partial_sections():
     assert cfg.observation.image_width == 64
     assert cfg.observation.image_height == 84
     assert cfg.world == WorldConfig()
+
+
+@pytest.mark.parametrize("name", ["params.yaml", "profiles/tiny.yaml", "profiles/paper.yaml"])
+def test_every_shipped_parameter_file_validates(name):
+    root = Path(__file__).resolve().parents[1]
+    params = load_params(root / name)
+    assert params.profile == {"params.yaml": "default"}.get(name, Path(name).stem)
