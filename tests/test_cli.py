@@ -8,8 +8,8 @@ import re
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
-import click
 import mlflow
 import numpy as np
 import pandas as pd
@@ -24,12 +24,15 @@ from cdr.env import ConflictEnv
 from cdr.scenarios import dataset_path, load_scenarios
 
 
-def _commands(group: click.Group, prefix: tuple[str, ...] = ()) -> list[tuple[str, ...]]:
-    """Return the path of every command under ``group``, e.g. ``("bench", "env")``."""
+def _commands(group: Any, prefix: tuple[str, ...] = ()) -> list[tuple[str, ...]]:
+    """Return the path of every command under ``group``, e.g. ``("bench", "env")``.
+
+    Typer's groups are its own (it vendors click), so a group is told by its ``commands``.
+    """
     paths = []
     for name, command in sorted(group.commands.items()):
         paths.append((*prefix, name))
-        if isinstance(command, click.Group):
+        if hasattr(command, "commands"):
             paths.extend(_commands(command, (*prefix, name)))
     return paths
 
@@ -113,6 +116,7 @@ def test_top_level_help_lists_every_command() -> None:
         assert name in result.output
     assert {"generate", "train", "evaluate", "bench"} <= set(CLI.commands)
     assert {"env", "train"} <= set(CLI.commands["bench"].commands)
+    assert {("bench", "env"), ("bench", "train")} <= set(COMMANDS)
 
 
 @pytest.mark.parametrize("path", COMMANDS, ids=" ".join)

@@ -323,9 +323,10 @@ def test_killed_run_resumes_into_the_same_run(tiny: Tiny) -> None:
     assert MlflowClient().get_run(run_id).info.status == "FINISHED"
     assert not ckpt.exists()
     assert tmp_files(out) == []
+    # Periodic evaluations every 300 steps across the kill, then the final one; none twice.
     ev = pd.read_csv(out / "evaluations.csv")
-    assert ev["evaluation"].tolist() == list(range(1, len(ev) + 1))
-    assert ev["timesteps"].is_monotonic_increasing
+    assert ev["timesteps"].tolist() == [300, 600, 900, 1200, summary["timesteps_trained"]]
+    assert ev["evaluation"].tolist() == [1, 2, 3, 4, 5]
 
 
 def test_resume_without_a_checkpoint_is_refused(tiny: Tiny, runs: dict[str, Path]) -> None:
