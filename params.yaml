@@ -120,14 +120,16 @@ tune:                         # one Optuna study per model; best values -> the `
   models:
     cnn: {n_trials: 3, timesteps: 4000, eval_every_steps: 2000}
     mlp: {n_trials: 8, timesteps: 12000, eval_every_steps: 4000}
-  search_space:               # AgentConfig fields and their ranges
+  search_space:               # AgentConfig fields and their ranges. batch_size x 4 / train_freq
+                              # is bounded (<= 2x the default's gradient work) so that no trial,
+                              # and no tuned run, breaks the hour's budget.
     learning_rate: {low: 1.0e-5, high: 3.0e-2, log: true}   # includes Table 1's 0.025
     gamma: {low: 0.9, high: 0.995}
-    batch_size: {choices: [32, 64, 128]}
+    batch_size: {choices: [32, 64]}
     buffer_size: {choices: [10000, 25000, 50000]}
     learning_starts: {choices: [500, 1000, 2000]}
     target_update_interval: {choices: [250, 500, 1000, 2000]}
-    train_freq: {choices: [1, 2, 4, 8]}
+    train_freq: {choices: [4, 8]}
     eps_decay: {low: 1.0e-4, high: 2.0e-2, log: true}
     eps_threshold_episodes: {choices: [0, 25, 50, 100]}
     n_steps: {choices: [1, 3, 5]}
