@@ -429,11 +429,11 @@ def _default_search_space() -> dict[str, SearchDimension]:
     return {
         "learning_rate": d(low=1e-5, high=3e-2, log=True),
         "gamma": d(low=0.9, high=0.995),
-        "batch_size": d(choices=[32, 64, 128]),
+        "batch_size": d(choices=[32, 64]),
         "buffer_size": d(choices=[10_000, 25_000, 50_000]),
         "learning_starts": d(choices=[500, 1000, 2000]),
         "target_update_interval": d(choices=[250, 500, 1000, 2000]),
-        "train_freq": d(choices=[1, 2, 4, 8]),
+        "train_freq": d(choices=[4, 8]),
         "eps_decay": d(low=1e-4, high=2e-2, log=True),
         "eps_threshold_episodes": d(choices=[0, 25, 50, 100]),
         "n_steps": d(choices=[1, 3, 5]),
