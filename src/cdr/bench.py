@@ -11,6 +11,10 @@ from cdr.config import EnvConfig, ScenarioConfig
 from cdr.env import ConflictEnv
 from cdr.scenarios import generate_scenarios
 
+#: Decisions per episode of the trivial environment (about a nominal flight).
+_TRIVIAL_EPISODE = 20
+#: Environment steps of the untimed warm-up after learning starts.
+_WARMUP_STEPS = 200
 #: Scenarios pre-generated per benchmark, so that resets replay stored traffic like training does.
 _BENCH_SCENARIOS = 256
 
@@ -103,10 +107,12 @@ class TrainBenchResult:
 def bench_train(model: str, timesteps: int, params, workdir) -> TrainBenchResult:
     """Return the training throughput of ``cdr train`` and of bare SB3, measured in one run.
 
-    Both use the same DQN settings (``params.agent``, one torch thread per
-    ``params.train.torch_threads``). The project's figure is the whole :func:`cdr.training.train`
-    call, with its environment, episode CSV, MLflow logging, periodic validation and final
-    evaluation; bare SB3 is ``DQN(policy).learn`` on an environment that returns zeros.
+    Both use the same DQN settings (``params.agent``, ``params.train.torch_threads`` threads)
+    after one untimed warm-up of torch. The project's figure is the whole
+    :func:`cdr.training.train` call: data loading, model construction, its environment,
+    episode CSV, MLflow logging, periodic validation, checkpoint and final evaluation. Bare
+    SB3's is the construction and ``learn`` of ``DQN(policy)`` on an environment that returns
+    zeros (episodes of about a nominal flight's length).
     """
     import os
     from pathlib import Path
@@ -116,11 +122,41 @@ def bench_train(model: str, timesteps: int, params, workdir) -> TrainBenchResult
 
     from cdr.agents import policy_kwargs, policy_name
     from cdr.env import ConflictEnv
-    from cdr.training import OBSERVATION_OF, RunSpec, train
+    from cdr.tracking import setup_experiment
+    from cdr.training import EXPERIMENT, OBSERVATION_OF, RunSpec, train
 
     workdir = Path(workdir)
     os.environ.setdefault("MLFLOW_TRACKING_URI", f"sqlite:///{workdir / 'mlflow.db'}")
+    # Create the store before timing: its one-time schema set-up is not part of a run.
+    setup_experiment(EXPERIMENT)
     torch.set_num_threads(params.train.torch_threads)
+    space = ConflictEnv(1, OBSERVATION_OF[model], config=params.env).observation_space
+    a = params.agent
+
+    def bare_dqn() -> DQN:
+        return DQN(
+            policy_name(model),
+            _trivial_env(space, episode_length=_TRIVIAL_EPISODE),
+            learning_rate=a.learning_rate,
+            buffer_size=a.buffer_size,
+            learning_starts=a.learning_starts,
+            batch_size=a.batch_size,
+            gamma=a.gamma,
+            train_freq=a.train_freq,
+            gradient_steps=a.gradient_steps,
+            target_update_interval=a.target_update_interval,
+            policy_kwargs=policy_kwargs(model),
+            seed=0,
+            device="cpu",
+        )
+
+    # Warm up torch once, so that neither measurement pays for its first use.
+    bare_dqn().learn(a.learning_starts + _WARMUP_STEPS)
+
+    start = time.perf_counter()
+    bare_dqn().learn(timesteps)
+    bare_sps = timesteps / (time.perf_counter() - start)
+
     spec = RunSpec(
         model=model,
         n_intruders=1,
@@ -132,25 +168,4 @@ def bench_train(model: str, timesteps: int, params, workdir) -> TrainBenchResult
     start = time.perf_counter()
     train(spec, params, progress=False)
     project = timesteps / (time.perf_counter() - start)
-
-    space = ConflictEnv(1, OBSERVATION_OF[model], config=params.env).observation_space
-    a = params.agent
-    bare = DQN(
-        policy_name(model),
-        _trivial_env(space, episode_length=25),
-        learning_rate=a.learning_rate,
-        buffer_size=a.buffer_size,
-        learning_starts=a.learning_starts,
-        batch_size=a.batch_size,
-        gamma=a.gamma,
-        train_freq=a.train_freq,
-        gradient_steps=a.gradient_steps,
-        target_update_interval=a.target_update_interval,
-        policy_kwargs=policy_kwargs(model),
-        seed=0,
-        device="cpu",
-    )
-    start = time.perf_counter()
-    bare.learn(timesteps)
-    bare_sps = timesteps / (time.perf_counter() - start)
     return TrainBenchResult(model, timesteps, project, bare_sps)

@@ -24,6 +24,7 @@ import sys
 import time
 import warnings
 from collections.abc import Iterator, Mapping, Sequence
+from concurrent.futures import Future, ThreadPoolExecutor
 from contextlib import contextmanager
 from importlib import metadata
 from pathlib import Path
@@ -295,11 +296,14 @@ def tracked_run(
         log_run_params(params or {}, current_id)
         yield run
     except KeyboardInterrupt:
+        _flush_pending(current_id)
         _end_run(current_id, RunStatus.KILLED)
         raise
     except BaseException:
+        _flush_pending(current_id)
         _end_run(current_id, RunStatus.FAILED)
         raise
+    _flush_pending(current_id)
     _end_run(current_id, RunStatus.FINISHED)
 
 
@@ -362,6 +366,19 @@ def log_metrics_row(
     return metrics
 
 
+#: Metric buffers by run id, flushed when :func:`tracked_run` ends that run.
+_PENDING: dict[str, list[MetricsBuffer]] = {}
+#: One background writer: batches go to the store off the training loop, in order.
+_WRITER = ThreadPoolExecutor(max_workers=1, thread_name_prefix="cdr-mlflow")
+
+
+def _flush_pending(run_id: str) -> None:
+    """Send every queued batch of ``run_id`` and wait until the store has them all."""
+    for buffer in _PENDING.pop(run_id, []):
+        buffer.flush()
+        buffer.wait()
+
+
 class MetricsBuffer:
     """Collects metric rows and sends them to one run in batches (one database write per batch).
 
@@ -376,6 +393,9 @@ class MetricsBuffer:
         self.run_id, self.flush_every = run_id, flush_every
         self._metrics: list[Metric] = []
         self._rows = 0
+        self._sent: list[Future[None]] = []
+        # What is still queued when the run ends is sent by tracked_run, before it closes.
+        _PENDING.setdefault(run_id, []).append(self)
 
     def add(self, row: Mapping[str, Any], step: int, prefix: str = "") -> None:
         """Queue the finite numeric entries of ``row`` at ``step``; flush when the batch is full."""
@@ -391,12 +411,24 @@ class MetricsBuffer:
             self.flush()
 
     def flush(self) -> None:
-        """Send the queued metrics (in chunks MLflow accepts)."""
-        client = MlflowClient()
-        for i in range(0, len(self._metrics), MAX_METRICS_PER_BATCH):
-            client.log_batch(self.run_id, metrics=self._metrics[i : i + MAX_METRICS_PER_BATCH])
-        self._metrics.clear()
-        self._rows = 0
+        """Hand the queued metrics to the background writer (in chunks MLflow accepts)."""
+        if not self._metrics:
+            return
+        metrics, self._metrics, self._rows = self._metrics, [], 0
+        self._sent = [f for f in self._sent if not f.done()]
+        self._sent.append(_WRITER.submit(_log_batches, self.run_id, metrics))
+
+    def wait(self) -> None:
+        """Block until every batch handed over so far is in the store (re-raising its error)."""
+        for future in self._sent:
+            future.result()
+        self._sent.clear()
+
+
+def _log_batches(run_id: str, metrics: list[Metric]) -> None:
+    client = MlflowClient()
+    for i in range(0, len(metrics), MAX_METRICS_PER_BATCH):
+        client.log_batch(run_id, metrics=metrics[i : i + MAX_METRICS_PER_BATCH])
 
 
 class MLflowOutputFormat(KVWriter):
@@ -406,11 +438,17 @@ class MLflowOutputFormat(KVWriter):
     ``exclude="mlflow"`` and non-numeric values (strings, arrays, videos, figures) are skipped;
     so are NaN and infinite values (e.g. ``rollout/ep_rew_mean`` before the first episode).
 
-    :param run_id: run to log to; defaults to the run active at each dump.
+    SB3 dumps every few episodes; each dump is queued in a :class:`MetricsBuffer` and sent
+    ``flush_every`` dumps at a time (one store write instead of one per dump), and whatever is
+    left when the run ends is sent by :func:`tracked_run` or by :meth:`close`.
+
+    :param run_id: run to log to; defaults to the run active at the first dump.
+    :param flush_every: dumps sent per batch.
     """
 
-    def __init__(self, run_id: str | None = None) -> None:
-        self.run_id = run_id
+    def __init__(self, run_id: str | None = None, flush_every: int = 25) -> None:
+        self.run_id, self.flush_every = run_id, flush_every
+        self._buffer: MetricsBuffer | None = None
 
     def write(
         self,
@@ -428,10 +466,15 @@ class MLflowOutputFormat(KVWriter):
             if number is not None:
                 metrics[_mlflow_key(key)] = number
         if metrics:
-            mlflow.log_metrics(metrics, step=step, run_id=_require_run_id(self.run_id))
+            if self._buffer is None:
+                self._buffer = MetricsBuffer(_require_run_id(self.run_id), self.flush_every)
+            self._buffer.add(metrics, step=step)
 
     def close(self) -> None:
-        """Release nothing: the run belongs to whoever started it; returns nothing."""
+        """Send what is queued; the run itself belongs to whoever started it."""
+        if self._buffer is not None:
+            self._buffer.flush()
+            self._buffer.wait()
 
 
 def sb3_logger_with_mlflow(
