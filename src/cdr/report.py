@@ -37,7 +37,7 @@ import math
 import os
 import re
 import warnings
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -1094,24 +1094,17 @@ def claim_cnn_vs_mlp(tests: pd.DataFrame) -> Claim:
         f"tested gives the paper's ordering ({expected}). The paper compares training curves; "
         "this compares the trained agents on the test sets."
     )
-    own = own_test_results(tests)
-    parts, matches = [], []
-    for k, paper in PAPER_CNN_VS_MLP.items():
-        cnn, mlp = _lookup(own, "cnn", k), _lookup(own, "mlp", k)
-        if cnn is None or mlp is None:
-            continue
-        verdict = compare_intervals(_interval(cnn, "success_rate"), _interval(mlp, "success_rate"))
-        matches.append(verdict == paper)
-        parts.append(
-            f"{_intruders(k)}: cnn {_row_text(cnn, 'success_rate')} vs mlp "
-            f"{_row_text(mlp, 'success_rate')}: {verdict} (paper: {paper})"
-        )
-    if not parts:
-        return Claim(
-            statement, _not_run("needs test metrics of `cnn` and `mlp`"), "not tested", rule, title
-        )
-    verdict: Verdict = "reproduced" if all(matches) else "not reproduced"
-    return Claim(statement, "; ".join(parts) + ".", verdict, rule, title)
+    return _cnn_vs_mlp_claim(
+        tests,
+        "success_rate",
+        PAPER_CNN_VS_MLP.items(),
+        statement,
+        rule,
+        title,
+        higher_is_better=True,
+        digits=3,
+        wording={},
+    )
 
 
 def claim_fewer_turns(tests: pd.DataFrame) -> Claim:
@@ -1126,21 +1119,46 @@ def claim_fewer_turns(tests: pd.DataFrame) -> Claim:
         "`mlp`'s: reproduced if entirely below with 2 intruders and overlapping with 3 "
         "(each count that was tested)."
     )
+    return _cnn_vs_mlp_claim(
+        tests,
+        "heading_changes_per_episode",
+        ((2, "better"), (3, "not distinguishable")),
+        statement,
+        rule,
+        title,
+        higher_is_better=False,
+        digits=2,
+        wording={"better": "fewer turns", "worse": "more turns"},
+    )
+
+
+def _cnn_vs_mlp_claim(
+    tests: pd.DataFrame,
+    stat: str,
+    expected: Iterable[tuple[int, Comparison]],
+    statement: str,
+    rule: str,
+    title: str,
+    higher_is_better: bool,
+    digits: int,
+    wording: dict[str, str],
+) -> Claim:
+    """Return a claim that compares ``cnn`` with ``mlp`` on ``stat`` per intruder count."""
     own = own_test_results(tests)
-    stat = "heading_changes_per_episode"
     parts, matches = [], []
-    for k, paper in ((2, "better"), (3, "not distinguishable")):
+    for k, paper in expected:
         cnn, mlp = _lookup(own, "cnn", k), _lookup(own, "mlp", k)
         if cnn is None or mlp is None:
             continue
         verdict = compare_intervals(
-            _interval(cnn, stat), _interval(mlp, stat), higher_is_better=False
+            _interval(cnn, stat), _interval(mlp, stat), higher_is_better=higher_is_better
         )
         matches.append(verdict == paper)
-        shown = {"better": "fewer turns", "worse": "more turns"}.get(verdict, verdict)
+        shown = wording.get(verdict, verdict)
+        note = "" if wording else f" (paper: {paper})"
         parts.append(
-            f"{_intruders(k)}: cnn {_row_text(cnn, stat, 2)} vs mlp {_row_text(mlp, stat, 2)}: "
-            f"{shown}"
+            f"{_intruders(k)}: cnn {_row_text(cnn, stat, digits)} vs mlp "
+            f"{_row_text(mlp, stat, digits)}: {shown}{note}"
         )
     if not parts:
         return Claim(
