@@ -284,6 +284,13 @@ def test_evaluate_refuses_bad_inputs_and_writes_nothing(
 # --------------------------------------------------------------------------------------------
 
 
+def test_bench_env_refuses_a_missing_params_file(tmp_path: Path) -> None:
+    result = cdr("bench", "env", "--steps", "10", "--params", tmp_path / "nope.yaml")
+    assert result.exit_code != 0
+    assert "params file not found" in result.output
+    assert "nope.yaml" in result.output
+
+
 def test_bench_env_prints_steps_per_second_of_both_observations(tiny: Tiny) -> None:
     result = ok(cdr("bench", "env", "--steps", "500", "--intruders", "1", "--params", tiny.params))
 

@@ -297,13 +297,11 @@ def bench_env_command(
     """Print environment steps per second, single process, per observation mode and count."""
     from cdr.bench import bench_env
 
-    p = _params(params) if params.exists() else None
-    env_cfg = p.env if p else None
-    gen = p.scenarios if p else None
+    p = _params(params)
     typer.echo(f"{'observation':<12} {'intruders':>9} {'steps/s':>10} {'episodes':>9}")
     for mode in ("positions", "image"):
         for n in intruders or [1, 2, 4, 8]:
-            r = bench_env(mode, n, steps=steps, env_config=env_cfg, generator=gen)
+            r = bench_env(mode, n, steps=steps, env_config=p.env, generator=p.scenarios)
             typer.echo(f"{mode:<12} {n:>9} {r.steps_per_second:>10,.0f} {r.episodes:>9}")
 
 
