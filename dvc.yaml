@@ -150,6 +150,8 @@ stages:
       - reports/tuned
       - src/cdr/report.py
     params:
+      - env.reward
+      - env.world.d_critical_px
       - train
       - agent
       - tune

@@ -17,11 +17,14 @@ env:
     lookahead_steps: 120      # conflict-detection look-ahead (MVP baseline)
     max_episode_factor: 2.0   # truncate after twice the nominal number of decisions
   reward:                     # the paper's terms; magnitudes are this study's choice
-    proximity_weight: 1.0     # scale of -(d_critical - d) / d_critical per intruder
+    proximity_weight: 3.0     # scale of -(d_critical - d) / d_critical per intruder
+    proximity_distance: min   # d = smallest separation during the decision (or `end` of it)
     collision: -10.0
     out_of_bounds: -5.0
     target: 10.0
     time_penalty: 0.1         # per decision past the nominal flight time
+    progress_weight: 0.5      # not in the paper: potential-based shaping, 0.5 per decision's
+                              # worth of distance flown toward the target (0 turns it off)
   observation:
     n_frames: 4               # paper: the current frame and the three before it
     image_height: 84          # Atari-style 84 x 84, drawn directly at this size
@@ -85,7 +88,9 @@ train:                        # the run matrix and its budget
   intruders: [1, 2, 3, 4]
   seeds: [0, 1, 2]
   preset: tuned               # the tune stage's best values (reports/tuned/<model>.yaml)
-  timesteps: 10000            # environment steps (decisions) per run: ~650 episodes
+  timesteps:                  # environment steps (decisions) per run; the MLP's step costs
+    cnn: 14000                #   a tenth of the CNN's: ~700 and ~2,000 episodes
+    mlp: 40000
   eval_every_steps: 5000      # greedy evaluation on the validation set
   eval_episodes: 200
   eval_envs: 8
@@ -117,9 +122,26 @@ tune:                         # one Optuna study per model; best values -> the `
   n_startup_trials: 3         # median pruner
   n_warmup_evaluations: 1
   tie_break_weight: 0.001     # objective = success_rate + 0.001 * crr
-  models:
-    cnn: {n_trials: 3, timesteps: 4000, eval_every_steps: 2000}
-    mlp: {n_trials: 8, timesteps: 12000, eval_every_steps: 4000}
+  models:                     # trial 0 = Table 1; then `enqueue` (values that learned in this
+                              # study's probes, see README); then TPE
+    cnn:
+      n_trials: 3
+      timesteps: 5000
+      eval_every_steps: 2500
+      enqueue:
+        - {learning_rate: 1.0e-4, gamma: 0.97, batch_size: 32, buffer_size: 50000,
+           learning_starts: 1000, target_update_interval: 1000, train_freq: 4,
+           eps_decay: 0.015, eps_threshold_episodes: 25, n_steps: 3}
+    mlp:
+      n_trials: 6
+      timesteps: 15000
+      eval_every_steps: 5000
+      search_space:           # the MLP's gradient step is cheap: it may afford more of them
+        train_freq: {choices: [2, 4, 8]}
+      enqueue:
+        - {learning_rate: 3.0e-4, gamma: 0.97, batch_size: 64, buffer_size: 50000,
+           learning_starts: 1000, target_update_interval: 500, train_freq: 2,
+           eps_decay: 0.015, eps_threshold_episodes: 25, n_steps: 3}
   search_space:               # AgentConfig fields and their ranges. batch_size x 4 / train_freq
                               # is bounded (<= 2x the default's gradient work) so that no trial,
                               # and no tuned run, breaks the hour's budget.

@@ -18,11 +18,13 @@ env:
     lookahead_steps: 120
     max_episode_factor: 2.0
   reward:
-    proximity_weight: 1.0
+    proximity_weight: 3.0
+    proximity_distance: min
     collision: -10.0
     out_of_bounds: -5.0
     target: 10.0
     time_penalty: 0.1
+    progress_weight: 0.5
   observation:
     n_frames: 4
     image_height: 84
@@ -138,10 +140,20 @@ tune:
       n_trials: 12
       timesteps: 20000
       eval_every_steps: 5000
+      enqueue:
+      - {learning_rate: 1.0e-4, gamma: 0.97, batch_size: 32, buffer_size: 50000,
+         learning_starts: 1000, target_update_interval: 1000, train_freq: 4,
+         eps_decay: 0.015, eps_threshold_episodes: 25, n_steps: 3}
     mlp:
       n_trials: 40
       timesteps: 50000
       eval_every_steps: 10000
+      search_space:
+        train_freq: {choices: [2, 4, 8]}
+      enqueue:
+      - {learning_rate: 3.0e-4, gamma: 0.97, batch_size: 64, buffer_size: 50000,
+         learning_starts: 1000, target_update_interval: 500, train_freq: 2,
+         eps_decay: 0.015, eps_threshold_episodes: 25, n_steps: 3}
   search_space:
     learning_rate:
       low: 1.0e-05

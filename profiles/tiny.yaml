@@ -22,6 +22,7 @@ env:
     out_of_bounds: -5.0
     target: 10.0
     time_penalty: 0.1
+    progress_weight: 0.5
   observation:
     n_frames: 4
     image_height: 36
@@ -132,6 +133,8 @@ tune:
       n_trials: 2
       timesteps: 300
       eval_every_steps: 150
+      enqueue:
+      - {learning_rate: 1.0e-3, train_freq: 4}
   search_space:
     learning_rate:
       low: 1.0e-05

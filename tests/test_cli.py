@@ -253,7 +253,7 @@ def corrupt_model(tiny: Tiny) -> Path:
     ("case", "policy", "messages"),
     [
         ("no model", "mlp", ["policy 'mlp' needs --model"]),
-        ("wrong kind", "cnn", ["mlp.zip", "holds a mlp", "--policy cnn"]),
+        ("wrong kind", "cnn", ["mlp.zip", "is a model for mlp", "--policy cnn"]),
         ("corrupt", "mlp", ["corrupt.zip", "not a stable-baselines3 model file"]),
         ("no scenarios", "mvp", ["missing.parquet", "scenario file not found"]),
         ("unknown policy", "foo", ["unknown policy 'foo'", "'direct'", "'mvp'", "'cnn'", "'mlp'"]),

@@ -17,6 +17,8 @@ from cdr.config import (
     ObservationConfig,
     Params,
     ScenarioConfig,
+    TrainConfig,
+    TuneConfig,
     WorldConfig,
     load_params,
     validate,
@@ -198,3 +200,39 @@ def test_every_shipped_parameter_file_validates(name):
     root = Path(__file__).resolve().parents[1]
     params = load_params(root / name)
     assert params.profile == {"params.yaml": "default"}.get(name, Path(name).stem)
+
+
+def test_training_budget_is_one_number_or_one_per_model():
+    assert TrainConfig(timesteps=500).budget("cnn") == 500
+    per_model = TrainConfig(timesteps={"cnn": 100, "mlp": 400})
+    assert (per_model.budget("cnn"), per_model.budget("mlp")) == (100, 400)
+    with pytest.raises(ValueError, match="no budget for model"):
+        TrainConfig(models=["cnn", "mlp"], timesteps={"cnn": 100})
+    with pytest.raises(ValueError, match="greater than 0"):
+        TrainConfig(timesteps={"cnn": 0, "mlp": 1})
+
+
+def _tune(**mlp) -> dict:
+    return {"models": {"mlp": {"n_trials": 1, "timesteps": 10, "eval_every_steps": 5, **mlp}}}
+
+
+def test_a_model_may_replace_a_search_range_but_not_add_one():
+    cfg = TuneConfig.model_validate(_tune(search_space={"train_freq": {"choices": [1, 2]}}))
+    assert cfg.space_of("mlp")["train_freq"].choices == [1, 2]
+    assert cfg.space_of("cnn")["train_freq"].choices == cfg.search_space["train_freq"].choices
+    with pytest.raises(ValueError, match=r"models.mlp.search_space names \['eps0'\]"):
+        TuneConfig.model_validate(_tune(search_space={"eps0": {"low": 0.1, "high": 0.9}}))
+
+
+@pytest.mark.parametrize(
+    ("point", "message"),
+    [
+        ({"eps0": 0.5}, r"models.mlp.enqueue\[0\].eps0 is not a searched parameter"),
+        ({"batch_size": 48}, r"enqueue\[0\].batch_size = 48 is outside its search range"),
+        ({"gamma": 1.5}, r"enqueue\[0\].gamma = 1.5 is outside its search range"),
+    ],
+)
+def test_enqueued_points_must_lie_in_the_search_space(point, message):
+    with pytest.raises(ValueError, match=message):
+        TuneConfig.model_validate(_tune(enqueue=[point]))
+    assert TuneConfig.model_validate(_tune(enqueue=[{"gamma": 0.97, "batch_size": 64}]))

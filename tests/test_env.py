@@ -26,7 +26,7 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import cdr
 from cdr import geometry
-from cdr.config import ConfigError, EnvConfig, ScenarioConfig, WorldConfig
+from cdr.config import ConfigError, EnvConfig, RewardConfig, ScenarioConfig, WorldConfig
 from cdr.env import REWARD_TERMS, ConflictEnv
 from cdr.env.conflict_env import _entry_time, _min_distance
 from cdr.scenarios import (
@@ -293,8 +293,8 @@ def test_head_on_intruder_collides_when_nobody_turns_in_the_hand_world():
     assert m["decisions"] == 20
     assert m["flight_time"] == pytest.approx(117.6)
     assert m["min_separation"] == pytest.approx(12.0)
-    # Proximity at the ends of decisions 18, 19 (t = 108, 114: gaps 60, 30 px) and at the
-    # collision (12 px): -0.25 - 0.625 - 0.85.
+    # Proximity in decisions 18, 19 (smallest gaps 60, 30 px, at their ends since the gap
+    # only shrinks) and at the collision (12 px): -0.25 - 0.625 - 0.85.
     assert m["reward_proximity"] == pytest.approx(-1.725)
     assert m["episode_return"] == pytest.approx(-11.725)
     assert math.isnan(m["extra_path_pct"])
@@ -369,11 +369,18 @@ def test_an_intruder_is_ignored_before_it_spawns_in_the_hand_world():
     assert m["nominal_conflicts"] == 0
     assert m["los_events"] == 0
     assert m["min_separation"] == pytest.approx(50.0)
-    # Proximity at the ends of HAND decisions 10 (t = 60: 50 px) and 11 (t = 66: 65 px):
-    # -30/80 - 15/80.
-    assert rewards[9] == pytest.approx(-0.375)
-    assert rewards[10] == pytest.approx(-0.1875)
-    assert m["reward_proximity"] == pytest.approx(-0.5625)
+    # Proximity with d the smallest separation during each decision (the default): 50 px in
+    # HAND decision 10 (the instant t = 60 it exists) and 11 ([60, 66]), 65 px in 12 ([66, 72]),
+    # 80 px in 13: -30/80 - 30/80 - 15/80.
+    assert rewards[9:13] == pytest.approx([-0.375, -0.375, -0.1875, 0.0])
+    assert m["reward_proximity"] == pytest.approx(-0.9375)
+    # With d at the ends of decisions: t = 60 (50 px) and t = 66 (65 px) only.
+    end = HAND.model_copy(update={"reward": RewardConfig(proximity_distance="end")})
+    _, rewards, infos, _, _ = run_episode(
+        ConflictEnv(1, config=end), forever(0), options={"scenario": scenario(intruders=(late,))}
+    )
+    assert rewards[9:13] == pytest.approx([-0.375, -0.1875, 0.0, 0.0])
+    assert infos[-1]["episode_metrics"]["reward_proximity"] == pytest.approx(-0.5625)
 
 
 def test_a_turn_resolves_the_head_on_conflict_in_the_hand_world():
@@ -494,6 +501,27 @@ def test_proximity_penalty_scales_with_the_weight_and_sums_over_intruders():
     _, reward, _, _, info = env.step(3)
     assert info["reward_terms"]["proximity"] == pytest.approx(-1.25)
     assert reward == pytest.approx(-1.25)
+
+
+def test_progress_shaping_sums_to_the_net_progress_in_the_hand_world():
+    # 400 px to the target, reached at 15 px: 385 px, 15 px per HAND decision of 6 steps.
+    shaped = HAND.model_copy(update={"reward": RewardConfig(progress_weight=0.5)})
+    _, _, infos, _, _ = run_episode(
+        ConflictEnv(1, config=shaped), forever(3), options={"scenario": scenario()}
+    )
+    progress = [i["reward_terms"]["progress"] for i in infos[1:]]
+    assert progress[:-1] == pytest.approx([0.5] * (NOMINAL_DECISIONS - 1))
+    assert infos[-1]["episode_metrics"]["reward_progress"] == pytest.approx(0.5 * 385 / 15)
+    # Turning away loses what flying on gains: a half-turn costs progress, the default has none.
+    _, _, infos, _, _ = run_episode(
+        ConflictEnv(1, config=shaped), [1] * 6 + [3] * 60, options={"scenario": scenario()}
+    )
+    assert min(i["reward_terms"]["progress"] for i in infos[1:]) < 0
+    assert infos[-1]["episode_metrics"]["reward_progress"] == pytest.approx(0.5 * 385 / 15)
+    _, _, infos, _, _ = run_episode(
+        ConflictEnv(1, config=HAND), forever(3), options={"scenario": scenario()}
+    )
+    assert all(i["reward_terms"]["progress"] == 0.0 for i in infos[1:])
 
 
 def test_reward_terms_add_up_to_the_episode_return():

@@ -153,6 +153,9 @@ def study(tmp_path: Path) -> dict[str, Path]:
                 "n_trials": 4,
                 "n_complete": 3,
                 "n_pruned": 1,
+                "best_trial": 1,
+                "best_origin": "enqueued #1",
+                "paper_preset_value": 0.29,
                 "seconds": 120.4,
             }
         )
@@ -397,7 +400,8 @@ def test_report_generalization_and_hyperparameters(report):
     assert "| trained on 2 | – | **0.700** |" in report
     assert "| `learning_rate` (α, learning rate) | 0.025 | 0.025 | 0.001 | 0.0005 |" in report
     assert "| `n_steps` | – | 1 | 3 | – |" in report
-    assert "| `cnn` | 4 | 3 | 1 | 0.9510 | 120 |" in report
+    assert "| `cnn` | 4 | 3 | 1 | 1 (enqueued #1) | 0.9510 | 0.2900 | 120 |" in report
+    assert "| Reward | proximity " in report
 
 
 def test_report_figure_links_point_to_existing_files(report, study):

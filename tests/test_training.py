@@ -122,7 +122,8 @@ def test_episode_rows_count_every_episode_and_its_steps(runs: dict[str, Path], m
     assert df["timesteps"].is_monotonic_increasing
     assert df["timesteps"].iloc[-1] <= TIMESTEPS
     terms = ["reward_proximity", "reward_collision", "reward_out_of_bounds", "reward_target"]
-    np.testing.assert_allclose(df["return"], df[[*terms, "reward_time"]].sum(axis=1), atol=1e-5)
+    terms += ["reward_time", "reward_progress"]
+    np.testing.assert_allclose(df["return"], df[terms].sum(axis=1), atol=1e-5)
     assert set(df["success"]) <= {0, 1}
     assert (df["reward_target"] == 10.0 * df["success"]).all()
     # Fewer than rolling_window (100) episodes: the rolling rates are the running ones.
@@ -155,10 +156,11 @@ def test_evaluations_run_every_eval_every_steps_then_once_at_the_end(
     for rate in ("success_rate", "crr", "collision_rate"):
         assert ((ev[f"{rate}_ci_low"] <= ev[rate]) & (ev[rate] <= ev[f"{rate}_ci_high"])).all()
     final = summary["final_val"]
-    assert final["success_rate"] == pytest.approx(ev["success_rate"].iloc[-1])
-    assert final["crr"] == pytest.approx(ev["crr"].iloc[-1])
+    # The CSV rounds to 6 decimals; summary.json keeps full precision.
+    assert final["success_rate"] == pytest.approx(ev["success_rate"].iloc[-1], abs=1e-6)
+    assert final["crr"] == pytest.approx(ev["crr"].iloc[-1], abs=1e-6)
     best = max(zip(ev["success_rate"], ev["crr"], strict=True))
-    assert summary["best_val_score"] == pytest.approx(list(best))
+    assert summary["best_val_score"] == pytest.approx(list(best), abs=1e-6)
 
 
 @pytest.mark.parametrize("model", RUNS)
@@ -175,7 +177,7 @@ def test_best_and_last_models_load_as_their_kind(runs: dict[str, Path], model: s
     # The last model counted every episode of the CSV (the epsilon schedule's clock).
     assert last._episode_num == len(_episodes(runs[model]))
     other = "mlp" if model == "cnn" else "cnn"
-    with pytest.raises(ValueError, match=f"holds a {model}"):
+    with pytest.raises(ValueError, match=f"is a model for {model}"):
         load_model(runs[model] / "model_last.zip", other)
 
 

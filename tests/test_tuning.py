@@ -40,7 +40,13 @@ def tiny(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Params:
         eval_episodes=8,
         n_startup_trials=10,
         models={
-            "mlp": {"n_trials": 3, "timesteps": 400, "eval_every_steps": 200},
+            "mlp": {
+                "n_trials": 3,
+                "timesteps": 400,
+                "eval_every_steps": 200,
+                "search_space": {"train_freq": {"choices": [2, 4]}},
+                "enqueue": [{"learning_rate": 1e-3, "n_steps": 3}],
+            },
             "cnn": {"n_trials": 1, "timesteps": 200, "eval_every_steps": 200},
         },
     )
@@ -120,6 +126,14 @@ def test_study_writes_the_tuned_preset_and_nests_trials_in_mlflow(tiny: Params):
     agent = load_preset("tuned", "mlp", tuned_file, tiny.agent.model_dump())
     assert agent.learning_rate == pytest.approx(best["learning_rate"])
     assert (Path(tiny.tune.summary_dir) / "mlp.json").exists()
+    # Trial 0 is the params' agent (Table 1), trial 1 the enqueued point (the rest drawn), and
+    # every trial draws train_freq from the MLP's own choices.
+    study = optuna.load_study(study_name="cdr-mlp-1i", storage=tiny.tune.storage)
+    trials = sorted(study.trials, key=lambda t: t.number)
+    assert trials[0].params["learning_rate"] == pytest.approx(tiny.agent.learning_rate)
+    assert trials[1].params["learning_rate"] == pytest.approx(1e-3)
+    assert trials[1].params["n_steps"] == 3
+    assert {t.params["train_freq"] for t in trials} <= {2, 4}
 
     client = MlflowClient()
     experiment = client.get_experiment_by_name("tune")

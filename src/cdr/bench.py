@@ -94,25 +94,39 @@ class TrainBenchResult:
     """Training throughput of the project's loop beside bare SB3 on a trivial environment."""
 
     model: str
+    preset: str
     timesteps: int
-    project_steps_per_second: float
+    #: Steps per second of SB3's ``learn`` inside ``cdr train``: the training loop with the
+    #: project's environment, episode CSV, MLflow logging, callbacks and periodic validation.
+    loop_steps_per_second: float
+    #: Steps per second of the whole ``cdr train`` call: the loop plus loading the scenarios,
+    #: building the model, opening the MLflow run, the final validation and the artifacts.
+    run_steps_per_second: float
+    #: Steps per second of ``learn`` of a bare SB3 ``DQN`` with the same settings.
     bare_steps_per_second: float
 
     @property
     def ratio(self) -> float:
-        """Return the project's throughput as a fraction of bare SB3's."""
-        return self.project_steps_per_second / self.bare_steps_per_second
+        """Return the training loop's throughput as a fraction of bare SB3's (the target)."""
+        return self.loop_steps_per_second / self.bare_steps_per_second
+
+    @property
+    def run_ratio(self) -> float:
+        """Return the whole run's throughput as a fraction of bare SB3's."""
+        return self.run_steps_per_second / self.bare_steps_per_second
 
 
-def bench_train(model: str, timesteps: int, params, workdir) -> TrainBenchResult:
+def bench_train(
+    model: str, timesteps: int, params, workdir, preset: str = "paper"
+) -> TrainBenchResult:
     """Return the training throughput of ``cdr train`` and of bare SB3, measured in one run.
 
-    Both use the same DQN settings (``params.agent``, ``params.train.torch_threads`` threads)
-    after one untimed warm-up of torch. The project's figure is the whole
-    :func:`cdr.training.train` call: data loading, model construction, its environment,
-    episode CSV, MLflow logging, periodic validation, checkpoint and final evaluation. Bare
-    SB3's is the construction and ``learn`` of ``DQN(policy)`` on an environment that returns
-    zeros (episodes of about a nominal flight's length).
+    Both use the same DQN settings (the ``preset``'s, ``params.train.torch_threads`` threads)
+    after one untimed warm-up of torch. The target compares the two ``learn`` calls: the
+    project's with its environment, Monitor, episode CSV, MLflow logging, progress bar,
+    checkpoints and periodic validation, against bare SB3's ``DQN(policy)`` on an environment
+    that returns zeros (episodes of about a nominal flight's length). The whole ``cdr train``
+    call, set-up and final evaluation included, is reported beside it.
     """
     import os
     from pathlib import Path
@@ -120,10 +134,10 @@ def bench_train(model: str, timesteps: int, params, workdir) -> TrainBenchResult
     import torch
     from stable_baselines3 import DQN
 
-    from cdr.agents import policy_kwargs, policy_name
+    from cdr.agents import load_preset, policy_kwargs, policy_name
     from cdr.env import ConflictEnv
     from cdr.tracking import setup_experiment
-    from cdr.training import EXPERIMENT, OBSERVATION_OF, RunSpec, train
+    from cdr.training import EXPERIMENT, OBSERVATION_OF, RunSpec, train, tuned_params_path
 
     workdir = Path(workdir)
     os.environ.setdefault("MLFLOW_TRACKING_URI", f"sqlite:///{workdir / 'mlflow.db'}")
@@ -131,7 +145,7 @@ def bench_train(model: str, timesteps: int, params, workdir) -> TrainBenchResult
     setup_experiment(EXPERIMENT)
     torch.set_num_threads(params.train.torch_threads)
     space = ConflictEnv(1, OBSERVATION_OF[model], config=params.env).observation_space
-    a = params.agent
+    a = load_preset(preset, model, tuned_params_path(params, model), params.agent.model_dump())
 
     def bare_dqn() -> DQN:
         return DQN(
@@ -145,6 +159,7 @@ def bench_train(model: str, timesteps: int, params, workdir) -> TrainBenchResult
             train_freq=a.train_freq,
             gradient_steps=a.gradient_steps,
             target_update_interval=a.target_update_interval,
+            n_steps=a.n_steps,
             policy_kwargs=policy_kwargs(model),
             seed=0,
             device="cpu",
@@ -153,19 +168,25 @@ def bench_train(model: str, timesteps: int, params, workdir) -> TrainBenchResult
     # Warm up torch once, so that neither measurement pays for its first use.
     bare_dqn().learn(a.learning_starts + _WARMUP_STEPS)
 
+    bare = bare_dqn()
     start = time.perf_counter()
-    bare_dqn().learn(timesteps)
+    bare.learn(timesteps)
     bare_sps = timesteps / (time.perf_counter() - start)
 
     spec = RunSpec(
         model=model,
         n_intruders=1,
         seed=0,
-        preset="paper",
+        preset=preset,
         timesteps=timesteps,
         out=workdir / f"bench_{model}",
     )
-    start = time.perf_counter()
-    train(spec, params, progress=False)
-    project = timesteps / (time.perf_counter() - start)
-    return TrainBenchResult(model, timesteps, project, bare_sps)
+    result = train(spec, params, progress=True)
+    return TrainBenchResult(
+        model,
+        preset,
+        timesteps,
+        loop_steps_per_second=timesteps / result.learn_seconds,
+        run_steps_per_second=timesteps / result.seconds,
+        bare_steps_per_second=bare_sps,
+    )

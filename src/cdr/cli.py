@@ -308,10 +308,15 @@ def bench_env_command(
 @bench_app.command("train")
 def bench_train_command(
     params: ParamsOption = Path("params.yaml"),
-    timesteps: Annotated[int, typer.Option(min=1, help="Steps per measurement.")] = 6_000,
+    timesteps: Annotated[
+        int | None, typer.Option(min=1, help="Steps per measurement; default: train.timesteps.")
+    ] = None,
     models: Annotated[
         list[str] | None, typer.Option("--model", help="cnn and/or mlp (repeatable).")
     ] = None,
+    preset: Annotated[
+        str, typer.Option(help="paper (Table 1) or tuned (the tune stage's values).")
+    ] = "paper",
 ) -> None:
     """Print training steps/s of `cdr train` next to bare SB3 DQN on a trivial env."""
     import tempfile
@@ -319,13 +324,20 @@ def bench_train_command(
     from cdr.bench import bench_train
 
     p = _params(params)
-    typer.echo(f"{'model':<6} {'cdr train':>10} {'bare SB3':>10} {'ratio':>6}")
+    typer.echo(
+        f"{'model':<6} {'preset':<6} {'steps':>7} {'loop':>8} {'run':>8} {'bare SB3':>9} "
+        f"{'loop/bare':>10} {'run/bare':>9}"
+    )
     with tempfile.TemporaryDirectory() as tmp:
         for m in models or ["mlp", "cnn"]:
-            r = bench_train(m, timesteps, p, tmp)
+            try:
+                r = bench_train(m, timesteps or p.train.budget(m), p, tmp, preset=preset)
+            except (ValueError, FileNotFoundError) as err:
+                _fail(str(err))
             typer.echo(
-                f"{m:<6} {r.project_steps_per_second:>10.0f} {r.bare_steps_per_second:>10.0f} "
-                f"{r.ratio:>6.2f}"
+                f"{m:<6} {preset:<6} {r.timesteps:>7} {r.loop_steps_per_second:>8.0f} "
+                f"{r.run_steps_per_second:>8.0f} {r.bare_steps_per_second:>9.0f} "
+                f"{r.ratio:>10.2f} {r.run_ratio:>9.2f}"
             )
 
 

@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, PositiveInt, ValidationError, model_validator
 
 #: The paper's CNN (figure 2: 8x8/4, 4x4/2, 3x3/1) needs at least this many pixels per side.
 MIN_IMAGE_SIZE = 36
@@ -81,11 +81,22 @@ class RewardConfig(StrictModel):
     proximity_weight: float = Field(
         1.0, ge=0, description="Scale of the per-intruder -(d_critical - d)/d_critical penalty."
     )
+    proximity_distance: Literal["min", "end"] = Field(
+        "min",
+        description="d of the proximity penalty: the smallest separation during the decision "
+        "(min) or the separation at its end (end).",
+    )
     collision: float = Field(-10.0, le=0, description="Reward on collision (episode ends).")
     out_of_bounds: float = Field(-5.0, le=0, description="Reward on leaving the canvas (ends).")
     target: float = Field(10.0, ge=0, description="Reward on reaching the target (ends).")
     time_penalty: float = Field(
         0.1, ge=0, description="Penalty per decision once the nominal flight time has passed."
+    )
+    progress_weight: float = Field(
+        0.0,
+        ge=0,
+        description="Potential-based shaping (not in the paper; 0 turns it off): this weight "
+        "times the decisions' worth of distance to the target flown off during the decision.",
     )
 
 
@@ -352,7 +363,11 @@ class TrainConfig(StrictModel):
     preset: Literal["paper", "tuned"] = Field(
         "tuned", description="Agent preset: the tuning stage's ('tuned', default) or Table 1's."
     )
-    timesteps: int = Field(30_000, ge=1, description="Environment steps per run.")
+    timesteps: PositiveInt | dict[Literal["cnn", "mlp"], PositiveInt] = Field(
+        30_000,
+        description="Environment steps per run: one number for every model, or one per model "
+        "({cnn: ..., mlp: ...}; the MLP's step costs a tenth of the CNN's).",
+    )
     eval_every_steps: int = Field(5_000, ge=1, description="Steps between validation runs.")
     eval_episodes: int = Field(
         200, ge=1, description="Validation scenarios per evaluation (the first ones of val)."
@@ -381,6 +396,22 @@ class TrainConfig(StrictModel):
     )
     out_dir: str = Field("runs", description="Where run directories go.")
 
+    @model_validator(mode="after")
+    def _budget_for_every_model(self) -> TrainConfig:
+        if isinstance(self.timesteps, dict):
+            missing = [m for m in self.models if m not in self.timesteps]
+            if missing:
+                raise ValueError(f"timesteps has no budget for model(s) {', '.join(missing)}")
+        return self
+
+    def budget(self, model: str) -> int:
+        """Return the environment steps of one run of ``model``."""
+        if isinstance(self.timesteps, dict):
+            if model not in self.timesteps:
+                raise ValueError(f"train.timesteps has no budget for model {model!r}")
+            return self.timesteps[model]
+        return self.timesteps
+
 
 class EvaluateConfig(StrictModel):
     """The ``evaluate`` stage: how test sets are flown and summarized."""
@@ -403,6 +434,14 @@ class SearchDimension(StrictModel):
         None, min_length=1, description="Categorical choices (instead of a range)."
     )
 
+    def contains(self, value: Any) -> bool:
+        """Return whether ``value`` is one of the choices or inside the range."""
+        if self.choices is not None:
+            return value in self.choices
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            return False
+        return self.low <= value <= self.high
+
     @model_validator(mode="after")
     def _range_or_choices(self) -> SearchDimension:
         ranged = self.low is not None or self.high is not None
@@ -422,6 +461,16 @@ class TuneBudget(StrictModel):
     n_trials: int = Field(ge=1, description="Trials of the study (split across local workers).")
     timesteps: int = Field(ge=1, description="Training steps per trial.")
     eval_every_steps: int = Field(ge=1, description="Steps between the pruner's evaluations.")
+    search_space: dict[str, SearchDimension] = Field(
+        default_factory=dict,
+        description="This model's ranges, replacing those of tune.search_space of the same name "
+        "(e.g. a cheaper model may afford more gradient work).",
+    )
+    enqueue: list[dict[str, float | int | str | bool]] = Field(
+        default_factory=list,
+        description="Points of the search space tried first in a new study (after trial 0), "
+        "e.g. values known to work; each names searched parameters only, within their ranges.",
+    )
 
 
 def _default_search_space() -> dict[str, SearchDimension]:
@@ -493,7 +542,27 @@ class TuneConfig(StrictModel):
                 f"search_space names unknown agent parameters {unknown}; "
                 f"expected AgentConfig fields"
             )
+        for model, budget in self.models.items():
+            unknown = sorted(set(budget.search_space) - set(self.search_space))
+            if unknown:
+                raise ValueError(
+                    f"models.{model}.search_space names {unknown}, which tune.search_space "
+                    "does not search (a model may narrow or widen a range, not add one)"
+                )
+            space = self.space_of(model)
+            for i, point in enumerate(budget.enqueue):
+                for name, value in point.items():
+                    where = f"models.{model}.enqueue[{i}].{name}"
+                    if name not in space:
+                        raise ValueError(f"{where} is not a searched parameter")
+                    if not space[name].contains(value):
+                        raise ValueError(f"{where} = {value!r} is outside its search range")
         return self
+
+    def space_of(self, model: str) -> dict[str, SearchDimension]:
+        """Return the search space of ``model``: tune.search_space with its own ranges."""
+        budget = self.models.get(model)
+        return {**self.search_space, **(budget.search_space if budget else {})}
 
 
 class Params(StrictModel):

@@ -595,8 +595,9 @@ def header_section(
         ("Models", ", ".join(cfg.models)),
         ("Intruder counts", _ints(cfg.intruders)),
         ("Seeds", _ints(cfg.seeds)),
-        ("Training budget", f"{cfg.timesteps:,} environment steps (decisions) per run"),
+        ("Training budget", f"{_budget_text(cfg)} environment steps (decisions) per run"),
         ("Agent preset", f"`{cfg.preset}`"),
+        ("Reward", _reward_text(params)),
         ("Rolling window", f"{cfg.rolling_window} episodes (training curves)"),
         ("Test scenarios", _test_scenarios(params)),
     ]
@@ -822,17 +823,31 @@ def tuning_table(summaries: Mapping[str, Mapping[str, Any]]) -> str:
     rows = []
     for model in sorted(summaries, key=_policy_order):
         s = summaries[model]
+        best = fmt(_number(s.get("best_trial")), 0)
+        if s.get("best_origin"):
+            best += f" ({s['best_origin']})"
         rows.append(
             [
                 f"`{model}`",
                 fmt(_number(s.get("n_trials")), 0),
                 fmt(_number(s.get("n_complete")), 0),
                 fmt(_number(s.get("n_pruned")), 0),
+                best,
                 fmt(_number(s.get("best_value")), 4),
+                fmt(_number(s.get("paper_preset_value")), 4),
                 fmt(_number(s.get("seconds")), 0),
             ]
         )
-    header = ["Model", "Trials", "Complete", "Pruned", "Best objective", "Seconds"]
+    header = [
+        "Model",
+        "Trials",
+        "Complete",
+        "Pruned",
+        "Best trial",
+        "Best objective",
+        "Table 1's objective",
+        "Seconds",
+    ]
     return _markdown_table(header, rows)
 
 
@@ -1180,13 +1195,34 @@ def paper_claims(curves: pd.DataFrame, tests: pd.DataFrame, window: int) -> list
     ]
 
 
+def _reward_text(params: Params) -> str:
+    """Return the reward's settings in one line (the README explains each term)."""
+    r, w = params.env.reward, params.env.world
+    text = (
+        f"proximity {r.proximity_weight:g} x (d_critical - d) / d_critical within "
+        f"{w.d_critical_px:g} px (d: the {'smallest' if r.proximity_distance == 'min' else 'end'}"
+        f" separation of the decision), collision {r.collision:g}, out of bounds "
+        f"{r.out_of_bounds:g}, target +{r.target:g}, time -{r.time_penalty:g} per late decision"
+    )
+    if r.progress_weight:
+        text += f", progress shaping {r.progress_weight:g} per decision flown (not in the paper)"
+    return text
+
+
+def _budget_text(cfg: Any) -> str:
+    """Return the training budget: one number, or one per model."""
+    if isinstance(cfg.timesteps, dict):
+        return ", ".join(f"{cfg.timesteps[m]:,} ({m})" for m in cfg.models)
+    return f"{cfg.timesteps:,}"
+
+
 def claims_section(claims: Sequence[Claim], params: Params) -> str:
     """Return the "The paper's claims" section: a summary table, then each claim in full."""
     lines = [
         "## The paper's claims",
         "",
         f"The paper's training curves run to about {PAPER_TRAINING_EPISODES:,} episodes; this "
-        f"study's budget is {params.train.timesteps:,} steps per run (see What was run). A rate "
+        f"study's budget is {_budget_text(params.train)} steps per run (see What was run). A rate "
         f"counts as converged to 100% at >= {CONVERGED:.2f}.",
         "",
         _markdown_table(

@@ -96,6 +96,8 @@ class TrainResult:
     episodes: int
     timesteps: int
     seconds: float
+    #: Of which in SB3's ``learn`` (the training loop: environment, callbacks, validations).
+    learn_seconds: float
     final: dict[str, float]
     best_score: tuple[float, float] | None
 
@@ -207,7 +209,7 @@ def train(
         else:
             (out / "model_best.zip").unlink(missing_ok=True)
 
-    budget_steps = spec.timesteps or cfg.timesteps
+    budget_steps = spec.timesteps or cfg.budget(spec.model)
     if spec.episodes is not None:
         # An upper bound; EpisodeBudget stops at the episode count.
         budget_steps = spec.episodes * _max_decisions_bound(params)
@@ -284,7 +286,9 @@ def train(
         if progress:
             callbacks.append(ProgressBar(recorder, total, unit, initial))
         remaining = max(budget_steps - done_before, 0)
+        learn_started = time.perf_counter()
         model.learn(remaining, callback=CallbackList(callbacks), reset_num_timesteps=state is None)
+        learn_seconds = time.perf_counter() - learn_started
 
         # Log: the last model, a final evaluation, the artifacts.
         episode_metrics.flush()
@@ -318,6 +322,7 @@ def train(
         episodes=recorder.episodes,
         timesteps=int(model.num_timesteps),
         seconds=seconds,
+        learn_seconds=learn_seconds,
         final=final,
         best_score=evaluation.best_score,
     )

@@ -93,7 +93,7 @@ class Objective:
         trial.set_user_attr("worker", self.worker)
         cfg = self.params.tune
         budget = cfg.models[self.model]
-        agent = self.params.agent.model_copy(update=suggest(trial, cfg.search_space))
+        agent = self.params.agent.model_copy(update=suggest(trial, cfg.space_of(self.model)))
         if agent.batch_size > agent.buffer_size:
             raise optuna.TrialPruned(f"batch_size {agent.batch_size} > buffer_size")
         params = self.params.model_copy(
@@ -261,12 +261,18 @@ def tune(
         load_if_exists=True,
     )
     before = len(study.trials)
-    if cfg.enqueue_paper_preset and not study.trials:
+    new_study = not study.trials
+    if cfg.enqueue_paper_preset and new_study:
         # Trial 0 is the params.yaml agent (Table 1 for the paper preset): its value says how
         # the paper's hyperparameters do under the same budget, next to the searched ones.
         study.enqueue_trial(
-            {k: getattr(params.agent, k) for k in cfg.search_space}, user_attrs={"preset": "paper"}
+            {k: getattr(params.agent, k) for k in cfg.space_of(model)},
+            user_attrs={"preset": "paper"},
         )
+    if new_study:
+        # Then the configured starting points (values known to work), before TPE's own.
+        for i, point in enumerate(cfg.models[model].enqueue):
+            study.enqueue_trial(point, user_attrs={"enqueued": i})
     parent_id = study.user_attrs.get(_PARENT_ATTR)
     with tracking.tracked_run(
         EXPERIMENT,
@@ -329,10 +335,21 @@ def _summarize(
         "n_pruned": sum(t.state == states.PRUNED for t in study.trials),
         "n_failed": sum(t.state == states.FAIL for t in study.trials),
         "best_trial": best.number if best else None,
+        "best_origin": _origin(best) if best else None,
+        "enqueued_values": [t.value for t in study.trials if "enqueued" in t.user_attrs],
         "best_value": best.value if best else None,
         "best_params": dict(best.params) if best else {},
         "seconds": round(time.perf_counter() - started, 1),
     }
+
+
+def _origin(trial: optuna.trial.FrozenTrial) -> str:
+    """Return where a trial's values came from: Table 1, an enqueued point, or TPE."""
+    if trial.user_attrs.get("preset") == "paper":
+        return "Table 1"
+    if "enqueued" in trial.user_attrs:
+        return f"enqueued #{trial.user_attrs['enqueued'] + 1}"
+    return "TPE"
 
 
 def _write_best(params: Params, model: str, summary: dict[str, Any]) -> None:

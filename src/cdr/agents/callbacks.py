@@ -41,6 +41,7 @@ EPISODE_COLUMNS = (
     "reward_out_of_bounds",
     "reward_target",
     "reward_time",
+    "reward_progress",
     "success_rate",
     "crr",
 )
@@ -75,7 +76,9 @@ class CsvRows:
         new = not path.exists() or path.stat().st_size == 0
         path.parent.mkdir(parents=True, exist_ok=True)
         self._file = path.open("a", newline="")
-        self._writer = csv.DictWriter(self._file, fieldnames=columns, extrasaction="ignore")
+        self._writer = csv.DictWriter(
+            self._file, fieldnames=columns, extrasaction="ignore", lineterminator="\n"
+        )
         if new:
             self._writer.writeheader()
             self._file.flush()
@@ -195,12 +198,16 @@ class ProgressBar(BaseCallback):
     def _on_training_start(self) -> None:
         self.bar = tqdm(total=self.total, initial=self.initial, unit=self.unit, dynamic_ncols=True)
         self._last = self.initial
+        self._episodes = self.recorder.episodes
 
     def _on_step(self) -> bool:
         now = self.recorder.episodes if self.unit == "episode" else self.num_timesteps
         if now != self._last and self.bar is not None:
             self.bar.update(now - self._last)
             self._last = now
+        # The rates change only when an episode ends: format them then, not on every step.
+        if self.recorder.episodes != self._episodes and self.bar is not None:
+            self._episodes = self.recorder.episodes
             sr, crr = self.recorder.success_rate, self.recorder.crr
             self.bar.set_postfix(
                 success=f"{sr:.2f}",

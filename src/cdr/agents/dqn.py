@@ -118,5 +118,5 @@ def load_model(path: str | Path, model: str, device: str = "cpu") -> EpisodicEps
     is_cnn = is_image_space(loaded.observation_space)
     if (model == "cnn") != is_cnn:
         kind = "cnn (image observation)" if is_cnn else "mlp (positions observation)"
-        raise ValueError(f"{path}: holds a {kind} model, but --policy {model} was asked for")
+        raise ValueError(f"{path}: is a model for {kind}, but --policy {model} was asked for")
     return loaded

@@ -30,9 +30,23 @@ _TWO_PI = 2.0 * math.pi
 #: Heading changes smaller than this are not counted: stored scenarios are rounded to 1e-6, so
 #: "head for the target" on the nominal route differs from the stored heading by ~1e-8 rad.
 _HEADING_TOL_RAD = 1e-6
-REWARD_TERMS = ("proximity", "collision", "out_of_bounds", "target", "time")
+REWARD_TERMS = ("proximity", "collision", "out_of_bounds", "target", "time", "progress")
 #: Scenarios drawn per batch when the environment generates its own traffic.
 _GENERATED_POOL = 256
+
+
+class RewardTerms(dict):
+    """One decision's reward terms (``info["reward_terms"]``), a plain ``dict`` of floats.
+
+    A fresh one is made every step and never changed afterwards, so ``copy.deepcopy`` returns
+    it as it is: SB3's ``DummyVecEnv`` deep-copies every info of every step, and copying the
+    terms one by one cost more than the rest of the info handling of a training step.
+    """
+
+    __slots__ = ()
+
+    def __deepcopy__(self, memo: dict) -> RewardTerms:
+        return self
 
 
 @dataclass
@@ -64,6 +78,7 @@ class EpisodeAccounting:
     reward_out_of_bounds: float
     reward_target: float
     reward_time: float
+    reward_progress: float
 
     def to_dict(self) -> dict[str, Any]:
         """Return the accounting as a flat dict of plain Python scalars."""
@@ -145,12 +160,19 @@ class ConflictEnv(gym.Env):
 
     | Term            | Value                                                            |
     |-----------------|------------------------------------------------------------------|
-    | `proximity`     | sum over intruders with d <= d_critical of -(d_critical - d) /    |
-    |                 | d_critical (the paper's r(a)), d at the end of the decision      |
+    | `proximity`     | `reward.proximity_weight` times the sum over intruders with      |
+    |                 | d <= d_critical of -(d_critical - d) / d_critical (the paper's   |
+    |                 | r(a)); d is the smallest separation during the decision (exact,  |
+    |                 | so a pass between two decisions is seen), or with                |
+    |                 | `reward.proximity_distance="end"` the separation at its end      |
     | `collision`     | `reward.collision` (-10) when d < collision radius; ends episode |
     | `out_of_bounds` | `reward.out_of_bounds` (-5) on leaving the canvas; ends episode  |
     | `target`        | `reward.target` (+10) on reaching the target; ends episode       |
     | `time`          | -`reward.time_penalty` (0.1) per decision past the nominal count |
+    | `progress`      | not in the paper, off by default: `reward.progress_weight` times |
+    |                 | the decrease of the distance to the target during the decision,  |
+    |                 | in decisions' worth of flight (potential-based shaping: over an  |
+    |                 | episode it sums to the net progress, whatever the path)          |
 
     ## Starting State
 
@@ -267,6 +289,7 @@ class ConflictEnv(gym.Env):
         self._x, self._y = float(s.own_x), float(s.own_y)
         self._heading = math.radians(float(s.own_heading_deg))
         self._speed = float(s.own_speed)
+        self._decision_px = self._speed * self._T  # distance flown per decision
         self._target = (float(s.target_x), float(s.target_y))
         ivx, ivy = geometry.heading_vector(s.intruder_heading_deg)
         self._ivx, self._ivy = ivx * s.intruder_speed, ivy * s.intruder_speed
@@ -391,11 +414,12 @@ class ConflictEnv(gym.Env):
         left = not collided and not reached and t_exit <= t_end < math.inf
 
         # Smallest separation over the part of each window that was flown; losses of separation.
+        d_flown = [math.inf] * self.n_intruders
         for i, seg in enumerate(segments):
             if seg is None or seg[4] > t_end:
                 continue
             dx, dy, dvx, dvy, lo, hi = seg
-            d = _min_distance(dx, dy, dvx, dvy, lo, min(hi, t_end))
+            d = d_flown[i] = _min_distance(dx, dy, dvx, dvy, lo, min(hi, t_end))
             if d < self._min_sep[i]:
                 self._min_sep[i] = d
             if d < self._r_sep:
@@ -411,24 +435,28 @@ class ConflictEnv(gym.Env):
         self.trajectory.append((self._t, self._x, self._y))
 
         ix, iy, active = self._intruders_at(self._t)
+        rw = self.cfg.reward
         proximity = 0.0
         d_crit = self._d_crit
+        use_min = rw.proximity_distance == "min"
         for i in range(self.n_intruders):
-            if not active[i]:
-                self._in_los[i] = False
-                continue
-            d = math.hypot(ix[i] - self._x, iy[i] - self._y)
-            self._in_los[i] = d < self._r_sep
+            d_end = math.hypot(ix[i] - self._x, iy[i] - self._y) if active[i] else math.inf
+            self._in_los[i] = d_end < self._r_sep
+            d = d_flown[i] if use_min else d_end
             if d <= d_crit:
                 proximity -= (d_crit - d) / d_crit
-        rw = self.cfg.reward
-        terms = {
-            "proximity": rw.proximity_weight * proximity,
-            "collision": rw.collision if collided else 0.0,
-            "out_of_bounds": rw.out_of_bounds if left else 0.0,
-            "target": rw.target if reached else 0.0,
-            "time": -rw.time_penalty if self._decisions > self._nominal_decisions else 0.0,
-        }
+        terms = RewardTerms(
+            proximity=rw.proximity_weight * proximity,
+            collision=rw.collision if collided else 0.0,
+            out_of_bounds=rw.out_of_bounds if left else 0.0,
+            target=rw.target if reached else 0.0,
+            time=-rw.time_penalty if self._decisions > self._nominal_decisions else 0.0,
+            # Phi(s') - Phi(s) with Phi = -progress_weight * (distance to target) / (distance
+            # flown per decision): shaping that sums, over an episode, to the net progress.
+            progress=rw.progress_weight
+            * (math.hypot(tx - x, ty - y) - math.hypot(tx - self._x, ty - self._y))
+            / self._decision_px,
+        )
         reward = sum(terms.values())
         self._return += reward
         for k, v in terms.items():
@@ -481,6 +509,7 @@ class ConflictEnv(gym.Env):
             reward_out_of_bounds=self._term_sums["out_of_bounds"],
             reward_target=self._term_sums["target"],
             reward_time=self._term_sums["time"],
+            reward_progress=self._term_sums["progress"],
         )
 
     # ----------------------------------------------------------------------------------------
