@@ -152,6 +152,6 @@ tune:                         # one Optuna study per model; best values -> the `
     learning_starts: {choices: [500, 1000, 2000]}
     target_update_interval: {choices: [250, 500, 1000, 2000]}
     train_freq: {choices: [4, 8]}
-    eps_decay: {low: 1.0e-4, high: 2.0e-2, log: true}
-    eps_threshold_episodes: {choices: [0, 25, 50, 100]}
+    eps_decay: {low: 4.0e-3, high: 3.0e-2, log: true}   # epsilon reaches eps_min after
+    eps_threshold_episodes: {choices: [0, 25, 50]}      # ~100-750 episodes: inside a run
     n_steps: {choices: [1, 3, 5]}

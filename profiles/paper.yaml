@@ -190,8 +190,8 @@ tune:
       - 4
       - 8
     eps_decay:
-      low: 0.0001
-      high: 0.02
+      low: 0.001
+      high: 0.03
       log: true
     eps_threshold_episodes:
       choices:

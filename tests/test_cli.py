@@ -153,6 +153,18 @@ def test_generate_one_set_is_loadable_and_byte_reproducible(tiny: Tiny) -> None:
     assert tmp_files(out.parent) == []
 
 
+def test_solvable_counts_the_scenarios_a_simple_manoeuvre_flies_clear(tiny: Tiny) -> None:
+    out = tiny.root / "check" / "set.parquet"
+    ok(cdr("generate", "--intruders", "1", "--count", "12", "--seed", "3", "--out", out))
+
+    result = ok(cdr("solvable", out, "--first", "10", "--params", tiny.params))
+
+    assert f"{out}: 10 of 10 scenarios flown clear" in result.output
+    missing = cdr("solvable", tiny.root / "nothing.parquet", "--params", tiny.params)
+    assert missing.exit_code == 2
+    assert "nothing.parquet" in missing.output
+
+
 def test_generate_one_set_needs_a_seed(tiny: Tiny) -> None:
     out = tiny.root / "unseeded" / "set.parquet"
 

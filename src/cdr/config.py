@@ -483,8 +483,8 @@ def _default_search_space() -> dict[str, SearchDimension]:
         "learning_starts": d(choices=[500, 1000, 2000]),
         "target_update_interval": d(choices=[250, 500, 1000, 2000]),
         "train_freq": d(choices=[4, 8]),
-        "eps_decay": d(low=1e-4, high=2e-2, log=True),
-        "eps_threshold_episodes": d(choices=[0, 25, 50, 100]),
+        "eps_decay": d(low=4e-3, high=3e-2, log=True),
+        "eps_threshold_episodes": d(choices=[0, 25, 50]),
         "n_steps": d(choices=[1, 3, 5]),
     }
 
