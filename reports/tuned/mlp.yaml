@@ -1,11 +1,11 @@
-# Best parameters of Optuna study cdr-mlp-1i (trial 2, value 0.6203), written by `cdr tune`; read by the tuned preset.
+# Best parameters of Optuna study cdr-mlp-1i (trial 1, value 0.7805), written by `cdr tune`; read by the tuned preset.
 batch_size: 64
-buffer_size: 10000
-eps_decay: 0.000671797623062415
+buffer_size: 50000
+eps_decay: 0.015
 eps_threshold_episodes: 25
-gamma: 0.9607924970261148
-learning_rate: 2.5778314631972117e-05
-learning_starts: 500
-n_steps: 1
+gamma: 0.97
+learning_rate: 0.0003
+learning_starts: 1000
+n_steps: 3
 target_update_interval: 500
-train_freq: 4
+train_freq: 2
