@@ -2,35 +2,13 @@
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
+from test_env import FAR_AWAY, HEAD_ON, scenario
 
 from cdr.config import EnvConfig, ScenarioConfig
 from cdr.env import ConflictEnv
 from cdr.feasibility import find_manoeuvre, flies_clear, manoeuvres
-from cdr.scenarios import Scenario, generate_scenarios
-
-#: The ownship flies east from (100, 300) at 2.5 px/step to a target 400 px away.
-OWN, TARGET = (100.0, 300.0, 0.0, 2.5), (500.0, 300.0)
-#: (x, y, heading, speed, spawn): out of the canvas at once, and head-on from 600 px ahead.
-FAR_AWAY = (790.0, 590.0, 45.0, 2.5, 0)
-HEAD_ON = (700.0, 300.0, 180.0, 2.5, 0)
-
-
-def scenario(intruder) -> Scenario:
-    return Scenario(
-        own_x=OWN[0],
-        own_y=OWN[1],
-        own_heading_deg=OWN[2],
-        own_speed=OWN[3],
-        target_x=TARGET[0],
-        target_y=TARGET[1],
-        intruder_x=np.array([intruder[0]]),
-        intruder_y=np.array([intruder[1]]),
-        intruder_heading_deg=np.array([intruder[2]]),
-        intruder_speed=np.array([intruder[3]]),
-        intruder_spawn=np.array([intruder[4]], dtype=np.int64),
-    )
+from cdr.scenarios import generate_scenarios
 
 
 def test_manoeuvres_start_with_the_direct_flight_and_are_distinct():
@@ -43,8 +21,8 @@ def test_manoeuvres_start_with_the_direct_flight_and_are_distinct():
 
 def test_a_free_route_needs_no_manoeuvre_and_a_head_on_one_does():
     env = ConflictEnv(1)
-    assert find_manoeuvre(env, scenario(FAR_AWAY)) == ()
-    head_on = scenario(HEAD_ON)
+    assert find_manoeuvre(env, scenario(intruders=(FAR_AWAY,))) == ()
+    head_on = scenario(intruders=(HEAD_ON,))
     assert not flies_clear(env, head_on, ())
     found = find_manoeuvre(env, head_on)
     # One turn direction, held, then back to the target.
