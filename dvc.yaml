@@ -152,6 +152,8 @@ stages:
     params:
       - env.reward
       - env.world.d_critical_px
+      - env.observation.positions_frame
+      - env.observation.n_frames
       - train
       - agent
       - tune

@@ -25,6 +25,8 @@ env:
     time_penalty: 0.1         # per decision past the nominal flight time
     progress_weight: 0.5      # not in the paper: potential-based shaping, 0.5 per decision's
                               # worth of distance flown toward the target (0 turns it off)
+    loss_of_separation: -5.0  # not in the paper: per loss of separation (d < R) that starts
+                              # in a decision, a step where the metrics have one (0: off)
   observation:
     n_frames: 4               # paper: the current frame and the three before it
     image_height: 84          # Atari-style 84 x 84, drawn directly at this size
@@ -34,6 +36,7 @@ env:
     intruder_intensity: 170
     target_intensity: 85
     max_intruders: 8          # slots of the positions observation (absent ones masked)
+    positions_frame: absolute # the paper's canvas x-y; `relative`: offsets from the ownship
 
 scenarios:                    # the synthetic traffic generator (paper sections 3.2.1 and 4)
   own_speed_min: 2.5          # px/step
@@ -89,9 +92,11 @@ train:                        # the run matrix and its budget
   seeds: [0, 1, 2]
   preset: tuned               # the tune stage's best values (reports/tuned/<model>.yaml)
   timesteps:                  # environment steps (decisions) per run; the MLP's step costs
-    cnn: 14000                #   a tenth of the CNN's: ~700 and ~2,000 episodes
+    cnn: 14000                #   a tenth of the CNN's: ~650 and ~2,000 episodes
     mlp: 40000
-  eval_every_steps: 5000      # greedy evaluation on the validation set
+  eval_every_steps:           # greedy evaluation on the validation set, 3-4 per run
+    cnn: 3500
+    mlp: 10000
   eval_episodes: 200
   eval_envs: 8
   eval_bootstrap: 200
@@ -126,25 +131,30 @@ tune:                         # one Optuna study per model; best values -> the `
                               # study's probes, see README); then TPE
     cnn:
       n_trials: 3
-      timesteps: 5000
-      eval_every_steps: 2500
+      timesteps: 10000        # shorter trials ranked the probes' values the wrong way round
+      eval_every_steps: 5000
+      search_space:           # 64 transitions per 8 decisions: the gradient work of SB3's
+        batch_size: {choices: [64]}        # Atari default (32 per 4), in fewer, less noisy
+        train_freq: {choices: [8]}         # steps, which learned best in the probes (README)
       enqueue:
-        - {learning_rate: 1.0e-4, gamma: 0.97, batch_size: 32, buffer_size: 50000,
-           learning_starts: 1000, target_update_interval: 1000, train_freq: 4,
+        - {learning_rate: 2.0e-4, gamma: 0.97, batch_size: 64, buffer_size: 50000,
+           learning_starts: 1000, target_update_interval: 2000, train_freq: 8,
            eps_decay: 0.015, eps_threshold_episodes: 25, n_steps: 3}
     mlp:
       n_trials: 6
       timesteps: 15000
       eval_every_steps: 5000
-      search_space:           # the MLP's gradient step is cheap: it may afford more of them
-        train_freq: {choices: [2, 4, 8]}
+      search_space:           # the MLP's gradient step is cheap: it may afford more of them,
+        train_freq: {choices: [2, 4, 8]}   # and larger batches (README, probes)
+        batch_size: {choices: [64, 128]}
       enqueue:
-        - {learning_rate: 3.0e-4, gamma: 0.97, batch_size: 64, buffer_size: 50000,
-           learning_starts: 1000, target_update_interval: 500, train_freq: 2,
+        - {learning_rate: 3.0e-4, gamma: 0.97, batch_size: 128, buffer_size: 50000,
+           learning_starts: 1000, target_update_interval: 1000, train_freq: 2,
            eps_decay: 0.015, eps_threshold_episodes: 25, n_steps: 3}
-  search_space:               # AgentConfig fields and their ranges. batch_size x 4 / train_freq
-                              # is bounded (<= 2x the default's gradient work) so that no trial,
-                              # and no tuned run, breaks the hour's budget.
+  search_space:               # AgentConfig fields and their ranges. batch_size / train_freq
+                              # is bounded (<= 2x the default's gradient work; the MLP's step
+                              # is cheap and may take more) so that no trial, and no tuned
+                              # run, breaks the hour's budget.
     learning_rate: {low: 1.0e-5, high: 3.0e-2, log: true}   # includes Table 1's 0.025
     gamma: {low: 0.9, high: 0.995}
     batch_size: {choices: [32, 64]}

@@ -25,6 +25,7 @@ env:
     target: 10.0
     time_penalty: 0.1
     progress_weight: 0.5
+    loss_of_separation: -5.0
   observation:
     n_frames: 4
     image_height: 84
@@ -34,6 +35,7 @@ env:
     intruder_intensity: 170
     target_intensity: 85
     max_intruders: 8
+    positions_frame: absolute
 scenarios:
   own_speed_min: 2.5
   own_speed_max: 2.5

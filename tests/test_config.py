@@ -202,14 +202,22 @@ def test_every_shipped_parameter_file_validates(name):
     assert params.profile == {"params.yaml": "default"}.get(name, Path(name).stem)
 
 
-def test_training_budget_is_one_number_or_one_per_model():
+def test_training_budget_and_validation_interval_are_one_number_or_one_per_model():
     assert TrainConfig(timesteps=500).budget("cnn") == 500
-    per_model = TrainConfig(timesteps={"cnn": 100, "mlp": 400})
+    per_model = TrainConfig(
+        timesteps={"cnn": 100, "mlp": 400}, eval_every_steps={"cnn": 50, "mlp": 200}
+    )
     assert (per_model.budget("cnn"), per_model.budget("mlp")) == (100, 400)
-    with pytest.raises(ValueError, match="no budget for model"):
+    assert (per_model.eval_every("cnn"), per_model.eval_every("mlp")) == (50, 200)
+    assert TrainConfig(eval_every_steps=70).eval_every("mlp") == 70
+    with pytest.raises(ValueError, match="timesteps has no value for model"):
         TrainConfig(models=["cnn", "mlp"], timesteps={"cnn": 100})
+    with pytest.raises(ValueError, match="eval_every_steps has no value for model"):
+        TrainConfig(models=["cnn", "mlp"], eval_every_steps={"mlp": 100})
     with pytest.raises(ValueError, match="greater than 0"):
         TrainConfig(timesteps={"cnn": 0, "mlp": 1})
+    with pytest.raises(ValueError, match="greater than 0"):
+        TrainConfig(eval_every_steps={"cnn": 0, "mlp": 1})
 
 
 def _tune(**mlp) -> dict:

@@ -524,6 +524,30 @@ def test_progress_shaping_sums_to_the_net_progress_in_the_hand_world():
     assert all(i["reward_terms"]["progress"] == 0.0 for i in infos[1:])
 
 
+def test_loss_of_separation_penalty_is_paid_once_when_separation_is_lost_in_the_hand_world():
+    # Head-on, nobody turns: separation (40 px) is lost at t = (600 - 40) / 5 = 112 steps, in
+    # decision ceil(112 / 6) = 19, and never regained before the collision in decision 20.
+    config = HAND.model_copy(update={"reward": RewardConfig(loss_of_separation=-4.0)})
+    _, rewards, infos, _, _ = run_episode(
+        ConflictEnv(1, config=config),
+        forever(0),
+        options={"scenario": scenario(intruders=(HEAD_ON,))},
+    )
+    los = [i["reward_terms"]["los"] for i in infos[1:]]
+    assert los == [0.0] * 18 + [-4.0, 0.0]
+    m = infos[-1]["episode_metrics"]
+    assert m["reward_los"] == -4.0
+    assert m["episode_return"] == pytest.approx(-11.725 - 4.0)
+    # The paper's reward has no such term: off by default.
+    _, _, infos, _, _ = run_episode(
+        ConflictEnv(1, config=HAND),
+        forever(0),
+        options={"scenario": scenario(intruders=(HEAD_ON,))},
+    )
+    assert all(i["reward_terms"]["los"] == 0.0 for i in infos[1:])
+    assert infos[-1]["episode_metrics"]["reward_los"] == 0.0
+
+
 def test_reward_terms_add_up_to_the_episode_return():
     env = ConflictEnv(3)
     rng = np.random.default_rng(5)
@@ -654,6 +678,25 @@ def test_positions_observation_masks_intruders_until_they_spawn_in_the_hand_worl
     # The stack holds [reset, reset, decision 1, decision 2].
     np.testing.assert_array_equal(frames[2][:2], np.stack([reset, reset]))
     np.testing.assert_array_equal(frames[2][2], step1)
+
+
+def test_relative_positions_observation_gives_offsets_from_the_ownship_in_the_hand_world():
+    # The same flight as above: at decision 2 the ownship is at (130, 300), the intruder at
+    # (700, 500), the target at (500, 300).
+    s = scenario(intruders=((700.0, 500.0, 180.0, 2.5, 12),))
+    relative = HAND.model_copy(
+        update={"observation": HAND.observation.model_copy(update={"positions_frame": "relative"})}
+    )
+    env = ConflictEnv(1, "positions", config=relative)
+    env.reset(options={"scenario": s})
+    env.step(0)
+    obs, _, _, _, _ = env.step(0)
+    last = obs.reshape(4, 4 + 3 * 8)[-1]
+    # Own position as before; offsets (x - 130) / 800 and (y - 300) / 600.
+    assert last[:4] == pytest.approx([-0.675, 0.0, 370 / 800, 0.0])
+    assert last[4:7] == pytest.approx([570 / 800, 200 / 600, 1.0])
+    np.testing.assert_array_equal(last[7:], 0.0)
+    assert env.observation_space.contains(obs)
 
 
 def test_positions_observation_masks_intruders_that_left_in_the_hand_world():

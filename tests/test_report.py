@@ -402,6 +402,7 @@ def test_report_generalization_and_hyperparameters(report):
     assert "| `n_steps` | – | 1 | 3 | – |" in report
     assert "| `cnn` | 4 | 3 | 1 | 1 (enqueued #1) | 0.9510 | 0.2900 | 120 |" in report
     assert "| Reward | proximity " in report
+    assert "| MLP-DQN observation | x-y positions of the ownship, target and intruders" in report
 
 
 def test_report_figure_links_point_to_existing_files(report, study):

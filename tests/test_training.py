@@ -122,7 +122,7 @@ def test_episode_rows_count_every_episode_and_its_steps(runs: dict[str, Path], m
     assert df["timesteps"].is_monotonic_increasing
     assert df["timesteps"].iloc[-1] <= TIMESTEPS
     terms = ["reward_proximity", "reward_collision", "reward_out_of_bounds", "reward_target"]
-    terms += ["reward_time", "reward_progress"]
+    terms += ["reward_time", "reward_progress", "reward_los"]
     np.testing.assert_allclose(df["return"], df[terms].sum(axis=1), atol=1e-5)
     assert set(df["success"]) <= {0, 1}
     assert (df["reward_target"] == 10.0 * df["success"]).all()

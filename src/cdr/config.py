@@ -98,6 +98,12 @@ class RewardConfig(StrictModel):
         description="Potential-based shaping (not in the paper; 0 turns it off): this weight "
         "times the decisions' worth of distance to the target flown off during the decision.",
     )
+    loss_of_separation: float = Field(
+        0.0,
+        le=0,
+        description="Reward for each loss of separation that starts during the decision (not in "
+        "the paper; 0 turns it off): a step at R, where the proximity penalty is continuous.",
+    )
 
 
 class ObservationConfig(StrictModel):
@@ -114,6 +120,11 @@ class ObservationConfig(StrictModel):
     target_intensity: int = Field(85, ge=1, le=255, description="Grey level of the target.")
     max_intruders: int = Field(
         8, ge=1, description="Slots in the positions observation (absent ones are masked)."
+    )
+    positions_frame: Literal["absolute", "relative"] = Field(
+        "absolute",
+        description="Positions observation: the target's and intruders' positions on the canvas "
+        "(absolute, the paper's) or their offsets from the ownship (relative).",
     )
 
     @model_validator(mode="after")
@@ -368,7 +379,11 @@ class TrainConfig(StrictModel):
         description="Environment steps per run: one number for every model, or one per model "
         "({cnn: ..., mlp: ...}; the MLP's step costs a tenth of the CNN's).",
     )
-    eval_every_steps: int = Field(5_000, ge=1, description="Steps between validation runs.")
+    eval_every_steps: PositiveInt | dict[Literal["cnn", "mlp"], PositiveInt] = Field(
+        5_000,
+        description="Steps between validation runs: one number, or one per model (validating "
+        "the cheap MLP steps as often as the CNN's costs it a sixth of its loop).",
+    )
     eval_episodes: int = Field(
         200, ge=1, description="Validation scenarios per evaluation (the first ones of val)."
     )
@@ -397,20 +412,34 @@ class TrainConfig(StrictModel):
     out_dir: str = Field("runs", description="Where run directories go.")
 
     @model_validator(mode="after")
-    def _budget_for_every_model(self) -> TrainConfig:
-        if isinstance(self.timesteps, dict):
-            missing = [m for m in self.models if m not in self.timesteps]
-            if missing:
-                raise ValueError(f"timesteps has no budget for model(s) {', '.join(missing)}")
+    def _value_for_every_model(self) -> TrainConfig:
+        for key in _PER_MODEL:
+            value = getattr(self, key)
+            if isinstance(value, dict):
+                missing = [m for m in self.models if m not in value]
+                if missing:
+                    raise ValueError(f"{key} has no value for model(s) {', '.join(missing)}")
         return self
+
+    def _of(self, key: str, model: str) -> int:
+        value = getattr(self, key)
+        if isinstance(value, dict):
+            if model not in value:
+                raise ValueError(f"train.{key} has no value for model {model!r}")
+            return value[model]
+        return value
 
     def budget(self, model: str) -> int:
         """Return the environment steps of one run of ``model``."""
-        if isinstance(self.timesteps, dict):
-            if model not in self.timesteps:
-                raise ValueError(f"train.timesteps has no budget for model {model!r}")
-            return self.timesteps[model]
-        return self.timesteps
+        return self._of("timesteps", model)
+
+    def eval_every(self, model: str) -> int:
+        """Return the steps between validation runs of ``model``."""
+        return self._of("eval_every_steps", model)
+
+
+#: TrainConfig fields that take one value or one per model.
+_PER_MODEL = ("timesteps", "eval_every_steps")
 
 
 class EvaluateConfig(StrictModel):

@@ -598,6 +598,7 @@ def header_section(
         ("Training budget", f"{_budget_text(cfg)} environment steps (decisions) per run"),
         ("Agent preset", f"`{cfg.preset}`"),
         ("Reward", _reward_text(params)),
+        ("MLP-DQN observation", _positions_text(params)),
         ("Rolling window", f"{cfg.rolling_window} episodes (training curves)"),
         ("Test scenarios", _test_scenarios(params)),
     ]
@@ -1206,7 +1207,22 @@ def _reward_text(params: Params) -> str:
     )
     if r.progress_weight:
         text += f", progress shaping {r.progress_weight:g} per decision flown (not in the paper)"
+    if r.loss_of_separation:
+        text += f", {r.loss_of_separation:g} per loss of separation (not in the paper)"
     return text
+
+
+def _positions_text(params: Params) -> str:
+    """Return what the MLP-DQN's positions observation holds."""
+    if params.env.observation.positions_frame == "relative":
+        return (
+            "own x-y, then the target's and intruders' offsets from the ownship, over the last "
+            f"{params.env.observation.n_frames} decisions (not the paper's absolute positions)"
+        )
+    return (
+        "x-y positions of the ownship, target and intruders over the last "
+        f"{params.env.observation.n_frames} decisions (the paper's, plus the target)"
+    )
 
 
 def _budget_text(cfg: Any) -> str:

@@ -259,7 +259,7 @@ def train(
         )
         evaluation = PeriodicEvaluation(
             validation_evaluator(params, spec, val_set),
-            every_steps=cfg.eval_every_steps,
+            every_steps=cfg.eval_every(spec.model),
             csv_path=out / "evaluations.csv",
             best_path=out / "model_best.zip",
             start_index=state["evaluations"] if state else 0,

@@ -42,6 +42,7 @@ EPISODE_COLUMNS = (
     "reward_target",
     "reward_time",
     "reward_progress",
+    "reward_los",
     "success_rate",
     "crr",
 )

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pickle
+import warnings
 import zipfile
 from pathlib import Path
 from typing import Any
@@ -61,7 +62,12 @@ class EpisodicEpsilonDQN(DQN):
         super().__init__(policy, env, **kwargs)
 
     def _setup_model(self) -> None:
-        super()._setup_model()
+        with warnings.catch_warnings():
+            # A loaded n-step model comes back with SB3's own NStepReplayBuffer and its saved
+            # n_steps and gamma, which SB3 mistakes for a custom buffer that ignores n_steps.
+            if self.replay_buffer_kwargs.get("n_steps") == self.n_steps:
+                warnings.filterwarnings("ignore", message=r"`n_steps=\d+` is ignored")
+            super()._setup_model()
         if self.exploration == "paper":
             self.episode_schedule = PaperEpsilonSchedule(
                 eps0=self.exploration_initial_eps,

@@ -30,7 +30,15 @@ _TWO_PI = 2.0 * math.pi
 #: Heading changes smaller than this are not counted: stored scenarios are rounded to 1e-6, so
 #: "head for the target" on the nominal route differs from the stored heading by ~1e-8 rad.
 _HEADING_TOL_RAD = 1e-6
-REWARD_TERMS = ("proximity", "collision", "out_of_bounds", "target", "time", "progress")
+REWARD_TERMS = (
+    "proximity",
+    "collision",
+    "out_of_bounds",
+    "target",
+    "time",
+    "progress",
+    "los",
+)
 #: Scenarios drawn per batch when the environment generates its own traffic.
 _GENERATED_POOL = 256
 
@@ -79,6 +87,7 @@ class EpisodeAccounting:
     reward_target: float
     reward_time: float
     reward_progress: float
+    reward_los: float
 
     def to_dict(self) -> dict[str, Any]:
         """Return the accounting as a flat dict of plain Python scalars."""
@@ -173,6 +182,9 @@ class ConflictEnv(gym.Env):
     |                 | the decrease of the distance to the target during the decision,  |
     |                 | in decisions' worth of flight (potential-based shaping: over an  |
     |                 | episode it sums to the net progress, whatever the path)          |
+    | `los`           | not in the paper, off by default: `reward.loss_of_separation`    |
+    |                 | for each loss of separation (d < R) that starts in the decision: |
+    |                 | a step at R, which the metrics have and the proximity term lacks |
 
     ## Starting State
 
@@ -415,6 +427,7 @@ class ConflictEnv(gym.Env):
 
         # Smallest separation over the part of each window that was flown; losses of separation.
         d_flown = [math.inf] * self.n_intruders
+        new_los = 0
         for i, seg in enumerate(segments):
             if seg is None or seg[4] > t_end:
                 continue
@@ -424,9 +437,10 @@ class ConflictEnv(gym.Env):
                 self._min_sep[i] = d
             if d < self._r_sep:
                 if not self._in_los[i]:
-                    self._los_events += 1
+                    new_los += 1
                 self._had_los[i] = True
 
+        self._los_events += new_los
         self._x = x + vx * t_end
         self._y = y + vy * t_end
         self._t = t0 + t_end
@@ -456,6 +470,7 @@ class ConflictEnv(gym.Env):
             progress=rw.progress_weight
             * (math.hypot(tx - x, ty - y) - math.hypot(tx - self._x, ty - self._y))
             / self._decision_px,
+            los=rw.loss_of_separation * new_los,
         )
         reward = sum(terms.values())
         self._return += reward
@@ -510,6 +525,7 @@ class ConflictEnv(gym.Env):
             reward_target=self._term_sums["target"],
             reward_time=self._term_sums["time"],
             reward_progress=self._term_sums["progress"],
+            reward_los=self._term_sums["los"],
         )
 
     # ----------------------------------------------------------------------------------------

@@ -63,9 +63,13 @@ class PositionObservation:
     """The paper's baseline state: x-y positions over the last ``n_frames`` steps, flattened.
 
     Each frame is ``[own_x, own_y, target_x, target_y, (x_i, y_i, present_i) * max_intruders]``,
-    positions scaled to ``[-1, 1]`` (``2 x / width - 1``, ``2 y / height - 1``). Slots of
-    intruders that are absent (not spawned yet, gone off the canvas, or beyond this scenario's
-    count) are zero with ``present_i = 0``, so one network serves any number of intruders.
+    positions scaled to ``[-1, 1]`` (``2 x / width - 1``, ``2 y / height - 1``). With
+    ``positions_frame="relative"`` the target's and intruders' entries are instead their offsets
+    from the ownship, ``(x - own_x) / width`` and ``(y - own_y) / height`` (also in
+    ``[-1, 1]``), so that a conflict's geometry does not depend on where on the canvas it
+    happens. Slots of intruders that are absent (not spawned yet, gone off the canvas, or beyond
+    this scenario's count) are zero with ``present_i = 0``, so one network serves any number of
+    intruders.
     """
 
     def __init__(self, obs: ObservationConfig, world: WorldConfig, n_intruders: int) -> None:
@@ -77,6 +81,7 @@ class PositionObservation:
         self.n, self.m = obs.n_frames, n_intruders
         self.per_frame = 4 + 3 * obs.max_intruders
         self.ax, self.ay = 2.0 / world.width, 2.0 / world.height
+        self.relative = obs.positions_frame == "relative"
         self.buf = np.zeros((self.n, self.per_frame), dtype=np.float32)
         self.space = spaces.Box(-1.0, 1.0, shape=(self.n * self.per_frame,), dtype=np.float32)
         m = n_intruders
@@ -85,17 +90,23 @@ class PositionObservation:
         self._present = slice(6, 6 + 3 * m, 3)
 
     def _fill(self, row: np.ndarray, own, target, ix, iy, active) -> None:
-        row[0] = own[0] * self.ax - 1.0
-        row[1] = own[1] * self.ay - 1.0
-        row[2] = target[0] * self.ax - 1.0
-        row[3] = target[1] * self.ay - 1.0
         ax, ay = self.ax, self.ay
+        row[0] = own[0] * ax - 1.0
+        row[1] = own[1] * ay - 1.0
+        if self.relative:
+            # Offsets in units of half the canvas' size: (x - own_x) / width.
+            ax, ay = 0.5 * ax, 0.5 * ay
+            bx, by = own[0] * ax, own[1] * ay
+        else:
+            bx = by = 1.0
+        row[2] = target[0] * ax - bx
+        row[3] = target[1] * ay - by
         row[self._xs] = [
-            min(max(x * ax - 1.0, -1.0), 1.0) if on else 0.0
+            min(max(x * ax - bx, -1.0), 1.0) if on else 0.0
             for x, on in zip(ix, active, strict=True)
         ]
         row[self._ys] = [
-            min(max(y * ay - 1.0, -1.0), 1.0) if on else 0.0
+            min(max(y * ay - by, -1.0), 1.0) if on else 0.0
             for y, on in zip(iy, active, strict=True)
         ]
         row[self._present] = active
