@@ -156,6 +156,7 @@ def study(tmp_path: Path) -> dict[str, Path]:
                 "best_trial": 1,
                 "best_origin": "enqueued #1",
                 "paper_preset_value": 0.29,
+                "paper_preset_adjusted": {"batch_size": [32, 64]},
                 "seconds": 120.4,
             }
         )
@@ -401,6 +402,7 @@ def test_report_generalization_and_hyperparameters(report):
     assert "| `learning_rate` (α, learning rate) | 0.025 | 0.025 | 0.001 | 0.0005 |" in report
     assert "| `n_steps` | – | 1 | 3 | – |" in report
     assert "| `cnn` | 4 | 3 | 1 | 1 (enqueued #1) | 0.9510 | 0.2900 | 120 |" in report
+    assert "`cnn`'s Table 1 trial ran with `batch_size` 32 -> 64" in report
     assert "| Reward | proximity " in report
     assert "| MLP-DQN observation | x-y positions of the ownship, target and intruders" in report
 

@@ -21,7 +21,7 @@ from cdr.agents import load_preset
 from cdr.config import AgentConfig, Params, SearchDimension, load_params
 from cdr.scenarios import dataset_path, generate_set, split_seed
 from cdr.training import tuned_params_path
-from cdr.tuning import make_storage, objective_value, suggest, tune
+from cdr.tuning import make_storage, objective_value, paper_point, suggest, tune
 
 
 @pytest.fixture
@@ -103,6 +103,24 @@ def test_search_space_rejects_unknown_fields_and_bad_ranges():
         SearchDimension(low=1, high=2, choices=[1])
     with pytest.raises(ValueError, match="log range needs low > 0"):
         SearchDimension(low=0, high=1, log=True)
+
+
+def test_trial_0_is_the_agent_section_moved_onto_a_model_s_choices_only_where_it_must():
+    space = {
+        "learning_rate": SearchDimension(low=1e-5, high=1e-3, log=True),
+        "batch_size": SearchDimension(choices=[64, 128]),
+        "train_freq": SearchDimension(choices=[2, 4, 8]),
+        "n_steps": SearchDimension(choices=[3]),
+    }
+    agent = AgentConfig(learning_rate=0.025, batch_size=32, train_freq=4, n_steps=1)
+    point, adjusted = paper_point(agent, space)
+    # Table 1's learning rate stays outside the range (Optuna runs it as given); the batch of
+    # 32 and the one-step returns are not among the choices, so the nearest choices replace them.
+    assert point == {"learning_rate": 0.025, "batch_size": 64, "train_freq": 4, "n_steps": 3}
+    assert adjusted == {"batch_size": [32, 64], "n_steps": [1, 3]}
+    assert SearchDimension(choices=[64, 128]).nearest_choice(100) == 128
+    assert SearchDimension(choices=["a", "b"]).nearest_choice("c") == "a"
+    assert SearchDimension(low=0.9, high=0.99).nearest_choice(0.5) == 0.5
 
 
 def test_unsupported_storage_is_refused_by_name():

@@ -471,6 +471,20 @@ class SearchDimension(StrictModel):
             return False
         return self.low <= value <= self.high
 
+    def nearest_choice(self, value: Any) -> Any:
+        """Return ``value`` if Optuna can run it, else the closest of the choices.
+
+        Optuna runs a fixed value outside a numeric range as given, but not a categorical
+        value that is not one of the choices. "Closest" is by absolute difference for numbers;
+        otherwise it is the first choice.
+        """
+        if self.choices is None or value in self.choices:
+            return value
+        numeric = [c for c in self.choices if isinstance(c, int | float) and not isinstance(c, bool)]
+        if numeric and isinstance(value, int | float) and not isinstance(value, bool):
+            return min(numeric, key=lambda c: abs(c - value))
+        return self.choices[0]
+
     @model_validator(mode="after")
     def _range_or_choices(self) -> SearchDimension:
         ranged = self.low is not None or self.high is not None

@@ -875,8 +875,23 @@ def hyperparameters_section(
             "### Tuning",
             "",
             tuning_table(tuning),
+            *_adjusted_notes(tuning),
         ]
     )
+
+
+def _adjusted_notes(tuning: Mapping[str, Mapping[str, Any]]) -> list[str]:
+    """Return a note per model whose Table 1 trial had values moved onto the model's choices."""
+    notes = []
+    for model in sorted(tuning, key=_policy_order):
+        adjusted = tuning[model].get("paper_preset_adjusted") or {}
+        if adjusted:
+            moved = ", ".join(f"`{k}` {was} -> {now}" for k, (was, now) in sorted(adjusted.items()))
+            notes.append(
+                f"`{model}`'s Table 1 trial ran with {moved}: the values outside Table 1 that "
+                "are not among this model's search choices, which Optuna cannot run."
+            )
+    return ["", *notes] if notes else []
 
 
 # --------------------------------------------------------------------------------------------

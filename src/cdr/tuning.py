@@ -265,10 +265,8 @@ def tune(
     if cfg.enqueue_paper_preset and new_study:
         # Trial 0 is the params.yaml agent (Table 1 for the paper preset): its value says how
         # the paper's hyperparameters do under the same budget, next to the searched ones.
-        study.enqueue_trial(
-            {k: getattr(params.agent, k) for k in cfg.space_of(model)},
-            user_attrs={"preset": "paper"},
-        )
+        point, adjusted = paper_point(params.agent, cfg.space_of(model))
+        study.enqueue_trial(point, user_attrs={"preset": "paper", "adjusted": adjusted})
     if new_study:
         # Then the configured starting points (values known to work), before TPE's own.
         for i, point in enumerate(cfg.models[model].enqueue):
@@ -326,6 +324,7 @@ def _summarize(
     return {
         "paper_preset_state": paper[0].state.name if paper else None,
         "paper_preset_value": paper[0].value if paper else None,
+        "paper_preset_adjusted": paper[0].user_attrs.get("adjusted", {}) if paper else {},
         "model": model,
         "study": study.study_name,
         "n_trials": len(study.trials),
@@ -341,6 +340,25 @@ def _summarize(
         "best_params": dict(best.params) if best else {},
         "seconds": round(time.perf_counter() - started, 1),
     }
+
+
+def paper_point(
+    agent: AgentConfig, space: dict[str, SearchDimension]
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Return trial 0's values (the agent section) and those replaced to fit the choices.
+
+    A value outside a numeric range is kept (Optuna runs it as given: Table 1's learning rate
+    may lie outside the searched one). A value that is not one of a model's categorical choices
+    (the MLP that may only take batches of 64 or 128, say) cannot be run by Optuna, so the
+    nearest choice replaces it; the replaced ones are returned as ``{name: (was, now)}``.
+    """
+    point, adjusted = {}, {}
+    for name, dim in space.items():
+        value = getattr(agent, name)
+        point[name] = dim.nearest_choice(value)
+        if point[name] != value:
+            adjusted[name] = [value, point[name]]
+    return point, adjusted
 
 
 def _origin(trial: optuna.trial.FrozenTrial) -> str:
