@@ -92,10 +92,10 @@ train:                        # the run matrix and its budget
   seeds: [0, 1, 2]
   preset: tuned               # the tune stage's best values (reports/tuned/<model>.yaml)
   timesteps:                  # environment steps (decisions) per run; the MLP's step costs
-    cnn: 14000                #   a tenth of the CNN's: ~650 and ~2,000 episodes
+    cnn: 12000                #   a tenth of the CNN's: ~550 and ~2,000 episodes
     mlp: 40000
   eval_every_steps:           # greedy evaluation on the validation set, 3-4 per run
-    cnn: 3500
+    cnn: 4000
     mlp: 10000
   eval_episodes: 200
   eval_envs: 8
@@ -131,7 +131,7 @@ tune:                         # one Optuna study per model; best values -> the `
                               # study's probes, see README); then TPE
     cnn:
       n_trials: 3
-      timesteps: 10000        # shorter trials ranked the probes' values the wrong way round
+      timesteps: 10000        # 5,000-step trials ranked the probes' values the wrong way round
       eval_every_steps: 5000
       search_space:           # 64 transitions per 8 decisions: the gradient work of SB3's
         batch_size: {choices: [64]}        # Atari default (32 per 4), in fewer, less noisy
