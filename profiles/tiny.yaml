@@ -32,6 +32,7 @@ env:
     intruder_intensity: 170
     target_intensity: 85
     max_intruders: 8
+    positions_frame: absolute
 scenarios:
   own_speed_min: 2.5
   own_speed_max: 2.5

@@ -202,6 +202,22 @@ def test_every_shipped_parameter_file_validates(name):
     assert params.profile == {"params.yaml": "default"}.get(name, Path(name).stem)
 
 
+@pytest.mark.parametrize("name", ["params.yaml", "profiles/tiny.yaml", "profiles/paper.yaml"])
+def test_every_param_a_stage_declares_is_spelled_out_in_each_profile(name):
+    # DVC reads a stage's params from the file itself, not from the defaults of cdr.config: a
+    # profile that leaves out a declared key makes that stage fail with "missing from params".
+    root = Path(__file__).resolve().parents[1]
+    stages = yaml.safe_load((root / "dvc.yaml").read_text())["stages"]
+    profile = yaml.safe_load((root / name).read_text())
+    declared = {k for stage in stages.values() for k in stage.get("params", [])}
+    assert declared
+    for key in sorted(declared):
+        node = profile
+        for part in key.split("."):
+            assert isinstance(node, dict) and part in node, f"{name} does not give {key}"
+            node = node[part]
+
+
 def test_training_budget_and_validation_interval_are_one_number_or_one_per_model():
     assert TrainConfig(timesteps=500).budget("cnn") == 500
     per_model = TrainConfig(

@@ -1,5 +1,5 @@
-# Best parameters of Optuna study cdr-mlp-1i (trial 1, value 0.7805), written by `cdr tune`; read by the tuned preset.
-batch_size: 64
+# Best parameters of Optuna study cdr-mlp-1i (trial 1, value 0.8205), written by `cdr tune`; read by the tuned preset.
+batch_size: 128
 buffer_size: 50000
 eps_decay: 0.015
 eps_threshold_episodes: 25
@@ -7,5 +7,5 @@ gamma: 0.97
 learning_rate: 0.0003
 learning_starts: 1000
 n_steps: 3
-target_update_interval: 500
+target_update_interval: 1000
 train_freq: 2
