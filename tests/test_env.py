@@ -528,7 +528,7 @@ def test_loss_of_separation_penalty_is_paid_once_when_separation_is_lost_in_the_
     # Head-on, nobody turns: separation (40 px) is lost at t = (600 - 40) / 5 = 112 steps, in
     # decision ceil(112 / 6) = 19, and never regained before the collision in decision 20.
     config = HAND.model_copy(update={"reward": RewardConfig(loss_of_separation=-4.0)})
-    _, rewards, infos, _, _ = run_episode(
+    _, _, infos, _, _ = run_episode(
         ConflictEnv(1, config=config),
         forever(0),
         options={"scenario": scenario(intruders=(HEAD_ON,))},

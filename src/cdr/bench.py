@@ -104,6 +104,8 @@ class TrainBenchResult:
     run_steps_per_second: float
     #: Steps per second of ``learn`` of a bare SB3 ``DQN`` with the same settings.
     bare_steps_per_second: float
+    #: Measurements of each (bare SB3, then ``cdr train``, in turn); the rates are their medians.
+    repeats: int = 1
 
     @property
     def ratio(self) -> float:
@@ -117,9 +119,13 @@ class TrainBenchResult:
 
 
 def bench_train(
-    model: str, timesteps: int, params, workdir, preset: str = "paper"
+    model: str, timesteps: int, params, workdir, preset: str = "paper", repeats: int = 1
 ) -> TrainBenchResult:
     """Return the training throughput of ``cdr train`` and of bare SB3, measured in one run.
+
+    With ``repeats`` > 1 the two are measured in turn that many times and each rate is the
+    median: on a shared 2-core machine bare SB3 alone varied by 13% between two runs, more than
+    the difference being measured.
 
     Both use the same DQN settings (the ``preset``'s, ``params.train.torch_threads`` threads)
     after one untimed warm-up of torch. The target compares the two ``learn`` calls: the
@@ -165,28 +171,35 @@ def bench_train(
             device="cpu",
         )
 
+    if repeats < 1:
+        raise ValueError(f"repeats must be >= 1, got {repeats}")
     # Warm up torch once, so that neither measurement pays for its first use.
     bare_dqn().learn(a.learning_starts + _WARMUP_STEPS)
 
-    bare = bare_dqn()
-    start = time.perf_counter()
-    bare.learn(timesteps)
-    bare_sps = timesteps / (time.perf_counter() - start)
+    bare_sps, loop_sps, run_sps = [], [], []
+    for i in range(repeats):
+        bare = bare_dqn()
+        start = time.perf_counter()
+        bare.learn(timesteps)
+        bare_sps.append(timesteps / (time.perf_counter() - start))
 
-    spec = RunSpec(
-        model=model,
-        n_intruders=1,
-        seed=0,
-        preset=preset,
-        timesteps=timesteps,
-        out=workdir / f"bench_{model}",
-    )
-    result = train(spec, params, progress=True)
+        spec = RunSpec(
+            model=model,
+            n_intruders=1,
+            seed=0,
+            preset=preset,
+            timesteps=timesteps,
+            out=workdir / f"bench_{model}_{i}",
+        )
+        result = train(spec, params, progress=True)
+        loop_sps.append(timesteps / result.learn_seconds)
+        run_sps.append(timesteps / result.seconds)
     return TrainBenchResult(
         model,
         preset,
         timesteps,
-        loop_steps_per_second=timesteps / result.learn_seconds,
-        run_steps_per_second=timesteps / result.seconds,
-        bare_steps_per_second=bare_sps,
+        loop_steps_per_second=float(np.median(loop_sps)),
+        run_steps_per_second=float(np.median(run_sps)),
+        bare_steps_per_second=float(np.median(bare_sps)),
+        repeats=repeats,
     )

@@ -349,6 +349,9 @@ def bench_train_command(
     preset: Annotated[
         str, typer.Option(help="paper (Table 1) or tuned (the tune stage's values).")
     ] = "paper",
+    repeats: Annotated[
+        int, typer.Option(min=1, help="Measure each this many times, in turn; print medians.")
+    ] = 1,
 ) -> None:
     """Print training steps/s of `cdr train` next to bare SB3 DQN on a trivial env."""
     import tempfile
@@ -363,7 +366,9 @@ def bench_train_command(
     with tempfile.TemporaryDirectory() as tmp:
         for m in models or ["mlp", "cnn"]:
             try:
-                r = bench_train(m, timesteps or p.train.budget(m), p, tmp, preset=preset)
+                r = bench_train(
+                    m, timesteps or p.train.budget(m), p, tmp, preset=preset, repeats=repeats
+                )
             except (ValueError, FileNotFoundError) as err:
                 _fail(str(err))
             typer.echo(

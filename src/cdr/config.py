@@ -453,6 +453,10 @@ class EvaluateConfig(StrictModel):
     )
 
 
+def _is_number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
 class SearchDimension(StrictModel):
     """One hyperparameter's search range: ``choices``, or ``low``..``high`` (``log`` scale)."""
 
@@ -480,8 +484,8 @@ class SearchDimension(StrictModel):
         """
         if self.choices is None or value in self.choices:
             return value
-        numeric = [c for c in self.choices if isinstance(c, int | float) and not isinstance(c, bool)]
-        if numeric and isinstance(value, int | float) and not isinstance(value, bool):
+        numeric = [c for c in self.choices if _is_number(c)]
+        if numeric and _is_number(value):
             return min(numeric, key=lambda c: abs(c - value))
         return self.choices[0]
 
