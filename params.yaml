@@ -98,18 +98,19 @@ train:                        # the run matrix and its budget
     cnn: 4000
     mlp: 10000
   eval_episodes: 200
-  eval_envs: 8
+  eval_envs: 32               # validation episodes run side by side: 200 MLP episodes in 0.23 s
   eval_bootstrap: 200
   checkpoint_every_steps: 10000
   checkpoint_replay_buffer: true
   rolling_window: 100         # episodes in the rolling success rate / CRR
   mlflow_episode_every: 1
   mlflow_flush_every: 50
+  sb3_log_interval: 20        # episodes between SB3 logger dumps (SB3: 4); ~11 MLflow points each
   torch_threads: 2            # DVC runs one stage at a time: both cores
   out_dir: runs
 
 evaluate:                     # test-set evaluation (every policy, every intruder count)
-  n_envs: 16
+  n_envs: 32
   n_boot: 1000                # bootstrap resamples of the 95% intervals
   seed: 0
   test_scenarios: 300         # the first 300 of each test set (null: all 1000)

@@ -110,17 +110,18 @@ train:
   timesteps: 50000
   eval_every_steps: 10000
   eval_episodes: 200
-  eval_envs: 8
+  eval_envs: 32
   eval_bootstrap: 200
   checkpoint_every_steps: 20000
   checkpoint_replay_buffer: true
   rolling_window: 100
   mlflow_episode_every: 1
   mlflow_flush_every: 50
+  sb3_log_interval: 20
   torch_threads: 2
   out_dir: runs
 evaluate:
-  n_envs: 16
+  n_envs: 32
   n_boot: 1000
   seed: 0
   test_scenarios: null

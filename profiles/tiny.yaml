@@ -106,6 +106,7 @@ train:
   rolling_window: 10
   mlflow_episode_every: 1
   mlflow_flush_every: 20
+  sb3_log_interval: 4
   torch_threads: 1
   out_dir: runs
 evaluate:

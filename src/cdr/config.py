@@ -387,7 +387,7 @@ class TrainConfig(StrictModel):
     eval_episodes: int = Field(
         200, ge=1, description="Validation scenarios per evaluation (the first ones of val)."
     )
-    eval_envs: int = Field(8, ge=1, description="Environments of the evaluation VecEnv.")
+    eval_envs: int = Field(32, ge=1, description="Environments of the evaluation VecEnv.")
     eval_bootstrap: int = Field(
         200, ge=1, description="Bootstrap resamples of the periodic evaluations' intervals."
     )
@@ -405,6 +405,14 @@ class TrainConfig(StrictModel):
     )
     mlflow_flush_every: int = Field(
         50, ge=1, description="Episode rows sent to MLflow per batch (one database write each)."
+    )
+    sb3_log_interval: int = Field(
+        20,
+        ge=1,
+        description=(
+            "Episodes between dumps of SB3's logger (loss, exploration rate, fps) to its CSV "
+            "and MLflow; SB3's default is 4."
+        ),
     )
     torch_threads: int = Field(
         1, ge=1, description="torch CPU threads (1: two runs share a 2-core machine)."
@@ -445,7 +453,7 @@ _PER_MODEL = ("timesteps", "eval_every_steps")
 class EvaluateConfig(StrictModel):
     """The ``evaluate`` stage: how test sets are flown and summarized."""
 
-    n_envs: int = Field(16, ge=1, description="Environments of the evaluation VecEnv.")
+    n_envs: int = Field(32, ge=1, description="Environments of the evaluation VecEnv.")
     n_boot: int = Field(1000, ge=1, description="Bootstrap resamples of the 95% intervals.")
     seed: int = Field(0, ge=0, description="Seed of the bootstrap resampling.")
     test_scenarios: int | None = Field(

@@ -49,19 +49,12 @@ from cdr.scenarios import ScenarioSet, dataset_path, load_scenarios
 Model = Literal["cnn", "mlp"]
 OBSERVATION_OF: dict[str, str] = {"cnn": "image", "mlp": "positions"}
 EXPERIMENT = "train"
-#: Episode columns also logged to MLflow (the rest stay in the CSV).
-MLFLOW_EPISODE_KEYS = (
-    "return",
-    "length",
-    "success",
-    "collision",
-    "nominal_conflicts",
-    "resolved_conflicts",
-    "los_events",
-    "epsilon",
-    "success_rate",
-    "crr",
-)
+#: Episode columns also logged to MLflow, one point per episode: the learning curves (rolling
+#: success rate and CRR, figures 3 and 4), the return, length, outcome and epsilon. The raw
+#: per-episode counts (collision, conflicts, losses of separation, reward terms) stay in the
+#: episodes.csv artifact: MLflow's SQLite store costs about 0.1 ms of CPU per metric point,
+#: which for the MLP was 4% of a training run at ten keys per episode.
+MLFLOW_EPISODE_KEYS = ("return", "length", "success", "epsilon", "success_rate", "crr")
 
 
 @dataclass(frozen=True)
@@ -287,7 +280,12 @@ def train(
             callbacks.append(ProgressBar(recorder, total, unit, initial))
         remaining = max(budget_steps - done_before, 0)
         learn_started = time.perf_counter()
-        model.learn(remaining, callback=CallbackList(callbacks), reset_num_timesteps=state is None)
+        model.learn(
+            remaining,
+            callback=CallbackList(callbacks),
+            log_interval=cfg.sb3_log_interval,
+            reset_num_timesteps=state is None,
+        )
         learn_seconds = time.perf_counter() - learn_started
 
         # Log: the last model, a final evaluation, the artifacts.

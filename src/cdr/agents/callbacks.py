@@ -201,13 +201,17 @@ class ProgressBar(BaseCallback):
         self._last = self.initial
         self._episodes = self.recorder.episodes
 
-    def _on_step(self) -> bool:
+    def _advance(self) -> None:
         now = self.recorder.episodes if self.unit == "episode" else self.num_timesteps
         if now != self._last and self.bar is not None:
             self.bar.update(now - self._last)
             self._last = now
-        # The rates change only when an episode ends: format them then, not on every step.
+
+    def _on_step(self) -> bool:
+        # The bar moves and the rates change when an episode ends (every ~20 steps): update
+        # them then, not on every step, which for the MLP is a measurable share of a step.
         if self.recorder.episodes != self._episodes and self.bar is not None:
+            self._advance()
             self._episodes = self.recorder.episodes
             sr, crr = self.recorder.success_rate, self.recorder.crr
             self.bar.set_postfix(
@@ -220,6 +224,7 @@ class ProgressBar(BaseCallback):
 
     def _on_training_end(self) -> None:
         if self.bar is not None:
+            self._advance()
             self.bar.close()
 
 

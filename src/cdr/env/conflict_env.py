@@ -162,6 +162,8 @@ class ConflictEnv(gym.Env):
     | 6 + 3i         | intruder i present (1) or absent (0)           |
 
     with positions scaled to [-1, 1]. At reset the first frame is repeated to fill the stack.
+    With ``config.observation.positions_frame = "relative"`` (not the paper's) the target's and
+    intruders' entries are offsets from the ownship instead, scaled by the canvas size.
 
     ## Rewards
 
