@@ -350,8 +350,8 @@ def paper_point(
     A value outside a numeric range is kept (Optuna runs it as given: Table 1's learning rate
     may lie outside the searched one). A value that is not one of a model's categorical choices
     (the MLP that may only take batches of 64 or 128, say) cannot be run by Optuna, so the
-    nearest choice replaces it; the replaced ones are returned as ``{name: [was, now]}`` (lists, the form JSON
-    stores in the trial's user attrs).
+    nearest choice replaces it; the replaced ones are returned as ``{name: [was, now]}``
+    (lists, the form JSON stores in the trial's user attrs).
     """
     point, adjusted = {}, {}
     for name, dim in space.items():
