@@ -315,3 +315,55 @@ def test_bench_env_prints_steps_per_second_of_both_observations(tiny: Tiny) -> N
         assert int(m[3].replace(",", "")) > 0
         # 500 steps of flights that last at most a few dozen decisions: several episodes.
         assert 1 <= int(m[4]) < 500
+
+
+# --------------------------------------------------------------------------------------------
+# bench train
+# --------------------------------------------------------------------------------------------
+
+
+def test_bench_train_defaults_to_the_study_preset_and_refuses_it_before_tuning(
+    tiny: Tiny,
+) -> None:
+    # The study trains train.preset; this tiny study has not run its tune stage.
+    params = write_params(tiny.root, "tuned.yaml", train={"preset": "tuned"})
+    result = cdr("bench", "train", "--model", "mlp", "--timesteps", "50", "--params", params)
+    assert result.exit_code != 0
+    assert "the 'tuned' preset reads" in result.output
+    assert "mlp.yaml" in result.output
+
+
+def test_bench_train_refuses_an_unknown_preset(tiny: Tiny) -> None:
+    result = cdr("bench", "train", "--model", "mlp", "--preset", "best", "--params", tiny.params)
+    assert result.exit_code != 0
+    assert "unknown agent preset 'best'" in result.output
+
+
+def test_bench_train_prints_the_loop_beside_bare_sb3(tiny: Tiny) -> None:
+    result = ok(
+        cdr(
+            "bench",
+            "train",
+            "--model",
+            "mlp",
+            "--preset",
+            "paper",
+            "--timesteps",
+            "300",
+            "--params",
+            tiny.params,
+        )
+    )
+    # The progress bar shares the output (stderr), so the table's lines are found by pattern.
+    assert re.search(
+        r"model\s+preset\s+steps\s+loop\s+run\s+bare SB3\s+loop/bare\s+run/bare", result.output
+    )
+    rows = re.findall(r"mlp\s+paper\s+300((?:\s+[\d.]+){5})\s*$", result.output, re.M)
+    assert len(rows) == 1, result.output
+    rates = rows[0].split()
+    loop, run, bare, ratio, run_ratio = map(float, rates)
+    assert min(loop, run, bare) > 0
+    # The whole run includes the loop, so it is not faster; the ratios are the printed rates'.
+    assert run <= loop
+    assert ratio == pytest.approx(loop / bare, abs=0.01 + 1 / bare)
+    assert run_ratio == pytest.approx(run / bare, abs=0.01 + 1 / bare)

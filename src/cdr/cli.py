@@ -347,8 +347,12 @@ def bench_train_command(
         list[str] | None, typer.Option("--model", help="cnn and/or mlp (repeatable).")
     ] = None,
     preset: Annotated[
-        str, typer.Option(help="paper (Table 1) or tuned (the tune stage's values).")
-    ] = "paper",
+        str | None,
+        typer.Option(
+            help="paper (Table 1) or tuned (the tune stage's values); default: train.preset, "
+            "what the study trains."
+        ),
+    ] = None,
     repeats: Annotated[
         int, typer.Option(min=1, help="Measure each this many times, in turn; print medians.")
     ] = 1,
@@ -359,6 +363,7 @@ def bench_train_command(
     from cdr.bench import bench_train
 
     p = _params(params)
+    preset = preset or p.train.preset
     typer.echo(
         f"{'model':<6} {'preset':<6} {'steps':>7} {'loop':>8} {'run':>8} {'bare SB3':>9} "
         f"{'loop/bare':>10} {'run/bare':>9}"
