@@ -119,7 +119,12 @@ class TrainBenchResult:
 
 
 def bench_train(
-    model: str, timesteps: int, params, workdir, preset: str = "paper", repeats: int = 1
+    model: str,
+    timesteps: int,
+    params,
+    workdir,
+    preset: str | None = None,
+    repeats: int = 1,
 ) -> TrainBenchResult:
     """Return the training throughput of ``cdr train`` and of bare SB3, measured in one run.
 
@@ -127,7 +132,8 @@ def bench_train(
     median: on a shared 2-core machine bare SB3 alone varied by 13% between two runs, more than
     the difference being measured.
 
-    Both use the same DQN settings (the ``preset``'s, ``params.train.torch_threads`` threads)
+    Both use the same DQN settings (the ``preset``'s, by default ``params.train.preset``, what
+    the study trains; ``params.train.torch_threads`` threads)
     after one untimed warm-up of torch. The target compares the two ``learn`` calls: the
     project's with its environment, Monitor, episode CSV, MLflow logging, progress bar,
     checkpoints and periodic validation, against bare SB3's ``DQN(policy)`` on an environment
@@ -146,6 +152,7 @@ def bench_train(
     from cdr.training import EXPERIMENT, OBSERVATION_OF, RunSpec, train, tuned_params_path
 
     workdir = Path(workdir)
+    preset = preset or params.train.preset
     os.environ.setdefault("MLFLOW_TRACKING_URI", f"sqlite:///{workdir / 'mlflow.db'}")
     # Create the store before timing: its one-time schema set-up is not part of a run.
     setup_experiment(EXPERIMENT)

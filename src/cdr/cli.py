@@ -363,7 +363,6 @@ def bench_train_command(
     from cdr.bench import bench_train
 
     p = _params(params)
-    preset = preset or p.train.preset
     typer.echo(
         f"{'model':<6} {'preset':<6} {'steps':>7} {'loop':>8} {'run':>8} {'bare SB3':>9} "
         f"{'loop/bare':>10} {'run/bare':>9}"
@@ -377,7 +376,7 @@ def bench_train_command(
             except (ValueError, FileNotFoundError) as err:
                 _fail(str(err))
             typer.echo(
-                f"{m:<6} {preset:<6} {r.timesteps:>7} {r.loop_steps_per_second:>8.0f} "
+                f"{m:<6} {r.preset:<6} {r.timesteps:>7} {r.loop_steps_per_second:>8.0f} "
                 f"{r.run_steps_per_second:>8.0f} {r.bare_steps_per_second:>9.0f} "
                 f"{r.ratio:>10.2f} {r.run_ratio:>9.2f}"
             )
