@@ -12,7 +12,7 @@ from cdr.scenarios import ScenarioSet, generate_scenarios, write_scenarios
 
 @pytest.fixture(scope="session")
 def world() -> WorldConfig:
-    """Return the paper's world: 800 x 600 px, R = 40 px, 6 steps per decision."""
+    """Return the paper's world: 800 x 600 px, R = 40 px, 8 steps per decision."""
     return WorldConfig()
 
 

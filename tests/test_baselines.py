@@ -8,17 +8,13 @@ import pytest
 from cdr import geometry
 from cdr.baselines import (
     BASELINES,
-    HEAD_FOR_TARGET,
-    KEEP_HEADING,
-    TURN_LEFT,
-    TURN_RIGHT,
     DirectPolicy,
     MVPPolicy,
     make_baseline,
     mvp_velocity_change,
 )
 from cdr.config import WorldConfig
-from cdr.env import Traffic
+from cdr.env import Action, Traffic
 
 WORLD = WorldConfig()  # R = 40 px, look-ahead 120 steps
 R_MARGIN = 1.05 * WORLD.separation_px  # 42 px
@@ -51,7 +47,7 @@ def traffic(
 
 def test_direct_always_heads_for_the_target():
     t = traffic([(450.0, 300.0, -2.0, 0.0)])
-    assert DirectPolicy().act(t) == HEAD_FOR_TARGET == 3
+    assert DirectPolicy().act(t) is Action.DIRECT
 
 
 def test_mvp_change_for_an_offset_head_on_pushes_the_ownship_away():
@@ -105,9 +101,9 @@ def test_mvp_turns_away_from_an_offset_head_on_intruder():
     # degrees, nearest to the -30 degree action.
     north = traffic([(500.0, 310.0, -2.0, 0.0)])
     assert mvp.resolution_heading(north) == pytest.approx(np.degrees(np.arctan2(-1.28, 2.0)) % 360)
-    assert mvp.act(north) == TURN_RIGHT
+    assert mvp.act(north) is Action.RIGHT
     south = traffic([(500.0, 290.0, -2.0, 0.0)])
-    assert mvp.act(south) == TURN_LEFT
+    assert mvp.act(south) is Action.LEFT
 
 
 def test_mvp_passes_behind_a_crossing_intruder():
@@ -118,7 +114,7 @@ def test_mvp_passes_behind_a_crossing_intruder():
     t = traffic([(510.0, 400.0, 0.0, -2.5)], speed=2.5)
     mvp = MVPPolicy(WORLD)
     assert mvp.resolution_heading(t) == pytest.approx(17.1, abs=0.05)
-    assert mvp.act(t) == TURN_LEFT
+    assert mvp.act(t) is Action.LEFT
 
 
 def test_mvp_resumes_only_when_the_target_heading_is_conflict_free():
@@ -129,19 +125,19 @@ def test_mvp_resumes_only_when_the_target_heading_is_conflict_free():
     t = traffic([(500.0, 300.0, -2.0, 0.0)], heading=90.0, speed=2.5, target=(600.0, 300.0))
     assert not mvp.conflicts(t, 90.0).any()
     assert mvp.conflicts(t, 0.0).all()
-    assert mvp.act(t) == KEEP_HEADING
+    assert mvp.act(t) is Action.KEEP
     # Once that intruder is gone (inactive), head for the target.
     gone = traffic(
         [(500.0, 300.0, -2.0, 0.0)], heading=90.0, speed=2.5, target=(600.0, 300.0), active=[False]
     )
-    assert mvp.act(gone) == HEAD_FOR_TARGET
+    assert mvp.act(gone) is Action.DIRECT
 
 
 def test_mvp_ignores_conflicts_beyond_the_lookahead():
     # Head-on from 1000 px at 4 px/step closing: entry into R at t = 240, beyond 120 steps.
     t = traffic([(1400.0, 305.0, -2.0, 0.0)], target=(1800.0, 300.0))
     assert MVPPolicy(WORLD).resolution_heading(t) is None
-    assert MVPPolicy(WORLD).act(t) == HEAD_FOR_TARGET
+    assert MVPPolicy(WORLD).act(t) is Action.DIRECT
 
 
 def test_mvp_sums_conflicts_of_several_intruders():
@@ -152,7 +148,7 @@ def test_mvp_sums_conflicts_of_several_intruders():
     assert min(heading, 360.0 - heading) < 1e-9
     # With the south one not yet spawned, only the north one counts.
     t = traffic([(500.0, 310.0, -2.0, 0.0), (500.0, 290.0, -2.0, 0.0)], active=[True, False])
-    assert MVPPolicy(WORLD).act(t) == TURN_RIGHT
+    assert MVPPolicy(WORLD).act(t) is Action.RIGHT
 
 
 def test_turn_in_conflict_turns_where_nearest_snapping_keeps_the_heading():
@@ -160,8 +156,8 @@ def test_turn_in_conflict_turns_where_nearest_snapping_keeps_the_heading():
     # heading of -9.1 degrees: nearest is to keep the heading, the variant turns right.
     t = traffic([(800.0, 310.0, -2.0, 0.0)], target=(1000.0, 300.0))
     assert MVPPolicy(WORLD).resolution_heading(t) == pytest.approx(360 - 9.09, abs=0.01)
-    assert MVPPolicy(WORLD).act(t) == KEEP_HEADING
-    assert MVPPolicy(WORLD, turn_in_conflict=True).act(t) == TURN_RIGHT
+    assert MVPPolicy(WORLD).act(t) is Action.KEEP
+    assert MVPPolicy(WORLD, turn_in_conflict=True).act(t) is Action.RIGHT
 
 
 def test_mvp_rejects_a_margin_below_one():

@@ -1,10 +1,12 @@
 """Tests of cdr.env.ConflictEnv: the Gymnasium contract, determinism, and hand-made encounters
 whose outcome can be worked out on paper.
 
-The hand-made encounters are worked out for a pinned world, ``HAND``: decisions of 6 steps and
-truncation after 3 times the nominal decisions (the defaults were later changed to 8 steps and a
-factor of 2.0; ``test_the_default_world_is_the_documented_one`` checks those). Passing
-``config=HAND`` keeps the hand computations valid whatever the defaults become.
+The hand-made encounters are worked out for a pinned world, ``HAND``: decisions of 6 steps,
+truncation after 3 times the nominal decisions, and the paper's reward with unit weight (no
+progress shaping, no loss-of-separation step). The defaults differ (8 steps, a factor of 2.0, the
+study's shaped reward; ``test_the_default_world_is_the_documented_one`` and
+``test_the_default_reward_is_params_yaml_s`` check those). Passing ``config=HAND`` keeps the
+hand computations valid whatever the defaults become.
 
 Most encounters use the same ownship: it starts at (100, 300) flying east (heading 0) at
 2.5 px/step towards a target 400 px away at (500, 300). With the 15 px target radius its nominal
@@ -13,8 +15,13 @@ flight is 385 px, 154 steps, ceil(154 / 6) = 26 decisions of 6 steps in the ``HA
 
 from __future__ import annotations
 
+import ast
 import math
+import os
 import re
+import subprocess
+import sys
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -26,8 +33,15 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import cdr
 from cdr import geometry
-from cdr.config import ConfigError, EnvConfig, RewardConfig, ScenarioConfig, WorldConfig
-from cdr.env import REWARD_TERMS, ConflictEnv
+from cdr.config import (
+    ConfigError,
+    EnvConfig,
+    RewardConfig,
+    ScenarioConfig,
+    WorldConfig,
+    load_params,
+)
+from cdr.env import REWARD_TERMS, Action, ConflictEnv, rendering
 from cdr.env.conflict_env import _entry_time, _min_distance
 from cdr.scenarios import (
     Scenario,
@@ -37,9 +51,12 @@ from cdr.scenarios import (
     write_scenarios,
 )
 
+ROOT = Path(__file__).resolve().parents[1]
+#: The paper's reward terms with unit weight: no progress shaping, no loss-of-separation step.
+PAPER_REWARD = RewardConfig(proximity_weight=1.0, progress_weight=0.0, loss_of_separation=0.0)
 #: The world the hand-made encounters are computed for: 6-step decisions, truncation after 3 times
-#: the nominal decisions. Every other setting is the default.
-HAND = EnvConfig(world=WorldConfig(steps_per_action=6, max_episode_factor=3.0))
+#: the nominal decisions, the paper's reward. Every other setting is the default.
+HAND = EnvConfig(world=WorldConfig(steps_per_action=6, max_episode_factor=3.0), reward=PAPER_REWARD)
 OWN = (100.0, 300.0, 0.0, 2.5)
 TARGET = (500.0, 300.0)
 #: Nominal decisions of the standard ownship in the ``HAND`` world: ceil(154 / 6).
@@ -84,7 +101,7 @@ def run_episode(env: ConflictEnv, actions, options=None, seed=None):
     raise AssertionError("the episode did not end")
 
 
-def forever(action: int):
+def forever(action: Action):
     while True:
         yield action
 
@@ -142,6 +159,16 @@ def test_registered_environment(mode):
     env.close()
 
 
+def test_the_actions_are_the_paper_s_four():
+    assert [(a.name, a.value) for a in Action] == [
+        ("KEEP", 0),
+        ("LEFT", 1),
+        ("RIGHT", 2),
+        ("DIRECT", 3),
+    ]
+    assert ConflictEnv(1).action_space == gym.spaces.Discrete(len(Action))
+
+
 def test_observation_spaces():
     image = ConflictEnv(1, "image")
     assert image.observation_space.shape == (4, 84, 84)
@@ -176,26 +203,51 @@ def test_observations_stay_in_their_space(mode):
 # --------------------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("mode", ["image", "positions"])
-def test_same_seed_and_actions_give_identical_episodes(mode):
-    actions = np.random.default_rng(3).integers(4, size=200).tolist()
-    runs = []
-    for _ in range(2):
-        env = ConflictEnv(2, mode)
-        obs, info = env.reset(seed=123)
-        trace = [(obs.tobytes(), info)]
-        for a in actions:
-            obs, reward, terminated, truncated, info = env.step(a)
-            trace.append((obs.tobytes(), reward, terminated, truncated, info))
-            if terminated or truncated:
-                obs, info = env.reset()
-                trace.append((obs.tobytes(), info))
-        runs.append(trace)
-    assert len(runs[0]) == len(runs[1])
-    for a, b in zip(*runs, strict=True):
-        assert a[0] == b[0]
-        assert a[1:-1] == b[1:-1]
-        assert_infos_equal(a[-1], b[-1])
+#: Plays 200 seeded random actions in each observation mode, resetting when an episode ends,
+#: and prints one SHA-256 of every observation's bytes, reward, end flag and info, then the
+#: number of episodes that ended.
+EPISODE_DIGEST = """
+import hashlib
+import numpy as np
+from cdr.env import ConflictEnv
+
+digest, ended = hashlib.sha256(), 0
+for mode in ("image", "positions"):
+    env = ConflictEnv(2, mode)
+    obs, info = env.reset(seed=123)
+    digest.update(obs.tobytes() + repr(info).encode())
+    for a in np.random.default_rng(3).integers(4, size=200).tolist():
+        obs, reward, terminated, truncated, info = env.step(a)
+        digest.update(obs.tobytes() + repr((reward, terminated, truncated, info)).encode())
+        if terminated or truncated:
+            ended += 1
+            obs, info = env.reset()
+            digest.update(obs.tobytes() + repr(info).encode())
+print(digest.hexdigest(), ended)
+"""
+
+
+def test_same_seed_and_actions_give_identical_episodes_in_separate_processes():
+    # Two interpreters with different hash seeds: state left in one process (a cache, a global
+    # generator) or an order that depends on hashing cannot make the two agree by accident.
+    outputs = []
+    for hash_seed in ("1", "2"):
+        env = {**os.environ, "PYTHONHASHSEED": hash_seed}
+        done = subprocess.run(
+            [sys.executable, "-c", EPISODE_DIGEST],
+            capture_output=True,
+            text=True,
+            env=env,
+            cwd=ROOT,
+            check=False,
+        )
+        assert done.returncode == 0, done.stderr
+        outputs.append(done.stdout.split())
+    assert outputs[0] == outputs[1]
+    digest, ended = outputs[0]
+    assert len(digest) == 64
+    # 400 decisions of 12-44-decision episodes: several episodes ended and were replayed.
+    assert int(ended) >= 5
 
 
 def test_replaying_a_stored_scenario_gives_the_same_episode(tmp_path):
@@ -251,16 +303,82 @@ def test_the_default_world_is_the_documented_one():
     # The standard ownship (154 steps) needs ceil(154 / 8) = 20 decisions in the default world,
     # and circling is truncated after 2.0 x 20 = 40.
     _, rewards, infos, terminated, _ = run_episode(
-        ConflictEnv(1), forever(3), options={"scenario": scenario()}
+        ConflictEnv(1), forever(Action.DIRECT), options={"scenario": scenario()}
     )
     assert terminated
     assert infos[-1]["episode_metrics"]["success"] is True
     assert len(rewards) == math.ceil(154.0 / 8) == 20
     _, rewards, _, _, truncated = run_episode(
-        ConflictEnv(1), forever(1), options={"scenario": scenario()}
+        ConflictEnv(1), forever(Action.LEFT), options={"scenario": scenario()}
     )
     assert truncated
     assert len(rewards) == math.ceil(2.0 * 20) == 40
+
+
+def test_the_default_reward_is_params_yaml_s():
+    # The README's example, gym.make without a config, trains on the study's reward.
+    params = load_params(ROOT / "params.yaml")
+    env = gym.make(cdr.ENV_ID)
+    assert env.unwrapped.cfg.reward == params.env.reward
+    assert env.unwrapped.cfg == params.env
+    env.close()
+    # By hand: the standard ownship flies 385 px direct, 20 px per default decision, far from
+    # its only intruder. Progress pays 0.5 per 20 px, 0.5 x 385 / 20 = 9.625, and the target 10.
+    _, rewards, infos, _, _ = run_episode(
+        ConflictEnv(1), forever(Action.DIRECT), options={"scenario": scenario()}
+    )
+    m = infos[-1]["episode_metrics"]
+    assert m["success"] is True
+    assert rewards[0] == pytest.approx(0.5)
+    assert m["reward_progress"] == pytest.approx(9.625)
+    assert m["episode_return"] == pytest.approx(19.625)
+
+
+#: Where the README's reward table and the ConflictEnv docstring state each reward default:
+#: the term's value is sign x the RewardConfig field.
+REWARD_TABLE = {
+    "proximity": ("proximity_weight", 1.0),
+    "collision": ("collision", 1.0),
+    "out of bounds": ("out_of_bounds", 1.0),
+    "target reached": ("target", 1.0),
+    "time": ("time_penalty", -1.0),
+    "progress": ("progress_weight", 1.0),
+    "loss of separation": ("loss_of_separation", 1.0),
+}
+
+
+def readme_environment_section() -> str:
+    text = (ROOT / "README.md").read_text()
+    start = text.index("## The environment")
+    return text[start : text.index("\n### ", start)]
+
+
+def test_the_readme_reward_table_states_the_default_reward():
+    reward = RewardConfig()
+    rows = re.findall(
+        r"^\s*\| ([a-z ]+?)(?: \(.*?\))? \| ([+-]?[0-9.]+)", readme_environment_section(), re.M
+    )
+    stated = {name: float(value) for name, value in rows}
+    assert stated.keys() == REWARD_TABLE.keys()
+    for name, (field, sign) in REWARD_TABLE.items():
+        assert stated[name] == sign * getattr(reward, field), f"README reward row {name!r}"
+    # The progress row's "decisions' worth of flight": 2.5 px/step x 8 steps.
+    decision_px = ScenarioConfig().own_speed_min * WorldConfig().steps_per_action
+    assert f"decisions' worth of flight ({decision_px:g} px)" in readme_environment_section()
+
+
+def test_the_docstring_states_the_default_reward_and_decision():
+    doc = ConflictEnv.__doc__
+    stated = dict(re.findall(r"`reward\.(\w+)`\s+\(([+-]?[0-9.]+)\)", doc))
+    reward = RewardConfig()
+    assert stated.keys() == {field for field, _ in REWARD_TABLE.values()}
+    for field, value in stated.items():
+        assert float(value) == getattr(reward, field), f"docstring: reward.{field}"
+    # Each term off by default would be a different reward: the docstring says which are on.
+    assert "off by default" not in doc
+    assert doc.count("on by default") == 2
+    assert "``world.steps_per_action`` simulation steps (default 8)" in doc
+    assert WorldConfig().steps_per_action == 8
 
 
 # --------------------------------------------------------------------------------------------
@@ -273,7 +391,7 @@ def test_head_on_intruder_collides_when_nobody_turns_in_the_hand_world():
     # decision ceil(117.6 / 6) = 20 of the HAND world. Separation (40 px) is lost at t = 112.
     env = ConflictEnv(1, config=HAND)
     _, rewards, infos, terminated, truncated = run_episode(
-        env, forever(0), options={"scenario": scenario(intruders=(HEAD_ON,))}
+        env, forever(Action.KEEP), options={"scenario": scenario(intruders=(HEAD_ON,))}
     )
     assert infos[0]["nominal_conflicts"] == 1
     assert (terminated, truncated) == (True, False)
@@ -303,7 +421,7 @@ def test_head_on_intruder_collides_when_nobody_turns_in_the_hand_world():
 def test_direct_flight_reaches_the_target_on_time_in_the_hand_world():
     env = ConflictEnv(1, config=HAND)
     _, rewards, infos, terminated, truncated = run_episode(
-        env, forever(3), options={"scenario": scenario()}
+        env, forever(Action.DIRECT), options={"scenario": scenario()}
     )
     m = infos[-1]["episode_metrics"]
     assert (terminated, truncated) == (True, False)
@@ -330,7 +448,7 @@ def test_direct_flight_on_a_diagonal_in_the_hand_world():
     heading = math.degrees(math.atan2(400.0, 300.0))
     s = scenario(own=(100.0, 100.0, heading, 2.5), target=(400.0, 500.0))
     _, rewards, infos, _, _ = run_episode(
-        ConflictEnv(1, config=HAND), forever(3), options={"scenario": s}
+        ConflictEnv(1, config=HAND), forever(Action.DIRECT), options={"scenario": s}
     )
     m = infos[-1]["episode_metrics"]
     assert m["success"] is True
@@ -345,7 +463,9 @@ def test_a_collision_between_two_decisions_is_caught_in_the_hand_world():
     # t = (675 - sqrt(38700)) / 212.5 = 2.2507.
     fast = (115.0, 270.0, 90.0, 10.0, 0)
     _, rewards, infos, terminated, _ = run_episode(
-        ConflictEnv(1, config=HAND), forever(0), options={"scenario": scenario(intruders=(fast,))}
+        ConflictEnv(1, config=HAND),
+        forever(Action.KEEP),
+        options={"scenario": scenario(intruders=(fast,))},
     )
     m = infos[-1]["episode_metrics"]
     assert terminated
@@ -362,7 +482,9 @@ def test_an_intruder_is_ignored_before_it_spawns_in_the_hand_world():
     # 50 px ahead and pulling away: no collision, no loss of separation, closest 50 px.
     late = (300.0, 300.0, 0.0, 5.0, 60)
     _, rewards, infos, _, _ = run_episode(
-        ConflictEnv(1, config=HAND), forever(0), options={"scenario": scenario(intruders=(late,))}
+        ConflictEnv(1, config=HAND),
+        forever(Action.KEEP),
+        options={"scenario": scenario(intruders=(late,))},
     )
     m = infos[-1]["episode_metrics"]
     assert m["success"] is True
@@ -375,9 +497,13 @@ def test_an_intruder_is_ignored_before_it_spawns_in_the_hand_world():
     assert rewards[9:13] == pytest.approx([-0.375, -0.375, -0.1875, 0.0])
     assert m["reward_proximity"] == pytest.approx(-0.9375)
     # With d at the ends of decisions: t = 60 (50 px) and t = 66 (65 px) only.
-    end = HAND.model_copy(update={"reward": RewardConfig(proximity_distance="end")})
+    end = HAND.model_copy(
+        update={"reward": PAPER_REWARD.model_copy(update={"proximity_distance": "end"})}
+    )
     _, rewards, infos, _, _ = run_episode(
-        ConflictEnv(1, config=end), forever(0), options={"scenario": scenario(intruders=(late,))}
+        ConflictEnv(1, config=end),
+        forever(Action.KEEP),
+        options={"scenario": scenario(intruders=(late,))},
     )
     assert rewards[9:13] == pytest.approx([-0.375, -0.1875, 0.0, 0.0])
     assert infos[-1]["episode_metrics"]["reward_proximity"] == pytest.approx(-0.5625)
@@ -386,10 +512,10 @@ def test_an_intruder_is_ignored_before_it_spawns_in_the_hand_world():
 def test_a_turn_resolves_the_head_on_conflict_in_the_hand_world():
     # Turning 30 degrees left once, holding it for 24 decisions of 6 steps, then heading for the
     # target: the intruder passes far abeam (the separation never drops below 155 px).
-    actions = [1] + [0] * 24
+    actions = [Action.LEFT] + [Action.KEEP] * 24
     _, rewards, infos, _, _ = run_episode(
         ConflictEnv(1, config=HAND),
-        (*actions, *[3] * 100),
+        (*actions, *[Action.DIRECT] * 100),
         options={"scenario": scenario(intruders=(HEAD_ON,))},
     )
     m = infos[-1]["episode_metrics"]
@@ -410,7 +536,9 @@ def test_turning_into_a_harmless_intruder_is_an_induced_loss_of_separation():
     # left across its track and leaves the canvas at the top.
     alongside = (100.0, 360.0, 0.0, 2.5, 0)
     _, _, infos, _, _ = run_episode(
-        ConflictEnv(1), (1, 1, *[0] * 100), options={"scenario": scenario(intruders=(alongside,))}
+        ConflictEnv(1),
+        (Action.LEFT, Action.LEFT, *[Action.KEEP] * 100),
+        options={"scenario": scenario(intruders=(alongside,))},
     )
     m = infos[-1]["episode_metrics"]
     assert m["out_of_bounds"] is True
@@ -424,7 +552,7 @@ def test_turning_into_a_harmless_intruder_is_an_induced_loss_of_separation():
 def test_an_intruder_that_never_appears():
     never = (300.0, 300.0, 0.0, 5.0, 10**6)
     _, _, infos, _, _ = run_episode(
-        ConflictEnv(1), forever(3), options={"scenario": scenario(intruders=(never,))}
+        ConflictEnv(1), forever(Action.DIRECT), options={"scenario": scenario(intruders=(never,))}
     )
     m = infos[-1]["episode_metrics"]
     assert m["success"] is True
@@ -433,7 +561,7 @@ def test_an_intruder_that_never_appears():
 
 
 def test_episode_metrics_are_plain_python_scalars():
-    _, _, infos, _, _ = run_episode(ConflictEnv(2), forever(3), seed=1)
+    _, _, infos, _, _ = run_episode(ConflictEnv(2), forever(Action.DIRECT), seed=1)
     for key, value in infos[-1]["episode_metrics"].items():
         assert type(value) in (bool, int, float), key
 
@@ -442,7 +570,7 @@ def test_flying_away_from_the_target_leaves_the_canvas_in_the_hand_world():
     # Heading west from x = 100: the edge is reached at t = 40, in decision ceil(40 / 6) = 7.
     s = scenario(own=(100.0, 300.0, 180.0, 2.5))
     _, rewards, infos, terminated, truncated = run_episode(
-        ConflictEnv(1, config=HAND), forever(0), options={"scenario": s}
+        ConflictEnv(1, config=HAND), forever(Action.KEEP), options={"scenario": s}
     )
     m = infos[-1]["episode_metrics"]
     assert (terminated, truncated) == (True, False)
@@ -458,7 +586,7 @@ def test_circling_is_truncated_after_max_episode_factor_times_the_nominal_decisi
     # HAND world: turning 30 degrees every 6-step decision flies a 12-sided polygon of 15 px
     # sides near the start, until truncation after 3.0 x 26 = 78 decisions.
     _, rewards, infos, terminated, truncated = run_episode(
-        ConflictEnv(1, config=HAND), forever(1), options={"scenario": scenario()}
+        ConflictEnv(1, config=HAND), forever(Action.LEFT), options={"scenario": scenario()}
     )
     m = infos[-1]["episode_metrics"]
     assert (terminated, truncated) == (False, True)
@@ -479,7 +607,7 @@ def test_proximity_penalty_of_an_intruder_alongside_in_the_hand_world():
     alongside = (100.0, 360.0, 0.0, 2.5, 0)
     _, rewards, infos, _, _ = run_episode(
         ConflictEnv(1, config=HAND),
-        forever(3),
+        forever(Action.DIRECT),
         options={"scenario": scenario(intruders=(alongside,))},
     )
     assert len(rewards) == NOMINAL_DECISIONS
@@ -496,30 +624,35 @@ def test_proximity_penalty_of_an_intruder_alongside_in_the_hand_world():
 def test_proximity_penalty_scales_with_the_weight_and_sums_over_intruders():
     # Two intruders alongside, 60 px north and 50 px south: -(20 + 30) / 80 = -0.625, times 2.
     alongside = ((100.0, 360.0, 0.0, 2.5, 0), (100.0, 250.0, 0.0, 2.5, 0))
-    env = ConflictEnv(2, config={"reward": {"proximity_weight": 2.0}})
+    reward = PAPER_REWARD.model_dump() | {"proximity_weight": 2.0}
+    env = ConflictEnv(2, config={"reward": reward})
     env.reset(options={"scenario": scenario(intruders=alongside)})
-    _, reward, _, _, info = env.step(3)
+    _, reward, _, _, info = env.step(Action.DIRECT)
     assert info["reward_terms"]["proximity"] == pytest.approx(-1.25)
     assert reward == pytest.approx(-1.25)
 
 
 def test_progress_shaping_sums_to_the_net_progress_in_the_hand_world():
     # 400 px to the target, reached at 15 px: 385 px, 15 px per HAND decision of 6 steps.
-    shaped = HAND.model_copy(update={"reward": RewardConfig(progress_weight=0.5)})
+    shaped = HAND.model_copy(
+        update={"reward": PAPER_REWARD.model_copy(update={"progress_weight": 0.5})}
+    )
     _, _, infos, _, _ = run_episode(
-        ConflictEnv(1, config=shaped), forever(3), options={"scenario": scenario()}
+        ConflictEnv(1, config=shaped), forever(Action.DIRECT), options={"scenario": scenario()}
     )
     progress = [i["reward_terms"]["progress"] for i in infos[1:]]
     assert progress[:-1] == pytest.approx([0.5] * (NOMINAL_DECISIONS - 1))
     assert infos[-1]["episode_metrics"]["reward_progress"] == pytest.approx(0.5 * 385 / 15)
-    # Turning away loses what flying on gains: a half-turn costs progress, the default has none.
+    # Turning away loses what flying on gains: a half-turn costs progress; the paper has none.
     _, _, infos, _, _ = run_episode(
-        ConflictEnv(1, config=shaped), [1] * 6 + [3] * 60, options={"scenario": scenario()}
+        ConflictEnv(1, config=shaped),
+        [Action.LEFT] * 6 + [Action.DIRECT] * 60,
+        options={"scenario": scenario()},
     )
     assert min(i["reward_terms"]["progress"] for i in infos[1:]) < 0
     assert infos[-1]["episode_metrics"]["reward_progress"] == pytest.approx(0.5 * 385 / 15)
     _, _, infos, _, _ = run_episode(
-        ConflictEnv(1, config=HAND), forever(3), options={"scenario": scenario()}
+        ConflictEnv(1, config=HAND), forever(Action.DIRECT), options={"scenario": scenario()}
     )
     assert all(i["reward_terms"]["progress"] == 0.0 for i in infos[1:])
 
@@ -527,10 +660,12 @@ def test_progress_shaping_sums_to_the_net_progress_in_the_hand_world():
 def test_loss_of_separation_penalty_is_paid_once_when_separation_is_lost_in_the_hand_world():
     # Head-on, nobody turns: separation (40 px) is lost at t = (600 - 40) / 5 = 112 steps, in
     # decision ceil(112 / 6) = 19, and never regained before the collision in decision 20.
-    config = HAND.model_copy(update={"reward": RewardConfig(loss_of_separation=-4.0)})
+    config = HAND.model_copy(
+        update={"reward": PAPER_REWARD.model_copy(update={"loss_of_separation": -4.0})}
+    )
     _, _, infos, _, _ = run_episode(
         ConflictEnv(1, config=config),
-        forever(0),
+        forever(Action.KEEP),
         options={"scenario": scenario(intruders=(HEAD_ON,))},
     )
     los = [i["reward_terms"]["los"] for i in infos[1:]]
@@ -538,10 +673,10 @@ def test_loss_of_separation_penalty_is_paid_once_when_separation_is_lost_in_the_
     m = infos[-1]["episode_metrics"]
     assert m["reward_los"] == -4.0
     assert m["episode_return"] == pytest.approx(-11.725 - 4.0)
-    # The paper's reward has no such term: off by default.
+    # The paper's reward has no such term.
     _, _, infos, _, _ = run_episode(
         ConflictEnv(1, config=HAND),
-        forever(0),
+        forever(Action.KEEP),
         options={"scenario": scenario(intruders=(HEAD_ON,))},
     )
     assert all(i["reward_terms"]["los"] == 0.0 for i in infos[1:])
@@ -576,7 +711,8 @@ def test_turn_actions_change_the_heading_by_thirty_degrees():
     env = ConflictEnv(1)
     env.reset(options={"scenario": scenario()})
     headings = []
-    for a in (1, 1, 2, 2, 2, 0, 3):
+    L, R = Action.LEFT, Action.RIGHT
+    for a in (L, L, R, R, R, Action.KEEP, Action.DIRECT):
         env.step(a)
         headings.append(env.traffic().own_heading_deg)
     # 0 -> 30 -> 60 -> 30 -> 0 -> -30 (330) -> keep -> back towards the target (north-east).
@@ -591,17 +727,17 @@ def test_turn_actions_change_the_heading_by_thirty_degrees():
 def run_rest(env: ConflictEnv):
     """Fly straight to the target until the episode ends; return the last step's result."""
     while True:
-        result = env.step(3)
+        result = env.step(Action.DIRECT)
         if result[2] or result[3]:
             return result
 
 
 def test_traffic_reports_the_true_state_in_the_hand_world():
     env = ConflictEnv(1, config=HAND)
-    with pytest.raises(RuntimeError, match=r"traffic\(\) called before reset\(\)"):
+    with pytest.raises(gym.error.ResetNeeded, match=r"traffic\(\) called before reset\(\)"):
         env.traffic()
     env.reset(options={"scenario": scenario(intruders=(HEAD_ON,))})
-    env.step(0)
+    env.step(Action.KEEP)
     t = env.traffic()
     # One HAND decision of 6 steps: each has flown 15 px towards the other.
     assert (t.own_x, t.own_y) == pytest.approx((115.0, 300.0))
@@ -632,7 +768,7 @@ def test_image_observation_draws_each_element_at_its_pixel_in_the_hand_world():
     assert np.count_nonzero(frame) == 3 * 9
     # One HAND decision (6 steps) later the ownship is at x = 115 (column 12) and the intruder
     # at y = 110 (row 68); the three older frames shift down the stack.
-    after, _, _, _, _ = env.step(0)
+    after, _, _, _, _ = env.step(Action.KEEP)
     np.testing.assert_array_equal(after[:3], obs[1:])
     assert after[-1][24, 12] == 255
     assert after[-1][24, 10] == 0
@@ -662,7 +798,7 @@ def test_positions_observation_masks_intruders_until_they_spawn_in_the_hand_worl
     obs, _ = env.reset(options={"scenario": s})
     frames = [obs.reshape(4, per_frame)]
     for _ in range(2):
-        obs, _, _, _, _ = env.step(0)
+        obs, _, _, _, _ = env.step(Action.KEEP)
         frames.append(obs.reshape(4, per_frame))
     reset, step1, step2 = (f[-1] for f in frames)
     assert reset[6] == 0.0
@@ -689,8 +825,8 @@ def test_relative_positions_observation_gives_offsets_from_the_ownship_in_the_ha
     )
     env = ConflictEnv(1, "positions", config=relative)
     env.reset(options={"scenario": s})
-    env.step(0)
-    obs, _, _, _, _ = env.step(0)
+    env.step(Action.KEEP)
+    obs, _, _, _, _ = env.step(Action.KEEP)
     last = obs.reshape(4, 4 + 3 * 8)[-1]
     # Own position as before; offsets (x - 130) / 800 and (y - 300) / 600.
     assert last[:4] == pytest.approx([-0.675, 0.0, 370 / 800, 0.0])
@@ -703,20 +839,97 @@ def test_positions_observation_masks_intruders_that_left_in_the_hand_world():
     env = ConflictEnv(1, "positions", config=HAND)
     obs, _ = env.reset(options={"scenario": scenario()})
     assert obs[-28 + 6] == 1.0  # FAR_AWAY is on the canvas at t = 0 ...
-    obs, _, _, _, _ = env.step(0)
+    obs, _, _, _, _ = env.step(Action.KEEP)
     assert obs[-28 + 4 : -28 + 7].tolist() == [0.0, 0.0, 0.0]  # ... and gone at t = 6 (HAND)
 
 
-def test_render_rgb_array():
-    env = ConflictEnv(2, render_mode="rgb_array")
-    with pytest.raises(RuntimeError, match="before reset"):
-        env.render()
-    env.reset(seed=0)
-    env.step(0)
-    frame = env.render()
+def test_render_frame_draws_a_hand_made_state():
+    # Image row = 600 - y, column = x. Two decisions: the ownship flew from (100, 100) to
+    # (200, 100) (row 500); intruder 0 from (600, 500) to (600, 450) (row 150), on the canvas
+    # throughout; intruder 1 was at (700, 100) and has left the canvas since.
+    frame = rendering.render_frame(
+        WorldConfig(),
+        target=(400.0, 300.0),
+        own_xy=[(100.0, 100.0), (200.0, 100.0)],
+        intruder_xy=[[(600.0, 500.0), (700.0, 100.0)], [(600.0, 450.0), (700.0, 80.0)]],
+        intruder_active=[[True, True], [True, False]],
+    )
     assert frame.shape == (600, 800, 3)
     assert frame.dtype == np.uint8
-    assert (frame != 255).any()
+
+    def colour(row: int, col: int) -> tuple[int, ...]:
+        return tuple(int(c) for c in frame[row, col])
+
+    assert colour(300, 400) == rendering.TARGET  # the centre of the target's cross
+    assert colour(500, 200) == rendering.OWNSHIP  # the ownship now
+    assert colour(500, 150) == rendering.OWNSHIP  # its trail
+    assert colour(150, 600) == rendering.INTRUDER  # intruder 0 now
+    assert colour(125, 600) == rendering.INTRUDER  # its trail
+    # Its protected zone: R = 40 px either side of the centre, hollow inside.
+    assert colour(150, 640) == colour(150, 560) == rendering.ZONE
+    assert colour(150, 620) == rendering.BACKGROUND
+    # Intruder 1 is gone: no dot, no zone, and one position is no trail.
+    assert colour(500, 700) == colour(520, 700) == colour(500, 740) == rendering.BACKGROUND
+    drawn = {tuple(c) for c in frame.reshape(-1, 3).tolist()}
+    assert drawn == {
+        rendering.BACKGROUND,
+        rendering.TARGET,
+        rendering.OWNSHIP,
+        rendering.INTRUDER,
+        rendering.ZONE,
+    }
+
+
+def test_render_frame_refuses_mismatched_state():
+    with pytest.raises(ValueError, match=r"intruder_xy \(k, m, 2\).*got \(2, 2\), \(1, 1, 2\)"):
+        rendering.render_frame(
+            WorldConfig(), (0.0, 0.0), [(1.0, 1.0), (2.0, 2.0)], [[(5.0, 5.0)]], [[True]]
+        )
+
+
+def test_render_rgb_array_draws_the_environment_s_state_in_the_hand_world():
+    env = ConflictEnv(1, config=HAND, render_mode="rgb_array")
+    env.reset(options={"scenario": scenario(intruders=(HEAD_ON,))})
+    env.step(Action.KEEP)
+    frame = env.render()
+    # After one HAND decision the ownship is at (115, 300) and the intruder at (685, 300): image
+    # row 300; the target at (500, 300).
+    assert tuple(frame[300, 115].tolist()) == rendering.OWNSHIP
+    assert tuple(frame[300, 685].tolist()) == rendering.INTRUDER
+    assert tuple(frame[300, 645].tolist()) == rendering.ZONE
+    assert tuple(frame[300, 500].tolist()) == rendering.TARGET
+    # The same picture as the renderer given the state that traffic() reports.
+    t = env.traffic()
+    expected = rendering.render_frame(
+        HAND.world,
+        (t.target_x, t.target_y),
+        [(100.0, 300.0), (t.own_x, t.own_y)],
+        [[(700.0, 300.0)], [(t.intruder_x[0], t.intruder_y[0])]],
+        [[True], [True]],
+    )
+    np.testing.assert_array_equal(frame, expected)
+
+
+def test_rendering_needs_no_environment():
+    # The renderer draws the state it is given: it imports nothing of cdr.env.
+    tree = ast.parse((ROOT / "src" / "cdr" / "env" / "rendering.py").read_text())
+    imported = {
+        node.module if isinstance(node, ast.ImportFrom) else alias.name
+        for node in ast.walk(tree)
+        if isinstance(node, ast.Import | ast.ImportFrom)
+        for alias in node.names
+    }
+    assert imported == {"__future__", "numpy", "numpy.typing", "PIL", "cdr.config"}
+
+
+@pytest.mark.parametrize("method", ["step", "traffic", "render"])
+def test_using_the_environment_before_reset_is_refused(method):
+    env = ConflictEnv(1, render_mode="rgb_array")
+    args = (Action.KEEP,) if method == "step" else ()
+    with pytest.raises(
+        gym.error.ResetNeeded, match=re.escape(f"ConflictEnv.{method}() called before reset()")
+    ):
+        getattr(env, method)(*args)
 
 
 def test_render_without_a_render_mode_returns_none():
@@ -731,13 +944,20 @@ def test_one_to_eight_intruders_in_image_mode(n_intruders):
     env = ConflictEnv(n_intruders, "image")
     obs, info = env.reset(seed=n_intruders)
     assert obs.shape == (4, 84, 84)
+    # min_conflicts = 1: every generated scenario holds a conflict.
     assert 1 <= info["nominal_conflicts"] <= n_intruders
     for _ in range(5):
-        obs, _, terminated, truncated, info = env.step(0)
+        obs, _, terminated, truncated, info = env.step(Action.KEEP)
         assert obs.shape == (4, 84, 84)
         if terminated or truncated:
             assert info["episode_metrics"]["n_intruders"] == n_intruders
             break
+        # Every intruder on the canvas is drawn at its pixel (the ownship may cover one).
+        t = env.traffic()
+        on = t.intruder_active
+        rows = np.minimum(((600.0 - t.intruder_y[on]) * 84 / 600).astype(int), 83)
+        cols = np.minimum((t.intruder_x[on] * 84 / 800).astype(int), 83)
+        assert set(obs[-1][rows, cols].tolist()) <= {170, 255}
 
 
 def test_positions_mode_with_eight_intruders():
@@ -752,7 +972,7 @@ def test_config_changes_the_decision_length_and_image_size():
     )
     assert env.observation_space.shape == (4, 36, 84)
     env.reset(options={"scenario": scenario()})
-    env.step(0)
+    env.step(Action.KEEP)
     assert env.traffic().own_x == pytest.approx(107.5)
     env = ConflictEnv(1, config=EnvConfig(), generator={"p_conflict": 1.0})
     assert env.generator_cfg.p_conflict == 1.0
@@ -834,7 +1054,7 @@ def test_an_action_outside_the_space_is_refused(action):
 def test_numpy_actions_are_accepted():
     env = ConflictEnv(1)
     env.reset(options={"scenario": scenario()})
-    env.step(np.int64(1))
+    env.step(np.int64(Action.LEFT))
     assert env.traffic().own_heading_deg == pytest.approx(30.0)
 
 

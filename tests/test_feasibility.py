@@ -6,7 +6,7 @@ import pytest
 from test_env import FAR_AWAY, HEAD_ON, scenario
 
 from cdr.config import EnvConfig, ScenarioConfig
-from cdr.env import ConflictEnv
+from cdr.env import Action, ConflictEnv
 from cdr.feasibility import find_manoeuvre, flies_clear, manoeuvres
 from cdr.scenarios import generate_scenarios
 
@@ -16,7 +16,7 @@ def test_manoeuvres_start_with_the_direct_flight_and_are_distinct():
     assert found[0] == ()
     assert len(found) == 1 + 2 * 2 * 2 * 2
     assert len(set(found)) == len(found)
-    assert (3, 1, 1, 0) in found
+    assert (Action.DIRECT, Action.LEFT, Action.LEFT, Action.KEEP) in found
 
 
 def test_a_free_route_needs_no_manoeuvre_and_a_head_on_one_does():
@@ -26,7 +26,7 @@ def test_a_free_route_needs_no_manoeuvre_and_a_head_on_one_does():
     assert not flies_clear(env, head_on, ())
     found = find_manoeuvre(env, head_on)
     # One turn direction, held, then back to the target.
-    assert found and len(set(found) & {1, 2}) == 1
+    assert found and len(set(found) & {Action.LEFT, Action.RIGHT}) == 1
     assert flies_clear(env, head_on, found)
 
 

@@ -1,14 +1,14 @@
 """Geometric baselines over the environment's four actions: fly direct, or resolve with MVP.
 
 Both policies read the true traffic picture (:meth:`cdr.env.ConflictEnv.traffic`) instead of an
-observation, and answer with one of the environment's actions:
+observation, and answer with one of the environment's actions (:class:`cdr.env.Action`):
 
-| Action | Heading after the action             |
-|--------|--------------------------------------|
-| 0      | the current heading                  |
-| 1      | current heading + 30 degrees         |
-| 2      | current heading - 30 degrees         |
-| 3      | the bearing from ownship to target   |
+| Action       | Heading after the action             |
+|--------------|--------------------------------------|
+| 0 ``KEEP``   | the current heading                  |
+| 1 ``LEFT``   | current heading + 30 degrees         |
+| 2 ``RIGHT``  | current heading - 30 degrees         |
+| 3 ``DIRECT`` | the bearing from ownship to target   |
 
 :class:`DirectPolicy` flies straight for the target and never resolves: it measures how many
 conflicts a scenario set holds. :class:`MVPPolicy` is the Modified Voltage Potential resolution
@@ -25,12 +25,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from cdr import geometry
 from cdr.config import WorldConfig
-from cdr.env import Traffic
-from cdr.env.conflict_env import TURN_DEG
+from cdr.env import TURN_DEG, Action, Traffic
 
 BASELINES = ("direct", "mvp", "mvp_turn")
-
-KEEP_HEADING, TURN_LEFT, TURN_RIGHT, HEAD_FOR_TARGET = 0, 1, 2, 3
 
 #: BlueSky treats a conflict as head-on when the distance at CPA is at most 10 m, against its
 #: default protected zone of 5 NM (9260 m); the same fraction of this world's separation minimum.
@@ -44,17 +41,17 @@ MIN_TCPA_STEPS = 1.0
 class Baseline(Protocol):
     """A policy that picks an action from the true traffic picture."""
 
-    def act(self, traffic: Traffic) -> int:
-        """Return the action (0, 1, 2 or 3) for the current decision."""
+    def act(self, traffic: Traffic) -> Action:
+        """Return the action for the current decision."""
         ...
 
 
 class DirectPolicy:
-    """Fly straight for the target whatever the traffic (action 3 at every decision)."""
+    """Fly straight for the target whatever the traffic (``Action.DIRECT`` at every decision)."""
 
-    def act(self, traffic: Traffic) -> int:
-        """Return action 3, head for the target."""
-        return HEAD_FOR_TARGET
+    def act(self, traffic: Traffic) -> Action:
+        """Return ``Action.DIRECT``, head for the target."""
+        return Action.DIRECT
 
 
 def mvp_velocity_change(
@@ -114,8 +111,8 @@ class MVPPolicy:
     3. Action: the action whose heading (table in :mod:`cdr.baselines`) is nearest to the
        resolution heading; ties go to the lower action number.
 
-    With no conflict on the current heading the policy resumes its route: action 3 if heading
-    for the target would itself be conflict-free, otherwise action 0 (keep the current,
+    With no conflict on the current heading the policy resumes its route: ``DIRECT`` if heading
+    for the target would itself be conflict-free, otherwise ``KEEP`` (keep the current,
     conflict-free heading). This resume rule is this study's choice: BlueSky resumes navigation
     once its conflict pairs are past their CPA, which with 30-degree steps would turn the ownship
     back into the conflict it has just left.
@@ -128,7 +125,7 @@ class MVPPolicy:
 
     ``margin_factor`` is BlueSky's ``resofach`` (its default is 1.05): the CPA is pushed to
     ``margin_factor * R``. ``turn_in_conflict`` (off by default, this study's variant) answers
-    every detected conflict with a turn, the one of actions 1 and 2 nearest to the resolution
+    every detected conflict with a turn, the one of ``LEFT`` and ``RIGHT`` nearest to the resolution
     heading: heading-only MVP's resolution heading lies within 15 degrees of the current heading
     whenever the change it wants is mostly a change of speed, and nearest snapping then keeps
     the heading until the conflict is too close to resolve.
@@ -184,7 +181,7 @@ class MVPPolicy:
         conflict = geometry.in_conflict(*rel, self.world.separation_px, self.world.lookahead_steps)
         return self._resolution(traffic, rel, conflict) if conflict.any() else None
 
-    def act(self, traffic: Traffic) -> int:
+    def act(self, traffic: Traffic) -> Action:
         """Return the action nearest to the MVP resolution, or the resume action."""
         heading = traffic.own_heading_deg
         bearing = float(
@@ -196,13 +193,16 @@ class MVPPolicy:
         rel = self._relative(traffic, [heading, bearing])
         conflict = geometry.in_conflict(*rel, self.world.separation_px, self.world.lookahead_steps)
         if not conflict[0].any():
-            return KEEP_HEADING if conflict[1].any() else HEAD_FOR_TARGET
+            return Action.KEEP if conflict[1].any() else Action.DIRECT
         wanted = self._resolution(traffic, tuple(a[0] for a in rel), conflict[0])
+        # Each action's heading, in the order of `actions`; ties go to the first.
         if self.turn_in_conflict:
-            turns = np.array([heading + TURN_DEG, heading - TURN_DEG])
-            return TURN_LEFT + int(np.argmin(_angle_between_deg(turns, wanted)))
-        options = np.array([heading, heading + TURN_DEG, heading - TURN_DEG, bearing])
-        return int(np.argmin(_angle_between_deg(options, wanted)))
+            actions = (Action.LEFT, Action.RIGHT)
+            options = np.array([heading + TURN_DEG, heading - TURN_DEG])
+        else:
+            actions = (Action.KEEP, Action.LEFT, Action.RIGHT, Action.DIRECT)
+            options = np.array([heading, heading + TURN_DEG, heading - TURN_DEG, bearing])
+        return actions[int(np.argmin(_angle_between_deg(options, wanted)))]
 
 
 def make_baseline(name: str, world: WorldConfig) -> DirectPolicy | MVPPolicy:

@@ -16,29 +16,26 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 
-from cdr.env import ConflictEnv
+from cdr.env import Action, ConflictEnv
 from cdr.scenarios import Scenario
 
-#: Action indices of the environment.
-_KEEP, _LEFT, _RIGHT, _DIRECT = 0, 1, 2, 3
 
-
-def manoeuvres(max_start: int, max_turns: int, max_hold: int) -> Iterator[tuple[int, ...]]:
+def manoeuvres(max_start: int, max_turns: int, max_hold: int) -> Iterator[tuple[Action, ...]]:
     """Yield the searched action prefixes, flying straight to the target first."""
     yield ()
     for start in range(max_start):
-        for turn in (_LEFT, _RIGHT):
+        for turn in (Action.LEFT, Action.RIGHT):
             for turns in range(1, max_turns + 1):
                 for hold in range(max_hold + 1):
-                    yield (_DIRECT,) * start + (turn,) * turns + (_KEEP,) * hold
+                    yield (Action.DIRECT,) * start + (turn,) * turns + (Action.KEEP,) * hold
 
 
-def flies_clear(env: ConflictEnv, scenario: Scenario, prefix: tuple[int, ...]) -> bool:
+def flies_clear(env: ConflictEnv, scenario: Scenario, prefix: tuple[Action, ...]) -> bool:
     """Return whether ``prefix`` then "head for the target" succeeds with no loss of separation."""
     env.reset(options={"scenario": scenario})
     step = 0
     while True:
-        action = prefix[step] if step < len(prefix) else _DIRECT
+        action = prefix[step] if step < len(prefix) else Action.DIRECT
         step += 1
         _, _, terminated, truncated, info = env.step(action)
         if terminated or truncated:
@@ -52,7 +49,7 @@ def find_manoeuvre(
     max_start: int = 10,
     max_turns: int = 5,
     max_hold: int = 4,
-) -> tuple[int, ...] | None:
+) -> tuple[Action, ...] | None:
     """Return the first action prefix that flies ``scenario`` clear, or None if none does."""
     for prefix in manoeuvres(max_start, max_turns, max_hold):
         if flies_clear(env, scenario, prefix):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
+from enum import IntEnum
 from typing import Any, ClassVar, Literal
 
 import gymnasium as gym
@@ -11,8 +12,9 @@ import numpy as np
 from gymnasium import spaces
 
 from cdr import geometry
-from cdr.config import EnvConfig, ScenarioConfig, validate
+from cdr.config import EnvConfig, ScenarioConfig, WorldConfig, validate
 from cdr.env.observations import ImageObservation, PositionObservation
+from cdr.env.rendering import render_frame
 from cdr.scenarios import (
     Scenario,
     ScenarioSet,
@@ -24,6 +26,7 @@ from cdr.scenarios import (
 
 ObservationMode = Literal["image", "positions"]
 OBSERVATION_MODES = ("image", "positions")
+#: Heading change of the turn actions, degrees (the paper's +-30 degrees).
 TURN_DEG = 30.0
 _TURN_RAD = math.radians(TURN_DEG)
 _TWO_PI = 2.0 * math.pi
@@ -41,6 +44,22 @@ REWARD_TERMS = (
 )
 #: Scenarios drawn per batch when the environment generates its own traffic.
 _GENERATED_POOL = 256
+
+
+class Action(IntEnum):
+    """The paper's four heading actions, applied at the start of a decision.
+
+    Headings in the mathematical convention of :mod:`cdr.config`: counter-clockwise positive.
+    """
+
+    KEEP = 0
+    """Keep the current heading."""
+    LEFT = 1
+    """Turn left: heading + :data:`TURN_DEG` (counter-clockwise)."""
+    RIGHT = 2
+    """Turn right: heading - :data:`TURN_DEG` (clockwise)."""
+    DIRECT = 3
+    """Head straight for the target."""
 
 
 class RewardTerms(dict):
@@ -125,14 +144,15 @@ class ConflictEnv(gym.Env):
 
     ## Action Space
 
-    ``Discrete(4)``, the paper's heading actions, applied at the start of a decision:
+    ``Discrete(4)``, the paper's heading actions (:class:`Action`), applied at the start of a
+    decision:
 
-    | Num | Action                                      |
-    |-----|---------------------------------------------|
-    | 0   | keep the current heading                    |
-    | 1   | heading +30 degrees (counter-clockwise)      |
-    | 2   | heading -30 degrees (clockwise)             |
-    | 3   | head straight for the target                |
+    | Num | :class:`Action` | Heading after the action                |
+    |-----|-----------------|-----------------------------------------|
+    | 0   | ``KEEP``        | the current heading                     |
+    | 1   | ``LEFT``        | +30 degrees (counter-clockwise)         |
+    | 2   | ``RIGHT``       | -30 degrees (clockwise)                 |
+    | 3   | ``DIRECT``      | the bearing from the ownship to target  |
 
     A decision lasts ``world.steps_per_action`` simulation steps (default 8): at the default
     speed a nominal flight takes 12-22 decisions, so the target's reward lies inside the
@@ -167,11 +187,12 @@ class ConflictEnv(gym.Env):
 
     ## Rewards
 
-    Per decision, each term reported in ``info["reward_terms"]``:
+    Per decision, each term reported in ``info["reward_terms"]``; the values in brackets are
+    the defaults of :class:`cdr.config.RewardConfig`, which are ``params.yaml``'s:
 
     | Term            | Value                                                            |
     |-----------------|------------------------------------------------------------------|
-    | `proximity`     | `reward.proximity_weight` times the sum over intruders with      |
+    | `proximity`     | `reward.proximity_weight` (3) times the sum over intruders with  |
     |                 | d <= d_critical of -(d_critical - d) / d_critical (the paper's   |
     |                 | r(a)); d is the smallest separation during the decision (exact,  |
     |                 | so a pass between two decisions is seen), or with                |
@@ -180,19 +201,23 @@ class ConflictEnv(gym.Env):
     | `out_of_bounds` | `reward.out_of_bounds` (-5) on leaving the canvas; ends episode  |
     | `target`        | `reward.target` (+10) on reaching the target; ends episode       |
     | `time`          | -`reward.time_penalty` (0.1) per decision past the nominal count |
-    | `progress`      | not in the paper, off by default: `reward.progress_weight` times |
-    |                 | the decrease of the distance to the target during the decision,  |
-    |                 | in decisions' worth of flight (potential-based shaping: over an  |
-    |                 | episode it sums to the net progress, whatever the path)          |
-    | `los`           | not in the paper, off by default: `reward.loss_of_separation`    |
+    | `progress`      | not in the paper, on by default: `reward.progress_weight` (0.5)  |
+    |                 | times the decrease of the distance to the target during the      |
+    |                 | decision, in decisions' worth of flight (potential-based shaping:|
+    |                 | over an episode it sums to the net progress, whatever the path)  |
+    | `los`           | not in the paper, on by default: `reward.loss_of_separation` (-5)|
     |                 | for each loss of separation (d < R) that starts in the decision: |
     |                 | a step at R, which the metrics have and the proximity term lacks |
+
+    ``progress_weight = 0`` and ``loss_of_separation = 0`` give the paper's reward.
 
     ## Starting State
 
     A scenario (:class:`cdr.scenarios.Scenario`): passed as ``reset(options={"scenario": s})``
     to replay it exactly; otherwise drawn uniformly from ``scenarios`` (a stored set) or, without
     one, from the generator seeded by the environment's own ``np_random``.
+    ``step()``, ``traffic()`` and ``render()`` before the first ``reset()`` raise
+    :class:`gymnasium.error.ResetNeeded`.
 
     ## Episode End
 
@@ -257,7 +282,7 @@ class ConflictEnv(gym.Env):
         else:
             self._obs = PositionObservation(self.cfg.observation, w, self.n_intruders)
         self.observation_space = self._obs.space
-        self.action_space = spaces.Discrete(4)
+        self.action_space = spaces.Discrete(len(Action))
         self._pool: ScenarioSet | None = None
         self._pool_next = 0
         self.scenario: Scenario | None = None
@@ -354,10 +379,15 @@ class ConflictEnv(gym.Env):
         obs = self._obs.reset((self._x, self._y), self._target, ix, iy, active)
         return obs, {"nominal_conflicts": int(self._nominal_conflict.sum())}
 
+    def _require_reset(self, method: str) -> None:
+        if self.scenario is None:
+            raise gym.error.ResetNeeded(
+                f"ConflictEnv.{method}() called before reset(): call reset() to start an episode"
+            )
+
     def traffic(self) -> Traffic:
         """Return the true state (positions in px, velocities in px/step) at this decision."""
-        if self.scenario is None:
-            raise RuntimeError("traffic() called before reset()")
+        self._require_reset("traffic")
         ix, iy, active = self._intruders_at(self._t)
         return Traffic(
             own_x=self._x,
@@ -385,15 +415,16 @@ class ConflictEnv(gym.Env):
     # ----------------------------------------------------------------------------------------
 
     def step(self, action: int) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        self._require_reset("step")
         a = int(action)
         if not 0 <= a <= 3:
             raise ValueError(f"action must be 0, 1, 2 or 3, got {action!r}")
         old = self._heading
-        if a == 1:
+        if a == Action.LEFT:
             self._heading = old + _TURN_RAD
-        elif a == 2:
+        elif a == Action.RIGHT:
             self._heading = old - _TURN_RAD
-        elif a == 3:
+        elif a == Action.DIRECT:
             self._heading = math.atan2(self._target[1] - self._y, self._target[0] - self._x)
         if abs((self._heading - old + math.pi) % _TWO_PI - math.pi) > _HEADING_TOL_RAD:
             self._heading_changes += 1
@@ -535,14 +566,35 @@ class ConflictEnv(gym.Env):
     # ----------------------------------------------------------------------------------------
 
     def render(self) -> np.ndarray | None:
+        """Return the episode so far as a ``(height, width, 3)`` picture (``rgb_array`` mode)."""
         if self.render_mode is None:
             gym.logger.warn("render() called without render_mode; use render_mode='rgb_array'")
             return None
-        if self.scenario is None:
-            raise RuntimeError("render() called before reset()")
-        from cdr.env.rendering import render_frame
+        self._require_reset("render")
+        own = np.array(self.trajectory, dtype=np.float64)
+        ix, iy, active = intruder_tracks(self.scenario, self.cfg.world, own[:, 0])
+        return render_frame(
+            self.cfg.world, self._target, own[:, 1:], np.stack([ix, iy], axis=-1), active
+        )
 
-        return render_frame(self)
+
+def intruder_tracks(
+    scenario: Scenario, world: WorldConfig, times: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Return each intruder's ``(x, y)`` at each of ``times`` and whether it is on the canvas.
+
+    Three ``(len(times), n_intruders)`` arrays, positions in px: intruders fly straight at
+    constant speed, ``p_i(t) = p_i + v_i (t - spawn_i)``, and are on the canvas from their spawn
+    step until :func:`cdr.scenarios.intruder_exit_step`.
+    """
+    t = np.asarray(times, dtype=np.float64)[:, None]
+    vx, vy = geometry.heading_vector(scenario.intruder_heading_deg)
+    vx, vy = vx * scenario.intruder_speed, vy * scenario.intruder_speed
+    spawn = scenario.intruder_spawn.astype(np.float64)
+    x = (scenario.intruder_x - vx * spawn) + vx * t
+    y = (scenario.intruder_y - vy * spawn) + vy * t
+    active = (t >= spawn) & (t <= intruder_exit_step(scenario, world))
+    return x, y, active
 
 
 def _entry_time(
