@@ -135,7 +135,8 @@ tune:
   eval_episodes: 100
   n_workers: 1
   enqueue_paper_preset: true
-  n_startup_trials: 3
+  sampler_startup_trials: 5
+  pruner_startup_trials: 3
   n_warmup_evaluations: 1
   tie_break_weight: 0.001
   models:

@@ -123,7 +123,8 @@ tune:
   train_seed: 0
   eval_episodes: 6
   n_workers: 1
-  n_startup_trials: 5
+  sampler_startup_trials: 2
+  pruner_startup_trials: 5
   n_warmup_evaluations: 1
   tie_break_weight: 0.001
   models:

@@ -1,14 +1,17 @@
-"""Tuning: the search space, the objective, storages, MLflow nesting, and two workers against a
-real PostgreSQL server started on loopback by the test."""
+"""Tuning: the search space, the sampler, the objective, storages (a journal file, and two workers
+against a real PostgreSQL server started on loopback by the test), MLflow nesting and statuses."""
 
 from __future__ import annotations
 
 import glob
+import json
+import math
 import os
 import shutil
 import socket
 import subprocess
 import tempfile
+import time
 from pathlib import Path
 
 import mlflow
@@ -17,11 +20,32 @@ import pytest
 import yaml
 from mlflow.tracking import MlflowClient
 
+import cdr.tuning
+from cdr import tracking
 from cdr.agents import load_preset
 from cdr.config import AgentConfig, Params, SearchDimension, load_params
 from cdr.scenarios import dataset_path, generate_set, split_seed
 from cdr.training import tuned_params_path
-from cdr.tuning import make_storage, objective_value, paper_point, suggest, tune
+from cdr.tuning import (
+    MLflowTrialLogger,
+    enqueue_starting_points,
+    make_pruner,
+    make_sampler,
+    make_storage,
+    objective_value,
+    paper_point,
+    suggest,
+    summarize_study,
+    trial_origin,
+    tune,
+)
+
+PARAMS_YAML = Path(__file__).parents[1] / "params.yaml"
+COMPLETE, PRUNED, FAIL = (
+    optuna.trial.TrialState.COMPLETE,
+    optuna.trial.TrialState.PRUNED,
+    optuna.trial.TrialState.FAIL,
+)
 
 
 @pytest.fixture
@@ -30,7 +54,7 @@ def tiny(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Params:
     monkeypatch.chdir(tmp_path)
     monkeypatch.setenv("MLFLOW_TRACKING_URI", f"sqlite:///{tmp_path / 'mlflow.db'}")
     mlflow.set_tracking_uri(f"sqlite:///{tmp_path / 'mlflow.db'}")
-    base = load_params(Path(__file__).parents[1] / "params.yaml").model_dump(mode="json")
+    base = load_params(PARAMS_YAML).model_dump(mode="json")
     base["generate"].update(out_dir=str(tmp_path / "data"), intruders=[1])
     base["agent"]["learning_starts"] = 100
     base["tune"].update(
@@ -38,7 +62,8 @@ def tiny(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Params:
         summary_dir=str(tmp_path / "tune"),
         storage=f"sqlite:///{tmp_path / 'optuna.db'}",
         eval_episodes=8,
-        n_startup_trials=10,
+        pruner_startup_trials=10,  # no pruning: every trial trains its whole budget
+        sampler_startup_trials=2,  # the two enqueued trials: trial 2 is TPE's
         models={
             "mlp": {
                 "n_trials": 3,
@@ -128,6 +153,75 @@ def test_unsupported_storage_is_refused_by_name():
         make_storage("redis://x")
 
 
+def _fake_study(params: Params, model: str, n_trials: int) -> optuna.Study:
+    """Return a study of ``model`` run as tune() runs it, on a cheap objective of known optimum.
+
+    The value peaks at learning_rate = 1e-3, so a reader can rank the trials by hand.
+    """
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    study = optuna.create_study(
+        direction="maximize", sampler=make_sampler(params.tune), pruner=make_pruner(params.tune)
+    )
+    enqueue_starting_points(study, params, model)
+    space = params.tune.space_of(model)
+
+    def objective(trial: optuna.Trial) -> float:
+        values = suggest(trial, space)
+        trial.set_user_attr("origin", trial_origin(trial))
+        return -abs(math.log10(values["learning_rate"]) + 3)
+
+    study.optimize(objective, n_trials=n_trials)
+    return study
+
+
+def test_default_profile_s_tpe_proposes_every_trial_after_the_two_enqueued():
+    params = load_params(PARAMS_YAML)
+    budget = params.tune.models["mlp"]
+    assert params.tune.sampler_startup_trials == 2
+    study = _fake_study(params, "mlp", budget.n_trials)
+    trials = study.trials
+    origins = [t.user_attrs["origin"] for t in trials]
+    n = budget.n_trials
+    assert origins == ["Table 1", "enqueued #1"] + ["TPE"] * (n - 2)
+    # Optuna's own record (TPE writes the point its model proposed into the trial's system
+    # attrs) agrees: the enqueued trials counted as TPE's startup, so trial 2 on is modelled.
+    modelled = [t.number for t in trials if "tpe:relative_params:0" in t.system_attrs]
+    assert modelled == list(range(2, n))
+    # Multivariate: one joint proposal covers every searched parameter that has a choice to
+    # make (the MLP's batch of 64 or 128 included).
+    joint = json.loads(trials[2].system_attrs["tpe:relative_params:0"])
+    space = params.tune.space_of("mlp")
+    assert set(joint) == {k for k, d in space.items() if d.choices is None or len(d.choices) > 1}
+    assert trials[2].params == {**trials[2].params, **joint}
+
+    summary = summarize_study(study, "mlp", n, n, time.perf_counter())
+    assert (summary["n_enqueued"], summary["n_sampled"], summary["n_tpe"]) == (2, n - 2, n - 2)
+    assert summary["n_pruned"] == 0
+    best = max(trials, key=lambda t: t.value)
+    assert summary["best_trial"] == best.number
+    assert summary["best_origin"] == origins[best.number]
+    assert summary["best_value"] == best.value
+    assert [t["origin"] for t in summary["trials"]] == origins
+
+
+def test_tpe_samples_at_random_until_its_startup_trials_have_finished():
+    base = load_params(PARAMS_YAML).model_dump(mode="json")
+    base["tune"]["sampler_startup_trials"] = 4
+    study = _fake_study(Params.model_validate(base), "cnn", 6)
+    origins = [t.user_attrs["origin"] for t in study.trials]
+    assert origins == ["Table 1", "enqueued #1", "random", "random", "TPE", "TPE"]
+    summary = summarize_study(study, "cnn", 6, 6, time.perf_counter())
+    assert (summary["n_enqueued"], summary["n_sampled"], summary["n_tpe"]) == (2, 4, 2)
+
+
+def test_params_yaml_names_the_sampler_s_and_the_pruner_s_startup_apart():
+    with pytest.raises(ValueError, match="n_startup_trials"):
+        Params.model_validate({"tune": {"n_startup_trials": 3}})
+    cfg = load_params(PARAMS_YAML).tune
+    assert make_pruner(cfg)._n_startup_trials == cfg.pruner_startup_trials == 3
+    assert make_sampler(cfg)._n_startup_trials == cfg.sampler_startup_trials == 2
+
+
 def test_tuned_preset_is_refused_until_tuning_wrote_it(tiny: Params):
     with pytest.raises(ValueError, match="cdr tune"):
         load_preset("tuned", "mlp", tuned_params_path(tiny, "mlp"))
@@ -165,10 +259,91 @@ def test_study_writes_the_tuned_preset_and_nests_trials_in_mlflow(tiny: Params):
     assert "optuna/optimization_history.png" in artifacts
     children = [r for r in runs if r.data.tags.get("mlflow.parentRunId") == parent.info.run_id]
     assert sorted(int(r.data.tags["optuna.trial"]) for r in children) == [0, 1, 2]
+    states = {t.number: t.state.name for t in trials}
+    assert states == dict.fromkeys(range(3), "COMPLETE")  # the pruner waits for 10 trials
     for child in children:
         assert "trial.learning_rate" in child.data.params
         assert "trial/intermediate_value" in child.data.metrics
-        assert child.info.status in ("FINISHED", "FAILED")
+        assert child.info.status == "FINISHED"
+    origins = {int(r.data.tags["optuna.trial"]): r.data.tags["optuna.origin"] for r in children}
+    assert origins == {0: "Table 1", 1: "enqueued #1", 2: "TPE"}
+    assert (summary["n_enqueued"], summary["n_sampled"], summary["n_tpe"]) == (2, 1, 1)
+    assert summary["best_trial"] == study.best_trial.number
+    on_disk = json.loads((Path(tiny.tune.summary_dir) / "mlp.json").read_text())
+    assert on_disk["best_trial"] == summary["best_trial"]
+    assert on_disk["best_origin"] == origins[summary["best_trial"]]
+
+
+def test_journal_storage_holds_a_study_that_a_second_call_continues(tiny: Params):
+    journal = Path("optuna.journal")
+    first = tune(tiny, "mlp", n_trials=2, storage=f"journal:{journal}", name="j")
+    assert journal.stat().st_size > 0
+    again = tune(tiny, "mlp", n_trials=1, storage=f"journal:{journal}", name="j")
+    # A fresh storage object reads the file back: the 2 trials of the first call, then the
+    # third (TPE's, the enqueued points being taken), with the values each call reported.
+    study = optuna.load_study(study_name="j", storage=make_storage(f"journal:{journal}"))
+    trials = sorted(study.trials, key=lambda t: t.number)
+    assert [t.number for t in trials] == [0, 1, 2]
+    assert [t.state for t in trials] == [COMPLETE] * 3
+    assert [t.user_attrs["origin"] for t in trials] == ["Table 1", "enqueued #1", "TPE"]
+    assert trials[1].params["learning_rate"] == pytest.approx(1e-3)
+    assert first["n_trials"] == 2 and first["n_ran"] == 2
+    assert (again["n_trials"], again["n_ran"], again["n_tpe"]) == (3, 1, 1)
+    assert [t["value"] for t in again["trials"]] == [t.value for t in trials]
+    assert again["best_trial"] == max(trials, key=lambda t: t.value).number
+
+
+def test_pruned_trials_are_pruned_in_optuna_and_killed_in_mlflow(tiny: Params):
+    """A trial pruned during training (its run ended FAILED by the exception), one pruned
+    before training (no run yet) and a complete one, through the study's real callback."""
+    with tracking.tracked_run("tune", run_name="study") as parent:
+        parent_id = parent.info.run_id
+
+    def objective(trial: optuna.Trial) -> float:
+        if trial.number == 1:
+            raise optuna.TrialPruned("infeasible point")
+        with tracking.tracked_run("tune", run_name=f"t{trial.number}") as run:
+            trial.set_user_attr("mlflow_run_id", run.info.run_id)
+            trial.report(0.5, step=1)
+            if trial.number == 0:
+                raise optuna.TrialPruned("pruned at evaluation 1")
+        return 0.5
+
+    study = optuna.create_study(direction="maximize")
+    study.optimize(objective, n_trials=3, callbacks=[MLflowTrialLogger(parent_id)])
+    assert [t.state for t in study.trials] == [PRUNED, PRUNED, COMPLETE]
+
+    client = MlflowClient()
+    runs = client.search_runs([client.get_experiment_by_name("tune").experiment_id])
+    by_trial = {int(r.data.tags["optuna.trial"]): r for r in runs if "optuna.trial" in r.data.tags}
+    assert {k: r.info.status for k, r in by_trial.items()} == {
+        0: "KILLED",
+        1: "KILLED",
+        2: "FINISHED",
+    }
+    assert {k: r.data.tags["optuna.state"] for k, r in by_trial.items()} == {
+        0: "PRUNED",
+        1: "PRUNED",
+        2: "COMPLETE",
+    }
+    assert by_trial[1].data.tags["mlflow.parentRunId"] == parent_id
+    assert by_trial[0].data.metrics["trial/intermediate_value"] == 0.5
+    summary = summarize_study(study, "mlp", 3, 3, time.perf_counter())
+    assert (summary["n_pruned"], summary["n_complete"], summary["best_trial"]) == (2, 1, 2)
+
+
+def test_a_bug_in_a_trial_stops_the_study_instead_of_failing_one_trial(
+    tiny: Params, monkeypatch: pytest.MonkeyPatch
+):
+    def broken_train(*args, **kwargs):
+        raise ValueError("a bug in training")
+
+    monkeypatch.setattr(cdr.tuning, "train", broken_train)
+    with pytest.raises(ValueError, match="a bug in training"):
+        tune(tiny, "mlp", n_trials=3)
+    study = optuna.load_study(study_name="cdr-mlp-1i", storage=tiny.tune.storage)
+    # Trial 0 failed and stopped the study: the enqueued trial 1 still waits, trial 2 never was.
+    assert [t.state for t in study.trials] == [FAIL, optuna.trial.TrialState.WAITING]
 
 
 def _free_port() -> int:

@@ -2,9 +2,21 @@
 
 A trial is a short ``cdr train`` run (1 intruder by default) whose periodic validation
 evaluations feed a median pruner, as rl-baselines3-zoo does; its value is the last validation
-success rate, ties broken by CRR (``success_rate + tie_break_weight * crr``). The sampler is a
-seeded TPE (worker ``i`` of a study uses ``seed + i``, so parallel workers do not propose the
-same points).
+success rate, ties broken by CRR (``success_rate + tie_break_weight * crr``).
+
+Where the trials come from: trial 0 is the ``agent`` section (Table 1), the next ones the model's
+``enqueue`` points, and the rest the sampler's, a seeded multivariate TPE as rl-baselines3-zoo
+builds it (worker ``i`` of a study uses ``seed + i``, so parallel workers do not propose the same
+points). TPE samples at random until ``tune.sampler_startup_trials`` trials have finished, the
+enqueued ones included, and models their results from then on. Each trial records its origin
+(user attr ``origin``: ``Table 1``, ``enqueued #k``, ``TPE`` or ``random``, the latter TPE's
+startup draws), and the summary counts them.
+
+Errors: a pruned trial (``optuna.TrialPruned``, raised by the pruner or for an infeasible
+point) is PRUNED in Optuna, and its MLflow run ends KILLED with the tag ``optuna.state=PRUNED``
+(stopped on purpose before its budget: neither FINISHED, since its curves stop early, nor
+FAILED). Any other exception is a bug or a broken setup: it fails the trial and stops the
+study, rather than passing as one failed trial among many.
 
 Storage: ``sqlite:///optuna.db`` (default, one process), ``journal:FILE`` (several processes on
 one machine) or a PostgreSQL URL (several machines, each running ``cdr tune`` against the same
@@ -33,12 +45,19 @@ from mlflow.tracking import MlflowClient
 
 from cdr import tracking
 from cdr.atomic import atomic_path, write_text
-from cdr.config import AgentConfig, Params, SearchDimension
+from cdr.config import AgentConfig, Params, SearchDimension, TuneConfig
 from cdr.training import RunSpec, train, tuned_params_path
 
 EXPERIMENT = "tune"
 _PARENT_ATTR = "mlflow_parent_run_id"
 _RUN_ATTR = "mlflow_run_id"
+# The MLflow status of a finished trial's run: MLflow has no "pruned", and a pruned run was
+# stopped on purpose (KILLED), with the tag optuna.state=PRUNED saying why.
+RUN_STATUS = {
+    optuna.trial.TrialState.COMPLETE: "FINISHED",
+    optuna.trial.TrialState.PRUNED: "KILLED",
+    optuna.trial.TrialState.FAIL: "FAILED",
+}
 
 
 def make_storage(url: str) -> optuna.storages.BaseStorage | str:
@@ -61,6 +80,61 @@ def make_storage(url: str) -> optuna.storages.BaseStorage | str:
 def study_name(model: str, n_intruders: int) -> str:
     """Return the default study name, e.g. ``cdr-cnn-1i``."""
     return f"cdr-{model}-{n_intruders}i"
+
+
+def make_sampler(cfg: TuneConfig, worker: int = 0) -> optuna.samplers.TPESampler:
+    """Return worker ``worker``'s sampler: multivariate TPE, seeded, sized to the budget.
+
+    As rl-baselines3-zoo's ``TPESampler(n_startup_trials=..., seed=..., multivariate=True)``:
+    the multivariate TPE models the parameters jointly (they interact: the learning rate with
+    the batch size, the epsilon schedule with the run's length). ``n_startup_trials`` is
+    ``tune.sampler_startup_trials``; Optuna counts finished trials, enqueued ones included.
+    """
+    return optuna.samplers.TPESampler(
+        n_startup_trials=cfg.sampler_startup_trials, seed=cfg.seed + worker, multivariate=True
+    )
+
+
+def make_pruner(cfg: TuneConfig) -> optuna.pruners.MedianPruner:
+    """Return the median pruner: none before ``pruner_startup_trials`` trials completed."""
+    return optuna.pruners.MedianPruner(
+        n_startup_trials=cfg.pruner_startup_trials, n_warmup_steps=cfg.n_warmup_evaluations
+    )
+
+
+def enqueue_starting_points(study: optuna.Study, params: Params, model: str) -> int:
+    """Enqueue a new study's first trials: Table 1 (if configured), then the model's points.
+
+    Returns how many were enqueued. Each carries its origin as user attrs (``preset: paper``
+    or ``enqueued: i``), which :func:`trial_origin` reads.
+    """
+    cfg = params.tune
+    n = 0
+    if cfg.enqueue_paper_preset:
+        # Trial 0 is the params.yaml agent (Table 1 for the paper preset): its value says how
+        # the paper's hyperparameters do under the same budget, next to the searched ones.
+        point, adjusted = paper_point(params.agent, cfg.space_of(model))
+        study.enqueue_trial(point, user_attrs={"preset": "paper", "adjusted": adjusted})
+        n += 1
+    # Then the configured starting points (values known to work), before TPE's own.
+    for i, point in enumerate(cfg.models[model].enqueue):
+        study.enqueue_trial(point, user_attrs={"enqueued": i})
+        n += 1
+    return n
+
+
+def trial_origin(trial: optuna.Trial) -> str:
+    """Return where a running trial's values come from; call it after its suggestions.
+
+    ``Table 1`` and ``enqueued #k`` for enqueued trials; for the sampler's, ``TPE`` when TPE's
+    multivariate model proposed the point and ``random`` during its startup (Optuna leaves a
+    trial's relative parameters empty until ``n_startup_trials`` trials have finished).
+    """
+    if trial.user_attrs.get("preset") == "paper":
+        return "Table 1"
+    if "enqueued" in trial.user_attrs:
+        return f"enqueued #{trial.user_attrs['enqueued'] + 1}"
+    return "TPE" if trial.relative_params else "random"
 
 
 def suggest(trial: optuna.Trial, space: dict[str, SearchDimension]) -> dict[str, Any]:
@@ -94,6 +168,7 @@ class Objective:
         cfg = self.params.tune
         budget = cfg.models[self.model]
         agent = self.params.agent.model_copy(update=suggest(trial, cfg.space_of(self.model)))
+        trial.set_user_attr("origin", trial_origin(trial))
         if agent.batch_size > agent.buffer_size:
             raise optuna.TrialPruned(f"batch_size {agent.batch_size} > buffer_size")
         params = self.params.model_copy(
@@ -149,9 +224,11 @@ class MLflowTrialLogger:
     """Optuna callback: when a trial ends, record it in its MLflow run (nested in the study's).
 
     The trial's training run already holds the training metrics; this adds the trial number,
-    its sampled parameters (``trial.<name>``), its intermediate values (metric
-    ``trial/intermediate_value`` at each evaluation), its state and final value. A trial that
-    failed before training started gets a run of its own, so no trial is missing from MLflow.
+    its origin, its sampled parameters (``trial.<name>``), its intermediate values (metric
+    ``trial/intermediate_value`` at each evaluation), its state and final value, and sets the
+    run's status from the trial's state (:data:`RUN_STATUS`: a pruned trial's run, which its
+    training ended FAILED when the pruner stopped it, ends KILLED). A trial pruned before
+    training started gets a run of its own, so no trial is missing from MLflow.
     """
 
     def __init__(self, parent_run_id: str) -> None:
@@ -159,6 +236,7 @@ class MLflowTrialLogger:
 
     def __call__(self, study: optuna.Study, trial: optuna.trial.FrozenTrial) -> None:
         client = MlflowClient()
+        status = RUN_STATUS.get(trial.state, "FAILED")
         run_id = trial.user_attrs.get(_RUN_ATTR)
         if run_id is None:
             experiment = client.get_run(self.parent_run_id).info.experiment_id
@@ -167,9 +245,14 @@ class MLflowTrialLogger:
                 run_name=f"trial-{trial.number}",
                 tags={"mlflow.parentRunId": self.parent_run_id},
             ).info.run_id
-            client.set_terminated(run_id, "FAILED")
+            client.set_terminated(run_id, status)
+        else:
+            info = client.get_run(run_id).info
+            if info.status != status:
+                client.set_terminated(run_id, status, end_time=info.end_time)
         client.set_tag(run_id, "optuna.trial", str(trial.number))
         client.set_tag(run_id, "optuna.state", trial.state.name)
+        client.set_tag(run_id, "optuna.origin", _origin(trial))
         client.set_tag(run_id, "optuna.study", study.study_name)
         existing = client.get_run(run_id).data.params
         for k, v in trial.params.items():
@@ -181,23 +264,12 @@ class MLflowTrialLogger:
             client.log_metric(run_id, "trial/value", trial.value)
 
 
-def _sampler(seed: int) -> optuna.samplers.TPESampler:
-    return optuna.samplers.TPESampler(seed=seed)
-
-
-def _pruner(params: Params) -> optuna.pruners.MedianPruner:
-    cfg = params.tune
-    return optuna.pruners.MedianPruner(
-        n_startup_trials=cfg.n_startup_trials, n_warmup_steps=cfg.n_warmup_evaluations
-    )
-
-
 def _load_study(params: Params, name: str, storage_url: str, worker: int) -> optuna.Study:
     return optuna.load_study(
         study_name=name,
         storage=make_storage(storage_url),
-        sampler=_sampler(params.tune.seed + worker),
-        pruner=_pruner(params),
+        sampler=make_sampler(params.tune, worker),
+        pruner=make_pruner(params.tune),
     )
 
 
@@ -213,7 +285,8 @@ def run_worker(
             Objective(params, model, Path(tmp), worker),
             n_trials=n_trials,
             callbacks=[MLflowTrialLogger(parent)],
-            catch=(ValueError, RuntimeError),
+            # catch nothing: Optuna records TrialPruned itself, and anything else is a bug or
+            # a broken setup that must stop the study, not pass as one failed trial.
         )
 
 
@@ -256,21 +329,13 @@ def tune(
         study_name=name,
         storage=make_storage(storage),
         direction="maximize",
-        sampler=_sampler(cfg.seed),
-        pruner=_pruner(params),
+        sampler=make_sampler(cfg),
+        pruner=make_pruner(cfg),
         load_if_exists=True,
     )
     before = len(study.trials)
-    new_study = not study.trials
-    if cfg.enqueue_paper_preset and new_study:
-        # Trial 0 is the params.yaml agent (Table 1 for the paper preset): its value says how
-        # the paper's hyperparameters do under the same budget, next to the searched ones.
-        point, adjusted = paper_point(params.agent, cfg.space_of(model))
-        study.enqueue_trial(point, user_attrs={"preset": "paper", "adjusted": adjusted})
-    if new_study:
-        # Then the configured starting points (values known to work), before TPE's own.
-        for i, point in enumerate(cfg.models[model].enqueue):
-            study.enqueue_trial(point, user_attrs={"enqueued": i})
+    if not study.trials:
+        enqueue_starting_points(study, params, model)
     parent_id = study.user_attrs.get(_PARENT_ATTR)
     with tracking.tracked_run(
         EXPERIMENT,
@@ -302,7 +367,7 @@ def tune(
             if failed:
                 raise RuntimeError(f"{len(failed)} tuning worker(s) failed (exit codes {failed})")
         study = optuna.load_study(study_name=name, storage=make_storage(storage))
-        summary = _summarize(study, model, n_trials, len(study.trials) - before, started)
+        summary = summarize_study(study, model, n_trials, len(study.trials) - before, started)
         _write_best(params, model, summary)
         run_id = parent.info.run_id
         client = MlflowClient()
@@ -314,13 +379,22 @@ def tune(
     return summary
 
 
-def _summarize(
+def summarize_study(
     study: optuna.Study, model: str, requested: int, ran: int, started: float
 ) -> dict[str, Any]:
+    """Return the study's summary (``<tune.summary_dir>/<model>.json``).
+
+    Besides the best trial (``best_trial``, its number, and ``best_origin``) it counts where
+    the trials came from: ``n_enqueued`` (Table 1 and the enqueued points), ``n_sampled`` (the
+    sampler's, the rest), of which ``n_tpe`` proposed by TPE's model (the others are its
+    random startup draws), and lists every trial's number, origin, state and value.
+    """
     states = optuna.trial.TrialState
     done = [t for t in study.trials if t.state == states.COMPLETE]
-    best = max(done, key=lambda t: t.value) if done else None
+    best = study.best_trial if done else None
     paper = [t for t in study.trials if t.user_attrs.get("preset") == "paper"]
+    origins = [_origin(t) for t in study.trials]
+    n_enqueued = sum(_is_enqueued(t) for t in study.trials)
     return {
         "paper_preset_state": paper[0].state.name if paper else None,
         "paper_preset_value": paper[0].value if paper else None,
@@ -333,6 +407,13 @@ def _summarize(
         "n_complete": len(done),
         "n_pruned": sum(t.state == states.PRUNED for t in study.trials),
         "n_failed": sum(t.state == states.FAIL for t in study.trials),
+        "n_enqueued": n_enqueued,
+        "n_sampled": len(study.trials) - n_enqueued,
+        "n_tpe": origins.count("TPE"),
+        "trials": [
+            {"number": t.number, "origin": o, "state": t.state.name, "value": t.value}
+            for t, o in zip(study.trials, origins, strict=True)
+        ],
         "best_trial": best.number if best else None,
         "best_origin": _origin(best) if best else None,
         "enqueued_values": [t.value for t in study.trials if "enqueued" in t.user_attrs],
@@ -362,13 +443,15 @@ def paper_point(
     return point, adjusted
 
 
+def _is_enqueued(trial: optuna.trial.FrozenTrial) -> bool:
+    # Optuna stores an enqueued trial's values as its fixed params.
+    return "fixed_params" in trial.system_attrs
+
+
 def _origin(trial: optuna.trial.FrozenTrial) -> str:
-    """Return where a trial's values came from: Table 1, an enqueued point, or TPE."""
-    if trial.user_attrs.get("preset") == "paper":
-        return "Table 1"
-    if "enqueued" in trial.user_attrs:
-        return f"enqueued #{trial.user_attrs['enqueued'] + 1}"
-    return "TPE"
+    """Return where a finished trial's values came from, as :func:`trial_origin` recorded it."""
+    # Only a trial stopped before its suggestions (or run by older code) has none recorded.
+    return trial.user_attrs.get("origin", "enqueued" if _is_enqueued(trial) else "unknown")
 
 
 def _write_best(params: Params, model: str, summary: dict[str, Any]) -> None:
@@ -379,7 +462,8 @@ def _write_best(params: Params, model: str, summary: dict[str, Any]) -> None:
         )
     header = (
         f"# Best parameters of Optuna study {summary['study']} (trial {summary['best_trial']}, "
-        f"value {summary['best_value']:.4f}), written by `cdr tune`; read by the tuned preset.\n"
+        f"{summary['best_origin']}, value {summary['best_value']:.4f}), written by `cdr tune`; "
+        "read by the tuned preset.\n"
     )
     write_text(
         tuned_params_path(params, model),
