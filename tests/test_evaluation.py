@@ -284,3 +284,104 @@ def test_write_episodes_round_trips(tmp_path, direct_episodes):
     failed = direct_episodes.loc[~direct_episodes["success"]].index[0]
     assert records[failed]["extra_path_pct"] is None
     assert [p.name for p in tmp_path.iterdir()] == ["episodes.json"]
+
+
+# --------------------------------------------------------------------------------------------
+# Recorded episodes (what figure 6 and the GIFs draw)
+# --------------------------------------------------------------------------------------------
+
+
+def test_showcase_scenario_takes_the_first_with_two_conflicts():
+    from cdr.evaluation import showcase_scenario
+    from cdr.scenarios import nominal_encounters
+
+    s = generate_scenarios(20, 3, seed=5)
+    counts = nominal_encounters(s, WORLD).conflict.sum(axis=1)
+    i = showcase_scenario(s, WORLD)
+    assert counts[i] >= 2 and (counts[:i] < 2).all()
+    # With one intruder no scenario has two conflicts: the first with the most (one).
+    one = generate_scenarios(5, 1, seed=5)
+    ones = nominal_encounters(one, WORLD).conflict.sum(axis=1)
+    assert showcase_scenario(one, WORLD) == int(np.argmax(ones))
+
+
+def _fly(policy, scenario) -> np.ndarray:
+    """Return the ownship's (t, x, y) at every decision of a plain replay of ``scenario``."""
+    env = ConflictEnv(scenario.n_intruders, "positions", config=ENV)
+    env.reset(options={"scenario": scenario})
+    done = False
+    while not done:
+        _, _, terminated, truncated, _ = env.step(policy.act(env.traffic()))
+        done = terminated or truncated
+    return np.array(env.trajectory)
+
+
+def test_evaluate_policy_records_the_showcase_episode_as_flown(tmp_path):
+    from tiny_profile import isolated_mlflow
+
+    from cdr.config import Params
+    from cdr.evaluation import evaluate_policy, showcase_scenario
+    from cdr.results import load_recorded_episode
+    from cdr.scenarios import write_scenarios
+
+    scenarios = generate_scenarios(12, 2, seed=7)
+    set_path = write_scenarios(scenarios, tmp_path / "test_2.parquet")
+    params = Params()
+    params.evaluate.n_envs, params.evaluate.n_boot = 3, 20
+    with isolated_mlflow(tmp_path):
+        evaluate_policy(
+            "mvp",
+            set_path,
+            tmp_path / "test_2.json",
+            params,
+            episodes_csv=tmp_path / "test_2.csv",
+            trajectory_out=tmp_path / "trajectories" / "test_2.json",
+        )
+    recorded = load_recorded_episode(tmp_path / "trajectories" / "test_2.json")
+    index = showcase_scenario(scenarios, WORLD)
+
+    assert (recorded.policy, recorded.n_intruders, recorded.scenario_index) == ("mvp", 2, index)
+    assert recorded.train_intruders is None
+    np.testing.assert_array_equal(recorded.scenario.intruder_x, scenarios[index].intruder_x)
+    # Exactly the path a plain replay flies, and the outcome the episode table holds.
+    replay = _fly(make_baseline("mvp", WORLD), scenarios[index])
+    np.testing.assert_array_equal(recorded.trajectory, replay)
+    row = pd.read_csv(tmp_path / "test_2.csv").iloc[index]
+    assert recorded.episode["success"] == row["success"]
+    assert recorded.episode["resolved_conflicts"] == row["resolved_conflicts"]
+
+
+def test_recorded_episode_round_trips_exactly(tmp_path):
+    from cdr.evaluation import RecordedEpisode, write_recorded_episode
+    from cdr.results import load_recorded_episode
+
+    scenarios = generate_scenarios(3, 2, seed=9)
+    flown = run_episodes(
+        make_baseline("direct", WORLD), scenarios, "positions", ENV, record_trajectories=True
+    )
+    recorded = RecordedEpisode(
+        policy="direct",
+        scenarios="test_2.parquet",
+        scenario_index=1,
+        scenario=scenarios[1],
+        trajectory=flown.trajectories[1],
+        episode=flown.episodes.iloc[1].to_dict(),
+    )
+    path = write_recorded_episode(recorded, tmp_path / "a.json")
+    back = load_recorded_episode(path)
+
+    np.testing.assert_array_equal(back.trajectory, recorded.trajectory)
+    assert back.scenario.intruder_spawn.dtype == np.int64
+    for name in ("own_x", "target_y", "intruder_heading_deg", "intruder_speed"):
+        np.testing.assert_array_equal(getattr(back.scenario, name), getattr(scenarios[1], name))
+    # The same record gives the same bytes.
+    assert write_recorded_episode(back, tmp_path / "b.json").read_bytes() == path.read_bytes()
+
+
+def test_a_file_that_is_no_recorded_episode_is_named(tmp_path):
+    from cdr.results import load_recorded_episode
+
+    path = tmp_path / "test_2.json"
+    path.write_text('{"policy": "mvp"}')
+    with pytest.raises(ValueError, match=r"test_2\.json.*KeyError"):
+        load_recorded_episode(path)

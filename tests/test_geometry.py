@@ -341,3 +341,73 @@ def test_window_encounter_agrees_on_random_tracks(dx, dy, dvx, dvy, r, t0, lengt
     first = geometry.first_entry_on_interval(dx, dy, dvx, dvy, r, t0, t1)
     assert tw[0] == pytest.approx(float(t_min), rel=1e-12, abs=1e-9)
     assert te[0] == pytest.approx(float(first), rel=1e-12, abs=1e-9)
+
+
+# --------------------------------------------------------------------------------------------
+# Straight tracks and a flown path
+# --------------------------------------------------------------------------------------------
+
+
+def test_straight_track_refers_a_spawned_intruder_to_t0():
+    # At (100, 200) at its spawn step 10, flying north at 2 px/step: at (100, 180) at t = 0 and
+    # at (100, 210) at t = 15.
+    x0, y0, vx, vy = geometry.straight_track(100.0, 200.0, 90.0, 2.0, 10)
+    assert (x0, y0) == pytest.approx((100.0, 180.0))
+    assert (vx, vy) == pytest.approx((0.0, 2.0), abs=1e-12)
+    x, y = geometry.track_position(x0, y0, vx, vy, 15.0)
+    assert (x, y) == pytest.approx((100.0, 210.0))
+
+
+#: Ownship east at 2 px/step from (100, 300), a vertex every 10 steps; an intruder south at
+#: 2 px/step from (320, 500) at t = 0. Separation (220 - 2t, 200 - 2t): closest at t = 105,
+#: sqrt(10^2 + 10^2) apart, the ownship at (310, 300) and the intruder at (320, 290).
+_T = np.arange(0.0, 151.0, 10.0)
+EAST_PATH = np.column_stack([_T, 100 + 2 * _T, np.full_like(_T, 300.0)])
+SOUTH = {"x0": [320.0], "y0": [500.0], "vx": [0.0], "vy": [-2.0]}
+
+
+def test_closest_approach_on_path_by_hand():
+    cpa = geometry.closest_approach_on_path(EAST_PATH, **SOUTH, t_on=[0.0], t_off=[1000.0])
+    assert cpa.t[0] == pytest.approx(105.0)
+    assert cpa.distance[0] == pytest.approx(math.sqrt(200.0))
+    np.testing.assert_allclose(cpa.own_xy[0], [310.0, 300.0])
+    np.testing.assert_allclose(cpa.other_xy[0], [320.0, 290.0])
+
+
+def test_closest_approach_on_path_keeps_to_the_tracks_lifetime():
+    # The intruder leaves at t = 60, when it is (100, 80) from the ownship: closest then.
+    cpa = geometry.closest_approach_on_path(EAST_PATH, **SOUTH, t_on=[0.0], t_off=[60.0])
+    assert cpa.t[0] == pytest.approx(60.0)
+    assert cpa.distance[0] == pytest.approx(math.hypot(100.0, 80.0))
+    # Spawned after the path ends: never together.
+    late = geometry.closest_approach_on_path(EAST_PATH, **SOUTH, t_on=[500.0], t_off=[900.0])
+    assert np.isnan(late.t[0]) and np.isnan(late.distance[0]) and np.isnan(late.own_xy).all()
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    st.lists(st.tuples(velocity, velocity), min_size=1, max_size=4),
+    position,
+    position,
+    velocity,
+    velocity,
+    st.floats(0.0, 30.0),
+)
+def test_closest_approach_on_path_matches_a_grid_search(legs, x0, y0, vx, vy, t_on):
+    # Legs of 10 steps at the given velocities from the origin; the track exists from t_on on.
+    t = np.arange(len(legs) + 1) * 10.0
+    steps = np.array([[10.0 * ux, 10.0 * uy] for ux, uy in legs])
+    xy = np.vstack([[0.0, 0.0], np.cumsum(steps, axis=0)])
+    path = np.column_stack([t, xy])
+    assume(t_on < t[-1])
+    cpa = geometry.closest_approach_on_path(path, [x0], [y0], [vx], [vy], [t_on], [np.inf])
+    grid = np.linspace(t_on, t[-1], 20_001)
+    own = np.column_stack([np.interp(grid, t, xy[:, 0]), np.interp(grid, t, xy[:, 1])])
+    d = np.hypot(x0 + vx * grid - own[:, 0], y0 + vy * grid - own[:, 1])
+    assert cpa.distance[0] <= d.min() + 1e-6
+    # The grid point nearest the exact minimum is at most half a grid step of closing away.
+    closing = 2 * (abs(vx) + abs(vy) + np.abs(steps).max() / 10.0)
+    assert cpa.distance[0] >= d.min() - closing * (grid[1] - grid[0])
+    np.testing.assert_allclose(
+        np.hypot(*(cpa.other_xy[0] - cpa.own_xy[0])), cpa.distance[0], atol=1e-6
+    )

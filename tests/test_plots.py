@@ -1,32 +1,40 @@
-"""Tests for the figures: rolling rates, seed bands, closest approach, every figure and the GIF."""
+"""Tests for the figures: what each one plots, figure 6 and the GIF from recorded episodes, and
+the same bytes from the same inputs."""
 
 from __future__ import annotations
 
 import json
 import logging
 import math
+import subprocess
+import sys
 from pathlib import Path
 
+import matplotlib as mpl
 import numpy as np
 import pandas as pd
 import pytest
+from matplotlib import font_manager
+from matplotlib.container import BarContainer
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle
 from PIL import Image
 
-from cdr import plots
-from cdr.agents import AgentConfig, build_model
+from cdr import geometry, plots, results
 from cdr.agents.callbacks import EPISODE_COLUMNS
 from cdr.baselines import make_baseline
-from cdr.config import Params, WorldConfig
+from cdr.config import EnvConfig, Params, WorldConfig
 from cdr.env import ConflictEnv
-from cdr.scenarios import (
-    Scenario,
-    dataset_path,
-    generate_scenarios,
-    nominal_encounters,
-    write_scenarios,
+from cdr.evaluation import (
+    RecordedEpisode,
+    run_episodes,
+    showcase_scenario,
+    write_recorded_episode,
 )
+from cdr.scenarios import generate_scenarios, intruder_exit_step
 
 WORLD = WorldConfig()
+ENV = EnvConfig()
 N_EPISODES = 120
 #: Runs of the synthetic training matrix: success starts after this episode.
 SUCCESS_AFTER = {"cnn": 50, "mlp": 80}
@@ -95,11 +103,18 @@ def metrics_dir(tmp_path_factory) -> Path:
     return root
 
 
-def _png_size(path: Path) -> tuple[int, int]:
-    assert path.is_file() and path.stat().st_size > 0
-    with Image.open(path) as im:
-        assert im.format == "PNG"
-        return im.size
+@pytest.fixture
+def drawn(monkeypatch) -> list[Figure]:
+    """Return the figures drawn during the test, captured as they are saved."""
+    figures: list[Figure] = []
+    save = plots._save
+
+    def capture(fig: Figure, out_path: Path) -> Path:
+        figures.append(fig)
+        return save(fig, out_path)
+
+    monkeypatch.setattr(plots, "_save", capture)
+    return figures
 
 
 # --------------------------------------------------------------------------------------------
@@ -107,44 +122,17 @@ def _png_size(path: Path) -> tuple[int, int]:
 # --------------------------------------------------------------------------------------------
 
 
-def test_rolling_success_by_hand():
-    df = pd.DataFrame({"success": [0, 1, 1, 0]})
-    assert plots.rolling_success(df, 2).tolist() == [0.0, 0.5, 1.0, 0.5]
-
-
-def test_rolling_crr_is_a_ratio_of_sums():
-    df = pd.DataFrame({"resolved_conflicts": [0, 1, 1], "nominal_conflicts": [1, 1, 2]})
-    np.testing.assert_allclose(plots.rolling_crr(df, 2), [0.0, 0.5, 2 / 3])
-
-
-def test_rolling_crr_is_nan_without_conflicts():
-    df = pd.DataFrame({"resolved_conflicts": [0, 0, 1], "nominal_conflicts": [0, 0, 1]})
-    crr = plots.rolling_crr(df, 2).tolist()
-    assert math.isnan(crr[0]) and math.isnan(crr[1]) and crr[2] == 1.0
-
-
-@pytest.mark.parametrize("window", [0, -3, 1.5, True])
-def test_rolling_rejects_a_bad_window(window):
-    with pytest.raises(ValueError, match="window"):
-        plots.rolling_success(pd.DataFrame({"success": [1]}), window)
-
-
-def test_training_curves_recompute_the_rolling_rate(runs_dir):
-    curves = plots.load_training_curves(runs_dir, ("cnn",), (1,), window=10)
+def test_training_curves_are_the_results_layers_full_window_rates(runs_dir):
+    # The figures draw cdr.results' curves (cdr.rates): no rate before a full window.
+    curves = results.load_training_curves(runs_dir, 10, ("cnn",), (1,))
     assert sorted(curves["seed"].unique()) == [0, 1]
     s0 = curves[curves["seed"] == 0].set_index("episode")
+    assert s0.loc[1:9, ["success_rate", "crr"]].isna().all().all()
     # Episodes 46-55 of a run that succeeds from episode 51 on: 5 successes in 10.
     assert s0.loc[55, "success_rate"] == 0.5
     assert s0.loc[60, "success_rate"] == 1.0
     assert s0.loc[50, "crr"] == 0.0
     assert s0.loc[58, "crr"] == 0.8
-
-
-def test_training_curves_filter_seeds_and_tolerate_missing_runs(runs_dir, tmp_path):
-    assert plots.load_training_curves(runs_dir, ("cnn",), (1,), 10, seeds=[1])["seed"].eq(1).all()
-    assert plots.load_training_curves(tmp_path / "nothing", ("cnn",), (1,), 10).empty
-    (tmp_path / "cnn_1_s0").mkdir()  # a run that has not written its CSV yet
-    assert plots.load_training_curves(tmp_path, ("cnn",), (1,), 10).empty
 
 
 def test_seed_band_by_hand():
@@ -179,28 +167,19 @@ def test_seed_band_of_one_seed_has_no_band():
 # --------------------------------------------------------------------------------------------
 
 
-def test_training_figures_are_written(runs_dir, tmp_path):
-    figures = {
-        "f3": plots.figure3_success_rate(
-            runs_dir, ("cnn",), (1, 2), 10, out_path=tmp_path / "3.png"
-        ),
-        "f4": plots.figure4_crr(runs_dir, "cnn", 1, 10, out_path=tmp_path / "4.png"),
-        "f4p": plots.figure4_crr_panels(runs_dir, "cnn", (1, 2), 10, out_path=tmp_path / "4p.png"),
-        "f5": plots.figure5_cnn_vs_mlp(
-            runs_dir, ("cnn", "mlp"), (1, 2), 10, seeds=[0], out_path=tmp_path / "5.png"
-        ),
-    }
-    for name, path in figures.items():
-        assert path is not None, name
-        width, height = _png_size(path)
-        assert 500 < width < 3000 and 300 < height < 3000, (name, width, height)
+def test_training_figures_plot_the_rolling_rates(runs_dir, drawn, tmp_path):
+    # cnn succeeds from episode 51 on, in both seeds; seed 1 stops at episode 110. Over a window
+    # of 10 episodes: 50% at episode 55, 100% from 60 on, the mean curve ending at 110.
+    plots.figure3_success_rate(runs_dir, ("cnn",), (1, 2), 10, out_path=tmp_path / "3.png")
+    plots.figure4_crr(runs_dir, "cnn", 1, 10, out_path=tmp_path / "4.png")
+    f3, f4 = drawn
+    for fig, label in ((f3, "1 intruder"), (f4, "CNN-DQN")):
+        (line,) = [ln for ln in fig.axes[0].get_lines() if ln.get_label() == label]
+        curve = dict(zip(line.get_xdata(), line.get_ydata(), strict=True))
+        assert curve[55] == pytest.approx(50) and curve[60] == pytest.approx(100)
+        assert math.isnan(curve[9]) and curve[10] == 0  # a rate only from a full window on
+        assert max(curve) == 110
     assert not list(tmp_path.glob(".*.tmp")), "a temporary file was left behind"
-
-
-def test_training_figures_are_deterministic(runs_dir, tmp_path):
-    a = plots.figure3_success_rate(runs_dir, window=10, out_path=tmp_path / "a.png")
-    b = plots.figure3_success_rate(runs_dir, window=10, out_path=tmp_path / "b.png")
-    assert a.read_bytes() == b.read_bytes()
 
 
 def test_missing_runs_skip_the_figure(tmp_path, caplog):
@@ -244,12 +223,28 @@ def test_generalization_matrix_by_hand(metrics_dir):
     assert matrix.loc[2, 2] == pytest.approx(0.65)
 
 
-def test_test_figures_are_written(metrics_dir, tmp_path):
-    bars = plots.figure_test_bars(metrics_dir, out_path=tmp_path / "bars.png")
-    heat = plots.figure_generalization(metrics_dir, out_path=tmp_path / "gen.png")
-    for path in (bars, heat):
-        width, height = _png_size(path)
-        assert width > 600 and height > 300
+def test_test_bars_plot_each_policy_on_its_own_count(metrics_dir, drawn, tmp_path):
+    plots.figure_test_bars(metrics_dir, out_path=tmp_path / "bars.png")
+    (fig,) = drawn
+    bars = {
+        c.get_label(): [round(b.get_height(), 6) for b in c]
+        for c in fig.axes[0].containers
+        if isinstance(c, BarContainer)
+    }
+    # Trained and tested on 1 intruder: cnn 0.9 and 1.0 over the seeds; on 2: 0.8 and 0.9.
+    assert bars == {
+        "CNN-DQN": [95, 85],
+        "MLP-DQN": [75, 65],
+        "Direct": [20, 20],
+        "MVP": [60, 60],
+    }
+
+
+def test_generalization_annotates_the_seed_means(metrics_dir, drawn, tmp_path):
+    plots.figure_generalization(metrics_dir, out_path=tmp_path / "gen.png")
+    (fig,) = drawn
+    # mlp trained on 1: 75 on 1, 55 on 2; trained on 2: 45 on 1, 65 on 2 (see metrics_dir).
+    assert [t.get_text() for t in fig.axes[1].texts] == ["75", "55", "45", "65"]
 
 
 def test_missing_metrics_skip_the_figures(tmp_path):
@@ -266,85 +261,144 @@ def test_unreadable_metrics_name_the_file(tmp_path):
 
 
 # --------------------------------------------------------------------------------------------
-# Trajectories and the GIF
+# Recorded episodes: figure 6 and the GIF
 # --------------------------------------------------------------------------------------------
 
 
-def test_closest_approach_by_hand():
-    # Ownship east at 2 px/step from (100, 300); intruder south at 2 px/step from (320, 500).
-    # d(t) = (220 - 2t, 200 - 2t): closest at t = 105, d = sqrt(10^2 + 10^2).
-    s = Scenario(
-        own_x=100.0,
-        own_y=300.0,
-        own_heading_deg=0.0,
-        own_speed=2.0,
-        target_x=500.0,
-        target_y=300.0,
-        intruder_x=np.array([320.0]),
-        intruder_y=np.array([500.0]),
-        intruder_heading_deg=np.array([270.0]),
-        intruder_speed=np.array([2.0]),
-        intruder_spawn=np.array([0]),
+def _record(label: str, policy: str, scenarios, index: int | None = None) -> RecordedEpisode:
+    """Return a baseline's recorded episode of one scenario, as the evaluate stage writes it."""
+    index = showcase_scenario(scenarios, WORLD) if index is None else index
+    flown = run_episodes(
+        make_baseline(policy, WORLD), scenarios, "positions", ENV, record_trajectories=True
     )
-    t = np.arange(0.0, 151.0, 10.0)
-    trajectory = np.column_stack([t, 100 + 2 * t, np.full_like(t, 300.0)])
-    cpa = plots.closest_approach(trajectory, s, WORLD)
-    assert cpa.t[0] == pytest.approx(105.0)
-    assert cpa.distance[0] == pytest.approx(math.sqrt(200.0))
-    np.testing.assert_allclose(cpa.own_xy[0], [310.0, 300.0])
-    np.testing.assert_allclose(cpa.intruder_xy[0], [320.0, 290.0])
-
-
-def test_closest_approach_skips_an_intruder_not_yet_spawned():
-    s = generate_scenarios(1, 1, seed=3)[0]
-    late = Scenario(**{**s.__dict__, "intruder_spawn": np.array([500])})
-    trajectory = np.array([[0.0, s.own_x, s.own_y], [6.0, s.own_x + 1, s.own_y]])
-    assert np.isnan(plots.closest_approach(trajectory, late, WORLD).t[0])
-
-
-def test_pick_showcase_scenario_takes_the_first_with_two_conflicts():
-    s = generate_scenarios(20, 3, seed=5)
-    counts = nominal_encounters(s, WORLD).conflict.sum(axis=1)
-    i = plots.pick_showcase_scenario(s, WORLD)
-    assert counts[i] >= 2 and (counts[:i] < 2).all()
-    one = generate_scenarios(5, 1, seed=5)
-    ones = nominal_encounters(one, WORLD).conflict.sum(axis=1)
-    assert plots.pick_showcase_scenario(one, WORLD) == int(np.argmax(ones))
-
-
-def test_figure6_with_baselines_only(tmp_path):
-    mvp, direct = make_baseline("mvp", WORLD), make_baseline("direct", WORLD)
-    scenarios = {2: generate_scenarios(5, 2, seed=1), 3: generate_scenarios(5, 3, seed=2)}
-    out = plots.figure6_trajectories(
-        {"cnn": direct, "mlp": {2: direct}, "mvp": mvp},  # mlp has no 3-intruder model
-        scenarios,
-        Params(),
-        out_path=tmp_path / "f6.png",
+    return RecordedEpisode(
+        policy=label.split("_")[0],
+        scenarios=f"test_{scenarios.n_intruders}.parquet",
+        scenario_index=index,
+        scenario=scenarios[index],
+        trajectory=flown.trajectories[index],
+        episode=flown.episodes.iloc[index].to_dict(),
     )
-    width, height = _png_size(out)
-    assert width > 1000 and height > 600
-    assert plots.figure6_trajectories({}, scenarios, Params(), out_path=tmp_path / "x.png") is None
 
 
-def test_episode_gif_of_a_baseline(tmp_path):
-    s = generate_scenarios(5, 2, seed=4)
-    scenario = s[plots.pick_showcase_scenario(s, WORLD)]
-    out = plots.episode_gif(
-        make_baseline("mvp", WORLD), scenario, None, Params(), out_path=tmp_path / "e.gif"
-    )
+#: The test sets of the recorded episodes, by intruder count.
+TEST_SETS = {2: generate_scenarios(6, 2, seed=1), 3: generate_scenarios(6, 3, seed=2)}
+
+
+@pytest.fixture(scope="module")
+def recorded() -> dict[tuple[str, int], RecordedEpisode]:
+    """Return recorded episodes keyed (label, k): baselines stand in for the learned runs."""
+    episodes = {}
+    for k, s in TEST_SETS.items():
+        episodes["mvp", k] = _record("mvp", "mvp", s)
+        episodes["cnn_2_s0", k] = _record("cnn_2_s0", "direct", s)
+    episodes["mlp_3_s0", 3] = _record("mlp_3_s0", "mvp_turn", TEST_SETS[3])
+    return episodes
+
+
+@pytest.fixture(scope="module")
+def trajectories_dir(tmp_path_factory, recorded) -> Path:
+    """Return the recorded episodes written as the evaluate stage lays them out."""
+    root = tmp_path_factory.mktemp("trajectories")
+    for (label, k), episode in recorded.items():
+        write_recorded_episode(episode, root / label / f"test_{k}.json")
+    return root
+
+
+def _ownship_line(ax) -> np.ndarray:
+    (line,) = [
+        ln
+        for ln in ax.get_lines()
+        if ln.get_color() == plots.OWNSHIP_COLOR and ln.get_linestyle() == "-"
+    ]
+    return np.asarray(line.get_xydata())
+
+
+def test_showcase_episodes_fall_back_to_the_nearest_count(recorded, caplog):
+    with caplog.at_level(logging.WARNING, logger="cdr.plots"):
+        shown = plots.showcase_episodes(recorded, trained_counts=(1, 2, 3), seed=0)
+    assert list(shown) == ["cnn", "mlp", "mvp"]
+    # cnn has a run trained on 2 only: it stands in for 3; mlp has a 3-intruder run only.
+    assert shown["cnn"][3] is recorded["cnn_2_s0", 3]
+    assert shown["mlp"] == {3: recorded["mlp_3_s0", 3]}
+    assert "using cnn_2_s0" in caplog.text
+    assert plots.showcase_episodes(recorded, (1, 2, 3), seed=1).keys() == {"mvp"}
+
+
+def test_figure6_draws_the_recorded_paths(recorded, drawn, tmp_path):
+    shown = plots.showcase_episodes(recorded, (2, 3), seed=0)
+
+    out = plots.figure6_trajectories(shown, WORLD, out_path=tmp_path / "f6.png")
+
+    assert out.is_file()
+    (fig,) = drawn
+    grid = np.array(fig.axes[:6]).reshape(2, 3)  # rows 2 and 3 intruders; cnn, mlp, mvp
+    for r, k in enumerate((2, 3)):
+        for c, label in enumerate(("cnn", "mlp", "mvp")):
+            ax, episode = grid[r, c], shown[label].get(k)
+            if episode is None:
+                assert "not recorded" in ax.get_title() and not ax.axison
+                continue
+            np.testing.assert_array_equal(_ownship_line(ax), episode.trajectory[:, 1:])
+            e = episode.episode
+            resolved = f"{int(e['resolved_conflicts'])}/{int(e['nominal_conflicts'])} conflicts"
+            assert resolved in ax.get_title()
+            # One protected zone per intruder, centred where geometry puts the closest approach.
+            s = episode.scenario
+            spawn = s.intruder_spawn.astype(float)
+            track = geometry.straight_track(
+                s.intruder_x, s.intruder_y, s.intruder_heading_deg, s.intruder_speed, spawn
+            )
+            cpa = geometry.closest_approach_on_path(
+                episode.trajectory, *track, spawn, intruder_exit_step(s, WORLD)
+            )
+            met = np.isfinite(cpa.t)
+            zones = [p for p in ax.patches if isinstance(p, Circle)]
+            assert met.any() and [z.radius for z in zones] == [WORLD.separation_px] * met.sum()
+            np.testing.assert_allclose([z.center for z in zones], cpa.other_xy[met])
+    index = showcase_scenario(TEST_SETS[2], WORLD)
+    assert f"scenario {index} of the 2-intruder test set" in fig.get_suptitle()
+
+
+def test_figure6_refuses_a_row_of_different_scenarios(recorded, tmp_path):
+    other = _record("mvp", "mvp", TEST_SETS[2], index=showcase_scenario(TEST_SETS[2], WORLD) + 1)
+    shown = {"cnn": {2: recorded["cnn_2_s0", 2]}, "mvp": {2: other}}
+    with pytest.raises(ValueError, match="different scenarios"):
+        plots.figure6_trajectories(shown, WORLD, out_path=tmp_path / "f6.png")
+    assert plots.figure6_trajectories({}, WORLD, out_path=tmp_path / "f6.png") is None
+    assert not (tmp_path / "f6.png").exists()
+
+
+def test_episode_frames_are_what_the_environment_rendered(recorded):
+    episode = recorded["mvp", 3]
+    env = ConflictEnv(3, "positions", config=ENV, render_mode="rgb_array")
+    env.reset(options={"scenario": episode.scenario})
+    mvp = make_baseline("mvp", WORLD)
+    live, done = [env.render()], False
+    while not done:
+        _, _, terminated, truncated, _ = env.step(mvp.act(env.traffic()))
+        live.append(env.render())
+        done = terminated or truncated
+
+    frames = plots.episode_frames(episode, WORLD)
+
+    assert len(frames) == len(live) == len(episode.trajectory)
+    for frame, shown in zip(frames, live, strict=True):
+        np.testing.assert_array_equal(frame, shown)
+
+
+def test_episode_gif_has_a_frame_per_decision_and_holds_the_last(recorded, tmp_path):
+    episode = recorded["mvp", 2]
+    out = plots.episode_gif(episode, WORLD, out_path=tmp_path / "e.gif", fps=10, hold_last_s=2)
     assert 0 < out.stat().st_size < 2_000_000
     with Image.open(out) as im:
         assert im.format == "GIF" and im.size == plots.GIF_SIZE
-        assert im.n_frames > 1
-
-
-def test_episode_gif_rejects_a_model_of_another_observation(tmp_path):
-    env = ConflictEnv(2, "positions")
-    model = build_model("mlp", env, AgentConfig(buffer_size=100), seed=0)
-    scenario = generate_scenarios(1, 2, seed=4)[0]
-    with pytest.raises(ValueError, match="observation space"):
-        plots.episode_gif(model, scenario, "image", Params(), out_path=tmp_path / "e.gif")
-    assert not (tmp_path / "e.gif").exists()
+        assert im.n_frames == len(episode.trajectory)
+        durations = []
+        for i in range(im.n_frames):
+            im.seek(i)
+            durations.append(im.info["duration"])
+    assert durations == [100] * (len(episode.trajectory) - 1) + [2000]
 
 
 # --------------------------------------------------------------------------------------------
@@ -352,44 +406,74 @@ def test_episode_gif_rejects_a_model_of_another_observation(tmp_path):
 # --------------------------------------------------------------------------------------------
 
 
-def test_make_figures_draws_what_its_inputs_allow(runs_dir, metrics_dir, tmp_path):
+def _figures_params(tmp_path: Path) -> Params:
     params = Params()
-    params.generate.out_dir = str(tmp_path / "scenarios")
+    params.generate.out_dir = str(tmp_path / "no_scenarios")  # the figures read no test set
     params.train.intruders = [1, 2]
     params.train.rolling_window = 10
-    write_scenarios(
-        generate_scenarios(5, 2, seed=8), dataset_path(params.generate.out_dir, "test", 2)
-    )
+    return params
+
+
+def test_make_figures_draws_what_its_inputs_allow(
+    runs_dir, metrics_dir, trajectories_dir, tmp_path
+):
     out = tmp_path / "figures"
     out.mkdir()
-    (out / plots.GIF_CNN).write_bytes(b"an old GIF of a model that no longer exists")
+    (out / plots.GIF_MLP).write_bytes(b"an old GIF of episodes no longer recorded")
+    params = _figures_params(tmp_path)
 
-    written = plots.make_figures(params, runs_dir, metrics_dir, out, seeds=[0, 1])
+    everything = plots.make_figures(
+        params, runs_dir, metrics_dir, out, [0, 1], trajectories_dir=trajectories_dir
+    )
+    without = plots.make_figures(
+        params, runs_dir, metrics_dir, out, [0, 1], trajectories_dir=tmp_path / "none"
+    )
 
-    names = {p.name for p in written}
-    expected = set(plots.OUTPUTS) - {plots.GIF_CNN, plots.GIF_MLP}  # no model_best.zip
-    assert names == expected
-    assert all(p.stat().st_size > 0 for p in written)
-    assert not (out / plots.GIF_CNN).exists(), "the stale GIF was kept"
+    # mlp's only recording is of 3 intruders, the GIF's row is 2: no mlp GIF.
+    assert {p.name for p in everything} == set(plots.OUTPUTS) - {plots.GIF_MLP}
+    assert {p.name for p in without} == set(plots.OUTPUTS) - {
+        plots.FIGURE6,
+        plots.GIF_CNN,
+        plots.GIF_MLP,
+    }
+    assert not (out / plots.GIF_MLP).exists(), "the stale GIF was kept"
+    assert not (out / plots.FIGURE6).exists()
 
 
-def test_make_figures_flies_the_best_models(tmp_path):
-    runs = tmp_path / "runs"
-    for model, observation in (("cnn", "image"), ("mlp", "positions")):
-        env = ConflictEnv(2, observation)
-        agent = build_model(model, env, AgentConfig(buffer_size=100), seed=0)
-        (runs / f"{model}_2_s0").mkdir(parents=True)
-        agent.save(runs / f"{model}_2_s0" / "model_best.zip")
-    params = Params()
-    params.generate.out_dir = str(tmp_path / "scenarios")
-    params.train.intruders = [2, 3]
-    for k in (2, 3):
-        path = dataset_path(params.generate.out_dir, "test", k)
-        write_scenarios(generate_scenarios(3, k, seed=k), path)
+_DRAW_TWICE = """
+import sys
+from pathlib import Path
+from cdr import plots
+from cdr.config import Params
 
-    written = plots.make_figures(params, runs, tmp_path / "no_metrics", tmp_path / "f", [0])
+runs, metrics, trajectories, out = map(Path, sys.argv[1:5])
+params = Params()
+params.train.intruders = [1, 2]
+params.train.rolling_window = 10
+plots.make_figures(params, runs, metrics, out, [0, 1], trajectories_dir=trajectories)
+"""
 
-    assert {p.name for p in written} == {plots.FIGURE6, plots.GIF_CNN, plots.GIF_MLP}
-    for name in (plots.GIF_CNN, plots.GIF_MLP):
-        with Image.open(tmp_path / "f" / name) as im:
-            assert im.n_frames > 1
+
+def test_figures_are_byte_identical_across_processes(
+    runs_dir, metrics_dir, trajectories_dir, tmp_path
+):
+    outs = [tmp_path / "a", tmp_path / "b"]
+    for out in outs:
+        drawn = subprocess.run(
+            [sys.executable, "-c", _DRAW_TWICE, runs_dir, metrics_dir, trajectories_dir, out],
+            capture_output=True,
+            text=True,
+        )
+        assert drawn.returncode == 0, drawn.stderr[-3000:]
+    a, b = ({p.name: p.read_bytes() for p in out.iterdir()} for out in outs)
+    assert set(a) == set(plots.OUTPUTS) - {plots.GIF_MLP}
+    assert a == b
+    with Image.open(outs[0] / plots.FIGURE6) as im:
+        assert "Software" not in im.info
+
+
+def test_figures_are_set_in_the_dejavu_sans_that_matplotlib_ships():
+    with plots._styled():
+        font = font_manager.findfont(font_manager.FontProperties(family=["sans-serif"]))
+    assert Path(font).name == "DejaVuSans.ttf"
+    assert Path(font).is_relative_to(Path(mpl.get_data_path()))

@@ -1,4 +1,4 @@
-"""Tests for the report: loaders, the comparison rules, the claims and the written README."""
+"""Tests for the report: the comparison rules, the claims file and its verdicts, the README."""
 
 from __future__ import annotations
 
@@ -17,23 +17,20 @@ from cdr.evaluation import STATISTICS
 from cdr.report import (
     Claim,
     build_report,
-    claim_cnn_vs_mlp,
-    claim_crr_converges,
-    claim_fewer_turns,
-    claim_slower_with_more_intruders,
-    claim_success_converges,
-    claim_success_speed,
     compare_intervals,
     convergence_episode,
+    decide,
     fmt_ci,
-    load_test_metrics,
-    load_training_curves,
-    load_tuned,
+    load_claims,
     own_test_results,
     results_table,
-    rolling_rates,
     seed_mean_curve,
+    tuning_table,
 )
+from cdr.results import load_test_metrics, load_training_curves
+
+CLAIMS = load_claims()
+CONVERGED = CLAIMS.converged
 
 WINDOW = 10
 EPISODES = 60
@@ -151,6 +148,9 @@ def study(tmp_path: Path) -> dict[str, Path]:
                 "best_value": 0.951,
                 "best_params": {"learning_rate": 0.001, "n_steps": 3},
                 "n_trials": 4,
+                "n_enqueued": 2,
+                "n_sampled": 2,
+                "n_tpe": 1,
                 "n_complete": 3,
                 "n_pruned": 1,
                 "best_trial": 1,
@@ -198,42 +198,33 @@ def test_compare_intervals_rules():
     assert compare_intervals((1.0, 2.0), (3.0, 4.0), higher_is_better=False) == "better"
 
 
-def test_rolling_crr_is_a_ratio_of_sums():
-    episodes = pd.DataFrame(
-        {"success": [1, 0, 1], "nominal_conflicts": [1, 2, 0], "resolved_conflicts": [1, 1, 0]}
-    )
-    rates = rolling_rates(episodes, window=2)
-    assert rates["episode"].tolist() == [1, 2, 3]
-    assert math.isnan(rates["crr"][0])  # no full window yet
-    assert rates["crr"][1] == pytest.approx(2 / 3)
-    assert rates["crr"][2] == pytest.approx(1 / 2)
-    assert rates["success_rate"][2] == pytest.approx(0.5)
-
-
 def test_convergence_episode_needs_the_rate_to_stay():
     episodes = [1, 2, 3, 4, 5]
-    assert convergence_episode(episodes, [math.nan, 0.96, 0.5, 0.96, 0.97]) == 4
-    assert convergence_episode(episodes, [0.96, 0.96, 0.96, 0.96, 0.90]) is None
-    assert convergence_episode(episodes, [0.95] * 5) == 1
-    assert convergence_episode([], []) is None
+    assert convergence_episode(episodes, [math.nan, 0.96, 0.5, 0.96, 0.97], 0.95) == 4
+    assert convergence_episode(episodes, [0.96, 0.96, 0.96, 0.96, 0.90], 0.95) is None
+    assert convergence_episode(episodes, [0.95] * 5, 0.95) == 1
+    # Within the rounding allowance below the threshold counts as reaching it.
+    assert convergence_episode(episodes, [0.95 - 1e-12] * 5, 0.95) is None
+    assert convergence_episode(episodes, [0.95 - 1e-12] * 5, 0.95, rounding=1e-9) == 1
+    assert convergence_episode([], [], 0.95) is None
 
 
 def test_seed_mean_curve_reaches_threshold_at_hand_computed_episodes(study):
     curves = load_training_curves(study["runs_dir"], WINDOW)
     mean = seed_mean_curve(curves, "cnn", 1)
     assert mean["n_seeds"].eq(2).all()
-    assert convergence_episode(mean["episode"], mean["success_rate"]) == 34
-    assert convergence_episode(mean["episode"], mean["crr"]) == 39
+    assert convergence_episode(mean["episode"], mean["success_rate"], CONVERGED) == 34
+    assert convergence_episode(mean["episode"], mean["crr"], CONVERGED) == 39
 
 
 def test_load_test_metrics_one_row_per_label_and_k(study):
     tests = load_test_metrics(study["metrics_dir"])
     assert len(tests) == 8
     assert tests["policy"].tolist()[:4] == ["cnn"] * 4
-    row = tests[(tests["label"] == "cnn_1_s0") & (tests["k"] == 2)].iloc[0]
-    assert (row["train_intruders"], row["seed"], row["success_rate"]) == (1, 0, 0.8)
+    row = tests[(tests["label"] == "cnn_1_s0") & (tests["n_intruders"] == 2)].iloc[0]
+    assert (row["train_intruders"], row["train_seed"], row["success_rate"]) == (1, 0, 0.8)
     assert math.isnan(row["extra_path_pct"])  # null in the file
-    assert math.isnan(tests.loc[tests["label"] == "mvp", "seed"].iloc[0])
+    assert math.isnan(tests.loc[tests["label"] == "mvp", "train_seed"].iloc[0])
 
 
 def test_own_test_results_mean_spread_and_envelope(study):
@@ -260,13 +251,15 @@ def test_results_table_rows(study):
     assert results_table(load_test_metrics(study["metrics_dir"] / "nowhere")).startswith("_Not run")
 
 
-def test_load_tuned_file_or_folder(tmp_path):
-    (tmp_path / "tuned").mkdir()
-    (tmp_path / "tuned" / "cnn.yaml").write_text("learning_rate: 0.001\n")
-    assert load_tuned(tmp_path / "tuned") == {"cnn": {"learning_rate": 0.001}}
-    (tmp_path / "flat.yaml").write_text("gamma: 0.99\n")
-    assert load_tuned(tmp_path / "flat.yaml") == {"cnn": {"gamma": 0.99}, "mlp": {"gamma": 0.99}}
-    assert load_tuned(tmp_path / "missing.yaml") == {}
+def test_tuning_table_says_how_many_trials_tpe_sampled_and_which_won():
+    new = {"n_trials": 12, "n_enqueued": 2, "n_sampled": 10, "n_tpe": 6, "n_complete": 11}
+    new |= {"n_pruned": 1, "best_trial": 9, "best_origin": "TPE", "best_value": 0.5}
+    # A summary written before the sampler's counts were recorded: those cells are n/a.
+    old = {"n_trials": 3, "n_complete": 3, "n_pruned": 0, "best_trial": 1, "best_value": 0.9}
+    lines = tuning_table({"mlp": old, "cnn": new}).splitlines()
+    assert lines[0].startswith("| Model | Trials | Enqueued | Sampled | By TPE | Complete |")
+    assert lines[2].startswith("| `cnn` | 12 | 2 | 10 | 6 | 11 | 1 | 9 (TPE) | 0.5000 |")
+    assert lines[3].startswith("| `mlp` | 3 | n/a | n/a | n/a | 3 | 0 | 1 | 0.9000 |")
 
 
 # --- claims -----------------------------------------------------------------------------------
@@ -275,7 +268,7 @@ def test_load_tuned_file_or_folder(tmp_path):
 def test_crr_claim_episode_and_verdict(study):
     curves = load_training_curves(study["runs_dir"], WINDOW)
     tests = load_test_metrics(study["metrics_dir"])
-    claim = claim_crr_converges(curves, tests, WINDOW)
+    claim = decide("crr_converges", curves, tests, WINDOW)
     assert isinstance(claim, Claim)
     assert "converges at episode 39 (seeds: episode 30, episode 40)" in claim.measured
     assert "0.992" in claim.measured  # the test CRR, mean over seeds
@@ -286,27 +279,30 @@ def test_crr_claim_episode_and_verdict(study):
 def test_success_claims(study):
     curves = load_training_curves(study["runs_dir"], WINDOW)
     tests = load_test_metrics(study["metrics_dir"])
-    speed = claim_success_speed(curves, WINDOW)
+    speed = decide("success_speed", curves, tests, WINDOW)
     assert "converges at episode 34" in speed.measured
     assert speed.verdict == "reproduced"
     # cnn with 2 intruders never succeeds in training: not 100% everywhere ...
-    converges = claim_success_converges(curves, tests, WINDOW)
+    converges = decide("success_converges", curves, tests, WINDOW)
     assert converges.verdict == "not reproduced"
     assert "before the ~2,000 episodes" in converges.measured
     # ... but with 1 intruder both the training tail (1.0) and the test rate (0.955) pass.
-    one = claim_success_converges(
-        curves[curves["n_intruders"] == 1], tests[tests["k"] == 1], WINDOW
+    one = decide(
+        "success_converges",
+        curves[curves["n_intruders"] == 1],
+        tests[tests["n_intruders"] == 1],
+        WINDOW,
     )
     assert one.verdict == "reproduced"
     # 1 intruder converges at 34, 2 intruders never: slower with more intruders.
-    slower = claim_slower_with_more_intruders(curves, WINDOW)
+    slower = decide("slower_with_more_intruders", curves, tests, WINDOW)
     assert slower.verdict == "reproduced"
     assert "2 intruders: never" in slower.measured
 
 
 def test_cnn_vs_mlp_claim_needs_the_papers_ordering(study):
     tests = load_test_metrics(study["metrics_dir"])
-    claim = claim_cnn_vs_mlp(tests)
+    claim = decide("cnn_vs_mlp", pd.DataFrame(), tests, WINDOW)
     # Overlapping with 1 intruder where the paper has cnn ahead.
     assert "not distinguishable (paper: better)" in claim.measured
     assert claim.verdict == "not reproduced"
@@ -317,19 +313,19 @@ def test_cnn_vs_mlp_claim_needs_the_papers_ordering(study):
         0.78,
         0.82,
     ]
-    assert claim_cnn_vs_mlp(raised).verdict == "reproduced"
+    assert decide("cnn_vs_mlp", pd.DataFrame(), raised, WINDOW).verdict == "reproduced"
 
 
 def test_timing_claim_is_not_tested_when_runs_end_too_early(study):
     curves = load_training_curves(study["runs_dir"], WINDOW)
     failing = curves.assign(success_rate=0.5, crr=0.5)
     # Never converged, but the runs (60 episodes) end long before 1.5 x 1000 episodes.
-    claim = claim_success_speed(failing, WINDOW)
+    claim = decide("success_speed", failing, pd.DataFrame(), WINDOW)
     assert claim.verdict == "not tested"
     assert "converges at never" not in claim.measured and "never" in claim.measured
     # Runs of 2000 episodes that never converge do refute the claim.
     long = failing.assign(episode=failing["episode"] * 40)
-    assert claim_success_speed(long, WINDOW).verdict == "not reproduced"
+    assert decide("success_speed", long, pd.DataFrame(), WINDOW).verdict == "not reproduced"
 
 
 def test_fewer_turns_claim(tmp_path):
@@ -339,24 +335,68 @@ def test_fewer_turns_claim(tmp_path):
     _test_json(metrics, "mlp_2_s0", 2, ok, ok, turns=(3.0, 2.8, 3.2))
     _test_json(metrics, "cnn_3_s0", 3, ok, ok, turns=(3.0, 2.8, 3.2))
     _test_json(metrics, "mlp_3_s0", 3, ok, ok, turns=(3.1, 2.9, 3.3))
-    claim = claim_fewer_turns(load_test_metrics(metrics))
+    claim = decide("fewer_turns", pd.DataFrame(), load_test_metrics(metrics), WINDOW)
     assert "2 intruders: cnn 2.00 [1.80, 2.20] vs mlp 3.00 [2.80, 3.20]: fewer turns" in (
         claim.measured
     )
     assert claim.verdict == "reproduced"
 
 
+def test_claims_file_holds_the_papers_numbers():
+    # The paper's numbers, as the paper states them (section 5, figures 3-5).
+    assert (CLAIMS.converged, CLAIMS.episode_tolerance, CLAIMS.training_episodes) == (
+        0.95,
+        1.5,
+        2000,
+    )
+    assert CLAIMS.spec("success_speed")["episodes"] == 1000
+    assert CLAIMS.spec("crr_converges")["episodes"] == 1500
+    assert CLAIMS.spec("cnn_vs_mlp")["expected"] == {
+        1: "better",
+        2: "better",
+        3: "not distinguishable",
+        4: "worse",
+    }
+    with pytest.raises(KeyError, match="no claim 'nope'"):
+        CLAIMS.spec("nope")
+
+
+def test_no_number_of_the_paper_is_typed_in_the_report_code():
+    source = "\n".join(
+        p.read_text() for p in (Path(__file__).parents[1] / "src/cdr/report").glob("*.py")
+    )
+    for number in ("0.95", "1.5", "1000", "1,000", "1500", "1,500", "2000", "2,000"):
+        # As a number of its own, not inside another one (0.953 in a docstring's example).
+        assert not re.search(rf"(?<![\d.,]){re.escape(number)}(?!\d|[.,]\d)", source), number
+
+
+def test_verdicts_follow_the_claims_file(study, tmp_path):
+    curves = load_training_curves(study["runs_dir"], WINDOW)
+    tests = load_test_metrics(study["metrics_dir"])
+    data = yaml.safe_load((Path(__file__).parents[1] / "src/cdr/claims.yaml").read_text())
+    # cnn with 1 intruder converges at episode 34 (see `study`): within 1.5 x 30 but not 1.5 x 20.
+    spec = next(c for c in data["claims"] if c["id"] == "success_speed")
+    spec["episodes"] = 20
+    data["thresholds"]["converged"] = 0.9
+    path = tmp_path / "claims.yaml"
+    path.write_text(yaml.safe_dump(data))
+    claims = load_claims(path)
+    claim = decide("success_speed", curves, tests, WINDOW, claims)
+    assert claim.statement.startswith("With one intruder the model converges")
+    assert "at about 20 episodes" in claim.statement and "~20 episodes" in claim.title
+    assert "stays >= 0.90" in claim.rule and "by episode 30 (1.5 x the paper's 20)" in claim.rule
+    assert claim.verdict == "not reproduced"
+    spec["rule"] = "guess"
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(ValueError, match="rule 'guess'"):
+        load_claims(path)
+
+
 def test_claims_without_inputs_are_not_tested(tmp_path):
     curves = load_training_curves(tmp_path / "no_runs", WINDOW)
     tests = load_test_metrics(tmp_path / "no_metrics")
-    for claim in (
-        claim_success_converges(curves, tests, WINDOW),
-        claim_crr_converges(curves, tests, WINDOW),
-        claim_success_speed(curves, WINDOW),
-        claim_slower_with_more_intruders(curves, WINDOW),
-        claim_cnn_vs_mlp(tests),
-    ):
-        assert claim.verdict == "not tested"
+    for spec in CLAIMS.claims:
+        assert decide(spec["id"], curves, tests, WINDOW).verdict == "not tested", spec["id"]
 
 
 # --- the written report -----------------------------------------------------------------------
@@ -401,7 +441,7 @@ def test_report_generalization_and_hyperparameters(report):
     assert "| trained on 2 | – | **0.700** |" in report
     assert "| `learning_rate` (α, learning rate) | 0.025 | 0.025 | 0.001 | 0.0005 |" in report
     assert "| `n_steps` | – | 1 | 3 | – |" in report
-    assert "| `cnn` | 4 | 3 | 1 | 1 (enqueued #1) | 0.9510 | 0.2900 | 120 |" in report
+    assert "| `cnn` | 4 | 2 | 2 | 1 | 3 | 1 | 1 (enqueued #1) | 0.9510 | 0.2900 | 120 |" in report
     assert "`cnn`'s Table 1 trial ran with `batch_size` 32 -> 64" in report
     assert "| Reward | proximity " in report
     assert "| MLP-DQN observation | x-y positions of the ownship, target and intruders" in report

@@ -51,7 +51,6 @@ from __future__ import annotations
 
 import json
 import math
-import re
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields
@@ -67,10 +66,10 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 from cdr.atomic import atomic_path, write_text
 from cdr.baselines import Baseline
-from cdr.config import EnvConfig, Params
+from cdr.config import EnvConfig, Params, WorldConfig
 from cdr.env import ConflictEnv, EpisodeAccounting
 from cdr.env.conflict_env import ObservationMode
-from cdr.scenarios import ScenarioSet
+from cdr.scenarios import Scenario, ScenarioSet, nominal_encounters
 
 #: The columns of :func:`run_episodes`' table, in order.
 EPISODE_COLUMNS = ("scenario_id", *(f.name for f in fields(EpisodeAccounting)))
@@ -423,55 +422,119 @@ def write_episodes(episodes: pd.DataFrame, path: str | Path) -> Path:
 
 
 # --------------------------------------------------------------------------------------------
-# Reading the stage's outputs back
+# Recorded episodes: what figure 6 and the GIFs draw
 # --------------------------------------------------------------------------------------------
 
-_RUN_NAME = re.compile(r"^(?P<model>[a-z]+)_(?P<k>\d+)_s(?P<seed>\d+)$")
-_TEST_FILE = re.compile(r"^test_(?P<k>\d+)\.json$")
-#: Columns of :func:`load_test_metrics` besides the statistics and their intervals.
-TEST_KEY_COLUMNS = ("label", "policy", "n_intruders", "train_intruders", "train_seed", "n_episodes")
+#: The showcase rule of figure 6 and the GIFs: the first test scenario with at least this many
+#: nominal conflicts, so that the picture shows more than one conflict being resolved (the
+#: paper's figure 6 shows 2- and 3-intruder encounters).
+SHOWCASE_MIN_CONFLICTS = 2
 
 
-def _float(value: Any) -> float:
-    return float("nan") if value is None else float(value)
+def showcase_scenario(
+    scenarios: ScenarioSet, world: WorldConfig, min_conflicts: int = SHOWCASE_MIN_CONFLICTS
+) -> int:
+    """Return the index of the first scenario with at least ``min_conflicts`` nominal conflicts.
 
-
-def load_test_metrics(metrics_dir: str | Path) -> pd.DataFrame:
-    """Return one row per ``<metrics_dir>/<label>/test_<k>.json``.
-
-    Columns ``label, policy, n_intruders`` (of the test set), ``train_intruders, train_seed``
-    (NaN for baselines) and every statistic of :data:`cdr.evaluation.STATISTICS` with its
-    ``_ci_low`` / ``_ci_high`` (JSON null -> NaN). A missing folder gives an empty table; an
-    unreadable file raises ``ValueError`` naming it.
+    Where none has that many, the first of those with the most nominal conflicts. The rule reads
+    the scenarios only, so every policy evaluated on a set records the same scenario.
     """
-    stat_columns = [f"{s}{suffix}" for s in STATISTICS for suffix in ("", "_ci_low", "_ci_high")]
-    columns = [*TEST_KEY_COLUMNS, *stat_columns]
-    metrics_dir = Path(metrics_dir)
-    rows = []
-    paths = sorted(metrics_dir.glob("*/test_*.json")) if metrics_dir.is_dir() else []
-    for path in paths:
-        name = _TEST_FILE.match(path.name)
-        if name is None:
-            continue
-        try:
-            data = json.loads(path.read_text())
-        except json.JSONDecodeError as err:
-            raise ValueError(f"{path}: not valid JSON ({err})") from None
-        if not isinstance(data, dict):
-            raise ValueError(f"{path}: expected a JSON object, got {type(data).__name__}")
-        label = path.parent.name
-        run = _RUN_NAME.match(label)
-        row = {
-            "label": label,
-            "policy": data.get("policy") or (run["model"] if run else label),
-            "n_intruders": int(data.get("n_intruders") or name["k"]),
-            "train_intruders": _float(data.get("train_intruders", int(run["k"]) if run else None)),
-            "train_seed": _float(data.get("train_seed", int(run["seed"]) if run else None)),
-            "n_episodes": _float(data.get("n_episodes")),
-        }
-        row.update({c: _float(data.get(c)) for c in stat_columns})
-        rows.append(row)
-    return pd.DataFrame(rows, columns=columns)
+    if len(scenarios) == 0:
+        raise ValueError("scenarios is empty: no scenario to pick")
+    counts = nominal_encounters(scenarios, world).conflict.sum(axis=1)
+    enough = np.flatnonzero(counts >= min_conflicts)
+    return int(enough[0]) if enough.size else int(np.argmax(counts))
+
+
+#: Fields of :class:`cdr.scenarios.Scenario` stored as arrays of one value per intruder.
+_INTRUDER_FIELDS = tuple(f.name for f in fields(Scenario) if f.name.startswith("intruder_"))
+
+
+@dataclass(frozen=True)
+class RecordedEpisode:
+    """One greedy test episode as the figures draw it: the scenario, the flown path, the outcome.
+
+    The evaluate stage writes one per policy and test set (:func:`write_recorded_episode`), so
+    that figure 6 and the GIFs are drawn from data and need no model file.
+    """
+
+    policy: str
+    """The policy flown (``cnn``, ``mvp``, ...)."""
+    scenarios: str
+    """The scenario set the episode comes from."""
+    scenario_index: int
+    """Index of the scenario in that set (:func:`showcase_scenario`)."""
+    scenario: Scenario
+    """The scenario's initial conditions: with :mod:`cdr.geometry`, every intruder's track."""
+    trajectory: np.ndarray
+    """``(n_points, 3)`` ownship ``(t, x, y)`` (steps, px), one point per decision boundary."""
+    episode: dict[str, Any]
+    """The episode's row of :func:`run_episodes` (NaN stored as None)."""
+    train_intruders: int | None = None
+    """Intruder count the learned policy was trained on (None for a baseline)."""
+    train_seed: int | None = None
+    """Seed of the learned policy's training run (None for a baseline)."""
+
+    @property
+    def n_intruders(self) -> int:
+        """Return the scenario's intruder count."""
+        return self.scenario.n_intruders
+
+    def to_json(self) -> dict[str, Any]:
+        """Return the record as plain JSON types (the trajectory as columns ``t``, ``x``, ``y``)."""
+        traj = np.asarray(self.trajectory, dtype=np.float64)
+        return _jsonable(
+            {
+                "policy": self.policy,
+                "n_intruders": self.n_intruders,
+                "scenarios": self.scenarios,
+                "scenario_index": self.scenario_index,
+                "train_intruders": self.train_intruders,
+                "train_seed": self.train_seed,
+                "scenario": {f.name: getattr(self.scenario, f.name) for f in fields(Scenario)},
+                "episode": self.episode,
+                "trajectory": {"t": traj[:, 0], "x": traj[:, 1], "y": traj[:, 2]},
+            }
+        )
+
+    @classmethod
+    def from_json(cls, data: Mapping[str, Any]) -> RecordedEpisode:
+        """Return the record that :meth:`to_json` wrote; ``KeyError`` or ``ValueError`` if bad."""
+        s = data["scenario"]
+        scenario = Scenario(
+            **{
+                f.name: (
+                    np.asarray(s[f.name], dtype=np.int64 if f.name == "intruder_spawn" else float)
+                    if f.name in _INTRUDER_FIELDS
+                    else float(s[f.name])
+                )
+                for f in fields(Scenario)
+            }
+        )
+        t = data["trajectory"]
+        trajectory = np.column_stack([np.asarray(t[c], dtype=np.float64) for c in "txy"])
+        if trajectory.shape[0] < 1:
+            raise ValueError("trajectory is empty: expected at least the starting point")
+        if int(data["n_intruders"]) != scenario.n_intruders:
+            raise ValueError(
+                f"n_intruders is {data['n_intruders']} but the scenario has "
+                f"{scenario.n_intruders} intruders"
+            )
+        return cls(
+            policy=str(data["policy"]),
+            scenarios=str(data["scenarios"]),
+            scenario_index=int(data["scenario_index"]),
+            scenario=scenario,
+            trajectory=trajectory,
+            episode=dict(data["episode"]),
+            train_intruders=data.get("train_intruders"),
+            train_seed=data.get("train_seed"),
+        )
+
+
+def write_recorded_episode(recorded: RecordedEpisode, path: str | Path) -> Path:
+    """Write ``recorded`` as JSON (sorted keys, exact floats) atomically; return the path."""
+    return _write_json_atomic(recorded.to_json(), path)
 
 
 # --------------------------------------------------------------------------------------------
@@ -492,12 +555,15 @@ def evaluate_policy(
     model_path: str | Path | None = None,
     episodes_csv: str | Path | None = None,
     limit: int | None = None,
+    trajectory_out: str | Path | None = None,
 ) -> dict[str, Any]:
     """Evaluate ``policy`` on every scenario of a stored set, log it to MLflow; return the summary.
 
     The summary (the statistics of :func:`summarize` plus what was evaluated) goes to ``out`` as
-    JSON and the per-episode table to ``episodes_csv``, both written atomically, so a failed run
-    leaves no partial file.
+    JSON, the per-episode table to ``episodes_csv`` and, to ``trajectory_out``, the
+    :class:`RecordedEpisode` of the set's :func:`showcase_scenario` as this evaluation flew it
+    (what figure 6 and the GIFs draw). All are written atomically, so a failed run leaves no
+    partial file.
     """
     from cdr import tracking
     from cdr.agents import load_model
@@ -539,17 +605,43 @@ def evaluate_policy(
         params={"evaluation": info, "evaluate": cfg.model_dump(), "env": params.env.model_dump()},
         tags=tags,
     ) as run:
-        episodes = run_episodes(agent, scenarios, observation, params.env, n_envs=cfg.n_envs)
+        recorded = None
+        if trajectory_out is None:
+            episodes = run_episodes(agent, scenarios, observation, params.env, n_envs=cfg.n_envs)
+        else:
+            flown = run_episodes(
+                agent,
+                scenarios,
+                observation,
+                params.env,
+                n_envs=cfg.n_envs,
+                record_trajectories=True,
+            )
+            episodes = flown.episodes
+            index = showcase_scenario(scenarios, params.env.world)
+            recorded = RecordedEpisode(
+                policy=policy,
+                scenarios=str(scenarios_path),
+                scenario_index=index,
+                scenario=scenarios[index],
+                trajectory=flown.trajectories[index],
+                episode=episodes.iloc[index].to_dict(),
+                train_intruders=info["train_intruders"],
+                train_seed=info["train_seed"],
+            )
         summary = summarize(episodes, n_boot=cfg.n_boot, seed=cfg.seed)
         summary.update({k: v for k, v in info.items() if v is not None})
         write_summary(summary, out)
         if episodes_csv is not None:
             write_episodes(episodes, episodes_csv)
+        if recorded is not None:
+            write_recorded_episode(recorded, trajectory_out)
         run_id = run.info.run_id
         tracking.log_metrics_row(summary, step=0, run_id=run_id)
         tracking.log_artifact_if_exists(out, run_id=run_id)
-        if episodes_csv is not None:
-            tracking.log_artifact_if_exists(episodes_csv, run_id=run_id)
+        for path in (episodes_csv, trajectory_out):
+            if path is not None:
+                tracking.log_artifact_if_exists(path, run_id=run_id)
     return summary
 
 

@@ -10,6 +10,8 @@ Conventions: ``(dx, dy)`` is the intruder's position *relative to the ownship* a
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -176,3 +178,96 @@ def time_to_exit_box(
         ty = np.where(vy > 0, (height - y) / vy, np.where(vy < 0, -y / vy, np.inf))
     outside = (x < 0) | (x > width) | (y < 0) | (y > height)
     return np.where(outside, 0.0, np.maximum(np.minimum(tx, ty), 0.0))
+
+
+def straight_track(
+    x: ArrayLike, y: ArrayLike, heading_deg: ArrayLike, speed: ArrayLike, t_ref: ArrayLike
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Return ``(x0, y0, vx, vy)``: a straight track at ``(x, y)`` at time ``t_ref``, referred
+    to ``t = 0``, so that its position at ``t`` is :func:`track_position` ``(x0, y0, vx, vy, t)``.
+
+    ``heading_deg`` as in :func:`heading_vector`, ``speed`` in px per step. The arithmetic is the
+    environment's, so positions computed from it equal the ones the environment flew, bit for bit.
+    """
+    x, y, speed, t_ref = (np.asarray(a, dtype=np.float64) for a in (x, y, speed, t_ref))
+    vx, vy = heading_vector(heading_deg)
+    vx, vy = vx * speed, vy * speed
+    return x - vx * t_ref, y - vy * t_ref, vx, vy
+
+
+def track_position(
+    x0: ArrayLike, y0: ArrayLike, vx: ArrayLike, vy: ArrayLike, t: ArrayLike
+) -> tuple[FloatArray, FloatArray]:
+    """Return the position ``(x0 + vx t, y0 + vy t)`` of a straight track at time ``t``."""
+    x0, y0, vx, vy, t = (np.asarray(a, dtype=np.float64) for a in (x0, y0, vx, vy, t))
+    return x0 + vx * t, y0 + vy * t
+
+
+@dataclass(frozen=True)
+class ClosestApproach:
+    """Where a flown path came closest to each of ``M`` straight tracks (arrays of ``M``)."""
+
+    t: FloatArray
+    """Time of the closest approach (NaN: the path and the track never existed at once)."""
+    distance: FloatArray
+    """Separation then."""
+    own_xy: FloatArray
+    """``(M, 2)`` position on the path then."""
+    other_xy: FloatArray
+    """``(M, 2)`` position on the track then."""
+
+
+def closest_approach_on_path(
+    path: ArrayLike,
+    x0: ArrayLike,
+    y0: ArrayLike,
+    vx: ArrayLike,
+    vy: ArrayLike,
+    t_on: ArrayLike,
+    t_off: ArrayLike,
+) -> ClosestApproach:
+    """Return the exact closest approach of a piecewise-straight path to each straight track.
+
+    ``path`` is an ``(n, 3)`` array of ``(t, x, y)`` vertices, flown at constant velocity between
+    them (the ownship between two decisions). Track ``i`` is at ``(x0 + vx t, y0 + vy t)``
+    (:func:`straight_track`) while ``t_on[i] <= t <= t_off[i]`` (an intruder from its spawn to
+    its exit from the canvas). On each segment the minimum is :func:`min_distance_on_interval`
+    over the part of the segment during which the track exists; the result is the smallest
+    over the segments.
+    """
+    path = np.asarray(path, dtype=np.float64)
+    x0, y0, vx, vy, t_on, t_off = (
+        np.atleast_1d(np.asarray(a, dtype=np.float64)) for a in (x0, y0, vx, vy, t_on, t_off)
+    )
+    m = x0.shape[0]
+    nan = np.full(m, np.nan)
+    if path.ndim != 2 or path.shape[1] != 3 or path.shape[0] < 2:
+        return ClosestApproach(nan, nan.copy(), np.full((m, 2), np.nan), np.full((m, 2), np.nan))
+    t0, px, py = path[:-1, 0], path[:-1, 1], path[:-1, 2]
+    dt = np.diff(path[:, 0])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        pvx = np.where(dt > 0, np.diff(path[:, 1]) / dt, 0.0)
+        pvy = np.where(dt > 0, np.diff(path[:, 2]) / dt, 0.0)
+    # Segments along axis 0, tracks along axis 1.
+    ox, oy = track_position(x0[None], y0[None], vx[None], vy[None], t0[:, None])
+    tau, d = min_distance_on_interval(
+        ox - px[:, None],
+        oy - py[:, None],
+        vx[None] - pvx[:, None],
+        vy[None] - pvy[:, None],
+        np.maximum(t_on[None] - t0[:, None], 0.0),
+        np.minimum(t_off[None] - t0[:, None], dt[:, None]),
+    )
+    seg = np.argmin(d, axis=0)
+    cols = np.arange(m)
+    ok = np.isfinite(d[seg, cols])
+    tau_best = tau[seg, cols]
+    t_best = np.where(ok, t0[seg] + tau_best, np.nan)
+    own = np.column_stack([px[seg] + pvx[seg] * tau_best, py[seg] + pvy[seg] * tau_best])
+    other = np.column_stack(track_position(x0, y0, vx, vy, t_best))
+    return ClosestApproach(
+        t_best,
+        np.where(ok, d[seg, cols], np.nan),
+        np.where(ok[:, None], own, np.nan),
+        np.where(ok[:, None], other, np.nan),
+    )

@@ -13,7 +13,7 @@ written. The figures depend on their inputs only.
 | `figure4_crr.png`          | `figure4_crr`           | paper figure 4: training CRR, 1 intruder|
 | `figure4_crr_panels.png`   | `figure4_crr_panels`    | the same, a panel per intruder count    |
 | `figure5_cnn_vs_mlp.png`   | `figure5_cnn_vs_mlp`    | paper figure 5: CNN-DQN vs MLP-DQN      |
-| `figure6_trajectories.png` | `figure6_trajectories`  | paper figure 6: flown trajectories      |
+| `figure6_trajectories.png` | `figure6_trajectories`  | paper figure 6: recorded trajectories   |
 | `test_success_crr.png`     | `figure_test_bars`      | test success rate and CRR per policy    |
 | `generalization.png`       | `figure_generalization` | train-on-k, test-on-k' success rate     |
 | `episode_{cnn,mlp}.gif`    | `episode_gif`           | one test episode, animated              |
@@ -21,17 +21,23 @@ written. The figures depend on their inputs only.
 Inputs (the layout of the other stages' outputs):
 
 * training runs: ``<runs_dir>/<model>_<k>_s<seed>/episodes.csv`` (columns of
-  :data:`cdr.agents.callbacks.EPISODE_COLUMNS`) and ``model_best.zip``;
+  :data:`cdr.agents.callbacks.EPISODE_COLUMNS`);
 * test evaluations: ``<metrics_dir>/<label>/test_<k>.json`` (:func:`cdr.evaluation.summarize`
   plus ``policy``, ``n_intruders``, ``train_intruders``, ``train_seed``), where ``label`` is a
   run directory's name (``cnn_2_s0``) or a baseline's (``mvp``);
-* test scenarios: ``<generate.out_dir>/test_<k>.parquet``.
+* recorded test episodes: ``<trajectories_dir>/<label>/test_<k>.json``
+  (:class:`cdr.evaluation.RecordedEpisode`, read by :func:`cdr.results.load_recorded_episodes`),
+  the showcase scenario of each test set as each policy flew it in the evaluate stage.
 
-Training curves are recomputed from each episode's ``success``, ``resolved_conflicts`` and
-``nominal_conflicts`` (:func:`rolling_success`, :func:`rolling_crr`), so the figures do not
-depend on the rolling columns the run stored. Curves of several seeds are averaged episode by
-episode over the episodes every seed reached, with a 95% Student-t confidence band of the mean
-(no band with one seed).
+No model file is read and no policy is flown: figure 6 and the GIFs draw the recorded episodes.
+Text is set in DejaVu Sans (:data:`FONTS`), PNGs carry no software version and GIFs use one
+fixed palette, so the same inputs give the same bytes.
+
+Training curves are :func:`cdr.results.load_training_curves`: the rolling rates of
+:mod:`cdr.rates` (NaN until a full window of episodes has been flown), recomputed from each
+episode's ``success``, ``resolved_conflicts`` and ``nominal_conflicts``. Curves of several
+seeds are averaged episode by episode over the episodes every seed reached, with a 95%
+Student-t confidence band of the mean (no band with one seed).
 """
 
 from __future__ import annotations
@@ -39,12 +45,11 @@ from __future__ import annotations
 import contextlib
 import logging
 import math
-import re
 from collections.abc import Iterator, Mapping, Sequence
-from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
+import matplotlib as mpl
 import numpy as np
 import pandas as pd
 import seaborn as sns
@@ -56,25 +61,15 @@ from PIL import Image
 from scipy import stats
 
 from cdr import geometry
-from cdr.agents import load_model
 from cdr.atomic import atomic_path
-from cdr.baselines import BASELINES, Baseline, make_baseline
-from cdr.config import EnvConfig, Params, TrainConfig, WorldConfig
-from cdr.env import ConflictEnv, rendering
-from cdr.env.conflict_env import ObservationMode
-from cdr.evaluation import LEARNED, Predictor, load_test_metrics, run_episodes
-from cdr.scenarios import (
-    Scenario,
-    ScenarioSet,
-    dataset_path,
-    intruder_exit_step,
-    load_scenarios,
-    nominal_encounters,
-)
+from cdr.baselines import BASELINES
+from cdr.config import Params, TrainConfig, WorldConfig
+from cdr.env import intruder_tracks, rendering
+from cdr.evaluation import LEARNED, RecordedEpisode
+from cdr.results import RunId, load_recorded_episodes, load_test_metrics, load_training_curves
+from cdr.scenarios import intruder_exit_step
 
 logger = logging.getLogger(__name__)
-
-Policy = Baseline | Predictor
 
 #: Output files of :func:`make_figures`, in the order they are drawn.
 FIGURE3 = "figure3_success_rate.png"
@@ -102,14 +97,26 @@ OUTPUTS = (
 DPI = 120
 #: seaborn's style and context for every figure.
 STYLE, CONTEXT = "whitegrid", "notebook"
+#: Every figure's text in DejaVu Sans, which matplotlib ships, so that a PNG's bytes do not
+#: depend on the fonts a machine has installed (seaborn's styles try Arial first).
+FONTS = {
+    "font.family": "sans-serif",
+    "font.sans-serif": ["DejaVu Sans"],
+    "mathtext.fontset": "dejavusans",
+}
 #: Level of the confidence bands and intervals.
 CONFIDENCE = 0.95
 #: Episodes in the rolling rates unless told otherwise (the training callback's default).
 DEFAULT_WINDOW = TrainConfig().rolling_window
 #: The paper's figure 6 shows the 2- and 3-intruder scenarios.
 SHOWCASE_INTRUDERS = (2, 3)
+#: The baseline that figure 6 sets beside the learned policies.
+SHOWCASE_BASELINE = "mvp"
 #: Size of the animated GIF's frames (px): half the canvas keeps an episode under 2 MB.
 GIF_SIZE = (400, 300)
+#: Shades per drawing colour in the GIFs' fixed palette (4 colours x 62 shades + background fit
+#: GIF's 256 entries).
+GIF_RAMP = 63
 #: Names shown in titles and legends; other labels are shown as they are.
 DISPLAY_NAMES = {
     "cnn": "CNN-DQN",
@@ -123,7 +130,6 @@ POLICY_ORDER = (*LEARNED, *BASELINES)
 _PALETTE = sns.color_palette("colorblind", 10)
 POLICY_COLORS = {name: _PALETTE[i] for i, name in enumerate(POLICY_ORDER)}
 
-_RUN_NAME = re.compile(r"^(?P<model>[a-z]+)_(?P<k>\d+)_s(?P<seed>\d+)$")
 _PANEL_LETTERS = "abcdefghijklmnopqrstuvwxyz"
 
 
@@ -151,125 +157,6 @@ def _intruders_label(k: int) -> str:
 # --------------------------------------------------------------------------------------------
 # Training curves
 # --------------------------------------------------------------------------------------------
-
-
-def _check_window(window: int) -> None:
-    if isinstance(window, bool) or not isinstance(window, int | np.integer) or window < 1:
-        raise ValueError(f"window must be a positive number of episodes, got {window!r}")
-
-
-def rolling_success(episodes: pd.DataFrame, window: int) -> pd.Series:
-    """Return the success rate (0 to 1) over the last ``window`` episodes, at every episode.
-
-    The first ``window - 1`` episodes average the episodes so far, as the training callback does.
-    """
-    _check_window(window)
-    rate = episodes["success"].astype(float).rolling(window, min_periods=1).mean()
-    return rate.rename("success_rate")
-
-
-def rolling_crr(episodes: pd.DataFrame, window: int) -> pd.Series:
-    """Return the CRR over the last ``window`` episodes: sum resolved / sum nominal conflicts.
-
-    NaN where the window holds no nominal conflict. Like the test CRR, a ratio of sums.
-    """
-    _check_window(window)
-    resolved = episodes["resolved_conflicts"].astype(float).rolling(window, min_periods=1).sum()
-    nominal = episodes["nominal_conflicts"].astype(float).rolling(window, min_periods=1).sum()
-    return (resolved / nominal.where(nominal > 0)).rename("crr")
-
-
-@dataclass(frozen=True)
-class RunDir:
-    """A training run directory ``<model>_<n_intruders>_s<seed>``."""
-
-    model: str
-    n_intruders: int
-    seed: int
-    path: Path
-
-
-def find_runs(
-    runs_dir: Path,
-    models: Sequence[str],
-    intruders: Sequence[int],
-    seeds: Sequence[int] | None = None,
-) -> list[RunDir]:
-    """Return the run directories of ``models`` x ``intruders`` (x ``seeds``; None: any seed).
-
-    Sorted by model (in the order given), intruder count, seed.
-    """
-    runs_dir = Path(runs_dir)
-    if not runs_dir.is_dir():
-        return []
-    found = []
-    for path in runs_dir.iterdir():
-        m = _RUN_NAME.match(path.name)
-        if m is None or not path.is_dir():
-            continue
-        run = RunDir(m["model"], int(m["k"]), int(m["seed"]), path)
-        if run.model in models and run.n_intruders in intruders:
-            if seeds is None or run.seed in seeds:
-                found.append(run)
-    order = {name: i for i, name in enumerate(models)}
-    return sorted(found, key=lambda r: (order[r.model], r.n_intruders, r.seed))
-
-
-def read_episodes(path: Path) -> pd.DataFrame:
-    """Return a run's ``episodes.csv`` (the columns the figures need), sorted by episode.
-
-    A last row cut short by a run still writing is dropped.
-    """
-    needed = ["episode", "success", "nominal_conflicts", "resolved_conflicts"]
-    try:
-        df = pd.read_csv(path)
-    except pd.errors.EmptyDataError:
-        return pd.DataFrame(columns=needed)
-    missing = [c for c in needed if c not in df.columns]
-    if missing:
-        raise ValueError(
-            f"{path}: missing columns {missing}; expected those of "
-            "cdr.agents.callbacks.EPISODE_COLUMNS"
-        )
-    return df[needed].dropna().sort_values("episode", kind="stable").reset_index(drop=True)
-
-
-def load_training_curves(
-    runs_dir: Path,
-    models: Sequence[str],
-    intruders: Sequence[int],
-    window: int = DEFAULT_WINDOW,
-    seeds: Sequence[int] | None = None,
-) -> pd.DataFrame:
-    """Return the rolling success rate and CRR of every run found, one row per episode.
-
-    Columns ``model, n_intruders, seed, episode, success_rate, crr`` (rates 0 to 1). Runs without
-    an ``episodes.csv``, or with no episode yet, are left out.
-    """
-    columns = ["model", "n_intruders", "seed", "episode", "success_rate", "crr"]
-    parts = []
-    for run in find_runs(runs_dir, models, intruders, seeds):
-        csv = run.path / "episodes.csv"
-        if not csv.is_file():
-            continue
-        episodes = read_episodes(csv)
-        if episodes.empty:
-            continue
-        parts.append(
-            pd.DataFrame(
-                {
-                    "model": run.model,
-                    "n_intruders": run.n_intruders,
-                    "seed": run.seed,
-                    "episode": episodes["episode"].astype(int),
-                    "success_rate": rolling_success(episodes, window),
-                    "crr": rolling_crr(episodes, window),
-                }
-            )
-        )
-    if not parts:
-        return pd.DataFrame(columns=columns)
-    return pd.concat(parts, ignore_index=True)[columns]
 
 
 def seed_band(curves: pd.DataFrame, value: str, confidence: float = CONFIDENCE) -> pd.DataFrame:
@@ -314,8 +201,8 @@ def seed_band(curves: pd.DataFrame, value: str, confidence: float = CONFIDENCE) 
 
 @contextlib.contextmanager
 def _styled() -> Iterator[None]:
-    """Apply seaborn's style for the figure drawn inside, and only for it."""
-    with sns.axes_style(STYLE), sns.plotting_context(CONTEXT):
+    """Apply seaborn's style and :data:`FONTS` for the figure drawn inside, and only for it."""
+    with sns.axes_style(STYLE), sns.plotting_context(CONTEXT), mpl.rc_context(FONTS):
         yield
 
 
@@ -386,7 +273,7 @@ def _curves_or_skip(
     window: int,
     seeds: Sequence[int] | None,
 ) -> pd.DataFrame | None:
-    curves = load_training_curves(runs_dir, models, intruders, window, seeds)
+    curves = load_training_curves(runs_dir, window, models, intruders, seeds)
     if curves.empty:
         _skip(
             figure,
@@ -532,164 +419,88 @@ def figure5_cnn_vs_mlp(
 # --------------------------------------------------------------------------------------------
 
 
-def observation_of(policy: Policy) -> ObservationMode:
-    """Return the observation a policy reads: a baseline's ``positions`` (it reads the traffic
-    anyway), an SB3 model's ``image`` for a ``(frames, H, W)`` space, else ``positions``."""
-    if hasattr(policy, "act"):
-        return "positions"
-    space = getattr(policy, "observation_space", None)
-    if space is None or space.shape is None:
-        raise TypeError(
-            f"policy must be a baseline (act) or an SB3 model (observation_space, predict), "
-            f"got {type(policy).__name__}"
-        )
-    return "image" if len(space.shape) == 3 else "positions"
+def showcase_episodes(
+    recorded: Mapping[tuple[str, int], RecordedEpisode],
+    trained_counts: Sequence[int],
+    seed: int,
+    intruders: Sequence[int] = SHOWCASE_INTRUDERS,
+) -> dict[str, dict[int, RecordedEpisode]]:
+    """Return the recorded episodes figure 6 shows: policy label -> intruder count -> episode.
 
-
-def pick_showcase_scenario(
-    scenarios: ScenarioSet, world: WorldConfig, min_conflicts: int = 2
-) -> int:
-    """Return the index of the first scenario with at least ``min_conflicts`` nominal conflicts.
-
-    Where none has that many, the first of those with the most nominal conflicts.
+    ``recorded`` is :func:`cdr.results.load_recorded_episodes` (``(label, k)`` -> episode). For
+    each learned model, the run of ``seed`` trained on ``k`` intruders, else the one trained on
+    the nearest count of ``trained_counts`` (with a warning); then :data:`SHOWCASE_BASELINE`.
+    Policies with no recording for any of ``intruders`` are left out.
     """
-    if len(scenarios) == 0:
-        raise ValueError("scenarios is empty: no scenario to pick")
-    counts = nominal_encounters(scenarios, world).conflict.sum(axis=1)
-    enough = np.flatnonzero(counts >= min_conflicts)
-    return int(enough[0]) if enough.size else int(np.argmax(counts))
+    counts = sorted(set(trained_counts))
+    out: dict[str, dict[int, RecordedEpisode]] = {}
+    for model in LEARNED:
+        per_k = {}
+        for k in intruders:
+            for j in sorted({*counts, k}, key=lambda j: (abs(j - k), j)):
+                label = RunId(model, j, seed).label
+                if (label, k) in recorded:
+                    if j != k:
+                        logger.warning(
+                            "figure 6: no %s run trained on %d intruders recorded: using %s",
+                            model,
+                            k,
+                            label,
+                        )
+                    per_k[k] = recorded[label, k]
+                    break
+        if per_k:
+            out[model] = per_k
+    base = SHOWCASE_BASELINE
+    baseline = {k: recorded[base, k] for k in intruders if (base, k) in recorded}
+    if baseline:
+        out[base] = baseline
+    return out
 
 
-def one_scenario(scenarios: ScenarioSet, index: int) -> ScenarioSet:
-    """Return the set holding only scenario ``index`` of ``scenarios``."""
-    if not -len(scenarios) <= index < len(scenarios):
-        raise IndexError(f"scenario index {index} out of range for a set of {len(scenarios)}")
-    index %= len(scenarios)
-    return ScenarioSet(
-        **{f.name: getattr(scenarios, f.name)[index : index + 1] for f in fields(scenarios)}
-    )
-
-
-@dataclass(frozen=True)
-class ClosestApproach:
-    """Where the ownship came closest to each intruder during an episode (arrays of ``M``)."""
-
-    t: np.ndarray
-    """Step of the closest approach (NaN: the two never flew at the same time)."""
-    distance: np.ndarray
-    """Separation then (px)."""
-    own_xy: np.ndarray
-    """``(M, 2)`` ownship position then (px)."""
-    intruder_xy: np.ndarray
-    """``(M, 2)`` intruder position then (px)."""
-
-
-def intruder_position(scenario: Scenario, t: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
-    """Return the intruders' positions ``(x, y)`` at step ``t``, on their straight tracks (px)."""
-    vx, vy = geometry.heading_vector(scenario.intruder_heading_deg)
-    vx, vy = vx * scenario.intruder_speed, vy * scenario.intruder_speed
-    dt = np.asarray(t, dtype=np.float64) - scenario.intruder_spawn
-    return scenario.intruder_x + vx * dt, scenario.intruder_y + vy * dt
-
-
-def closest_approach(
-    trajectory: np.ndarray, scenario: Scenario, world: WorldConfig
-) -> ClosestApproach:
-    """Return the ownship's exact closest approach to each intruder along a flown trajectory.
-
-    ``trajectory`` is the ``(n, 3)`` array of ``(t, x, y)`` at decision boundaries
-    (:class:`cdr.evaluation.EvaluationResult`); within a decision both aircraft fly straight, so
-    the minimum over each segment is the closest point of approach clipped to the part of it
-    during which the intruder is on the canvas (from its spawn to its exit step).
-    """
-    traj = np.asarray(trajectory, dtype=np.float64)
-    m = scenario.n_intruders
-    t_best = np.full(m, np.nan)
-    d_best = np.full(m, np.nan)
-    own = np.full((m, 2), np.nan)
-    intr = np.full((m, 2), np.nan)
-    if traj.shape[0] >= 2:
-        t0, x0, y0 = traj[:-1, 0], traj[:-1, 1], traj[:-1, 2]
-        dt = np.diff(traj[:, 0])
-        with np.errstate(divide="ignore", invalid="ignore"):
-            ovx = np.where(dt > 0, np.diff(traj[:, 1]) / dt, 0.0)
-            ovy = np.where(dt > 0, np.diff(traj[:, 2]) / dt, 0.0)
-        hx, hy = geometry.heading_vector(scenario.intruder_heading_deg)
-        ivx, ivy = hx * scenario.intruder_speed, hy * scenario.intruder_speed
-        spawn = scenario.intruder_spawn.astype(np.float64)
-        gone = intruder_exit_step(scenario, world)
-        ix, iy = intruder_position(scenario, t0[:, None])
-        lo = np.maximum(spawn[None] - t0[:, None], 0.0)
-        hi = np.minimum(gone[None] - t0[:, None], dt[:, None])
-        tau, d = geometry.min_distance_on_interval(
-            ix - x0[:, None],
-            iy - y0[:, None],
-            ivx[None] - ovx[:, None],
-            ivy[None] - ovy[:, None],
-            lo,
-            hi,
-        )
-        seg = np.argmin(d, axis=0)
-        cols = np.arange(m)
-        ok = np.isfinite(d[seg, cols])
-        t_at = t0[seg] + tau[seg, cols]
-        t_best = np.where(ok, t_at, np.nan)
-        d_best = np.where(ok, d[seg, cols], np.nan)
-        own_x = x0[seg] + ovx[seg] * tau[seg, cols]
-        own_y = y0[seg] + ovy[seg] * tau[seg, cols]
-        own = np.where(ok[:, None], np.column_stack([own_x, own_y]), np.nan)
-        px, py = intruder_position(scenario, t_at)
-        intr = np.where(ok[:, None], np.column_stack([px, py]), np.nan)
-    return ClosestApproach(t_best, d_best, own, intr)
-
-
-def fly(
-    policy: Policy, scenarios: ScenarioSet, index: int, env_config: EnvConfig
-) -> tuple[np.ndarray, pd.Series]:
-    """Return the ownship's ``(t, x, y)`` trajectory and the episode row of one flown scenario."""
-    result = run_episodes(
-        policy,
-        one_scenario(scenarios, index),
-        observation_of(policy),
-        env_config,
-        n_envs=1,
-        record_trajectories=True,
-    )
-    return result.trajectories[0], result.episodes.iloc[0]
-
-
-def _outcome(row: pd.Series) -> str:
-    if row["success"]:
+def _outcome(episode: Mapping[str, Any]) -> str:
+    if episode["success"]:
         end = "target reached"
-    elif row["collision"]:
+    elif episode["collision"]:
         end = "collision"
-    elif row["out_of_bounds"]:
+    elif episode["out_of_bounds"]:
         end = "left the canvas"
     else:
         end = "timed out"
-    nominal = int(row["nominal_conflicts"])
-    return f"{end}, {int(row['resolved_conflicts'])}/{nominal} conflicts resolved"
+    nominal = int(episode["nominal_conflicts"])
+    return f"{end}, {int(episode['resolved_conflicts'])}/{nominal} conflicts resolved"
 
 
-def _draw_episode(ax: Axes, scenario: Scenario, trajectory: np.ndarray, world: WorldConfig) -> None:
-    """Draw one flown episode on the canvas, in the paper's figure 6 manner."""
+def _draw_episode(ax: Axes, recorded: RecordedEpisode, world: WorldConfig) -> None:
+    """Draw one recorded episode on the canvas, in the paper's figure 6 manner."""
+    scenario, trajectory = recorded.scenario, recorded.trajectory
     t_end = float(trajectory[-1, 0])
     spawn = scenario.intruder_spawn.astype(np.float64)
     gone = intruder_exit_step(scenario, world)
+    x0, y0, vx, vy = geometry.straight_track(
+        scenario.intruder_x,
+        scenario.intruder_y,
+        scenario.intruder_heading_deg,
+        scenario.intruder_speed,
+        spawn,
+    )
+
+    def at(i: int, *t: float) -> tuple[np.ndarray, np.ndarray]:
+        return geometry.track_position(x0[i], y0[i], vx[i], vy[i], np.array(t))
+
     for i in range(scenario.n_intruders):
         # Solid while the episode ran, dotted afterwards until the intruder leaves the canvas.
         flown_until = min(max(t_end, spawn[i]), gone[i])
         for a, b, style in ((spawn[i], flown_until, "-"), (flown_until, gone[i], ":")):
             if b > a:
-                xs, ys = intruder_position(scenario, np.array([a, b])[:, None])
-                ax.plot(xs[:, i], ys[:, i], style, color=INTRUDER_COLOR, lw=1.8)
+                ax.plot(*at(i, a, b), style, color=INTRUDER_COLOR, lw=1.8)
         # An arrowhead halfway along the track shows the direction of flight.
         mid = (spawn[i] + gone[i]) / 2
-        xs, ys = intruder_position(scenario, np.array([mid - 1.0, mid])[:, None])
+        xs, ys = at(i, mid - 1.0, mid)
         ax.annotate(
             "",
-            xy=(xs[1, i], ys[1, i]),
-            xytext=(xs[0, i], ys[0, i]),
+            xy=(xs[1], ys[1]),
+            xytext=(xs[0], ys[0]),
             arrowprops={
                 "arrowstyle": "-|>",
                 "color": INTRUDER_COLOR,
@@ -706,10 +517,10 @@ def _draw_episode(ax: Axes, scenario: Scenario, trajectory: np.ndarray, world: W
             mew=1.5,
             ms=5,
         )
-    cpa = closest_approach(trajectory, scenario, world)
+    cpa = geometry.closest_approach_on_path(trajectory, x0, y0, vx, vy, spawn, gone)
     for i in range(scenario.n_intruders):
         if np.isfinite(cpa.t[i]):
-            cx, cy = cpa.intruder_xy[i]
+            cx, cy = cpa.other_xy[i]
             ax.add_patch(
                 Circle((cx, cy), world.separation_px, fill=False, ec=ZONE_COLOR, lw=1.2, ls="--")
             )
@@ -754,51 +565,66 @@ def _legend_handles() -> list[Line2D]:
     ]
 
 
+def _row_scenario(episodes: Mapping[str, Mapping[int, RecordedEpisode]], k: int) -> int:
+    """Return the scenario index that every recorded episode of row ``k`` flew."""
+    flown = {
+        label: (e.scenario_index, e.scenario.own_x, e.scenario.own_y, *e.scenario.intruder_x)
+        for label, per_k in episodes.items()
+        if (e := per_k.get(k)) is not None
+    }
+    if len(set(flown.values())) != 1:
+        index = {label: key[0] for label, key in flown.items()}
+        raise ValueError(
+            f"figure 6: the {k}-intruder episodes were recorded on different scenarios (index "
+            f"by policy: {index}); expected one, cdr.evaluation.showcase_scenario of one test set"
+        )
+    return next(iter(flown.values()))[0]
+
+
 def figure6_trajectories(
-    policies: Mapping[str, Policy | Mapping[int, Policy]],
-    scenarios: Mapping[int, ScenarioSet],
-    params: Params,
-    scenario_index: Mapping[int, int] | None = None,
+    episodes: Mapping[str, Mapping[int, RecordedEpisode]],
+    world: WorldConfig,
     *,
     out_path: Path,
 ) -> Path | None:
     """Return the path of the paper's figure 6: trajectories flown on the same test scenarios.
 
-    Columns are ``policies`` (label -> a policy for every row, or a mapping intruder count ->
-    policy, e.g. the model trained on that count); rows are the ``scenarios`` sets (intruder
-    count -> set), each flown on the scenario ``scenario_index[k]`` (default
-    :func:`pick_showcase_scenario`). A policy missing for a row leaves its cell empty.
+    Columns are the policies of ``episodes`` (label -> intruder count -> the episode the evaluate
+    stage recorded, :func:`showcase_episodes`); rows are the intruder counts any of them has.
+    Every episode of a row must be of the same scenario; a policy with no episode for a row
+    leaves its cell empty. Nothing is flown: the figure draws the recorded data.
     """
-    rows = sorted(k for k, s in scenarios.items() if s is not None and len(s) > 0)
-    if not rows or not policies:
-        _skip("figure 6", "no test scenarios" if not rows else "no policies")
+    rows = sorted({k for per_k in episodes.values() for k in per_k})
+    if not rows:
+        _skip("figure 6", "no recorded episodes")
         return None
-    world = params.env.world
-    index = {k: pick_showcase_scenario(scenarios[k], world) for k in rows}
-    index.update({k: v for k, v in (scenario_index or {}).items() if k in index})
-    labels = list(policies)
+    index = {k: _row_scenario(episodes, k) for k in rows}
+    labels = list(episodes)
     with _styled():
         fig = Figure(figsize=(4.8 * len(labels), 4.6 * len(rows)), layout="constrained")
         axes = fig.subplots(len(rows), len(labels), squeeze=False)
         for r, k in enumerate(rows):
-            scenario = scenarios[k][index[k]]
             for c, label in enumerate(labels):
                 ax = axes[r, c]
-                entry = policies[label]
-                policy = entry.get(k) if isinstance(entry, Mapping) else entry
+                recorded = episodes[label].get(k)
                 head = f"({_PANEL_LETTERS[r]}) {display_name(label)}, {_intruders_label(k)}"
-                if policy is None:
+                if recorded is None:
                     ax.set_axis_off()
-                    ax.set_title(f"{head}\nno model")
+                    ax.set_title(f"{head}\nnot recorded")
                     continue
-                trajectory, row = fly(policy, scenarios[k], index[k], params.env)
-                _draw_episode(ax, scenario, trajectory, world)
+                _draw_episode(ax, recorded, world)
                 if r < len(rows) - 1:
                     ax.set_xlabel("")
                 if c > 0:
                     ax.set_ylabel("")
-                ax.set_title(f"{head}\n{_outcome(row)}", fontsize="medium")
-        fig.legend(handles=_legend_handles(), loc="outside lower center", ncols=3, fontsize="small")
+                ax.set_title(f"{head}\n{_outcome(recorded.episode)}", fontsize="medium")
+        # A legend column per panel column, at most three: no wider than the panels above it.
+        fig.legend(
+            handles=_legend_handles(),
+            loc="outside lower center",
+            ncols=min(3, len(labels)),
+            fontsize="small",
+        )
         fig.suptitle(
             "Trajectories on the same test scenarios\n"
             + "; ".join(
@@ -961,61 +787,66 @@ def figure_generalization(
 # --------------------------------------------------------------------------------------------
 
 
-def episode_frames(
-    policy: Policy, scenario: Scenario, observation: ObservationMode | None, env_config: EnvConfig
-) -> list[np.ndarray]:
-    """Return the rendered ``(H, W, 3)`` frames of one episode: the start and every decision."""
-    observation = observation or observation_of(policy)
-    env = ConflictEnv(
-        n_intruders=scenario.n_intruders,
-        observation=observation,
-        config=env_config,
-        render_mode="rgb_array",
-    )
-    uses_traffic = hasattr(policy, "act")
-    if not uses_traffic and policy.observation_space != env.observation_space:
-        raise ValueError(
-            f"the model's observation space {policy.observation_space} does not match the "
-            f"environment's {env.observation_space} for observation={observation!r}"
+def episode_frames(recorded: RecordedEpisode, world: WorldConfig) -> list[np.ndarray]:
+    """Return the ``(H, W, 3)`` frames of a recorded episode: its start and every decision.
+
+    Frame ``i`` is :func:`cdr.env.rendering.render_frame` of the episode up to decision ``i``,
+    intruders placed by :func:`cdr.env.intruder_tracks`: the picture that
+    :meth:`cdr.env.ConflictEnv.render` showed at that decision.
+    """
+    trajectory = recorded.trajectory
+    ix, iy, active = intruder_tracks(recorded.scenario, world, trajectory[:, 0])
+    intruders = np.stack([ix, iy], axis=-1)
+    target = (float(recorded.scenario.target_x), float(recorded.scenario.target_y))
+    return [
+        rendering.render_frame(
+            world, target, trajectory[: i + 1, 1:], intruders[: i + 1], active[: i + 1]
         )
-    try:
-        obs, _ = env.reset(options={"scenario": scenario})
-        frames = [env.render()]
-        done = False
-        while not done:
-            if uses_traffic:
-                action = policy.act(env.traffic())
-            else:
-                action, _ = policy.predict(obs, deterministic=True)
-            obs, _, terminated, truncated, _ = env.step(int(np.asarray(action).item()))
-            frames.append(env.render())
-            done = terminated or truncated
-    finally:
-        env.close()
-    return frames
+        for i in range(len(trajectory))
+    ]
+
+
+def _gif_palette() -> Image.Image:
+    """Return the GIFs' fixed palette: :data:`GIF_RAMP` shades from the background to each of
+    the rendering's colours, what a scaled frame's anti-aliased pixels blend between."""
+    background = np.array(rendering.BACKGROUND, dtype=np.float64)
+    shades = np.linspace(0.0, 1.0, GIF_RAMP)[1:, None]
+    entries = [background[None]] + [
+        background + shades * (np.array(c, dtype=np.float64) - background)
+        for c in (rendering.OWNSHIP, rendering.INTRUDER, rendering.ZONE, rendering.TARGET)
+    ]
+    colours = np.rint(np.concatenate(entries)).astype(np.uint8)
+    # The unused entries repeat the background, so that no pixel maps to them.
+    padded = np.concatenate([colours, np.repeat(colours[:1], 256 - len(colours), axis=0)])
+    palette = Image.new("P", (1, 1))
+    palette.putpalette(padded.ravel().tolist())
+    return palette
 
 
 def episode_gif(
-    policy: Policy,
-    scenario: Scenario,
-    observation: ObservationMode | None,
-    params: Params,
+    recorded: RecordedEpisode,
+    world: WorldConfig,
     *,
     out_path: Path,
     fps: float = 10,
     size: tuple[int, int] = GIF_SIZE,
     hold_last_s: float = 1.0,
 ) -> Path:
-    """Return the path of an animated GIF of ``policy`` flying ``scenario``, one frame a decision.
+    """Return the path of an animated GIF of a recorded episode, one frame a decision.
 
-    ``observation`` is what the policy reads (None: :func:`observation_of`). Frames are the
-    environment's own rendering scaled to ``size`` (width, height); the last is held for
-    ``hold_last_s`` seconds before the loop starts again.
+    Frames are :func:`episode_frames` scaled to ``size`` (width, height) and mapped without
+    dithering onto one fixed palette, so the bytes depend on the episode only; the last frame
+    is held for ``hold_last_s`` seconds before the loop starts again.
     """
     if fps <= 0:
         raise ValueError(f"fps must be > 0, got {fps}")
-    frames = episode_frames(policy, scenario, observation, params.env)
-    images = [Image.fromarray(f).resize(size, Image.Resampling.LANCZOS) for f in frames]
+    palette = _gif_palette()
+    images = [
+        Image.fromarray(f)
+        .resize(size, Image.Resampling.LANCZOS)
+        .quantize(palette=palette, dither=Image.Dither.NONE)
+        for f in episode_frames(recorded, world)
+    ]
     frame_ms = round(1000 / fps)
     durations = [frame_ms] * (len(images) - 1) + [max(frame_ms, round(1000 * hold_last_s))]
     out_path = Path(out_path)
@@ -1027,6 +858,7 @@ def episode_gif(
             append_images=images[1:],
             duration=durations,
             loop=0,
+            optimize=False,
         )
     return out_path
 
@@ -1036,61 +868,26 @@ def episode_gif(
 # --------------------------------------------------------------------------------------------
 
 
-def _test_set(params: Params, k: int) -> ScenarioSet | None:
-    path = dataset_path(params.generate.out_dir, "test", k)
-    if not path.is_file():
-        logger.warning("no %d-intruder test set at %s", k, path)
-        return None
-    return load_scenarios(path, params.env.world)
-
-
-class _ModelCache:
-    """Best models of the runs, loaded once each; a missing one falls back to a near count."""
-
-    def __init__(self, runs_dir: Path, counts: Sequence[int], seed: int) -> None:
-        self.runs_dir, self.counts, self.seed = runs_dir, sorted(counts), seed
-        self._loaded: dict[Path, Predictor] = {}
-        self._warned: set[str] = set()
-
-    def _warn(self, message: str) -> None:
-        if message not in self._warned:
-            self._warned.add(message)
-            logger.warning(message)
-
-    def path(self, model: str, k: int) -> Path | None:
-        """Return the best model of ``model`` trained on ``k`` intruders, else the nearest count."""
-        for j in sorted(set(self.counts) | {k}, key=lambda j: (abs(j - k), j)):
-            p = self.runs_dir / f"{model}_{j}_s{self.seed}" / "model_best.zip"
-            if p.is_file():
-                if j != k:
-                    self._warn(f"no {model} model trained on {k} intruders: using {p}")
-                return p
-        self._warn(f"no {model}_<k>_s{self.seed}/model_best.zip under {self.runs_dir}")
-        return None
-
-    def get(self, model: str, k: int) -> Predictor | None:
-        """Return the loaded model for ``k`` intruders, or None when there is none."""
-        p = self.path(model, k)
-        if p is None:
-            return None
-        if p not in self._loaded:
-            self._loaded[p] = load_model(p, model)
-        return self._loaded[p]
-
-
 def make_figures(
-    params: Params, runs_dir: Path, metrics_dir: Path, out_dir: Path, seeds: Sequence[int]
+    params: Params,
+    runs_dir: Path,
+    metrics_dir: Path,
+    out_dir: Path,
+    seeds: Sequence[int],
+    *,
+    trajectories_dir: Path,
 ) -> list[Path]:
     """Draw every figure its inputs allow into ``out_dir``; return the written paths.
 
-    Training curves use the runs of ``seeds``; figure 6 and the GIFs the best models of the
-    first seed (``model_best.zip`` of ``<model>_<k>_s<seed>``, k the scenario's intruder count or
-    the nearest one trained). An output of :data:`OUTPUTS` that could not be drawn this time is
-    removed, so that ``out_dir`` never shows a figure of older inputs.
+    Training curves use the runs of ``seeds``; figure 6 and the GIFs the episodes that the
+    evaluate stage recorded under ``trajectories_dir`` (:func:`showcase_episodes`, with the
+    first seed). Nothing is flown and no model file is read. An output of :data:`OUTPUTS` that
+    could not be drawn this time is removed, so that ``out_dir`` never shows a figure of older
+    inputs.
     """
     runs_dir, metrics_dir, out_dir = Path(runs_dir), Path(metrics_dir), Path(out_dir)
     seeds = list(seeds)
-    cfg = params.train
+    cfg, world = params.train, params.env.world
     intruders, window = tuple(cfg.intruders), cfg.rolling_window
     crr_k = 1 if 1 in intruders else min(intruders)
     drawn: list[Path | None] = [
@@ -1104,29 +901,20 @@ def make_figures(
         figure5_cnn_vs_mlp(runs_dir, LEARNED, intruders, window, seeds, out_path=out_dir / FIGURE5),
     ]
 
-    test_sets = {k: s for k in SHOWCASE_INTRUDERS if (s := _test_set(params, k)) is not None}
-    models = _ModelCache(runs_dir, intruders, seeds[0] if seeds else 0)
-    policies: dict[str, Policy | dict[int, Policy]] = {}
-    for model in LEARNED:
-        per_row = {k: p for k in test_sets if (p := models.get(model, k)) is not None}
-        if per_row:
-            policies[model] = per_row
-    policies["mvp"] = make_baseline("mvp", params.env.world)
-    drawn.append(figure6_trajectories(policies, test_sets, params, out_path=out_dir / FIGURE6))
+    showcase = showcase_episodes(
+        load_recorded_episodes(trajectories_dir), intruders, seeds[0] if seeds else 0
+    )
+    drawn.append(figure6_trajectories(showcase, world, out_path=out_dir / FIGURE6))
     drawn.append(figure_test_bars(metrics_dir, out_path=out_dir / TEST_BARS))
     drawn.append(figure_generalization(metrics_dir, LEARNED, out_path=out_dir / GENERALIZATION))
 
-    gif_k = next(iter(test_sets), None)
+    rows = sorted({k for per_k in showcase.values() for k in per_k})
     for model, name in (("cnn", GIF_CNN), ("mlp", GIF_MLP)):
-        policy = models.get(model, gif_k) if gif_k is not None else None
-        if policy is None:
-            _skip(name, "no test scenarios" if gif_k is None else f"no {model} model")
+        recorded = showcase.get(model, {}).get(rows[0]) if rows else None
+        if recorded is None:
+            _skip(name, f"no recorded {model} episode under {trajectories_dir}")
             continue
-        s = test_sets[gif_k]
-        scenario = s[pick_showcase_scenario(s, params.env.world)]
-        drawn.append(
-            episode_gif(policy, scenario, observation_of(policy), params, out_path=out_dir / name)
-        )
+        drawn.append(episode_gif(recorded, world, out_path=out_dir / name))
 
     written = [p for p in drawn if p is not None]
     for name in OUTPUTS:

@@ -1,0 +1,144 @@
+"""``reports/README.md`` from the pipeline's outputs: what was run, the results, the paper's claims.
+
+Every number in the report is read from a file: the pipeline's outputs, through
+:mod:`cdr.results`, and the paper's claims, numbers and thresholds, from the claims file
+``cdr/claims.yaml`` (:func:`load_claims`). Any input may be missing; that part of the report then
+says "Not run". The package is split as the work is:
+
+| Module                  | Does                                                               |
+|-------------------------|--------------------------------------------------------------------|
+| :mod:`cdr.results`      | loading: runs, training curves, test metrics, tuning, figures      |
+| :mod:`cdr.report.claims`| deciding: aggregation over seeds, interval comparison, verdicts    |
+| :mod:`cdr.report.render`| rendering: one markdown section per function                       |
+| :mod:`cdr.report.text`  | number and table formatting                                        |
+
+The report is deterministic: rows are sorted, floats have fixed formats and nothing depends on
+the clock, so two builds from the same files give the same bytes.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from cdr import results
+from cdr.atomic import write_text
+from cdr.config import Params
+from cdr.report.claims import (
+    Claim,
+    Claims,
+    Comparison,
+    Verdict,
+    compare_intervals,
+    convergence_episode,
+    decide,
+    final_training_success,
+    load_claims,
+    own_test_results,
+    paper_claims,
+    seed_mean_curve,
+)
+from cdr.report.render import (
+    baseline_verdicts,
+    claims_section,
+    figures_section,
+    footer_section,
+    generalization_section,
+    header_section,
+    hyperparameters_section,
+    per_run_table,
+    results_section,
+    results_table,
+    tuning_table,
+    verdicts_section,
+)
+from cdr.report.text import fmt, fmt_ci
+
+__all__ = [
+    "Claim",
+    "Claims",
+    "Comparison",
+    "Verdict",
+    "baseline_verdicts",
+    "build_report",
+    "claims_section",
+    "compare_intervals",
+    "convergence_episode",
+    "decide",
+    "figures_section",
+    "final_training_success",
+    "fmt",
+    "fmt_ci",
+    "footer_section",
+    "generalization_section",
+    "header_section",
+    "hyperparameters_section",
+    "load_claims",
+    "own_test_results",
+    "paper_claims",
+    "per_run_table",
+    "provenance",
+    "results_section",
+    "results_table",
+    "seed_mean_curve",
+    "tuning_table",
+    "verdicts_section",
+]
+
+
+def provenance(root: str | Path | None = None) -> dict[str, str]:
+    """Return the git commit (``git.commit``) and package versions (``version.<dist>``).
+
+    Only fields that stay the same between two builds from the same checkout: no timestamps,
+    and not ``git.dirty``, which writing the report itself can flip.
+    """
+    from cdr.tracking import run_tags
+
+    tags = run_tags(root=None if root is None else Path(root))
+    return {k: v for k, v in tags.items() if k == "git.commit" or k.startswith("version.")}
+
+
+def build_report(
+    params: Params,
+    runs_dir: Path,
+    metrics_dir: Path,
+    figures_dir: Path,
+    tuned_path: Path,
+    tune_dir: Path,
+    out: Path,
+    profile: str = "default",
+    claims_path: Path | None = None,
+) -> Path:
+    """Write the study's report (``reports/README.md``) atomically from its inputs; return ``out``.
+
+    ``claims_path`` is the claims file (default: the one shipped with ``cdr``). Any other input
+    may be missing: its section then says "Not run".
+    """
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    window = params.train.rolling_window
+    claims = load_claims(claims_path)
+    summaries = results.load_run_summaries(runs_dir)
+    curves = results.load_training_curves(runs_dir, window)
+    tests = results.load_test_metrics(metrics_dir)
+    tuned = results.load_tuned(tuned_path)
+    tuning = results.load_tuning_summaries(tune_dir)
+    sections = [
+        header_section(params, summaries, profile, provenance(out.parent)),
+        results_section(tests),
+        verdicts_section(tests, claims.reference_baselines),
+        generalization_section(tests),
+        hyperparameters_section(params, tuned, tuning),
+        claims_section(paper_claims(curves, tests, window, claims), params, claims),
+        figures_section(results.list_figures(figures_dir), figures_dir, out.parent),
+        footer_section(
+            {
+                "Training runs": runs_dir,
+                "Test metrics": metrics_dir,
+                "Tuned parameters": tuned_path,
+                "Tuning summaries": tune_dir,
+                "Figures": figures_dir,
+            },
+            profile,
+        ),
+    ]
+    return write_text(out, "\n\n".join(sections) + "\n")

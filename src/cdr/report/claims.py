@@ -1,0 +1,531 @@
+"""Deciding: the paper's claims, read from ``cdr/claims.yaml``, checked against the results.
+
+The claims file holds every claim's text, the paper's numbers and the thresholds; this module
+holds only the rules that turn the study's results into verdicts, one function per kind of rule
+(the ``rule`` field of a claim):
+
+| ``rule``     | Function           | Reproduced when                                            |
+|--------------|--------------------|------------------------------------------------------------|
+| `final_rate` | :func:`final_rate` | final training success and test success >= `converged`,     |
+|              |                    | for every intruder count trained                           |
+| `timing`     | :func:`timing`     | the seed-mean rolling rate converges by `episode_tolerance` |
+|              |                    | x the paper's episodes (and the test rate >= `converged`)  |
+| `ordering`   | :func:`ordering`   | convergence does not come sooner with more intruders       |
+| `comparison` | :func:`comparison` | cnn vs mlp intervals give the paper's ordering per count   |
+
+How results are aggregated and compared (also used by the report's other sections):
+
+* A learned agent's *own* test set has as many intruders as it was trained on. Over the seeds of
+  one (model, intruder count): the mean, the standard deviation, and the *seed envelope*
+  ``[lowest lower bound, highest upper bound]`` of the seeds' 95% bootstrap intervals
+  (:func:`own_test_results`).
+* Two intervals: **better** if the first lies entirely above the second, **worse** if entirely
+  below, otherwise **not distinguishable** (:func:`compare_intervals`).
+* A training curve is the rolling rate of :mod:`cdr.rates`, averaged over seeds on the episodes
+  every seed reached (:func:`seed_mean_curve`).
+"""
+
+from __future__ import annotations
+
+import functools
+import itertools
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import pandas as pd
+import yaml
+
+from cdr.evaluation import LEARNED, STATISTICS
+from cdr.report.text import fmt, intruders, ints, not_run, row_text
+from cdr.results import policy_order
+
+Verdict = Literal["reproduced", "not reproduced", "not tested"]
+Comparison = Literal["better", "worse", "not distinguishable"]
+#: The claims file shipped with the package.
+CLAIMS_FILE = "claims.yaml"
+
+
+@dataclass(frozen=True)
+class Claims:
+    """The contents of the claims file: the paper's numbers, thresholds and claims."""
+
+    training_episodes: int
+    """Length of the paper's training curves (episodes)."""
+    intruders: tuple[int, ...]
+    """Intruder counts of the paper's scenarios."""
+    converged: float
+    """A rate at or above this has converged to 100%."""
+    episode_tolerance: float
+    """A timing claim holds when met by this many times the paper's episodes."""
+    rounding: float
+    """A rate within this of a threshold counts as reaching it."""
+    reference_baselines: tuple[str, ...]
+    """Baselines the learned agents are compared with."""
+    claims: tuple[Mapping[str, Any], ...]
+    """One mapping per claim, in the report's order (``id``, ``rule``, ``title``, ...)."""
+
+    def spec(self, claim_id: str) -> Mapping[str, Any]:
+        """Return the claim ``claim_id``; KeyError naming the known ones if there is none."""
+        for spec in self.claims:
+            if spec["id"] == claim_id:
+                return spec
+        known = ", ".join(s["id"] for s in self.claims)
+        raise KeyError(f"no claim {claim_id!r} in the claims file; known: {known}")
+
+
+def load_claims(path: str | Path | None = None) -> Claims:
+    """Return the claims file at ``path`` (default: ``claims.yaml`` shipped with ``cdr``).
+
+    Raises ValueError naming the file and the key when a key is missing or a rule is unknown.
+    """
+    if path is None:
+        return _packaged_claims()
+    return _parse_claims(Path(path).read_text(), str(path))
+
+
+@functools.cache
+def _packaged_claims() -> Claims:
+    text = resources.files("cdr").joinpath(CLAIMS_FILE).read_text()
+    return _parse_claims(text, f"cdr/{CLAIMS_FILE}")
+
+
+def _parse_claims(text: str, where: str) -> Claims:
+    data = yaml.safe_load(text)
+    try:
+        paper, thresholds = data["paper"], data["thresholds"]
+        claims = tuple(data["claims"])
+        out = Claims(
+            training_episodes=int(paper["training_episodes"]),
+            intruders=tuple(int(k) for k in paper["intruders"]),
+            converged=float(thresholds["converged"]),
+            episode_tolerance=float(thresholds["episode_tolerance"]),
+            rounding=float(thresholds["rounding"]),
+            reference_baselines=tuple(data["reference_baselines"]),
+            claims=claims,
+        )
+        for spec in claims:
+            if spec["rule"] not in RULES:
+                raise ValueError(
+                    f"{where}: claim {spec['id']!r} has rule {spec['rule']!r}; "
+                    f"expected one of {sorted(RULES)}"
+                )
+    except (KeyError, TypeError) as err:
+        raise ValueError(f"{where}: missing or malformed key {err}") from None
+    return out
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One claim of the paper next to what this study measured."""
+
+    statement: str
+    """The claim, quoted or closely paraphrased, with where the paper makes it."""
+    measured: str
+    """What this study measured, with the numbers."""
+    verdict: Verdict
+    """``reproduced``, ``not reproduced`` or ``not tested``."""
+    rule: str
+    """How the verdict follows from the measurement."""
+    title: str = ""
+    """A few words naming the claim (the report's heading)."""
+
+
+# --------------------------------------------------------------------------------------------
+# Aggregation and comparison
+# --------------------------------------------------------------------------------------------
+
+
+def own_test_results(tests: pd.DataFrame) -> pd.DataFrame:
+    """Return one row per (policy, k) on its own test set, aggregated over seeds.
+
+    ``tests`` is :func:`cdr.results.load_test_metrics`. Learned agents count only on the test
+    set with ``n_intruders == train_intruders``. For each statistic ``s``: ``s`` the mean over
+    seeds, ``s_std`` their standard deviation (NaN for one seed), ``s_ci_low`` / ``s_ci_high``
+    the seed envelope (for a baseline: its own interval). Also ``n_seeds`` and ``n_episodes``
+    (test episodes per seed). Sorted by policy (learned agents, then baselines) and ``k``.
+    """
+    columns = ["policy", "k", "n_seeds", "n_episodes"]
+    for s in STATISTICS:
+        columns += [s, f"{s}_std", f"{s}_ci_low", f"{s}_ci_high"]
+    if tests.empty:
+        return pd.DataFrame(columns=columns)
+    learned = tests["policy"].isin(LEARNED)
+    own = tests[~learned | (tests["train_intruders"] == tests["n_intruders"])]
+    rows = []
+    for (policy, k), group in own.groupby(["policy", "n_intruders"], sort=False):
+        row: dict[str, Any] = {
+            "policy": policy,
+            "k": int(k),
+            "n_seeds": len(group),
+            "n_episodes": group["n_episodes"].mean(),
+        }
+        for s in STATISTICS:
+            row[s] = group[s].mean()
+            row[f"{s}_std"] = group[s].std(ddof=1) if len(group) > 1 else math.nan
+            row[f"{s}_ci_low"] = group[f"{s}_ci_low"].min()
+            row[f"{s}_ci_high"] = group[f"{s}_ci_high"].max()
+        rows.append(row)
+    frame = pd.DataFrame(rows, columns=columns)
+    frame["_order"] = [policy_order(p) for p in frame["policy"]]
+    return frame.sort_values(["_order", "k"]).drop(columns="_order").reset_index(drop=True)
+
+
+def compare_intervals(
+    a: tuple[float, float], b: tuple[float, float], higher_is_better: bool = True
+) -> Comparison:
+    """Return how interval ``a`` stands to interval ``b``.
+
+    ``better`` if ``a`` lies entirely on the better side of ``b`` (above it, or below it when
+    ``higher_is_better`` is False), ``worse`` if entirely on the other side, otherwise (also
+    when a bound is NaN) ``not distinguishable``.
+    """
+    (a_low, a_high), (b_low, b_high) = a, b
+    if not higher_is_better:
+        (a_low, a_high), (b_low, b_high) = (-a_high, -a_low), (-b_high, -b_low)
+    if a_low > b_high:
+        return "better"
+    if a_high < b_low:
+        return "worse"
+    return "not distinguishable"
+
+
+def interval(row: Mapping[str, Any], stat: str) -> tuple[float, float]:
+    """Return ``(stat_ci_low, stat_ci_high)`` of a row."""
+    return float(row[f"{stat}_ci_low"]), float(row[f"{stat}_ci_high"])
+
+
+def lookup(own: pd.DataFrame, policy: str, k: int) -> pd.Series | None:
+    """Return the row of :func:`own_test_results` for ``policy`` on ``k`` intruders, or None."""
+    hit = own[(own["policy"] == policy) & (own["k"] == k)]
+    return None if hit.empty else hit.iloc[0]
+
+
+def seed_mean_curve(curves: pd.DataFrame, model: str, n_intruders: int) -> pd.DataFrame:
+    """Return ``episode, success_rate, crr, n_seeds``: the rolling curves averaged over seeds.
+
+    Only episodes that every seed reached are kept, so each point averages the same runs.
+    """
+    columns = ["episode", "success_rate", "crr", "n_seeds"]
+    sub = curves[(curves["model"] == model) & (curves["n_intruders"] == n_intruders)]
+    if sub.empty:
+        return pd.DataFrame(columns=columns)
+    last = sub.groupby("seed")["episode"].max().min()
+    sub = sub[sub["episode"] <= last]
+    grouped = sub.groupby("episode")
+    out = grouped[["success_rate", "crr"]].mean()
+    out["n_seeds"] = grouped["seed"].nunique()
+    return out.reset_index()[columns]
+
+
+def convergence_episode(
+    episodes: Sequence[int], rates: Sequence[float], threshold: float, rounding: float = 0.0
+) -> int | None:
+    """Return the first episode from which ``rates`` stay >= ``threshold`` to the end, or None.
+
+    A rate within ``rounding`` below the threshold counts as reaching it. NaN (an undefined
+    rate, e.g. before a full window) counts as below the threshold.
+    """
+    rates = np.asarray(rates, dtype=np.float64)
+    if rates.size == 0:
+        return None
+    below = ~(rates >= threshold - rounding)
+    if below[-1]:
+        return None
+    failing = np.flatnonzero(below)
+    start = 0 if failing.size == 0 else int(failing[-1]) + 1
+    return int(np.asarray(episodes)[start])
+
+
+def final_training_success(curves: pd.DataFrame, window: int) -> pd.DataFrame:
+    """Return ``model, n_intruders, seed, episodes, final_success``: success of the last window.
+
+    ``final_success`` is the fraction of successful episodes among each run's last ``window``
+    episodes (all of them when the run is shorter).
+    """
+    columns = ["model", "n_intruders", "seed", "episodes", "final_success"]
+    if curves.empty:
+        return pd.DataFrame(columns=columns)
+    rows = []
+    for (model, k, seed), run in curves.groupby(["model", "n_intruders", "seed"]):
+        run = run.sort_values("episode")
+        rows.append(
+            {
+                "model": model,
+                "n_intruders": int(k),
+                "seed": int(seed),
+                "episodes": int(run["episode"].max()),
+                "final_success": float(run["success"].tail(window).mean()),
+            }
+        )
+    return pd.DataFrame(rows, columns=columns)
+
+
+# --------------------------------------------------------------------------------------------
+# Rules
+# --------------------------------------------------------------------------------------------
+
+
+def _episode_text(episode: int | None) -> str:
+    return "never" if episode is None else f"episode {episode:,}"
+
+
+def _converges_text(episode: int | None) -> str:
+    return "never converges" if episode is None else f"converges at episode {episode:,}"
+
+
+def _budget_note(last_episode: int, claims: Claims) -> str:
+    if last_episode >= claims.training_episodes:
+        return ""
+    return (
+        f" This study's runs end at episode {last_episode:,}, before the ~"
+        f"{claims.training_episodes:,} episodes of the paper's training curves."
+    )
+
+
+def _seed_mean(values: pd.Series) -> str:
+    return f"{fmt(values.mean())} (seeds: {', '.join(fmt(v) for v in values)})"
+
+
+def _texts(spec: Mapping[str, Any]) -> tuple[str, str]:
+    """Return the claim's statement and title, their fields filled from the claim."""
+    fields = dict(spec)
+    return spec["statement"].format(**fields), spec["title"].format(**fields)
+
+
+def final_rate(
+    spec: Mapping[str, Any],
+    curves: pd.DataFrame,
+    tests: pd.DataFrame,
+    window: int,
+    claims: Claims,
+) -> Claim:
+    """Return a claim that the final success rate converges to 100% at every intruder count."""
+    statement, title = _texts(spec)
+    model, threshold = spec["model"], claims.converged
+    rule = (
+        f"Reproduced if, for every intruder count trained, both the final training success "
+        f"(successful episodes among each run's last {window}, mean over seeds) and the test "
+        f"success rate (mean over seeds) are >= {threshold:.2f}."
+    )
+    final = final_training_success(curves, window)
+    final = final[final["model"] == model]
+    own = own_test_results(tests)
+    own = own[own["policy"] == model]
+    ks = sorted({*final["n_intruders"], *own["k"]})
+    if not ks:
+        what = not_run(f"no training curves or test metrics of `{model}`")
+        return Claim(statement, what, "not tested", rule, title)
+    parts, passed = [], True
+    for k in ks:
+        train = final.loc[final["n_intruders"] == k, "final_success"]
+        test = own.loc[own["k"] == k, "success_rate"]
+        train_text = _seed_mean(train) if not train.empty else "not run"
+        test_text = fmt(test.iloc[0]) if not test.empty else "not run"
+        parts.append(f"{intruders(k)}: training {train_text}, test {test_text}")
+        for values in (train, test):
+            if not values.empty and not values.mean() >= threshold - claims.rounding:
+                passed = False
+    untested = sorted(set(claims.intruders) - set(ks))
+    measured = f"`{model}`: " + "; ".join(parts) + "."
+    if untested:
+        measured += f" Not run with {ints(untested)} intruders."
+    if not final.empty:
+        measured += _budget_note(int(final["episodes"].min()), claims)
+    return Claim(statement, measured, "reproduced" if passed else "not reproduced", rule, title)
+
+
+def _timing(
+    curves: pd.DataFrame, model: str, k: int, column: str, paper_episodes: int, claims: Claims
+) -> tuple[int | None, list[int | None], int, Verdict] | None:
+    """Return (mean-curve episode, per-seed episodes, last common episode, verdict), or None."""
+    mean = seed_mean_curve(curves, model, k)
+    if mean.empty:
+        return None
+    threshold, rounding = claims.converged, claims.rounding
+    episode = convergence_episode(mean["episode"], mean[column], threshold, rounding)
+    sub = curves[(curves["model"] == model) & (curves["n_intruders"] == k)]
+    per_seed = [
+        convergence_episode(run["episode"], run[column], threshold, rounding)
+        for _, run in sub.groupby("seed")
+    ]
+    last = int(mean["episode"].max())
+    deadline = claims.episode_tolerance * paper_episodes
+    if episode is not None:
+        verdict: Verdict = "reproduced" if episode <= deadline else "not reproduced"
+    else:
+        verdict = "not reproduced" if last >= deadline else "not tested"
+    return episode, per_seed, last, verdict
+
+
+def timing(
+    spec: Mapping[str, Any],
+    curves: pd.DataFrame,
+    tests: pd.DataFrame,
+    window: int,
+    claims: Claims,
+) -> Claim:
+    """Return a claim that a rolling rate converges after about ``spec['episodes']`` episodes.
+
+    With ``also_test``, the test rate (mean over seeds) must also reach the threshold.
+    """
+    statement, title = _texts(spec)
+    model, k, column, name = spec["model"], int(spec["intruders"]), spec["rate"], spec["rate_name"]
+    paper, threshold = int(spec["episodes"]), claims.converged
+    deadline = claims.episode_tolerance * paper
+    rule = (
+        f"The rolling {name} (last {window} episodes, mean over seeds) converges at the first "
+        f"episode from which it stays >= {threshold:.2f} to the end of training. Reproduced if "
+        f"that happens by episode {deadline:,.0f} ({claims.episode_tolerance:g} x the paper's "
+        f"{paper:,}); not reproduced if later or never; not tested if the runs end "
+        f"before episode {deadline:,.0f} without converging."
+    )
+    found = _timing(curves, model, k, column, paper, claims)
+    runs = f"`{model}`, {intruders(k)}"
+    if not spec.get("also_test"):
+        if found is None:
+            what = not_run(f"no training curves of {runs}")
+            return Claim(statement, what, "not tested", rule, title)
+        episode, per_seed, last, verdict = found
+        measured = (
+            f"{runs}: the rolling {name} {_converges_text(episode)} "
+            f"(seeds: {', '.join(_episode_text(e) for e in per_seed)})."
+            + _budget_note(last, claims)
+        )
+        return Claim(statement, measured, verdict, rule, title)
+    rule += f" Where it was run, the test {name} (mean over seeds) must also be >= {threshold:.2f}."
+    test = lookup(own_test_results(tests), model, k)
+    test_text = "not run" if test is None else row_text(test, column)
+    if found is None:
+        measured = f"Training curves of `{model}` with {intruders(k)}: not run. "
+        measured += f"Test {name}: {test_text}."
+        return Claim(statement, measured, "not tested", rule, title)
+    episode, per_seed, last, verdict = found
+    if verdict == "reproduced" and test is not None:
+        if not test[column] >= threshold - claims.rounding:
+            verdict = "not reproduced"
+    measured = (
+        f"{runs}: the rolling {name} {_converges_text(episode)} "
+        f"(seeds: {', '.join(_episode_text(e) for e in per_seed)}); test {name} {test_text}."
+        + _budget_note(last, claims)
+    )
+    return Claim(statement, measured, verdict, rule, title)
+
+
+def ordering(
+    spec: Mapping[str, Any],
+    curves: pd.DataFrame,
+    tests: pd.DataFrame,
+    window: int,
+    claims: Claims,
+) -> Claim:
+    """Return a claim that the success rate converges later with more intruders."""
+    statement, title = _texts(spec)
+    model, threshold = spec["model"], claims.converged
+    rule = (
+        f"Per intruder count, the episode from which the rolling success rate (last {window} "
+        f"episodes, mean over seeds) stays >= {threshold:.2f}. Reproduced if it does not "
+        "decrease as the count grows (a count that never converges is the slowest) and at "
+        "least one count converges; not tested with fewer than two counts or none converging."
+    )
+    sub = curves[curves["model"] == model]
+    ks = sorted(int(k) for k in sub["n_intruders"].unique())
+    found: dict[int, int | None] = {}
+    lasts = []
+    for k in ks:
+        mean = seed_mean_curve(curves, model, k)
+        found[k] = convergence_episode(
+            mean["episode"], mean["success_rate"], threshold, claims.rounding
+        )
+        lasts.append(int(mean["episode"].max()))
+    if len(ks) < 2:
+        what = not_run(f"needs training curves of `{model}` for two counts")
+        return Claim(statement, what, "not tested", rule, title)
+    measured = (
+        f"`{model}`: "
+        + "; ".join(f"{intruders(k)}: {_episode_text(found[k])}" for k in ks)
+        + "."
+        + _budget_note(min(lasts), claims)
+    )
+    order = [math.inf if found[k] is None else found[k] for k in ks]
+    if all(e == math.inf for e in order):
+        return Claim(statement, measured, "not tested", rule, title)
+    slower = all(a <= b for a, b in itertools.pairwise(order))
+    return Claim(statement, measured, "reproduced" if slower else "not reproduced", rule, title)
+
+
+def comparison(
+    spec: Mapping[str, Any],
+    curves: pd.DataFrame,
+    tests: pd.DataFrame,
+    window: int,
+    claims: Claims,
+) -> Claim:
+    """Return a claim that compares two models' test intervals on a statistic per intruder count.
+
+    Reproduced if every count tested gives the paper's ``expected`` ordering of the first
+    model against the second (:func:`compare_intervals` on the seed envelopes).
+    """
+    statement, title = _texts(spec)
+    first, second = spec["models"]
+    stat, digits = spec["statistic"], int(spec["digits"])
+    expected = {int(k): v for k, v in spec["expected"].items()}
+    wording = dict(spec.get("wording") or {})
+    listed = "; ".join(f"{k}: {v}" for k, v in expected.items())
+    rule = spec["rule_text"].format(expected=listed)
+    own = own_test_results(tests)
+    parts, matches = [], []
+    for k, paper in expected.items():
+        a, b = lookup(own, first, k), lookup(own, second, k)
+        if a is None or b is None:
+            continue
+        verdict = compare_intervals(
+            interval(a, stat), interval(b, stat), higher_is_better=bool(spec["higher_is_better"])
+        )
+        matches.append(verdict == paper)
+        shown = wording.get(verdict, verdict)
+        note = "" if wording else f" (paper: {paper})"
+        parts.append(
+            f"{intruders(k)}: {first} {row_text(a, stat, digits)} vs {second} "
+            f"{row_text(b, stat, digits)}: {shown}{note}"
+        )
+    if not parts:
+        what = not_run(f"needs test metrics of `{first}` and `{second}`")
+        return Claim(statement, what, "not tested", rule, title)
+    result: Verdict = "reproduced" if all(matches) else "not reproduced"
+    return Claim(statement, "; ".join(parts) + ".", result, rule, title)
+
+
+Rule = Callable[[Mapping[str, Any], pd.DataFrame, pd.DataFrame, int, Claims], Claim]
+#: The verdict function of each ``rule`` of the claims file.
+RULES: dict[str, Rule] = {
+    "final_rate": final_rate,
+    "timing": timing,
+    "ordering": ordering,
+    "comparison": comparison,
+}
+
+
+def decide(
+    claim_id: str,
+    curves: pd.DataFrame,
+    tests: pd.DataFrame,
+    window: int,
+    claims: Claims | None = None,
+) -> Claim:
+    """Return the claim ``claim_id`` of the claims file, measured on this study and decided."""
+    claims = load_claims() if claims is None else claims
+    spec = claims.spec(claim_id)
+    return RULES[spec["rule"]](spec, curves, tests, window, claims)
+
+
+def paper_claims(
+    curves: pd.DataFrame, tests: pd.DataFrame, window: int, claims: Claims | None = None
+) -> list[Claim]:
+    """Return every claim of the claims file, in its order, each with its verdict."""
+    claims = load_claims() if claims is None else claims
+    return [decide(spec["id"], curves, tests, window, claims) for spec in claims.claims]
