@@ -106,6 +106,10 @@ def test_tracked_run_logs_flat_params_and_provenance_tags(store_root: Path) -> N
     assert len(logged.data.params["note"]) == 6000  # MLflow's param length limit
     tags = logged.data.tags
     assert tags["git.commit"] == "unknown"  # store_root is not a git checkout
+    # MLflow's own tag agrees, rather than naming the checkout the test runner lives in.
+    assert tags["mlflow.source.git.commit"] == "unknown"
+    assert "mlflow.source.git.branch" not in tags
+    assert tags["mlflow.source.type"] == "LOCAL"
     assert tags["version.mlflow"] == mlflow.__version__
     assert tags["seed"] == "7"
     assert "dvc.stage" not in tags
@@ -135,6 +139,9 @@ def test_run_tags_reads_git_state_and_dvc_stage(
     assert clean["git.commit"] == head
     assert len(head) == 40
     assert clean["git.dirty"] == "false"
+    assert clean["mlflow.source.git.commit"] == head  # the tag MLflow's UI shows
+    assert clean["mlflow.source.git.dirty"] == "false"
+    assert clean["mlflow.source.git.branch"] == _git(repo, "rev-parse", "--abbrev-ref", "HEAD")
 
     (repo / "b.txt").write_text("b\n")
     monkeypatch.setenv(tracking.DVC_STAGE_ENV, "train@seed3")

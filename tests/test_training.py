@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import os
+import random
 import re
 import shutil
 import signal
@@ -23,6 +24,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import stable_baselines3
+import torch
 import yaml
 from mlflow.tracking import MlflowClient
 from stable_baselines3.common.save_util import load_from_pkl
@@ -111,6 +113,8 @@ def test_episode_rows_count_every_episode_and_its_steps(runs: dict[str, Path], m
     df = _episodes(runs[model])
 
     assert tuple(df.columns) == EPISODE_COLUMNS
+    for name in ("episodes.csv", "evaluations.csv"):  # rows end in "\n", not csv's "\r\n"
+        assert b"\r" not in (runs[model] / name).read_bytes()
     n = len(df)
     # Flights of tens of decisions: several episodes in 600 steps (their lengths add up below).
     assert n >= 5
@@ -126,10 +130,9 @@ def test_episode_rows_count_every_episode_and_its_steps(runs: dict[str, Path], m
     np.testing.assert_allclose(df["return"], df[terms].sum(axis=1), atol=1e-5)
     assert set(df["success"]) <= {0, 1}
     assert (df["reward_target"] == 10.0 * df["success"]).all()
-    # Fewer than rolling_window (100) episodes: the rolling rates are the running ones.
-    np.testing.assert_allclose(df["success_rate"], df["success"].expanding().mean(), atol=1e-6)
-    crr = df["resolved_conflicts"].cumsum() / df["nominal_conflicts"].cumsum()
-    np.testing.assert_allclose(df["crr"], crr, atol=1e-6)
+    # Fewer than rolling_window (100) episodes: no full window, so no rolling rate yet
+    # (cdr.rates; the values over a full window are pinned in tests/test_results.py).
+    assert df["success_rate"].isna().all() and df["crr"].isna().all()
 
 
 def test_epsilon_follows_the_paper_schedule(runs: dict[str, Path]) -> None:
@@ -266,40 +269,54 @@ def _rows(path: Path) -> int:
     return max(sum(1 for _ in path.open()) - 1, 0) if path.exists() else 0
 
 
-def test_killed_run_resumes_into_the_same_run(tiny: Tiny) -> None:
-    out = tiny.root / "killed"
+#: The budget of the kill-and-resume runs: checkpoints every 200 steps, evaluations every 300.
+RESUME_STEPS = 1000
+
+
+def _kill_after_a_checkpoint(tiny: Tiny, out: Path, extra_rows: int) -> None:
+    """Run ``cdr train`` in a subprocess; kill -9 it ``extra_rows`` episodes after a checkpoint."""
     ckpt = out / "checkpoint"
     cmd = [sys.executable, "-m", "cdr.cli", "train", "--model", "mlp", "--intruders", "1"]
-    cmd += ["--timesteps", "1500", "--out", str(out), "--params", str(tiny.params)]
-    log = tiny.root / "killed.log"
+    cmd += ["--timesteps", str(RESUME_STEPS), "--out", str(out), "--params", str(tiny.params)]
+    log = tiny.root / f"{out.name}.log"
     with log.open("wb") as stderr:
         proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=stderr)
         killed = False
-        deadline = time.monotonic() + 120
+        deadline = time.monotonic() + 300
         try:
-            # Kill -9 once a checkpoint exists and episodes were written after it.
             while time.monotonic() < deadline and proc.poll() is None:
                 if (ckpt / "state.json").exists():
                     state = json.loads((ckpt / "state.json").read_text())
-                    if _rows(out / "episodes.csv") > state["episodes"]:
+                    if _rows(out / "episodes.csv") >= state["episodes"] + extra_rows:
                         os.kill(proc.pid, signal.SIGKILL)
                         killed = True
                         break
-                time.sleep(0.01)
+                time.sleep(0.005)
         finally:
             if proc.poll() is None:
                 proc.kill()
             proc.wait()
     assert killed, f"the run ended before it could be killed:\n{log.read_text()[-2000:]}"
 
+
+def _parameters(path: Path) -> dict[str, torch.Tensor]:
+    return load_model(path, "mlp").policy.state_dict()
+
+
+def test_a_killed_and_resumed_run_equals_an_uninterrupted_one(tiny: Tiny) -> None:
+    whole, out = tiny.root / "whole", tiny.root / "killed"
+    ckpt = out / "checkpoint"
+    ok(_train(tiny, "mlp", 1, whole, "--timesteps", RESUME_STEPS))
+    # Killed at a random point: 0 to 3 episode rows after a checkpoint was committed.
+    _kill_after_a_checkpoint(tiny, out, extra_rows=random.Random().randint(0, 3))
+
     state = json.loads((ckpt / "state.json").read_text())
-    written = _rows(out / "episodes.csv")
-    assert written >= state["episodes"] > 0
+    assert _rows(out / "episodes.csv") >= state["episodes"] > 0
     run_id = json.loads((out / "run.json").read_text())["mlflow_run_id"]
     assert state["mlflow_run_id"] == run_id
     assert MlflowClient().get_run(run_id).info.status == "RUNNING"  # nobody ended it
     # The checkpoint is taken after SB3 finished the episode's last step: the buffer holds
-    # every transition (2000 > 1500 slots) and the model counted every episode of the state.
+    # every transition (2000 > 1000 slots) and the model counted every episode of the state.
     snapshot = ckpt / state["snapshot"]
     saved = load_model(snapshot / "model.zip", "mlp")
     assert (saved.num_timesteps, saved._episode_num) == (state["num_timesteps"], state["episodes"])
@@ -309,26 +326,30 @@ def test_killed_run_resumes_into_the_same_run(tiny: Tiny) -> None:
     # Without --timesteps the resumed run keeps its own budget (run.json), not params' 600.
     ok(_train(tiny, "mlp", 1, out, "--resume"))
 
-    df = _episodes(out)
-    n = len(df)
-    assert n > state["episodes"]
-    assert df["episode"].tolist() == list(range(1, n + 1))  # contiguous, no duplicates
-    assert df["timesteps"].is_monotonic_increasing
-    assert df["timesteps"].iloc[state["episodes"]] > state["num_timesteps"]
-    # The epsilon schedule continues from the checkpoint's episode count, without a lag.
-    expected = [paper_epsilon(i, EPS0, EPS_MIN, EPS_DECAY, EPS_THRESHOLD) for i in range(n)]
-    assert df["epsilon"].tolist() == pytest.approx(expected, abs=1e-6)
-    assert json.loads((out / "run.json").read_text())["mlflow_run_id"] == run_id
+    # The same episodes, evaluations and models, byte for byte and parameter for parameter.
+    for name in ("episodes.csv", "evaluations.csv"):
+        assert (out / name).read_text() == (whole / name).read_text(), name
+    for name in ("model_last.zip", "model_best.zip"):
+        mine, theirs = _parameters(out / name), _parameters(whole / name)
+        assert mine.keys() == theirs.keys()
+        assert all(torch.equal(mine[k], theirs[k]) for k in mine), name
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["episodes_trained"] == n
-    assert summary["timesteps_trained"] >= 1500
+    expected = json.loads((whole / "summary.json").read_text())
+    assert {**summary, "train_seconds": 0} == {**expected, "train_seconds": 0}
+    ev = pd.read_csv(out / "evaluations.csv")
+    assert ev["timesteps"].tolist() == [300, 600, 900, RESUME_STEPS]
+    # MLflow holds each episode and evaluation once, although some were flown twice.
+    df = _episodes(out)
+    assert sorted(_history(run_id, "episode/success")) == list(
+        zip(df["episode"], df["success"].astype(float), strict=True)
+    )
+    assert sorted(_history(run_id, "val/success_rate")) == list(
+        zip(ev["timesteps"], ev["success_rate"], strict=True)
+    )
+    assert json.loads((out / "run.json").read_text())["mlflow_run_id"] == run_id
     assert MlflowClient().get_run(run_id).info.status == "FINISHED"
     assert not ckpt.exists()
     assert tmp_files(out) == []
-    # Periodic evaluations every 300 steps across the kill, then the final one; none twice.
-    ev = pd.read_csv(out / "evaluations.csv")
-    assert ev["timesteps"].tolist() == [300, 600, 900, 1200, summary["timesteps_trained"]]
-    assert ev["evaluation"].tolist() == [1, 2, 3, 4, 5]
 
 
 def test_resume_without_a_checkpoint_is_refused(tiny: Tiny, runs: dict[str, Path]) -> None:
@@ -346,6 +367,7 @@ def test_resume_with_another_seed_is_refused(tiny: Tiny, runs: dict[str, Path]) 
     shutil.copytree(runs["mlp"], out)
     (out / "checkpoint").mkdir()
     state = {"snapshot": "step_200", "num_timesteps": 200, "episodes": 7, "evaluations": 0}
+    state |= {"best_score": None, "eval_next": 300, "mlflow_run_id": "0" * 32}
     (out / "checkpoint" / "state.json").write_text(json.dumps(state))
     before = (out / "episodes.csv").read_bytes()
 

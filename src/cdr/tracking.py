@@ -24,7 +24,6 @@ import sys
 import time
 import warnings
 from collections.abc import Iterator, Mapping, Sequence
-from concurrent.futures import Future, ThreadPoolExecutor
 from contextlib import contextmanager
 from importlib import metadata
 from pathlib import Path
@@ -32,9 +31,17 @@ from typing import Any
 
 import mlflow
 import numpy as np
-from mlflow.entities import Metric, Param, RunStatus
+from mlflow.entities import Metric, Param, RunStatus, SourceType
 from mlflow.exceptions import MlflowException
 from mlflow.tracking import MlflowClient
+from mlflow.utils.async_logging.run_operations import RunOperations
+from mlflow.utils.mlflow_tags import (
+    MLFLOW_GIT_BRANCH,
+    MLFLOW_GIT_COMMIT,
+    MLFLOW_GIT_DIRTY,
+    MLFLOW_SOURCE_NAME,
+    MLFLOW_SOURCE_TYPE,
+)
 from mlflow.utils.validation import (
     MAX_ENTITY_KEY_LENGTH,
     MAX_METRICS_PER_BATCH,
@@ -183,6 +190,10 @@ def run_tags(extra: Mapping[str, Any] | None = None, root: Path | None = None) -
     * ``git.commit``: ``git rev-parse HEAD`` in ``root``, ``"unknown"`` outside a checkout;
     * ``git.dirty``: ``"true"`` if ``git status --porcelain`` lists anything, else ``"false"``
       (``"unknown"`` outside a checkout);
+    * MLflow's standard ``mlflow.source.git.commit`` (which the UI shows) and
+      ``mlflow.source.git.dirty``, with the values above (they replace what MLflow guesses from
+      the script's folder), ``mlflow.source.git.branch`` inside a checkout on a branch, and
+      ``mlflow.source.name`` (the command, e.g. ``cdr``) and ``mlflow.source.type`` (``LOCAL``);
     * ``version.<dist>``: see :func:`package_versions`;
     * ``dvc.stage`` / ``dvc.exp_name``: from ``$DVC_STAGE`` / ``$DVC_EXP_NAME``, only when DVC
       runs the command;
@@ -195,11 +206,19 @@ def run_tags(extra: Mapping[str, Any] | None = None, root: Path | None = None) -
     commit = _git(["rev-parse", "HEAD"], root)
     # --no-optional-locks: a status query must not take the index lock from a concurrent git.
     status = _git(["--no-optional-locks", "status", "--porcelain"], root)
+    dirty = UNKNOWN if commit is None or status is None else str(bool(status)).lower()
     tags = {
         "git.commit": commit or UNKNOWN,
-        "git.dirty": UNKNOWN if commit is None or status is None else str(bool(status)).lower(),
+        "git.dirty": dirty,
+        MLFLOW_GIT_COMMIT: commit or UNKNOWN,
+        MLFLOW_GIT_DIRTY: dirty,
+        MLFLOW_SOURCE_NAME: Path(sys.argv[0]).name or "python",
+        MLFLOW_SOURCE_TYPE: SourceType.to_string(SourceType.LOCAL),
         **package_versions(),
     }
+    branch = _git(["rev-parse", "--abbrev-ref", "HEAD"], root) if commit else None
+    if branch and branch != "HEAD":  # "HEAD": a detached checkout has no branch
+        tags[MLFLOW_GIT_BRANCH] = branch
     for env_name, tag in ((DVC_STAGE_ENV, "dvc.stage"), (DVC_EXP_NAME_ENV, "dvc.exp_name")):
         if os.environ.get(env_name):
             tags[tag] = os.environ[env_name]
@@ -341,6 +360,11 @@ def _require_run_id(run_id: str | None) -> str:
     return active.info.run_id
 
 
+def last_logged_step(run_id: str, key: str) -> int | None:
+    """Return the highest step of metric ``key`` in run ``run_id`` (None if it has none)."""
+    return max((m.step for m in MlflowClient().get_metric_history(run_id, key)), default=None)
+
+
 def log_metrics_row(
     row: Mapping[str, Any], step: int, prefix: str = "", run_id: str | None = None
 ) -> dict[str, float]:
@@ -368,22 +392,35 @@ def log_metrics_row(
 
 #: Metric buffers by run id, flushed when :func:`tracked_run` ends that run.
 _PENDING: dict[str, list[MetricsBuffer]] = {}
-#: One background writer: batches go to the store off the training loop, in order.
-_WRITER = ThreadPoolExecutor(max_workers=1, thread_name_prefix="cdr-mlflow")
 
 
-def _flush_pending(run_id: str) -> None:
-    """Send every queued batch of ``run_id`` and wait until the store has them all."""
-    for buffer in _PENDING.pop(run_id, []):
+def flush_metrics(run_id: str) -> None:
+    """Send every metric queued for ``run_id`` and wait until the store has them all.
+
+    ``cdr train`` calls it before it commits a checkpoint, so that a killed run has logged
+    everything up to its checkpoint.
+    """
+    for buffer in _PENDING.get(run_id, []):
         buffer.flush()
         buffer.wait()
 
 
+def _flush_pending(run_id: str) -> None:
+    """Flush the metrics of ``run_id`` (:func:`flush_metrics`) and forget its buffers."""
+    flush_metrics(run_id)
+    _PENDING.pop(run_id, None)
+
+
 class MetricsBuffer:
-    """Collects metric rows and sends them to one run in batches (one database write per batch).
+    """Collects metric rows and sends them to one run in batches, written in the background.
 
     Logging every training episode with :func:`log_metrics_row` costs one store round trip per
     episode, several milliseconds with SQLite; batching keeps the training loop near bare SB3.
+    The batches go through MLflow's own asynchronous logging (``log_batch(synchronous=False)``,
+    a background thread that writes them in order). ``cdr bench train`` measured this as fast
+    as the hand-written writer thread it replaced, and MLflow's asynchronous logging of every
+    row unbatched (``mlflow.log_metrics(..., synchronous=False)``) at about half the speed of
+    either: each row was a store write (see the README).
 
     :param run_id: run to log to.
     :param flush_every: rows kept before they are sent.
@@ -391,9 +428,10 @@ class MetricsBuffer:
 
     def __init__(self, run_id: str, flush_every: int = 50) -> None:
         self.run_id, self.flush_every = run_id, flush_every
+        self._client = MlflowClient()
         self._metrics: list[Metric] = []
         self._rows = 0
-        self._sent: list[Future[None]] = []
+        self._sent: list[RunOperations] = []
         # What is still queued when the run ends is sent by tracked_run, before it closes.
         _PENDING.setdefault(run_id, []).append(self)
 
@@ -411,24 +449,17 @@ class MetricsBuffer:
             self.flush()
 
     def flush(self) -> None:
-        """Hand the queued metrics to the background writer (in chunks MLflow accepts)."""
-        if not self._metrics:
-            return
+        """Hand the queued metrics to MLflow's background writer (in chunks MLflow accepts)."""
         metrics, self._metrics, self._rows = self._metrics, [], 0
-        self._sent = [f for f in self._sent if not f.done()]
-        self._sent.append(_WRITER.submit(_log_batches, self.run_id, metrics))
+        for i in range(0, len(metrics), MAX_METRICS_PER_BATCH):
+            chunk = metrics[i : i + MAX_METRICS_PER_BATCH]
+            self._sent.append(self._client.log_batch(self.run_id, metrics=chunk, synchronous=False))
 
     def wait(self) -> None:
         """Block until every batch handed over so far is in the store (re-raising its error)."""
-        for future in self._sent:
-            future.result()
+        for operations in self._sent:
+            operations.wait()
         self._sent.clear()
-
-
-def _log_batches(run_id: str, metrics: list[Metric]) -> None:
-    client = MlflowClient()
-    for i in range(0, len(metrics), MAX_METRICS_PER_BATCH):
-        client.log_batch(run_id, metrics=metrics[i : i + MAX_METRICS_PER_BATCH])
 
 
 class MLflowOutputFormat(KVWriter):

@@ -1,12 +1,17 @@
-"""Training callbacks (SB3's extension point): episode rows, periodic evaluation, checkpoints,
-a progress bar with the live success rate, and an episode budget."""
+"""Training callbacks (SB3's extension point): episode rows, periodic evaluation, checkpoints
+and a progress bar with the live success rate.
+
+The episode budget is SB3's own ``StopTrainingOnMaxEpisodes``. The four callbacks here replace
+SB3 callbacks that do not fit, each for the reason in its docstring: ``EpisodeRecorder``
+(Monitor's CSV has wall-clock times and none of the environment's accounting),
+``ProgressBar`` (``ProgressBarCallback``), ``PeriodicEvaluation`` (``EvalCallback``) and
+``Checkpointer`` (``CheckpointCallback``).
+"""
 
 from __future__ import annotations
 
 import csv
-import json
 import math
-import shutil
 from collections import deque
 from collections.abc import Callable
 from pathlib import Path
@@ -16,7 +21,9 @@ import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 from tqdm.auto import tqdm
 
-from cdr.atomic import atomic_path, write_text
+from cdr import rates
+from cdr.agents.checkpoint import Checkpoint
+from cdr.atomic import atomic_path
 
 #: Columns of the per-episode CSV, in order (the environment's accounting, renamed for plots).
 EPISODE_COLUMNS = (
@@ -46,9 +53,6 @@ EPISODE_COLUMNS = (
     "success_rate",
     "crr",
 )
-
-#: File name of the best model inside a checkpoint snapshot.
-BEST_MODEL = "model_best.zip"
 
 
 def truncate_csv(path: Path, n_rows: int) -> None:
@@ -107,6 +111,9 @@ def _csv_value(v: Any) -> Any:
 class EpisodeRecorder(BaseCallback):
     """Write one CSV row per finished episode and keep rolling success rate and CRR.
 
+    The rolling columns ``success_rate`` and ``crr`` follow :mod:`cdr.rates` (the definition the
+    figures and the report use): empty in the CSV, NaN here, until ``window`` episodes are flown.
+
     :param csv_path: the per-episode CSV (appended to, so a resumed run continues it).
     :param window: episodes in the rolling success rate and CRR (figures 3 and 4).
     :param start_episode: episodes already written (resume).
@@ -123,6 +130,7 @@ class EpisodeRecorder(BaseCallback):
         super().__init__()
         self.rows = CsvRows(csv_path, EPISODE_COLUMNS)
         self.episodes = start_episode
+        self.window = rates.check_window(window)
         self._success: deque[int] = deque(maxlen=window)
         self._resolved: deque[int] = deque(maxlen=window)
         self._nominal: deque[int] = deque(maxlen=window)
@@ -140,14 +148,13 @@ class EpisodeRecorder(BaseCallback):
 
     @property
     def success_rate(self) -> float:
-        """Return the rolling success rate (NaN before the first episode)."""
-        return float(np.mean(self._success)) if self._success else float("nan")
+        """Return the rolling success rate (NaN before a full window, :mod:`cdr.rates`)."""
+        return rates.last_success_rate(self._success, self.window)
 
     @property
     def crr(self) -> float:
-        """Return the rolling conflict resolution rate (NaN without conflicts)."""
-        nominal = sum(self._nominal)
-        return sum(self._resolved) / nominal if nominal else float("nan")
+        """Return the rolling CRR (NaN before a full window or without conflicts; cdr.rates)."""
+        return rates.last_crr(self._resolved, self._nominal, self.window)
 
     def _on_step(self) -> bool:
         for info in self.locals["infos"]:
@@ -177,19 +184,13 @@ class EpisodeRecorder(BaseCallback):
         self.rows.close()
 
 
-class EpisodeBudget(BaseCallback):
-    """Stop training once ``recorder`` has counted ``episodes`` episodes."""
-
-    def __init__(self, recorder: EpisodeRecorder, episodes: int) -> None:
-        super().__init__()
-        self.recorder, self.episodes = recorder, episodes
-
-    def _on_step(self) -> bool:
-        return self.recorder.episodes < self.episodes
-
-
 class ProgressBar(BaseCallback):
-    """A tqdm bar over the budget (episodes or timesteps) showing live success rate and CRR."""
+    """A tqdm bar over the budget (episodes or timesteps) showing live success rate and CRR.
+
+    Custom because SB3's ``ProgressBarCallback`` counts only the timesteps of one ``learn``
+    call (from 0 again after ``--resume``), has no episode unit for an episode budget, shows no
+    success rate, and redraws on every step.
+    """
 
     def __init__(self, recorder: EpisodeRecorder, total: int, unit: str, initial: int = 0) -> None:
         super().__init__()
@@ -231,6 +232,11 @@ class ProgressBar(BaseCallback):
 class PeriodicEvaluation(BaseCallback):
     """Every ``every_steps``, evaluate the greedy policy on the validation set; keep the best.
 
+    Custom because SB3's ``EvalCallback`` scores a policy by its mean return over episodes of an
+    evaluation environment, while the study replays a fixed validation set and ranks models by
+    success rate, then CRR, with bootstrap intervals; its schedule also continues across a
+    resume (``start_index``), where ``EvalCallback`` and ``EveryNTimesteps`` start from 0.
+
     :param evaluate: returns the summary dict of an evaluation of the model (``success_rate``
         and ``crr`` at least).
     :param csv_path: one row per evaluation (appended).
@@ -239,6 +245,7 @@ class PeriodicEvaluation(BaseCallback):
     :param stop_at: no periodic evaluation from this timestep on: the run's final evaluation
         (:meth:`run_evaluation` after ``learn``) covers the end of training, so the last step
         is not evaluated twice, once before and once after SB3's last gradient update.
+    :param start_index, best_score, next_step: the evaluation state of a resumed run.
     """
 
     def __init__(
@@ -251,6 +258,7 @@ class PeriodicEvaluation(BaseCallback):
         best_score: tuple[float, float] | None = None,
         on_evaluation: Callable[[int, dict[str, Any]], None] | None = None,
         stop_at: int | None = None,
+        next_step: int | None = None,
     ) -> None:
         super().__init__()
         self.evaluate, self.every = evaluate, every_steps
@@ -261,11 +269,12 @@ class PeriodicEvaluation(BaseCallback):
         self.stop_at = stop_at
         self.last_row: dict[str, Any] | None = None
         self.columns: tuple[str, ...] | None = None
-        self._next = (start_index + 1) * every_steps
+        #: The step of the next periodic evaluation.
+        self.next_step = (start_index + 1) * every_steps if next_step is None else next_step
 
     def _on_step(self) -> bool:
-        if self.num_timesteps >= self._next:
-            self._next += self.every
+        if self.num_timesteps >= self.next_step:
+            self.next_step += self.every
             if self.stop_at is None or self.num_timesteps < self.stop_at:
                 self.run_evaluation()
         return True
@@ -296,21 +305,19 @@ def _nan_to(v: float, fill: float = -1.0) -> float:
 
 
 class Checkpointer(BaseCallback):
-    """At the first episode boundary after every ``every_steps``, save what a resume needs.
+    """At the first episode boundary after every ``every_steps``, save a :class:`Checkpoint`.
 
-    SB3 calls the callbacks' ``on_step`` *before* it stores the step's transition in the replay
-    buffer, counts the episode that the step ended (the clock of the paper's epsilon schedule)
-    and runs DQN's own step hook. A checkpoint taken there would lose the episode's terminal
-    transition and resume the schedule one episode late. So the checkpoint is taken at the start
-    of the next rollout, after SB3's gradient update, and only when the previous rollout's last
-    step ended an episode (a resumed run starts a fresh one): then the model, its replay buffer
-    and the episode rows agree.
+    Custom because SB3's ``CheckpointCallback`` saves in ``on_step``, every ``save_freq``
+    calls. SB3 calls the callbacks' ``on_step`` *before* it stores the step's transition in the
+    replay buffer, counts the episode that the step ended (the clock of the paper's epsilon
+    schedule) and runs DQN's own step hook. A checkpoint taken there would lose the episode's
+    terminal transition and resume the schedule one episode late. So the checkpoint is taken at
+    the start of the next rollout, after SB3's gradient update, and only when the previous
+    rollout's last step ended an episode: then the model, its replay buffer, the episode rows
+    and the environment (just reset to the next episode) agree, and a resumed run continues
+    exactly (see :mod:`cdr.agents.checkpoint`).
 
-    Each checkpoint is written to a new snapshot folder (model, replay buffer, best model so
-    far), then ``state.json`` naming it is replaced: the state file is the commit point, so a
-    run killed while writing a checkpoint resumes from the previous complete one, never from a
-    mix of the two. Older snapshots are removed after the commit. The best model is in the
-    snapshot so that a resumed run also goes back to the best model of the checkpoint's past.
+    :param before_save: called before each checkpoint, e.g. to send the metrics logged so far.
     """
 
     def __init__(
@@ -318,13 +325,15 @@ class Checkpointer(BaseCallback):
         folder: Path,
         every_steps: int,
         recorder: EpisodeRecorder,
-        evaluation: PeriodicEvaluation | None,
-        extra_state: Callable[[], dict[str, Any]],
+        evaluation: PeriodicEvaluation,
+        mlflow_run_id: str,
         save_buffer: bool = True,
+        before_save: Callable[[], None] | None = None,
     ) -> None:
         super().__init__()
         self.folder, self.every, self.recorder = folder, every_steps, recorder
-        self.evaluation, self.extra_state, self.save_buffer = evaluation, extra_state, save_buffer
+        self.evaluation, self.mlflow_run_id = evaluation, mlflow_run_id
+        self.save_buffer, self.before_save = save_buffer, before_save
         self._next = every_steps
         self._at_episode_end = False
 
@@ -341,29 +350,19 @@ class Checkpointer(BaseCallback):
             self._next = (self.num_timesteps // self.every + 1) * self.every
             self.save()
 
-    def save(self) -> None:
+    def save(self) -> Checkpoint:
         """Write a checkpoint now (call at an episode boundary, between SB3's rollouts)."""
-        step = int(self.num_timesteps)
-        snapshot = self.folder / f"step_{step}"
-        # Not committed until state.json names it: a leftover of a killed run is overwritten.
-        shutil.rmtree(snapshot, ignore_errors=True)
-        snapshot.mkdir(parents=True)
-        self.model.save(snapshot / "model.zip")
-        if self.save_buffer:
-            self.model.save_replay_buffer(snapshot / "replay_buffer.pkl")
+        if self.before_save is not None:
+            self.before_save()
         ev = self.evaluation
-        if ev is not None and ev.best_path.exists():
-            shutil.copyfile(ev.best_path, snapshot / BEST_MODEL)
-        state = {
-            "snapshot": snapshot.name,
-            "num_timesteps": step,
-            "episodes": self.recorder.episodes,
-            "evaluations": ev.index if ev else 0,
-            "best_score": list(ev.best_score) if ev and ev.best_score else None,
-            "eval_next": ev._next if ev else None,
-            **self.extra_state(),
-        }
-        write_text(self.folder / "state.json", json.dumps(state, indent=2, sort_keys=True))
-        for old in self.folder.glob("step_*"):
-            if old != snapshot:
-                shutil.rmtree(old, ignore_errors=True)
+        return Checkpoint.save(
+            self.folder,
+            self.model,
+            best_model=ev.best_path,
+            save_buffer=self.save_buffer,
+            episodes=self.recorder.episodes,
+            evaluations=ev.index,
+            best_score=ev.best_score,
+            eval_next=ev.next_step,
+            mlflow_run_id=self.mlflow_run_id,
+        )
