@@ -3,7 +3,7 @@
 # Units: px (canvas pixels), steps (simulation time steps), px/step, degrees.
 
 profile: default              # the study's default profile (`dvc repro` in about an hour)
-baselines: [direct, mvp, mvp_turn]   # geometric policies evaluated beside the DQNs
+baselines: [direct, mvp, mvp_turn, planner]   # geometric policies evaluated beside the DQNs
 
 env:
   world:                      # the paper's airspace (section 3.2.1)
@@ -27,6 +27,12 @@ env:
                               # worth of distance flown toward the target (0 turns it off)
     loss_of_separation: -5.0  # not in the paper: per loss of separation (d < R) that starts
                               # in a decision, a step where the metrics have one (0: off)
+  actions: heading            # the paper's four heading actions; `heading_speed` adds slow
+                              # down / speed up (not the paper's)
+  speed:                      # heading_speed only: the speed actions
+    step_px_per_step: 0.5     # change per action
+    min_px_per_step: 1.5      # slowest; must be <= scenarios.own_speed_min
+    max_px_per_step: 3.5      # fastest (the fastest intruders'); >= scenarios.own_speed_max
   observation:
     n_frames: 4               # paper: the current frame and the three before it
     image_height: 84          # Atari-style 84 x 84, drawn directly at this size
@@ -37,6 +43,10 @@ env:
     target_intensity: 85
     max_intruders: 8          # slots of the positions observation (absent ones masked)
     positions_frame: absolute # the paper's canvas x-y; `relative`: offsets from the ownship
+    ego_view_radius_px: 400     # ego_image: half side of the airspace square drawn around the ownship
+    edge_intensity: 40          # ego_image: grey level outside the canvas
+    ssd_size_px: 36             # ssd: rows and columns of the solution space diagram
+    max_speed_px_per_step: 5.0  # ssd: velocity plane spans +-this; ego_positions velocity scale /2
 
 scenarios:                    # the synthetic traffic generator (paper sections 3.2.1 and 4)
   own_speed_min: 2.5          # px/step
@@ -58,6 +68,7 @@ scenarios:                    # the synthetic traffic generator (paper sections 
 
 generate:                     # the datasets: one Parquet file per split and intruder count
   intruders: [1, 2, 3, 4]
+  test_only_intruders: [6, 8]   # denser traffic, test split only: no agent trains on it
   out_dir: data/scenarios
   splits:
     train: {count: 5000, seed: 1000}
@@ -108,6 +119,7 @@ train:                        # the run matrix and its budget
   sb3_log_interval: 20        # episodes between SB3 logger dumps (SB3: 4); ~11 MLflow points each
   torch_threads: 2            # DVC runs one stage at a time: both cores
   out_dir: runs
+  models_dir: models  # each run's models/<run>/ (DVC's cache), apart from runs/
 
 evaluate:                     # test-set evaluation (every policy, every intruder count)
   n_envs: 32
@@ -120,18 +132,20 @@ tune:                         # one Optuna study per model; best values -> the `
   summary_dir: reports/metrics/tune
   storage: sqlite:///optuna.db  # or journal:optuna.journal, or postgresql://user@host/db
   intruders: 1                # trials train with 1 intruder; the tuned values serve all counts
-  seed: 0                     # TPE sampler (worker i: seed + i)
+  seed: 0                     # multivariate TPE sampler (worker i: seed + i)
   train_seed: 0
   eval_episodes: 100          # validation scenarios per pruning evaluation
   n_workers: 1
   enqueue_paper_preset: true  # trial 0 = the agent section above (Table 1): the paper's values
-  n_startup_trials: 3         # median pruner
+  sampler_startup_trials: 2   # TPE samples at random until 2 trials finished (the two
+                              # enqueued ones count), then models them: trial 2 on is TPE's
+  pruner_startup_trials: 3    # median pruner: no pruning before 3 trials completed
   n_warmup_evaluations: 1
   tie_break_weight: 0.001     # objective = success_rate + 0.001 * crr
   models:                     # trial 0 = Table 1; then `enqueue` (values that learned in this
                               # study's probes, see README); then TPE
     cnn:
-      n_trials: 3
+      n_trials: 5             # Table 1, the enqueued point, 3 of TPE's (~85 s each, README)
       timesteps: 10000        # 5,000-step trials ranked the probes' values the wrong way round
       eval_every_steps: 5000
       search_space:           # 64 transitions per 8 decisions: the gradient work of SB3's
@@ -142,7 +156,7 @@ tune:                         # one Optuna study per model; best values -> the `
            learning_starts: 1000, target_update_interval: 2000, train_freq: 8,
            eps_decay: 0.015, eps_threshold_episodes: 25, n_steps: 3}
     mlp:
-      n_trials: 6
+      n_trials: 8             # Table 1, the enqueued point, 6 of TPE's (~10-25 s each)
       timesteps: 15000
       eval_every_steps: 5000
       search_space:           # the MLP's gradient step is cheap: it may afford more of them,

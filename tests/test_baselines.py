@@ -166,12 +166,12 @@ def test_mvp_rejects_a_margin_below_one():
 
 
 def test_make_baseline_builds_each_name_and_names_the_allowed_ones():
-    assert BASELINES == ("direct", "mvp", "mvp_turn")
+    assert BASELINES == ("direct", "mvp", "mvp_turn", "planner")
     assert isinstance(make_baseline("direct", WORLD), DirectPolicy)
     mvp = make_baseline("mvp", WORLD)
     assert isinstance(mvp, MVPPolicy)
     assert mvp.world is WORLD
     assert not mvp.turn_in_conflict
     assert make_baseline("mvp_turn", WORLD).turn_in_conflict
-    with pytest.raises(ValueError, match=r"'vo'.*\('direct', 'mvp', 'mvp_turn'\)"):
+    with pytest.raises(ValueError, match=r"'vo'.*\('direct', 'mvp', 'mvp_turn', 'planner'\)"):
         make_baseline("vo", WORLD)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import re
 from pathlib import Path
+from typing import Any
 
 import pydantic
 import pytest
@@ -17,12 +18,15 @@ from cdr.config import (
     ObservationConfig,
     Params,
     ScenarioConfig,
+    StrictModel,
     TrainConfig,
     TuneConfig,
     WorldConfig,
     load_params,
     validate,
 )
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def write_params(tmp_path: Path, data) -> Path:
@@ -41,6 +45,56 @@ def test_defaults_validate_and_match_the_paper():
     assert p.env.world.collision_radius_px < p.env.world.separation_px
     assert set(p.generate.splits) == {"train", "val", "test"}
     assert p.generate.splits["test"].count == 1000
+
+
+def differing_keys(code: Any, file: Any, key: str = "") -> list[str]:
+    """Return ``key: code value != file value`` for every leaf where the two dumps differ."""
+    if isinstance(code, dict) and isinstance(file, dict):
+        return [
+            line
+            for k in sorted(code.keys() | file.keys(), key=str)
+            for line in differing_keys(code.get(k), file.get(k), f"{key}.{k}" if key else str(k))
+        ]
+    return [] if code == file and type(code) is type(file) else [f"{key}: {code!r} != {file!r}"]
+
+
+def test_the_code_defaults_are_params_yaml_s():
+    # One source of defaults: cdr.config's defaults are the study's settings, and params.yaml
+    # spells each of them out (so that DVC tracks it). A change of the study's settings is a
+    # change of both, which this test keeps together.
+    differing = differing_keys(
+        Params().model_dump(), load_params(ROOT / "params.yaml").model_dump()
+    )
+    assert not differing, "cdr.config default != params.yaml:\n" + "\n".join(differing)
+
+
+def test_differing_keys_names_each_leaf():
+    assert differing_keys({"a": {"b": 1, "c": [1]}}, {"a": {"b": 2, "c": [1], "d": 3}}) == [
+        "a.b: 1 != 2",
+        "a.d: None != 3",
+    ]
+    assert differing_keys({"x": 1}, {"x": 1.0}) == ["x: 1 != 1.0"]
+
+
+def _missing_keys(model: type[StrictModel], data: Any, key: str) -> list[str]:
+    """Return the fields of ``model``, through its nested sections, that ``data`` lacks."""
+    missing = []
+    for name, field in model.model_fields.items():
+        where = f"{key}.{name}" if key else name
+        if not isinstance(data, dict) or name not in data:
+            missing.append(where)
+        elif isinstance(field.annotation, type) and issubclass(field.annotation, StrictModel):
+            missing += _missing_keys(field.annotation, data[name], where)
+    return missing
+
+
+@pytest.mark.parametrize("name", ["params.yaml", "profiles/tiny.yaml", "profiles/paper.yaml"])
+def test_params_files_state_every_key(name: str):
+    # DVC sees only what a params file spells out: a knob left to its code default is untracked,
+    # and a stage that names a key the file lacks refuses to run.
+    data = yaml.safe_load((ROOT / name).read_text())
+    assert _missing_keys(Params, data, "") == []
+    assert _missing_keys(Params, {"env": {}}, "")[:3] == ["profile", "baselines", "env.world"]
 
 
 def test_load_params_of_an_empty_file_gives_the_defaults(tmp_path):
@@ -260,3 +314,22 @@ def test_enqueued_points_must_lie_in_the_search_space(point, message):
     with pytest.raises(ValueError, match=message):
         TuneConfig.model_validate(_tune(enqueue=[point]))
     assert TuneConfig.model_validate(_tune(enqueue=[{"gamma": 0.97, "batch_size": 64}]))
+
+
+def test_test_only_intruder_counts_get_a_test_set_and_nothing_else():
+    g = GenerateConfig(intruders=[1, 2], test_only_intruders=[6, 8])
+    assert g.test_intruders == [1, 2, 6, 8]
+    assert g.datasets() == [
+        ("train", 1),
+        ("train", 2),
+        ("val", 1),
+        ("val", 2),
+        ("test", 1),
+        ("test", 2),
+        ("test", 6),
+        ("test", 8),
+    ]
+    with pytest.raises(ConfigError, match=r"test_only_intruders \[2\] are in intruders too"):
+        validate(GenerateConfig, {"intruders": [1, 2], "test_only_intruders": [2, 6]})
+    with pytest.raises(ConfigError, match=r"test_only_intruders must all be >= 1, got \[0\]"):
+        validate(GenerateConfig, {"test_only_intruders": [0]})

@@ -27,7 +27,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
-from hypothesis import given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
@@ -159,14 +159,18 @@ def test_registered_environment(mode):
     env.close()
 
 
-def test_the_actions_are_the_paper_s_four():
+def test_the_actions_are_the_paper_s_four_then_the_speed_ones():
     assert [(a.name, a.value) for a in Action] == [
         ("KEEP", 0),
         ("LEFT", 1),
         ("RIGHT", 2),
         ("DIRECT", 3),
+        ("SLOWER", 4),
+        ("FASTER", 5),
     ]
-    assert ConflictEnv(1).action_space == gym.spaces.Discrete(len(Action))
+    assert ConflictEnv(1).action_space == gym.spaces.Discrete(4)
+    speed = EnvConfig(actions="heading_speed")
+    assert ConflictEnv(1, config=speed).action_space == gym.spaces.Discrete(6)
 
 
 def test_observation_spaces():
@@ -1069,8 +1073,13 @@ window = st.tuples(st.floats(0.0, 6.0), st.floats(0.0, 6.0)).map(sorted)
 
 @settings(max_examples=200, deadline=None)
 @given(position, position, velocity, velocity, st.floats(1.0, 80.0), window)
+@example(0.0, 3.0, 1.0, 1.0, 3.0, (0.0, 0.0))  # touches the circle at t = 0 and leaves
 def test_scalar_event_detection_matches_geometry(dx, dy, dvx, dvy, radius, lo_hi):
     lo, hi = lo_hi
+    # A track that is inside the circle for no more than rounding error within the window (it
+    # touches the circle at a window's end) is inside or not by the last bit: either answer.
+    t_in, t_out = geometry.zone_crossing(dx, dy, dvx, dvy, radius)
+    assume(not abs(min(float(t_out), hi) - max(float(t_in), lo)) < 1e-9)
     expected_entry = geometry.first_entry_on_interval(dx, dy, dvx, dvy, radius, lo, hi)
     _, expected_min = geometry.min_distance_on_interval(dx, dy, dvx, dvy, lo, hi)
     assert _entry_time(dx, dy, dvx, dvy, radius, lo, hi) == pytest.approx(

@@ -184,6 +184,14 @@ HAND = episodes_table(
 )
 
 
+def test_speed_changes_per_episode_is_the_mean_count():
+    s = summarize(episodes_table(speed_changes=[0, 3, 1, 0]), n_boot=50)
+    assert s["speed_changes_per_episode"] == 1.0
+    assert s["speed_changes_per_episode_ci_low"] <= 1.0 <= s["speed_changes_per_episode_ci_high"]
+    # The paper's heading actions never change speed.
+    assert summarize(HAND)["speed_changes_per_episode"] == 0.0
+
+
 def test_summarize_a_hand_made_table():
     s = summarize(HAND)
     assert s["success_rate"] == 0.5

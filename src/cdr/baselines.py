@@ -13,11 +13,17 @@ observation, and answer with one of the environment's actions (:class:`cdr.env.A
 :class:`DirectPolicy` flies straight for the target and never resolves: it measures how many
 conflicts a scenario set holds. :class:`MVPPolicy` is the Modified Voltage Potential resolution
 of the BlueSky open ATM simulator, snapped to the four actions: the reference a learned policy
-has to beat.
+has to beat. :class:`PlannerPolicy` searches simple manoeuvres against the same picture, intruders
+predicted in a straight line: how far the others are from what the four actions allow.
+
+None of them changes speed: under ``env.actions = "heading_speed"`` they fly exactly as under the
+paper's four actions.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
@@ -27,7 +33,7 @@ from cdr import geometry
 from cdr.config import WorldConfig
 from cdr.env import TURN_DEG, Action, Traffic
 
-BASELINES = ("direct", "mvp", "mvp_turn")
+BASELINES = ("direct", "mvp", "mvp_turn", "planner")
 
 #: BlueSky treats a conflict as head-on when the distance at CPA is at most 10 m, against its
 #: default protected zone of 5 NM (9260 m); the same fraction of this world's separation minimum.
@@ -205,12 +211,203 @@ class MVPPolicy:
         return actions[int(np.argmin(_angle_between_deg(options, wanted)))]
 
 
-def make_baseline(name: str, world: WorldConfig) -> DirectPolicy | MVPPolicy:
+# --------------------------------------------------------------------------------------------
+# The planner
+# --------------------------------------------------------------------------------------------
+
+#: The predicted closest approach must keep this factor times the separation minimum: BlueSky's
+#: resolution margin ``resofach`` (default 1.05), as in :class:`MVPPolicy`; a plan that grazes R
+#: leaves no room for an intruder that appears later.
+MARGIN_FACTOR = 1.05
+
+
+def candidate_plans(
+    max_start: int = 2, max_turns: int = 5, max_hold: int = 4
+) -> Iterator[tuple[Action, ...]]:
+    """Yield the searched action prefixes, least deviation first; each ends heading for the target.
+
+    The empty prefix (head for the target now) comes first, then ``start`` (0 to ``max_start``)
+    decisions of ``DIRECT`` or ``KEEP``, a turn of 1 to ``max_turns`` decisions and a hold of 0
+    to ``max_hold``; then holding the current heading for 1 to ``max_hold`` decisions. The family
+    of :func:`cdr.feasibility.manoeuvres`, with ``KEEP`` leads, which a plan re-made after a turn
+    needs to carry on with it.
+    """
+    seen: set[tuple[Action, ...]] = set()
+    plans: list[tuple[Action, ...]] = [()]
+    for start in range(max_start + 1):
+        for lead in (Action.DIRECT, Action.KEEP):
+            for turn in (Action.LEFT, Action.RIGHT):
+                for turns in range(1, max_turns + 1):
+                    for hold in range(max_hold + 1):
+                        plans.append((lead,) * start + (turn,) * turns + (Action.KEEP,) * hold)
+    plans += [(Action.KEEP,) * hold for hold in range(1, max_hold + 1)]
+    for plan in plans:
+        if plan not in seen:
+            seen.add(plan)
+            yield plan
+
+
+@dataclass(frozen=True)
+class PlanChoice:
+    """The plan :meth:`PlannerPolicy.plan` chose and what it predicted for it."""
+
+    plan: tuple[Action, ...]
+    """The action prefix; the empty one heads for the target at once."""
+    clear: bool
+    """Whether the plan is predicted to keep ``margin_factor * R`` and to stay on the canvas."""
+    min_separation: float
+    """The predicted smallest distance to any active intruder, px (+inf without one)."""
+    time_to_target: float
+    """The predicted flight time to the target's radius, steps."""
+
+    @property
+    def action(self) -> Action:
+        """Return the plan's first action (``DIRECT`` for the empty plan)."""
+        return self.plan[0] if self.plan else Action.DIRECT
+
+
+class PlannerPolicy:
+    """Receding-horizon search over simple manoeuvres, intruders predicted in a straight line.
+
+    The study's ceiling. :func:`cdr.feasibility.find_manoeuvre` flies simple manoeuvres in the
+    environment itself and finds a clear one for almost every scenario, but it knows the whole
+    future (every intruder, spawned or not). This policy searches the same family of manoeuvres
+    from what a state-based method knows at a decision, the traffic picture MVP reads
+    (:class:`cdr.env.Traffic`), and re-plans at every decision:
+
+    1. Candidates (:func:`candidate_plans`): head for the target at once; or lead with
+       ``start`` decisions of ``DIRECT`` or of ``KEEP``, turn the same way (+-30 degrees) for
+       ``turns`` decisions, hold that heading for ``hold`` decisions; every plan then heads for the
+       target, which it flies in a straight line.
+    2. Prediction: the *active* intruders fly straight at their current velocity until they leave
+       the canvas; intruders not yet spawned are unknown. Every plan is a polyline, and the smallest
+       distance to each intruder over each straight segment is exact (closest point of approach,
+       :func:`cdr.geometry.min_distance_on_interval`), for all plans x segments x intruders at once.
+    3. Choice: among the plans that stay on the canvas and keep every predicted distance at or
+       above ``margin_factor * R``, the one that reaches the target soonest (at constant speed the
+       least extra path too); ties go to the plan listed first, the least deviation. Without such a
+       plan, the one with the largest predicted minimum separation. The plan's first action is
+       returned.
+
+    The planner never changes speed: under ``env.actions = "heading_speed"`` it uses the four
+    heading actions only.
+
+    ``world`` gives the decision length, the separation minimum, the target radius and the
+    canvas; ``max_start``, ``max_turns`` and ``max_hold`` bound :func:`candidate_plans`
+    (``max_turns = 5`` and ``max_hold = 4`` are :mod:`cdr.feasibility`'s search; ``max_start = 2``
+    gives 255 plans, ~1 ms a decision with 4 intruders and ~1.7 ms with 8; on 300 generated
+    4-intruder scenarios it has the success and CRR of ``max_start = 4`` (455 plans) at a third
+    of the cost); a plan is clear when its predicted closest approach keeps ``margin_factor * R``.
+    """
+
+    def __init__(
+        self,
+        world: WorldConfig,
+        max_start: int = 2,
+        max_turns: int = 5,
+        max_hold: int = 4,
+        margin_factor: float = MARGIN_FACTOR,
+    ) -> None:
+        if margin_factor < 1.0:
+            raise ValueError(f"margin_factor must be >= 1, got {margin_factor}")
+        for name, value in (("max_start", max_start), ("max_turns", max_turns)):
+            if value < 0:
+                raise ValueError(f"{name} must be >= 0, got {value}")
+        if max_hold < 0:
+            raise ValueError(f"max_hold must be >= 0, got {max_hold}")
+        self.world = world
+        self.margin_factor = float(margin_factor)
+        self.plans = list(candidate_plans(max_start, max_turns, max_hold))
+        n, k = len(self.plans), max(len(p) for p in self.plans)
+        # Each prefix decision flies base + offset degrees: the base is the current heading, or
+        # (DIRECT leads) the bearing to the target from where the decision starts, which stays
+        # the same while the ownship flies along it.
+        self._from_bearing = np.zeros((n, k), dtype=bool)
+        self._offset_deg = np.zeros((n, k))
+        self._flown = np.zeros((n, k), dtype=bool)
+        for i, plan in enumerate(self.plans):
+            from_bearing, offset = False, 0.0
+            for j, a in enumerate(plan):
+                if a == Action.DIRECT:
+                    from_bearing, offset = True, 0.0
+                elif a == Action.LEFT:
+                    offset += TURN_DEG
+                elif a == Action.RIGHT:
+                    offset -= TURN_DEG
+                self._from_bearing[i, j], self._offset_deg[i, j] = from_bearing, offset
+            self._flown[i, : len(plan)] = True
+
+    def plan(self, traffic: Traffic) -> PlanChoice:
+        """Return the chosen plan for the current decision and its prediction."""
+        w = self.world
+        speed, step = traffic.own_speed, float(w.steps_per_action)
+        ox, oy, tx, ty = traffic.own_x, traffic.own_y, traffic.target_x, traffic.target_y
+        bearing = float(np.degrees(np.arctan2(ty - oy, tx - ox)))
+        heading = np.where(self._from_bearing, bearing, traffic.own_heading_deg) + self._offset_deg
+        hx, hy = geometry.heading_vector(heading)
+        dur = np.where(self._flown, step, 0.0)
+        # Prefix segments: start points and start times (plans x decisions).
+        fx, fy = speed * hx * dur, speed * hy * dur
+        x0 = ox + np.cumsum(fx, axis=1) - fx
+        y0 = oy + np.cumsum(fy, axis=1) - fy
+        t0 = np.cumsum(dur, axis=1) - dur
+        # The last segment: from the prefix's end straight to the target's radius.
+        ex, ey = x0[:, -1] + fx[:, -1], y0[:, -1] + fy[:, -1]
+        te = t0[:, -1] + dur[:, -1]
+        gap = np.hypot(tx - ex, ty - ey)
+        final = np.maximum(gap - w.target_radius_px, 0.0) / speed
+        ux, uy = (tx - ex) / np.maximum(gap, 1e-12), (ty - ey) / np.maximum(gap, 1e-12)
+        seg_x = np.column_stack([x0, ex])
+        seg_y = np.column_stack([y0, ey])
+        seg_vx = np.column_stack([speed * hx, speed * ux])
+        seg_vy = np.column_stack([speed * hy, speed * uy])
+        seg_t = np.column_stack([t0, te])
+        seg_dur = np.column_stack([dur, final])
+        time_to_target = te + final
+        on_canvas = ((seg_x >= 0) & (seg_x <= w.width) & (seg_y >= 0) & (seg_y <= w.height)).all(1)
+
+        on = traffic.intruder_active
+        ix, iy = traffic.intruder_x[on], traffic.intruder_y[on]
+        ivx, ivy = traffic.intruder_vx[on], traffic.intruder_vy[on]
+        if ix.size:
+            gone = geometry.time_to_exit_box(ix, iy, ivx, ivy, w.width, w.height)
+            # Relative track per plan x segment x intruder, from each segment's start.
+            t = seg_t[..., None]
+            dx = ix + ivx * t - seg_x[..., None]
+            dy = iy + ivy * t - seg_y[..., None]
+            dvx = ivx - seg_vx[..., None]
+            dvy = ivy - seg_vy[..., None]
+            end = np.minimum(seg_dur[..., None], gone - t)
+            _, d = geometry.min_distance_on_interval(dx, dy, dvx, dvy, 0.0, end)
+            min_sep = d.min(axis=(1, 2))
+        else:
+            min_sep = np.full(len(self.plans), np.inf)
+        clear = on_canvas & (min_sep >= self.margin_factor * w.separation_px)
+        if clear.any():
+            best = int(np.argmin(np.where(clear, time_to_target, np.inf)))
+        else:
+            best = int(
+                np.argmax(np.where(on_canvas, min_sep, -1.0) if on_canvas.any() else min_sep)
+            )
+        return PlanChoice(
+            plan=self.plans[best],
+            clear=bool(clear[best]),
+            min_separation=float(min_sep[best]),
+            time_to_target=float(time_to_target[best]),
+        )
+
+    def act(self, traffic: Traffic) -> Action:
+        """Return the first action of the best plan from the current traffic picture."""
+        return self.plan(traffic).action
+
+
+def make_baseline(name: str, world: WorldConfig) -> DirectPolicy | MVPPolicy | PlannerPolicy:
     """Return the baseline called ``name`` (one of :data:`BASELINES`) for ``world``.
 
     ``mvp`` is BlueSky's MVP snapped to the nearest of the four actions, as the study specifies;
     ``mvp_turn`` answers every detected conflict with the +-30 degree turn nearest to MVP's
-    heading (snapping often rounds MVP's small heading change to "keep heading").
+    heading (snapping often rounds MVP's small heading change to "keep heading"); ``planner``
+    is the receding-horizon search of :class:`PlannerPolicy`, from the same traffic picture.
     """
     if name == "direct":
         return DirectPolicy()
@@ -218,4 +415,6 @@ def make_baseline(name: str, world: WorldConfig) -> DirectPolicy | MVPPolicy:
         return MVPPolicy(world)
     if name == "mvp_turn":
         return MVPPolicy(world, turn_in_conflict=True)
+    if name == "planner":
+        return PlannerPolicy(world)
     raise ValueError(f"unknown baseline {name!r}; expected one of {BASELINES}")

@@ -17,6 +17,9 @@ _TRIVIAL_EPISODE = 20
 _WARMUP_STEPS = 200
 #: Scenarios pre-generated per benchmark, so that resets replay stored traffic like training does.
 _BENCH_SCENARIOS = 256
+#: Observation modes ``cdr bench env`` measures: the paper's two, then the ego-centric ones
+#: (issue 11), each to stay within twice the cost of ``image``.
+BENCH_OBSERVATIONS = ("positions", "image", "ego_image", "ssd", "ego_positions")
 
 
 @dataclass(frozen=True)

@@ -10,6 +10,12 @@ Units used everywhere in the package:
 
 Every model forbids unknown keys, so a typo in ``params.yaml`` stops a stage with a message that
 names the key instead of being silently ignored.
+
+The defaults here are the study's settings, and ``params.yaml`` spells out every one of them so
+that DVC tracks it: ``Params()`` equals ``load_params("params.yaml")``, and
+``gym.make("cdr/ConflictResolution-v0")`` builds the environment the study trains in
+(``tests/test_config.py`` and ``tests/test_env.py`` check it). A change of the study's settings
+is a change of both.
 """
 
 from __future__ import annotations
@@ -79,7 +85,10 @@ class RewardConfig(StrictModel):
     """The paper's reward terms (section 3.2.1); the magnitudes are this study's choice."""
 
     proximity_weight: float = Field(
-        1.0, ge=0, description="Scale of the per-intruder -(d_critical - d)/d_critical penalty."
+        3.0,
+        ge=0,
+        description="Scale of the per-intruder -(d_critical - d)/d_critical penalty (this "
+        "study's choice; the paper gives no magnitude).",
     )
     proximity_distance: Literal["min", "end"] = Field(
         "min",
@@ -93,13 +102,13 @@ class RewardConfig(StrictModel):
         0.1, ge=0, description="Penalty per decision once the nominal flight time has passed."
     )
     progress_weight: float = Field(
-        0.0,
+        0.5,
         ge=0,
         description="Potential-based shaping (not in the paper; 0 turns it off): this weight "
         "times the decisions' worth of distance to the target flown off during the decision.",
     )
     loss_of_separation: float = Field(
-        0.0,
+        -5.0,
         le=0,
         description="Reward for each loss of separation that starts during the decision (not in "
         "the paper; 0 turns it off): a step at R, where the proximity penalty is continuous.",
@@ -126,12 +135,63 @@ class ObservationConfig(StrictModel):
         description="Positions observation: the target's and intruders' positions on the canvas "
         "(absolute, the paper's) or their offsets from the ownship (relative).",
     )
+    ego_view_radius_px: float = Field(
+        400.0,
+        gt=0,
+        description="ego_image: half the side of the square of airspace drawn around the "
+        "ownship, px (400: about the paper image's scale of 84 px per 800 px).",
+    )
+    edge_intensity: int = Field(
+        40, ge=1, le=255, description="ego_image: grey level of the area outside the canvas."
+    )
+    ssd_size_px: int = Field(
+        36,
+        ge=MIN_IMAGE_SIZE,
+        description="ssd: rows and columns of the solution space diagram (the CNN's minimum).",
+    )
+    max_speed_px_per_step: float = Field(
+        5.0,
+        gt=0,
+        description="ssd: the velocity plane spans +-this, px/step; ego_positions: velocities "
+        "are divided by twice this (twice the default ownship speed of 2.5).",
+    )
 
     @model_validator(mode="after")
     def _distinct_intensities(self) -> ObservationConfig:
         levels = (self.ownship_intensity, self.intruder_intensity, self.target_intensity)
         if len(set(levels)) != 3:
             raise ValueError(f"ownship, intruder and target intensities must differ, got {levels}")
+        if self.edge_intensity in levels:
+            raise ValueError(
+                f"edge_intensity ({self.edge_intensity}) must differ from the ownship, intruder "
+                f"and target intensities {levels}"
+            )
+        return self
+
+
+class SpeedConfig(StrictModel):
+    """The speed actions of ``actions = "heading_speed"`` (not the paper's, which fixes speed)."""
+
+    step_px_per_step: float = Field(
+        0.5, gt=0, description="Speed change of one slow-down or speed-up action, px/step."
+    )
+    min_px_per_step: float = Field(
+        1.5, gt=0, description="Slowest ownship speed, px/step (slowing down stops here)."
+    )
+    max_px_per_step: float = Field(
+        3.5,
+        gt=0,
+        description="Fastest ownship speed, px/step (speeding up stops here; the fastest "
+        "intruders' 3.5).",
+    )
+
+    @model_validator(mode="after")
+    def _ordered(self) -> SpeedConfig:
+        if self.min_px_per_step > self.max_px_per_step:
+            raise ValueError(
+                f"min_px_per_step ({self.min_px_per_step}) must be <= max_px_per_step "
+                f"({self.max_px_per_step})"
+            )
         return self
 
 
@@ -141,6 +201,12 @@ class EnvConfig(StrictModel):
     world: WorldConfig = Field(default_factory=WorldConfig)
     reward: RewardConfig = Field(default_factory=RewardConfig)
     observation: ObservationConfig = Field(default_factory=ObservationConfig)
+    actions: Literal["heading", "heading_speed"] = Field(
+        "heading",
+        description="The action set: the paper's four heading actions (heading), or those and "
+        "slow down / speed up within `speed` (heading_speed).",
+    )
+    speed: SpeedConfig = Field(default_factory=SpeedConfig)
 
 
 class ScenarioConfig(StrictModel):
@@ -222,6 +288,11 @@ class GenerateConfig(StrictModel):
     """The ``generate`` stage: which datasets to write."""
 
     intruders: list[int] = Field([1, 2, 3, 4], min_length=1, description="Intruder counts.")
+    test_only_intruders: list[int] = Field(
+        [6, 8],
+        description="Intruder counts with a test split only: denser traffic than any training "
+        "run, on which the baselines and the learned agents are evaluated.",
+    )
     out_dir: str = Field("data/scenarios", description="Where the Parquet files go.")
     splits: dict[Literal["train", "val", "test"], SplitSpec] = Field(
         default_factory=lambda: {
@@ -233,10 +304,29 @@ class GenerateConfig(StrictModel):
 
     @model_validator(mode="after")
     def _positive_intruders(self) -> GenerateConfig:
-        bad = [n for n in self.intruders if n < 1]
-        if bad:
-            raise ValueError(f"intruders must all be >= 1, got {bad}")
+        for key in ("intruders", "test_only_intruders"):
+            bad = [n for n in getattr(self, key) if n < 1]
+            if bad:
+                raise ValueError(f"{key} must all be >= 1, got {bad}")
+        both = sorted(set(self.intruders) & set(self.test_only_intruders))
+        if both:
+            raise ValueError(
+                f"test_only_intruders {both} are in intruders too: a count is in one list only"
+            )
         return self
+
+    @property
+    def test_intruders(self) -> list[int]:
+        """Return every intruder count with a test set: ``intruders``, then the test-only ones."""
+        return [*self.intruders, *self.test_only_intruders]
+
+    def datasets(self) -> list[tuple[str, int]]:
+        """Return ``(split, intruders)`` of every set to write, split by split."""
+        return [
+            (split, n)
+            for split in self.splits
+            for n in (self.test_intruders if split == "test" else self.intruders)
+        ]
 
 
 class AgentConfig(StrictModel):
@@ -375,12 +465,13 @@ class TrainConfig(StrictModel):
         "tuned", description="Agent preset: the tuning stage's ('tuned', default) or Table 1's."
     )
     timesteps: PositiveInt | dict[Literal["cnn", "mlp"], PositiveInt] = Field(
-        30_000,
+        default_factory=lambda: {"cnn": 12_000, "mlp": 40_000},
         description="Environment steps per run: one number for every model, or one per model "
-        "({cnn: ..., mlp: ...}; the MLP's step costs a tenth of the CNN's).",
+        "({cnn: ..., mlp: ...}; the MLP's step costs a tenth of the CNN's: the defaults are "
+        "~550 and ~2,000 episodes).",
     )
     eval_every_steps: PositiveInt | dict[Literal["cnn", "mlp"], PositiveInt] = Field(
-        5_000,
+        default_factory=lambda: {"cnn": 4_000, "mlp": 10_000},
         description="Steps between validation runs: one number, or one per model (validating "
         "the cheap MLP steps as often as the CNN's costs it a sixth of its loop).",
     )
@@ -415,9 +506,14 @@ class TrainConfig(StrictModel):
         ),
     )
     torch_threads: int = Field(
-        1, ge=1, description="torch CPU threads (1: two runs share a 2-core machine)."
+        2, ge=1, description="torch CPU threads (DVC runs one stage at a time: both cores)."
     )
     out_dir: str = Field("runs", description="Where run directories go.")
+    models_dir: str = Field(
+        "models",
+        description="Where each run's model files go (<models_dir>/<run>/): apart from the run "
+        "directory, so that the figures and the report depend on no model file.",
+    )
 
     @model_validator(mode="after")
     def _value_for_every_model(self) -> TrainConfig:
@@ -457,7 +553,7 @@ class EvaluateConfig(StrictModel):
     n_boot: int = Field(1000, ge=1, description="Bootstrap resamples of the 95% intervals.")
     seed: int = Field(0, ge=0, description="Seed of the bootstrap resampling.")
     test_scenarios: int | None = Field(
-        None, ge=1, description="Evaluate the first n test scenarios only (None: all)."
+        300, ge=1, description="Evaluate the first n test scenarios only (None: all)."
     )
 
 
@@ -544,8 +640,59 @@ def _default_search_space() -> dict[str, SearchDimension]:
     }
 
 
+def _default_budgets() -> dict[str, TuneBudget]:
+    """Return the default profile's budgets (as params.yaml): 5 CNN and 8 MLP trials.
+
+    Each study starts from Table 1 and the probes' point (README, Tuning); TPE proposes the
+    rest (3 and 6 trials), at about 85 s per CNN trial and 10-25 s per MLP trial on 2 cores.
+    """
+    d = SearchDimension
+    return {
+        "cnn": TuneBudget(
+            n_trials=5,
+            timesteps=10_000,
+            eval_every_steps=5000,
+            search_space={"batch_size": d(choices=[64]), "train_freq": d(choices=[8])},
+            enqueue=[
+                {
+                    "learning_rate": 2.0e-4,
+                    "gamma": 0.97,
+                    "batch_size": 64,
+                    "buffer_size": 50_000,
+                    "learning_starts": 1000,
+                    "target_update_interval": 2000,
+                    "train_freq": 8,
+                    "eps_decay": 0.015,
+                    "eps_threshold_episodes": 25,
+                    "n_steps": 3,
+                }
+            ],
+        ),
+        "mlp": TuneBudget(
+            n_trials=8,
+            timesteps=15_000,
+            eval_every_steps=5000,
+            search_space={"train_freq": d(choices=[2, 4, 8]), "batch_size": d(choices=[64, 128])},
+            enqueue=[
+                {
+                    "learning_rate": 3.0e-4,
+                    "gamma": 0.97,
+                    "batch_size": 128,
+                    "buffer_size": 50_000,
+                    "learning_starts": 1000,
+                    "target_update_interval": 1000,
+                    "train_freq": 2,
+                    "eps_decay": 0.015,
+                    "eps_threshold_episodes": 25,
+                    "n_steps": 3,
+                }
+            ],
+        ),
+    }
+
+
 class TuneConfig(StrictModel):
-    """The ``tune`` stage: one Optuna study per model (seeded TPE, median pruner)."""
+    """The ``tune`` stage: one Optuna study per model (seeded multivariate TPE, median pruner)."""
 
     best_params_dir: str = Field(
         "reports/tuned", description="<dir>/<model>.yaml holds the best parameters (tuned preset)."
@@ -565,7 +712,18 @@ class TuneConfig(StrictModel):
     enqueue_paper_preset: bool = Field(
         True, description="Run the params.yaml agent (Table 1) as trial 0 of a new study."
     )
-    n_startup_trials: int = Field(3, ge=0, description="Median pruner: trials never pruned.")
+    sampler_startup_trials: int = Field(
+        2,
+        ge=0,
+        description=(
+            "TPE: finished trials (enqueued ones included) before TPE models the results; "
+            "until then it samples at random. Optuna's default, 10, exceeds a small budget, "
+            "where it would leave every trial that is not enqueued random."
+        ),
+    )
+    pruner_startup_trials: int = Field(
+        3, ge=0, description="Median pruner: completed trials before any trial can be pruned."
+    )
     n_warmup_evaluations: int = Field(
         1, ge=0, description="Median pruner: evaluations of a trial before it can be pruned."
     )
@@ -578,10 +736,7 @@ class TuneConfig(StrictModel):
         ),
     )
     models: dict[Literal["cnn", "mlp"], TuneBudget] = Field(
-        default_factory=lambda: {
-            "cnn": TuneBudget(n_trials=4, timesteps=5000, eval_every_steps=2500),
-            "mlp": TuneBudget(n_trials=10, timesteps=15000, eval_every_steps=5000),
-        },
+        default_factory=_default_budgets,
         description="Budget per model.",
     )
     search_space: dict[str, SearchDimension] = Field(
@@ -626,8 +781,9 @@ class Params(StrictModel):
     profile: str = Field(
         "default", min_length=1, description="Name of this parameter set (shown in the report)."
     )
-    baselines: list[Literal["direct", "mvp", "mvp_turn"]] = Field(
-        ["direct", "mvp", "mvp_turn"], description="Geometric baselines evaluated on the test sets."
+    baselines: list[Literal["direct", "mvp", "mvp_turn", "planner"]] = Field(
+        ["direct", "mvp", "mvp_turn", "planner"],
+        description="Geometric baselines evaluated on the test sets.",
     )
     env: EnvConfig = Field(default_factory=EnvConfig)
     scenarios: ScenarioConfig = Field(default_factory=ScenarioConfig)
@@ -636,6 +792,19 @@ class Params(StrictModel):
     train: TrainConfig = Field(default_factory=TrainConfig)
     evaluate: EvaluateConfig = Field(default_factory=EvaluateConfig)
     tune: TuneConfig = Field(default_factory=TuneConfig)
+
+    @model_validator(mode="after")
+    def _speed_bounds_hold_the_scenarios(self) -> Params:
+        sp, sc = self.env.speed, self.scenarios
+        if self.env.actions == "heading_speed" and not (
+            sp.min_px_per_step <= sc.own_speed_min and sc.own_speed_max <= sp.max_px_per_step
+        ):
+            raise ValueError(
+                f"env.speed: min_px_per_step ({sp.min_px_per_step}) <= scenarios.own_speed_min "
+                f"({sc.own_speed_min}) and scenarios.own_speed_max ({sc.own_speed_max}) <= "
+                f"max_px_per_step ({sp.max_px_per_step}) are needed with heading_speed actions"
+            )
+        return self
 
 
 class ConfigError(ValueError):

@@ -13,7 +13,14 @@ from gymnasium import spaces
 
 from cdr import geometry
 from cdr.config import EnvConfig, ScenarioConfig, WorldConfig, validate
-from cdr.env.observations import ImageObservation, PositionObservation
+from cdr.env.observations import (
+    EgoImageObservation,
+    EgoPositionObservation,
+    ImageObservation,
+    Motion,
+    PositionObservation,
+    SsdObservation,
+)
 from cdr.env.rendering import render_frame
 from cdr.scenarios import (
     Scenario,
@@ -24,8 +31,9 @@ from cdr.scenarios import (
     nominal_flight,
 )
 
-ObservationMode = Literal["image", "positions"]
-OBSERVATION_MODES = ("image", "positions")
+ObservationMode = Literal["image", "positions", "ego_image", "ssd", "ego_positions"]
+#: The paper's two states first; the ego-centric ones of issue 11 (not the paper's) after them.
+OBSERVATION_MODES = ("image", "positions", "ego_image", "ssd", "ego_positions")
 #: Heading change of the turn actions, degrees (the paper's +-30 degrees).
 TURN_DEG = 30.0
 _TURN_RAD = math.radians(TURN_DEG)
@@ -47,9 +55,10 @@ _GENERATED_POOL = 256
 
 
 class Action(IntEnum):
-    """The paper's four heading actions, applied at the start of a decision.
+    """The paper's four heading actions and two speed actions, applied at the start of a decision.
 
     Headings in the mathematical convention of :mod:`cdr.config`: counter-clockwise positive.
+    ``SLOWER`` and ``FASTER`` exist only with ``env.actions = "heading_speed"``.
     """
 
     KEEP = 0
@@ -60,6 +69,16 @@ class Action(IntEnum):
     """Turn right: heading - :data:`TURN_DEG` (clockwise)."""
     DIRECT = 3
     """Head straight for the target."""
+    SLOWER = 4
+    """Slow down by ``speed.step_px_per_step``, not below ``speed.min_px_per_step``."""
+    FASTER = 5
+    """Speed up by ``speed.step_px_per_step``, not above ``speed.max_px_per_step``."""
+
+
+#: Number of actions of each ``env.actions`` set: the first ``n`` of :class:`Action`.
+ACTION_SETS = {"heading": 4, "heading_speed": 6}
+#: Speed changes smaller than this (px/step) are not counted: a clipped action changes nothing.
+_SPEED_TOL = 1e-9
 
 
 class RewardTerms(dict):
@@ -99,6 +118,7 @@ class EpisodeAccounting:
     extra_time_pct: float
     extra_path_pct: float
     heading_changes: int
+    speed_changes: int
     episode_return: float
     reward_proximity: float
     reward_collision: float
@@ -154,6 +174,17 @@ class ConflictEnv(gym.Env):
     | 2   | ``RIGHT``       | -30 degrees (clockwise)                 |
     | 3   | ``DIRECT``      | the bearing from the ownship to target  |
 
+    ``config.actions = "heading_speed"`` (not the paper's): ``Discrete(6)``, the four above and
+
+    | Num | :class:`Action` | Speed after the action                                    |
+    |-----|-----------------|-----------------------------------------------------------|
+    | 4   | ``SLOWER``      | speed - ``speed.step_px_per_step`` (0.5), at least        |
+    |     |                 | ``speed.min_px_per_step`` (1.5 px/step)                   |
+    | 5   | ``FASTER``      | speed + ``speed.step_px_per_step``, at most               |
+    |     |                 | ``speed.max_px_per_step`` (3.5 px/step)                   |
+
+    A speed action keeps the heading; a heading action keeps the speed.
+
     A decision lasts ``world.steps_per_action`` simulation steps (default 8): at the default
     speed a nominal flight takes 12-22 decisions, so the target's reward lies inside the
     ~20-decision horizon of the paper's discount (0.95^20 = 0.36).
@@ -184,6 +215,47 @@ class ConflictEnv(gym.Env):
     with positions scaled to [-1, 1]. At reset the first frame is repeated to fill the stack.
     With ``config.observation.positions_frame = "relative"`` (not the paper's) the target's and
     intruders' entries are offsets from the ownship instead, scaled by the canvas size.
+
+    Three ego-centric modes (not the paper's; the paper's future work, issue 11) use the
+    ownship's frame, forward along its heading and left 90 degrees counter-clockwise of it
+    (:mod:`cdr.env.observations`), so an encounter looks the same wherever and in whatever
+    direction it happens:
+
+    | Mode              | Space                                   | Shows                        |
+    |-------------------|-----------------------------------------|------------------------------|
+    | ``ego_image``     | ``Box(0, 255, (n_frames, H, W), uint8)``| the ``image`` frames, ownship|
+    |                   |                                         | at the centre heading up, at |
+    |                   |                                         | min(H, W) / (2 x             |
+    |                   |                                         | ``ego_view_radius_px`` = 400)|
+    |                   |                                         | px per canvas px; off the    |
+    |                   |                                         | canvas grey 40               |
+    |                   |                                         | (``edge_intensity``); a      |
+    |                   |                                         | target out of view on the    |
+    |                   |                                         | border                       |
+    | ``ssd``           | ``Box(0, 255, (n_frames, S, S), uint8)``| the solution space diagram:  |
+    |                   | (S = ``ssd_size_px`` = 36)              | ownship velocities, forward  |
+    |                   |                                         | up, over +-5 px/step         |
+    |                   |                                         | (``max_speed_px_per_step``); |
+    |                   |                                         | 170 where flying it loses    |
+    |                   |                                         | separation within            |
+    |                   |                                         | ``world.lookahead_steps``    |
+    |                   |                                         | (:mod:`cdr.env.ssd`), the    |
+    |                   |                                         | current velocity 255, the    |
+    |                   |                                         | one towards the target 85    |
+    | ``ego_positions`` | ``Box(-1, 1, (3 + 8 max_intruders,),    | bluesky-gym HorizontalCR's   |
+    |                   | float32)``, one frame                   | state: target distance, cos, |
+    |                   |                                         | sin of its bearing; per      |
+    |                   |                                         | intruder, nearest first:     |
+    |                   |                                         | present, forward, left,      |
+    |                   |                                         | distance, cos, sin of the    |
+    |                   |                                         | bearing, relative velocity   |
+    |                   |                                         | (forward, left); lengths /   |
+    |                   |                                         | canvas diagonal, velocities  |
+    |                   |                                         | / (2 x 5 px/step)            |
+
+    ``image``, ``ego_image`` and ``ssd`` are frame stacks for the CNN
+    (:func:`cdr.env.observations.is_image_observation`); ``positions`` and ``ego_positions``
+    are vectors for the MLP.
 
     ## Rewards
 
@@ -227,8 +299,9 @@ class ConflictEnv(gym.Env):
 
     ## Arguments
 
-    ``n_intruders`` (1 to any; positions mode up to ``observation.max_intruders``),
-    ``observation`` (``"image"`` or ``"positions"``), ``config`` (:class:`cdr.config.EnvConfig`
+    ``n_intruders`` (1 to any; the positions modes up to ``observation.max_intruders``),
+    ``observation`` (one of :data:`OBSERVATION_MODES`: ``"image"`` (default), ``"positions"``,
+    ``"ego_image"``, ``"ssd"``, ``"ego_positions"``), ``config`` (:class:`cdr.config.EnvConfig`
     or a dict of its sections), ``generator`` (:class:`cdr.config.ScenarioConfig` or dict),
     ``scenarios`` (a :class:`cdr.scenarios.ScenarioSet`), ``render_mode`` (``"rgb_array"``).
     """
@@ -277,12 +350,19 @@ class ConflictEnv(gym.Env):
         self._r_sep, self._r_col = w.separation_px, w.collision_radius_px
         self._d_crit, self._r_tgt = w.d_critical_px, w.target_radius_px
         self._W, self._H = w.width, w.height
+        o = self.cfg.observation
         if observation == "image":
-            self._obs = ImageObservation(self.cfg.observation, w)
+            self._obs = ImageObservation(o, w)
+        elif observation == "positions":
+            self._obs = PositionObservation(o, w, self.n_intruders)
+        elif observation == "ego_image":
+            self._obs = EgoImageObservation(o, w)
+        elif observation == "ssd":
+            self._obs = SsdObservation(o, w)
         else:
-            self._obs = PositionObservation(self.cfg.observation, w, self.n_intruders)
+            self._obs = EgoPositionObservation(o, w, self.n_intruders)
         self.observation_space = self._obs.space
-        self.action_space = spaces.Discrete(len(Action))
+        self.action_space = spaces.Discrete(ACTION_SETS[self.cfg.actions])
         self._pool: ScenarioSet | None = None
         self._pool_next = 0
         self.scenario: Scenario | None = None
@@ -350,6 +430,7 @@ class ConflictEnv(gym.Env):
         self._decisions = 0
         self._path = 0.0
         self._heading_changes = 0
+        self._speed_changes = 0
         self._return = 0.0
         self._term_sums = dict.fromkeys(REWARD_TERMS, 0.0)
         # Per-intruder state as Python lists: with 1-8 intruders numpy's per-call overhead would
@@ -376,7 +457,7 @@ class ConflictEnv(gym.Env):
             math.hypot(xi - self._x, yi - self._y) if on else math.inf
             for xi, yi, on in zip(ix, iy, active, strict=True)
         ]
-        obs = self._obs.reset((self._x, self._y), self._target, ix, iy, active)
+        obs = self._obs.reset((self._x, self._y), self._target, ix, iy, active, self._motion())
         return obs, {"nominal_conflicts": int(self._nominal_conflict.sum())}
 
     def _require_reset(self, method: str) -> None:
@@ -403,6 +484,10 @@ class ConflictEnv(gym.Env):
             intruder_active=np.array(active, dtype=bool),
         )
 
+    def _motion(self) -> Motion:
+        """Return the ownship's heading and speed and the intruders' velocities, for the obs."""
+        return Motion(self._heading, self._speed, self._ivx, self._ivy)
+
     def _intruders_at(self, t: float) -> tuple[list[float], list[float], list[bool]]:
         """Return the intruders' positions at step ``t`` and whether each is on the canvas."""
         ix = [x0 + vx * t for x0, _, vx, _, _, _ in self._tracks]
@@ -417,10 +502,22 @@ class ConflictEnv(gym.Env):
     def step(self, action: int) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         self._require_reset("step")
         a = int(action)
-        if not 0 <= a <= 3:
-            raise ValueError(f"action must be 0, 1, 2 or 3, got {action!r}")
+        if not 0 <= a < self.action_space.n:
+            raise ValueError(
+                f"action must be 0, 1, 2 or 3, got {action!r}"
+                if self.action_space.n == 4
+                else f"action must be 0 to {self.action_space.n - 1} ({self.cfg.actions} "
+                f"actions), got {action!r}"
+            )
         old = self._heading
-        if a == Action.LEFT:
+        if a >= Action.SLOWER:
+            sp = self.cfg.speed
+            step = sp.step_px_per_step if a == Action.FASTER else -sp.step_px_per_step
+            speed = min(max(self._speed + step, sp.min_px_per_step), sp.max_px_per_step)
+            if abs(speed - self._speed) > _SPEED_TOL:
+                self._speed_changes += 1
+            self._speed = speed
+        elif a == Action.LEFT:
             self._heading = old + _TURN_RAD
         elif a == Action.RIGHT:
             self._heading = old - _TURN_RAD
@@ -511,7 +608,7 @@ class ConflictEnv(gym.Env):
             self._term_sums[k] += v
         terminated = collided or reached or left
         truncated = not terminated and self._decisions >= self._max_decisions
-        obs = self._obs.step((self._x, self._y), self._target, ix, iy, active)
+        obs = self._obs.step((self._x, self._y), self._target, ix, iy, active, self._motion())
         info: dict[str, Any] = {"reward_terms": terms}
         if terminated or truncated:
             info["episode_metrics"] = self.accounting(reached, collided, left, truncated).to_dict()
@@ -551,6 +648,7 @@ class ConflictEnv(gym.Env):
             extra_time_pct=_pct_over(flight_time, nominal_time) if reached else float("nan"),
             extra_path_pct=_pct_over(path, nominal_path) if reached else float("nan"),
             heading_changes=int(self._heading_changes),
+            speed_changes=int(self._speed_changes),
             episode_return=float(self._return),
             reward_proximity=self._term_sums["proximity"],
             reward_collision=self._term_sums["collision"],

@@ -1,15 +1,43 @@
-"""Observation builders: stacked frames drawn at the observation's resolution, stacked positions.
+"""Observation builders: the paper's stacked frames and positions, and the ego-centric modes.
 
-Both keep their stack in a preallocated buffer and shift it in place (one ``memmove`` of the
-older entries), never with ``np.roll``, which allocates a new array every step.
+The frame stacks keep their stack in a preallocated buffer and shift it in place (one
+``memmove`` of the older entries), never with ``np.roll``, which allocates a new array every step.
+
+The ego-centric modes (``ego_image``, ``ssd``, ``ego_positions``) use the ownship's frame:
+``forward`` along its heading and ``left`` 90 degrees counter-clockwise of it (the package's
+mathematical convention turned with the ownship). Images show forward up and left on the left.
 """
 
 from __future__ import annotations
+
+import math
+from typing import NamedTuple
 
 import numpy as np
 from gymnasium import spaces
 
 from cdr.config import ObservationConfig, WorldConfig
+from cdr.env.ssd import quadratic_basis, velocity_grid, velocity_obstacles
+
+#: Observation modes drawn as ``uint8`` frame stacks (for the CNN); the others are vectors (MLP).
+IMAGE_OBSERVATIONS = ("image", "ego_image", "ssd")
+
+
+def is_image_observation(mode: str) -> bool:
+    """Return whether observation ``mode`` is a ``uint8`` frame stack (the CNN's input)."""
+    return mode in IMAGE_OBSERVATIONS
+
+
+class Motion(NamedTuple):
+    """What the ego-centric modes need besides positions (the paper's modes ignore it)."""
+
+    heading: float
+    """Ownship heading, rad, counter-clockwise from +x."""
+    speed: float
+    """Ownship speed, px/step."""
+    intruder_vx: np.ndarray
+    """Intruder velocities, px/step, world frame."""
+    intruder_vy: np.ndarray
 
 
 class ImageObservation:
@@ -46,13 +74,13 @@ class ImageObservation:
                 self._mark(frame, x, y, self.intruder_level)
         self._mark(frame, own[0], own[1], self.own_level)
 
-    def reset(self, own, target, ix, iy, active) -> np.ndarray:
+    def reset(self, own, target, ix, iy, active, motion: Motion | None = None) -> np.ndarray:
         """Return the first observation: the initial frame repeated ``n`` times."""
         self._draw(self.frames[-1], own, target, ix, iy, active)
         self.frames[:-1] = self.frames[-1]
         return self.frames.copy()
 
-    def step(self, own, target, ix, iy, active) -> np.ndarray:
+    def step(self, own, target, ix, iy, active, motion: Motion | None = None) -> np.ndarray:
         """Return the observation after pushing a new frame onto the stack."""
         self.frames[:-1] = self.frames[1:]
         self._draw(self.frames[-1], own, target, ix, iy, active)
@@ -111,15 +139,279 @@ class PositionObservation:
         ]
         row[self._present] = active
 
-    def reset(self, own, target, ix, iy, active) -> np.ndarray:
+    def reset(self, own, target, ix, iy, active, motion: Motion | None = None) -> np.ndarray:
         """Return the first observation: the initial positions repeated ``n`` times."""
         self.buf.fill(0.0)
         self._fill(self.buf[-1], own, target, ix, iy, active)
         self.buf[:-1] = self.buf[-1]
         return self.buf.reshape(-1).copy()
 
-    def step(self, own, target, ix, iy, active) -> np.ndarray:
+    def step(self, own, target, ix, iy, active, motion: Motion | None = None) -> np.ndarray:
         """Return the observation after pushing the new positions onto the stack."""
         self.buf[:-1] = self.buf[1:]
         self._fill(self.buf[-1], own, target, ix, iy, active)
         return self.buf.reshape(-1).copy()
+
+
+def _to_ego(dx, dy, heading: float):
+    """Return world offsets ``(dx, dy)`` in the ownship's frame, ``(forward, left)``."""
+    c, s = math.cos(heading), math.sin(heading)
+    return dx * c + dy * s, dy * c - dx * s
+
+
+class _EgoFrames:
+    """A stack of ``n_frames`` ``uint8`` frames drawn by :meth:`_draw` from the ownship's view."""
+
+    def __init__(self, n: int, h: int, w: int) -> None:
+        self.n, self.h, self.w = n, h, w
+        self.frames = np.zeros((n, h, w), dtype=np.uint8)
+        self.space = spaces.Box(0, 255, shape=(n, h, w), dtype=np.uint8)
+
+    def _draw(self, frame, own, target, ix, iy, active, motion: Motion) -> None:
+        raise NotImplementedError
+
+    def _square(self, frame: np.ndarray, row: float, col: float, level: int) -> None:
+        r, c, k = math.floor(row), math.floor(col), self.half
+        if -k <= r < self.h + k and -k <= c < self.w + k:
+            frame[max(r - k, 0) : r + k + 1, max(c - k, 0) : c + k + 1] = level
+
+    def reset(self, own, target, ix, iy, active, motion: Motion) -> np.ndarray:
+        """Return the first observation: the initial frame repeated ``n`` times."""
+        self._draw(self.frames[-1], own, target, ix, iy, active, motion)
+        self.frames[:-1] = self.frames[-1]
+        return self.frames.copy()
+
+    def step(self, own, target, ix, iy, active, motion: Motion) -> np.ndarray:
+        """Return the observation after pushing a new frame onto the stack."""
+        self.frames[:-1] = self.frames[1:]
+        self._draw(self.frames[-1], own, target, ix, iy, active, motion)
+        return self.frames.copy()
+
+
+class EgoImageObservation(_EgoFrames):
+    """The paper's frame stack drawn from the ownship: centred, heading up, ``(n, H, W)``.
+
+    The scale is fixed, ``k = min(H, W) / (2 * ego_view_radius_px)`` pixels per canvas px, so the
+    same encounter gives the same picture wherever it happens on the canvas. Elements are the
+    paper's squares in the paper's grey levels; the ownship is at the centre of pixel
+    ``(H // 2, W // 2)`` (a pixel's centre, so that a target straight ahead is not drawn on
+    either side of a pixel boundary by rounding).
+    Intruders out of view are not drawn; the target, when out of view, is drawn on the view's
+    border in its direction. The area outside the canvas is filled with ``edge_intensity``, so
+    leaving the airspace is visible.
+    """
+
+    def __init__(self, obs: ObservationConfig, world: WorldConfig) -> None:
+        super().__init__(obs.n_frames, obs.image_height, obs.image_width)
+        self.half = obs.marker_half_size
+        self.own_level = obs.ownship_intensity
+        self.intruder_level = obs.intruder_intensity
+        self.target_level = obs.target_intensity
+        self.edge_level = obs.edge_intensity
+        self.k = min(self.h, self.w) / (2.0 * obs.ego_view_radius_px)
+        self.world_w, self.world_h = world.width, world.height
+        # Ego coordinates (canvas px) of the pixel centres: forward per row, left per column.
+        self.row0, self.col0 = self.h // 2 + 0.5, self.w // 2 + 0.5
+        self.row_fwd = (self.h // 2 - np.arange(self.h)) / self.k
+        self.col_left = (self.w // 2 - np.arange(self.w)) / self.k
+        # The farthest offset, in pixels, that is still in view on every side.
+        self.reach_px = ((self.h - 1) / 2, (self.w - 1) / 2)
+        self.corners = [(f, lf) for f in self.row_fwd[[0, -1]] for lf in self.col_left[[0, -1]]]
+        # Every row a scan line can give: _edge_rows[first, last] is a row whose columns
+        # first..last - 1 are on the canvas (0) and the others off it (W + 1 by W + 1 rows).
+        cols = np.arange(self.w)
+        bounds = np.arange(self.w + 1)
+        off = (cols < bounds[:, None, None]) | (cols > bounds[None, :, None] - 1)
+        self._edge_rows = np.where(off, np.uint8(obs.edge_intensity), np.uint8(0))
+
+    def _pixel(self, fwd: float, left: float) -> tuple[float, float]:
+        return self.row0 - fwd * self.k, self.col0 - left * self.k
+
+    def _in_canvas(self, x: float, y: float) -> bool:
+        return 0.0 <= x <= self.world_w and 0.0 <= y <= self.world_h
+
+    def _draw_edges(self, frame: np.ndarray, ox: float, oy: float, heading: float) -> bool:
+        """Draw the area outside the canvas over all of ``frame``; return whether any is in view."""
+        c, s = math.cos(heading), math.sin(heading)
+        # The canvas is convex: when the view's four corner pixels are on it, so is all of it.
+        if all(self._in_canvas(ox + f * c - lf * s, oy + f * s + lf * c) for f, lf in self.corners):
+            return False
+        # Along row r (forward f_r) the pixel at `left` L is at x = ox + c f_r - s L and
+        # y = oy + s f_r + c L: each pair of edges leaves an interval of L per row (a scan line).
+        lo_x, hi_x = self._interval(ox, c, -s, self.world_w)
+        lo_y, hi_y = self._interval(oy, s, c, self.world_h)
+        # Column c is at L = (W // 2 - c) / k: the canvas holds columns first..last - 1 of a row.
+        mid = self.w // 2
+        # (np.minimum and np.maximum: np.clip costs twice as much on 84 values.)
+        first = np.maximum(np.minimum(np.ceil(mid - np.minimum(hi_x, hi_y) * self.k), self.w), 0)
+        last = np.maximum(
+            np.minimum(np.floor(mid + 1 - np.maximum(lo_x, lo_y) * self.k), self.w), 0
+        )
+        frame[:] = self._edge_rows[first.astype(np.intp), last.astype(np.intp)]
+        return True
+
+    def _interval(
+        self, o: float, along: float, slope: float, top: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Return, per row, the ``left`` interval on which ``0 <= o + along f + slope L <= top``."""
+        if abs(slope) < 1e-12:
+            a = o + along * self.row_fwd
+            on = (a >= 0.0) & (a <= top)
+            return np.where(on, -np.inf, np.inf), np.where(on, np.inf, -np.inf)
+        # L = (bound - o - along f) / slope, the bounds swapped when slope < 0.
+        first, last = (0.0, top) if slope > 0 else (top, 0.0)
+        step = -along / slope
+        return (first - o) / slope + step * self.row_fwd, (last - o) / slope + step * self.row_fwd
+
+    def _draw(self, frame, own, target, ix, iy, active, motion: Motion) -> None:
+        ox, oy = own
+        heading = motion.heading
+        if not self._draw_edges(frame, ox, oy, heading):
+            frame.fill(0)
+        fwd, left = _to_ego(target[0] - ox, target[1] - oy, heading)
+        # Out of view: shrink the offset onto the view's border, keeping its direction.
+        reach = max(abs(fwd) * self.k / self.reach_px[0], abs(left) * self.k / self.reach_px[1])
+        if reach >= 1.0:
+            fwd, left = fwd / (reach * 1.0001), left / (reach * 1.0001)
+        self._square(frame, *self._pixel(fwd, left), self.target_level)
+        for x, y, on in zip(ix, iy, active, strict=True):
+            if on:
+                fwd, left = _to_ego(x - ox, y - oy, heading)
+                self._square(frame, *self._pixel(fwd, left), self.intruder_level)
+        self._square(frame, self.row0, self.col0, self.own_level)
+
+
+class SsdObservation(_EgoFrames):
+    """The solution space diagram, stacked like the paper's frames: ``(n, S, S)`` ``uint8``.
+
+    Each frame is the ownship's velocity plane in its own frame (forward up, left on the left)
+    over ``+-max_speed_px_per_step`` on both axes, ``S = ssd_size_px`` pixels a side. A pixel is
+    ``intruder_intensity`` when its velocity (at the pixel's centre) is in some intruder's
+    velocity obstacle (:mod:`cdr.env.ssd`: flying it, with the intruders straight on, loses
+    separation within ``world.lookahead_steps``), else 0. The current velocity is a square of
+    ``ownship_intensity``, and the velocity towards the target at the current speed one of
+    ``target_intensity``. The stack shows how the obstacles move between decisions.
+    """
+
+    def __init__(self, obs: ObservationConfig, world: WorldConfig) -> None:
+        super().__init__(obs.n_frames, obs.ssd_size_px, obs.ssd_size_px)
+        self.half = obs.marker_half_size
+        self.own_level = obs.ownship_intensity
+        self.obstacle_level = obs.intruder_intensity
+        self.target_level = obs.target_intensity
+        self.v_max = obs.max_speed_px_per_step
+        self.separation, self.lookahead = world.separation_px, world.lookahead_steps
+        self.v_fwd, self.v_left = velocity_grid(self.h, self.v_max)
+        self.basis = quadratic_basis(self.v_fwd, self.v_left)
+        self.px_per_speed = self.h / (2.0 * self.v_max)
+
+    def _pixel(self, v_fwd: float, v_left: float) -> tuple[float, float]:
+        return (self.v_max - v_fwd) * self.px_per_speed, (self.v_max - v_left) * self.px_per_speed
+
+    def obstacles(self, own, ix, iy, active, motion: Motion) -> np.ndarray:
+        """Return the ``(S, S)`` mask of velocities inside some intruder's velocity obstacle."""
+        c, s = math.cos(motion.heading), math.sin(motion.heading)
+        ox, oy = own
+        px, py, wx, wy = [], [], [], []
+        tracks = zip(
+            ix, iy, motion.intruder_vx.tolist(), motion.intruder_vy.tolist(), active, strict=True
+        )
+        for x, y, vx, vy, on in tracks:
+            if on:
+                px.append((x - ox) * c + (y - oy) * s)
+                py.append((y - oy) * c - (x - ox) * s)
+                wx.append(vx * c + vy * s)
+                wy.append(vy * c - vx * s)
+        mask = velocity_obstacles(self.basis, px, py, wx, wy, self.separation, self.lookahead)
+        return mask.reshape(self.h, self.w)
+
+    def _draw(self, frame, own, target, ix, iy, active, motion: Motion) -> None:
+        frame.fill(0)
+        np.copyto(frame, self.obstacle_level, where=self.obstacles(own, ix, iy, active, motion))
+        fwd, left = _to_ego(target[0] - own[0], target[1] - own[1], motion.heading)
+        d = math.hypot(fwd, left)
+        if d > 0.0:
+            v = motion.speed / d
+            self._square(frame, *self._pixel(fwd * v, left * v), self.target_level)
+        self._square(frame, *self._pixel(motion.speed, 0.0), self.own_level)
+
+
+#: Features of each intruder slot of ``ego_positions``, in order.
+EGO_INTRUDER_FEATURES = (
+    "present",
+    "forward",
+    "left",
+    "distance",
+    "cos_bearing",
+    "sin_bearing",
+    "dv_forward",
+    "dv_left",
+)
+#: Features of the target in ``ego_positions`` (they come first).
+EGO_TARGET_FEATURES = ("distance", "cos_bearing", "sin_bearing")
+
+
+class EgoPositionObservation:
+    """bluesky-gym HorizontalCR's state: the traffic in the ownship's frame, one frame, float32.
+
+    ``[target distance, cos, sin of its bearing]`` then, per slot of ``max_intruders``, the
+    :data:`EGO_INTRUDER_FEATURES`: present (1/0), the relative position (forward, left),
+    distance, cos and sin of the bearing (counter-clockwise from the heading) and the intruder's
+    velocity relative to the ownship (forward, left). Present intruders fill the first slots,
+    nearest first; the other slots are zero. Lengths are divided by the canvas diagonal,
+    velocities by ``2 * max_speed_px_per_step``, and everything is clipped to [-1, 1]. The
+    relative velocities say where the traffic goes, so no frames are stacked.
+    """
+
+    def __init__(self, obs: ObservationConfig, world: WorldConfig, n_intruders: int) -> None:
+        if n_intruders > obs.max_intruders:
+            raise ValueError(
+                f"n_intruders ({n_intruders}) exceeds observation.max_intruders "
+                f"({obs.max_intruders}) of the ego_positions observation"
+            )
+        k = len(EGO_INTRUDER_FEATURES)
+        n = len(EGO_TARGET_FEATURES) + k * obs.max_intruders
+        self.length_scale = 1.0 / math.hypot(world.width, world.height)
+        self.speed_scale = 1.0 / (2.0 * obs.max_speed_px_per_step)
+        self.buf = np.zeros(n, dtype=np.float32)
+        self.slots = self.buf[len(EGO_TARGET_FEATURES) :].reshape(obs.max_intruders, k)
+        self.space = spaces.Box(-1.0, 1.0, shape=(n,), dtype=np.float32)
+
+    def _fill(self, own, target, ix, iy, active, motion: Motion) -> np.ndarray:
+        L, V = self.length_scale, self.speed_scale
+        c, s = math.cos(motion.heading), math.sin(motion.heading)
+        ox, oy = own
+        dx, dy = target[0] - ox, target[1] - oy
+        fwd, left = dx * c + dy * s, dy * c - dx * s
+        d = math.hypot(fwd, left)
+        self.buf[:3] = (d * L, fwd / d, left / d) if d > 0.0 else (0.0, 1.0, 0.0)
+        # With 1-8 intruders plain floats cost less than numpy's per-call overhead.
+        own_vx, own_vy = motion.speed * c, motion.speed * s
+        rows = []
+        tracks = zip(
+            ix, iy, motion.intruder_vx.tolist(), motion.intruder_vy.tolist(), active, strict=True
+        )
+        for x, y, vx, vy, on in tracks:
+            if not on:
+                continue
+            dx, dy = x - ox, y - oy
+            fwd, left = dx * c + dy * s, dy * c - dx * s
+            d = math.hypot(fwd, left)
+            dvx, dvy = vx - own_vx, vy - own_vy
+            cos_b, sin_b = (fwd / d, left / d) if d > 0.0 else (1.0, 0.0)
+            dv_fwd, dv_left = (dvx * c + dvy * s) * V, (dvy * c - dvx * s) * V
+            rows.append((d, 1.0, fwd * L, left * L, d * L, cos_b, sin_b, dv_fwd, dv_left))
+        rows.sort(key=lambda r: r[0])
+        self.slots.fill(0.0)
+        if rows:
+            self.slots[: len(rows)] = [r[1:] for r in rows]
+        np.clip(self.buf, -1.0, 1.0, out=self.buf)
+        return self.buf.copy()
+
+    def reset(self, own, target, ix, iy, active, motion: Motion) -> np.ndarray:
+        """Return the observation at the episode's start."""
+        return self._fill(own, target, ix, iy, active, motion)
+
+    def step(self, own, target, ix, iy, active, motion: Motion) -> np.ndarray:
+        """Return the observation after a decision."""
+        return self._fill(own, target, ix, iy, active, motion)
