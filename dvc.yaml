@@ -1,12 +1,20 @@
-# The study, end to end: `dvc repro` (or `make repro`). Every stage is one `cdr` command and
-# lists exactly the params it reads. Models and scenario data go to DVC's cache; metrics,
-# training curves, figures and the report are committed to git (cache: false).
+# The study, end to end: `dvc repro` (or `make repro`). Every stage is one `cdr` command; its
+# deps are every project module that the command imports (tests/test_dvc_stages.py derives them
+# from the code and fails on a missing one) and its params name only the keys it reads, so that
+# e.g. a new seed in train.seeds runs that seed's stages and redraws, and reruns nothing else.
+# Models and scenario data go to DVC's cache (models/, data/); metrics, training curves,
+# recorded trajectories, figures and the report are committed to git (cache: false). Figures
+# and the report read only git-tracked files, so a fresh clone can redraw them without models.
 stages:
   generate:
     cmd: cdr generate --params params.yaml
     deps:
-      - src/cdr/scenarios.py
+      - src/cdr/__init__.py
+      - src/cdr/atomic.py
+      - src/cdr/cli.py
+      - src/cdr/config.py
       - src/cdr/geometry.py
+      - src/cdr/scenarios.py
     params:
       - env.world.width
       - env.world.height
@@ -23,17 +31,45 @@ stages:
       cmd: cdr tune --model ${item} --fresh --params params.yaml
       deps:
         - data/scenarios
-        - src/cdr/env
+        - src/cdr/__init__.py
         - src/cdr/agents
+        - src/cdr/atomic.py
+        - src/cdr/baselines.py
+        - src/cdr/cli.py
+        - src/cdr/config.py
+        - src/cdr/env
+        - src/cdr/evaluation.py
+        - src/cdr/geometry.py
+        - src/cdr/rates.py
+        - src/cdr/scenarios.py
+        - src/cdr/tracking.py
         - src/cdr/training.py
         - src/cdr/tuning.py
       params:
         - env
         - agent
-        - tune
+        - generate.out_dir
+        - tune.storage
+        - tune.best_params_dir
+        - tune.summary_dir
+        - tune.intruders
+        - tune.seed
+        - tune.train_seed
+        - tune.eval_episodes
+        - tune.n_workers
+        - tune.enqueue_paper_preset
+        - tune.sampler_startup_trials
+        - tune.pruner_startup_trials
+        - tune.n_warmup_evaluations
+        - tune.tie_break_weight
+        - tune.models.${item}
+        - tune.search_space
         - train.eval_envs
         - train.eval_bootstrap
         - train.rolling_window
+        - train.mlflow_episode_every
+        - train.mlflow_flush_every
+        - train.sb3_log_interval
         - train.torch_threads
       outs:
         - reports/tuned/${item}.yaml:
@@ -49,23 +85,50 @@ stages:
       seed: ${train.seeds}
     cmd: >-
       cdr train --model ${item.model} --intruders ${item.intruders} --seed ${item.seed}
-      --out runs/${item.model}_${item.intruders}_s${item.seed} --params params.yaml
+      --out runs/${item.model}_${item.intruders}_s${item.seed}
+      --models-out models/${item.model}_${item.intruders}_s${item.seed} --params params.yaml
     deps:
       - data/scenarios/train_${item.intruders}.parquet
       - data/scenarios/val_${item.intruders}.parquet
       - reports/tuned/${item.model}.yaml
-      - src/cdr/env
+      - src/cdr/__init__.py
       - src/cdr/agents
+      - src/cdr/atomic.py
+      - src/cdr/baselines.py
+      - src/cdr/cli.py
+      - src/cdr/config.py
+      - src/cdr/env
+      - src/cdr/evaluation.py
+      - src/cdr/geometry.py
+      - src/cdr/rates.py
+      - src/cdr/scenarios.py
+      - src/cdr/tracking.py
       - src/cdr/training.py
     params:
       - env
       - agent
-      - train
+      - generate.out_dir
       - tune.best_params_dir
+      - train.preset
+      - train.timesteps
+      - train.eval_every_steps
+      - train.eval_episodes
+      - train.eval_envs
+      - train.eval_bootstrap
+      - train.checkpoint_every_steps
+      - train.checkpoint_replay_buffer
+      - train.rolling_window
+      - train.mlflow_episode_every
+      - train.mlflow_flush_every
+      - train.sb3_log_interval
+      - train.torch_threads
     outs:
-      - runs/${item.model}_${item.intruders}_s${item.seed}/model_best.zip
-      - runs/${item.model}_${item.intruders}_s${item.seed}/model_last.zip
+      - models/${item.model}_${item.intruders}_s${item.seed}/model_best.zip
+      - models/${item.model}_${item.intruders}_s${item.seed}/model_last.zip
+      - models/${item.model}_${item.intruders}_s${item.seed}/run.json
       - runs/${item.model}_${item.intruders}_s${item.seed}/evaluations.csv:
+          cache: false
+      - runs/${item.model}_${item.intruders}_s${item.seed}/run.json:
           cache: false
     plots:
       - runs/${item.model}_${item.intruders}_s${item.seed}/episodes.csv:
@@ -83,21 +146,36 @@ stages:
       seed: ${train.seeds}
     cmd: >-
       cdr evaluate --policy ${item.model}
-      --model runs/${item.model}_${item.intruders}_s${item.seed}/model_best.zip
+      --model models/${item.model}_${item.intruders}_s${item.seed}/model_best.zip
       --all-tests reports/metrics/${item.model}_${item.intruders}_s${item.seed}
       --episodes-dir data/episodes/${item.model}_${item.intruders}_s${item.seed}
+      --trajectories-dir reports/trajectories/${item.model}_${item.intruders}_s${item.seed}
       --params params.yaml
     deps:
       - data/scenarios
-      - runs/${item.model}_${item.intruders}_s${item.seed}/model_best.zip
+      - models/${item.model}_${item.intruders}_s${item.seed}/model_best.zip
+      - models/${item.model}_${item.intruders}_s${item.seed}/run.json
+      - src/cdr/__init__.py
+      - src/cdr/agents
+      - src/cdr/atomic.py
+      - src/cdr/baselines.py
+      - src/cdr/cli.py
+      - src/cdr/config.py
       - src/cdr/env
       - src/cdr/evaluation.py
+      - src/cdr/geometry.py
+      - src/cdr/scenarios.py
+      - src/cdr/tracking.py
     params:
       - env
       - evaluate
       - generate.intruders
+      - generate.test_only_intruders
+      - generate.out_dir
     outs:
       - data/episodes/${item.model}_${item.intruders}_s${item.seed}
+      - reports/trajectories/${item.model}_${item.intruders}_s${item.seed}:
+          cache: false
     metrics:
       - reports/metrics/${item.model}_${item.intruders}_s${item.seed}:
           cache: false
@@ -107,18 +185,31 @@ stages:
     do:
       cmd: >-
         cdr evaluate --policy ${item} --all-tests reports/metrics/${item}
-        --episodes-dir data/episodes/${item} --params params.yaml
+        --episodes-dir data/episodes/${item} --trajectories-dir reports/trajectories/${item}
+        --params params.yaml
       deps:
         - data/scenarios
-        - src/cdr/env
+        - src/cdr/__init__.py
+        - src/cdr/agents
+        - src/cdr/atomic.py
         - src/cdr/baselines.py
+        - src/cdr/cli.py
+        - src/cdr/config.py
+        - src/cdr/env
         - src/cdr/evaluation.py
+        - src/cdr/geometry.py
+        - src/cdr/scenarios.py
+        - src/cdr/tracking.py
       params:
         - env
         - evaluate
         - generate.intruders
+        - generate.test_only_intruders
+        - generate.out_dir
       outs:
         - data/episodes/${item}
+        - reports/trajectories/${item}:
+            cache: false
       metrics:
         - reports/metrics/${item}:
             cache: false
@@ -128,15 +219,28 @@ stages:
     deps:
       - runs
       - reports/metrics
-      - data/scenarios
-      - src/cdr/plots.py
-      - src/cdr/evaluation.py
+      - reports/trajectories
+      - src/cdr/__init__.py
+      - src/cdr/agents
+      - src/cdr/atomic.py
       - src/cdr/baselines.py
+      - src/cdr/cli.py
+      - src/cdr/config.py
       - src/cdr/env
+      - src/cdr/evaluation.py
+      - src/cdr/geometry.py
+      - src/cdr/plots.py
+      - src/cdr/rates.py
+      - src/cdr/results.py
+      - src/cdr/scenarios.py
+      - src/cdr/tracking.py
     params:
-      - train
-      - env
-      - generate
+      - env.world
+      - train.models
+      - train.intruders
+      - train.seeds
+      - train.rolling_window
+      - train.out_dir
     outs:
       - reports/figures:
           cache: false
@@ -148,17 +252,32 @@ stages:
       - reports/metrics
       - reports/figures
       - reports/tuned
-      - src/cdr/report.py
+      - src/cdr/__init__.py
+      - src/cdr/agents
+      - src/cdr/atomic.py
+      - src/cdr/baselines.py
+      - src/cdr/claims.yaml
+      - src/cdr/cli.py
+      - src/cdr/config.py
+      - src/cdr/env
+      - src/cdr/evaluation.py
+      - src/cdr/geometry.py
+      - src/cdr/rates.py
+      - src/cdr/report
+      - src/cdr/results.py
+      - src/cdr/scenarios.py
+      - src/cdr/tracking.py
     params:
+      - profile
       - env.reward
       - env.world.d_critical_px
       - env.observation.positions_frame
       - env.observation.n_frames
+      - generate.splits
       - train
       - agent
       - tune
       - evaluate
-      - profile
     outs:
       - reports/README.md:
           cache: false

@@ -6,6 +6,7 @@ baselines:
 - direct
 - mvp
 - mvp_turn
+- planner
 env:
   world:
     width: 800
@@ -26,6 +27,11 @@ env:
     time_penalty: 0.1
     progress_weight: 0.5
     loss_of_separation: -5.0
+  actions: heading
+  speed:
+    step_px_per_step: 0.5
+    min_px_per_step: 1.5
+    max_px_per_step: 3.5
   observation:
     n_frames: 4
     image_height: 84
@@ -36,6 +42,10 @@ env:
     target_intensity: 85
     max_intruders: 8
     positions_frame: absolute
+    ego_view_radius_px: 400.0
+    edge_intensity: 40
+    ssd_size_px: 36
+    max_speed_px_per_step: 5.0
 scenarios:
   own_speed_min: 2.5
   own_speed_max: 2.5
@@ -59,6 +69,7 @@ generate:
   - 2
   - 3
   - 4
+  test_only_intruders: [6, 8]
   out_dir: data/scenarios
   splits:
     train:
@@ -120,6 +131,7 @@ train:
   sb3_log_interval: 20
   torch_threads: 2
   out_dir: runs
+  models_dir: models
 evaluate:
   n_envs: 32
   n_boot: 1000

@@ -5,6 +5,7 @@ baselines:
 - direct
 - mvp
 - mvp_turn
+- planner
 env:
   world:
     width: 800
@@ -18,11 +19,18 @@ env:
     max_episode_factor: 3.0
   reward:
     proximity_weight: 1.0
+    proximity_distance: min
     collision: -10.0
     out_of_bounds: -5.0
     target: 10.0
     time_penalty: 0.1
     progress_weight: 0.5
+    loss_of_separation: -5.0
+  actions: heading
+  speed:
+    step_px_per_step: 0.5
+    min_px_per_step: 1.5
+    max_px_per_step: 3.5
   observation:
     n_frames: 4
     image_height: 36
@@ -33,6 +41,10 @@ env:
     target_intensity: 85
     max_intruders: 8
     positions_frame: absolute
+    ego_view_radius_px: 400.0
+    edge_intensity: 40
+    ssd_size_px: 36
+    max_speed_px_per_step: 5.0
 scenarios:
   own_speed_min: 2.5
   own_speed_max: 2.5
@@ -54,6 +66,7 @@ generate:
   intruders:
   - 1
   - 2
+  test_only_intruders: []
   out_dir: data/scenarios
   splits:
     train:
@@ -109,6 +122,7 @@ train:
   sb3_log_interval: 4
   torch_threads: 1
   out_dir: runs
+  models_dir: models
 evaluate:
   n_envs: 4
   n_boot: 100
@@ -123,6 +137,7 @@ tune:
   train_seed: 0
   eval_episodes: 6
   n_workers: 1
+  enqueue_paper_preset: true
   sampler_startup_trials: 2
   pruner_startup_trials: 5
   n_warmup_evaluations: 1

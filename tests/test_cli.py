@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import re
+import shutil
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -291,6 +292,55 @@ def test_evaluate_refuses_bad_inputs_and_writes_nothing(
     assert tmp_files(tiny.root / "eval") == []
 
 
+def test_figures_draw_recorded_episodes_with_no_model_file(tiny: Tiny, mlp_model: Path) -> None:
+    model = mlp_model.with_name("mlp_2_s0.zip")
+    shutil.copy(mlp_model, model)
+    trajectories = tiny.root / "trajectories"
+    for label, policy, extra in (("mvp", "mvp", []), ("mlp_2_s0", "mlp", ["--model", model])):
+        ok(
+            cdr(
+                "evaluate",
+                "--policy",
+                policy,
+                *extra,
+                "--all-tests",
+                tiny.root / "metrics" / label,
+                "--trajectories-dir",
+                trajectories / label,
+                "--params",
+                tiny.params,
+            )
+        )
+    model.unlink()  # the figures must not need it
+    recorded = {
+        label: json.loads((trajectories / label / "test_2.json").read_text())
+        for label in ("mvp", "mlp_2_s0")
+    }
+    assert recorded["mvp"]["scenario_index"] == recorded["mlp_2_s0"]["scenario_index"]
+    assert recorded["mlp_2_s0"]["policy"] == "mlp"
+
+    outs = [tiny.root / "figures_a", tiny.root / "figures_b"]
+    for out in outs:
+        ok(
+            cdr(
+                "figures",
+                "--params",
+                tiny.params,
+                "--metrics-dir",
+                tiny.root / "metrics",
+                "--trajectories-dir",
+                trajectories,
+                "--out-dir",
+                out,
+            )
+        )
+
+    a, b = ({p.name: p.read_bytes() for p in out.iterdir()} for out in outs)
+    assert {"figure6_trajectories.png", "episode_mlp.gif", "test_success_crr.png"} <= set(a)
+    assert "episode_cnn.gif" not in a  # no cnn episode recorded
+    assert a == b
+
+
 # --------------------------------------------------------------------------------------------
 # bench env
 # --------------------------------------------------------------------------------------------
@@ -303,14 +353,20 @@ def test_bench_env_refuses_a_missing_params_file(tmp_path: Path) -> None:
     assert "nope.yaml" in result.output
 
 
-def test_bench_env_prints_steps_per_second_of_both_observations(tiny: Tiny) -> None:
+def test_bench_env_prints_steps_per_second_of_every_observation(tiny: Tiny) -> None:
     result = ok(cdr("bench", "env", "--steps", "500", "--intruders", "1", "--params", tiny.params))
 
     lines = result.output.strip().splitlines()
     assert lines[0].split() == ["observation", "intruders", "steps/s", "episodes"]
     rows = [re.fullmatch(r"(\w+)\s+(\d+)\s+([\d,]+)\s+(\d+)", line.strip()) for line in lines[1:]]
     assert all(rows), lines
-    assert [(m[1], int(m[2])) for m in rows] == [("positions", 1), ("image", 1)]
+    assert [(m[1], int(m[2])) for m in rows] == [
+        ("positions", 1),
+        ("image", 1),
+        ("ego_image", 1),
+        ("ssd", 1),
+        ("ego_positions", 1),
+    ]
     for m in rows:
         assert int(m[3].replace(",", "")) > 0
         # 500 steps of flights that last at most a few dozen decisions: several episodes.

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -13,7 +14,9 @@ from pathlib import Path
 
 import mlflow
 import nbformat
+import pandas as pd
 import pytest
+import yaml
 from mlflow.tracking import MlflowClient
 from nbclient import NotebookClient
 
@@ -25,7 +28,9 @@ GENERATED = (
     "reports/metrics",
     "reports/figures",
     "reports/tuned",
+    "reports/trajectories",
     "reports/README.md",
+    "models",
     "data",
     "mlflow.db",
     "mlartifacts",
@@ -92,7 +97,8 @@ def test_repro_writes_every_output(reproduced: Path):
         assert (repo / "reports" / "tuned" / f"{model}.yaml").exists()
         for k in (1, 2):
             run = repo / "runs" / f"{model}_{k}_s0"
-            assert (run / "model_best.zip").exists()
+            assert (repo / "models" / run.name / "model_best.zip").exists()
+            assert not list(run.glob("*.zip"))  # the figures' and report's inputs hold no model
             assert (run / "episodes.csv").read_text().startswith("episode,")
             summary = json.loads((run / "summary.json").read_text())
             assert summary["preset"] == "tuned"
@@ -102,7 +108,9 @@ def test_repro_writes_every_output(reproduced: Path):
                 )
                 assert metrics["n_episodes"] == 16
                 assert metrics["train_intruders"] == k and metrics["n_intruders"] == k2
-                assert 0.0 <= metrics["success_rate"] <= 1.0
+                # The counts of the episode accounting add up to the episodes flown.
+                outcomes = ("success_rate", "collision_rate", "out_of_bounds_rate", "timeout_rate")
+                assert sum(metrics[o] for o in outcomes) == pytest.approx(1.0)
     for baseline in ("direct", "mvp", "mvp_turn"):
         assert (repo / "reports/metrics" / baseline / "test_2.json").exists()
     figures = {p.name for p in (repo / "reports" / "figures").iterdir()}
@@ -125,6 +133,61 @@ def test_second_repro_does_nothing(reproduced: Path):
     assert "Data and pipelines are up to date" in again.stdout
 
 
+def _stages_to_run(repo: Path, *args: str) -> set[str]:
+    """Return the stages that ``dvc repro --dry ARGS`` would run in ``repo``."""
+    dry = _dvc(repo, "repro", "--dry", *args)
+    assert dry.returncode == 0, dry.stdout[-2000:] + dry.stderr[-2000:]
+    return set(re.findall(r"Running stage '([^']+)'", dry.stdout))
+
+
+def test_a_new_seed_runs_only_its_own_stages(reproduced: Path):
+    # Stage params name only what a stage reads, so a seed added to the matrix reruns its own
+    # train and evaluate stages and the two that draw every run, not the finished runs.
+    path = reproduced / "params.yaml"
+    original = path.read_text()
+    params = yaml.safe_load(original)
+    params["train"]["seeds"] = [*params["train"]["seeds"], 7]
+    try:
+        path.write_text(yaml.safe_dump(params, sort_keys=False))
+        # `dvc status`, not `repro --dry`: a dry run stops at the first stage whose input (the
+        # new seed's model) would only exist after a real run.
+        status = _dvc(reproduced, "status", "--json")
+    finally:
+        path.write_text(original)
+    assert status.returncode == 0, status.stderr[-2000:]
+    stages = set(json.loads(status.stdout))
+    new_runs = {
+        f"{stage}@{model}-{k}-7"
+        for stage in ("train", "evaluate")
+        for model in params["train"]["models"]
+        for k in params["train"]["intruders"]
+    }
+    assert stages == new_runs | {"figures", "report"}
+
+
+def test_a_fresh_clone_continues_without_the_cache(reproduced: Path, tmp_path: Path):
+    # What git holds of a finished study (dvc.lock, metrics, curves, recorded trajectories)
+    # is enough: in a clone, without DVC's cache (no scenarios, no models), nothing is stale
+    # but the missing data, which --allow-missing accepts, so no stage would run again.
+    def git(*args: str, cwd: Path = reproduced) -> None:
+        subprocess.run(["git", *args], cwd=cwd, check=True, capture_output=True)
+
+    git("add", "-A")
+    git("-c", "user.name=test", "-c", "user.email=test@example.org", "commit", "-qm", "study")
+    clone = tmp_path / "clone"
+    git("clone", "-q", str(reproduced), str(clone))
+    assert not (clone / "data").exists()
+    assert not (clone / "models").exists()
+    assert _stages_to_run(clone, "--allow-missing") == set()
+    # ... while plain `dvc status` sees the missing data and models: the check has teeth. The
+    # figures and the report are not among them: they read no file that the clone lacks.
+    status = _dvc(clone, "status", "--json")
+    assert status.returncode == 0, status.stderr[-2000:]
+    stale = set(json.loads(status.stdout))
+    assert {"generate", "train@mlp-1-0", "evaluate@cnn-2-0"} <= stale
+    assert not stale & {"figures", "report"}
+
+
 def test_dvc_metrics_and_plots_read_the_outputs(reproduced: Path):
     shown = _dvc(reproduced, "metrics", "show", "--json")
     assert shown.returncode == 0, shown.stderr[-2000:]
@@ -143,7 +206,8 @@ def test_mlflow_holds_every_run(reproduced: Path):
         assert {r.info.status for r in train} == {"FINISHED"}
         assert all("dvc.stage" in r.data.tags for r in train)
         evaluate = client.search_runs([client.get_experiment_by_name("evaluate").experiment_id])
-        assert len(evaluate) == 4 * 2 + 3 * 2
+        # One MLflow run per (policy, test set): 4 trained runs and 4 baselines, 2 test sets.
+        assert len(evaluate) == 4 * 2 + 4 * 2
         tune_runs = client.search_runs([client.get_experiment_by_name("tune").experiment_id])
         parents = [r for r in tune_runs if "mlflow.parentRunId" not in r.data.tags]
         children = [r for r in tune_runs if "mlflow.parentRunId" in r.data.tags]
@@ -151,6 +215,38 @@ def test_mlflow_holds_every_run(reproduced: Path):
         assert len(children) == 1 + 2  # tune.models: cnn 1 trial, mlp 2 trials
     finally:
         mlflow.set_tracking_uri(None)
+
+
+def _expected_notebook_lines(repo: Path, name: str) -> list[str]:
+    """Return lines a notebook must print or show, computed here from the study's files."""
+    params = yaml.safe_load((repo / "params.yaml").read_text())
+    if name == "01-results.ipynb":
+        # Notebook 01 prints each run's episodes and its success over the last window, then how
+        # many test summaries it read: recomputed from the CSVs and the folder, not by cdr.
+        window = params["train"]["rolling_window"]
+        lines = []
+        for csv in sorted((repo / "runs").glob("*/episodes.csv")):
+            df = pd.read_csv(csv)
+            final = df["success"].tail(window).mean()
+            lines.append(f"run {csv.parent.name}: {df['episode'].max()} episodes, ")
+            lines[-1] += f"final success {final:.3f}"
+        n_tests = len(list((repo / "reports" / "metrics").glob("*/test_*.json")))
+        return [*lines, f"test metrics: {n_tests} rows"]
+    # Notebook 02's first table: scenarios per split and intruder count, as params.yaml asks.
+    return [
+        f"{split} {k} {cfg['count']}"
+        for split, cfg in params["generate"]["splits"].items()
+        for k in params["generate"]["intruders"]
+    ]
+
+
+def _shown(notebook: nbformat.NotebookNode) -> str:
+    """Return what the executed notebook printed and displayed as text, blanks collapsed."""
+    texts = []
+    for cell in notebook.cells:
+        for out in cell.get("outputs", []):
+            texts.append(out.get("text", "") or out.get("data", {}).get("text/plain", ""))
+    return re.sub(r"[ \t]+", " ", "\n".join(texts))
 
 
 @pytest.mark.parametrize("name", ["01-results.ipynb", "02-scenarios.ipynb"])
@@ -167,6 +263,13 @@ def test_notebooks_run_on_the_tiny_study(reproduced: Path, name: str, monkeypatc
         kernel_name="python3",
         resources={"metadata": {"path": str(reproduced / "notebooks")}},
     )
-    client.execute()
-    errors = [o for c in notebook.cells for o in c.get("outputs", []) if o.output_type == "error"]
-    assert not errors
+    client.execute()  # raises CellExecutionError on the first cell that fails
+    shown = _shown(notebook)
+    expected = _expected_notebook_lines(reproduced, name)
+    assert len(expected) >= 4  # 4 runs or 3 splits x 2 counts in the tiny profile
+    for line in expected:
+        if name == "02-scenarios.ipynb":
+            # A DataFrame row: index, split, intruders, scenarios, ...
+            assert re.search(rf"\d+ {line} ", shown), line
+        else:
+            assert line in shown, line

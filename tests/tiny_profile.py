@@ -52,6 +52,7 @@ def write_params(root: Path, name: str = "params.yaml", **overrides: dict[str, A
     data["generate"].update(
         out_dir=str(root / "data"),
         intruders=list(INTRUDERS),
+        test_only_intruders=[],
         splits={k: {"count": c, "seed": s} for k, (c, s) in SPLITS.items()},
     )
     data["env"]["observation"].update(image_height=IMAGE_PX, image_width=IMAGE_PX)
@@ -73,6 +74,7 @@ def write_params(root: Path, name: str = "params.yaml", **overrides: dict[str, A
         eval_bootstrap=50,
         checkpoint_every_steps=CHECKPOINT_EVERY,
         out_dir=str(root / "runs"),
+        models_dir=str(root / "models"),
     )
     data["evaluate"].update(n_envs=4, n_boot=200)
     data["tune"]["best_params_dir"] = str(root / "tuned")

@@ -60,10 +60,15 @@ def generate(
     else:
         if any(v is not None for v in (intruders, count, seed)):
             _fail("--intruders/--count/--seed describe one set: give --out too")
+        splits = p.generate.splits
         jobs = [
-            (dataset_path(p.generate.out_dir, split, n), spec.count, n, split_seed(spec.seed, n))
-            for split, spec in p.generate.splits.items()
-            for n in p.generate.intruders
+            (
+                dataset_path(p.generate.out_dir, split, n),
+                splits[split].count,
+                n,
+                split_seed(splits[split].seed, n),
+            )
+            for split, n in p.generate.datasets()
         ]
     for path, k, n, s in jobs:
         try:
@@ -101,14 +106,24 @@ def train(
         Path | None,
         typer.Option(help="Run directory; default: <train.out_dir>/<model>_<intruders>_s<seed>."),
     ] = None,
+    models_out: Annotated[
+        Path | None,
+        typer.Option(
+            help="Where the model files go; default: --out when given, else "
+            "<train.models_dir>/<model>_<intruders>_s<seed>."
+        ),
+    ] = None,
     resume: Annotated[
-        bool, typer.Option(help="Continue the run in --out from its last checkpoint.")
+        bool,
+        typer.Option(
+            help="Continue the run in --out from its last checkpoint, as if it had not stopped."
+        ),
     ] = False,
     params: ParamsOption = Path("params.yaml"),
 ) -> None:
     """Train one DQN (SB3) on the training scenarios, evaluating on the validation set."""
     from cdr.agents import MODELS, PRESETS
-    from cdr.training import RunSpec, run_dir
+    from cdr.training import RunSpec, models_dir, run_dir
     from cdr.training import train as train_run
 
     p = _params(params)
@@ -127,6 +142,7 @@ def train(
         episodes=episodes,
         timesteps=timesteps,
         out=out or run_dir(p, model, intruders, seed),
+        models_out=models_out or out or models_dir(p, model, intruders, seed),
     )
     try:
         result = train_run(spec, p, resume=resume)
@@ -139,13 +155,15 @@ def train(
         f"in {result.seconds:.0f} s\n"
         f"  validation: success {f.get('success_rate', nan):.3f}, CRR {f.get('crr', nan):.3f}, "
         f"collisions {f.get('collision_rate', nan):.3f}\n"
-        f"  best model: {result.out / 'model_best.zip'}  (MLflow run {result.run_id})"
+        f"  best model: {spec.models / 'model_best.zip'}  (MLflow run {result.run_id})"
     )
 
 
 @app.command()
 def evaluate(
-    policy: Annotated[str, typer.Option(help="cnn, mlp (need --model), direct, mvp, mvp_turn.")],
+    policy: Annotated[
+        str, typer.Option(help="cnn, mlp (need --model), direct, mvp, mvp_turn, planner.")
+    ],
     scenarios: Annotated[
         Path | None, typer.Option(help="A stored scenario set (Parquet); or use --all-tests.")
     ] = None,
@@ -159,12 +177,20 @@ def evaluate(
     all_tests: Annotated[
         Path | None,
         typer.Option(
-            help="Evaluate on every test set of params' generate.intruders; write "
-            "DIR/test_<k>.json."
+            help="Evaluate on every test set of params' generate.intruders and "
+            "generate.test_only_intruders; write DIR/test_<k>.json."
         ),
     ] = None,
     episodes_dir: Annotated[
         Path | None, typer.Option(help="With --all-tests: also write DIR/test_<k>.csv episodes.")
+    ] = None,
+    trajectory: Annotated[
+        Path | None,
+        typer.Option(help="Also write the showcase episode that the figures draw (JSON) here."),
+    ] = None,
+    trajectories_dir: Annotated[
+        Path | None,
+        typer.Option(help="With --all-tests: also write each set's showcase to DIR/test_<k>.json."),
     ] = None,
     params: ParamsOption = Path("params.yaml"),
 ) -> None:
@@ -174,24 +200,34 @@ def evaluate(
 
     p = _params(params)
     if all_tests is not None:
-        if scenarios is not None or out is not None or episodes_csv is not None:
-            _fail("--all-tests DIR replaces --scenarios, --out and --episodes-csv")
+        if any(v is not None for v in (scenarios, out, episodes_csv, trajectory)):
+            _fail("--all-tests DIR replaces --scenarios, --out, --episodes-csv and --trajectory")
         jobs = [
             (
                 dataset_path(p.generate.out_dir, "test", k),
                 all_tests / f"test_{k}.json",
                 episodes_dir / f"test_{k}.csv" if episodes_dir else None,
+                trajectories_dir / f"test_{k}.json" if trajectories_dir else None,
             )
-            for k in p.generate.intruders
+            for k in p.generate.test_intruders
         ]
     elif scenarios is None or out is None:
         _fail("give --scenarios FILE and --out FILE.json, or --all-tests DIR")
+    elif episodes_dir is not None or trajectories_dir is not None:
+        _fail("--episodes-dir and --trajectories-dir go with --all-tests")
     else:
-        jobs = [(scenarios, out, episodes_csv)]
-    for set_path, out_path, csv_path in jobs:
+        jobs = [(scenarios, out, episodes_csv, trajectory)]
+    for set_path, out_path, csv_path, trajectory_path in jobs:
         try:
             s = evaluate_policy(
-                policy, set_path, out_path, p, model, csv_path, limit=p.evaluate.test_scenarios
+                policy,
+                set_path,
+                out_path,
+                p,
+                model,
+                csv_path,
+                limit=p.evaluate.test_scenarios,
+                trajectory_out=trajectory_path,
             )
         except (ScenarioFileError, ValueError, FileNotFoundError) as err:
             _fail(str(err))
@@ -237,9 +273,10 @@ def tune(
     except (ValueError, RuntimeError, FileNotFoundError) as err:
         _fail(str(err))
     typer.echo(
-        f"study {s['study']}: {s['n_trials']} trials ({s['n_complete']} complete, "
+        f"study {s['study']}: {s['n_trials']} trials ({s['n_enqueued']} enqueued, "
+        f"{s['n_sampled']} sampled, {s['n_tpe']} of them by TPE; {s['n_complete']} complete, "
         f"{s['n_pruned']} pruned, {s['n_failed']} failed); best value {s['best_value']:.4f} "
-        f"(trial {s['best_trial']}): {s['best_params']}"
+        f"(trial {s['best_trial']}, {s['best_origin']}): {s['best_params']}"
     )
 
 
@@ -249,13 +286,23 @@ def figures(
     metrics_dir: Annotated[Path, typer.Option(help="Test-set summaries.")] = Path(
         "reports/metrics"
     ),
+    trajectories_dir: Annotated[
+        Path, typer.Option(help="Episodes recorded by cdr evaluate --trajectories-dir.")
+    ] = Path("reports/trajectories"),
     out_dir: Annotated[Path, typer.Option(help="Where the figures go.")] = Path("reports/figures"),
 ) -> None:
     """Draw the paper's figures 3-6 and this study's extra figures from the study's outputs."""
     from cdr.plots import make_figures
 
     p = _params(params)
-    written = make_figures(p, Path(p.train.out_dir), metrics_dir, out_dir, p.train.seeds)
+    written = make_figures(
+        p,
+        Path(p.train.out_dir),
+        metrics_dir,
+        out_dir,
+        p.train.seeds,
+        trajectories_dir=trajectories_dir,
+    )
     for path in written:
         typer.echo(f"wrote {path}")
 
@@ -327,14 +374,14 @@ def bench_env_command(
     ] = None,
 ) -> None:
     """Print environment steps per second, single process, per observation mode and count."""
-    from cdr.bench import bench_env
+    from cdr.bench import BENCH_OBSERVATIONS, bench_env
 
     p = _params(params)
-    typer.echo(f"{'observation':<12} {'intruders':>9} {'steps/s':>10} {'episodes':>9}")
-    for mode in ("positions", "image"):
+    typer.echo(f"{'observation':<13} {'intruders':>9} {'steps/s':>10} {'episodes':>9}")
+    for mode in BENCH_OBSERVATIONS:
         for n in intruders or [1, 2, 4, 8]:
             r = bench_env(mode, n, steps=steps, env_config=p.env, generator=p.scenarios)
-            typer.echo(f"{mode:<12} {n:>9} {r.steps_per_second:>10,.0f} {r.episodes:>9}")
+            typer.echo(f"{mode:<13} {n:>9} {r.steps_per_second:>10,.0f} {r.episodes:>9}")
 
 
 @bench_app.command("train")

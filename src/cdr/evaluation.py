@@ -36,6 +36,8 @@ did not end (by failure) before the nominal loss of separation would have happen
 | `extra_path_pct`              | mean over successful episodes of 100 (path / nominal path - 1)  |
 | `extra_time_pct`              | mean over successful episodes of 100 (time / nominal time - 1)  |
 | `heading_changes_per_episode` | mean number of decisions that changed the heading               |
+| `speed_changes_per_episode`   | mean number of decisions that changed the speed (0 with the     |
+|                               | paper's heading actions)                                        |
 | `n_episodes`                  | N                                                               |
 | `n_nominal_conflicts`         | sum of nominal conflicts                                        |
 
@@ -86,6 +88,7 @@ STATISTICS = (
     "extra_path_pct",
     "extra_time_pct",
     "heading_changes_per_episode",
+    "speed_changes_per_episode",
 )
 #: Bootstrap resamples are drawn in blocks of about this many episode indices, which bounds the
 #: memory of the resample matrix for large evaluations.
@@ -316,6 +319,7 @@ def _ratio_terms(episodes: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
         "extra_path_pct": mean_of("extra_path_pct", success),
         "extra_time_pct": mean_of("extra_time_pct", success),
         "heading_changes_per_episode": (col("heading_changes"), ones),
+        "speed_changes_per_episode": (col("speed_changes"), ones),
     }
     num = np.column_stack([terms[s][0] for s in STATISTICS]).reshape(n, len(STATISTICS))
     den = np.column_stack([terms[s][1] for s in STATISTICS]).reshape(n, len(STATISTICS))

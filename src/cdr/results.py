@@ -125,15 +125,19 @@ class RunDir:
     def evaluations(self) -> Path:
         return self.path / EVALUATIONS
 
-    @property
-    def best_model(self) -> Path:
-        """The model with the best validation score (absent from a fresh clone)."""
-        return self.path / BEST_MODEL
-
 
 def run_dir(runs_dir: str | Path, run: RunId) -> RunDir:
     """Return the folder of ``run`` under ``runs_dir`` (which need not exist)."""
     return RunDir(run, Path(runs_dir) / run.label)
+
+
+def best_model(models_dir: str | Path, run: RunId) -> Path:
+    """Return the path of ``run``'s best model under ``models_dir`` (absent from a fresh clone).
+
+    Models live apart from the run folders (``train.models_dir``), in DVC's cache: nothing the
+    figures and the report read is a model file.
+    """
+    return Path(models_dir) / run.label / BEST_MODEL
 
 
 def find_runs(

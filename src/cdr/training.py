@@ -1,14 +1,17 @@
-"""``cdr train``: one DQN run, read top to bottom as the algorithm goes: seed, build, loop, log.
+"""``cdr train``: one DQN run, read top to bottom: seed, build, callbacks, learn, finish.
 
-A run directory holds everything the run produced::
+A run directory holds what the run produced, and a models directory its models (by default the
+same folder; the DVC stage keeps models in ``models/`` so that ``runs/`` holds only the small,
+git-tracked files that the figures and the report read)::
 
     <out>/run.json          what was trained (model, intruders, seed, preset, MLflow run id)
     <out>/episodes.csv      one row per training episode (the DVC plots)
     <out>/evaluations.csv   one row per periodic greedy evaluation on the validation set
-    <out>/model_best.zip    the best model by validation success rate, then CRR
-    <out>/model_last.zip    the model at the end of training
     <out>/summary.json      the final validation evaluation and the run's totals
-    <out>/checkpoint/       model, replay buffer and state for ``--resume`` (removed at the end)
+    <out>/checkpoint/       a Checkpoint for an exact ``--resume`` (removed at the end)
+    <models>/model_best.zip the best model by validation success rate, then CRR
+    <models>/model_last.zip the model at the end of training
+    <models>/run.json       a copy of <out>/run.json: what ``cdr evaluate`` says was trained
 """
 
 from __future__ import annotations
@@ -24,22 +27,25 @@ from typing import Any, Literal
 import mlflow
 import numpy as np
 import torch
-from stable_baselines3.common.callbacks import CallbackList
+from stable_baselines3.common.callbacks import (
+    BaseCallback,
+    CallbackList,
+    StopTrainingOnMaxEpisodes,
+)
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.utils import set_random_seed
 
 from cdr import tracking
 from cdr.agents import EpisodicEpsilonDQN, build_model, load_preset
 from cdr.agents.callbacks import (
-    BEST_MODEL,
     Checkpointer,
-    EpisodeBudget,
     EpisodeRecorder,
     PeriodicEvaluation,
     ProgressBar,
     count_csv_rows,
     truncate_csv,
 )
+from cdr.agents.checkpoint import Checkpoint, ReplayableReset
 from cdr.atomic import atomic_path, write_text
 from cdr.config import Params
 from cdr.env import ConflictEnv
@@ -55,6 +61,12 @@ EXPERIMENT = "train"
 #: episodes.csv artifact: MLflow's SQLite store costs about 0.1 ms of CPU per metric point,
 #: which for the MLP was 4% of a training run at ten keys per episode.
 MLFLOW_EPISODE_KEYS = ("return", "length", "success", "epsilon", "success_rate", "crr")
+#: The run directory's checkpoint folder (removed when the run finishes).
+CHECKPOINT_DIR = "checkpoint"
+#: Files of a finished run that are logged as artifacts of its MLflow run.
+RUN_ARTIFACTS = ("episodes.csv", "evaluations.csv", "summary.json", "run.json")
+#: The model files of a run, in its models directory (also logged as artifacts).
+MODEL_FILES = ("model_best.zip", "model_last.zip")
 
 
 @dataclass(frozen=True)
@@ -68,6 +80,13 @@ class RunSpec:
     episodes: int | None = None
     timesteps: int | None = None
     out: Path = Path("runs/run")
+    models_out: Path | None = None
+    """Where the model files go; None: ``out`` itself."""
+
+    @property
+    def models(self) -> Path:
+        """Return the folder of the run's model files."""
+        return self.models_out if self.models_out is not None else self.out
 
     @property
     def observation(self) -> str:
@@ -103,6 +122,11 @@ def tuned_params_path(params: Params, model: str) -> Path:
 def run_dir(params: Params, model: str, n_intruders: int, seed: int) -> Path:
     """Return the default run directory ``<train.out_dir>/<model>_<n>_s<seed>``."""
     return Path(params.train.out_dir) / f"{model}_{n_intruders}_s{seed}"
+
+
+def models_dir(params: Params, model: str, n_intruders: int, seed: int) -> Path:
+    """Return the default models directory ``<train.models_dir>/<model>_<n>_s<seed>``."""
+    return Path(params.train.models_dir) / f"{model}_{n_intruders}_s{seed}"
 
 
 def seed_everything(seed: int, torch_threads: int) -> None:
@@ -147,64 +171,101 @@ def train(
     """Train one DQN run as described by ``spec`` and ``params``; return its result.
 
     :param resume: continue the run in ``spec.out`` from its last checkpoint (after a crash or
-        ``kill -9``): the same MLflow run, episode rows cut back to the checkpoint and continued.
+        ``kill -9``): the same MLflow run, and the same episodes, evaluations and model as if
+        the run had not stopped (see :mod:`cdr.agents.checkpoint`).
     :param on_evaluation: called after each periodic evaluation (Optuna pruning raises there).
     :param parent_run_id: log as a child of this MLflow run (a tuning trial under its study),
         also from another process: MLflow nests runs by the ``mlflow.parentRunId`` tag.
     :param experiment: the MLflow experiment of the run.
+    :param progress: show a progress bar.
 
     Everything the run reads (data, preset) is loaded before ``spec.out`` is touched, so a
     refused run leaves the previous run there as it was.
     """
+    checkpoints = spec.out / CHECKPOINT_DIR
+    ckpt = Checkpoint.read(checkpoints) if resume else None
+    if resume and ckpt is None:
+        raise FileNotFoundError(f"--resume: no checkpoint in {checkpoints} (nothing to resume)")
+    if ckpt is not None:
+        spec = _resumed_spec(spec, spec.out)
+
+    seed_everything(spec.seed, params.train.torch_threads)
+    build = _build(spec, params, ckpt)
+    started = time.perf_counter()
+    with tracking.tracked_run(
+        experiment,
+        run_name=spec.name,
+        params=build.mlflow_params,
+        tags=_run_tags(build.run_info, parent_run_id),
+        run_id=ckpt.mlflow_run_id if ckpt else None,
+        # In the study's own process MLflow needs nesting; a worker process only has the tag.
+        nested=parent_run_id is not None and mlflow.active_run() is not None,
+    ) as run:
+        run_id = run.info.run_id
+        for where in {spec.out, spec.models}:  # beside the models too: what cdr evaluate reads
+            _write_json(where / "run.json", {**build.run_info, "mlflow_run_id": run_id})
+        build.model.set_logger(
+            tracking.sb3_logger_with_mlflow(spec.out / "sb3", formats=("csv",), run_id=run_id)
+        )
+        episode_metrics = tracking.MetricsBuffer(run_id, params.train.mlflow_flush_every)
+        callbacks = _callbacks(
+            spec, params, build, ckpt, run_id, episode_metrics, on_evaluation, progress
+        )
+        learn_seconds = _learn(build, callbacks, ckpt, params.train.sb3_log_interval)
+        episode_metrics.flush()
+        result = _finish(spec, build, callbacks, run_id, started, learn_seconds)
+    shutil.rmtree(checkpoints, ignore_errors=True)
+    return result
+
+
+@dataclass
+class _Build:
+    """What :func:`train` builds before it opens the MLflow run."""
+
+    model: EpisodicEpsilonDQN
+    val_set: ScenarioSet
+    #: Steps SB3's ``learn`` runs to (an upper bound for an episode budget).
+    budget_steps: int
+    run_info: dict[str, Any]
+    mlflow_params: dict[str, Any]
+
+
+@dataclass
+class _Callbacks:
+    """The callbacks of one ``learn`` call, the ones :func:`_finish` reads by name."""
+
+    recorder: EpisodeRecorder
+    evaluation: PeriodicEvaluation
+    all: CallbackList
+
+
+def _build(spec: RunSpec, params: Params, ckpt: Checkpoint | None) -> _Build:
+    """Return the data, the environment and the model: new, or restored from ``ckpt``."""
     cfg = params.train
-    out = spec.out
-    ckpt = out / "checkpoint"
-    state = _read_state(ckpt) if resume else None
-    if resume and state is None:
-        raise FileNotFoundError(f"--resume: no checkpoint in {ckpt} (nothing to resume)")
-    if state is not None:
-        spec = _resumed_spec(spec, out)
-
-    # Seed.
-    seed_everything(spec.seed, cfg.torch_threads)
-
-    # Build: data, environment, agent.
     train_set = load_split(params, "train", spec.n_intruders)
     val_set = load_split(params, "val", spec.n_intruders, cfg.eval_episodes)
     agent = load_preset(
         spec.preset, spec.model, tuned_params_path(params, spec.model), params.agent.model_dump()
     )
-    if state is None:
-        _clear_run_dir(out)
-    out.mkdir(parents=True, exist_ok=True)
+    if ckpt is None:
+        _clear_run_dir(spec.out)
+        for name in MODEL_FILES:  # a fresh run's models are its own, never an older run's
+            (spec.models / name).unlink(missing_ok=True)
+    spec.out.mkdir(parents=True, exist_ok=True)
+    spec.models.mkdir(parents=True, exist_ok=True)
     env = Monitor(
-        ConflictEnv(spec.n_intruders, spec.observation, config=params.env, scenarios=train_set)
+        ReplayableReset(
+            ConflictEnv(spec.n_intruders, spec.observation, config=params.env, scenarios=train_set)
+        )
     )
-    if state is None:
+    if ckpt is None:
         model = build_model(spec.model, env, agent, seed=spec.seed)
     else:
-        # Checkpoints before snapshot folders kept their files in the checkpoint folder itself.
-        snapshot = ckpt / state["snapshot"] if "snapshot" in state else ckpt
-        model = EpisodicEpsilonDQN.load(snapshot / "model.zip", env=env, device="cpu")
-        if (snapshot / "replay_buffer.pkl").exists():
-            model.load_replay_buffer(snapshot / "replay_buffer.pkl")
-        # A fresh, deterministic stream of training scenarios after the checkpoint.
-        model.set_random_seed(spec.seed + state["episodes"])
-        # What a kill -9 left half-written: temporaries of atomic writes (cdr.atomic).
-        for stale in [*out.glob(".*.tmp"), *ckpt.glob(".*.tmp")]:
-            stale.unlink()
-        truncate_csv(out / "episodes.csv", state["episodes"])
-        truncate_csv(out / "evaluations.csv", state["evaluations"])
-        # The best model of the checkpoint's past, not one of the killed run's later evaluations.
-        if (snapshot / BEST_MODEL).exists():
-            with atomic_path(out / "model_best.zip") as tmp:
-                shutil.copyfile(snapshot / BEST_MODEL, tmp)
-        else:
-            (out / "model_best.zip").unlink(missing_ok=True)
-
+        model = ckpt.restore(spec.out / CHECKPOINT_DIR, env, spec.models / "model_best.zip")
+        _rewind_run_dir(spec.out, ckpt)
     budget_steps = spec.timesteps or cfg.budget(spec.model)
     if spec.episodes is not None:
-        # An upper bound; EpisodeBudget stops at the episode count.
+        # An upper bound; StopTrainingOnMaxEpisodes stops at the episode count.
         budget_steps = spec.episodes * _max_decisions_bound(params)
     run_info = {
         "model": spec.model,
@@ -221,99 +282,128 @@ def train(
         "env": params.env.model_dump(),
         "train": cfg.model_dump(),
     }
-    tags = {
-        k: str(v) for k, v in run_info.items() if k in ("model", "n_intruders", "seed", "preset")
-    }
+    return _Build(model, val_set, budget_steps, run_info, mlflow_params)
+
+
+def _rewind_run_dir(out: Path, ckpt: Checkpoint) -> None:
+    """Cut the run directory back to ``ckpt``: what a kill -9 left later or half-written."""
+    for stale in [*out.glob(".*.tmp"), *(out / CHECKPOINT_DIR).glob(".*.tmp")]:
+        stale.unlink()  # temporaries of atomic writes (cdr.atomic)
+    truncate_csv(out / "episodes.csv", ckpt.episodes)
+    truncate_csv(out / "evaluations.csv", ckpt.evaluations)
+
+
+def _run_tags(run_info: dict[str, Any], parent_run_id: str | None) -> dict[str, str]:
+    tags = {k: str(run_info[k]) for k in ("model", "n_intruders", "seed", "preset")}
     if parent_run_id is not None:
         tags["mlflow.parentRunId"] = parent_run_id
+    return tags
+
+
+def _callbacks(
+    spec: RunSpec,
+    params: Params,
+    build: _Build,
+    ckpt: Checkpoint | None,
+    run_id: str,
+    episode_metrics: tracking.MetricsBuffer,
+    on_evaluation: Callable[[int, dict[str, Any]], None] | None,
+    progress: bool,
+) -> _Callbacks:
+    """Return the callbacks that observe SB3's loop: rows, evaluations, checkpoints, budget."""
+    cfg, out = params.train, spec.out
+    recorder = EpisodeRecorder(
+        out / "episodes.csv",
+        window=cfg.rolling_window,
+        start_episode=ckpt.episodes if ckpt else 0,
+        on_episode=_episode_logger(
+            episode_metrics, cfg.mlflow_episode_every, _logged(run_id, "episode/return", ckpt)
+        ),
+    )
+    evaluation = PeriodicEvaluation(
+        validation_evaluator(params, spec, build.val_set),
+        every_steps=cfg.eval_every(spec.model),
+        csv_path=out / "evaluations.csv",
+        best_path=spec.models / "model_best.zip",
+        start_index=ckpt.evaluations if ckpt else 0,
+        best_score=ckpt.best_score if ckpt else None,
+        next_step=ckpt.eval_next if ckpt else None,
+        on_evaluation=_evaluation_logger(
+            run_id, on_evaluation, _logged(run_id, "val/success_rate", ckpt)
+        ),
+        # The final evaluation in _finish covers the last step of a step budget.
+        stop_at=build.budget_steps if spec.episodes is None else None,
+    )
+    checkpointer = Checkpointer(
+        out / CHECKPOINT_DIR,
+        cfg.checkpoint_every_steps,
+        recorder,
+        evaluation,
+        mlflow_run_id=run_id,
+        save_buffer=cfg.checkpoint_replay_buffer,
+        # Everything before the checkpoint in MLflow: a resumed run does not fly it again.
+        before_save=lambda: tracking.flush_metrics(run_id),
+    )
+    callbacks: list[BaseCallback] = [recorder, evaluation, checkpointer]
+    if spec.episodes is not None:
+        callbacks.append(StopTrainingOnMaxEpisodes(max(spec.episodes - recorder.episodes, 0)))
+        total, unit, initial = spec.episodes, "episode", recorder.episodes
+    else:
+        total, unit, initial = build.budget_steps, "step", int(build.model.num_timesteps)
+    if progress:
+        callbacks.append(ProgressBar(recorder, total, unit, initial))
+    return _Callbacks(recorder, evaluation, CallbackList(callbacks))
+
+
+def _logged(run_id: str, key: str, ckpt: Checkpoint | None) -> int:
+    """Return the last step of metric ``key`` that a stopped run logged (0 for a new run)."""
+    return (tracking.last_logged_step(run_id, key) or 0) if ckpt else 0
+
+
+def _learn(
+    build: _Build, callbacks: _Callbacks, ckpt: Checkpoint | None, log_interval: int
+) -> float:
+    """Run SB3's DQN loop to the budget; return its seconds."""
+    model = build.model
+    remaining = max(build.budget_steps - int(model.num_timesteps), 0)
     started = time.perf_counter()
-    with tracking.tracked_run(
-        experiment,
-        run_name=spec.name,
-        params=mlflow_params,
-        tags=tags,
-        run_id=state["mlflow_run_id"] if state else None,
-        # In the study's own process MLflow needs nesting; a worker process only has the tag.
-        nested=parent_run_id is not None and mlflow.active_run() is not None,
-    ) as run:
-        run_id = run.info.run_id
-        _write_json(out / "run.json", {**run_info, "mlflow_run_id": run_id})
-        model.set_logger(
-            tracking.sb3_logger_with_mlflow(out / "sb3", formats=("csv",), run_id=run_id)
-        )
-        episode_metrics = tracking.MetricsBuffer(run_id, flush_every=cfg.mlflow_flush_every)
+    model.learn(
+        remaining,
+        callback=callbacks.all,
+        log_interval=log_interval,
+        # A resumed model keeps its step and episode counts (the epsilon schedule's clock).
+        reset_num_timesteps=ckpt is None,
+    )
+    return time.perf_counter() - started
 
-        # Loop: SB3's DQN, observed by the callbacks.
-        recorder = EpisodeRecorder(
-            out / "episodes.csv",
-            window=cfg.rolling_window,
-            start_episode=state["episodes"] if state else 0,
-            on_episode=_episode_logger(episode_metrics, cfg.mlflow_episode_every),
-        )
-        evaluation = PeriodicEvaluation(
-            validation_evaluator(params, spec, val_set),
-            every_steps=cfg.eval_every(spec.model),
-            csv_path=out / "evaluations.csv",
-            best_path=out / "model_best.zip",
-            start_index=state["evaluations"] if state else 0,
-            best_score=tuple(state["best_score"]) if state and state["best_score"] else None,
-            on_evaluation=_evaluation_logger(run_id, on_evaluation),
-            # The final evaluation below covers the last step of a step budget.
-            stop_at=budget_steps if spec.episodes is None else None,
-        )
-        checkpointer = Checkpointer(
-            ckpt,
-            cfg.checkpoint_every_steps,
-            recorder,
-            evaluation,
-            extra_state=lambda: {"mlflow_run_id": run_id},
-            save_buffer=cfg.checkpoint_replay_buffer,
-        )
-        callbacks = [recorder, evaluation, checkpointer]
-        done_before = state["num_timesteps"] if state else 0
-        if spec.episodes is not None:
-            callbacks.append(EpisodeBudget(recorder, spec.episodes))
-            total, unit, initial = spec.episodes, "episode", recorder.episodes
-        else:
-            total, unit, initial = budget_steps, "step", done_before
-        if progress:
-            callbacks.append(ProgressBar(recorder, total, unit, initial))
-        remaining = max(budget_steps - done_before, 0)
-        learn_started = time.perf_counter()
-        model.learn(
-            remaining,
-            callback=CallbackList(callbacks),
-            log_interval=cfg.sb3_log_interval,
-            reset_num_timesteps=state is None,
-        )
-        learn_seconds = time.perf_counter() - learn_started
 
-        # Log: the last model, a final evaluation, the artifacts.
-        episode_metrics.flush()
-        _save(model, out / "model_last.zip")
-        final = evaluation.run_evaluation() if recorder.episodes else {}
-        if not (out / "model_best.zip").exists():
-            _save(model, out / "model_best.zip")
-        seconds = time.perf_counter() - started
-        summary = {
-            **run_info,
-            "episodes_trained": recorder.episodes,
-            "timesteps_trained": int(model.num_timesteps),
-            "train_seconds": round(seconds, 1),
-            "final_val": {k: v for k, v in final.items() if k not in ("evaluation",)},
-            "best_val_score": list(evaluation.best_score) if evaluation.best_score else None,
-        }
-        _write_json(out / "summary.json", summary)
-        for name in (
-            "episodes.csv",
-            "evaluations.csv",
-            "summary.json",
-            "run.json",
-            "model_best.zip",
-            "model_last.zip",
-        ):
-            tracking.log_artifact_if_exists(out / name, run_id=run_id)
-    shutil.rmtree(ckpt, ignore_errors=True)
+def _finish(
+    spec: RunSpec,
+    build: _Build,
+    callbacks: _Callbacks,
+    run_id: str,
+    started: float,
+    learn_seconds: float,
+) -> TrainResult:
+    """Save the last model, evaluate it, write the summary and log the artifacts."""
+    out, models, model = spec.out, spec.models, build.model
+    recorder, evaluation = callbacks.recorder, callbacks.evaluation
+    _save(model, models / "model_last.zip")
+    final = evaluation.run_evaluation() if recorder.episodes else {}
+    if not (models / "model_best.zip").exists():
+        _save(model, models / "model_best.zip")
+    seconds = time.perf_counter() - started
+    summary = {
+        **build.run_info,
+        "episodes_trained": recorder.episodes,
+        "timesteps_trained": int(model.num_timesteps),
+        "train_seconds": round(seconds, 1),
+        "final_val": {k: v for k, v in final.items() if k != "evaluation"},
+        "best_val_score": list(evaluation.best_score) if evaluation.best_score else None,
+    }
+    _write_json(out / "summary.json", summary)
+    for path in [*(out / n for n in RUN_ARTIFACTS), *(models / n for n in MODEL_FILES)]:
+        tracking.log_artifact_if_exists(path, run_id=run_id)
     return TrainResult(
         out=out,
         run_id=run_id,
@@ -333,9 +423,15 @@ def _max_decisions_bound(params: Params) -> int:
     return int(np.ceil(w.max_episode_factor * np.ceil(longest / w.steps_per_action))) + 1
 
 
-def _episode_logger(buffer: tracking.MetricsBuffer, every: int) -> Callable[[dict[str, Any]], None]:
+def _episode_logger(
+    buffer: tracking.MetricsBuffer, every: int, logged: int
+) -> Callable[[dict[str, Any]], None]:
+    """Return the MLflow logger of every ``every``-th episode row after episode ``logged``."""
+
     def log(row: dict[str, Any]) -> None:
-        if row["episode"] % every == 0:
+        # A resumed run replays the episodes that the stopped run had logged after the
+        # checkpoint, with the same values: they are in MLflow already.
+        if row["episode"] % every == 0 and row["episode"] > logged:
             buffer.add(
                 {k: row[k] for k in MLFLOW_EPISODE_KEYS}, step=row["episode"], prefix="episode"
             )
@@ -344,10 +440,13 @@ def _episode_logger(buffer: tracking.MetricsBuffer, every: int) -> Callable[[dic
 
 
 def _evaluation_logger(
-    run_id: str, then: Callable[[int, dict[str, Any]], None] | None
+    run_id: str, then: Callable[[int, dict[str, Any]], None] | None, logged: int
 ) -> Callable[[int, dict[str, Any]], None]:
+    """Return the MLflow logger of evaluation rows after step ``logged``; then call ``then``."""
+
     def log(index: int, row: dict[str, Any]) -> None:
-        tracking.log_metrics_row(row, step=int(row["timesteps"]), prefix="val", run_id=run_id)
+        if row["timesteps"] > logged:
+            tracking.log_metrics_row(row, step=int(row["timesteps"]), prefix="val", run_id=run_id)
         if then is not None:
             then(index, row)
 
@@ -401,16 +500,6 @@ def _resumed_spec(spec: RunSpec, out: Path) -> RunSpec:
     if spec.episodes is None and spec.timesteps is None:
         spec = replace(spec, episodes=recorded.get("episodes"), timesteps=recorded.get("timesteps"))
     return spec
-
-
-def _read_state(ckpt: Path) -> dict[str, Any] | None:
-    path = ckpt / "state.json"
-    if not path.exists():
-        return None
-    try:
-        return json.loads(path.read_text())
-    except json.JSONDecodeError as err:
-        raise ValueError(f"{path}: corrupt checkpoint state ({err})") from None
 
 
 __all__ = ["OBSERVATION_OF", "RunSpec", "TrainResult", "count_csv_rows", "seed_everything", "train"]
