@@ -124,6 +124,7 @@ DISPLAY_NAMES = {
     "direct": "Direct",
     "mvp": "MVP",
     "mvp_turn": "MVP (±30° turns)",
+    "planner": "Planner",
 }
 #: Policies in the order of legends and bar groups, each with a fixed colour.
 POLICY_ORDER = (*LEARNED, *BASELINES)
