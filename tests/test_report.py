@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import re
+import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +22,7 @@ from cdr.report import (
     convergence_episode,
     decide,
     fmt_ci,
+    provenance,
     load_claims,
     own_test_results,
     results_table,
@@ -485,3 +487,34 @@ def test_report_with_no_inputs_says_not_run(tmp_path):
     assert "reproduced**" not in text.replace("not reproduced", "")
     # Table 1 is always there: it comes from AgentConfig's defaults.
     assert "| `gamma` (γ, discount factor) | 0.95 | 0.95 |" in text
+
+
+def test_provenance_names_the_code_commit_not_the_results_commit(tmp_path: Path):
+    # Committing the results of a run must not change the commit its report names: the report
+    # rebuilt from a clone of the results commit is then byte for byte the committed one.
+    def git(*args: str) -> str:
+        done = subprocess.run(
+            ["git", "-c", "user.name=t", "-c", "user.email=t@example.org", *args],
+            cwd=tmp_path,
+            check=True,
+            capture_output=True,
+            text=True,
+        )
+        return done.stdout.strip()
+
+    git("init", "-q")
+    (tmp_path / "src").mkdir()
+    (tmp_path / "src" / "code.py").write_text("x = 1\n")
+    git("add", "-A")
+    git("commit", "-qm", "code")
+    code = git("rev-parse", "HEAD")
+    (tmp_path / "reports").mkdir()
+    (tmp_path / "reports" / "README.md").write_text("results\n")
+    git("add", "-A")
+    git("commit", "-qm", "results")
+    assert git("rev-parse", "HEAD") != code
+    assert provenance(tmp_path / "reports")["git.commit"] == code
+    (tmp_path / "params.yaml").write_text("profile: x\n")
+    git("add", "-A")
+    git("commit", "-qm", "params")
+    assert provenance(tmp_path)["git.commit"] == git("rev-parse", "HEAD")

@@ -85,16 +85,29 @@ __all__ = [
 ]
 
 
+#: What the results are the output of: the package, the parameters and the pipeline.
+CODE_PATHS = ("src", "params.yaml", "dvc.yaml")
+
+
 def provenance(root: str | Path | None = None) -> dict[str, str]:
-    """Return the git commit (``git.commit``) and package versions (``version.<dist>``).
+    """Return the code's git commit (``git.commit``) and package versions (``version.<dist>``).
 
-    Only fields that stay the same between two builds from the same checkout: no timestamps,
-    and not ``git.dirty``, which writing the report itself can flip.
+    The commit is the last one that changed :data:`CODE_PATHS`, not HEAD: committing the
+    results that this code produced (dvc.lock, reports/) does not change it, so the report
+    rebuilt from a clone of that commit is the committed one, byte for byte. Only fields that
+    stay the same between two builds from the same checkout: no timestamps, and not
+    ``git.dirty``, which writing the report itself can flip.
     """
-    from cdr.tracking import run_tags
+    from cdr.tracking import _git, run_tags
 
-    tags = run_tags(root=None if root is None else Path(root))
-    return {k: v for k, v in tags.items() if k == "git.commit" or k.startswith("version.")}
+    where = Path.cwd() if root is None else Path(root)
+    tags = run_tags(root=where)
+    kept = {k: v for k, v in tags.items() if k == "git.commit" or k.startswith("version.")}
+    top = _git(["rev-parse", "--show-toplevel"], where)
+    code = _git(["log", "-1", "--format=%H", "--", *CODE_PATHS], Path(top)) if top else None
+    if code:
+        kept["git.commit"] = code
+    return kept
 
 
 def build_report(

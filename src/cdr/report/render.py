@@ -190,7 +190,7 @@ def header_section(
     if missing:
         names = ", ".join(f"`{m}_{k}_s{s}`" for m, k, s in missing)
         rows.append(("Runs of the matrix not run", names))
-    rows.append(("Git commit", f"`{prov.get('git.commit', 'unknown')}`"))
+    rows.append(("Git commit (code)", f"`{prov.get('git.commit', 'unknown')}`"))
     versions = sorted((k.removeprefix("version."), v) for k, v in prov.items() if k != "git.commit")
     rows.append(("Packages", ", ".join(f"{name} {v}" for name, v in versions) or "n/a"))
     lines.append(markdown_table(["", ""], [list(r) for r in rows]))
