@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import re
+import shlex
 import shutil
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -16,6 +17,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import typer
+import yaml
 from tiny_profile import INTRUDERS, SPLITS, cdr, isolated_mlflow, ok, tmp_files, write_params
 
 from cdr.agents import build_model
@@ -24,22 +26,8 @@ from cdr.config import load_params
 from cdr.env import ConflictEnv
 from cdr.scenarios import dataset_path, load_scenarios
 
-
-def _commands(group: Any, prefix: tuple[str, ...] = ()) -> list[tuple[str, ...]]:
-    """Return the path of every command under ``group``, e.g. ``("bench", "env")``.
-
-    Typer's groups are its own (it vendors click), so a group is told by its ``commands``.
-    """
-    paths = []
-    for name, command in sorted(group.commands.items()):
-        paths.append((*prefix, name))
-        if hasattr(command, "commands"):
-            paths.extend(_commands(command, (*prefix, name)))
-    return paths
-
-
+ROOT = Path(__file__).resolve().parents[1]
 CLI = typer.main.get_command(app)
-COMMANDS = _commands(CLI)
 
 
 @dataclass(frozen=True)
@@ -109,29 +97,44 @@ def mlp_model(tiny: Tiny) -> Path:
 # --------------------------------------------------------------------------------------------
 
 
-def test_top_level_help_lists_every_command() -> None:
-    result = ok(cdr("--help"))
+def _stage_commands() -> list[tuple[str, list[str]]]:
+    """Return every dvc.yaml stage's command, its ``${...}`` filled with a first matrix value."""
+    pipeline = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
+    params = yaml.safe_load((ROOT / "params.yaml").read_text())
+    item = {"model": "cnn", "intruders": "1", "seed": "0"}
 
-    assert "Reproducibility study" in result.output
-    for name in CLI.commands:
-        assert name in result.output
-    assert {"generate", "train", "evaluate", "bench"} <= set(CLI.commands)
-    assert {"env", "train"} <= set(CLI.commands["bench"].commands)
-    assert {("bench", "env"), ("bench", "train")} <= set(COMMANDS)
+    def fill(match: re.Match[str]) -> str:
+        key = match.group(1)
+        if key == "item":
+            return "mlp"
+        if key.startswith("item."):
+            return item[key.removeprefix("item.")]
+        value: Any = params
+        for part in key.split("."):
+            value = value[part]
+        return str(value)
+
+    return [
+        (name, shlex.split(re.sub(r"\$\{([^}]+)\}", fill, stage.get("do", stage)["cmd"])))
+        for name, stage in pipeline.items()
+    ]
 
 
-@pytest.mark.parametrize("path", COMMANDS, ids=" ".join)
-def test_every_command_help_names_its_options(path: tuple[str, ...]) -> None:
-    command = CLI
-    for name in path:
-        command = command.commands[name]
+@pytest.mark.parametrize(("stage", "argv"), _stage_commands(), ids=lambda v: str(v)[:20])
+def test_every_dvc_stage_command_parses(stage: str, argv: list[str]) -> None:
+    # Each stage's cmd names a real subcommand and only options it has, with values of the
+    # right type: click parses it exactly as `cdr` would, without running it. A renamed option
+    # in cli.py breaks the pipeline here, not an hour into `dvc repro`.
+    assert argv[0] == "cdr", stage
+    command = CLI.commands[argv[1]]
+    ctx = command.make_context(argv[1], argv[2:], resilient_parsing=False)
+    assert ctx.params["params"] == Path("params.yaml"), stage
 
-    result = ok(cdr(*path, "--help"))
 
-    assert f"Usage: cdr {' '.join(path)}" in result.output
-    for param in command.params:
-        for option in param.opts:
-            assert option in result.output, f"{option} missing from `cdr {' '.join(path)} --help`"
+def test_a_stage_command_with_an_unknown_option_is_refused() -> None:
+    # typer vendors its own click: match the message, not click's class.
+    with pytest.raises(Exception, match="No such option: --intruder"):
+        CLI.commands["train"].make_context("train", ["--model", "mlp", "--intruder", "1"])
 
 
 # --------------------------------------------------------------------------------------------

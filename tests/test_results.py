@@ -152,11 +152,10 @@ def test_episode_csv_rolling_columns_follow_the_one_definition(tmp_path):
     # Window 3 over success 1, 0, 1, 1, 0, 1, 0: empty for episodes 1-2, then 2/3 ... 1/3.
     expected = [math.nan, math.nan, 2 / 3, 2 / 3, 2 / 3, 2 / 3, 1 / 3]
     np.testing.assert_allclose(df["success_rate"], expected, atol=1e-6)
-    episodes = results.read_episodes(csv)
+    # CRR pools the window: resolved / nominal over episodes 1-3 = 2/4, 2-4 = 3/5, 3-5 = 3/3,
+    # 4-6 = 3/3, 5-7 = 2/3 (worked out by hand from `flown`, not by cdr.rates).
     np.testing.assert_allclose(
-        df["crr"],
-        rates.rolling_crr(episodes["resolved_conflicts"], episodes["nominal_conflicts"], 3),
-        atol=1e-6,
+        df["crr"], [math.nan, math.nan, 2 / 4, 3 / 5, 1.0, 1.0, 2 / 3], atol=1e-6
     )
     # Episodes 5-7: 2 resolved of 3 nominal conflicts.
     assert resumed.crr == pytest.approx(2 / 3)

@@ -41,6 +41,7 @@ import pandas as pd
 import yaml
 
 from cdr.evaluation import LEARNED, STATISTICS
+from cdr.rates import last_success_rate
 from cdr.report.text import fmt, intruders, ints, not_run, row_text
 from cdr.results import policy_order
 
@@ -244,8 +245,9 @@ def convergence_episode(
 def final_training_success(curves: pd.DataFrame, window: int) -> pd.DataFrame:
     """Return ``model, n_intruders, seed, episodes, final_success``: success of the last window.
 
-    ``final_success`` is the fraction of successful episodes among each run's last ``window``
-    episodes (all of them when the run is shorter).
+    ``final_success`` is the rolling success rate (:mod:`cdr.rates`, the one definition) at
+    each run's last episode: the fraction of successes among its last ``window`` episodes, NaN
+    for a run shorter than the window.
     """
     columns = ["model", "n_intruders", "seed", "episodes", "final_success"]
     if curves.empty:
@@ -259,7 +261,7 @@ def final_training_success(curves: pd.DataFrame, window: int) -> pd.DataFrame:
                 "n_intruders": int(k),
                 "seed": int(seed),
                 "episodes": int(run["episode"].max()),
-                "final_success": float(run["success"].tail(window).mean()),
+                "final_success": last_success_rate(run["success"].to_numpy(float), window),
             }
         )
     return pd.DataFrame(rows, columns=columns)
