@@ -1,4 +1,4 @@
-# Best parameters of Optuna study cdr-cnn-1i (trial 1, value 0.9408), written by `cdr tune`; read by the tuned preset.
+# Best parameters of Optuna study cdr-cnn-1i (trial 1, enqueued #1, value 0.9408), written by `cdr tune`; read by the tuned preset.
 batch_size: 64
 buffer_size: 50000
 eps_decay: 0.015
