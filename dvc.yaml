@@ -16,10 +16,7 @@ stages:
       - src/cdr/geometry.py
       - src/cdr/scenarios.py
     params:
-      - env.world.width
-      - env.world.height
-      - env.world.separation_px
-      - env.world.target_radius_px
+      - env.world  # the scenario files record the whole world they were drawn for
       - scenarios
       - generate
     outs:
@@ -236,7 +233,6 @@ stages:
       - src/cdr/tracking.py
     params:
       - env.world
-      - train.models
       - train.intruders
       - train.seeds
       - train.rolling_window
