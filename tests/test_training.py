@@ -309,7 +309,7 @@ def test_a_killed_and_resumed_run_equals_an_uninterrupted_one(tiny: Tiny) -> Non
     ok(_train(tiny, "mlp", 1, whole, "--timesteps", RESUME_STEPS))
     # Killed at a random point: 0 to 3 episode rows after a checkpoint was committed.
     # The point is drawn from a printed seed, so that a failure can be replayed.
-    seed = random.SystemRandom().randrange(2**32)
+    seed = int(os.environ.get("CDR_KILL_SEED", random.SystemRandom().randrange(2**32)))
     print(f"kill point seed: {seed}")
     _kill_after_a_checkpoint(tiny, out, extra_rows=random.Random(seed).randint(0, 3))
 

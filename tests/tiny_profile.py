@@ -75,6 +75,9 @@ def write_params(root: Path, name: str = "params.yaml", **overrides: dict[str, A
         checkpoint_every_steps=CHECKPOINT_EVERY,
         out_dir=str(root / "runs"),
         models_dir=str(root / "models"),
+        # One thread: pytest -n 2 runs two workers on two cores, and a BLAS that splits a
+        # product over threads it may not get can round differently, run to run.
+        torch_threads=1,
     )
     data["evaluate"].update(n_envs=4, n_boot=200)
     data["tune"]["best_params_dir"] = str(root / "tuned")
