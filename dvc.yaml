@@ -61,6 +61,7 @@ stages:
         - tune.tie_break_weight
         - tune.models.${item}
         - tune.search_space
+        - train.observations
         - train.eval_envs
         - train.eval_bootstrap
         - train.rolling_window
@@ -107,6 +108,8 @@ stages:
       - generate.out_dir
       - tune.best_params_dir
       - train.preset
+      - train.best_preset
+      - train.observations
       - train.timesteps
       - train.eval_every_steps
       - train.eval_episodes

@@ -96,12 +96,27 @@ agent:                        # DQN hyperparameters: the `paper` preset (Table 1
   optimize_memory_usage: false
   n_steps: 1                  # one-step Q-learning, as in the paper
   max_grad_norm: 10.0         # SB3 default
+  # Learning options (issue 12), all off: the paper's DQN. See README, "Learning options".
+  algorithm: dqn              # or qrdqn: sb3-contrib's QR-DQN (Dabney et al. 2018)
+  n_quantiles: 200            # qrdqn only (sb3-contrib's default)
+  double_q: false             # Double DQN targets (van Hasselt et al. 2016)
+  dueling: false              # dueling head (Wang et al. 2016)
+  prioritized_replay: false   # proportional prioritized replay (Schaul et al. 2016)
+  per_alpha: 0.6              # priority exponent (Schaul et al.)
+  per_beta0: 0.4              # importance-sampling exponent, annealed to 1 (Schaul et al.)
+  reward_scale: 1.0           # learned reward x this, in (0, 1]; 0.1: +-10 -> +-1
+  action_change_penalty: 0.0  # <= 0, learned at each change of action (0: off)
+  augmentation: none          # or random_shift: DrQ's image shift (Kostrikov et al. 2020)
+  shift_pad: 4                # random_shift: padding, px (DrQ: 4)
 
 train:                        # the run matrix and its budget
   models: [cnn, mlp]
+  observations: {cnn: image, mlp: positions}   # what each model reads (the paper's); cnn:
+                              # image | ego_image | ssd, mlp: positions | ego_positions
   intruders: [1, 2, 3, 4]
   seeds: [0, 1, 2]
   preset: tuned               # the tune stage's best values (reports/tuned/<model>.yaml)
+  best_preset: reports/ablation/best.yaml  # `--preset best`: the ablation's combination
   timesteps:                  # environment steps (decisions) per run; the MLP's step costs
     cnn: 12000                #   a tenth of the CNN's: ~550 and ~2,000 episodes
     mlp: 40000

@@ -102,10 +102,22 @@ agent:
   optimize_memory_usage: false
   n_steps: 1
   max_grad_norm: 10.0
+  algorithm: dqn
+  n_quantiles: 200
+  double_q: false
+  dueling: false
+  prioritized_replay: false
+  per_alpha: 0.6
+  per_beta0: 0.4
+  reward_scale: 1.0
+  action_change_penalty: 0.0
+  augmentation: none
+  shift_pad: 4
 train:
   models:
   - cnn
   - mlp
+  observations: {cnn: image, mlp: positions}
   intruders:
   - 1
   - 2
@@ -118,6 +130,7 @@ train:
   - 3
   - 4
   preset: tuned
+  best_preset: reports/ablation/best.yaml
   timesteps: 50000
   eval_every_steps: 10000
   eval_episodes: 200

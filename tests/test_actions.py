@@ -55,6 +55,26 @@ def test_speed_changes_are_counted_and_clipped_actions_are_not():
     assert m["flight_time"] == pytest.approx(32 + 281 / 3.0)
 
 
+def test_a_speed_outside_the_bounds_only_moves_towards_them():
+    # A hand-built EnvConfig whose bounds exclude the ownship's 2.5 px/step (Params refuses
+    # this with scenarios; ConflictEnv flies it): SLOWER must not speed it up, nor FASTER
+    # slow it down; each moves it to the bound it heads for, or leaves it.
+    for lo, hi, action, expected in (
+        (3.0, 3.5, Action.SLOWER, 2.5),  # below the range: SLOWER keeps 2.5
+        (3.0, 3.5, Action.FASTER, 3.0),  # FASTER climbs by 0.5, into the range
+        (1.0, 2.0, Action.FASTER, 2.5),  # above the range: FASTER keeps 2.5
+        (1.0, 2.0, Action.SLOWER, 2.0),  # SLOWER comes down by 0.5, into the range
+    ):
+        cfg = EnvConfig(
+            actions="heading_speed",
+            speed=SpeedConfig(step_px_per_step=0.5, min_px_per_step=lo, max_px_per_step=hi),
+        )
+        env = ConflictEnv(1, config=cfg)
+        env.reset(options={"scenario": scenario(intruders=(FAR_AWAY,))})
+        env.step(action)
+        assert env.traffic().own_speed == pytest.approx(expected), (lo, hi, action)
+
+
 def test_the_paper_s_action_set_refuses_the_speed_actions():
     env = ConflictEnv(1)
     env.reset(options={"scenario": scenario()})

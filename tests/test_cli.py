@@ -393,9 +393,9 @@ def test_bench_train_defaults_to_the_study_preset_and_refuses_it_before_tuning(
 
 
 def test_bench_train_refuses_an_unknown_preset(tiny: Tiny) -> None:
-    result = cdr("bench", "train", "--model", "mlp", "--preset", "best", "--params", tiny.params)
+    result = cdr("bench", "train", "--model", "mlp", "--preset", "fancy", "--params", tiny.params)
     assert result.exit_code != 0
-    assert "unknown agent preset 'best'" in result.output
+    assert "unknown agent preset 'fancy'" in result.output
 
 
 def test_bench_train_prints_the_loop_beside_bare_sb3(tiny: Tiny) -> None:

@@ -152,7 +152,7 @@ def bench_train(
     from cdr.agents import load_preset, policy_kwargs, policy_name
     from cdr.env import ConflictEnv
     from cdr.tracking import setup_experiment
-    from cdr.training import EXPERIMENT, OBSERVATION_OF, RunSpec, train, tuned_params_path
+    from cdr.training import EXPERIMENT, RunSpec, train, tuned_params_path
 
     workdir = Path(workdir)
     preset = preset or params.train.preset
@@ -160,7 +160,7 @@ def bench_train(
     # Create the store before timing: its one-time schema set-up is not part of a run.
     setup_experiment(EXPERIMENT)
     torch.set_num_threads(params.train.torch_threads)
-    space = ConflictEnv(1, OBSERVATION_OF[model], config=params.env).observation_space
+    space = ConflictEnv(1, params.train.observation_of(model), config=params.env).observation_space
     a = load_preset(preset, model, tuned_params_path(params, model), params.agent.model_dump())
 
     def bare_dqn() -> DQN:

@@ -17,6 +17,10 @@ app = typer.Typer(
 )
 bench_app = typer.Typer(help="Speed benchmarks (numbers for the README; not tests).")
 app.add_typer(bench_app, name="bench")
+ablation_app = typer.Typer(
+    help="The ablation of ablation/dvc.yaml: one departure at a time, then the best combination."
+)
+app.add_typer(ablation_app, name="ablation")
 
 ParamsOption = Annotated[
     Path, typer.Option("--params", help="The study's parameter file (validated before use).")
@@ -431,3 +435,101 @@ def bench_train_command(
 
 if __name__ == "__main__":
     app()
+
+
+AblationOption = Annotated[Path, typer.Option("--ablation", help="The ablation's parameter file.")]
+
+
+def _ablation(path: Path, params: Path | None):
+    from cdr.ablation import check_configs, load_ablation
+
+    try:
+        ablation = load_ablation(path)
+        base = load_params(params or Path(ablation.params))
+        check_configs(base, ablation)
+    except ConfigError as err:
+        _fail(str(err))
+    return ablation, base
+
+
+@ablation_app.command("train")
+def ablation_train(
+    config: Annotated[str, typer.Option(help="A configuration of the ablation, or best.")],
+    ablation: AblationOption = Path("ablation/params.yaml"),
+    params: Annotated[
+        Path | None, typer.Option(help="The study's params; default: the ablation's `params`.")
+    ] = None,
+) -> None:
+    """Train every seed (and, for best, every intruder count) of one configuration."""
+    from cdr.ablation import train_stage
+
+    a, base = _ablation(ablation, params)
+    try:
+        train_stage(base, a, config)
+    except (ConfigError, ValueError, FileNotFoundError) as err:
+        _fail(str(err))
+
+
+@ablation_app.command("evaluate")
+def ablation_evaluate(
+    config: Annotated[str, typer.Option(help="A configuration of the ablation, or best.")],
+    ablation: AblationOption = Path("ablation/params.yaml"),
+    params: Annotated[Path | None, typer.Option(help="The study's params.")] = None,
+) -> None:
+    """Test every run of one configuration on its test sets."""
+    from cdr.ablation import evaluate_stage
+
+    a, base = _ablation(ablation, params)
+    try:
+        for path in evaluate_stage(base, a, config):
+            typer.echo(f"wrote {path}")
+    except (ConfigError, ValueError, FileNotFoundError) as err:
+        _fail(str(err))
+
+
+@ablation_app.command("baselines")
+def ablation_baselines(
+    ablation: AblationOption = Path("ablation/params.yaml"),
+    params: Annotated[Path | None, typer.Option(help="The study's params.")] = None,
+) -> None:
+    """Fly the ablation's baselines over every test set its runs are tested on."""
+    from cdr.ablation import baselines_stage
+
+    a, base = _ablation(ablation, params)
+    try:
+        for path in baselines_stage(base, a):
+            typer.echo(f"wrote {path}")
+    except (ConfigError, ValueError, FileNotFoundError) as err:
+        _fail(str(err))
+
+
+@ablation_app.command("select")
+def ablation_select(
+    ablation: AblationOption = Path("ablation/params.yaml"),
+    params: Annotated[Path | None, typer.Option(help="The study's params.")] = None,
+) -> None:
+    """Combine the improving departures into the best preset (reports/ablation/best.yaml)."""
+    from cdr.ablation import select_stage
+
+    a, _ = _ablation(ablation, params)
+    try:
+        best = select_stage(a)
+    except (ConfigError, ValueError, FileNotFoundError) as err:
+        _fail(str(err))
+    typer.echo(f"best: {best['about']}")
+
+
+@ablation_app.command("report")
+def ablation_report(
+    ablation: AblationOption = Path("ablation/params.yaml"),
+    params: Annotated[Path | None, typer.Option(help="The study's params.")] = None,
+) -> None:
+    """Write reports/ablation/README.md, summary.json and the learning-curve figure."""
+    from cdr.report.ablation import write_report
+
+    a, base = _ablation(ablation, params)
+    try:
+        for path in write_report(base, a):
+            typer.echo(f"wrote {path}")
+    except (ConfigError, ValueError, FileNotFoundError) as err:
+        _fail(str(err))

@@ -169,6 +169,28 @@ class ObservationConfig(StrictModel):
         return self
 
 
+ObservationMode = Literal["image", "positions", "ego_image", "ssd", "ego_positions"]
+#: The paper's two states first; the ego-centric ones of issue 11 (not the paper's) after them.
+OBSERVATION_MODES: tuple[ObservationMode, ...] = (
+    "image",
+    "positions",
+    "ego_image",
+    "ssd",
+    "ego_positions",
+)
+#: Observation modes drawn as ``uint8`` frame stacks (for the CNN); the others are vectors (MLP).
+IMAGE_OBSERVATIONS: tuple[ObservationMode, ...] = ("image", "ego_image", "ssd")
+#: The vector observation modes (for the MLP).
+VECTOR_OBSERVATIONS: tuple[ObservationMode, ...] = tuple(
+    m for m in OBSERVATION_MODES if m not in IMAGE_OBSERVATIONS
+)
+
+
+def is_image_observation(mode: str) -> bool:
+    """Return whether observation ``mode`` is a ``uint8`` frame stack (the CNN's input)."""
+    return mode in IMAGE_OBSERVATIONS
+
+
 class SpeedConfig(StrictModel):
     """The speed actions of ``actions = "heading_speed"`` (not the paper's, which fixes speed)."""
 
@@ -441,6 +463,60 @@ class AgentConfig(StrictModel):
     max_grad_norm: float = Field(
         10.0, gt=0, description="Gradient-norm clip (SB3 DQN default: 10)."
     )
+    # The learning options (issue 12): none is the paper's; each is off by default.
+    algorithm: Literal["dqn", "qrdqn"] = Field(
+        "dqn",
+        description="dqn: SB3's DQN (the paper's); qrdqn: sb3-contrib's QR-DQN, a quantile "
+        "distribution of returns with the quantile Huber loss (Dabney et al., AAAI 2018).",
+    )
+    n_quantiles: int = Field(
+        200, ge=2, le=1000, description="qrdqn only: quantiles per action (sb3-contrib: 200)."
+    )
+    double_q: bool = Field(
+        False,
+        description="Double DQN targets: the online network picks the next action, the target "
+        "network values it (van Hasselt, Guez and Silver, AAAI 2016).",
+    )
+    dueling: bool = Field(
+        False,
+        description="Dueling head: Q = V + A - mean(A), from separate value and advantage "
+        "streams (Wang et al., ICML 2016).",
+    )
+    prioritized_replay: bool = Field(
+        False,
+        description="Proportional prioritized replay with importance-sampling weights "
+        "(Schaul et al., ICLR 2016); cdr.agents.replay says why no library is used.",
+    )
+    per_alpha: float = Field(
+        0.6, ge=0, le=1, description="Prioritized replay: priority exponent (Schaul et al.: 0.6)."
+    )
+    per_beta0: float = Field(
+        0.4,
+        ge=0,
+        le=1,
+        description="Prioritized replay: importance-sampling exponent at the start, annealed "
+        "linearly to 1 over the run (Schaul et al.: 0.4).",
+    )
+    reward_scale: float = Field(
+        1.0,
+        gt=0,
+        le=1,
+        description="Rewards are multiplied by this before they are learned (the metrics are "
+        "not): 0.1 brings the +-10 terminal rewards into the Huber loss's quadratic zone.",
+    )
+    action_change_penalty: float = Field(
+        0.0,
+        le=0,
+        description="Added to the learned reward (<= 0) at each decision whose action differs "
+        "from the previous one: a cost of oscillating between turns (0: off).",
+    )
+    augmentation: Literal["none", "random_shift"] = Field(
+        "none",
+        description="random_shift: image observations are padded by shift_pad pixels and "
+        "cropped back at a random offset in every training batch (DrQ: Kostrikov, Yarats "
+        "and Fergus, 2020); acting sees them unshifted.",
+    )
+    shift_pad: int = Field(4, ge=1, le=16, description="random_shift: padding, px (DrQ: 4).")
 
     @model_validator(mode="after")
     def _consistent(self) -> AgentConfig:
@@ -450,7 +526,31 @@ class AgentConfig(StrictModel):
             raise ValueError(
                 f"batch_size ({self.batch_size}) must not exceed buffer_size ({self.buffer_size})"
             )
+        if self.algorithm == "qrdqn":
+            # sb3-contrib's QRDQN.train: max over the target's mean quantiles, no weights.
+            # Its policy keeps the target network in eval mode, so DrQ's shifted targets
+            # would need a policy of its own (cdr.agents.modules.DrQDQNPolicy is DQN's).
+            unsupported = [
+                k for k in ("double_q", "dueling", "prioritized_replay") if getattr(self, k)
+            ]
+            if self.augmentation != "none":
+                unsupported.append(f"augmentation {self.augmentation!r}")
+            if unsupported:
+                raise ValueError(
+                    f"algorithm 'qrdqn' does not support {', '.join(unsupported)} (sb3-contrib's "
+                    "QR-DQN has no double targets, dueling head, importance weights or shifted "
+                    "targets): turn them off, or use algorithm: dqn"
+                )
+        if self.prioritized_replay and self.optimize_memory_usage:
+            raise ValueError(
+                "prioritized_replay needs optimize_memory_usage: false (the prioritized buffer "
+                "stores next observations)"
+            )
         return self
+
+
+#: The paper's observation of each model: the CNN reads frames, the MLP positions.
+PAPER_OBSERVATIONS: dict[str, ObservationMode] = {"cnn": "image", "mlp": "positions"}
 
 
 class TrainConfig(StrictModel):
@@ -459,10 +559,22 @@ class TrainConfig(StrictModel):
     models: list[Literal["cnn", "mlp"]] = Field(
         ["cnn", "mlp"], min_length=1, description="Models of the train matrix."
     )
+    observations: dict[Literal["cnn", "mlp"], ObservationMode] = Field(
+        default_factory=lambda: dict(PAPER_OBSERVATIONS),
+        description="The observation each model reads: the paper's image and positions, or "
+        "an ego-centric mode (cnn: an image mode, image / ego_image / ssd; mlp: a vector "
+        "mode, positions / ego_positions).",
+    )
     intruders: list[int] = Field([1, 2, 3, 4], min_length=1, description="Intruder counts.")
     seeds: list[int] = Field([0, 1, 2], min_length=1, description="Seeds per (model, count).")
-    preset: Literal["paper", "tuned"] = Field(
-        "tuned", description="Agent preset: the tuning stage's ('tuned', default) or Table 1's."
+    preset: Literal["paper", "tuned", "best"] = Field(
+        "tuned",
+        description="Agent preset: the tuning stage's ('tuned', default), Table 1's "
+        "('paper'), or the ablation's winning combination on top of 'tuned' ('best').",
+    )
+    best_preset: str = Field(
+        "reports/ablation/best.yaml",
+        description="The 'best' preset's file, written by the ablation's select stage.",
     )
     timesteps: PositiveInt | dict[Literal["cnn", "mlp"], PositiveInt] = Field(
         default_factory=lambda: {"cnn": 12_000, "mlp": 40_000},
@@ -514,6 +626,22 @@ class TrainConfig(StrictModel):
         description="Where each run's model files go (<models_dir>/<run>/): apart from the run "
         "directory, so that the figures and the report depend on no model file.",
     )
+
+    @model_validator(mode="after")
+    def _observations_fit_the_models(self) -> TrainConfig:
+        for model in self.models:
+            mode = self.observation_of(model)
+            if (model == "cnn") != is_image_observation(mode):
+                kinds = IMAGE_OBSERVATIONS if model == "cnn" else VECTOR_OBSERVATIONS
+                raise ValueError(
+                    f"observations.{model} is {mode!r}, which the {model} cannot read: "
+                    f"expected one of {kinds}"
+                )
+        return self
+
+    def observation_of(self, model: str) -> ObservationMode:
+        """Return the observation mode ``model`` reads (the paper's if none is set)."""
+        return self.observations.get(model, PAPER_OBSERVATIONS[model])  # type: ignore[arg-type]
 
     @model_validator(mode="after")
     def _value_for_every_model(self) -> TrainConfig:
@@ -792,6 +920,23 @@ class Params(StrictModel):
     train: TrainConfig = Field(default_factory=TrainConfig)
     evaluate: EvaluateConfig = Field(default_factory=EvaluateConfig)
     tune: TuneConfig = Field(default_factory=TuneConfig)
+
+    @model_validator(mode="after")
+    def _augmentation_needs_images(self) -> Params:
+        if self.agent.augmentation == "none":
+            return self
+        vectors = {
+            m: self.train.observation_of(m)
+            for m in self.train.models
+            if not is_image_observation(self.train.observation_of(m))
+        }
+        if vectors:
+            raise ValueError(
+                f"agent.augmentation {self.agent.augmentation!r} shifts image observations, "
+                f"but train.observations gives {vectors} (vectors): use augmentation: none, "
+                "or train only image models (train.models: [cnn])"
+            )
+        return self
 
     @model_validator(mode="after")
     def _speed_bounds_hold_the_scenarios(self) -> Params:

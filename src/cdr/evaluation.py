@@ -68,9 +68,8 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 from cdr.atomic import atomic_path, write_text
 from cdr.baselines import Baseline
-from cdr.config import EnvConfig, Params, WorldConfig
+from cdr.config import PAPER_OBSERVATIONS, EnvConfig, ObservationMode, Params, WorldConfig
 from cdr.env import ConflictEnv, EpisodeAccounting
-from cdr.env.conflict_env import ObservationMode
 from cdr.scenarios import Scenario, ScenarioSet, nominal_encounters
 
 #: The columns of :func:`run_episodes`' table, in order.
@@ -548,7 +547,6 @@ def write_recorded_episode(recorded: RecordedEpisode, path: str | Path) -> Path:
 #: Policies ``cdr evaluate`` knows: the two learning agents and the geometric baselines.
 LEARNED = ("cnn", "mlp")
 EXPERIMENT = "evaluate"
-_OBSERVATION_OF = {"cnn": "image", "mlp": "positions"}
 
 
 def evaluate_policy(
@@ -586,8 +584,16 @@ def evaluate_policy(
         scenarios = scenarios.head(limit)
     if policy in LEARNED:
         agent = load_model(model_path, policy)
-        observation = _OBSERVATION_OF[policy]
         trained = _trained_info(Path(model_path))
+        # The observation the model was trained on (run.json); a bare model zip: the paper's.
+        observation = trained.get("observation", PAPER_OBSERVATIONS[policy])
+        actions = trained.get("actions", "heading")
+        if actions != params.env.actions:
+            raise ValueError(
+                f"{model_path} was trained with env.actions {actions!r}, but the params set "
+                f"env.actions {params.env.actions!r}: evaluate it with the params it was "
+                "trained with"
+            )
     else:
         agent = make_baseline(policy, params.env.world)
         observation = "positions"

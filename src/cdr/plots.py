@@ -326,6 +326,38 @@ def figure3_success_rate(
         return _save(fig, out_path)
 
 
+def figure_ablation_curves(
+    curves: pd.DataFrame, target: float, *, out_path: Path, window: int = DEFAULT_WINDOW
+) -> Path | None:
+    """Return the ablation's learning-curve figure: a panel per model, a line per config.
+
+    ``curves`` holds ``config, model, seed, episode, success_rate`` of the single-departure
+    runs (cdr.ablation.training_curves); ``target`` is drawn as a dashed line.
+    """
+    if curves.empty:
+        _skip("ablation curves", "no runs")
+        return None
+    models = [m for m in ("cnn", "mlp") if m in set(curves["model"])]
+    with _styled():
+        fig = Figure(figsize=(7.5 * len(models), 4.8), layout="constrained")
+        axes = fig.subplots(1, len(models), squeeze=False, sharey=True).ravel()
+        for ax, model in zip(axes, models, strict=True):
+            part = curves[curves["model"] == model].assign(
+                model=lambda d: d["config"], n_intruders=0
+            )
+            band = seed_band(part, "success_rate")
+            configs = list(dict.fromkeys(part["model"]))
+            colors = dict(zip(configs, sns.color_palette("tab10", len(configs)), strict=True))
+            for config, b in band.groupby("model", sort=False):
+                _draw_curve(ax, b, str(config), colors[config])
+            ax.axhline(100 * target, color="0.3", linestyle="--", linewidth=1)
+            _rate_axes(ax, "success rate (%)")
+            ax.set_title(f"{display_name(model)}: one departure at a time")
+            ax.legend(loc="lower right", fontsize="small")
+        _note(fig, _band_note(band, window))
+        return _save(fig, out_path)
+
+
 def figure4_crr(
     runs_dir: Path,
     model: str = "cnn",

@@ -80,3 +80,23 @@ def last_crr(
     """Return the rolling CRR at the latest episode (NaN if too few episodes or no conflict)."""
     rates = rolling_crr(resolved, nominal, window)
     return float(rates[-1]) if rates.size else float("nan")
+
+
+def episodes_to_threshold(
+    rate: Sequence[float] | np.ndarray, threshold: float, episodes: Sequence[int] | None = None
+) -> int | None:
+    """Return the first episode from which ``rate`` stays at or above ``threshold`` to the end.
+
+    ``rate`` is a rolling rate per episode (NaN before its window is full, which counts as
+    below); ``episodes`` numbers them (default 1, 2, ...). None if the last rate is below.
+    """
+    r = np.asarray(rate, dtype=np.float64)
+    if r.size == 0:
+        return None
+    below = ~(r >= threshold)  # NaN is below
+    if below[-1]:
+        return None
+    last_below = np.flatnonzero(below)
+    first = int(last_below[-1]) + 1 if last_below.size else 0
+    numbers = np.arange(1, r.size + 1) if episodes is None else np.asarray(episodes)
+    return int(numbers[first])

@@ -36,7 +36,7 @@ from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.utils import set_random_seed
 
 from cdr import tracking
-from cdr.agents import EpisodicEpsilonDQN, build_model, load_preset
+from cdr.agents import build_model, load_preset
 from cdr.agents.callbacks import (
     Checkpointer,
     EpisodeRecorder,
@@ -46,14 +46,16 @@ from cdr.agents.callbacks import (
     truncate_csv,
 )
 from cdr.agents.checkpoint import Checkpoint, ReplayableReset
+from cdr.agents.dqn import Agent
+from cdr.agents.presets import best_params
+from cdr.agents.wrappers import learned_reward_wrapper
 from cdr.atomic import atomic_path, write_text
-from cdr.config import Params
+from cdr.config import ObservationMode, Params
 from cdr.env import ConflictEnv
 from cdr.evaluation import run_episodes, summarize
 from cdr.scenarios import ScenarioSet, dataset_path, load_scenarios
 
 Model = Literal["cnn", "mlp"]
-OBSERVATION_OF: dict[str, str] = {"cnn": "image", "mlp": "positions"}
 EXPERIMENT = "train"
 #: Episode columns also logged to MLflow, one point per episode: the learning curves (rolling
 #: success rate and CRR, figures 3 and 4), the return, length, outcome and epsilon. The raw
@@ -77,6 +79,8 @@ class RunSpec:
     n_intruders: int
     seed: int
     preset: str = "paper"
+    observation: ObservationMode | None = None
+    """The observation the model reads; None: ``train.observations`` of the params."""
     episodes: int | None = None
     timesteps: int | None = None
     out: Path = Path("runs/run")
@@ -87,11 +91,6 @@ class RunSpec:
     def models(self) -> Path:
         """Return the folder of the run's model files."""
         return self.models_out if self.models_out is not None else self.out
-
-    @property
-    def observation(self) -> str:
-        """Return the observation mode the model reads."""
-        return OBSERVATION_OF[self.model]
 
     @property
     def name(self) -> str:
@@ -182,6 +181,10 @@ def train(
     Everything the run reads (data, preset) is loaded before ``spec.out`` is touched, so a
     refused run leaves the previous run there as it was.
     """
+    if spec.preset == "best":
+        params = best_params(params, params.train.best_preset, spec.model)
+    if spec.observation is None:
+        spec = replace(spec, observation=params.train.observation_of(spec.model))
     checkpoints = spec.out / CHECKPOINT_DIR
     ckpt = Checkpoint.read(checkpoints) if resume else None
     if resume and ckpt is None:
@@ -222,7 +225,7 @@ def train(
 class _Build:
     """What :func:`train` builds before it opens the MLflow run."""
 
-    model: EpisodicEpsilonDQN
+    model: Agent
     val_set: ScenarioSet
     #: Steps SB3's ``learn`` runs to (an upper bound for an episode budget).
     budget_steps: int
@@ -253,10 +256,16 @@ def _build(spec: RunSpec, params: Params, ckpt: Checkpoint | None) -> _Build:
             (spec.models / name).unlink(missing_ok=True)
     spec.out.mkdir(parents=True, exist_ok=True)
     spec.models.mkdir(parents=True, exist_ok=True)
-    env = Monitor(
-        ReplayableReset(
-            ConflictEnv(spec.n_intruders, spec.observation, config=params.env, scenarios=train_set)
-        )
+    env = learned_reward_wrapper(
+        Monitor(
+            ReplayableReset(
+                ConflictEnv(
+                    spec.n_intruders, spec.observation, config=params.env, scenarios=train_set
+                )
+            )
+        ),
+        agent.reward_scale,
+        agent.action_change_penalty,
     )
     if ckpt is None:
         model = build_model(spec.model, env, agent, seed=spec.seed)
@@ -270,6 +279,8 @@ def _build(spec: RunSpec, params: Params, ckpt: Checkpoint | None) -> _Build:
     run_info = {
         "model": spec.model,
         "observation": spec.observation,
+        "actions": params.env.actions,
+        "algorithm": agent.algorithm,
         "n_intruders": spec.n_intruders,
         "seed": spec.seed,
         "preset": spec.preset,
@@ -491,7 +502,7 @@ def _resumed_spec(spec: RunSpec, out: Path) -> RunSpec:
         recorded = json.loads(path.read_text()) if path.exists() else {}
     except json.JSONDecodeError as err:
         raise ValueError(f"{path}: corrupt run description ({err})") from None
-    for key in ("model", "n_intruders", "seed", "preset"):
+    for key in ("model", "observation", "n_intruders", "seed", "preset"):
         if key in recorded and recorded[key] != getattr(spec, key):
             raise ValueError(
                 f"--resume: the run in {out} has {key} {recorded[key]!r}, "
@@ -502,4 +513,4 @@ def _resumed_spec(spec: RunSpec, out: Path) -> RunSpec:
     return spec
 
 
-__all__ = ["OBSERVATION_OF", "RunSpec", "TrainResult", "count_csv_rows", "seed_everything", "train"]
+__all__ = ["RunSpec", "TrainResult", "count_csv_rows", "seed_everything", "train"]

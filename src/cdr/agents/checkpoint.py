@@ -36,7 +36,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from cdr.agents.dqn import EpisodicEpsilonDQN
+from cdr.agents.dqn import Agent, algorithm_of
 from cdr.atomic import atomic_path, write_text
 
 #: The file naming the committed snapshot; its presence is what ``--resume`` looks for.
@@ -85,7 +85,7 @@ class RngStates:
     env_reset: dict[str, Any]  # the env's np_random before the reset that started this episode
 
     @classmethod
-    def capture(cls, model: EpisodicEpsilonDQN) -> RngStates:
+    def capture(cls, model: Agent) -> RngStates:
         """Return the generators' states now (at an episode boundary)."""
         env = _training_env(model)
         if env.reset_rng_state is None:
@@ -98,7 +98,7 @@ class RngStates:
             env_reset=env.reset_rng_state,
         )
 
-    def restore(self, model: EpisodicEpsilonDQN) -> None:
+    def restore(self, model: Agent) -> None:
         """Put the generators back and replay the episode start in the model's environment."""
         random.setstate(self.python)
         np.random.set_state(self.numpy)  # noqa: NPY002
@@ -152,7 +152,7 @@ class Checkpoint:
     def save(
         cls,
         folder: Path,
-        model: EpisodicEpsilonDQN,
+        model: Agent,
         best_model: Path | None,
         save_buffer: bool = True,
         **counters: Any,
@@ -183,7 +183,7 @@ class Checkpoint:
                 shutil.rmtree(old, ignore_errors=True)
         return ckpt
 
-    def restore(self, folder: Path, env: gym.Env, best_model: Path) -> EpisodicEpsilonDQN:
+    def restore(self, folder: Path, env: gym.Env, best_model: Path) -> Agent:
         """Return the model of this checkpoint on ``env``, every generator as it was saved.
 
         ``env`` is a fresh training environment with a :class:`ReplayableReset` in its wrapper
@@ -192,7 +192,7 @@ class Checkpoint:
         """
         snapshot = folder / self.snapshot
         # force_reset=False keeps the saved _last_obs, which the replayed reset must reproduce.
-        model = EpisodicEpsilonDQN.load(
+        model = algorithm_of(snapshot / MODEL_FILE).load(
             snapshot / MODEL_FILE, env=env, device="cpu", force_reset=False
         )
         if (snapshot / BUFFER_FILE).exists():
@@ -208,7 +208,7 @@ class Checkpoint:
         return model
 
 
-def _training_env(model: EpisodicEpsilonDQN) -> ReplayableReset:
+def _training_env(model: Agent) -> ReplayableReset:
     vec_env = model.get_env()
     if vec_env is None or vec_env.num_envs != 1:
         raise ValueError("a checkpoint needs the model's one training environment (n_envs = 1)")

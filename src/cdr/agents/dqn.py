@@ -1,4 +1,10 @@
-"""SB3's DQN with the paper's per-episode epsilon schedule as an option."""
+"""SB3's DQN (and sb3-contrib's QR-DQN) with the paper's per-episode epsilon schedule.
+
+The learning options of issue 12 that change the update live here too: Double DQN targets
+and prioritized replay's importance weights (:meth:`EpisodicEpsilonDQN.train`). The target
+and the loss are the pure functions :func:`td_targets` and :func:`weighted_huber`, so that
+tests check them against a hand computation on a small batch.
+"""
 
 from __future__ import annotations
 
@@ -9,25 +15,28 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import torch as th
+import torch.nn.functional as F
+from sb3_contrib import QRDQN
+from sb3_contrib.qrdqn.policies import QRDQNPolicy
 from stable_baselines3 import DQN
 from stable_baselines3.common.noise import ActionNoise
 from stable_baselines3.common.preprocessing import is_image_space
+from stable_baselines3.common.save_util import load_from_zip_file
 from stable_baselines3.common.type_aliases import GymEnv
 from stable_baselines3.dqn.policies import DQNPolicy
 
 from cdr.agents.exploration import EXPLORATION_KINDS, ExplorationKind, PaperEpsilonSchedule
+from cdr.agents.replay import PrioritizedReplayBuffer, PrioritizedReplayBufferSamples
 
 
-class EpisodicEpsilonDQN(DQN):
-    """DQN whose epsilon follows the paper's per-episode schedule, or SB3's linear one.
+class EpisodicEpsilon:
+    """Mixin: epsilon follows the paper's per-episode schedule, or SB3's linear one.
 
-    Everything but exploration is SB3's :class:`~stable_baselines3.DQN`: the TD target
-    ``r + gamma * (1 - done) * max_a' Q_target(s', a')``, the Huber loss
-    (``F.smooth_l1_loss``, the paper's "Hubber loss"), gradient-norm clipping and hard target
-    updates every ``target_update_interval`` steps.
+    Put it before an SB3 off-policy Q-learning class (``DQN``, sb3-contrib's ``QRDQN``), whose
+    ``exploration_rate``, ``exploration_schedule``, ``_on_step`` and ``_sample_action`` it
+    extends; everything but exploration stays the library's.
 
-    :param policy: SB3 policy alias (``"CnnPolicy"``, ``"MlpPolicy"``) or class.
-    :param env: the environment to learn from.
     :param exploration: ``"paper"``: epsilon is
         :class:`~cdr.agents.exploration.PaperEpsilonSchedule` of the number of finished
         episodes, from ``exploration_initial_eps`` (eps0) to ``exploration_final_eps``
@@ -35,7 +44,6 @@ class EpisodicEpsilonDQN(DQN):
         ``exploration_fraction``.
     :param exploration_decay: the paper's per-episode decay factor (Table 1: 0.0009).
     :param exploration_threshold_episodes: episodes played at eps0 before the decay starts.
-    :param kwargs: passed to :class:`~stable_baselines3.DQN`.
 
     The schedule's parameters are plain attributes, so ``save`` pickles them with the model and
     ``load`` rebuilds the schedule in ``_setup_model``; the episode count (``_episode_num``) is
@@ -43,9 +51,16 @@ class EpisodicEpsilonDQN(DQN):
     restarts the schedule at eps0: continue a loaded run with ``reset_num_timesteps=False``.
     """
 
+    # Set by the SB3 class the mixin is combined with.
+    exploration_rate: float
+    exploration_initial_eps: float
+    exploration_final_eps: float
+    _episode_num: int
+    _current_progress_remaining: float
+
     def __init__(
         self,
-        policy: str | type[DQNPolicy],
+        policy: Any,
         env: GymEnv | str,
         *,
         exploration: ExplorationKind = "paper",
@@ -59,15 +74,16 @@ class EpisodicEpsilonDQN(DQN):
         self.exploration_decay = exploration_decay
         self.exploration_threshold_episodes = exploration_threshold_episodes
         self.episode_schedule: PaperEpsilonSchedule | None = None
-        super().__init__(policy, env, **kwargs)
+        super().__init__(policy, env, **kwargs)  # type: ignore[call-arg]
 
     def _setup_model(self) -> None:
         with warnings.catch_warnings():
             # A loaded n-step model comes back with SB3's own NStepReplayBuffer and its saved
-            # n_steps and gamma, which SB3 mistakes for a custom buffer that ignores n_steps.
-            if self.replay_buffer_kwargs.get("n_steps") == self.n_steps:
+            # n_steps and gamma, which SB3 mistakes for a custom buffer that ignores n_steps;
+            # the prioritized buffer is an NStepReplayBuffer that takes n_steps too.
+            if self.replay_buffer_kwargs.get("n_steps") == self.n_steps:  # type: ignore[attr-defined]
                 warnings.filterwarnings("ignore", message=r"`n_steps=\d+` is ignored")
-            super()._setup_model()
+            super()._setup_model()  # type: ignore[misc]
         if self.exploration == "paper":
             self.episode_schedule = PaperEpsilonSchedule(
                 eps0=self.exploration_initial_eps,
@@ -83,15 +99,15 @@ class EpisodicEpsilonDQN(DQN):
 
     def _scheduled_rate(self) -> float:
         if self.episode_schedule is None:
-            return float(self.exploration_schedule(self._current_progress_remaining))
+            return float(self.exploration_schedule(self._current_progress_remaining))  # type: ignore[attr-defined]
         return self.episode_schedule(self._episode_num)
 
     def _on_step(self) -> None:
         """Update the target network (SB3), then set epsilon from the finished-episode count."""
-        super()._on_step()
+        super()._on_step()  # type: ignore[misc]
         if self.episode_schedule is not None:
             self.exploration_rate = self._scheduled_rate()
-            self.logger.record("rollout/exploration_rate", self.exploration_rate)
+            self.logger.record("rollout/exploration_rate", self.exploration_rate)  # type: ignore[attr-defined]
 
     def _sample_action(
         self, learning_starts: int, action_noise: ActionNoise | None = None, n_envs: int = 1
@@ -101,14 +117,140 @@ class EpisodicEpsilonDQN(DQN):
         # where ``_episode_num`` is the index of the episode being played.
         if self.episode_schedule is not None:
             self.exploration_rate = self._scheduled_rate()
-        return super()._sample_action(learning_starts, action_noise, n_envs)
+        return super()._sample_action(learning_starts, action_noise, n_envs)  # type: ignore[misc]
 
     def _excluded_save_params(self) -> list[str]:
         # Rebuilt from the saved parameters in ``_setup_model``.
-        return [*super()._excluded_save_params(), "episode_schedule"]
+        return [*super()._excluded_save_params(), "episode_schedule"]  # type: ignore[misc]
 
 
-def load_model(path: str | Path, model: str, device: str = "cpu") -> EpisodicEpsilonDQN:
+def td_targets(
+    rewards: th.Tensor,
+    dones: th.Tensor,
+    discounts: th.Tensor | float,
+    next_q_target: th.Tensor,
+    next_q_online: th.Tensor | None = None,
+) -> th.Tensor:
+    """Return the TD targets ``r + (1 - done) * discount * Q_target(s', a')``, shape (B, 1).
+
+    ``a'`` is the target network's greedy action (DQN, Mnih et al. 2015), or, when
+    ``next_q_online`` is given, the online network's (Double DQN, van Hasselt et al. 2016,
+    eq. 4), valued by the target network. ``discounts`` is gamma, or gamma**k per sample for
+    n-step returns (SB3's NStepReplayBuffer).
+    """
+    if next_q_online is None:
+        next_q = next_q_target.max(dim=1).values
+    else:
+        chosen = next_q_online.argmax(dim=1, keepdim=True)
+        next_q = th.gather(next_q_target, dim=1, index=chosen).squeeze(1)
+    return rewards + (1 - dones) * discounts * next_q.reshape(-1, 1)
+
+
+def weighted_huber(
+    current: th.Tensor, target: th.Tensor, weights: th.Tensor | None = None
+) -> th.Tensor:
+    """Return the mean Huber loss (SB3's ``smooth_l1_loss``), each sample times its weight.
+
+    Without weights it is SB3 DQN's loss exactly; prioritized replay passes its importance
+    weights (Schaul et al. 2016, Algorithm 1, line 12).
+    """
+    per_sample = F.smooth_l1_loss(current, target, reduction="none")
+    if weights is not None:
+        per_sample = per_sample * weights
+    return per_sample.mean()
+
+
+class EpisodicEpsilonDQN(EpisodicEpsilon, DQN):
+    """SB3's :class:`~stable_baselines3.DQN` with :class:`EpisodicEpsilon` and two options.
+
+    Otherwise SB3's DQN: the TD target ``r + gamma * (1 - done) * max_a' Q_target(s', a')``,
+    the Huber loss (``F.smooth_l1_loss``, the paper's "Hubber loss"), gradient-norm clipping
+    and hard target updates every ``target_update_interval`` steps. :meth:`train` is SB3's,
+    with its target and loss from :func:`td_targets` and :func:`weighted_huber`, and:
+
+    :param double_q: Double DQN targets (off: SB3's).
+    :param per_beta0: with a :class:`~cdr.agents.replay.PrioritizedReplayBuffer`
+        (``replay_buffer_class``), the importance-sampling exponent at the start, annealed
+        linearly to 1 over the run (Schaul et al. 2016); priorities are the absolute TD errors.
+    """
+
+    def __init__(
+        self,
+        policy: str | type[DQNPolicy],
+        env: GymEnv | str,
+        *,
+        double_q: bool = False,
+        per_beta0: float = 0.4,
+        **kwargs: Any,
+    ) -> None:
+        self.double_q = double_q
+        self.per_beta0 = per_beta0
+        super().__init__(policy, env, **kwargs)
+
+    def train(self, gradient_steps: int, batch_size: int = 100) -> None:
+        """SB3's DQN update, with Double DQN targets and prioritized replay as options."""
+        self.policy.set_training_mode(True)
+        self._update_learning_rate(self.policy.optimizer)
+        prioritized = isinstance(self.replay_buffer, PrioritizedReplayBuffer)
+        if prioritized:
+            progress = 1.0 - self._current_progress_remaining
+            self.replay_buffer.beta = self.per_beta0 + (1.0 - self.per_beta0) * progress
+        losses = []
+        for _ in range(gradient_steps):
+            data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
+            discounts = data.discounts if data.discounts is not None else self.gamma
+            with th.no_grad():
+                target_q = td_targets(
+                    data.rewards,
+                    data.dones,
+                    discounts,
+                    self.q_net_target(data.next_observations),
+                    self.q_net(data.next_observations) if self.double_q else None,
+                )
+            current_q = th.gather(self.q_net(data.observations), dim=1, index=data.actions.long())
+            weights = data.weights if isinstance(data, PrioritizedReplayBufferSamples) else None
+            loss = weighted_huber(current_q, target_q, weights)
+            losses.append(loss.item())
+            self.policy.optimizer.zero_grad()
+            loss.backward()
+            th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
+            self.policy.optimizer.step()
+            if prioritized:
+                td_errors = (current_q - target_q).detach().abs().flatten().cpu().numpy()
+                self.replay_buffer.update_priorities(data.indices, td_errors)  # type: ignore[union-attr]
+        self._n_updates += gradient_steps
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        self.logger.record("train/loss", np.mean(losses))
+
+
+class EpisodicEpsilonQRDQN(EpisodicEpsilon, QRDQN):
+    """sb3-contrib's :class:`~sb3_contrib.QRDQN` with :class:`EpisodicEpsilon`.
+
+    QR-DQN (Dabney et al., AAAI 2018) learns ``n_quantiles`` quantiles of the return per action
+    with the quantile Huber loss, and acts on their mean. Its update is sb3-contrib's, unchanged:
+    it has no double targets, dueling head or importance weights, which
+    :class:`cdr.config.AgentConfig` therefore refuses with it.
+    """
+
+
+#: The model classes, by ``AgentConfig.algorithm``.
+ALGORITHMS: dict[str, type[EpisodicEpsilonDQN] | type[EpisodicEpsilonQRDQN]] = {
+    "dqn": EpisodicEpsilonDQN,
+    "qrdqn": EpisodicEpsilonQRDQN,
+}
+Agent = EpisodicEpsilonDQN | EpisodicEpsilonQRDQN
+
+
+def algorithm_of(path: str | Path) -> type[EpisodicEpsilonDQN] | type[EpisodicEpsilonQRDQN]:
+    """Return the class that saved the model zip at ``path`` (from its policy class)."""
+    data, _, _ = load_from_zip_file(path, load_data=True, device="cpu")
+    policy_class = (data or {}).get("policy_class")
+    if isinstance(policy_class, type) and issubclass(policy_class, QRDQNPolicy):
+        return EpisodicEpsilonQRDQN
+    return EpisodicEpsilonDQN
+
+
+def load_model(path: str | Path, model: str, device: str = "cpu") -> Agent:
     """Return the trained model stored at ``path``, checked to be a ``model`` (cnn or mlp) DQN.
 
     Raises ``FileNotFoundError`` for a missing file and ``ValueError`` naming the file for one
@@ -118,7 +260,7 @@ def load_model(path: str | Path, model: str, device: str = "cpu") -> EpisodicEps
     if not path.is_file():
         raise FileNotFoundError(f"model file not found: {path}")
     try:
-        loaded = EpisodicEpsilonDQN.load(path, device=device)
+        loaded = algorithm_of(path).load(path, device=device)
     except (zipfile.BadZipFile, KeyError, ValueError, EOFError, pickle.UnpicklingError) as err:
         raise ValueError(f"{path}: not a stable-baselines3 model file ({err})") from None
     is_cnn = is_image_space(loaded.observation_space)

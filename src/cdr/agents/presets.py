@@ -10,20 +10,31 @@ behave is a finding, not a bug to fix here.
 
 from __future__ import annotations
 
+import copy
 from pathlib import Path
 from typing import Any, Literal
 
 import yaml
 from gymnasium import spaces
+from pydantic import Field, model_validator
 from stable_baselines3.common.preprocessing import is_image_space
 from stable_baselines3.common.type_aliases import GymEnv
+from stable_baselines3.dqn.policies import DQNPolicy
 
-from cdr.agents.dqn import EpisodicEpsilonDQN
+from cdr.agents.dqn import Agent, EpisodicEpsilonDQN, EpisodicEpsilonQRDQN
+from cdr.agents.modules import (
+    DrQDQNPolicy,
+    DuelingDQNPolicy,
+    DuelingDrQDQNPolicy,
+    ShiftedNatureCNN,
+)
 from cdr.agents.networks import MODELS, Model, policy_kwargs, policy_name
-from cdr.config import AgentConfig, ConfigError, validate
+from cdr.agents.replay import PrioritizedReplayBuffer
+from cdr.config import IMAGE_OBSERVATIONS, AgentConfig, ConfigError, Params, StrictModel, validate
 
-PresetName = Literal["paper", "tuned"]
-PRESETS: tuple[PresetName, ...] = ("paper", "tuned")
+PresetName = Literal["paper", "tuned", "best"]
+#: ``best``: the ablation's winning combination (cdr.ablation), on top of ``tuned``.
+PRESETS: tuple[PresetName, ...] = ("paper", "tuned", "best")
 
 
 def _read_tuned(model: Model, tuned_path: Path) -> dict[str, Any]:
@@ -84,7 +95,9 @@ def load_preset(
         raise ConfigError(f"unknown model {model!r}: expected one of {MODELS}")
     data = dict(overrides or {})
     source = "agent parameters"
-    if name == "tuned":
+    # ``best`` is ``tuned`` plus the ablation's departures, which cdr.ablation.best_params
+    # merges into the params (and so into ``overrides``) before the agent is built.
+    if name in ("tuned", "best"):
         path = Path(tuned_path)
         data.update(_read_tuned(model, path))
         source = f"agent parameters (tuned preset from {path})"
@@ -98,50 +111,164 @@ def build_model(
     seed: int,
     device: str = "cpu",
     verbose: int = 0,
-) -> EpisodicEpsilonDQN:
+) -> Agent:
     """Return an untrained DQN of ``model`` (``"cnn"`` or ``"mlp"``) on ``env`` set up by ``agent``.
 
-    ``cnn`` needs the image observation (``uint8`` ``(frames, H, W)``); ``mlp`` takes any Box,
-    normally the positions observation. ``seed`` seeds SB3 (Python, numpy, torch, the action
-    space and the environment).
+    ``cnn`` needs an image observation (``uint8`` ``(frames, H, W)``); ``mlp`` takes any Box,
+    normally a positions observation. ``seed`` seeds SB3 (Python, numpy, torch, the action
+    space and the environment). The learning options of ``agent`` choose the class
+    (``algorithm``), the policy (``dueling``), the features extractor (``augmentation``), the
+    replay buffer (``prioritized_replay``) and the targets (``double_q``); the reward options
+    are the training environment's (:mod:`cdr.agents.wrappers`).
     """
     kwargs = policy_kwargs(model)
     space = env.observation_space
     if model == "cnn" and not is_image_space(space):
         raise ValueError(
             f"model 'cnn' needs an image observation (uint8 Box of shape (frames, H, W)), "
-            f"got {space}; use observation='image'"
+            f"got {space}; use an image mode ({', '.join(IMAGE_OBSERVATIONS)})"
         )
     if model == "mlp" and not isinstance(space, spaces.Box):
         raise ValueError(f"model 'mlp' needs a Box observation, got {space}")
+    if agent.augmentation == "random_shift":
+        if not is_image_space(space):
+            raise ValueError(
+                f"augmentation 'random_shift' shifts image observations, got {space}: "
+                "use augmentation: none"
+            )
+        kwargs["features_extractor_class"] = ShiftedNatureCNN
+        kwargs["features_extractor_kwargs"] = {
+            **kwargs["features_extractor_kwargs"],
+            "pad": agent.shift_pad,
+        }
     kwargs["optimizer_kwargs"] = {
         "betas": (agent.adam_beta1, agent.adam_beta2),
         "eps": agent.adam_eps,
     }
+    # SB3 refuses timeout handling with optimize_memory_usage (its issue #934); see
+    # AgentConfig.optimize_memory_usage.
+    buffer_kwargs: dict[str, Any] = {"handle_timeout_termination": not agent.optimize_memory_usage}
+    common: dict[str, Any] = {
+        "exploration": agent.exploration,
+        "exploration_decay": agent.eps_decay,
+        "exploration_threshold_episodes": agent.eps_threshold_episodes,
+        "learning_rate": agent.learning_rate,
+        "buffer_size": agent.buffer_size,
+        "learning_starts": agent.learning_starts,
+        "batch_size": agent.batch_size,
+        "gamma": agent.gamma,
+        "train_freq": agent.train_freq,
+        "gradient_steps": agent.gradient_steps,
+        "optimize_memory_usage": agent.optimize_memory_usage,
+        "target_update_interval": agent.target_update_interval,
+        "exploration_fraction": agent.exploration_fraction,
+        "exploration_initial_eps": agent.eps0,
+        "exploration_final_eps": agent.eps_min,
+        "max_grad_norm": agent.max_grad_norm,
+        "n_steps": agent.n_steps,
+        "seed": seed,
+        "device": device,
+        "verbose": verbose,
+    }
+    if agent.algorithm == "qrdqn":
+        kwargs["n_quantiles"] = agent.n_quantiles
+        return EpisodicEpsilonQRDQN(
+            policy_name(model),
+            env,
+            replay_buffer_kwargs=buffer_kwargs,
+            policy_kwargs=kwargs,
+            **common,
+        )
+    if agent.prioritized_replay:
+        buffer_kwargs.update(
+            n_steps=agent.n_steps, gamma=agent.gamma, alpha=agent.per_alpha, beta=agent.per_beta0
+        )
     return EpisodicEpsilonDQN(
-        policy_name(model),
+        _dqn_policy(model, agent),
         env,
-        exploration=agent.exploration,
-        exploration_decay=agent.eps_decay,
-        exploration_threshold_episodes=agent.eps_threshold_episodes,
-        learning_rate=agent.learning_rate,
-        buffer_size=agent.buffer_size,
-        learning_starts=agent.learning_starts,
-        batch_size=agent.batch_size,
-        gamma=agent.gamma,
-        train_freq=agent.train_freq,
-        gradient_steps=agent.gradient_steps,
-        optimize_memory_usage=agent.optimize_memory_usage,
-        # SB3 refuses the two together (its issue #934); see AgentConfig.optimize_memory_usage.
-        replay_buffer_kwargs={"handle_timeout_termination": not agent.optimize_memory_usage},
-        target_update_interval=agent.target_update_interval,
-        exploration_fraction=agent.exploration_fraction,
-        exploration_initial_eps=agent.eps0,
-        exploration_final_eps=agent.eps_min,
-        max_grad_norm=agent.max_grad_norm,
-        n_steps=agent.n_steps,
+        double_q=agent.double_q,
+        per_beta0=agent.per_beta0,
+        replay_buffer_class=PrioritizedReplayBuffer if agent.prioritized_replay else None,
+        replay_buffer_kwargs=buffer_kwargs,
         policy_kwargs=kwargs,
-        seed=seed,
-        device=device,
-        verbose=verbose,
+        **common,
+    )
+
+
+def _dqn_policy(model: Model, agent: AgentConfig) -> str | type[DQNPolicy]:
+    """Return the DQN policy of ``agent``'s options: SB3's alias, or a dueling / DrQ class.
+
+    With ``random_shift`` the target network must shift its batches too (DrQ, K = M = 1), which
+    SB3's own policies do not do: they keep the target in eval mode (cdr.agents.modules).
+    """
+    shifted = agent.augmentation == "random_shift"
+    if agent.dueling:
+        return DuelingDrQDQNPolicy if shifted else DuelingDQNPolicy
+    return DrQDQNPolicy if shifted else policy_name(model)
+
+
+# --- the best preset: the ablation's combination (cdr.ablation writes it) ---------------
+
+
+class Departure(StrictModel):
+    """One configuration: a model and the parameters in which it departs from the study's."""
+
+    model: Literal["cnn", "mlp"] = Field(description="The network: cnn or mlp.")
+    about: str = Field("", description="One line: what departs, and its source.")
+    params: dict[str, Any] = Field(
+        default_factory=dict,
+        description="Overrides of params.yaml, nested like it (e.g. {agent: {double_q: true}}).",
+    )
+
+    @model_validator(mode="after")
+    def _known_sections(self) -> Departure:
+        allowed = {"env", "agent", "train"}
+        unknown = sorted(set(self.params) - allowed)
+        if unknown:
+            raise ValueError(
+                f"params may override {sorted(allowed)} only (the data and the test sets are "
+                f"the study's), got {unknown}"
+            )
+        return self
+
+
+def merge(base: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
+    """Return ``base`` with ``overrides`` merged in, mapping by mapping (a new dict)."""
+    out = copy.deepcopy(base)
+    for key, value in overrides.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = merge(out[key], value)
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
+def read_best(path: str | Path) -> Departure:
+    """Return the ``best`` preset (written by :func:`cdr.ablation.select_best`), or refuse."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(
+            f"the 'best' preset reads {path}, which does not exist: run the ablation's "
+            "selection first (`dvc repro ablation/dvc.yaml:select`), or use another preset"
+        )
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as err:
+        raise ConfigError(f"{path} is not valid YAML: {err}") from None
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path} must hold a mapping (model, about, params)")
+    keys = {k: data[k] for k in ("model", "about", "params") if k in data}
+    return validate(Departure, keys, source=str(path))
+
+
+def best_params(params: Params, best_file: str | Path, model: str) -> Params:
+    """Return ``params`` with the ``best`` preset's overrides; refuse another model."""
+    best = read_best(best_file)
+    if best.model != model:
+        raise ConfigError(
+            f"the 'best' preset in {best_file} is a {best.model} ({best.about}); "
+            f"train it with --model {best.model}, not {model}"
+        )
+    return validate(
+        Params, merge(params.model_dump(mode="json"), best.params), source=str(best_file)
     )

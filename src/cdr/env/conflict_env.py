@@ -5,14 +5,21 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 from enum import IntEnum
-from typing import Any, ClassVar, Literal
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
 from cdr import geometry
-from cdr.config import EnvConfig, ScenarioConfig, WorldConfig, validate
+from cdr.config import (
+    OBSERVATION_MODES,
+    EnvConfig,
+    ObservationMode,
+    ScenarioConfig,
+    WorldConfig,
+    validate,
+)
 from cdr.env.observations import (
     EgoImageObservation,
     EgoPositionObservation,
@@ -31,9 +38,6 @@ from cdr.scenarios import (
     nominal_flight,
 )
 
-ObservationMode = Literal["image", "positions", "ego_image", "ssd", "ego_positions"]
-#: The paper's two states first; the ego-centric ones of issue 11 (not the paper's) after them.
-OBSERVATION_MODES = ("image", "positions", "ego_image", "ssd", "ego_positions")
 #: Heading change of the turn actions, degrees (the paper's +-30 degrees).
 TURN_DEG = 30.0
 _TURN_RAD = math.radians(TURN_DEG)
@@ -512,8 +516,13 @@ class ConflictEnv(gym.Env):
         old = self._heading
         if a >= Action.SLOWER:
             sp = self.cfg.speed
-            step = sp.step_px_per_step if a == Action.FASTER else -sp.step_px_per_step
-            speed = min(max(self._speed + step, sp.min_px_per_step), sp.max_px_per_step)
+            # Clamped towards the bounds, never across them the wrong way: an ownship that
+            # starts outside them (a hand-built EnvConfig; Params refuses such scenarios)
+            # is not sped up by SLOWER or slowed down by FASTER.
+            if a == Action.FASTER:
+                speed = max(self._speed, min(self._speed + sp.step_px_per_step, sp.max_px_per_step))
+            else:
+                speed = min(self._speed, max(self._speed - sp.step_px_per_step, sp.min_px_per_step))
             if abs(speed - self._speed) > _SPEED_TOL:
                 self._speed_changes += 1
             self._speed = speed

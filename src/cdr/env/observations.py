@@ -16,16 +16,10 @@ from typing import NamedTuple
 import numpy as np
 from gymnasium import spaces
 
-from cdr.config import ObservationConfig, WorldConfig
+from cdr.config import IMAGE_OBSERVATIONS, ObservationConfig, WorldConfig, is_image_observation
 from cdr.env.ssd import quadratic_basis, velocity_grid, velocity_obstacles
 
-#: Observation modes drawn as ``uint8`` frame stacks (for the CNN); the others are vectors (MLP).
-IMAGE_OBSERVATIONS = ("image", "ego_image", "ssd")
-
-
-def is_image_observation(mode: str) -> bool:
-    """Return whether observation ``mode`` is a ``uint8`` frame stack (the CNN's input)."""
-    return mode in IMAGE_OBSERVATIONS
+__all__ = ["IMAGE_OBSERVATIONS", "is_image_observation"]
 
 
 class Motion(NamedTuple):

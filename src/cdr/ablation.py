@@ -1,0 +1,546 @@
+"""The ablation (issue 12): what a learned agent needs in order to beat MVP, by measurement.
+
+Each *configuration* departs from the study's agent (the ``tuned`` preset, the shaped reward,
+the paper's observation of its model) in one way, named in ``ablation/params.yaml``, and is
+trained with every ablation seed on one intruder. The departures that improve on their model's
+own base are then combined into ``best`` (:func:`select_best`), which is trained with 1-4
+intruders and tested with every test set, beside the baselines. Everything is
+``ablation/dvc.yaml``'s, with the same ``cdr`` code as the default study::
+
+    runs/ablation/configs/<config>/<model>_<n>_s<seed>/    episodes.csv, evaluations.csv, ...
+    models/ablation/configs/<config>/<model>_<n>_s<seed>/  the models (DVC's cache)
+    reports/ablation/metrics/configs/<config>/<model>_<n>_s<seed>/test_<k>.json
+    runs/ablation/best/..., models/ablation/best/..., reports/ablation/metrics/best/...
+    reports/ablation/episodes/best/<run>/test_<k>.csv  the best runs' test episodes
+    reports/ablation/baselines/<baseline>/test_<k>.json
+    reports/ablation/best.yaml                       the ``best`` preset (cdr train --preset best)
+    reports/ablation/README.md, summary.json, learning_curves.png
+
+A configuration's parameters are ``params.yaml`` with its overrides merged in
+(:func:`config_params`) and validated like any params file, so an impossible combination is
+refused by name before anything trains.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable, Iterable
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import pandas as pd
+import yaml
+from pydantic import Field, model_validator
+
+__all__ = ["BEST", "Departure", "best_params", "merge", "read_best"]
+
+from cdr import rates
+from cdr.agents.presets import Departure, best_params, merge, read_best
+from cdr.atomic import write_text
+from cdr.config import ConfigError, Params, StrictModel, validate
+
+#: The name of the combined configuration, and of its preset.
+BEST = "best"
+#: Objective of the selection, as the tune stage's: success, then CRR.
+TIE_BREAK = 0.001
+
+
+class BestConfig(StrictModel):
+    """The ``best`` configuration's runs."""
+
+    intruders: list[int] = Field([1, 2, 3, 4], min_length=1, description="Training counts.")
+    test_intruders: list[int] = Field(
+        [1, 2, 3, 4, 6, 8], min_length=1, description="Test sets of every best run."
+    )
+
+
+class Targets(StrictModel):
+    """The targets of issue 12, which the report judges ``best`` by."""
+
+    rolling_rate: float = Field(
+        0.95, gt=0, le=1, description="Rolling success rate whose lasting crossing is reported."
+    )
+    success: float = Field(0.95, gt=0, le=1, description="1 intruder: test success at least.")
+    crr: float = Field(0.95, gt=0, le=1, description="1 intruder: test CRR at least.")
+    episodes: int = Field(
+        500, ge=1, description="1 intruder: rolling success >= rolling_rate from this episode on."
+    )
+    success_slack: float = Field(
+        0.02, ge=0, le=1, description="2-4 intruders: success at most this below the reference."
+    )
+    reference: Literal["direct", "mvp", "mvp_turn", "planner"] = Field(
+        "mvp_turn", description="The baseline the targets compare with (one of baselines)."
+    )
+
+
+class AblationConfig(StrictModel):
+    """``ablation/params.yaml``."""
+
+    params: str = Field("params.yaml", description="The study's params file the configs extend.")
+    intruders: int = Field(1, ge=1, description="Intruders of the single-departure runs.")
+    seeds: list[int] = Field([0, 1, 2], min_length=1, description="Seeds of every config.")
+    preset: Literal["paper", "tuned"] = Field(
+        "tuned", description="The agent every config starts from."
+    )
+    test_scenarios: int | None = Field(
+        None, ge=1, description="Test scenarios per set (None: all 1,000)."
+    )
+    runs_dir: str = "runs/ablation"
+    models_dir: str = "models/ablation"
+    reports_dir: str = "reports/ablation"
+    baselines: list[Literal["direct", "mvp", "mvp_turn", "planner"]] = Field(
+        ["mvp_turn", "planner"], description="Baselines tested on the same sets."
+    )
+    bases: dict[Literal["cnn", "mlp"], str] = Field(
+        default_factory=lambda: {"cnn": "cnn", "mlp": "mlp"},
+        description="The configuration each model's departures are compared with.",
+    )
+    configs: dict[str, Departure] = Field(min_length=1)
+    best: BestConfig = Field(default_factory=BestConfig)
+    targets: Targets = Field(default_factory=Targets)
+
+    @model_validator(mode="after")
+    def _consistent(self) -> AblationConfig:
+        if self.targets.reference not in self.baselines:
+            raise ValueError(
+                f"targets.reference {self.targets.reference!r} must be one of baselines "
+                f"{self.baselines}"
+            )
+        if BEST in self.configs:
+            raise ValueError(f"configs: {BEST!r} is the combination's name, not a config's")
+        for model, name in self.bases.items():
+            if name not in self.configs:
+                raise ValueError(f"bases.{model} names {name!r}, which is not in configs")
+            if self.configs[name].model != model or self.configs[name].params:
+                raise ValueError(f"bases.{model}: {name!r} must be a {model} without overrides")
+        return self
+
+    def runs_of(self, name: str) -> list[tuple[int, int]]:
+        """Return the ``(intruders, seed)`` runs of configuration ``name``."""
+        counts = self.best.intruders if name == BEST else [self.intruders]
+        return [(n, s) for n in counts for s in self.seeds]
+
+    def tests_of(self, name: str, n_train: int) -> list[int]:
+        """Return the test sets of a run of ``name`` trained with ``n_train`` intruders.
+
+        Every run is tested on its own count; the best runs of the largest training count
+        also on the denser test-only sets (6 and 8 intruders), which no run trains on.
+        """
+        if name != BEST or n_train != max(self.best.intruders):
+            return [n_train]
+        return [n_train, *(k for k in self.best.test_intruders if k > n_train)]
+
+    def baseline_tests(self) -> list[int]:
+        """Return every test set that some run is tested on (the baselines fly them all)."""
+        tests = {self.intruders, *self.best.intruders, *self.best.test_intruders}
+        return sorted(tests)
+
+
+def load_ablation(path: str | Path) -> AblationConfig:
+    """Return the validated ablation parameters in ``path``."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"ablation params file not found: {path}")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as err:
+        raise ConfigError(f"{path} is not valid YAML: {err}") from None
+    return validate(AblationConfig, data, source=str(path))
+
+
+def best_path(ablation: AblationConfig) -> Path:
+    return Path(ablation.reports_dir) / "best.yaml"
+
+
+def departure(ablation: AblationConfig, name: str) -> Departure:
+    """Return configuration ``name``; ``best`` is read from the file the selection wrote."""
+    if name == BEST:
+        return read_best(best_path(ablation))
+    if name not in ablation.configs:
+        raise ConfigError(
+            f"unknown ablation config {name!r}: expected one of {[*ablation.configs, BEST]}"
+        )
+    return ablation.configs[name]
+
+
+def config_params(base: Params, ablation: AblationConfig, name: str) -> Params:
+    """Return the params of configuration ``name``: ``base`` with its overrides and folders."""
+    dep = departure(ablation, name)
+    data = merge(base.model_dump(mode="json"), dep.params)
+    data["train"]["models"] = [dep.model]
+    data["train"]["out_dir"] = str(runs_dir(ablation, name))
+    data["train"]["models_dir"] = str(models_dir(ablation, name))
+    data["evaluate"]["test_scenarios"] = ablation.test_scenarios
+    return validate(Params, data, source=f"ablation config {name!r}")
+
+
+def check_configs(base: Params, ablation: AblationConfig) -> None:
+    """Validate every configuration's params: an impossible one is refused before any run."""
+    for name in ablation.configs:
+        config_params(base, ablation, name)
+
+
+# --- results -----------------------------------------------------------------------------
+
+
+def run_label(model: str, n_intruders: int, seed: int) -> str:
+    return f"{model}_{n_intruders}_s{seed}"
+
+
+def group(name: str) -> Path:
+    """Return the sub-path of configuration ``name`` in every folder: ``configs/<name>`` or
+    ``best`` (apart, so that the selection can depend on all single configs and not on best)."""
+    return Path(BEST) if name == BEST else Path("configs") / name
+
+
+def runs_dir(ablation: AblationConfig, name: str) -> Path:
+    return Path(ablation.runs_dir) / group(name)
+
+
+def models_dir(ablation: AblationConfig, name: str) -> Path:
+    return Path(ablation.models_dir) / group(name)
+
+
+def metrics_dir(ablation: AblationConfig, name: str) -> Path:
+    return Path(ablation.reports_dir) / "metrics" / group(name)
+
+
+def baseline_dir(ablation: AblationConfig, policy: str) -> Path:
+    return Path(ablation.reports_dir) / "baselines" / policy
+
+
+def episodes_dir(ablation: AblationConfig) -> Path:
+    """Return where the best runs' per-episode test results go (the failure analysis)."""
+    return Path(ablation.reports_dir) / "episodes" / BEST
+
+
+def _read_json(path: Path) -> dict[str, Any]:
+    try:
+        return json.loads(path.read_text())
+    except FileNotFoundError:
+        raise FileNotFoundError(f"{path} is missing: run its ablation stage first") from None
+    except json.JSONDecodeError as err:
+        raise ValueError(f"{path}: corrupt JSON ({err})") from None
+
+
+#: Rates of the table, each with ``_ci_low`` / ``_ci_high`` in the evaluation summaries.
+TABLE_METRICS = (
+    "success_rate",
+    "crr",
+    "collision_rate",
+    "los_per_episode",
+    "extra_path_pct",
+    "heading_changes_per_episode",
+)
+
+
+def seed_mean(summaries: list[dict[str, Any]], key: str) -> tuple[float, float, float]:
+    """Return the mean of ``key`` over seeds and a 95% interval of that mean.
+
+    The interval combines each seed's own bootstrap interval (its standard error, taken as
+    the interval's width / 3.92) as the standard error of a mean of independent estimates;
+    it is the uncertainty of these seeds' test episodes, not of a new seed, whose spread the
+    table shows apart (the seed range of the success rate).
+    """
+    values = np.array([s[key] for s in summaries], dtype=np.float64)
+    se = np.array(
+        [(s[f"{key}_ci_high"] - s[f"{key}_ci_low"]) / 3.92 for s in summaries], dtype=np.float64
+    )
+    mean = float(values.mean())
+    half = 1.96 * float(np.sqrt((se**2).sum())) / len(summaries)
+    return mean, mean - half, mean + half
+
+
+def config_results(ablation: AblationConfig, name: str, model: str) -> list[dict[str, Any]]:
+    """Return one row per (training count, test count) of ``name``: seed means, intervals."""
+    rows = []
+    runs = ablation.runs_of(name)
+    for n_train in sorted({n for n, _ in runs}):
+        seeds = [s for n, s in runs if n == n_train]
+        episodes_to = [
+            _episodes_to_target(
+                runs_dir(ablation, name) / run_label(model, n_train, s) / "episodes.csv",
+                ablation.targets.rolling_rate,
+            )
+            for s in seeds
+        ]
+        for k in ablation.tests_of(name, n_train):
+            summaries = [
+                _read_json(
+                    metrics_dir(ablation, name) / run_label(model, n_train, s) / f"test_{k}.json"
+                )
+                for s in seeds
+            ]
+            own = k == n_train
+            row: dict[str, Any] = {
+                "config": name,
+                "model": model,
+                "train_intruders": n_train,
+                "test_intruders": k,
+                "n_seeds": len(seeds),
+                "n_episodes": int(sum(s["n_episodes"] for s in summaries)),
+                "success_min": float(min(s["success_rate"] for s in summaries)),
+                "success_max": float(max(s["success_rate"] for s in summaries)),
+                "episodes_to_95": _mean_or_none(episodes_to) if own else None,
+                "episodes_to_95_per_seed": episodes_to if own else None,
+            }
+            for key in TABLE_METRICS:
+                row[key], row[f"{key}_ci_low"], row[f"{key}_ci_high"] = seed_mean(summaries, key)
+            rows.append(row)
+    return rows
+
+
+def baseline_results(ablation: AblationConfig, policy: str) -> list[dict[str, Any]]:
+    rows = []
+    for k in ablation.baseline_tests():
+        s = _read_json(baseline_dir(ablation, policy) / f"test_{k}.json")
+        row: dict[str, Any] = {
+            "config": policy,
+            "model": None,
+            "train_intruders": None,
+            "test_intruders": k,
+            "n_seeds": None,
+            "n_episodes": int(s["n_episodes"]),
+            "success_min": None,
+            "success_max": None,
+            "episodes_to_95": None,
+            "episodes_to_95_per_seed": None,
+        }
+        for key in TABLE_METRICS:
+            row[key], row[f"{key}_ci_low"], row[f"{key}_ci_high"] = (
+                float(s[key]),
+                float(s[f"{key}_ci_low"]),
+                float(s[f"{key}_ci_high"]),
+            )
+        rows.append(row)
+    return rows
+
+
+def _mean_or_none(values: list[int | None]) -> float | None:
+    """Return the mean over seeds, or None if any seed never reached the target rate."""
+    if not values or any(v is None for v in values):
+        return None
+    return float(np.mean(values))
+
+
+def _episodes_to_target(episodes_csv: Path, rate: float, window: int = 100) -> int | None:
+    from cdr.results import read_episodes, training_curve
+
+    if not episodes_csv.is_file():
+        raise FileNotFoundError(f"{episodes_csv} is missing: run its ablation train stage first")
+    curve = training_curve(read_episodes(episodes_csv), window)
+    return rates.episodes_to_threshold(curve["success_rate"], rate, curve["episode"])
+
+
+def score(row: dict[str, Any]) -> float:
+    return float(row["success_rate"]) + TIE_BREAK * float(row["crr"])
+
+
+def select_best(
+    ablation: AblationConfig, results: dict[str, list[dict[str, Any]]]
+) -> dict[str, Any]:
+    """Return the ``best`` preset: each model's improving departures combined; the better one.
+
+    A departure *improves* when its seed-mean test score (success rate + 0.001 CRR, the tune
+    stage's objective) on the ablation's intruder count beats its model's base. A model's
+    combination merges its improving departures' overrides, the larger gain first, so that
+    where two set the same key (two observation modes) the larger gain's value is kept. The
+    model whose best single configuration scored highest gives the preset; if no departure
+    improved, the preset is that model's base. A greedy, documented choice: combinations are
+    not searched, and whether they add up is what the best runs measure.
+    """
+    scores = {name: score(rows[0]) for name, rows in results.items()}
+    best_model = max(
+        ablation.bases,
+        key=lambda m: max(scores[c] for c, d in ablation.configs.items() if d.model == m),
+    )
+    base = ablation.bases[best_model]
+    gains = sorted(
+        (
+            (scores[c] - scores[base], c)
+            for c, d in ablation.configs.items()
+            if d.model == best_model and c != base and scores[c] > scores[base]
+        ),
+        reverse=True,
+    )
+    params: dict[str, Any] = {}
+    for _, name in reversed(gains):  # smaller gains first; larger ones overwrite
+        params = merge(params, ablation.configs[name].params)
+    chosen = [name for _, name in gains]
+    about = (
+        f"{best_model} with " + ", ".join(chosen)
+        if chosen
+        else f"{best_model}: no departure improved"
+    )
+    return {
+        "model": best_model,
+        "about": about,
+        "params": params,
+        "departures": chosen,
+        "scores": {c: round(scores[c], 6) for c in sorted(scores)},
+        "base": base,
+    }
+
+
+def write_best(ablation: AblationConfig, best: dict[str, Any]) -> Path:
+    path = best_path(ablation)
+    header = (
+        "# The 'best' preset (cdr train --preset best): written by `cdr ablation select` from\n"
+        "# the ablation's test results. Generated; do not edit.\n"
+    )
+    write_text(path, header + yaml.safe_dump(best, sort_keys=False))
+    return path
+
+
+def collect(ablation: AblationConfig, with_best: bool = True) -> dict[str, list[dict[str, Any]]]:
+    """Return every configuration's result rows (and the baselines'), by name."""
+    out = {name: config_results(ablation, name, d.model) for name, d in ablation.configs.items()}
+    if with_best:
+        best = read_best(best_path(ablation))
+        out[BEST] = config_results(ablation, BEST, best.model)
+    for policy in ablation.baselines:
+        out[policy] = baseline_results(ablation, policy)
+    return out
+
+
+def summary(ablation: AblationConfig, results: dict[str, list[dict[str, Any]]]) -> dict[str, Any]:
+    """Return ``summary.json``: per config and test count, the seed means (and mvp_turn's)."""
+    configs: dict[str, Any] = {}
+    for name, rows in results.items():
+        configs[name] = {
+            str(r["test_intruders"]): {
+                "success_rate": r["success_rate"],
+                "crr": r["crr"],
+                "episodes_to_95": r["episodes_to_95"],
+                "train_intruders": r["train_intruders"],
+                "n_episodes": r["n_episodes"],
+            }
+            for r in rows
+        }
+    return {
+        "targets": ablation.targets.model_dump(),
+        "intruders": ablation.intruders,
+        "seeds": ablation.seeds,
+        "test_scenarios": ablation.test_scenarios,
+        "configs": configs,
+    }
+
+
+def evaluate_jobs(ablation: AblationConfig, name: str) -> list[tuple[int, int, int]]:
+    """Return ``(train intruders, seed, test intruders)`` of every test of config ``name``."""
+    return [(n, seed, k) for n, seed in ablation.runs_of(name) for k in ablation.tests_of(name, n)]
+
+
+def run_config(
+    base: Params,
+    ablation: AblationConfig,
+    name: str,
+    train_one: Callable[..., Any],
+) -> None:
+    """Train every run of configuration ``name`` (``train_one(spec, params)`` each)."""
+    from cdr.training import RunSpec
+
+    p = config_params(base, ablation, name)
+    model = p.train.models[0]
+    for n, seed in ablation.runs_of(name):
+        label = run_label(model, n, seed)
+        spec = RunSpec(
+            model=model,
+            n_intruders=n,
+            seed=seed,
+            preset=ablation.preset,
+            out=Path(p.train.out_dir) / label,
+            models_out=Path(p.train.models_dir) / label,
+        )
+        train_one(spec, p)
+
+
+def frame(results: dict[str, list[dict[str, Any]]]) -> pd.DataFrame:
+    return pd.DataFrame([r for rows in results.values() for r in rows])
+
+
+# --- the stages ----------------------------------------------------------------------------
+
+
+def train_stage(base: Params, ablation: AblationConfig, name: str) -> None:
+    """Train every run of configuration ``name``."""
+    from cdr.training import train
+
+    check_configs(base, ablation)
+    run_config(base, ablation, name, lambda spec, p: train(spec, p))
+
+
+def evaluate_stage(base: Params, ablation: AblationConfig, name: str) -> list[Path]:
+    """Test every run of ``name`` on its test sets; write the summaries (and best's episodes)."""
+    from cdr.evaluation import evaluate_policy
+    from cdr.scenarios import dataset_path
+
+    p = config_params(base, ablation, name)
+    model = p.train.models[0]
+    written = []
+    for n, seed, k in evaluate_jobs(ablation, name):
+        label = run_label(model, n, seed)
+        out = metrics_dir(ablation, name) / label / f"test_{k}.json"
+        episodes = episodes_dir(ablation) / label / f"test_{k}.csv" if name == BEST else None
+        evaluate_policy(
+            model,
+            dataset_path(p.generate.out_dir, "test", k),
+            out,
+            p,
+            model_path=Path(p.train.models_dir) / label / "model_best.zip",
+            episodes_csv=episodes,
+            limit=ablation.test_scenarios,
+        )
+        written.append(out)
+    return written
+
+
+def baselines_stage(base: Params, ablation: AblationConfig) -> list[Path]:
+    """Fly every ablation baseline over every test set the ablation's runs are tested on."""
+    from cdr.evaluation import evaluate_policy
+    from cdr.scenarios import dataset_path
+
+    written = []
+    for policy in ablation.baselines:
+        for k in ablation.baseline_tests():
+            out = baseline_dir(ablation, policy) / f"test_{k}.json"
+            evaluate_policy(
+                policy,
+                dataset_path(base.generate.out_dir, "test", k),
+                out,
+                base,
+                limit=ablation.test_scenarios,
+            )
+            written.append(out)
+    return written
+
+
+def select_stage(ablation: AblationConfig) -> dict[str, Any]:
+    """Write the ``best`` preset from the single-departure results; return it."""
+    results = {
+        name: config_results(ablation, name, d.model) for name, d in ablation.configs.items()
+    }
+    best = select_best(ablation, results)
+    write_best(ablation, best)
+    return best
+
+
+def training_curves(ablation: AblationConfig, names: Iterable[str]) -> pd.DataFrame:
+    """Return the rolling success rate of every run of ``names``, one row per episode."""
+    from cdr.results import read_episodes, training_curve
+
+    parts = []
+    for name in names:
+        model = departure(ablation, name).model
+        for n, seed in ablation.runs_of(name):
+            path = runs_dir(ablation, name) / run_label(model, n, seed) / "episodes.csv"
+            curve = training_curve(read_episodes(path), 100)
+            curve["config"], curve["model"], curve["n_intruders"], curve["seed"] = (
+                name,
+                model,
+                n,
+                seed,
+            )
+            parts.append(curve)
+    return pd.concat(parts, ignore_index=True) if parts else pd.DataFrame()

@@ -1,0 +1,210 @@
+"""Proportional prioritized experience replay (Schaul et al., ICLR 2016) on SB3's buffer.
+
+Transition ``i`` is drawn with probability ``P(i) = p_i^alpha / sum_k p_k^alpha`` over the stored
+transitions, where its priority ``p_i = |delta_i| + epsilon`` is its last absolute TD error, and
+the sample carries the importance-sampling weight ``w_i = (N * P(i))^(-beta) / max_j w_j`` that
+corrects the bias of the non-uniform draw (Schaul et al., section 3.4). A new transition gets
+the largest priority seen so far, so that every transition is replayed at least once soon.
+
+Why our own buffer and not a library (checked against the wheels of each):
+
+- ``sb3-extra-buffers`` 0.5.0 subclasses SB3's buffers, but only for compression, recording and
+  vectorized rollouts: it has no prioritized buffer.
+- ``cpprb`` 11.0.0's ``PrioritizedReplayBuffer`` keeps its own storage (a dict of arrays), so
+  beside SB3's ``ReplayBuffer``, which DQN builds and checkpoints, it would hold a second copy of
+  every transition (the 50,000 image transitions of ``params.yaml`` are 2.8 GB); it draws from its
+  own C++ generator, so a checkpoint that saves numpy's global state would not resume the same
+  draws; and it does not implement SB3's ``sample``/``_get_samples`` interface.
+- ``torchrl`` 0.15.0's ``PrioritizedReplayBuffer`` is also its own storage (``TensorStorage``)
+  with its own ``tensordict`` data model and torch's generator; it does not implement SB3's
+  interface either, and it adds ``tensordict`` and ``hoptorch`` for one sum tree.
+
+So :class:`PrioritizedReplayBuffer` subclasses SB3's ``NStepReplayBuffer``: the storage, ``add``,
+the n-step returns and their ``discounts`` stay SB3's, and only the choice of the sampled
+indices changes. Sampling is a cumulative sum and a vectorized ``searchsorted`` over the stored
+priorities, O(N) per batch: at N = 50,000 a whole ``sample(64)`` took 0.6 ms on one CPU core
+(0.25 ms of it the priorities), small beside a gradient step, so no sum tree is needed. The
+draw uses numpy's global generator (``np.random.random``), as SB3's ``ReplayBuffer.sample`` uses
+``np.random.randint``.
+"""
+
+from __future__ import annotations
+
+from typing import Any, NamedTuple
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.buffers import NStepReplayBuffer
+from stable_baselines3.common.vec_env import VecNormalize
+
+
+class PrioritizedReplayBufferSamples(NamedTuple):
+    """A batch of SB3's ``ReplayBufferSamples`` fields plus the prioritized-replay extras.
+
+    ``weights`` are the ``(batch, 1)`` float32 importance-sampling weights, divided by their
+    maximum over the whole buffer so that they lie in ``(0, 1]``; ``indices`` are the ``(batch,)``
+    int64 buffer positions to hand back to :meth:`PrioritizedReplayBuffer.update_priorities`.
+    """
+
+    observations: th.Tensor
+    actions: th.Tensor
+    next_observations: th.Tensor
+    dones: th.Tensor
+    rewards: th.Tensor
+    discounts: th.Tensor | None
+    weights: th.Tensor
+    indices: np.ndarray
+
+
+class PrioritizedReplayBuffer(NStepReplayBuffer):
+    """SB3's n-step replay buffer that samples in proportion to ``priority ** alpha``.
+
+    :param buffer_size: the most transitions kept; the oldest are overwritten first.
+    :param observation_space: the environment's observation space.
+    :param action_space: the environment's action space.
+    :param device: the torch device of the sampled tensors.
+    :param n_envs: number of parallel environments; only 1 is supported, because a priority
+        belongs to one stored transition and SB3 stores ``n_envs`` of them per position.
+    :param optimize_memory_usage: not supported (``NStepReplayBuffer`` refuses it too).
+    :param handle_timeout_termination: treat time-limit truncations as non-terminal, as in SB3.
+    :param n_steps: steps of the n-step return (1: one-step Q-learning).
+    :param gamma: discount of the n-step return; must equal the algorithm's ``gamma``.
+    :param alpha: how much prioritization is used, 0 being uniform; 0.6 is Schaul et al.'s
+        value for the proportional variant (Table 3 of the paper).
+    :param beta: importance-sampling exponent, 1 correcting the bias fully; Schaul et al.
+        start it at 0.4 and anneal it linearly to 1. It is a plain attribute for the algorithm
+        to set during training.
+    :param epsilon: added to ``|td_error|`` so that no transition has priority 0.
+    """
+
+    def __init__(
+        self,
+        buffer_size: int,
+        observation_space: spaces.Space,
+        action_space: spaces.Space,
+        device: th.device | str = "auto",
+        n_envs: int = 1,
+        optimize_memory_usage: bool = False,
+        handle_timeout_termination: bool = True,
+        n_steps: int = 1,
+        gamma: float = 0.99,
+        alpha: float = 0.6,
+        beta: float = 0.4,
+        epsilon: float = 1e-6,
+    ) -> None:
+        if n_envs != 1:
+            raise ValueError(f"n_envs must be 1 for PrioritizedReplayBuffer, got {n_envs}")
+        if optimize_memory_usage:
+            raise ValueError(
+                "optimize_memory_usage must be False for PrioritizedReplayBuffer, got True"
+            )
+        if not alpha >= 0:
+            raise ValueError(f"alpha must be >= 0, got {alpha}")
+        if not 0 <= beta <= 1:
+            raise ValueError(f"beta must be in [0, 1], got {beta}")
+        if not epsilon > 0:
+            raise ValueError(f"epsilon must be > 0, got {epsilon}")
+        super().__init__(
+            buffer_size,
+            observation_space,
+            action_space,
+            device=device,
+            n_envs=n_envs,
+            optimize_memory_usage=optimize_memory_usage,
+            handle_timeout_termination=handle_timeout_termination,
+            n_steps=n_steps,
+            gamma=gamma,
+        )
+        self.alpha = alpha
+        self.beta = beta
+        self.epsilon = epsilon
+        self.priorities = np.zeros(self.buffer_size, dtype=np.float64)
+        self.max_priority = 1.0
+
+    def add(
+        self,
+        obs: np.ndarray,
+        next_obs: np.ndarray,
+        action: np.ndarray,
+        reward: np.ndarray,
+        done: np.ndarray,
+        infos: list[dict[str, Any]],
+    ) -> None:
+        """Store a transition as SB3 does, with the largest priority seen so far."""
+        self.priorities[self.pos] = self.max_priority
+        super().add(obs, next_obs, action, reward, done, infos)
+
+    def reset(self) -> None:
+        """Empty the buffer and forget the priorities."""
+        super().reset()
+        self.priorities[:] = 0.0
+        self.max_priority = 1.0
+
+    def probabilities(self) -> np.ndarray:
+        """Return ``P(i)`` of each stored transition, in buffer order (``size()`` of them)."""
+        scaled = self.priorities[: self.size()] ** self.alpha
+        return scaled / scaled.sum()
+
+    def weights(self, indices: np.ndarray) -> np.ndarray:
+        """Return the max-normalized importance-sampling weights of the transitions at ``indices``.
+
+        ``w_i / max_j w_j = (N P(i))^-beta / (N P_min)^-beta = (P(i) / P_min)^-beta``: the max is
+        over the whole buffer, as in Schaul et al., and ``N`` cancels.
+        """
+        probabilities = self.probabilities()
+        return (probabilities[indices] / probabilities.min()) ** (-self.beta)
+
+    def sample(
+        self, batch_size: int, env: VecNormalize | None = None
+    ) -> PrioritizedReplayBufferSamples:
+        """Draw ``batch_size`` transitions with probability ``P(i)``, with replacement.
+
+        Like SB3's uniform ``sample``, it draws from positions ``[0, pos)`` until the buffer is
+        full and from all positions after; the n-step returns are SB3's ``_get_samples``.
+        """
+        size = self.size()
+        if size == 0:
+            raise ValueError("cannot sample from an empty PrioritizedReplayBuffer")
+        cumulative = np.cumsum(self.priorities[:size] ** self.alpha)
+        # The global generator, as SB3 samples: a checkpoint of numpy's state resumes the draws.
+        draws = np.random.random(batch_size) * cumulative[-1]  # noqa: NPY002
+        # side="right": transition i owns [cumulative[i-1], cumulative[i]); the clip guards the
+        # draw that rounding puts at the total itself.
+        batch_inds = np.minimum(np.searchsorted(cumulative, draws, side="right"), size - 1)
+        batch_inds = batch_inds.astype(np.int64)
+        weights = self.weights(batch_inds)
+        samples = self._get_samples(batch_inds, env=env)
+        return PrioritizedReplayBufferSamples(
+            *samples,
+            weights=self.to_torch(weights.astype(np.float32).reshape(-1, 1)),
+            indices=batch_inds,
+        )
+
+    def update_priorities(self, indices: np.ndarray, td_errors: np.ndarray | th.Tensor) -> None:
+        """Set the priority of the transitions at ``indices`` to ``|td_error| + epsilon``.
+
+        :param indices: buffer positions, as returned in the samples' ``indices``.
+        :param td_errors: one TD error per index (any shape with that many elements).
+        """
+        if isinstance(td_errors, th.Tensor):
+            td_errors = td_errors.detach().cpu().numpy()
+        errors = np.asarray(td_errors, dtype=np.float64).reshape(-1)
+        positions = np.asarray(indices, dtype=np.int64).reshape(-1)
+        if errors.shape != positions.shape:
+            raise ValueError(
+                f"td_errors must have one value per index: got {errors.size} td_errors "
+                f"for {positions.size} indices"
+            )
+        if not np.all(np.isfinite(errors)):
+            raise ValueError(f"td_errors must be finite, got {errors[~np.isfinite(errors)]}")
+        size = self.size()
+        if positions.size and (positions.min() < 0 or positions.max() >= size):
+            raise ValueError(
+                f"indices must be stored positions in [0, {size}), got "
+                f"min {positions.min()} and max {positions.max()}"
+            )
+        new_priorities = np.abs(errors) + self.epsilon
+        self.priorities[positions] = new_priorities
+        if new_priorities.size:
+            self.max_priority = max(self.max_priority, float(new_priorities.max()))
