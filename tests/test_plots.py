@@ -477,3 +477,50 @@ def test_figures_are_set_in_the_dejavu_sans_that_matplotlib_ships():
         font = font_manager.findfont(font_manager.FontProperties(family=["sans-serif"]))
     assert Path(font).name == "DejaVuSans.ttf"
     assert Path(font).is_relative_to(Path(mpl.get_data_path()))
+
+
+class _SpeedChanger:
+    """A policy that speeds up, slows down twice, then heads for the target: speed actions."""
+
+    def __init__(self, space):
+        self.observation_space = space
+        self.calls = 0
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        script = [5, 4, 4]
+        actions = np.array(
+            [script[self.calls] if self.calls < len(script) else 3] * len(observation)
+        )
+        self.calls += 1
+        return actions, state
+
+
+def test_figure6_and_the_gif_draw_an_episode_with_speed_actions(drawn, tmp_path):
+    # env.actions = heading_speed: the recorded path of a flight whose speed changed is drawn
+    # point for point, and the GIF has a frame per decision, as with the heading actions.
+    env = EnvConfig(actions="heading_speed")
+    scenarios = generate_scenarios(1, 2, seed=4)
+    space = ConflictEnv(2, "positions", config=env).observation_space
+    flown = run_episodes(
+        _SpeedChanger(space), scenarios, "positions", env, n_envs=1, record_trajectories=True
+    )
+    episode = flown.episodes.iloc[0].to_dict()
+    assert episode["speed_changes"] == 3
+    recorded = RecordedEpisode(
+        policy="mlp",
+        scenarios="test_2.parquet",
+        scenario_index=0,
+        scenario=scenarios[0],
+        trajectory=flown.trajectories[0],
+        episode=episode,
+    )
+    # The decision points are unevenly spaced: 3.0, then 2.5 and 2.0 px/step.
+    steps = np.hypot(*np.diff(recorded.trajectory[:4, 1:], axis=0).T)
+    np.testing.assert_allclose(steps, [8 * 3.0, 8 * 2.5, 8 * 2.0])
+    out = plots.figure6_trajectories({"mlp": {2: recorded}}, WORLD, out_path=tmp_path / "f6.png")
+    assert out.is_file()
+    (fig,) = drawn
+    np.testing.assert_array_equal(_ownship_line(fig.axes[0]), recorded.trajectory[:, 1:])
+    gif = plots.episode_gif(recorded, WORLD, out_path=tmp_path / "e.gif")
+    with Image.open(gif) as im:
+        assert im.n_frames == len(plots.episode_frames(recorded, WORLD))

@@ -33,12 +33,14 @@ import pandas as pd
 import yaml
 from pydantic import Field, model_validator
 
-__all__ = ["BEST", "Departure", "best_params", "merge", "read_best"]
-
 from cdr import rates
 from cdr.agents.presets import Departure, best_params, merge, read_best
 from cdr.atomic import write_text
 from cdr.config import ConfigError, Params, StrictModel, validate
+
+# The best preset's reading lives with the other presets (cdr.agents.presets), so that the
+# default study's train stage does not depend on this module; re-exported here.
+__all__ = ["BEST", "AblationConfig", "Departure", "best_params", "merge", "read_best"]
 
 #: The name of the combined configuration, and of its preset.
 BEST = "best"
@@ -114,6 +116,9 @@ class AblationConfig(StrictModel):
                 raise ValueError(f"bases.{model} names {name!r}, which is not in configs")
             if self.configs[name].model != model or self.configs[name].params:
                 raise ValueError(f"bases.{model}: {name!r} must be a {model} without overrides")
+        unbased = sorted(n for n, d in self.configs.items() if d.model not in self.bases)
+        if unbased:
+            raise ValueError(f"configs {unbased} have a model without a base in bases")
         return self
 
     def runs_of(self, name: str) -> list[tuple[int, int]]:
@@ -235,6 +240,17 @@ TABLE_METRICS = (
 )
 
 
+#: The range of each statistic (rates in [0, 1], counts and the extra path >= 0).
+BOUNDS = {
+    "success_rate": (0.0, 1.0),
+    "crr": (0.0, 1.0),
+    "collision_rate": (0.0, 1.0),
+    "los_per_episode": (0.0, np.inf),
+    "extra_path_pct": (0.0, np.inf),
+    "heading_changes_per_episode": (0.0, np.inf),
+}
+
+
 def seed_mean(summaries: list[dict[str, Any]], key: str) -> tuple[float, float, float]:
     """Return the mean of ``key`` over seeds and a 95% interval of that mean.
 
@@ -249,7 +265,10 @@ def seed_mean(summaries: list[dict[str, Any]], key: str) -> tuple[float, float, 
     )
     mean = float(values.mean())
     half = 1.96 * float(np.sqrt((se**2).sum())) / len(summaries)
-    return mean, mean - half, mean + half
+    low, high = mean - half, mean + half
+    # A normal interval can leave a rate's range; clip it to what the statistic can be.
+    lo_bound, hi_bound = BOUNDS.get(key, (-np.inf, np.inf))
+    return mean, float(max(low, lo_bound)), float(min(high, hi_bound))
 
 
 def config_results(ablation: AblationConfig, name: str, model: str) -> list[dict[str, Any]]:
@@ -468,7 +487,8 @@ def train_stage(base: Params, ablation: AblationConfig, name: str) -> None:
     from cdr.training import train
 
     check_configs(base, ablation)
-    run_config(base, ablation, name, lambda spec, p: train(spec, p))
+    # One MLflow experiment per configuration: its runs side by side in the UI.
+    run_config(base, ablation, name, lambda spec, p: train(spec, p, experiment=f"ablation-{name}"))
 
 
 def evaluate_stage(base: Params, ablation: AblationConfig, name: str) -> list[Path]:
