@@ -1,31 +1,32 @@
 # The ablation of issue 12, apart from the default study so that `make repro` keeps its hour:
-# `dvc repro ablation/dvc.yaml` (README, "The ablation"). Every command runs from the
-# repository root (wdir: ..) and reads ../params.yaml extended by ablation/params.yaml. Its
+# `dvc repro ablation/dvc.yaml` (README, "The ablation"). Paths here are relative to ablation/;
+# every command runs from the repository root (`cd ..`: a `wdir: ..` would put these stages
+# among the root's, so that `dvc repro` there would run them too) and reads params.yaml there
+# extended by ablation/params.yaml. Its
 # stages depend on the whole cdr package (a superset of their imports: any code change makes
 # the ablation stale, never a stale result look fresh). Models go to DVC's cache; curves,
 # metrics, the best preset and the report are committed to git (cache: false).
 vars:
-  - params.yaml
+  - params.yaml               # this folder's: the configurations
 
 stages:
   train:
     foreach: ${configs}
     do:
-      wdir: ..
-      cmd: cdr ablation train --config ${key}
+      cmd: cd .. && cdr ablation train --config ${key}
       deps:
-        - data/scenarios
-        - reports/tuned/${item.model}.yaml
-        - src/cdr
+        - ../data/scenarios
+        - ../reports/tuned/${item.model}.yaml
+        - ../src/cdr
       params:
-        - params.yaml:
+        - ../params.yaml:
             - env
             - scenarios
             - agent
             - train
             - generate.out_dir
             - tune.best_params_dir
-        - ablation/params.yaml:
+        - params.yaml:
             - configs.${key}
             - intruders
             - seeds
@@ -33,145 +34,139 @@ stages:
             - runs_dir
             - models_dir
       outs:
-        - runs/ablation/configs/${key}:
+        - runs/configs/${key}:
             cache: false
-        - models/ablation/configs/${key}
+        - models/configs/${key}
 
   evaluate:
     foreach: ${configs}
     do:
-      wdir: ..
-      cmd: cdr ablation evaluate --config ${key}
+      cmd: cd .. && cdr ablation evaluate --config ${key}
       deps:
-        - data/scenarios
-        - models/ablation/configs/${key}
-        - src/cdr
+        - ../data/scenarios
+        - models/configs/${key}
+        - ../src/cdr
       params:
-        - params.yaml:
+        - ../params.yaml:
             - env
             - scenarios
             - evaluate
             - generate.out_dir
-        - ablation/params.yaml:
+        - params.yaml:
             - configs.${key}
             - intruders
             - seeds
             - test_scenarios
             - reports_dir
       outs:
-        - reports/ablation/metrics/configs/${key}:
+        - ../reports/ablation/metrics/configs/${key}:
             cache: false
 
   baselines:
-    wdir: ..
-    cmd: cdr ablation baselines
+    cmd: cd .. && cdr ablation baselines
     deps:
-      - data/scenarios
-      - src/cdr
+      - ../data/scenarios
+      - ../src/cdr
     params:
-      - params.yaml:
+      - ../params.yaml:
           - env
           - scenarios
           - evaluate
           - generate.out_dir
-      - ablation/params.yaml:
+      - params.yaml:
           - baselines
           - intruders
           - best
           - test_scenarios
           - reports_dir
     outs:
-      - reports/ablation/baselines:
+      - ../reports/ablation/baselines:
           cache: false
 
   select:
-    wdir: ..
-    cmd: cdr ablation select
+    cmd: cd .. && cdr ablation select
     deps:
-      - runs/ablation/configs
-      - reports/ablation/metrics/configs
-      - src/cdr
+      - runs/configs
+      - ../reports/ablation/metrics/configs
+      - ../src/cdr
     params:
-      - ablation/params.yaml:
+      - params.yaml:
           - configs
           - bases
           - intruders
           - seeds
     outs:
-      - reports/ablation/best.yaml:
+      - ../reports/ablation/best.yaml:
           cache: false
 
   train_best:
-    wdir: ..
-    cmd: cdr ablation train --config best
+    cmd: cd .. && cdr ablation train --config best
     deps:
-      - data/scenarios
-      - reports/tuned
-      - reports/ablation/best.yaml
-      - src/cdr
+      - ../data/scenarios
+      - ../reports/tuned
+      - ../reports/ablation/best.yaml
+      - ../src/cdr
     params:
-      - params.yaml:
+      - ../params.yaml:
           - env
           - scenarios
           - agent
           - train
           - generate.out_dir
           - tune.best_params_dir
-      - ablation/params.yaml:
+      - params.yaml:
           - best
           - seeds
           - preset
           - runs_dir
           - models_dir
     outs:
-      - runs/ablation/best:
+      - runs/best:
           cache: false
-      - models/ablation/best
+      - models/best
 
   evaluate_best:
-    wdir: ..
-    cmd: cdr ablation evaluate --config best
+    cmd: cd .. && cdr ablation evaluate --config best
     deps:
-      - data/scenarios
-      - reports/ablation/best.yaml
-      - models/ablation/best
-      - src/cdr
+      - ../data/scenarios
+      - ../reports/ablation/best.yaml
+      - models/best
+      - ../src/cdr
     params:
-      - params.yaml:
+      - ../params.yaml:
           - env
           - scenarios
           - evaluate
           - generate.out_dir
-      - ablation/params.yaml:
+      - params.yaml:
           - best
           - seeds
           - test_scenarios
           - reports_dir
     outs:
-      - reports/ablation/metrics/best:
+      - ../reports/ablation/metrics/best:
           cache: false
-      - reports/ablation/episodes/best:
+      - ../reports/ablation/episodes/best:
           cache: false
 
   report:
-    wdir: ..
-    cmd: cdr ablation report
+    cmd: cd .. && cdr ablation report
     deps:
-      - runs/ablation
-      - reports/ablation/metrics
-      - reports/ablation/baselines
-      - reports/ablation/episodes
-      - reports/ablation/best.yaml
-      - src/cdr
+      - runs
+      - ../reports/ablation/metrics
+      - ../reports/ablation/baselines
+      - ../reports/ablation/episodes
+      - ../reports/ablation/best.yaml
+      - ../src/cdr
     params:
-      - params.yaml:
+      - ../params.yaml:
           - train.timesteps
           - generate.splits
-      - ablation/params.yaml:
+      - params.yaml:
     outs:
-      - reports/ablation/README.md:
+      - ../reports/ablation/README.md:
           cache: false
-      - reports/ablation/summary.json:
+      - ../reports/ablation/summary.json:
           cache: false
-      - reports/ablation/learning_curves.png:
+      - ../reports/ablation/learning_curves.png:
           cache: false

@@ -12,8 +12,8 @@ intruders: 1
 seeds: [0, 1, 2]
 preset: tuned                 # the agent every config starts from (reports/tuned/<model>.yaml)
 test_scenarios: null          # all 1,000 scenarios of each test set
-runs_dir: runs/ablation
-models_dir: models/ablation
+runs_dir: ablation/runs        # apart from runs/, which the default figures and report read
+models_dir: ablation/models    # DVC's cache (not git)
 reports_dir: reports/ablation
 baselines: [mvp_turn, planner]  # the geometric rule to beat, and the ceiling
 bases: {cnn: cnn, mlp: mlp}   # each model's departures are compared with its own base

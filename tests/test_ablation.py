@@ -37,7 +37,7 @@ def test_a_config_s_params_are_the_study_s_with_its_overrides():
     assert p.agent.double_q is True
     assert p.agent.learning_rate == Params().agent.learning_rate  # untouched keys stay
     assert p.train.models == ["mlp"]
-    assert p.train.out_dir == "runs/ablation/configs/mlp_x"
+    assert p.train.out_dir == "ablation/runs/configs/mlp_x"
     assert p.evaluate.test_scenarios is None  # all of each test set
 
 

@@ -7,10 +7,10 @@ own base are then combined into ``best`` (:func:`select_best`), which is trained
 intruders and tested with every test set, beside the baselines. Everything is
 ``ablation/dvc.yaml``'s, with the same ``cdr`` code as the default study::
 
-    runs/ablation/configs/<config>/<model>_<n>_s<seed>/    episodes.csv, evaluations.csv, ...
-    models/ablation/configs/<config>/<model>_<n>_s<seed>/  the models (DVC's cache)
+    ablation/runs/configs/<config>/<model>_<n>_s<seed>/    episodes.csv, evaluations.csv, ...
+    ablation/models/configs/<config>/<model>_<n>_s<seed>/  the models (DVC's cache)
     reports/ablation/metrics/configs/<config>/<model>_<n>_s<seed>/test_<k>.json
-    runs/ablation/best/..., models/ablation/best/..., reports/ablation/metrics/best/...
+    ablation/runs/best/..., ablation/models/best/..., reports/ablation/metrics/best/...
     reports/ablation/episodes/best/<run>/test_<k>.csv  the best runs' test episodes
     reports/ablation/baselines/<baseline>/test_<k>.json
     reports/ablation/best.yaml                       the ``best`` preset (cdr train --preset best)
@@ -88,8 +88,8 @@ class AblationConfig(StrictModel):
     test_scenarios: int | None = Field(
         None, ge=1, description="Test scenarios per set (None: all 1,000)."
     )
-    runs_dir: str = "runs/ablation"
-    models_dir: str = "models/ablation"
+    runs_dir: str = "ablation/runs"
+    models_dir: str = "ablation/models"
     reports_dir: str = "reports/ablation"
     baselines: list[Literal["direct", "mvp", "mvp_turn", "planner"]] = Field(
         ["mvp_turn", "planner"], description="Baselines tested on the same sets."
