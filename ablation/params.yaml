@@ -48,10 +48,10 @@ configs:
     model: mlp
     about: "dueling head"
     params: {agent: {dueling: true}}
-  mlp_qrdqn:
-    model: mlp
-    about: "QR-DQN (sb3-contrib)"
-    params: {agent: {algorithm: qrdqn}}
+  mlp_qrdqn:                   # 25 quantiles: with sb3-contrib's 200, the quantile Huber loss
+    model: mlp                 # (batch x 200 x 200 pairs) trained at 30 steps/s, 23 min a run
+    about: "QR-DQN (sb3-contrib), 25 quantiles"
+    params: {agent: {algorithm: qrdqn, n_quantiles: 25}}
   mlp_prioritized:
     model: mlp
     about: "prioritized replay"
