@@ -151,7 +151,9 @@ def test_a_new_seed_runs_only_its_own_stages(reproduced: Path):
         path.write_text(yaml.safe_dump(params, sort_keys=False))
         # `dvc status`, not `repro --dry`: a dry run stops at the first stage whose input (the
         # new seed's model) would only exist after a real run.
-        status = _dvc(reproduced, "status", "--json")
+        # The default pipeline's stages only (`dvc.yaml`): plain `dvc status` reports every
+        # dvc.yaml of the repository, the ablation's too.
+        status = _dvc(reproduced, "status", "dvc.yaml", "--json")
     finally:
         path.write_text(original)
     assert status.returncode == 0, status.stderr[-2000:]
@@ -181,7 +183,7 @@ def test_a_fresh_clone_continues_without_the_cache(reproduced: Path, tmp_path: P
     assert _stages_to_run(clone, "--allow-missing") == set()
     # ... while plain `dvc status` sees the missing data and models: the check has teeth. The
     # figures and the report are not among them: they read no file that the clone lacks.
-    status = _dvc(clone, "status", "--json")
+    status = _dvc(clone, "status", "dvc.yaml", "--json")
     assert status.returncode == 0, status.stderr[-2000:]
     stale = set(json.loads(status.stdout))
     assert {"generate", "train@mlp-1-0", "evaluate@cnn-2-0"} <= stale
