@@ -69,6 +69,8 @@ stages:
         - train.mlflow_flush_every
         - train.sb3_log_interval
         - train.torch_threads
+        - train.device
+        - train.channels_last
       outs:
         - reports/tuned/${item}.yaml:
             cache: false
@@ -111,6 +113,7 @@ stages:
       - train.best_preset
       - train.observations
       - train.timesteps
+      - train.episodes
       - train.eval_every_steps
       - train.eval_episodes
       - train.eval_envs
@@ -122,6 +125,8 @@ stages:
       - train.mlflow_flush_every
       - train.sb3_log_interval
       - train.torch_threads
+      - train.device
+      - train.channels_last
     outs:
       - models/${item.model}_${item.intruders}_s${item.seed}/model_best.zip
       - models/${item.model}_${item.intruders}_s${item.seed}/model_last.zip
@@ -221,6 +226,7 @@ stages:
       - reports/metrics
       - reports/trajectories
       - src/cdr/__init__.py
+      - src/cdr/aggregates.py
       - src/cdr/agents
       - src/cdr/atomic.py
       - src/cdr/baselines.py
@@ -252,6 +258,7 @@ stages:
       - reports/figures
       - reports/tuned
       - src/cdr/__init__.py
+      - src/cdr/aggregates.py
       - src/cdr/agents
       - src/cdr/atomic.py
       - src/cdr/baselines.py

@@ -120,6 +120,8 @@ train:                        # the run matrix and its budget
   timesteps:                  # environment steps (decisions) per run; the MLP's step costs
     cnn: 12000                #   a tenth of the CNN's: ~550 and ~2,000 episodes
     mlp: 40000
+  episodes: null              # episodes per run instead of timesteps (one, or {cnn, mlp});
+                              #   the paper study sets it (studies/paper/params.yaml)
   eval_every_steps:           # greedy evaluation on the validation set, 3-4 per run
     cnn: 4000
     mlp: 10000
@@ -133,6 +135,8 @@ train:                        # the run matrix and its budget
   mlflow_flush_every: 50
   sb3_log_interval: 20        # episodes between SB3 logger dumps (SB3: 4); ~11 MLflow points each
   torch_threads: 2            # DVC runs one stage at a time: both cores
+  device: auto                # auto (CUDA if torch sees a GPU) | cpu | cuda
+  channels_last: true         # CNN convolutions in channels-last layout: same net, faster
   out_dir: runs
   models_dir: models  # each run's models/<run>/ (DVC's cache), apart from runs/
 

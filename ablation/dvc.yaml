@@ -2,10 +2,11 @@
 # `dvc repro ablation/dvc.yaml` (README, "The ablation"). Paths here are relative to ablation/;
 # every command runs from the repository root (`cd ..`: a `wdir: ..` would put these stages
 # among the root's, so that `dvc repro` there would run them too) and reads params.yaml there
-# extended by ablation/params.yaml. Its
-# stages depend on the whole cdr package (a superset of their imports: any code change makes
-# the ablation stale, never a stale result look fresh). Models go to DVC's cache; curves,
-# metrics, the best preset and the report are committed to git (cache: false).
+# extended by ablation/params.yaml. As in the root's dvc.yaml, a stage's deps are every project
+# module that its command imports (tests/test_dvc_stages.py derives them from the code and fails
+# on a missing one), so that a change to code it does not run (another study's report, say)
+# leaves hours of results fresh. Models go to DVC's cache; curves, metrics, the best preset and
+# the report are committed to git (cache: false).
 vars:
   - params.yaml               # this folder's: the configurations
 
@@ -17,7 +18,22 @@ stages:
       deps:
         - ../data/scenarios
         - ../reports/tuned/${item.model}.yaml
-        - ../src/cdr
+        - ../src/cdr/__init__.py
+        - ../src/cdr/ablation.py
+        - ../src/cdr/aggregates.py
+        - ../src/cdr/agents
+        - ../src/cdr/atomic.py
+        - ../src/cdr/baselines.py
+        - ../src/cdr/cli.py
+        - ../src/cdr/config.py
+        - ../src/cdr/env
+        - ../src/cdr/evaluation.py
+        - ../src/cdr/geometry.py
+        - ../src/cdr/rates.py
+        - ../src/cdr/results.py
+        - ../src/cdr/scenarios.py
+        - ../src/cdr/tracking.py
+        - ../src/cdr/training.py
       params:
         - ../params.yaml:
             - env
@@ -45,7 +61,22 @@ stages:
       deps:
         - ../data/scenarios
         - models/configs/${key}
-        - ../src/cdr
+        - ../src/cdr/__init__.py
+        - ../src/cdr/ablation.py
+        - ../src/cdr/aggregates.py
+        - ../src/cdr/agents
+        - ../src/cdr/atomic.py
+        - ../src/cdr/baselines.py
+        - ../src/cdr/cli.py
+        - ../src/cdr/config.py
+        - ../src/cdr/env
+        - ../src/cdr/evaluation.py
+        - ../src/cdr/geometry.py
+        - ../src/cdr/rates.py
+        - ../src/cdr/results.py
+        - ../src/cdr/scenarios.py
+        - ../src/cdr/tracking.py
+        - ../src/cdr/training.py
       params:
         - ../params.yaml:
             - env
@@ -66,7 +97,22 @@ stages:
     cmd: cd .. && cdr ablation baselines
     deps:
       - ../data/scenarios
-      - ../src/cdr
+      - ../src/cdr/__init__.py
+      - ../src/cdr/ablation.py
+      - ../src/cdr/aggregates.py
+      - ../src/cdr/agents
+      - ../src/cdr/atomic.py
+      - ../src/cdr/baselines.py
+      - ../src/cdr/cli.py
+      - ../src/cdr/config.py
+      - ../src/cdr/env
+      - ../src/cdr/evaluation.py
+      - ../src/cdr/geometry.py
+      - ../src/cdr/rates.py
+      - ../src/cdr/results.py
+      - ../src/cdr/scenarios.py
+      - ../src/cdr/tracking.py
+      - ../src/cdr/training.py
     params:
       - ../params.yaml:
           - env
@@ -88,7 +134,22 @@ stages:
     deps:
       - runs/configs
       - ../reports/ablation/metrics/configs
-      - ../src/cdr
+      - ../src/cdr/__init__.py
+      - ../src/cdr/ablation.py
+      - ../src/cdr/aggregates.py
+      - ../src/cdr/agents
+      - ../src/cdr/atomic.py
+      - ../src/cdr/baselines.py
+      - ../src/cdr/cli.py
+      - ../src/cdr/config.py
+      - ../src/cdr/env
+      - ../src/cdr/evaluation.py
+      - ../src/cdr/geometry.py
+      - ../src/cdr/rates.py
+      - ../src/cdr/results.py
+      - ../src/cdr/scenarios.py
+      - ../src/cdr/tracking.py
+      - ../src/cdr/training.py
     params:
       - params.yaml:
           - configs
@@ -105,7 +166,22 @@ stages:
       - ../data/scenarios
       - ../reports/tuned
       - ../reports/ablation/best.yaml
-      - ../src/cdr
+      - ../src/cdr/__init__.py
+      - ../src/cdr/ablation.py
+      - ../src/cdr/aggregates.py
+      - ../src/cdr/agents
+      - ../src/cdr/atomic.py
+      - ../src/cdr/baselines.py
+      - ../src/cdr/cli.py
+      - ../src/cdr/config.py
+      - ../src/cdr/env
+      - ../src/cdr/evaluation.py
+      - ../src/cdr/geometry.py
+      - ../src/cdr/rates.py
+      - ../src/cdr/results.py
+      - ../src/cdr/scenarios.py
+      - ../src/cdr/tracking.py
+      - ../src/cdr/training.py
     params:
       - ../params.yaml:
           - env
@@ -131,7 +207,22 @@ stages:
       - ../data/scenarios
       - ../reports/ablation/best.yaml
       - models/best
-      - ../src/cdr
+      - ../src/cdr/__init__.py
+      - ../src/cdr/ablation.py
+      - ../src/cdr/aggregates.py
+      - ../src/cdr/agents
+      - ../src/cdr/atomic.py
+      - ../src/cdr/baselines.py
+      - ../src/cdr/cli.py
+      - ../src/cdr/config.py
+      - ../src/cdr/env
+      - ../src/cdr/evaluation.py
+      - ../src/cdr/geometry.py
+      - ../src/cdr/rates.py
+      - ../src/cdr/results.py
+      - ../src/cdr/scenarios.py
+      - ../src/cdr/tracking.py
+      - ../src/cdr/training.py
     params:
       - ../params.yaml:
           - env
@@ -157,7 +248,24 @@ stages:
       - ../reports/ablation/baselines
       - ../reports/ablation/episodes
       - ../reports/ablation/best.yaml
-      - ../src/cdr
+      - ../src/cdr/__init__.py
+      - ../src/cdr/ablation.py
+      - ../src/cdr/aggregates.py
+      - ../src/cdr/agents
+      - ../src/cdr/atomic.py
+      - ../src/cdr/baselines.py
+      - ../src/cdr/cli.py
+      - ../src/cdr/config.py
+      - ../src/cdr/env
+      - ../src/cdr/evaluation.py
+      - ../src/cdr/geometry.py
+      - ../src/cdr/plots.py
+      - ../src/cdr/rates.py
+      - ../src/cdr/report
+      - ../src/cdr/results.py
+      - ../src/cdr/scenarios.py
+      - ../src/cdr/tracking.py
+      - ../src/cdr/training.py
     params:
       - ../params.yaml:
           - train.timesteps

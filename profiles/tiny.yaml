@@ -123,6 +123,8 @@ train:
   preset: tuned
   best_preset: reports/ablation/best.yaml
   timesteps: 300
+  episodes: null              # episodes per run instead of timesteps (one, or {cnn, mlp});
+                              #   the paper study sets it (studies/paper/params.yaml)
   eval_every_steps: 150
   eval_episodes: 6
   eval_envs: 4
@@ -134,6 +136,8 @@ train:
   mlflow_flush_every: 20
   sb3_log_interval: 4
   torch_threads: 1
+  device: auto                # auto (CUDA if torch sees a GPU) | cpu | cuda
+  channels_last: true         # CNN convolutions in channels-last layout: same net, faster
   out_dir: runs
   models_dir: models
 evaluate:

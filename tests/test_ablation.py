@@ -131,14 +131,15 @@ def test_with_no_improvement_best_is_the_better_base():
     assert (best["model"], best["params"], best["departures"]) == ("cnn", {}, [])
 
 
-def test_seed_mean_interval_combines_the_seeds_standard_errors():
+def test_seed_mean_is_the_seed_bootstrap_of_cdr_aggregates():
     s = [
-        {"x": 0.9, "x_ci_low": 0.9 - 0.0392, "x_ci_high": 0.9 + 0.0392},  # se 0.02
-        {"x": 0.8, "x_ci_low": 0.8 - 0.0392 * 2, "x_ci_high": 0.8 + 0.0392 * 2},  # se 0.04
+        {"x": 0.9, "x_ci_low": 0.86, "x_ci_high": 0.94},
+        {"x": 0.8, "x_ci_low": 0.72, "x_ci_high": 0.88},
     ]
-    mean, low, high = ab.seed_mean(s, "x")
-    half = 1.96 * (0.02**2 + 0.04**2) ** 0.5 / 2
-    assert (mean, low, high) == pytest.approx((0.85, 0.85 - half, 0.85 + half))
+    # Resampled means of the seeds 0.9 and 0.8: 0.8, 0.85, 0.9 with 1/4, 1/2, 1/4.
+    assert ab.seed_mean(s, "x") == pytest.approx((0.85, 0.8, 0.9))
+    # One seed: its own interval over test episodes.
+    assert ab.seed_mean(s[:1], "x") == (0.9, 0.86, 0.94)
 
 
 def test_targets_are_judged_against_mvp_turn():

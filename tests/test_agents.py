@@ -56,6 +56,47 @@ def test_cnn_matches_figure_2():
     assert model.replay_buffer.next_observations.nbytes == 2_822_400
 
 
+def test_channels_last_cnn_is_the_same_function_in_another_layout():
+    from stable_baselines3.common.torch_layers import NatureCNN
+
+    from cdr.agents.networks import ChannelsLastNatureCNN
+
+    space = ConflictEnv(n_intruders=1, observation="image").observation_space
+    torch.manual_seed(0)
+    plain = NatureCNN(space, 512)
+    fast = ChannelsLastNatureCNN(space, 512)
+    fast.load_state_dict(plain.state_dict())  # the same parameters, by the same names
+    conv = fast.cnn[0].weight
+    assert conv.is_contiguous(memory_format=torch.channels_last) and not conv.is_contiguous()
+    x = torch.rand(3, 4, 84, 84)
+    torch.testing.assert_close(fast(x), plain(x), rtol=1e-5, atol=1e-5)
+    assert policy_kwargs("cnn", channels_last=True)["features_extractor_class"] is fast.__class__
+    assert policy_kwargs("cnn")["features_extractor_class"] is NatureCNN
+
+
+def test_a_channels_last_model_learns_saves_and_loads(tmp_path):
+    env = ConflictEnv(n_intruders=1, observation="image")
+    model = build_model("cnn", env, AgentConfig(**TINY), seed=0, channels_last=True)
+    model.learn(40)
+    path = tmp_path / "model.zip"
+    model.save(path)
+    loaded = EpisodicEpsilonDQN.load(path, device="cpu")
+    obs = torch.as_tensor(env.reset(seed=1)[0][None]).float() / 255
+    torch.testing.assert_close(loaded.q_net(obs), model.q_net(obs))
+
+
+def test_device_auto_is_the_cpu_without_a_gpu_and_cuda_is_refused_by_name(monkeypatch):
+    from cdr.agents.presets import resolve_device
+
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: False)
+    assert resolve_device("auto") == "cpu"
+    assert resolve_device("cpu") == "cpu"
+    with pytest.raises(ConfigError, match=r"train\.device is 'cuda'"):
+        resolve_device("cuda")
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: True)
+    assert resolve_device("auto") == "cuda"
+
+
 def test_mlp_is_the_same_head_without_convolutions():
     env = ConflictEnv(n_intruders=1, observation="positions")
     model = build_model("mlp", env, AgentConfig(buffer_size=100), seed=0)

@@ -415,9 +415,13 @@ def test_bench_train_prints_the_loop_beside_bare_sb3(tiny: Tiny) -> None:
     )
     # The progress bar shares the output (stderr), so the table's lines are found by pattern.
     assert re.search(
-        r"model\s+preset\s+steps\s+loop\s+run\s+bare SB3\s+loop/bare\s+run/bare", result.output
+        r"model\s+preset\s+format\s+steps\s+loop\s+run\s+bare SB3\s+loop/bare\s+run/bare",
+        result.output,
     )
-    rows = re.findall(r"mlp\s+paper\s+300((?:\s+[\d.]+){5})\s*$", result.output, re.M)
+    # The tiny profile's train.channels_last (true): the CNN's layout, printed for the MLP too.
+    rows = re.findall(
+        r"mlp\s+paper\s+channels_last\s+300((?:\s+[\d.]+){5})\s*$", result.output, re.M
+    )
     assert len(rows) == 1, result.output
     rates = rows[0].split()
     loop, run, bare, ratio, run_ratio = map(float, rates)
@@ -426,3 +430,14 @@ def test_bench_train_prints_the_loop_beside_bare_sb3(tiny: Tiny) -> None:
     assert run <= loop
     assert ratio == pytest.approx(loop / bare, abs=0.01 + 1 / bare)
     assert run_ratio == pytest.approx(run / bare, abs=0.01 + 1 / bare)
+
+
+def test_bench_train_measures_both_memory_formats_in_one_run(tiny: Tiny) -> None:
+    args = ("bench", "train", "--model", "cnn", "--preset", "paper", "--timesteps", "200")
+    both = ("--memory-format", "default", "--memory-format", "channels_last")
+    result = ok(cdr(*args, *both, "--params", tiny.params))
+    formats = re.findall(r"cnn\s+paper\s+(\S+)\s+200(?:\s+[\d.]+){5}\s*$", result.output, re.M)
+    assert formats == ["default", "channels_last"], result.output
+    refused = cdr(*args, "--memory-format", "nhwc", "--params", tiny.params)
+    assert refused.exit_code != 0
+    assert "--memory-format must be one of channels_last, default, got 'nhwc'" in refused.output

@@ -88,7 +88,7 @@ def _missing_keys(model: type[StrictModel], data: Any, key: str) -> list[str]:
     return missing
 
 
-@pytest.mark.parametrize("name", ["params.yaml", "profiles/tiny.yaml", "profiles/paper.yaml"])
+@pytest.mark.parametrize("name", ["params.yaml", "profiles/tiny.yaml"])
 def test_params_files_state_every_key(name: str):
     # DVC sees only what a params file spells out: a knob left to its code default is untracked,
     # and a stage that names a key the file lacks refuses to run.
@@ -249,14 +249,22 @@ def test_env_config_accepts_partial_sections():
     assert cfg.world == WorldConfig()
 
 
-@pytest.mark.parametrize("name", ["params.yaml", "profiles/tiny.yaml", "profiles/paper.yaml"])
-def test_every_shipped_parameter_file_validates(name):
+@pytest.mark.parametrize(
+    ("name", "profile"),
+    [
+        ("params.yaml", "default"),
+        ("profiles/tiny.yaml", "tiny"),
+        ("studies/paper/params.yaml", "paper"),
+        ("studies/paper/table1.yaml", "paper"),
+        ("studies/paper/best.yaml", "paper"),
+    ],
+)
+def test_every_shipped_parameter_file_validates(name, profile):
     root = Path(__file__).resolve().parents[1]
-    params = load_params(root / name)
-    assert params.profile == {"params.yaml": "default"}.get(name, Path(name).stem)
+    assert load_params(root / name).profile == profile
 
 
-@pytest.mark.parametrize("name", ["params.yaml", "profiles/tiny.yaml", "profiles/paper.yaml"])
+@pytest.mark.parametrize("name", ["params.yaml", "profiles/tiny.yaml"])
 def test_every_param_a_stage_declares_is_spelled_out_in_each_profile(name):
     # DVC reads a stage's params from the file itself, not from the defaults of cdr.config: a
     # profile that leaves out a declared key makes that stage fail with "missing from params".

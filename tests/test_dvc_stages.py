@@ -1,16 +1,21 @@
-"""dvc.yaml's bookkeeping: every stage depends on every project module that its command imports.
+"""Every pipeline's bookkeeping: each stage depends on every project module its command imports.
 
-A stage's import closure is derived from the code, not written down: the ``cdr`` subcommand in
-the stage's ``cmd`` names a function of ``cdr.cli``; the closure is the ``cdr`` modules imported
-by that function and by ``cli``'s module level, then, transitively, every ``cdr`` import found
-anywhere in those modules (module level or inside a function, since any function may run), plus
-the ``__init__.py`` of every package on the way (Python runs them on import). A file is covered
-when a stage lists it, or a folder above it, in its ``deps``.
+The pipelines are every ``dvc.yaml`` in the repository (the root's, ``ablation/``'s, ...); a
+stage's deps are paths relative to its ``dvc.yaml``'s folder. A stage's import closure is
+derived from the code, not written down: the ``cdr`` command in the stage's ``cmd`` (after any
+``cd ... &&``; ``cdr train`` or, for a Typer sub-app, ``cdr ablation train``) names a function
+of ``cdr.cli``; the closure is the ``cdr`` modules imported by that function, by the module-level
+functions of ``cli`` that it calls (its helpers, transitively) and by ``cli``'s module level,
+then, transitively, every ``cdr`` import found anywhere in those modules (module level or inside
+a function, since any function may run), plus the ``__init__.py`` of every package on the way
+(Python runs them on import). A file is covered when a stage lists it, or a folder above it, in
+its ``deps``.
 """
 
 from __future__ import annotations
 
 import ast
+import os
 import re
 from pathlib import Path
 
@@ -20,6 +25,7 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 SRC = ROOT / "src"
 PACKAGE = "cdr"
+CLI = SRC / PACKAGE / "cli.py"
 
 
 def _module_file(module: str) -> Path | None:
@@ -76,39 +82,109 @@ def closure(seed_modules: set[str], done: frozenset[str] = frozenset()) -> set[P
     return {_module_file(m) for m in done}
 
 
-def command_closure(subcommand: str) -> set[Path]:
-    """Return the files that ``cdr SUBCOMMAND`` imports (cli itself included)."""
-    cli = SRC / PACKAGE / "cli.py"
-    tree = ast.parse(cli.read_text())
-    top = [n for n in tree.body if isinstance(n, ast.Import | ast.ImportFrom)]
-    functions = [
-        n
-        for n in tree.body
-        if isinstance(n, ast.FunctionDef)
-        and any(_command_name(d, n.name) == subcommand for d in n.decorator_list)
-    ]
-    assert len(functions) == 1, f"cdr {subcommand}: expected one command function in cli.py"
-    # cli's other commands import what their own stages need: follow this command's only.
-    return closure(_imported_modules([*top, *functions], "cdr.cli"), done={"cdr.cli"})
+def _cli_apps(tree: ast.Module) -> dict[str, str | None]:
+    """Return cli's Typer apps, variable name -> command group (None for the root ``app``)."""
+    apps: dict[str, str | None] = {"app": None}
+    for node in ast.walk(tree):
+        if (
+            isinstance(node, ast.Call)
+            and isinstance(node.func, ast.Attribute)
+            and node.func.attr == "add_typer"
+            and node.args
+            and isinstance(node.args[0], ast.Name)
+        ):
+            name = next(k.value for k in node.keywords if k.arg == "name")
+            apps[node.args[0].id] = name.value
+    return apps
 
 
-def _command_name(decorator: ast.expr, function: str) -> str | None:
-    """Return the command name that a ``@app.command(...)`` decorator gives, else None."""
+def _command_name(decorator: ast.expr, function: str, apps: dict[str, str | None]) -> str | None:
+    """Return the command that an ``@<app>.command(...)`` decorator gives, e.g. ``ablation
+    train``, else None."""
     if not (isinstance(decorator, ast.Call) and isinstance(decorator.func, ast.Attribute)):
         return None
-    if decorator.func.attr != "command" or getattr(decorator.func.value, "id", None) != "app":
+    owner = getattr(decorator.func.value, "id", None)
+    if decorator.func.attr != "command" or owner not in apps:
         return None
     if decorator.args and isinstance(decorator.args[0], ast.Constant):
-        return decorator.args[0].value
-    return function.replace("_", "-")
+        name = decorator.args[0].value
+    else:
+        name = function.replace("_", "-")
+    group = apps[owner]
+    return f"{group} {name}" if group else name
 
 
-def _stages() -> dict[str, dict]:
-    return yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
+def _called_helpers(function: ast.FunctionDef, helpers: dict[str, ast.FunctionDef]) -> list:
+    """Return the module-level functions of cli that ``function`` calls, transitively."""
+    found: dict[str, ast.FunctionDef] = {}
+    todo = [function]
+    while todo:
+        for node in ast.walk(todo.pop()):
+            if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
+                helper = helpers.get(node.func.id)
+                if helper is not None and helper.name not in found:
+                    found[helper.name] = helper
+                    todo.append(helper)
+    return list(found.values())
 
 
-def _dep_paths(stage: dict) -> list[str]:
-    return [d if isinstance(d, str) else next(iter(d)) for d in stage.get("deps", [])]
+def command_closure(command: str) -> set[Path]:
+    """Return the files that ``cdr COMMAND`` (e.g. ``train``, ``ablation train``) imports, cli
+    itself included."""
+    tree = ast.parse(CLI.read_text())
+    apps = _cli_apps(tree)
+    top = [n for n in tree.body if isinstance(n, ast.Import | ast.ImportFrom)]
+    defined = {n.name: n for n in tree.body if isinstance(n, ast.FunctionDef)}
+    functions = [
+        n
+        for n in defined.values()
+        if any(_command_name(d, n.name, apps) == command for d in n.decorator_list)
+    ]
+    assert len(functions) == 1, f"cdr {command}: expected one command function in cli.py"
+    helpers = _called_helpers(functions[0], defined)
+    # cli's other commands import what their own stages need: follow this command's only.
+    return closure(_imported_modules([*top, *functions, *helpers], "cdr.cli"), done={"cdr.cli"})
+
+
+def cdr_command(cmd: str) -> str | None:
+    """Return the ``cdr`` command that a stage's ``cmd`` runs (``ablation train``), else None.
+
+    The command may follow a ``cd DIR &&`` (or ``;``); its second word counts only when the
+    first is a Typer sub-app of cli (``cdr ablation train``, not ``cdr report reports/``).
+    """
+    match = re.search(r"(?:^|&&|;)\s*cdr\s+([a-z][a-z-]*)(?:\s+([a-z][a-z-]*))?", cmd)
+    if not match:
+        return None
+    group, name = match.groups()
+    groups = set(_cli_apps(ast.parse(CLI.read_text())).values())
+    return f"{group} {name}" if group in groups and name else group
+
+
+def pipelines() -> list[Path]:
+    """Return every ``dvc.yaml`` of the repository, outside hidden folders (.venv, .dvc, ...)."""
+    found = []
+    for folder, subfolders, files in os.walk(ROOT):
+        subfolders[:] = sorted(d for d in subfolders if not d.startswith("."))
+        if "dvc.yaml" in files:
+            found.append(Path(folder) / "dvc.yaml")
+    return sorted(found)
+
+
+def _stages(pipeline: Path) -> dict[str, dict]:
+    return yaml.safe_load(pipeline.read_text())["stages"]
+
+
+def _pipeline_stages() -> list[tuple[str, str]]:
+    return [
+        (p.relative_to(ROOT).as_posix(), name) for p in pipelines() for name in sorted(_stages(p))
+    ]
+
+
+def _dep_paths(stage: dict, folder: Path) -> list[str]:
+    """Return a stage's deps as paths relative to the repository root (they are written
+    relative to the folder of their dvc.yaml)."""
+    deps = [d if isinstance(d, str) else next(iter(d)) for d in stage.get("deps", [])]
+    return [Path(os.path.relpath(os.path.normpath(folder / d), ROOT)).as_posix() for d in deps]
 
 
 def _covered(path: Path, deps: list[str]) -> bool:
@@ -116,18 +192,40 @@ def _covered(path: Path, deps: list[str]) -> bool:
     return any(rel == d.rstrip("/") or rel.startswith(d.rstrip("/") + "/") for d in deps)
 
 
-@pytest.mark.parametrize("name", sorted(_stages()))
-def test_stage_deps_cover_its_import_closure(name: str):
-    stage = _stages()[name]
-    body = stage.get("do", stage)
-    match = re.match(r"\s*cdr\s+([a-z-]+)", body["cmd"])
-    assert match, f"stage {name}: cmd does not start with a cdr subcommand: {body['cmd']!r}"
+@pytest.mark.parametrize(("pipeline", "name"), _pipeline_stages())
+def test_stage_deps_cover_its_import_closure(pipeline: str, name: str):
+    stage = _stages(ROOT / pipeline)[name]
+    body = stage.get("do", stage)  # foreach stages keep cmd and deps under `do`
+    command = cdr_command(body["cmd"])
+    assert command, f"{pipeline} stage {name}: cmd runs no cdr command: {body['cmd']!r}"
+    deps = _dep_paths(body, (ROOT / pipeline).parent)
     missing = sorted(
-        p.relative_to(ROOT).as_posix()
-        for p in command_closure(match.group(1))
-        if not _covered(p, _dep_paths(body))
+        p.relative_to(ROOT).as_posix() for p in command_closure(command) if not _covered(p, deps)
     )
-    assert not missing, f"dvc.yaml stage {name!r} imports but does not depend on {missing}"
+    assert not missing, f"{pipeline} stage {name!r} imports but does not depend on {missing}"
+
+
+def test_every_pipeline_is_checked():
+    assert {"dvc.yaml", "ablation/dvc.yaml"} <= {
+        p.relative_to(ROOT).as_posix() for p in pipelines()
+    }
+
+
+def test_cdr_command_is_read_after_a_cd_and_through_a_sub_app():
+    assert cdr_command("cd .. && cdr ablation train --config ${key}") == "ablation train"
+    assert cdr_command("cd ../.. && cdr bench env --steps 10") == "bench env"
+    assert cdr_command("cdr train --model ${item.model} --seed 0") == "train"
+    # A positional argument after a root command is not a sub-app's command.
+    assert cdr_command("cdr report reports") == "report"
+    assert cdr_command("python -m pytest") is None
+
+
+def test_deps_are_resolved_from_their_pipeline_folder():
+    geometry = SRC / "cdr" / "geometry.py"
+    assert _dep_paths({"deps": ["../src/cdr"]}, ROOT / "ablation") == ["src/cdr"]
+    assert _covered(geometry, _dep_paths({"deps": ["../../src/cdr/geometry.py"]}, ROOT / "a/b"))
+    # The same path read from the root points outside the package.
+    assert not _covered(geometry, _dep_paths({"deps": ["../src/cdr"]}, ROOT))
 
 
 def test_closure_follows_imports_inside_functions():
@@ -138,6 +236,15 @@ def test_closure_follows_imports_inside_functions():
     assert "cdr/plots.py" not in {
         p.relative_to(SRC).as_posix() for p in command_closure("generate")
     }
+
+
+def test_a_sub_app_command_has_its_own_closure():
+    train = {p.relative_to(SRC).as_posix() for p in command_closure("ablation train")}
+    report = {p.relative_to(SRC).as_posix() for p in command_closure("ablation report")}
+    assert {"cdr/cli.py", "cdr/ablation.py", "cdr/training.py"} <= train
+    # Training an ablation configuration imports no report code; the ablation's report does.
+    assert not {f for f in train if f.startswith("cdr/report/")}
+    assert {"cdr/report/__init__.py", "cdr/report/ablation.py", "cdr/plots.py"} <= report
 
 
 def test_a_missing_dep_is_found():

@@ -5,11 +5,8 @@ against its artifacts."""
 from __future__ import annotations
 
 import json
-import os
 import re
-import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import mlflow
@@ -19,71 +16,18 @@ import pytest
 import yaml
 from mlflow.tracking import MlflowClient
 from nbclient import NotebookClient
-
-ROOT = Path(__file__).resolve().parents[1]
-#: Results of the committed study run; the copy starts without them.
-GENERATED = (
-    "dvc.lock",
-    "runs",
-    "reports/metrics",
-    "reports/figures",
-    "reports/tuned",
-    "reports/trajectories",
-    "reports/README.md",
-    "models",
-    "data",
-    "mlflow.db",
-    "mlartifacts",
-    "optuna.db",
-)
-
-
-def _tracked_files() -> list[str]:
-    out = subprocess.run(
-        ["git", "ls-files", "-z"], cwd=ROOT, capture_output=True, check=True, text=True
-    ).stdout
-    return [f for f in out.split("\0") if f]
+from scratch_repo import ROOT, dvc, env, scratch_copy, stages_run
 
 
 @pytest.fixture(scope="module")
 def study(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A scratch copy of the repository with the tiny profile, reproduced once."""
-    repo = tmp_path_factory.mktemp("study") / "repo"
-    for name in _tracked_files():
-        src = ROOT / name
-        if src.is_file():
-            dest = repo / name
-            dest.parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy2(src, dest)
-    for name in GENERATED:
-        target = repo / name
-        if target.is_dir():
-            shutil.rmtree(target)
-        else:
-            target.unlink(missing_ok=True)
-    shutil.copy2(repo / "profiles" / "tiny.yaml", repo / "params.yaml")
-    subprocess.run(["git", "init", "-q"], cwd=repo, check=True)
-    return repo
-
-
-def _env(repo: Path) -> dict[str, str]:
-    env = dict(os.environ)
-    env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
-    env["MLFLOW_TRACKING_URI"] = f"sqlite:///{repo / 'mlflow.db'}"
-    env.pop("MLFLOW_EXPERIMENT_ID", None)
-    return env
-
-
-def _dvc(repo: Path, *args: str) -> subprocess.CompletedProcess[str]:
-    dvc = Path(sys.executable).parent / "dvc"
-    return subprocess.run(
-        [str(dvc), *args], cwd=repo, env=_env(repo), capture_output=True, text=True, timeout=1500
-    )
+    return scratch_copy(tmp_path_factory.mktemp("study") / "repo")
 
 
 @pytest.fixture(scope="module")
 def reproduced(study: Path) -> Path:
-    first = _dvc(study, "repro")
+    first = dvc(study, "repro")
     assert first.returncode == 0, first.stdout[-4000:] + first.stderr[-4000:]
     return study
 
@@ -127,7 +71,7 @@ def test_repro_writes_every_output(reproduced: Path):
 
 
 def test_second_repro_does_nothing(reproduced: Path):
-    again = _dvc(reproduced, "repro")
+    again = dvc(reproduced, "repro")
     assert again.returncode == 0, again.stderr[-2000:]
     assert "Running stage" not in again.stdout
     assert "Data and pipelines are up to date" in again.stdout
@@ -135,9 +79,9 @@ def test_second_repro_does_nothing(reproduced: Path):
 
 def _stages_to_run(repo: Path, *args: str) -> set[str]:
     """Return the stages that ``dvc repro --dry ARGS`` would run in ``repo``."""
-    dry = _dvc(repo, "repro", "--dry", *args)
+    dry = dvc(repo, "repro", "--dry", *args)
     assert dry.returncode == 0, dry.stdout[-2000:] + dry.stderr[-2000:]
-    return set(re.findall(r"Running stage '([^']+)'", dry.stdout))
+    return stages_run(dry.stdout)
 
 
 def test_a_new_seed_runs_only_its_own_stages(reproduced: Path):
@@ -153,7 +97,7 @@ def test_a_new_seed_runs_only_its_own_stages(reproduced: Path):
         # new seed's model) would only exist after a real run.
         # The default pipeline's stages only (`dvc.yaml`): plain `dvc status` reports every
         # dvc.yaml of the repository, the ablation's too.
-        status = _dvc(reproduced, "status", "dvc.yaml", "--json")
+        status = dvc(reproduced, "status", "dvc.yaml", "--json")
     finally:
         path.write_text(original)
     assert status.returncode == 0, status.stderr[-2000:]
@@ -183,7 +127,7 @@ def test_a_fresh_clone_continues_without_the_cache(reproduced: Path, tmp_path: P
     assert _stages_to_run(clone, "--allow-missing") == set()
     # ... while plain `dvc status` sees the missing data and models: the check has teeth. The
     # figures and the report are not among them: they read no file that the clone lacks.
-    status = _dvc(clone, "status", "dvc.yaml", "--json")
+    status = dvc(clone, "status", "dvc.yaml", "--json")
     assert status.returncode == 0, status.stderr[-2000:]
     stale = set(json.loads(status.stdout))
     assert {"generate", "train@mlp-1-0", "evaluate@cnn-2-0"} <= stale
@@ -191,10 +135,10 @@ def test_a_fresh_clone_continues_without_the_cache(reproduced: Path, tmp_path: P
 
 
 def test_dvc_metrics_and_plots_read_the_outputs(reproduced: Path):
-    shown = _dvc(reproduced, "metrics", "show", "--json")
+    shown = dvc(reproduced, "metrics", "show", "--json")
     assert shown.returncode == 0, shown.stderr[-2000:]
     assert "success_rate" in shown.stdout
-    plots = _dvc(reproduced, "plots", "show", "--json")
+    plots = dvc(reproduced, "plots", "show", "--json")
     assert plots.returncode == 0, plots.stderr[-2000:]
     assert "episodes.csv" in plots.stdout
 
@@ -253,7 +197,7 @@ def _shown(notebook: nbformat.NotebookNode) -> str:
 
 @pytest.mark.parametrize("name", ["01-results.ipynb", "02-scenarios.ipynb"])
 def test_notebooks_run_on_the_tiny_study(reproduced: Path, name: str, monkeypatch):
-    for key, value in _env(reproduced).items():
+    for key, value in env(reproduced).items():
         monkeypatch.setenv(key, value)
     monkeypatch.setenv("CDR_ROOT", str(reproduced))
     monkeypatch.setenv("MPLBACKEND", "Agg")

@@ -206,12 +206,13 @@ def test_test_metrics_are_read_with_nulls_as_nan(metrics_dir):
     assert cnn.loc[1, "train_intruders"] == 2 and cnn.loc[1, "success_rate"] == pytest.approx(0.7)
 
 
-def test_own_count_summary_averages_seeds_and_spans_their_intervals(metrics_dir):
+def test_own_count_summary_averages_seeds_with_a_seed_bootstrap_interval(metrics_dir):
     summary = plots.own_count_summary(plots.load_test_metrics(metrics_dir), "success_rate")
     cnn1 = summary[(summary["policy"] == "cnn") & (summary["n_intruders"] == 1)].iloc[0]
-    # Seeds 0 and 1 of cnn trained and tested on 1 intruder: 0.9 and 1.0.
+    # Seeds 0 and 1 of cnn trained and tested on 1 intruder: 0.9 and 1.0. Resampled means are
+    # 0.9, 0.95, 1.0 with 1/4, 1/2, 1/4: the 95% interval over seeds is [0.9, 1.0].
     assert cnn1["mean"] == pytest.approx(0.95) and cnn1["n"] == 2
-    assert cnn1["low"] == pytest.approx(0.85) and cnn1["high"] == pytest.approx(1.05)
+    assert cnn1["low"] == pytest.approx(0.9) and cnn1["high"] == pytest.approx(1.0)
     assert list(dict.fromkeys(summary["policy"])) == ["cnn", "mlp", "direct", "mvp"]
 
 

@@ -188,7 +188,9 @@ def report(study: dict[str, Path]) -> str:
 def test_fmt_ci_fixed_format():
     assert fmt_ci(0.9531, 0.94, 0.965) == "0.953 [0.940, 0.965]"
     assert fmt_ci(0.955, 0.935, 0.975, spread=0.00707) == "0.955 ± 0.007 [0.935, 0.975]"
+    assert fmt_ci(0.9, 0.8, 1.0, spread=0.1, iqm=0.95) == "0.900 ± 0.100 [0.800, 1.000] (IQM 0.950)"
     assert fmt_ci(math.nan, math.nan, math.nan) == "n/a"
+    assert fmt_ci(math.nan, math.nan, math.nan, iqm=math.nan) == "n/a"
 
 
 def test_compare_intervals_rules():
@@ -229,13 +231,28 @@ def test_load_test_metrics_one_row_per_label_and_k(study):
     assert math.isnan(tests.loc[tests["label"] == "mvp", "train_seed"].iloc[0])
 
 
-def test_own_test_results_mean_spread_and_envelope(study):
+def test_own_test_results_mean_iqm_spread_and_seed_bootstrap(study):
     own = own_test_results(load_test_metrics(study["metrics_dir"]))
     cnn = own[(own["policy"] == "cnn") & (own["k"] == 1)].iloc[0]
     assert cnn["n_seeds"] == 2
     assert cnn["success_rate"] == pytest.approx(0.955)
+    # The IQM of two seeds trims nothing (floor(2 / 4) = 0): the mean.
+    assert cnn["success_rate_iqm"] == pytest.approx(0.955)
     assert cnn["success_rate_std"] == pytest.approx(math.sqrt(2) * 0.005)
-    assert (cnn["success_rate_ci_low"], cnn["success_rate_ci_high"]) == (0.935, 0.975)
+    # Resampling the seeds 0.95 and 0.96: means 0.95, 0.955, 0.96 with 1/4, 1/2, 1/4, so the
+    # 95% interval is [0.95, 0.96] (no longer the seeds' envelope [0.935, 0.975]).
+    interval = (cnn["success_rate_ci_low"], cnn["success_rate_ci_high"])
+    assert interval == pytest.approx((0.95, 0.96))
+    # One seed: its own episode-bootstrap interval; a baseline: its own, IQM = value.
+    mlp = own[(own["policy"] == "mlp") & (own["k"] == 1)].iloc[0]
+    assert (mlp["n_seeds"], mlp["success_rate_ci_low"], mlp["success_rate_ci_high"]) == (
+        1,
+        0.94,
+        0.965,
+    )
+    mvp = own[(own["policy"] == "mvp") & (own["k"] == 1)].iloc[0]
+    assert (mvp["success_rate_ci_low"], mvp["success_rate_ci_high"]) == (0.88, 0.92)
+    assert mvp["success_rate_iqm"] == mvp["success_rate"] == 0.9
     # cnn_1_s0 on the 2-intruder test set is generalization, not cnn's own k = 2 result.
     cnn2 = own[(own["policy"] == "cnn") & (own["k"] == 2)].iloc[0]
     assert (cnn2["n_seeds"], cnn2["success_rate"]) == (1, 0.7)
@@ -244,7 +261,9 @@ def test_own_test_results_mean_spread_and_envelope(study):
 def test_results_table_rows(study):
     table = results_table(load_test_metrics(study["metrics_dir"]))
     lines = table.splitlines()
-    assert lines[2].startswith("| `cnn` | 1 | 2 | 1000 | 0.955 ± 0.007 [0.935, 0.975] |")
+    assert lines[2].startswith(
+        "| `cnn` | 1 | 2 | 1000 | 0.955 ± 0.007 [0.950, 0.960] (IQM 0.955) | "
+    )
     mlp = next(line for line in lines if line.startswith("| `mlp` | 1 |"))
     assert "| 0.953 [0.940, 0.965] | 0.970 [0.960, 0.980] |" in mlp
     assert "| `mvp` | 1 | – | 1000 | 0.900 [0.880, 0.920] | 0.985 [0.975, 0.992] |" in table
@@ -430,7 +449,7 @@ def test_report_header_and_sections(report):
 def test_report_verdicts_against_mvp(report):
     sentence = next(s for s in report.splitlines() if s.startswith("- With 1 intruder, `cnn`"))
     assert (
-        "is **better than** `mvp` on success rate (0.955 [0.935, 0.975] vs 0.900 [0.880, 0.920])"
+        "is **better than** `mvp` on success rate (0.955 [0.950, 0.960] vs 0.900 [0.880, 0.920])"
         in sentence
     )
     assert "and **not distinguishable from** `mvp` on CRR" in sentence

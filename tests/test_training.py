@@ -468,3 +468,19 @@ def test_a_folder_that_is_not_a_run_is_not_replaced(tiny: Tiny) -> None:
     assert str(out) in result.output
     assert "not a run directory" in result.output
     assert (out / "notes.txt").read_text() == "keep me\n"
+
+
+def test_a_folder_that_holds_only_a_runs_work_files_is_a_previous_run(tiny: Tiny) -> None:
+    # What `dvc repro` leaves of a train stage it reruns: it deletes the outputs (run.json
+    # among them) but not the dvcignored SB3 log folder.
+    out = tiny.root / "rerun"
+    _train(tiny, "mlp", 1, out)
+    outputs = ("run.json", "episodes.csv", "evaluations.csv", "summary.json", "model_best.zip")
+    for name in (*outputs, "model_last.zip"):
+        (out / name).unlink()
+    assert {p.name for p in out.iterdir()} == {"sb3"}
+
+    result = _train(tiny, "mlp", 1, out)
+
+    assert result.exit_code == 0, result.output
+    assert (out / "run.json").is_file() and (out / "summary.json").is_file()

@@ -35,8 +35,9 @@ from pydantic import Field, model_validator
 
 from cdr import rates
 from cdr.agents.presets import Departure, best_params, merge, read_best
+from cdr.aggregates import seed_aggregate
 from cdr.atomic import write_text
-from cdr.config import ConfigError, Params, StrictModel, validate
+from cdr.config import ConfigError, Params, StrictModel, read_yaml, validate
 
 # The best preset's reading lives with the other presets (cdr.agents.presets), so that the
 # default study's train stage does not depend on this module; re-exported here.
@@ -144,13 +145,7 @@ class AblationConfig(StrictModel):
 
 def load_ablation(path: str | Path) -> AblationConfig:
     """Return the validated ablation parameters in ``path``."""
-    path = Path(path)
-    if not path.is_file():
-        raise ConfigError(f"ablation params file not found: {path}")
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as err:
-        raise ConfigError(f"{path} is not valid YAML: {err}") from None
+    data = read_yaml(path, "ablation params file", "a mapping (configs, seeds, ...)")
     return validate(AblationConfig, data, source=str(path))
 
 
@@ -190,7 +185,10 @@ def check_configs(base: Params, ablation: AblationConfig) -> None:
 
 
 def run_label(model: str, n_intruders: int, seed: int) -> str:
-    return f"{model}_{n_intruders}_s{seed}"
+    """Return a run's folder name, as the default study names it (``mlp_1_s0``)."""
+    from cdr.results import RunId
+
+    return RunId(model, n_intruders, seed).label
 
 
 def group(name: str) -> Path:
@@ -240,35 +238,18 @@ TABLE_METRICS = (
 )
 
 
-#: The range of each statistic (rates in [0, 1], counts and the extra path >= 0).
-BOUNDS = {
-    "success_rate": (0.0, 1.0),
-    "crr": (0.0, 1.0),
-    "collision_rate": (0.0, 1.0),
-    "los_per_episode": (0.0, np.inf),
-    "extra_path_pct": (0.0, np.inf),
-    "heading_changes_per_episode": (0.0, np.inf),
-}
-
-
 def seed_mean(summaries: list[dict[str, Any]], key: str) -> tuple[float, float, float]:
-    """Return the mean of ``key`` over seeds and a 95% interval of that mean.
+    """Return the mean of ``key`` over seeds and the 95% stratified bootstrap interval of it.
 
-    The interval combines each seed's own bootstrap interval (its standard error, taken as
-    the interval's width / 3.92) as the standard error of a mean of independent estimates;
-    it is the uncertainty of these seeds' test episodes, not of a new seed, whose spread the
-    table shows apart (the seed range of the success rate).
+    :func:`cdr.aggregates.seed_aggregate` (rliable; Agarwal et al. 2021), as the study's
+    report aggregates seeds: the interval resamples the seeds, so it is the uncertainty of the
+    mean over seeds. With one seed it is that run's own bootstrap interval over test episodes.
     """
-    values = np.array([s[key] for s in summaries], dtype=np.float64)
-    se = np.array(
-        [(s[f"{key}_ci_high"] - s[f"{key}_ci_low"]) / 3.92 for s in summaries], dtype=np.float64
+    first = summaries[0]
+    agg = seed_aggregate(
+        [s[key] for s in summaries], (first[f"{key}_ci_low"], first[f"{key}_ci_high"])
     )
-    mean = float(values.mean())
-    half = 1.96 * float(np.sqrt((se**2).sum())) / len(summaries)
-    low, high = mean - half, mean + half
-    # A normal interval can leave a rate's range; clip it to what the statistic can be.
-    lo_bound, hi_bound = BOUNDS.get(key, (-np.inf, np.inf))
-    return mean, float(max(low, lo_bound)), float(min(high, hi_bound))
+    return agg.mean, agg.mean_low, agg.mean_high
 
 
 def config_results(ablation: AblationConfig, name: str, model: str) -> list[dict[str, Any]]:
@@ -473,10 +454,6 @@ def run_config(
             models_out=Path(p.train.models_dir) / label,
         )
         train_one(spec, p)
-
-
-def frame(results: dict[str, list[dict[str, Any]]]) -> pd.DataFrame:
-    return pd.DataFrame([r for rows in results.values() for r in rows])
 
 
 # --- the stages ----------------------------------------------------------------------------

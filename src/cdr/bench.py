@@ -99,6 +99,8 @@ class TrainBenchResult:
     model: str
     preset: str
     timesteps: int
+    #: The memory format of the CNN's convolutions: ``channels_last`` or ``default``.
+    memory_format: str
     #: Steps per second of SB3's ``learn`` inside ``cdr train``: the training loop with the
     #: project's environment, episode CSV, MLflow logging, callbacks and periodic validation.
     loop_steps_per_second: float
@@ -136,7 +138,8 @@ def bench_train(
     the difference being measured.
 
     Both use the same DQN settings (the ``preset``'s, by default ``params.train.preset``, what
-    the study trains; ``params.train.torch_threads`` threads)
+    the study trains; ``params.train.torch_threads`` threads, ``train.device`` and
+    ``train.channels_last``)
     after one untimed warm-up of torch. The target compares the two ``learn`` calls: the
     project's with its environment, Monitor, episode CSV, MLflow logging, progress bar,
     checkpoints and periodic validation, against bare SB3's ``DQN(policy)`` on an environment
@@ -150,6 +153,7 @@ def bench_train(
     from stable_baselines3 import DQN
 
     from cdr.agents import load_preset, policy_kwargs, policy_name
+    from cdr.agents.presets import resolve_device
     from cdr.env import ConflictEnv
     from cdr.tracking import setup_experiment
     from cdr.training import EXPERIMENT, RunSpec, train, tuned_params_path
@@ -176,9 +180,9 @@ def bench_train(
             gradient_steps=a.gradient_steps,
             target_update_interval=a.target_update_interval,
             n_steps=a.n_steps,
-            policy_kwargs=policy_kwargs(model),
+            policy_kwargs=policy_kwargs(model, channels_last=params.train.channels_last),
             seed=0,
-            device="cpu",
+            device=resolve_device(params.train.device),
         )
 
     if repeats < 1:
@@ -208,6 +212,7 @@ def bench_train(
         model,
         preset,
         timesteps,
+        memory_format="channels_last" if params.train.channels_last else "default",
         loop_steps_per_second=float(np.median(loop_sps)),
         run_steps_per_second=float(np.median(run_sps)),
         bare_steps_per_second=float(np.median(bare_sps)),

@@ -75,8 +75,8 @@ claims:
     # The paper's figure 5, read per intruder count: CNN-DQN vs MLP-DQN on success rate.
     expected: {1: better, 2: better, 3: not distinguishable, 4: worse}
     rule_text: >-
-      Per intruder count, `cnn`'s seed envelope of 95% intervals on the test success rate
-      against `mlp`'s (better / worse / not distinguishable). Reproduced if every count tested
+      Per intruder count, `cnn`'s 95% stratified bootstrap interval of the mean over seeds
+      (rliable; Agarwal et al. 2021) on the test success rate against `mlp`'s (better / worse / not distinguishable). Reproduced if every count tested
       gives the paper's ordering ({expected}). The paper compares training curves; this
       compares the trained agents on the test sets.
     wording: {}
@@ -93,7 +93,8 @@ claims:
     digits: 2
     expected: {2: better, 3: not distinguishable}
     rule_text: >-
-      Heading changes per test episode, `cnn`'s seed envelope of 95% intervals against `mlp`'s:
+      Heading changes per test episode, `cnn`'s 95% stratified bootstrap interval of the mean
+      over seeds (rliable; Agarwal et al. 2021) against `mlp`'s:
       reproduced if entirely below with 2 intruders and overlapping with 3 (each count that was
       tested).
     wording: {better: fewer turns, worse: more turns}

@@ -20,6 +20,7 @@ is a change of both.
 
 from __future__ import annotations
 
+import copy
 from pathlib import Path
 from typing import Any, Literal
 
@@ -582,6 +583,12 @@ class TrainConfig(StrictModel):
         "({cnn: ..., mlp: ...}; the MLP's step costs a tenth of the CNN's: the defaults are "
         "~550 and ~2,000 episodes).",
     )
+    episodes: PositiveInt | dict[Literal["cnn", "mlp"], PositiveInt] | None = Field(
+        None,
+        description="Episodes per run, instead of `timesteps` (one number, or one per model; "
+        "null: the step budget). A study that must reach an episode count (the paper's "
+        "figures) sets this.",
+    )
     eval_every_steps: PositiveInt | dict[Literal["cnn", "mlp"], PositiveInt] = Field(
         default_factory=lambda: {"cnn": 4_000, "mlp": 10_000},
         description="Steps between validation runs: one number, or one per model (validating "
@@ -619,6 +626,16 @@ class TrainConfig(StrictModel):
     )
     torch_threads: int = Field(
         2, ge=1, description="torch CPU threads (DVC runs one stage at a time: both cores)."
+    )
+    device: Literal["auto", "cpu", "cuda"] = Field(
+        "auto",
+        description="Where the networks train: `auto` (CUDA when torch sees a GPU, else the "
+        "CPU), `cpu` or `cuda`. The two differ only by floating-point rounding.",
+    )
+    channels_last: bool = Field(
+        True,
+        description="Run the CNN's convolutions in channels-last memory format: the same "
+        "function, 1.2x faster CNN training on the README's CPU (`cdr bench train`).",
     )
     out_dir: str = Field("runs", description="Where run directories go.")
     models_dir: str = Field(
@@ -665,13 +682,17 @@ class TrainConfig(StrictModel):
         """Return the environment steps of one run of ``model``."""
         return self._of("timesteps", model)
 
+    def episode_budget(self, model: str) -> int | None:
+        """Return the episodes of one run of ``model``, or None for the step budget."""
+        return None if self.episodes is None else self._of("episodes", model)
+
     def eval_every(self, model: str) -> int:
         """Return the steps between validation runs of ``model``."""
         return self._of("eval_every_steps", model)
 
 
 #: TrainConfig fields that take one value or one per model.
-_PER_MODEL = ("timesteps", "eval_every_steps")
+_PER_MODEL = ("timesteps", "episodes", "eval_every_steps")
 
 
 class EvaluateConfig(StrictModel):
@@ -974,15 +995,70 @@ def validate(model: type[StrictModel], data: Any, source: str = "parameters") ->
         raise ConfigError(_format_validation_error(source, err)) from None
 
 
-def load_params(path: str | Path = "params.yaml") -> Params:
-    """Return the validated :class:`Params` read from ``path``."""
+def merge(base: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
+    """Return ``base`` with ``overrides`` merged in, mapping by mapping (a new dict)."""
+    out = copy.deepcopy(base)
+    for key, value in overrides.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = merge(out[key], value)
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
+def read_yaml(
+    path: str | Path, what: str = "params file", holds: str = "a mapping of sections"
+) -> dict[str, Any]:
+    """Return the mapping in the YAML file ``path`` (empty for an empty file), or refuse.
+
+    The errors name the file: ``what`` it is when it is missing, what it ``holds`` when it is
+    not a mapping, and the parser's message when it is not YAML.
+    """
     path = Path(path)
     if not path.is_file():
-        raise ConfigError(f"params file not found: {path}")
+        raise ConfigError(f"{what} not found: {path}")
     try:
         data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as err:
         raise ConfigError(f"{path} is not valid YAML: {err}") from None
-    if data is not None and not isinstance(data, dict):
-        raise ConfigError(f"{path} must hold a mapping of sections, got {type(data).__name__}")
-    return validate(Params, data, source=str(path))
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path} must hold {holds}, got {type(data).__name__}")
+    return data
+
+
+#: Top-level key of a params file that extends another: the path of the file it extends,
+#: relative to its own folder. Its other keys override that file's, mapping by mapping.
+EXTENDS = "extends"
+
+
+def read_params_data(path: str | Path) -> dict[str, Any]:
+    """Return the params mapping of ``path``, with the chain of files it ``extends`` resolved.
+
+    A study's params file (``studies/paper/params.yaml``) states only what differs from the
+    default: ``extends: ../../params.yaml`` and the keys it changes. A cycle is refused.
+    """
+    chain: list[Path] = []
+    layers: list[dict[str, Any]] = []
+    current: Path | None = Path(path)
+    while current is not None:
+        resolved = current.resolve()
+        if resolved in chain:
+            raise ConfigError(f"{path}: `{EXTENDS}` goes round in a circle through {current}")
+        chain.append(resolved)
+        data = read_yaml(current)
+        parent = data.pop(EXTENDS, None)
+        if parent is not None and not isinstance(parent, str):
+            raise ConfigError(f"{current}: `{EXTENDS}` must be a path, got {parent!r}")
+        layers.append(data)
+        current = current.parent / parent if parent is not None else None
+    data: dict[str, Any] = {}
+    for layer in reversed(layers):
+        data = merge(data, layer)
+    return data
+
+
+def load_params(path: str | Path = "params.yaml") -> Params:
+    """Return the validated :class:`Params` read from ``path`` (and the files it extends)."""
+    return validate(Params, read_params_data(path), source=str(path))

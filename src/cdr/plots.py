@@ -61,6 +61,7 @@ from PIL import Image
 from scipy import stats
 
 from cdr import geometry
+from cdr.aggregates import seed_aggregate
 from cdr.atomic import atomic_path
 from cdr.baselines import BASELINES
 from cdr.config import Params, TrainConfig, WorldConfig
@@ -677,10 +678,11 @@ def figure6_trajectories(
 def own_count_summary(metrics: pd.DataFrame, stat: str) -> pd.DataFrame:
     """Return ``stat`` per policy and test intruder count: learned policies on their own count.
 
-    Learned policies (trained on the count they are tested on) are averaged over seeds: ``mean``
-    of the per-seed values, ``low`` / ``high`` the lowest and highest bound of the per-seed 95%
-    bootstrap intervals (an envelope of test-set and seed variation). A baseline's row is its
-    value and interval. Columns ``policy, n_intruders, mean, low, high, n``, in
+    Learned policies (trained on the count they are tested on) are aggregated over seeds by
+    :func:`cdr.aggregates.seed_aggregate`: ``mean`` the mean of the per-seed values, ``low`` /
+    ``high`` its 95% stratified bootstrap interval over seeds (rliable; with one seed, the run's
+    own interval), as in the report. A baseline's row is its value and its bootstrap interval
+    over test episodes. Columns ``policy, n_intruders, mean, low, high, n``, in
     :data:`POLICY_ORDER`.
     """
     columns = ["policy", "n_intruders", "mean", "low", "high", "n"]
@@ -692,16 +694,17 @@ def own_count_summary(metrics: pd.DataFrame, stat: str) -> pd.DataFrame:
     rows = metrics[own | baseline]
     if rows.empty:
         return pd.DataFrame(columns=columns)
-    out = (
-        rows.groupby(["policy", "n_intruders"])
-        .agg(
-            mean=(stat, "mean"),
-            low=(f"{stat}_ci_low", "min"),
-            high=(f"{stat}_ci_high", "max"),
-            n=(stat, "count"),
-        )
-        .reset_index()
-    )
+    records = []
+    for (policy, k), group in rows.groupby(["policy", "n_intruders"]):
+        first = group.iloc[0]
+        own_interval = (first[f"{stat}_ci_low"], first[f"{stat}_ci_high"])
+        if policy in LEARNED:
+            agg = seed_aggregate(group[stat].to_numpy(), own_interval)
+            mean, low, high = agg.mean, agg.mean_low, agg.mean_high
+        else:
+            mean, (low, high) = first[stat], own_interval
+        records.append((policy, k, mean, low, high, int(group[stat].count())))
+    out = pd.DataFrame(records, columns=columns)
     rank = {p: i for i, p in enumerate(POLICY_ORDER)}
     out["_rank"] = out["policy"].map(lambda p: rank.get(p, len(rank)))
     return out.sort_values(["_rank", "policy", "n_intruders"])[columns].reset_index(drop=True)
@@ -755,9 +758,9 @@ def figure_test_bars(metrics_dir: Path, *, out_path: Path) -> Path | None:
         _note(
             fig,
             "Learned policies trained and tested on the same intruder count: bar = mean over "
-            f"seeds, whisker = lowest to highest bound of the per-seed {CONFIDENCE:.0%} bootstrap "
-            f"intervals. Baselines: bar = test value, whisker = its {CONFIDENCE:.0%} bootstrap "
-            "interval.",
+            f"seeds, whisker = {CONFIDENCE:.0%} stratified bootstrap interval of that mean over "
+            "seeds (rliable; Agarwal et al. 2021). Baselines: bar = test value, whisker = its "
+            f"{CONFIDENCE:.0%} bootstrap interval over test episodes.",
         )
         return _save(fig, out_path)
 

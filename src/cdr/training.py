@@ -47,7 +47,7 @@ from cdr.agents.callbacks import (
 )
 from cdr.agents.checkpoint import Checkpoint, ReplayableReset
 from cdr.agents.dqn import Agent
-from cdr.agents.presets import best_params
+from cdr.agents.presets import best_params, resolve_device
 from cdr.agents.wrappers import learned_reward_wrapper
 from cdr.atomic import atomic_path, write_text
 from cdr.config import ObservationMode, Params
@@ -65,6 +65,9 @@ EXPERIMENT = "train"
 MLFLOW_EPISODE_KEYS = ("return", "length", "success", "epsilon", "success_rate", "crr")
 #: The run directory's checkpoint folder (removed when the run finishes).
 CHECKPOINT_DIR = "checkpoint"
+#: Folders of a run directory that only the run itself writes: SB3's logger CSV and the
+#: checkpoints. Neither is a DVC output (.dvcignore).
+WORK_DIRS = ("sb3", CHECKPOINT_DIR)
 #: Files of a finished run that are logged as artifacts of its MLflow run.
 RUN_ARTIFACTS = ("episodes.csv", "evaluations.csv", "summary.json", "run.json")
 #: The model files of a run, in its models directory (also logged as artifacts).
@@ -191,6 +194,8 @@ def train(
         raise FileNotFoundError(f"--resume: no checkpoint in {checkpoints} (nothing to resume)")
     if ckpt is not None:
         spec = _resumed_spec(spec, spec.out)
+    if spec.episodes is None and spec.timesteps is None:  # the params' budget
+        spec = replace(spec, episodes=params.train.episode_budget(spec.model))
 
     seed_everything(spec.seed, params.train.torch_threads)
     build = _build(spec, params, ckpt)
@@ -267,10 +272,15 @@ def _build(spec: RunSpec, params: Params, ckpt: Checkpoint | None) -> _Build:
         agent.reward_scale,
         agent.action_change_penalty,
     )
+    device = resolve_device(cfg.device)
     if ckpt is None:
-        model = build_model(spec.model, env, agent, seed=spec.seed)
+        model = build_model(
+            spec.model, env, agent, seed=spec.seed, device=device, channels_last=cfg.channels_last
+        )
     else:
-        model = ckpt.restore(spec.out / CHECKPOINT_DIR, env, spec.models / "model_best.zip")
+        model = ckpt.restore(
+            spec.out / CHECKPOINT_DIR, env, spec.models / "model_best.zip", device=device
+        )
         _rewind_run_dir(spec.out, ckpt)
     budget_steps = spec.timesteps or cfg.budget(spec.model)
     if spec.episodes is not None:
@@ -482,12 +492,18 @@ def _json_default(v: Any) -> Any:
 
 
 def _clear_run_dir(out: Path) -> None:
-    """Delete the previous run in ``out``; refuse a folder that holds something else."""
+    """Delete the previous run in ``out``; refuse a folder that holds something else.
+
+    A folder that holds only a run's work folders (:data:`WORK_DIRS`) is a previous run too:
+    ``dvc repro`` deletes a train stage's outputs before it reruns it, ``run.json`` among them,
+    but not the dvcignored ``sb3/`` log folder.
+    """
     if not out.exists():
         return
     if not out.is_dir():
         raise ValueError(f"--out {out} is a file, not a run directory")
-    if any(out.iterdir()) and not (out / "run.json").is_file():
+    leftovers = {p.name for p in out.iterdir()} - set(WORK_DIRS)
+    if leftovers and not (out / "run.json").is_file():
         raise ValueError(
             f"--out {out} is not a run directory (it holds no run.json) and is not empty; "
             "refusing to delete it: choose another --out"

@@ -183,7 +183,7 @@ class Checkpoint:
                 shutil.rmtree(old, ignore_errors=True)
         return ckpt
 
-    def restore(self, folder: Path, env: gym.Env, best_model: Path) -> Agent:
+    def restore(self, folder: Path, env: gym.Env, best_model: Path, device: str = "cpu") -> Agent:
         """Return the model of this checkpoint on ``env``, every generator as it was saved.
 
         ``env`` is a fresh training environment with a :class:`ReplayableReset` in its wrapper
@@ -193,7 +193,7 @@ class Checkpoint:
         snapshot = folder / self.snapshot
         # force_reset=False keeps the saved _last_obs, which the replayed reset must reproduce.
         model = algorithm_of(snapshot / MODEL_FILE).load(
-            snapshot / MODEL_FILE, env=env, device="cpu", force_reset=False
+            snapshot / MODEL_FILE, env=env, device=device, force_reset=False
         )
         if (snapshot / BUFFER_FILE).exists():
             model.load_replay_buffer(snapshot / BUFFER_FILE)

@@ -197,6 +197,8 @@ class ShiftedNatureCNN(NatureCNN):
     :param features_dim: units of the last layer, 512 as in Mnih et al. 2015.
     :param normalized_image: as in :class:`NatureCNN`.
     :param pad: pixels of replicate padding, the largest shift (:class:`RandomShift`).
+    :param channels_last: run the convolutions in channels-last format, as
+        :class:`cdr.agents.networks.ChannelsLastNatureCNN` does (the same function, faster).
     """
 
     def __init__(
@@ -205,10 +207,14 @@ class ShiftedNatureCNN(NatureCNN):
         features_dim: int = 512,
         normalized_image: bool = False,
         pad: int = DRQ_PAD,
+        channels_last: bool = False,
     ) -> None:
         super().__init__(observation_space, features_dim, normalized_image)
         self.shift = RandomShift(pad)
+        self.memory_format = torch.channels_last if channels_last else torch.contiguous_format
+        self.cnn.to(memory_format=self.memory_format)
 
     def forward(self, observations: torch.Tensor) -> torch.Tensor:
         """Return the features of ``observations``, shifted first when in training mode."""
-        return super().forward(self.shift(observations))
+        shifted = self.shift(observations).contiguous(memory_format=self.memory_format)
+        return self.linear(self.cnn(shifted))

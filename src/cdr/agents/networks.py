@@ -29,6 +29,8 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
+import torch
+from gymnasium import spaces
 from stable_baselines3.common.torch_layers import FlattenExtractor, NatureCNN
 
 Model = Literal["cnn", "mlp"]
@@ -49,19 +51,49 @@ def policy_name(model: Model) -> str:
     return "CnnPolicy" if model == "cnn" else "MlpPolicy"
 
 
-def policy_kwargs(model: Model) -> dict[str, Any]:
+class ChannelsLastNatureCNN(NatureCNN):
+    """Returns :class:`NatureCNN`'s features, its convolutions run in channels-last format.
+
+    The same layers, parameters and function as NatureCNN (its state dict loads into either);
+    only the memory layout of the convolutions' weights and inputs differs, so results differ
+    by floating-point rounding only. On the README's 2-core CPU, channels-last convolutions made
+    a DQN gradient step (batch 64, 4 x 84 x 84) about 1.5x faster and the study's CNN training
+    loop 1.2x faster (README, Benchmarks: ``cdr bench train --memory-format``).
+
+    :param observation_space: the image observation space, channels first.
+    :param features_dim: units of the last layer, 512 as in Mnih et al. 2015.
+    :param normalized_image: as in :class:`NatureCNN`.
+    """
+
+    def __init__(
+        self,
+        observation_space: spaces.Box,
+        features_dim: int = HIDDEN_UNITS,
+        normalized_image: bool = False,
+    ) -> None:
+        super().__init__(observation_space, features_dim, normalized_image)
+        # Before the optimizer exists: it must hold these very parameters.
+        self.cnn.to(memory_format=torch.channels_last)
+
+    def forward(self, observations: torch.Tensor) -> torch.Tensor:
+        """Return the features of ``observations`` (channels first, as SB3 gives them)."""
+        return self.linear(self.cnn(observations.contiguous(memory_format=torch.channels_last)))
+
+
+def policy_kwargs(model: Model, channels_last: bool = False) -> dict[str, Any]:
     """Return the ``policy_kwargs`` that make SB3's DQN policy build ``model``'s Q-network.
 
     ``cnn``: :class:`NatureCNN` with ``features_dim=512`` and an empty head, so the Q-network is
     conv stack -> Linear(3136, 512) -> ReLU -> Linear(512, 4). ``mlp``: "the same fully
     connected head without the convolutions", :class:`FlattenExtractor` and ``net_arch=[512]``,
     so Linear(obs_dim, 512) -> ReLU -> Linear(512, 4). A new dict on every call, so a caller
-    may add keys (``optimizer_kwargs``) without changing the next model's.
+    may add keys (``optimizer_kwargs``) without changing the next model's. ``channels_last``
+    (cnn only) takes :class:`ChannelsLastNatureCNN`, the same network in a faster layout.
     """
     _check_model(model)
     if model == "cnn":
         return {
-            "features_extractor_class": NatureCNN,
+            "features_extractor_class": ChannelsLastNatureCNN if channels_last else NatureCNN,
             "features_extractor_kwargs": {"features_dim": HIDDEN_UNITS},
             "net_arch": [],
         }

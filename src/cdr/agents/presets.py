@@ -10,11 +10,10 @@ behave is a finding, not a bug to fix here.
 
 from __future__ import annotations
 
-import copy
 from pathlib import Path
 from typing import Any, Literal
 
-import yaml
+import torch
 from gymnasium import spaces
 from pydantic import Field, model_validator
 from stable_baselines3.common.preprocessing import is_image_space
@@ -30,7 +29,16 @@ from cdr.agents.modules import (
 )
 from cdr.agents.networks import MODELS, Model, policy_kwargs, policy_name
 from cdr.agents.replay import PrioritizedReplayBuffer
-from cdr.config import IMAGE_OBSERVATIONS, AgentConfig, ConfigError, Params, StrictModel, validate
+from cdr.config import (
+    IMAGE_OBSERVATIONS,
+    AgentConfig,
+    ConfigError,
+    Params,
+    StrictModel,
+    merge,
+    read_yaml,
+    validate,
+)
 
 PresetName = Literal["paper", "tuned", "best"]
 #: ``best``: the ablation's winning combination (cdr.ablation), on top of ``tuned``.
@@ -43,16 +51,7 @@ def _read_tuned(model: Model, tuned_path: Path) -> dict[str, Any]:
             f"the 'tuned' preset reads {tuned_path}, which does not exist: run `cdr tune` "
             "(or `dvc repro tune`) first, or use the 'paper' preset"
         )
-    try:
-        data = yaml.safe_load(tuned_path.read_text())
-    except yaml.YAMLError as err:
-        raise ConfigError(f"{tuned_path} is not valid YAML: {err}") from None
-    if data is None:
-        data = {}
-    if not isinstance(data, dict):
-        raise ConfigError(
-            f"{tuned_path} must hold a mapping of AgentConfig fields, got {type(data).__name__}"
-        )
+    data = read_yaml(tuned_path, "tuned preset", "a mapping of AgentConfig fields")
     keyed = [m for m in MODELS if m in data]
     if not keyed:
         return data
@@ -104,6 +103,24 @@ def load_preset(
     return validate(AgentConfig, data, source=source)
 
 
+def resolve_device(device: str) -> str:
+    """Return the torch device of a ``train.device`` value: ``auto`` is CUDA if torch sees one.
+
+    ``cuda`` on a machine where torch sees no GPU is refused here, by name, rather than deep
+    inside the first forward pass.
+    """
+    if device == "auto":
+        return "cuda" if torch.cuda.is_available() else "cpu"
+    if device == "cuda" and not torch.cuda.is_available():
+        raise ConfigError(
+            "train.device is 'cuda', but torch sees no CUDA device "
+            f"(torch {torch.__version__}, torch.cuda.is_available() is False): use 'auto' or 'cpu'"
+        )
+    if device not in ("cpu", "cuda"):
+        raise ConfigError(f"train.device must be one of auto, cpu, cuda; got {device!r}")
+    return device
+
+
 def build_model(
     model: Model,
     env: GymEnv,
@@ -111,6 +128,7 @@ def build_model(
     seed: int,
     device: str = "cpu",
     verbose: int = 0,
+    channels_last: bool = False,
 ) -> Agent:
     """Return an untrained DQN of ``model`` (``"cnn"`` or ``"mlp"``) on ``env`` set up by ``agent``.
 
@@ -119,9 +137,10 @@ def build_model(
     space and the environment). The learning options of ``agent`` choose the class
     (``algorithm``), the policy (``dueling``), the features extractor (``augmentation``), the
     replay buffer (``prioritized_replay``) and the targets (``double_q``); the reward options
-    are the training environment's (:mod:`cdr.agents.wrappers`).
+    are the training environment's (:mod:`cdr.agents.wrappers`). ``channels_last`` runs the
+    CNN's convolutions in channels-last format (the same network; see ``train.channels_last``).
     """
-    kwargs = policy_kwargs(model)
+    kwargs = policy_kwargs(model, channels_last=channels_last)
     space = env.observation_space
     if model == "cnn" and not is_image_space(space):
         raise ValueError(
@@ -140,6 +159,7 @@ def build_model(
         kwargs["features_extractor_kwargs"] = {
             **kwargs["features_extractor_kwargs"],
             "pad": agent.shift_pad,
+            "channels_last": channels_last,
         }
     kwargs["optimizer_kwargs"] = {
         "betas": (agent.adam_beta1, agent.adam_beta2),
@@ -232,17 +252,6 @@ class Departure(StrictModel):
         return self
 
 
-def merge(base: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
-    """Return ``base`` with ``overrides`` merged in, mapping by mapping (a new dict)."""
-    out = copy.deepcopy(base)
-    for key, value in overrides.items():
-        if isinstance(value, dict) and isinstance(out.get(key), dict):
-            out[key] = merge(out[key], value)
-        else:
-            out[key] = copy.deepcopy(value)
-    return out
-
-
 def read_best(path: str | Path) -> Departure:
     """Return the ``best`` preset (written by :func:`cdr.ablation.select_best`), or refuse."""
     path = Path(path)
@@ -251,12 +260,7 @@ def read_best(path: str | Path) -> Departure:
             f"the 'best' preset reads {path}, which does not exist: run the ablation's "
             "selection first (`dvc repro ablation/dvc.yaml:select`), or use another preset"
         )
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as err:
-        raise ConfigError(f"{path} is not valid YAML: {err}") from None
-    if not isinstance(data, dict):
-        raise ConfigError(f"{path} must hold a mapping (model, about, params)")
+    data = read_yaml(path, "best preset", "a mapping (model, about, params)")
     keys = {k: data[k] for k in ("model", "about", "params") if k in data}
     return validate(Departure, keys, source=str(path))
 

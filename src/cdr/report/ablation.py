@@ -240,8 +240,9 @@ def render(
         f"{ablation.intruders} intruder{'s' if ablation.intruders > 1 else ''} with "
         f"`{ablation.params}`'s per-run budget ({budget}), "
         f"then tested greedily (its best validation model) on {n_test:,} test scenarios. "
-        "Rates are seed means; the interval is the 95% interval of that mean from each seed's "
-        "bootstrap interval (the test episodes' noise), and the seed range shows the spread "
+        "Rates are seed means; the interval is the 95% stratified bootstrap interval of that "
+        "mean over seeds (rliable 1.2.0; Agarwal et al. 2021; with one seed, the run's own "
+        "bootstrap interval over test episodes), and the seed range shows the spread "
         f'between seeds. "Episodes to {ablation.targets.rolling_rate:g}": the first training '
         "episode from which the rolling success rate (100 episodes) stays at or above "
         f"{ablation.targets.rolling_rate:g}, seed mean (per seed); "

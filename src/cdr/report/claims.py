@@ -16,8 +16,10 @@ holds only the rules that turn the study's results into verdicts, one function p
 How results are aggregated and compared (also used by the report's other sections):
 
 * A learned agent's *own* test set has as many intruders as it was trained on. Over the seeds of
-  one (model, intruder count): the mean, the standard deviation, and the *seed envelope*
-  ``[lowest lower bound, highest upper bound]`` of the seeds' 95% bootstrap intervals
+  one (model, intruder count): the mean and the interquartile mean, each with a 95% stratified
+  bootstrap interval over seeds (rliable 1.2.0; Agarwal et al. 2021; :mod:`cdr.aggregates`),
+  and the standard deviation. The rules compare the interval of the mean; a baseline (one
+  evaluation) brings its own episode-bootstrap interval
   (:func:`own_test_results`).
 * Two intervals: **better** if the first lies entirely above the second, **worse** if entirely
   below, otherwise **not distinguishable** (:func:`compare_intervals`).
@@ -40,6 +42,7 @@ import numpy as np
 import pandas as pd
 import yaml
 
+from cdr.aggregates import N_BOOT, seed_aggregate
 from cdr.evaluation import LEARNED, STATISTICS
 from cdr.rates import last_success_rate
 from cdr.report.text import fmt, intruders, ints, not_run, row_text
@@ -141,18 +144,23 @@ class Claim:
 # --------------------------------------------------------------------------------------------
 
 
-def own_test_results(tests: pd.DataFrame) -> pd.DataFrame:
+def own_test_results(tests: pd.DataFrame, n_boot: int = N_BOOT, seed: int = 0) -> pd.DataFrame:
     """Return one row per (policy, k) on its own test set, aggregated over seeds.
 
     ``tests`` is :func:`cdr.results.load_test_metrics`. Learned agents count only on the test
-    set with ``n_intruders == train_intruders``. For each statistic ``s``: ``s`` the mean over
-    seeds, ``s_std`` their standard deviation (NaN for one seed), ``s_ci_low`` / ``s_ci_high``
-    the seed envelope (for a baseline: its own interval). Also ``n_seeds`` and ``n_episodes``
-    (test episodes per seed). Sorted by policy (learned agents, then baselines) and ``k``.
+    set with ``n_intruders == train_intruders``. For each statistic ``s`` of a learned agent
+    (:func:`cdr.aggregates.seed_aggregate`): ``s`` the mean over seeds, ``s_iqm`` the
+    interquartile mean over seeds, ``s_ci_low`` / ``s_ci_high`` the 95% stratified bootstrap
+    interval of the mean over seeds (rliable, ``n_boot`` resamples seeded with ``seed``: the
+    defaults of ``Params.evaluate``), ``s_std`` the seeds' standard deviation (NaN for one
+    seed). With one seed the interval is that run's own. A baseline (one evaluation, no seeds)
+    keeps its own episode-bootstrap interval, and its ``s_iqm`` is ``s``. Also ``n_seeds`` and
+    ``n_episodes`` (test episodes per seed). Sorted by policy (learned agents, then baselines)
+    and ``k``.
     """
     columns = ["policy", "k", "n_seeds", "n_episodes"]
     for s in STATISTICS:
-        columns += [s, f"{s}_std", f"{s}_ci_low", f"{s}_ci_high"]
+        columns += [s, f"{s}_iqm", f"{s}_std", f"{s}_ci_low", f"{s}_ci_high"]
     if tests.empty:
         return pd.DataFrame(columns=columns)
     learned = tests["policy"].isin(LEARNED)
@@ -166,10 +174,16 @@ def own_test_results(tests: pd.DataFrame) -> pd.DataFrame:
             "n_episodes": group["n_episodes"].mean(),
         }
         for s in STATISTICS:
-            row[s] = group[s].mean()
             row[f"{s}_std"] = group[s].std(ddof=1) if len(group) > 1 else math.nan
-            row[f"{s}_ci_low"] = group[f"{s}_ci_low"].min()
-            row[f"{s}_ci_high"] = group[f"{s}_ci_high"].max()
+            first = group.iloc[0]
+            own_interval = (first[f"{s}_ci_low"], first[f"{s}_ci_high"])
+            if policy not in LEARNED:
+                row[s] = row[f"{s}_iqm"] = first[s]
+                row[f"{s}_ci_low"], row[f"{s}_ci_high"] = own_interval
+                continue
+            agg = seed_aggregate(group[s].to_numpy(), own_interval, reps=n_boot, seed=seed)
+            row[s], row[f"{s}_iqm"] = agg.mean, agg.iqm
+            row[f"{s}_ci_low"], row[f"{s}_ci_high"] = agg.mean_low, agg.mean_high
         rows.append(row)
     frame = pd.DataFrame(rows, columns=columns)
     frame["_order"] = [policy_order(p) for p in frame["policy"]]
@@ -470,7 +484,8 @@ def comparison(
     """Return a claim that compares two models' test intervals on a statistic per intruder count.
 
     Reproduced if every count tested gives the paper's ``expected`` ordering of the first
-    model against the second (:func:`compare_intervals` on the seed envelopes).
+    model against the second (:func:`compare_intervals` on the seed-bootstrap intervals of the
+    means).
     """
     statement, title = _texts(spec)
     first, second = spec["models"]

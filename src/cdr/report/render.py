@@ -218,8 +218,12 @@ def results_table(tests: pd.DataFrame) -> str:
             fmt(r["n_episodes"], 0),
         ]
         for stat, _, digits in RESULT_COLUMNS:
-            spread = r[f"{stat}_std"] if learned else None
-            cells.append(fmt_ci(r[stat], r[f"{stat}_ci_low"], r[f"{stat}_ci_high"], digits, spread))
+            # With one seed the IQM is the value itself: shown only over two or more seeds.
+            several = learned and r["n_seeds"] > 1
+            spread, iqm = (r[f"{stat}_std"], r[f"{stat}_iqm"]) if several else (None, None)
+            cells.append(
+                fmt_ci(r[stat], r[f"{stat}_ci_low"], r[f"{stat}_ci_high"], digits, spread, iqm)
+            )
         rows.append(cells)
     return markdown_table(header, rows)
 
@@ -257,8 +261,10 @@ def results_section(tests: pd.DataFrame) -> str:
             "",
             "Each policy on its own test set (a learned agent: the test set with as many intruders "
             "as it was trained on). Learned agents: mean over seeds ± standard deviation over "
-            "seeds, then [lowest, highest] bound of the seeds' 95% bootstrap intervals. Baselines: "
-            "value [95% bootstrap interval]. Extra path % is over successful episodes; n/a: "
+            "seeds [95% stratified bootstrap interval of the mean over seeds], then the "
+            "interquartile mean (IQM) over seeds (rliable 1.2.0; Agarwal et al. 2021); with one "
+            "seed, the run's own interval. Baselines: value [95% bootstrap interval over test "
+            "episodes]. Extra path % is over successful episodes; n/a: "
             "undefined on the data.",
             "",
             results_table(tests),
@@ -280,7 +286,8 @@ def _compared(verdict: Comparison) -> str:
 def baseline_verdicts(tests: pd.DataFrame, baselines: Sequence[str]) -> list[str]:
     """Return one sentence per (learned agent, intruders, baseline): success rate and CRR verdicts.
 
-    Judged by :func:`compare_intervals` on the seed envelope and the baseline's interval.
+    Judged by :func:`compare_intervals` on the agent's 95% stratified bootstrap interval of the
+    mean over seeds and the baseline's episode-bootstrap interval.
     """
     own = own_test_results(tests)
     sentences = []
@@ -315,9 +322,10 @@ def verdicts_section(tests: pd.DataFrame, baselines: Sequence[str]) -> str:
         [
             "## Learned agents against the MVP baselines",
             "",
-            "Rule: **better** when the learned agent's seed envelope of 95% intervals lies "
-            "entirely above the baseline's 95% interval, **worse** when entirely below, "
-            "**not distinguishable** when they overlap.",
+            "Rule: **better** when the learned agent's 95% stratified bootstrap interval of the "
+            "mean over seeds (rliable 1.2.0; Agarwal et al. 2021) lies entirely above the "
+            "baseline's 95% bootstrap interval over test episodes, **worse** when entirely "
+            "below, **not distinguishable** when they overlap.",
             "",
             body,
         ]

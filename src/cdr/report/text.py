@@ -21,13 +21,18 @@ def fmt(value: Any, digits: int = 3) -> str:
     return "n/a" if is_missing(value) else f"{float(value):.{digits}f}"
 
 
-def fmt_ci(value: Any, low: Any, high: Any, digits: int = 3, spread: Any = None) -> str:
-    """Return ``0.953 [0.940, 0.965]``, or ``0.953 ± 0.012 [0.930, 0.970]`` with a spread."""
+def fmt_ci(
+    value: Any, low: Any, high: Any, digits: int = 3, spread: Any = None, iqm: Any = None
+) -> str:
+    """Return ``0.953 [0.940, 0.965]``; with a spread and an IQM ``0.953 ± 0.012 [0.930, 0.970]
+    (IQM 0.950)``."""
     text = fmt(value, digits)
     if not is_missing(spread):
         text += f" ± {fmt(spread, digits)}"
     if not (is_missing(low) and is_missing(high)):
         text += f" [{fmt(low, digits)}, {fmt(high, digits)}]"
+    if not is_missing(iqm):
+        text += f" (IQM {fmt(iqm, digits)})"
     return text
 
 

@@ -1,0 +1,145 @@
+"""Aggregates over seeds: mean and interquartile mean with stratified bootstrap intervals.
+
+The field's practice for a handful of runs (Agarwal et al., "Deep Reinforcement Learning at the
+Edge of the Statistical Precipice", NeurIPS 2021), computed with their library rliable 1.2.0:
+the mean and the interquartile mean (IQM, the 25% trimmed mean) over runs, each with a 95%
+percentile interval from a stratified bootstrap over runs.
+
+The score matrix rliable takes has shape ``(n_seeds, n_tasks)``. Here a task is one (policy,
+intruder count) and each aggregate covers one, so ``n_tasks == 1`` and the stratified
+bootstrap simply resamples the seeds with replacement.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from types import ModuleType
+
+import numpy as np
+
+#: Coverage of the intervals.
+CONFIDENCE = 0.95
+#: Bootstrap resamples: the default of ``Params.evaluate.n_boot``.
+N_BOOT = 1000
+
+
+@dataclass(frozen=True)
+class SeedAggregate:
+    """The mean and the IQM of one statistic over seeds, each with its 95% interval."""
+
+    mean: float
+    mean_low: float
+    mean_high: float
+    iqm: float
+    iqm_low: float
+    iqm_high: float
+    n_seeds: int
+
+
+@functools.cache
+def _rliable() -> tuple[ModuleType, ModuleType]:
+    """Return rliable's ``library`` and ``metrics`` modules, imported on first use."""
+    import pandas.util._decorators as pandas_decorators
+
+    # rliable 1.2.0 needs arch < 8 (arch 8 rejects its random_state), and arch 7.2.0 calls
+    # pandas' private deprecate_kwarg with its pre-3.0 signature (no warning class) while it
+    # is imported. Give it that signature for the import only.
+    original = pandas_decorators.deprecate_kwarg
+
+    def old_signature(*args, **kwargs):
+        if args and isinstance(args[0], str):
+            return original(FutureWarning, *args, **kwargs)
+        return original(*args, **kwargs)
+
+    pandas_decorators.deprecate_kwarg = old_signature
+    try:
+        from rliable import library, metrics
+    finally:
+        pandas_decorators.deprecate_kwarg = original
+    return library, metrics
+
+
+def seed_aggregate(
+    values: Sequence[float] | np.ndarray,
+    own_interval: tuple[float, float] | None = None,
+    reps: int = N_BOOT,
+    seed: int = 0,
+) -> SeedAggregate:
+    """Return the mean and IQM of ``values`` (one per seed) with 95% stratified bootstrap intervals.
+
+    Computed with ``rliable.library.get_interval_estimates`` on the ``(n_seeds, 1)`` score
+    matrix with ``rliable.metrics.aggregate_mean`` and ``aggregate_iqm``: with one task the
+    stratified bootstrap resamples seeds, ``reps`` times, and the interval is the percentile
+    interval. rliable 1.2.0 draws its resamples from NumPy's global random state (it ignores
+    its ``random_state`` argument), so that state is seeded with ``seed`` for the call and
+    restored after it: the same values and seed give the same intervals.
+
+    The IQM is ``scipy.stats.trim_mean(values, 0.25)``: it drops ``floor(n / 4)`` values at each
+    end, so with 2 or 3 seeds it equals the mean, and with 4 it is the mean of the middle two.
+
+    With one seed a bootstrap over seeds is degenerate (every resample is that seed). Then
+    both intervals are ``own_interval``, the run's own interval (its bootstrap over test
+    episodes), or NaN when it is not given. NaN values (a statistic undefined on a seed) are
+    left out; with none left every field is NaN.
+    """
+    scores = np.asarray(values, dtype=np.float64).ravel()
+    scores = scores[~np.isnan(scores)]
+    n = len(scores)
+    if n == 0:
+        return SeedAggregate(*([float("nan")] * 6), n_seeds=0)
+    if n == 1:
+        low, high = own_interval if own_interval is not None else (float("nan"),) * 2
+        value = float(scores[0])
+        return SeedAggregate(value, float(low), float(high), value, float(low), float(high), 1)
+    return _bootstrap(tuple(scores.tolist()), reps, seed)
+
+
+@functools.lru_cache(maxsize=4096)
+def _bootstrap(scores: tuple[float, ...], reps: int, seed: int) -> SeedAggregate:
+    """Return :func:`seed_aggregate` of two or more values; cached, as the report asks often."""
+    library, metrics = _rliable()
+
+    def mean_and_iqm(matrix: np.ndarray) -> np.ndarray:
+        return np.array([metrics.aggregate_mean(matrix), metrics.aggregate_iqm(matrix)])
+
+    # rliable's StratifiedBootstrap draws with np.random.choice, whatever random_state says.
+    state = np.random.get_state()  # noqa: NPY002
+    np.random.seed(seed)  # noqa: NPY002
+    try:
+        points, intervals = library.get_interval_estimates(
+            {"runs": np.array(scores)[:, None]},
+            mean_and_iqm,
+            reps=reps,
+            confidence_interval_size=CONFIDENCE,
+        )
+    finally:
+        np.random.set_state(state)  # noqa: NPY002
+    (mean, iqm), ((mean_low, iqm_low), (mean_high, iqm_high)) = points["runs"], intervals["runs"]
+    return SeedAggregate(
+        float(mean),
+        float(mean_low),
+        float(mean_high),
+        float(iqm),
+        float(iqm_low),
+        float(iqm_high),
+        len(scores),
+    )
+
+
+def seed_aggregates(
+    values: Mapping[str, Sequence[float] | np.ndarray],
+    own_intervals: Mapping[str, tuple[float, float]] | None = None,
+    reps: int = N_BOOT,
+    seed: int = 0,
+) -> dict[str, SeedAggregate]:
+    """Return :func:`seed_aggregate` of each statistic in ``values`` (name -> per-seed values).
+
+    ``own_intervals`` gives, per statistic, the interval used when there is one seed.
+    """
+    own_intervals = own_intervals or {}
+    return {
+        name: seed_aggregate(v, own_intervals.get(name), reps=reps, seed=seed)
+        for name, v in values.items()
+    }

@@ -1,0 +1,96 @@
+"""A scratch copy of the repository for end-to-end pipeline tests (test_pipeline, test_studies).
+
+Helpers, not fixtures: each test module builds its own module-scoped copy with them.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+from collections.abc import Iterable
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+#: Results of the committed study runs; a scratch copy starts without them.
+GENERATED = (
+    "dvc.lock",
+    "runs",
+    "reports/metrics",
+    "reports/figures",
+    "reports/tuned",
+    "reports/trajectories",
+    "reports/README.md",
+    "reports/paper",
+    "reports/paper_table1",
+    "reports/paper_best",
+    "studies/paper/dvc.lock",
+    "studies/paper/runs",
+    "models",
+    "data",
+    "mlflow.db",
+    "mlartifacts",
+    "optuna.db",
+)
+
+
+def tracked_files() -> list[str]:
+    """Return the repository's git-tracked files."""
+    out = subprocess.run(
+        ["git", "ls-files", "-z"], cwd=ROOT, capture_output=True, check=True, text=True
+    ).stdout
+    return [f for f in out.split("\0") if f]
+
+
+def scratch_copy(repo: Path, extra: Iterable[str] = ()) -> Path:
+    """Return ``repo``: the tracked files (and ``extra`` untracked ones), less the results,
+    with the tiny profile as params.yaml, in a new git repository."""
+    for name in [*tracked_files(), *extra]:
+        src = ROOT / name
+        if src.is_file():
+            dest = repo / name
+            dest.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src, dest)
+    for name in GENERATED:
+        target = repo / name
+        if target.is_dir():
+            shutil.rmtree(target)
+        else:
+            target.unlink(missing_ok=True)
+    shutil.copy2(repo / "profiles" / "tiny.yaml", repo / "params.yaml")
+    subprocess.run(["git", "init", "-q"], cwd=repo, check=True)
+    return repo
+
+
+def env(repo: Path) -> dict[str, str]:
+    """Return the environment of a command in ``repo``: this venv, ``repo``'s MLflow store."""
+    out = dict(os.environ)
+    out["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{out.get('PATH', '')}"
+    out["MLFLOW_TRACKING_URI"] = f"sqlite:///{repo / 'mlflow.db'}"
+    out.pop("MLFLOW_EXPERIMENT_ID", None)
+    return out
+
+
+def dvc(repo: Path, *args: str) -> subprocess.CompletedProcess[str]:
+    """Return the finished ``dvc ARGS`` run in ``repo``."""
+    exe = Path(sys.executable).parent / "dvc"
+    return subprocess.run(
+        [str(exe), *args], cwd=repo, env=env(repo), capture_output=True, text=True, timeout=1500
+    )
+
+
+def git(repo: Path, *args: str) -> None:
+    """Run ``git ARGS`` in ``repo`` (a test identity for commits)."""
+    subprocess.run(
+        ["git", "-c", "user.name=test", "-c", "user.email=test@example.org", *args],
+        cwd=repo,
+        check=True,
+        capture_output=True,
+    )
+
+
+def stages_run(output: str) -> set[str]:
+    """Return the stages that a ``dvc repro`` output says it ran (or, with --dry, would)."""
+    return set(re.findall(r"Running stage '([^']+)'", output))
