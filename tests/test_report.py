@@ -423,6 +423,18 @@ def test_claims_without_inputs_are_not_tested(tmp_path):
 # --- the written report -----------------------------------------------------------------------
 
 
+def test_the_budget_is_written_in_the_unit_it_was_set_in():
+    from cdr.config import TrainConfig
+    from cdr.report.render import _budget_text
+
+    assert _budget_text(TrainConfig(timesteps=1000)) == (
+        "1,000 environment steps (decisions) per run"
+    )
+    assert _budget_text(TrainConfig(episodes=2300)) == "2,300 episodes per run"
+    per_model = TrainConfig(episodes={"cnn": 500, "mlp": 1800})
+    assert _budget_text(per_model) == "500 (cnn), 1,800 (mlp) episodes per run"
+
+
 def test_report_header_and_sections(report):
     assert report.startswith("# Reproduction report")
     assert "| Profile | `default` |" in report

@@ -123,10 +123,15 @@ def _positions_text(params: Params) -> str:
 
 
 def _budget_text(cfg: Any) -> str:
-    """Return the training budget: one number, or one per model."""
-    if isinstance(cfg.timesteps, dict):
-        return ", ".join(f"{cfg.timesteps[m]:,} ({m})" for m in cfg.models)
-    return f"{cfg.timesteps:,}"
+    """Return the training budget per run: episodes when set, else steps; one or per model."""
+    budget, unit = (
+        (cfg.timesteps, "environment steps (decisions)")
+        if cfg.episodes is None
+        else (cfg.episodes, "episodes")
+    )
+    if isinstance(budget, dict):
+        return ", ".join(f"{budget[m]:,} ({m})" for m in cfg.models) + f" {unit} per run"
+    return f"{budget:,} {unit} per run"
 
 
 def _range_text(values: pd.Series) -> str:
@@ -168,7 +173,7 @@ def header_section(
         ("Models", ", ".join(cfg.models)),
         ("Intruder counts", ints(cfg.intruders)),
         ("Seeds", ints(cfg.seeds)),
-        ("Training budget", f"{_budget_text(cfg)} environment steps (decisions) per run"),
+        ("Training budget", _budget_text(cfg)),
         ("Agent preset", f"`{cfg.preset}`"),
         ("Reward", _reward_text(params)),
         ("MLP-DQN observation", _positions_text(params)),
@@ -501,7 +506,7 @@ def claims_section(decided: Sequence[Claim], params: Params, claims: Claims) -> 
         "## The paper's claims",
         "",
         f"The paper's training curves run to about {claims.training_episodes:,} episodes; this "
-        f"study's budget is {_budget_text(params.train)} steps per run (see What was run). A rate "
+        f"study's budget is {_budget_text(params.train)} (see What was run). A rate "
         f"counts as converged to 100% at >= {claims.converged:.2f}.",
         "",
         markdown_table(
