@@ -4,7 +4,7 @@
 extends: params.yaml
 
 train:
-  models: [mlp]
+  models: [cnn]
   preset: best
   intruders: [1, 4]
   seeds: [0, 1, 2]

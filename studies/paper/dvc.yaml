@@ -249,7 +249,7 @@ stages:
 
   train_best:
     matrix:
-      model: [mlp]
+      model: [cnn]
       intruders: [1, 4]
       seed: [0, 1, 2]
     cmd: >-
@@ -318,7 +318,7 @@ stages:
 
   evaluate_best:
     matrix:
-      model: [mlp]
+      model: [cnn]
       intruders: [1, 4]
       seed: [0, 1, 2]
     cmd: >-
