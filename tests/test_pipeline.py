@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import json
 import re
-import subprocess
 from pathlib import Path
 
 import mlflow
@@ -16,7 +15,7 @@ import pytest
 import yaml
 from mlflow.tracking import MlflowClient
 from nbclient import NotebookClient
-from scratch_repo import ROOT, dvc, env, scratch_copy, stages_run
+from scratch_repo import ROOT, dvc, env, git, scratch_copy, stages_run
 
 
 @pytest.fixture(scope="module")
@@ -115,13 +114,10 @@ def test_a_fresh_clone_continues_without_the_cache(reproduced: Path, tmp_path: P
     # What git holds of a finished study (dvc.lock, metrics, curves, recorded trajectories)
     # is enough: in a clone, without DVC's cache (no scenarios, no models), nothing is stale
     # but the missing data, which --allow-missing accepts, so no stage would run again.
-    def git(*args: str, cwd: Path = reproduced) -> None:
-        subprocess.run(["git", *args], cwd=cwd, check=True, capture_output=True)
-
-    git("add", "-A")
-    git("-c", "user.name=test", "-c", "user.email=test@example.org", "commit", "-qm", "study")
+    git(reproduced, "add", "-A")
+    git(reproduced, "commit", "-qm", "study")
     clone = tmp_path / "clone"
-    git("clone", "-q", str(reproduced), str(clone))
+    git(reproduced, "clone", "-q", str(reproduced), str(clone))
     assert not (clone / "data").exists()
     assert not (clone / "models").exists()
     assert _stages_to_run(clone, "--allow-missing") == set()
