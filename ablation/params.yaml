@@ -4,8 +4,9 @@
 # are overrides of ../params.yaml, nested like it, validated like it (cdr.ablation). Every
 # config trains with `seeds` on `intruders`, with params.yaml's per-run budget, and is tested
 # on all of that count's test scenarios. The departures that beat their model's base are then
-# combined into `best` (reports/ablation/best.yaml, the `best` preset), trained with
-# best.intruders and tested on best.test_intruders beside the baselines.
+# combined into `best` (reports/ablation/best.yaml, the `best` preset), the larger gain first,
+# leaving out one that sets a key already set or that conflicts (cdr.ablation.select_best),
+# trained with best.intruders and tested on best.test_intruders beside the baselines.
 
 params: params.yaml           # the study's params, which every config extends
 intruders: 1

@@ -115,20 +115,71 @@ def test_select_combines_the_improving_departures_of_the_best_model():
         "mlp": _rows(0.90, 0.8),
         "mlp_a": _rows(0.91, 0.8),  # +0.01
         "mlp_b": _rows(0.93, 0.8),  # +0.03
-        "mlp_c": _rows(0.92, 0.8),  # +0.02: its reward_scale loses to mlp_b's
+        "mlp_c": _rows(0.92, 0.8),  # +0.02: its reward_scale is mlp_b's key, so it is left out
         "mlp_worse": _rows(0.89, 0.9),
     }
-    best = ab.select_best(a, results)
+    best = ab.select_best(Params(), a, results)
     assert best["model"] == "mlp"
-    assert best["departures"] == ["mlp_b", "mlp_c", "mlp_a"]
+    assert best["departures"] == ["mlp_b", "mlp_a"]
     assert best["params"] == {"agent": {"double_q": True, "dueling": True, "reward_scale": 0.5}}
+    assert best["skipped"] == {"mlp_c": "sets agent.reward_scale, as mlp_b did"}
+    assert best["about"] == "mlp with mlp_b, mlp_a (not combined: mlp_c)"
+
+
+def test_select_leaves_out_random_shift_on_the_diagram_whose_gain_it_was_not_measured_on():
+    # The committed ablation's case: the diagram gained most, random shift (measured on the
+    # paper's image) next. Shifting the diagram moves the ownship's velocity off its origin.
+    a = _ablation(
+        cnn_ssd={"model": "cnn", "params": {"train": {"observations": {"cnn": "ssd"}}}},
+        cnn_shift={"model": "cnn", "params": {"agent": {"augmentation": "random_shift"}}},
+        cnn_ego={"model": "cnn", "params": {"train": {"observations": {"cnn": "ego_image"}}}},
+    )
+    results = {
+        "cnn": _rows(0.85, 0.7),
+        "cnn_ssd": _rows(0.99, 0.99),
+        "cnn_shift": _rows(0.90, 0.7),
+        "cnn_ego": _rows(0.87, 0.5),
+        "mlp": _rows(0.82, 0.8),
+    }
+    best = ab.select_best(Params(), a, results)
+    assert (best["model"], best["departures"]) == ("cnn", ["cnn_ssd"])
+    assert best["params"] == {"train": {"observations": {"cnn": "ssd"}}}
+    assert set(best["skipped"]) == {"cnn_shift", "cnn_ego"}
+    assert "random_shift' assumes a translation-invariant image" in best["skipped"]["cnn_shift"]
+    assert "train.observations.cnn is 'ssd'" in best["skipped"]["cnn_shift"]
+    assert best["skipped"]["cnn_ego"] == "sets train.observations.cnn, as cnn_ssd did"
+    # Without the diagram, random shift (on the paper's image) wins, and the ego image, being
+    # anchored at the ownship as well, cannot join it.
+    results["cnn_ssd"] = _rows(0.80, 0.7)
+    best = ab.select_best(Params(), a, results)
+    assert (best["departures"], list(best["skipped"])) == (["cnn_shift"], ["cnn_ego"])
+    assert best["params"] == {"agent": {"augmentation": "random_shift"}}
+    assert "observations.cnn is 'ego_image'" in best["skipped"]["cnn_ego"]
+
+
+@pytest.mark.parametrize("mode", ["ssd", "ego_image"])
+def test_a_config_with_random_shift_on_an_image_anchored_at_the_ownship_is_refused(mode):
+    a = _ablation(
+        cnn_x={
+            "model": "cnn",
+            "params": {
+                "agent": {"augmentation": "random_shift"},
+                "train": {"observations": {"cnn": mode}},
+            },
+        }
+    )
+    message = rf"ablation config 'cnn_x': .*observations.cnn is '{mode}'"
+    with pytest.raises(ConfigError, match=message):
+        ab.check_configs(Params(), a)
+    assert ab.conflict(ab.config_params(Params(), _ablation(), "cnn"), "cnn") is None
 
 
 def test_with_no_improvement_best_is_the_better_base():
     a = _ablation(mlp_x={"model": "mlp", "params": {"agent": {"double_q": True}}})
     results = {"cnn": _rows(0.9, 0.8), "mlp": _rows(0.8, 0.8), "mlp_x": _rows(0.7, 0.8)}
-    best = ab.select_best(a, results)
+    best = ab.select_best(Params(), a, results)
     assert (best["model"], best["params"], best["departures"]) == ("cnn", {}, [])
+    assert best["skipped"] == {}
 
 
 def test_seed_mean_is_the_seed_bootstrap_of_cdr_aggregates():

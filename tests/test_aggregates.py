@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from cdr import aggregates
-from cdr.aggregates import seed_aggregate, seed_aggregates
+from cdr.aggregates import seed_aggregate
 
 
 def test_three_seeds_by_hand():
@@ -65,14 +65,6 @@ def test_nan_seeds_are_left_out():
     agg = seed_aggregate([math.nan, 0.4, 0.6])
     assert (agg.n_seeds, agg.mean) == (2, pytest.approx(0.5))
     assert math.isnan(seed_aggregate([math.nan]).mean)
-
-
-def test_several_statistics_at_once():
-    aggs = seed_aggregates(
-        {"success_rate": [0.8, 0.9, 1.0], "crr": [0.9]}, {"crr": (0.85, 0.95)}, reps=200
-    )
-    assert aggs["success_rate"].mean == pytest.approx(0.9)
-    assert (aggs["crr"].mean_low, aggs["crr"].mean_high) == (0.85, 0.95)
 
 
 @settings(max_examples=25, deadline=None)

@@ -3,7 +3,8 @@
 Each *configuration* departs from the study's agent (the ``tuned`` preset, the shaped reward,
 the paper's observation of its model) in one way, named in ``ablation/params.yaml``, and is
 trained with every ablation seed on one intruder. The departures that improve on their model's
-own base are then combined into ``best`` (:func:`select_best`), which is trained with 1-4
+own base are then combined into ``best`` (:func:`select_best`, which leaves out the ones that
+conflict), which is trained with 1-4
 intruders and tested with every test set, beside the baselines. Everything is
 ``ablation/dvc.yaml``'s, with the same ``cdr`` code as the default study::
 
@@ -17,8 +18,8 @@ intruders and tested with every test set, beside the baselines. Everything is
     reports/ablation/README.md, summary.json, learning_curves.png
 
 A configuration's parameters are ``params.yaml`` with its overrides merged in
-(:func:`config_params`) and validated like any params file, so an impossible combination is
-refused by name before anything trains.
+(:func:`config_params`) and validated like any params file, and by :func:`conflict`, so an
+impossible combination is refused by name before anything trains.
 """
 
 from __future__ import annotations
@@ -37,7 +38,7 @@ from cdr import rates
 from cdr.agents.presets import Departure, best_params, merge, read_best
 from cdr.aggregates import seed_aggregate
 from cdr.atomic import write_text
-from cdr.config import ConfigError, Params, StrictModel, read_yaml, validate
+from cdr.config import ConfigError, Params, StrictModel, load_params, read_yaml, validate
 
 # The best preset's reading lives with the other presets (cdr.agents.presets), so that the
 # default study's train stage does not depend on this module; re-exported here.
@@ -164,15 +165,50 @@ def departure(ablation: AblationConfig, name: str) -> Departure:
     return ablation.configs[name]
 
 
+#: The image observations whose meaning survives a small translation, which random-shift
+#: augmentation assumes (DrQ: Kostrikov, Yarats and Fergus, 2020). The paper's image is drawn in
+#: a fixed, north-up frame, where a shifted frame is the same encounter a few pixels away. The
+#: ego image anchors the ownship at its centre, heading up, and in the solution space diagram a
+#: pixel is a velocity, with the ownship's own at the centre: a shift moves the ownship off its
+#: anchor (in the diagram, to another velocity), which is another situation.
+SHIFT_INVARIANT: tuple[str, ...] = ("image",)
+
+
+def conflict(params: Params, model: str) -> str | None:
+    """Return why ``params`` cannot work for ``model`` (a combination the ablation refuses).
+
+    The rules that :class:`cdr.config.Params` does not hold because the combination runs, but
+    its premise is false; today one: random shift on an observation anchored at the ownship.
+    """
+    mode = params.train.observation_of(model)
+    if params.agent.augmentation == "random_shift" and mode not in SHIFT_INVARIANT:
+        return (
+            f"agent.augmentation 'random_shift' assumes a translation-invariant image, but "
+            f"train.observations.{model} is {mode!r}, anchored at the ownship: use "
+            f"augmentation: none, or observations.{model} in {list(SHIFT_INVARIANT)}"
+        )
+    return None
+
+
+def _combined(base: Params, model: str, overrides: dict[str, Any], source: str) -> dict[str, Any]:
+    """Return ``base`` with ``overrides`` for ``model`` as data, or refuse a conflict by name."""
+    data = merge(base.model_dump(mode="json"), overrides)
+    data["train"]["models"] = [model]
+    why = conflict(validate(Params, data, source=source), model)
+    if why is not None:
+        raise ConfigError(f"{source}: {why}")
+    return data
+
+
 def config_params(base: Params, ablation: AblationConfig, name: str) -> Params:
     """Return the params of configuration ``name``: ``base`` with its overrides and folders."""
     dep = departure(ablation, name)
-    data = merge(base.model_dump(mode="json"), dep.params)
-    data["train"]["models"] = [dep.model]
+    source = f"ablation config {name!r}"
+    data = _combined(base, dep.model, dep.params, source)
     data["train"]["out_dir"] = str(runs_dir(ablation, name))
     data["train"]["models_dir"] = str(models_dir(ablation, name))
     data["evaluate"]["test_scenarios"] = ablation.test_scenarios
-    return validate(Params, data, source=f"ablation config {name!r}")
+    return validate(Params, data, source=source)
 
 
 def check_configs(base: Params, ablation: AblationConfig) -> None:
@@ -337,49 +373,75 @@ def score(row: dict[str, Any]) -> float:
     return float(row["success_rate"]) + TIE_BREAK * float(row["crr"])
 
 
+def _leaves(overrides: dict[str, Any], prefix: str = "") -> set[str]:
+    """Return the dotted keys that ``overrides`` sets (``agent.double_q``, ...)."""
+    out: set[str] = set()
+    for key, value in overrides.items():
+        path = f"{prefix}{key}"
+        out |= _leaves(value, f"{path}.") if isinstance(value, dict) and value else {path}
+    return out
+
+
 def select_best(
-    ablation: AblationConfig, results: dict[str, list[dict[str, Any]]]
+    base: Params, ablation: AblationConfig, results: dict[str, list[dict[str, Any]]]
 ) -> dict[str, Any]:
     """Return the ``best`` preset: each model's improving departures combined; the better one.
 
     A departure *improves* when its seed-mean test score (success rate + 0.001 CRR, the tune
-    stage's objective) on the ablation's intruder count beats its model's base. A model's
-    combination merges its improving departures' overrides, the larger gain first, so that
-    where two set the same key (two observation modes) the larger gain's value is kept. The
-    model whose best single configuration scored highest gives the preset; if no departure
-    improved, the preset is that model's base. A greedy, documented choice: combinations are
-    not searched, and whether they add up is what the best runs measure.
+    stage's objective) on the ablation's intruder count beats its model's base. The model whose
+    best single configuration scored highest gives the preset. Its improving departures are
+    merged one by one, the larger gain first, and one is left out (under ``skipped``, with the
+    reason) when it sets a key that a larger gain set (two observation modes, say), or when
+    the merge is refused: by :class:`cdr.config.Params`, or by :func:`conflict` (random shift
+    on the diagram, whose gain was measured on the paper's image). If no departure improved,
+    the preset is that model's base. A greedy, documented choice: combinations are not
+    searched, and whether the merged ones add up is what the best runs measure.
     """
     scores = {name: score(rows[0]) for name, rows in results.items()}
     best_model = max(
         ablation.bases,
         key=lambda m: max(scores[c] for c, d in ablation.configs.items() if d.model == m),
     )
-    base = ablation.bases[best_model]
+    base_name = ablation.bases[best_model]
     gains = sorted(
         (
-            (scores[c] - scores[base], c)
+            (scores[c] - scores[base_name], c)
             for c, d in ablation.configs.items()
-            if d.model == best_model and c != base and scores[c] > scores[base]
+            if d.model == best_model and c != base_name and scores[c] > scores[base_name]
         ),
         reverse=True,
     )
     params: dict[str, Any] = {}
-    for _, name in reversed(gains):  # smaller gains first; larger ones overwrite
-        params = merge(params, ablation.configs[name].params)
-    chosen = [name for _, name in gains]
+    chosen: list[str] = []
+    skipped: dict[str, str] = {}
+    for _, name in gains:
+        overrides = ablation.configs[name].params
+        shared = sorted(_leaves(params) & _leaves(overrides))
+        if shared:
+            skipped[name] = f"sets {', '.join(shared)}, as {', '.join(chosen)} did"
+            continue
+        merged = merge(params, overrides)
+        try:
+            _combined(base, best_model, merged, f"{' + '.join([*chosen, name])}")
+        except ConfigError as err:
+            skipped[name] = str(err)
+            continue
+        params, chosen = merged, [*chosen, name]
     about = (
         f"{best_model} with " + ", ".join(chosen)
         if chosen
         else f"{best_model}: no departure improved"
     )
+    if skipped:
+        about += " (not combined: " + ", ".join(skipped) + ")"
     return {
         "model": best_model,
         "about": about,
         "params": params,
         "departures": chosen,
+        "skipped": skipped,
         "scores": {c: round(scores[c], 6) for c in sorted(scores)},
-        "base": base,
+        "base": base_name,
     }
 
 
@@ -513,12 +575,17 @@ def baselines_stage(base: Params, ablation: AblationConfig) -> list[Path]:
     return written
 
 
-def select_stage(ablation: AblationConfig) -> dict[str, Any]:
-    """Write the ``best`` preset from the single-departure results; return it."""
+def select_stage(ablation: AblationConfig, base: Params | None = None) -> dict[str, Any]:
+    """Write the ``best`` preset from the single-departure results; return it.
+
+    ``base`` is the study's params that the configs extend (default: ``ablation.params``).
+    """
+    if base is None:
+        base = load_params(ablation.params)
     results = {
         name: config_results(ablation, name, d.model) for name, d in ablation.configs.items()
     }
-    best = select_best(ablation, results)
+    best = select_best(base, ablation, results)
     write_best(ablation, best)
     return best
 

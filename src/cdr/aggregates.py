@@ -13,7 +13,7 @@ bootstrap simply resamples the seeds with replacement.
 from __future__ import annotations
 
 import functools
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from types import ModuleType
 
@@ -126,20 +126,3 @@ def _bootstrap(scores: tuple[float, ...], reps: int, seed: int) -> SeedAggregate
         float(iqm_high),
         len(scores),
     )
-
-
-def seed_aggregates(
-    values: Mapping[str, Sequence[float] | np.ndarray],
-    own_intervals: Mapping[str, tuple[float, float]] | None = None,
-    reps: int = N_BOOT,
-    seed: int = 0,
-) -> dict[str, SeedAggregate]:
-    """Return :func:`seed_aggregate` of each statistic in ``values`` (name -> per-seed values).
-
-    ``own_intervals`` gives, per statistic, the interval used when there is one seed.
-    """
-    own_intervals = own_intervals or {}
-    return {
-        name: seed_aggregate(v, own_intervals.get(name), reps=reps, seed=seed)
-        for name, v in values.items()
-    }

@@ -259,11 +259,15 @@ def render(
         parts += [
             "## The best combination",
             "",
-            f"`best` = {best.about}. The selection (`cdr ablation select`) keeps each "
-            "departure whose seed-mean test score (success + 0.001 CRR) beat its model's base, "
-            "merges them (the larger gain wins a shared key) and takes the model whose best "
-            "single configuration scored highest. Its overrides of `params.yaml`, the `best` "
-            "preset (`cdr train --preset best`), are in [best.yaml](best.yaml).",
+            f"`best` = {best.about}. The selection (`cdr ablation select`) takes the model "
+            "whose best single configuration scored highest (seed-mean test success + 0.001 "
+            "CRR), and merges that model's departures that beat its base one by one, the "
+            "larger gain first. It leaves out a departure that sets a key a larger gain set "
+            "(a second observation mode), or that cannot work with those merged: random-shift "
+            "augmentation, measured on the paper's north-up image, on an observation anchored "
+            "at the ownship (the ego image, the diagram; `cdr.ablation.conflict`). Its overrides "
+            "of `params.yaml`, the `best` preset (`cdr train --preset best`), and why each "
+            "departure was left out, are in [best.yaml](best.yaml).",
             "",
             best_table(ablation, results),
             "",
