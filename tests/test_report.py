@@ -22,8 +22,10 @@ from cdr.report import (
     convergence_episode,
     decide,
     fmt_ci,
+    footer_section,
     load_claims,
     own_test_results,
+    pipeline_of,
     provenance,
     results_table,
     seed_mean_curve,
@@ -456,6 +458,31 @@ def test_report_header_and_sections(report):
     ):
         assert heading in report
     assert "Every number in this file comes from the pipeline" in report
+
+
+def test_footer_names_the_pipeline_that_made_the_runs(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "dvc.yaml").write_text("stages: {}\n")
+    (tmp_path / "studies" / "paper").mkdir(parents=True)
+    (tmp_path / "studies" / "paper" / "dvc.yaml").write_text("stages: {}\n")
+    assert pipeline_of("runs") == Path("dvc.yaml")
+    study = pipeline_of("studies/paper/runs/table1")
+    assert study == Path("studies/paper/dvc.yaml")
+    assert pipeline_of(tmp_path / "studies" / "paper" / "runs" / "tuned") == (
+        tmp_path / "studies" / "paper" / "dvc.yaml"
+    )
+
+    inputs = {"Training runs": "runs"}
+    default = footer_section(inputs, "default", Path("dvc.yaml"))
+    assert "`make repro` (sets up the environment, then runs `dvc repro`)" in default
+    assert footer_section(inputs, "default", None) == default
+    paper = footer_section(inputs, "paper", study)
+    assert "`make setup`, then `dvc repro studies/paper/dvc.yaml`" in paper
+    assert "`make repro` runs the default pipeline, not this one" in paper
+    absolute = footer_section(inputs, "paper", tmp_path / "studies" / "paper" / "dvc.yaml")
+    assert absolute == paper
+    assert "profile `paper`" in paper
+    assert "- Training runs: `runs`" in paper
 
 
 def test_report_verdicts_against_mvp(report):

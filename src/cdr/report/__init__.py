@@ -46,6 +46,7 @@ from cdr.report.render import (
     header_section,
     hyperparameters_section,
     per_run_table,
+    pipeline_of,
     results_section,
     results_table,
     tuning_table,
@@ -76,6 +77,7 @@ __all__ = [
     "own_test_results",
     "paper_claims",
     "per_run_table",
+    "pipeline_of",
     "provenance",
     "results_section",
     "results_table",
@@ -152,6 +154,7 @@ def build_report(
                 "Figures": figures_dir,
             },
             profile,
+            pipeline_of(runs_dir),
         ),
     ]
     return write_text(out, "\n\n".join(sections) + "\n")

@@ -544,16 +544,43 @@ def figures_section(figures: Sequence[str], figures_dir: str | Path, report_dir:
     return "\n".join(lines).rstrip()
 
 
-def footer_section(inputs: Mapping[str, str | Path], profile: str) -> str:
-    """Return the "How to regenerate" footer naming the report's inputs."""
+def pipeline_of(runs_dir: str | Path) -> Path | None:
+    """Return the DVC pipeline that makes ``runs_dir``: the nearest ``dvc.yaml`` above it.
+
+    ``runs`` gives the top-level ``dvc.yaml``, ``studies/paper/runs/tuned`` the study's
+    ``studies/paper/dvc.yaml``; ``None`` when no folder above holds one.
+    """
+    for folder in Path(runs_dir).parents:
+        if (folder / "dvc.yaml").is_file():
+            return folder / "dvc.yaml"
+    return None
+
+
+def footer_section(
+    inputs: Mapping[str, str | Path], profile: str, pipeline: str | Path | None = None
+) -> str:
+    """Return the "How to regenerate" footer naming the report's inputs.
+
+    ``pipeline`` is the ``dvc.yaml`` that built the report (:func:`pipeline_of`); the footer
+    names the command for it. ``None`` or the top-level one: ``make repro``.
+    """
     listed = "\n".join(f"- {what}: `{Path(p).as_posix()}`" for what, p in inputs.items())
+    where = None if pipeline is None else Path(os.path.relpath(pipeline)).as_posix()
+    if where in (None, "dvc.yaml"):
+        how = (
+            "`make repro` (sets up the environment, then runs `dvc repro`), or `dvc repro` in a "
+            "ready environment."
+        )
+    else:
+        how = (
+            f"`make setup`, then `dvc repro {where}` (`make repro` runs the default pipeline, "
+            "not this one; the top-level README says how to run this one in parts)."
+        )
     return "\n".join(
         [
             "## How to regenerate",
             "",
-            "`make repro` (sets up the environment, then runs `dvc repro`), or `dvc repro` in a "
-            f"ready environment. This file is rebuilt from the parameters of profile `{profile}` "
-            "and:",
+            f"{how} This file is rebuilt from the parameters of profile `{profile}` and:",
             "",
             listed,
             "",
