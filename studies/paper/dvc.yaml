@@ -424,6 +424,7 @@ stages:
         - ../../src/cdr/evaluation.py
         - ../../src/cdr/geometry.py
         - ../../src/cdr/plots.py
+        - ../../src/cdr/report
         - ../../src/cdr/rates.py
         - ../../src/cdr/results.py
         - ../../src/cdr/scenarios.py
