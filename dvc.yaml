@@ -237,6 +237,7 @@ stages:
       - src/cdr/geometry.py
       - src/cdr/plots.py
       - src/cdr/rates.py
+      - src/cdr/report
       - src/cdr/results.py
       - src/cdr/scenarios.py
       - src/cdr/tracking.py

@@ -61,12 +61,12 @@ from PIL import Image
 from scipy import stats
 
 from cdr import geometry
-from cdr.aggregates import seed_aggregate
 from cdr.atomic import atomic_path
 from cdr.baselines import BASELINES
 from cdr.config import Params, TrainConfig, WorldConfig
 from cdr.env import intruder_tracks, rendering
 from cdr.evaluation import LEARNED, RecordedEpisode
+from cdr.report.claims import own_test_results
 from cdr.results import RunId, load_recorded_episodes, load_test_metrics, load_training_curves
 from cdr.scenarios import intruder_exit_step
 
@@ -678,36 +678,22 @@ def figure6_trajectories(
 def own_count_summary(metrics: pd.DataFrame, stat: str) -> pd.DataFrame:
     """Return ``stat`` per policy and test intruder count: learned policies on their own count.
 
-    Learned policies (trained on the count they are tested on) are aggregated over seeds by
-    :func:`cdr.aggregates.seed_aggregate`: ``mean`` the mean of the per-seed values, ``low`` /
-    ``high`` its 95% stratified bootstrap interval over seeds (rliable; with one seed, the run's
-    own interval), as in the report. A baseline's row is its value and its bootstrap interval
-    over test episodes. Columns ``policy, n_intruders, mean, low, high, n``, in
-    :data:`POLICY_ORDER`.
+    A view of :func:`cdr.report.claims.own_test_results`, so that the figure shows the
+    report's numbers: for a learned policy ``mean`` is the mean over seeds and ``low`` /
+    ``high`` its 95% stratified bootstrap interval over seeds (rliable; with one seed, the
+    run's own interval); for a baseline, its value and its bootstrap interval over test
+    episodes. ``n`` is the number of seeds. Columns ``policy, n_intruders, mean, low, high,
+    n``, in :data:`POLICY_ORDER`.
     """
-    columns = ["policy", "n_intruders", "mean", "low", "high", "n"]
-    if metrics.empty:
-        return pd.DataFrame(columns=columns)
-    learned = metrics["policy"].isin(LEARNED)
-    own = learned & (metrics["train_intruders"] == metrics["n_intruders"])
-    baseline = ~learned & metrics["train_intruders"].isna()
-    rows = metrics[own | baseline]
-    if rows.empty:
-        return pd.DataFrame(columns=columns)
-    records = []
-    for (policy, k), group in rows.groupby(["policy", "n_intruders"]):
-        first = group.iloc[0]
-        own_interval = (first[f"{stat}_ci_low"], first[f"{stat}_ci_high"])
-        if policy in LEARNED:
-            agg = seed_aggregate(group[stat].to_numpy(), own_interval)
-            mean, low, high = agg.mean, agg.mean_low, agg.mean_high
-        else:
-            mean, (low, high) = first[stat], own_interval
-        records.append((policy, k, mean, low, high, int(group[stat].count())))
-    out = pd.DataFrame(records, columns=columns)
-    rank = {p: i for i, p in enumerate(POLICY_ORDER)}
-    out["_rank"] = out["policy"].map(lambda p: rank.get(p, len(rank)))
-    return out.sort_values(["_rank", "policy", "n_intruders"])[columns].reset_index(drop=True)
+    table = own_test_results(metrics)
+    names = {
+        "k": "n_intruders",
+        stat: "mean",
+        f"{stat}_ci_low": "low",
+        f"{stat}_ci_high": "high",
+        "n_seeds": "n",
+    }
+    return table.rename(columns=names)[["policy", *names.values()]]
 
 
 def _bars(ax: Axes, summary: pd.DataFrame, ylabel: str) -> None:

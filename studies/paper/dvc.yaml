@@ -424,8 +424,8 @@ stages:
         - ../../src/cdr/evaluation.py
         - ../../src/cdr/geometry.py
         - ../../src/cdr/plots.py
-        - ../../src/cdr/report
         - ../../src/cdr/rates.py
+        - ../../src/cdr/report
         - ../../src/cdr/results.py
         - ../../src/cdr/scenarios.py
         - ../../src/cdr/tracking.py
