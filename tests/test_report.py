@@ -323,6 +323,67 @@ def test_success_claims(study):
     assert "2 intruders: never" in slower.measured
 
 
+def _plateau(start: int, wins_per_ten: int, episodes: int) -> list[int]:
+    """Return 0 up to episode ``start``, then ``wins_per_ten`` successes in every ten."""
+    return [int(e > start and (e - start - 1) % 10 < wins_per_ten) for e in range(1, episodes + 1)]
+
+
+@pytest.mark.parametrize(
+    ("one", "two", "verdict"),
+    [((500, 8), (1000, 7), "reproduced"), ((1000, 8), (500, 7), "not reproduced")],
+)
+def test_slower_claim_compares_at_a_common_level_when_none_converges(tmp_path, one, two, verdict):
+    # Neither count reaches 0.95 within runs as long as the paper's curves. The rolling success
+    # plateaus at 0.8 with 1 intruder and at 0.7 with 2, so the common level is 0.9 x 0.7 = 0.63
+    # (the fraction is the claims file's), reached on the plateau's seventh episode.
+    fraction = CLAIMS.spec("slower_with_more_intruders")["common_level"]
+    episodes = CLAIMS.training_episodes + 10
+    runs = tmp_path / "runs"
+    for k, (start, wins) in ((1, one), (2, two)):
+        success = _plateau(start, wins, episodes)
+        _write_run(runs, "cnn", k, 0, success, success, 1.0)
+    curves = load_training_curves(runs, WINDOW)
+    claim = decide("slower_with_more_intruders", curves, pd.DataFrame(), WINDOW)
+    assert "1 intruder: never; 2 intruders: never" in claim.measured
+    level = fraction * min(one[1], two[1]) / 10
+    assert f"common level {level:.3f} ({fraction:g} x the final 0.{min(one[1], two[1])}00" in (
+        claim.measured
+    )
+    # The window holds 7 successes (0.7 >= 0.63) first at the plateau's seventh episode, and
+    # never fewer after it.
+    first_k1, first_k2 = one[0] + 7, two[0] + 7
+    assert f"1 intruder: episode {first_k1:,}; 2 intruders: episode {first_k2:,}." in (
+        claim.measured
+    )
+    assert claim.verdict == verdict
+    assert "fallback was added after" in claim.rule
+
+
+def test_slower_claim_without_convergence_is_not_tested_in_short_runs_or_without_a_level(
+    tmp_path,
+):
+    runs = tmp_path / "runs"
+    for k, start in ((1, 5), (2, 20)):
+        success = _plateau(start, 8, EPISODES)
+        _write_run(runs, "cnn", k, 0, success, success, 1.0)
+    short = load_training_curves(runs, WINDOW)
+    claim = decide("slower_with_more_intruders", short, pd.DataFrame(), WINDOW)
+    assert claim.verdict == "not tested"
+    assert "common level" not in claim.measured
+    # Long enough, but a claims file without the fallback keeps the strict rule.
+    long = short.assign(episode=short["episode"] * 40)
+    data = yaml.safe_load((Path(__file__).parents[1] / "src/cdr/claims.yaml").read_text())
+    spec = next(c for c in data["claims"] if c["id"] == "slower_with_more_intruders")
+    del spec["common_level"]
+    path = tmp_path / "claims.yaml"
+    path.write_text(yaml.safe_dump(data))
+    strict = decide("slower_with_more_intruders", long, pd.DataFrame(), WINDOW, load_claims(path))
+    assert strict.verdict == "not tested" and "common level" not in strict.rule
+    assert decide("slower_with_more_intruders", long, pd.DataFrame(), WINDOW).verdict == (
+        "reproduced"
+    )
+
+
 def test_cnn_vs_mlp_claim_needs_the_papers_ordering(study):
     tests = load_test_metrics(study["metrics_dir"])
     claim = decide("cnn_vs_mlp", pd.DataFrame(), tests, WINDOW)

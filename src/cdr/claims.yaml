@@ -61,6 +61,12 @@ claims:
     title: "Learning is slower with more intruders"
     statement: "Learning is slower when the number of intruders increases (section 5, figure 3)."
     model: cnn
+    # The fallback when no count converges (>= `converged`) but the runs reach the paper's
+    # `training_episodes`: the counts are compared at a level that every count sustains, this
+    # fraction of the lowest final rolling success among them. Added after the paper-budget
+    # study's CNN runs were seen to converge at no count (README, "Claim 4: the common level");
+    # it was fixed before its verdict was computed. Remove it to get "not tested" there.
+    common_level: 0.9
 
   - id: cnn_vs_mlp
     rule: comparison

@@ -11,6 +11,7 @@ holds only the rules that turn the study's results into verdicts, one function p
 | `timing`     | :func:`timing`     | the seed-mean rolling rate converges by `episode_tolerance` |
 |              |                    | x the paper's episodes (and the test rate >= `converged`)  |
 | `ordering`   | :func:`ordering`   | convergence does not come sooner with more intruders       |
+|              |                    | (or, where none converges, reaching a common level)        |
 | `comparison` | :func:`comparison` | cnn vs mlp intervals give the paper's ordering per count   |
 
 How results are aggregated and compared (also used by the report's other sections):
@@ -439,39 +440,90 @@ def ordering(
     window: int,
     claims: Claims,
 ) -> Claim:
-    """Return a claim that the success rate converges later with more intruders."""
+    """Return a claim that the success rate converges later with more intruders.
+
+    Where no count converges and the claim has a ``common_level`` fraction, the counts are
+    compared instead at that fraction of the lowest final rolling success, once the runs reach
+    the paper's training episodes (:func:`_common_level`).
+    """
     statement, title = _texts(spec)
     model, threshold = spec["model"], claims.converged
+    fraction = spec.get("common_level")
     rule = (
         f"Per intruder count, the episode from which the rolling success rate (last {window} "
         f"episodes, mean over seeds) stays >= {threshold:.2f}. Reproduced if it does not "
         "decrease as the count grows (a count that never converges is the slowest) and at "
-        "least one count converges; not tested with fewer than two counts or none converging."
+        "least one count converges; not tested with fewer than two counts"
     )
+    if fraction is None:
+        rule += " or none converging."
+    else:
+        rule += (
+            f". If none converges and the runs reach the paper's {claims.training_episodes:,} "
+            f"episodes, the same comparison at a common level that every count sustains: "
+            f"{float(fraction):g} x the lowest final rolling success among the counts (the "
+            "curves' value at their last common episode); not tested if none converges in "
+            "shorter runs. This fallback was added after the paper-budget study's runs were "
+            "seen to converge at no count."
+        )
     sub = curves[curves["model"] == model]
     ks = sorted(int(k) for k in sub["n_intruders"].unique())
-    found: dict[int, int | None] = {}
-    lasts = []
-    for k in ks:
-        mean = seed_mean_curve(curves, model, k)
-        found[k] = convergence_episode(
-            mean["episode"], mean["success_rate"], threshold, claims.rounding
-        )
-        lasts.append(int(mean["episode"].max()))
+    means = {k: seed_mean_curve(curves, model, k) for k in ks}
+    found = {
+        k: convergence_episode(mean["episode"], mean["success_rate"], threshold, claims.rounding)
+        for k, mean in means.items()
+    }
     if len(ks) < 2:
         what = not_run(f"needs training curves of `{model}` for two counts")
         return Claim(statement, what, "not tested", rule, title)
+    last = min(int(mean["episode"].max()) for mean in means.values())
     measured = (
         f"`{model}`: "
         + "; ".join(f"{intruders(k)}: {_episode_text(found[k])}" for k in ks)
         + "."
-        + _budget_note(min(lasts), claims)
+        + _budget_note(last, claims)
     )
+    if all(e is None for e in found.values()):
+        if fraction is None or last < claims.training_episodes:
+            return Claim(statement, measured, "not tested", rule, title)
+        found, text = _common_level(means, float(fraction), claims.rounding)
+        if found is None:
+            return Claim(statement, measured + " " + text, "not tested", rule, title)
+        measured += " " + text
     order = [math.inf if found[k] is None else found[k] for k in ks]
-    if all(e == math.inf for e in order):
-        return Claim(statement, measured, "not tested", rule, title)
     slower = all(a <= b for a, b in itertools.pairwise(order))
     return Claim(statement, measured, "reproduced" if slower else "not reproduced", rule, title)
+
+
+def _common_level(
+    means: Mapping[int, pd.DataFrame], fraction: float, rounding: float
+) -> tuple[dict[int, int | None] | None, str]:
+    """Return each count's episode from which its seed-mean success stays >= the common level.
+
+    The common level is ``fraction`` x the lowest final value of the curves ``means`` (one per
+    intruder count, :func:`seed_mean_curve`). Returns (None, why) when that level is not
+    positive, and the episodes with a sentence giving the level and them otherwise.
+    """
+    finals = {k: float(mean["success_rate"].iloc[-1]) for k, mean in means.items()}
+    # An undefined final rate (NaN) is the lowest: no level is then common to every count.
+    lowest = min(finals, key=lambda k: -math.inf if math.isnan(finals[k]) else finals[k])
+    level = fraction * finals[lowest]
+    if not level > 0:
+        return None, (
+            f"No common level: the final rolling success with {intruders(lowest)} is "
+            f"{fmt(finals[lowest])}."
+        )
+    found = {
+        k: convergence_episode(mean["episode"], mean["success_rate"], level, rounding)
+        for k, mean in means.items()
+    }
+    text = (
+        f"No count converges; at the common level {fmt(level)} ({fraction:g} x the final "
+        f"{fmt(finals[lowest])} with {intruders(lowest)}): "
+        + "; ".join(f"{intruders(k)}: {_episode_text(e)}" for k, e in found.items())
+        + "."
+    )
+    return found, text
 
 
 def comparison(
