@@ -685,7 +685,11 @@ def own_count_summary(metrics: pd.DataFrame, stat: str) -> pd.DataFrame:
     episodes. ``n`` is the number of seeds. Columns ``policy, n_intruders, mean, low, high,
     n``, in :data:`POLICY_ORDER`.
     """
-    table = own_test_results(metrics)
+    return _own_view(own_test_results(metrics), stat)
+
+
+def _own_view(table: pd.DataFrame, stat: str) -> pd.DataFrame:
+    """Return :func:`own_count_summary`'s columns for ``stat`` from ``own_test_results``."""
     names = {
         "k": "n_intruders",
         stat: "mean",
@@ -726,12 +730,13 @@ def figure_test_bars(metrics_dir: Path, *, out_path: Path) -> Path | None:
     Learned policies on the intruder count they were trained on, averaged over seeds (see
     :func:`own_count_summary`); baselines on every test set.
     """
-    metrics = load_test_metrics(metrics_dir)
-    success = own_count_summary(metrics, "success_rate")
+    # One aggregation (it bootstraps every statistic), two views of it.
+    table = own_test_results(load_test_metrics(metrics_dir))
+    success = _own_view(table, "success_rate")
     if success.empty:
         _skip("test bars", f"no test_<k>.json under {metrics_dir}")
         return None
-    crr = own_count_summary(metrics, "crr")
+    crr = _own_view(table, "crr")
     with _styled():
         fig = Figure(figsize=(12, 4.6), layout="constrained")
         ax_sr, ax_crr = fig.subplots(1, 2)
