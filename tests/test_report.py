@@ -357,6 +357,12 @@ def test_slower_claim_compares_at_a_common_level_when_none_converges(tmp_path, o
     )
     assert claim.verdict == verdict
     assert "fallback was added after" in claim.rule
+    # The other fractions of the claims file are shown, and here (both plateaus ramp up alike)
+    # every one of them orders the counts as the chosen one does.
+    fractions = CLAIMS.spec("slower_with_more_intruders")["sensitivity"]
+    assert "Other fractions, for sensitivity (episodes with 1, 2 intruders)" in claim.measured
+    for other in fractions:
+        assert f"{other:g} x: {verdict} (" in claim.measured, other
 
 
 def test_slower_claim_without_convergence_is_not_tested_in_short_runs_or_without_a_level(

@@ -67,6 +67,9 @@ claims:
     # study's CNN runs were seen to converge at no count (README, "Claim 4: the common level");
     # it was fixed before its verdict was computed. Remove it to get "not tested" there.
     common_level: 0.9
+    # Fractions at which the report also shows the common-level comparison, because the
+    # fraction was chosen after seeing the data; they do not change the verdict.
+    sensitivity: [0.5, 0.6, 0.7, 0.8, 0.85, 0.95, 1.0]
 
   - id: cnn_vs_mlp
     rule: comparison

@@ -489,10 +489,39 @@ def ordering(
         found, text = _common_level(means, float(fraction), claims.rounding)
         if found is None:
             return Claim(statement, measured + " " + text, "not tested", rule, title)
-        measured += " " + text
-    order = [math.inf if found[k] is None else found[k] for k in ks]
-    slower = all(a <= b for a, b in itertools.pairwise(order))
-    return Claim(statement, measured, "reproduced" if slower else "not reproduced", rule, title)
+        measured += " " + text + _sensitivity(means, spec.get("sensitivity") or (), claims)
+    verdict: Verdict = "reproduced" if _slower(found) else "not reproduced"
+    return Claim(statement, measured, verdict, rule, title)
+
+
+def _slower(found: Mapping[int, int | None]) -> bool:
+    """Return whether the episodes do not decrease with the count (None: never, the latest)."""
+    order = [math.inf if found[k] is None else found[k] for k in sorted(found)]
+    return all(a <= b for a, b in itertools.pairwise(order))
+
+
+def _sensitivity(
+    means: Mapping[int, pd.DataFrame], fractions: Sequence[float], claims: Claims
+) -> str:
+    """Return the common-level comparison's outcome at each of ``fractions``, as a sentence.
+
+    The fraction is a choice (made after seeing the data), so the report shows how the
+    verdict moves with it; it does not change the verdict.
+    """
+    parts = []
+    for fraction in fractions:
+        found, _ = _common_level(means, float(fraction), claims.rounding)
+        if found is None:
+            continue
+        episodes = ", ".join("never" if e is None else f"{e:,}" for e in found.values())
+        outcome = "reproduced" if _slower(found) else "not reproduced"
+        parts.append(f"{float(fraction):g} x: {outcome} ({episodes})")
+    if not parts:
+        return ""
+    counts = ints(list(means))
+    return f" Other fractions, for sensitivity (episodes with {counts} intruders): " + (
+        "; ".join(parts) + "."
+    )
 
 
 def _common_level(
