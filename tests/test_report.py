@@ -345,10 +345,9 @@ def test_slower_claim_compares_at_a_common_level_when_none_converges(tmp_path, o
     curves = load_training_curves(runs, WINDOW)
     claim = decide("slower_with_more_intruders", curves, pd.DataFrame(), WINDOW)
     assert "1 intruder: never; 2 intruders: never" in claim.measured
-    level = fraction * min(one[1], two[1]) / 10
-    assert f"common level {level:.3f} ({fraction:g} x the final 0.{min(one[1], two[1])}00" in (
-        claim.measured
-    )
+    lowest = min(one[1], two[1]) / 10  # the lower plateau's rolling success
+    expected = f"common level {fraction * lowest:.3f} ({fraction:g} x the final {lowest:.3f}"
+    assert expected in claim.measured
     # The window holds 7 successes (0.7 >= 0.63) first at the plateau's seventh episode, and
     # never fewer after it.
     first_k1, first_k2 = one[0] + 7, two[0] + 7
