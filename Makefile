@@ -1,14 +1,16 @@
-# One command sets up and runs the study (make repro), one the tests (make test).
-# The virtual environment is built once from the pinned lock file; later runs reuse it.
+# One command sets up and runs the study (make repro), one the tests (make test); `make help`
+# lists the others. The virtual environment is built once from the pinned lock files; later runs
+# reuse it.
 
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+UI_STAMP := $(VENV)/.installed-ui
 # Stage commands call `cdr`: put the environment's scripts first on PATH.
 export PATH := $(abspath $(BIN)):$(PATH)
 
-.PHONY: setup system-deps repro test lint format ui clean-venv
+.PHONY: help setup system-deps repro test lint format ui lab dashboard plots clean-venv
 
 setup: $(STAMP)
 
@@ -18,6 +20,12 @@ $(STAMP): requirements.lock pyproject.toml
 	$(BIN)/python -m pip install --quiet -r requirements.lock
 	$(BIN)/python -m pip install --quiet --no-deps -e .
 	touch $(STAMP)
+
+# JupyterLab and optuna-dashboard, pinned in a lock of their own; requirements.lock constrains
+# the install, so none of its pins moves. `make test` needs them too (tests/test_ui.py).
+$(UI_STAMP): $(STAMP) requirements-ui.lock
+	$(BIN)/python -m pip install --quiet -c requirements.lock -r requirements-ui.lock
+	touch $(UI_STAMP)
 
 repro: $(STAMP)
 	dvc repro
@@ -30,7 +38,7 @@ system-deps:
 	  $(SUDO) apt-get update -qq && \
 	  DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq postgresql >/dev/null; }
 
-test: $(STAMP) system-deps
+test: $(STAMP) $(UI_STAMP) system-deps
 	$(BIN)/pytest -n 2 --dist loadfile
 
 lint: $(STAMP)
@@ -44,5 +52,42 @@ format: $(STAMP)
 ui: $(STAMP)
 	$(BIN)/mlflow ui --backend-store-uri sqlite:///mlflow.db --default-artifact-root ./mlartifacts
 
+LAB_PORT ?= 8888
+# Jupyter refuses to run as root unless told: containers often are root.
+ALLOW_ROOT := $(shell [ "$$(id -u)" = 0 ] && echo --allow-root)
+lab: $(UI_STAMP)
+	$(BIN)/jupyter lab --no-browser --ServerApp.ip=127.0.0.1 --ServerApp.port=$(LAB_PORT) \
+	  --ServerApp.port_retries=0 --ServerApp.root_dir=notebooks $(ALLOW_ROOT)
+
+# The tuning studies: optuna.db where `cdr tune` (the tune stage) wrote one here; on a fresh
+# clone, which reuses the committed tuning, the committed trials rebuilt by tools/tuning_db.py.
+DASHBOARD_PORT ?= 8080
+COMMITTED_DB := optuna-committed.db
+DASHBOARD_DB := $(if $(wildcard optuna.db),optuna.db,$(COMMITTED_DB))
+dashboard: $(UI_STAMP) $(DASHBOARD_DB)
+	$(BIN)/optuna-dashboard --host 127.0.0.1 --port $(DASHBOARD_PORT) sqlite:///$(DASHBOARD_DB)
+
+$(COMMITTED_DB): tools/tuning_db.py params.yaml dvc.lock $(wildcard reports/metrics/tune/*.json) \
+  | $(STAMP)
+	$(BIN)/python tools/tuning_db.py --out $@
+
+# dvc.yaml's top-level plots in dvc_plots/index.html, readable offline (the template inlines
+# vega). Without these targets, `dvc plots show` adds the train stages' per-file plots.
+PLOTS ?= training_curves validation_curves
+PLOTS_OUT ?= dvc_plots
+plots: $(STAMP)
+	$(BIN)/dvc plots show --html-template .dvc/plots/offline.html -o $(PLOTS_OUT) $(PLOTS)
+
 clean-venv:
 	rm -rf $(VENV)
+
+help:
+	@echo "make setup      the virtual environment .venv from requirements.lock"
+	@echo "make repro      the whole study (dvc repro)"
+	@echo "make test       the test suite (pytest, 2 workers)"
+	@echo "make lint       ruff check and format check; make format to apply them"
+	@echo "make ui         MLflow UI on sqlite:///mlflow.db, http://127.0.0.1:5000"
+	@echo "make lab        JupyterLab on notebooks/, http://127.0.0.1:$(LAB_PORT) (LAB_PORT=...)"
+	@echo "make dashboard  optuna-dashboard on the tuning studies, http://127.0.0.1:$(DASHBOARD_PORT)"
+	@echo "make plots      the training curves in dvc_plots/index.html (offline)"
+	@echo "make clean-venv remove .venv"

@@ -290,9 +290,70 @@ stages:
           cache: false
 
 plots:
-  - training_crr:
-      template: linear
+  # Drawn offline by `make plots` into dvc_plots/index.html: every run on one figure per source,
+  # a panel per field and intruder count, a line per run coloured by model and dashed by seed
+  # (template .dvc/plots/runs.json). DVC's top-level plots take no matrix, so the files are
+  # listed; tests/test_ui.py checks they are train.models x train.intruders x train.seeds. A
+  # plain `dvc plots show` adds the train stages' own per-file plots.
+  - training_curves:
+      title: Training curves of every run (rolling over ${train.rolling_window} episodes)
+      template: runs
       x: episode
+      x_label: training episode
+      y_label: rolling rate
       y:
-        runs/cnn_1_s0/episodes.csv: crr
-        runs/mlp_1_s0/episodes.csv: crr
+        runs/cnn_1_s0/episodes.csv: [success_rate, crr]
+        runs/cnn_1_s1/episodes.csv: [success_rate, crr]
+        runs/cnn_1_s2/episodes.csv: [success_rate, crr]
+        runs/cnn_2_s0/episodes.csv: [success_rate, crr]
+        runs/cnn_2_s1/episodes.csv: [success_rate, crr]
+        runs/cnn_2_s2/episodes.csv: [success_rate, crr]
+        runs/cnn_3_s0/episodes.csv: [success_rate, crr]
+        runs/cnn_3_s1/episodes.csv: [success_rate, crr]
+        runs/cnn_3_s2/episodes.csv: [success_rate, crr]
+        runs/cnn_4_s0/episodes.csv: [success_rate, crr]
+        runs/cnn_4_s1/episodes.csv: [success_rate, crr]
+        runs/cnn_4_s2/episodes.csv: [success_rate, crr]
+        runs/mlp_1_s0/episodes.csv: [success_rate, crr]
+        runs/mlp_1_s1/episodes.csv: [success_rate, crr]
+        runs/mlp_1_s2/episodes.csv: [success_rate, crr]
+        runs/mlp_2_s0/episodes.csv: [success_rate, crr]
+        runs/mlp_2_s1/episodes.csv: [success_rate, crr]
+        runs/mlp_2_s2/episodes.csv: [success_rate, crr]
+        runs/mlp_3_s0/episodes.csv: [success_rate, crr]
+        runs/mlp_3_s1/episodes.csv: [success_rate, crr]
+        runs/mlp_3_s2/episodes.csv: [success_rate, crr]
+        runs/mlp_4_s0/episodes.csv: [success_rate, crr]
+        runs/mlp_4_s1/episodes.csv: [success_rate, crr]
+        runs/mlp_4_s2/episodes.csv: [success_rate, crr]
+  - validation_curves:
+      title: Validation during training (${train.eval_episodes} validation scenarios per evaluation)
+      template: runs
+      x: timesteps
+      x_label: training steps
+      y_label: rate
+      y:
+        runs/cnn_1_s0/evaluations.csv: [success_rate, crr]
+        runs/cnn_1_s1/evaluations.csv: [success_rate, crr]
+        runs/cnn_1_s2/evaluations.csv: [success_rate, crr]
+        runs/cnn_2_s0/evaluations.csv: [success_rate, crr]
+        runs/cnn_2_s1/evaluations.csv: [success_rate, crr]
+        runs/cnn_2_s2/evaluations.csv: [success_rate, crr]
+        runs/cnn_3_s0/evaluations.csv: [success_rate, crr]
+        runs/cnn_3_s1/evaluations.csv: [success_rate, crr]
+        runs/cnn_3_s2/evaluations.csv: [success_rate, crr]
+        runs/cnn_4_s0/evaluations.csv: [success_rate, crr]
+        runs/cnn_4_s1/evaluations.csv: [success_rate, crr]
+        runs/cnn_4_s2/evaluations.csv: [success_rate, crr]
+        runs/mlp_1_s0/evaluations.csv: [success_rate, crr]
+        runs/mlp_1_s1/evaluations.csv: [success_rate, crr]
+        runs/mlp_1_s2/evaluations.csv: [success_rate, crr]
+        runs/mlp_2_s0/evaluations.csv: [success_rate, crr]
+        runs/mlp_2_s1/evaluations.csv: [success_rate, crr]
+        runs/mlp_2_s2/evaluations.csv: [success_rate, crr]
+        runs/mlp_3_s0/evaluations.csv: [success_rate, crr]
+        runs/mlp_3_s1/evaluations.csv: [success_rate, crr]
+        runs/mlp_3_s2/evaluations.csv: [success_rate, crr]
+        runs/mlp_4_s0/evaluations.csv: [success_rate, crr]
+        runs/mlp_4_s1/evaluations.csv: [success_rate, crr]
+        runs/mlp_4_s2/evaluations.csv: [success_rate, crr]
