@@ -1,13 +1,44 @@
-"""Shared fixtures: the default world, a small generated dataset and that dataset on disk."""
+"""Shared fixtures: the default world, a small generated dataset and that dataset on disk.
+
+Also the thread settings the whole suite relies on, set here, once, before numpy or torch is
+imported (a BLAS library reads them when it loads), and inherited by every subprocess a test
+starts (``cdr train`` killed and resumed, ``dvc repro`` of a scratch copy):
+
+* One BLAS and OpenMP thread per process. ``make test`` runs ``pytest -n 2``, two workers on
+  two cores, and the tests that train set ``train.torch_threads: 1``; a numpy or MKL call that
+  split a product over threads it may not get would add oversubscription and, where a library
+  sizes its blocks by thread count, another summation order in one process than in the other.
+  Bit-exact comparisons (a killed and resumed run against an uninterrupted one, a run against
+  its repeat) compare two runs of this one machine under these same settings.
+* ``MKL_CBWR=COMPATIBLE``: MKL's conditional numerical reproducibility. Without it MKL may pick
+  a kernel by the memory alignment of its operands, which differs between two processes that
+  allocate differently (a resumed run against an uninterrupted one); the compatible code path
+  gives the same bits whatever the alignment, on this machine. It is not asked to make two
+  CPUs agree: float results of training differ across CPUs, and no test compares with a number
+  made on another machine.
+
+Stage commands outside the tests run with the thread counts their params record
+(``train.torch_threads``), as the committed results did.
+"""
 
 from __future__ import annotations
 
-from pathlib import Path
+import os
 
-import pytest
+for _name, _value in {
+    "OMP_NUM_THREADS": "1",
+    "MKL_NUM_THREADS": "1",
+    "OPENBLAS_NUM_THREADS": "1",
+    "MKL_CBWR": "COMPATIBLE",
+}.items():
+    os.environ[_name] = _value
 
-from cdr.config import WorldConfig
-from cdr.scenarios import ScenarioSet, generate_scenarios, write_scenarios
+from pathlib import Path  # noqa: E402
+
+import pytest  # noqa: E402
+
+from cdr.config import WorldConfig  # noqa: E402
+from cdr.scenarios import ScenarioSet, generate_scenarios, write_scenarios  # noqa: E402
 
 
 @pytest.fixture(scope="session")
