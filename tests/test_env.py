@@ -338,7 +338,8 @@ def test_the_default_reward_is_params_yaml_s():
     assert m["episode_return"] == pytest.approx(19.625)
 
 
-#: Where the README's reward table and the ConflictEnv docstring state each reward default:
+#: Where the environment's page (docs/environment.md) and the ConflictEnv docstring state each
+#: reward default:
 #: the term's value is sign x the RewardConfig field.
 REWARD_TABLE = {
     "proximity": ("proximity_weight", 1.0),
@@ -352,9 +353,10 @@ REWARD_TABLE = {
 
 
 def readme_environment_section() -> str:
-    text = (ROOT / "README.md").read_text()
-    start = text.index("## The environment")
-    return text[start : text.index("\n### ", start)]
+    """Return the environment's page up to its scenarios section (the reward table's part)."""
+    text = (ROOT / "docs" / "environment.md").read_text()
+    start = text.index("# The environment")
+    return text[start : text.index("\n## Scenarios", start)]
 
 
 def test_the_readme_reward_table_states_the_default_reward():
@@ -365,7 +367,7 @@ def test_the_readme_reward_table_states_the_default_reward():
     stated = {name: float(value) for name, value in rows}
     assert stated.keys() == REWARD_TABLE.keys()
     for name, (field, sign) in REWARD_TABLE.items():
-        assert stated[name] == sign * getattr(reward, field), f"README reward row {name!r}"
+        assert stated[name] == sign * getattr(reward, field), f"docs reward row {name!r}"
     # The progress row's "decisions' worth of flight": 2.5 px/step x 8 steps.
     decision_px = ScenarioConfig().own_speed_min * WorldConfig().steps_per_action
     assert f"decisions' worth of flight ({decision_px:g} px)" in readme_environment_section()

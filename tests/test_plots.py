@@ -20,7 +20,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 from PIL import Image
 
-from cdr import geometry, plots, results
+from cdr import aggregates, geometry, plots, results
 from cdr.agents.callbacks import EPISODE_COLUMNS
 from cdr.baselines import make_baseline
 from cdr.config import EnvConfig, Params, WorldConfig
@@ -145,7 +145,7 @@ def test_seed_band_by_hand():
             "success_rate": [0.2, 0.4, 0.5, 0.5, 1.0],
         }
     )
-    band = plots.seed_band(curves, "success_rate").set_index("episode")
+    band = aggregates.seed_mean_curve(curves, "success_rate").set_index("episode")
     # Episode 3 is reached by seed 0 only: cut, so the mean does not jump where a run ends.
     assert list(band.index) == [1, 2]
     assert band.loc[1, "mean"] == pytest.approx(0.3)
@@ -158,7 +158,7 @@ def test_seed_band_of_one_seed_has_no_band():
     curves = pd.DataFrame(
         {"model": "cnn", "n_intruders": 1, "seed": 0, "episode": [1, 2], "crr": [0.0, 1.0]}
     )
-    band = plots.seed_band(curves, "crr")
+    band = aggregates.seed_mean_curve(curves, "crr")
     assert band["mean"].tolist() == [0.0, 1.0] and band["low"].isna().all()
 
 

@@ -33,6 +33,8 @@ from cdr.report import (
 )
 from cdr.results import load_test_metrics, load_training_curves
 
+SRC_CLAIMS = Path(__file__).resolve().parents[1] / "src" / "cdr" / "claims.yaml"
+
 CLAIMS = load_claims()
 CONVERGED = CLAIMS.converged
 
@@ -477,7 +479,23 @@ def test_verdicts_follow_the_claims_file(study, tmp_path):
     assert claim.verdict == "not reproduced"
     spec["rule"] = "guess"
     path.write_text(yaml.safe_dump(data))
-    with pytest.raises(ValueError, match="rule 'guess'"):
+    with pytest.raises(ValueError, match=r"claims\.2: Input tag 'guess' found using 'rule'"):
+        load_claims(path)
+
+
+def test_a_misspelt_or_missing_claims_key_is_refused_by_name(tmp_path):
+    data = yaml.safe_load((SRC_CLAIMS).read_text())
+    timing = next(c for c in data["claims"] if c["rule"] == "timing")
+    timing["epsiodes"] = timing.pop("episodes")  # a typo: refused when the file is read
+    path = tmp_path / "claims.yaml"
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(ValueError, match=r"claims\.1\.timing\.epsiodes") as typo:
+        load_claims(path)
+    assert "claims.1.timing.episodes" in str(typo.value)  # ... and the key it lacks, by name
+    data["thresholds"]["converged"] = 1.5
+    del data["claims"][1]
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(ValueError, match=r"thresholds\.converged"):
         load_claims(path)
 
 

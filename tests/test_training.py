@@ -217,7 +217,7 @@ def test_mlflow_run_holds_params_tags_metrics_and_artifacts(
 
     assert MlflowClient().get_experiment(run.info.experiment_id).name == "train"
     assert run.info.status == "FINISHED"
-    assert run.info.run_name == f"{model}-{RUNS[model]}i-s0"
+    assert run.info.run_name == f"{model}_{RUNS[model]}_s0"
     assert run.data.params["agent.learning_rate"] == "0.025"  # Table 1
     assert run.data.params["agent.eps_threshold_episodes"] == str(EPS_THRESHOLD)
     assert run.data.params["run.model"] == model

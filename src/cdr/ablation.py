@@ -24,7 +24,6 @@ impossible combination is refused by name before anything trains.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any, Literal
@@ -39,6 +38,8 @@ from cdr.agents.presets import Departure, best_params, merge, read_best
 from cdr.aggregates import seed_aggregate
 from cdr.atomic import write_text
 from cdr.config import ConfigError, Params, StrictModel, load_params, read_yaml, validate
+from cdr.names import EPISODES, MODEL_BEST, run_label
+from cdr.results import read_episodes, read_test_summary, training_curve
 
 # The best preset's reading lives with the other presets (cdr.agents.presets), so that the
 # default study's train stage does not depend on this module; re-exported here.
@@ -46,8 +47,6 @@ __all__ = ["BEST", "AblationConfig", "Departure", "best_params", "merge", "read_
 
 #: The name of the combined configuration, and of its preset.
 BEST = "best"
-#: Objective of the selection, as the tune stage's: success, then CRR.
-TIE_BREAK = 0.001
 
 
 class BestConfig(StrictModel):
@@ -220,13 +219,6 @@ def check_configs(base: Params, ablation: AblationConfig) -> None:
 # --- results -----------------------------------------------------------------------------
 
 
-def run_label(model: str, n_intruders: int, seed: int) -> str:
-    """Return a run's folder name, as the default study names it (``mlp_1_s0``)."""
-    from cdr.results import RunId
-
-    return RunId(model, n_intruders, seed).label
-
-
 def group(name: str) -> Path:
     """Return the sub-path of configuration ``name`` in every folder: ``configs/<name>`` or
     ``best`` (apart, so that the selection can depend on all single configs and not on best)."""
@@ -254,15 +246,6 @@ def episodes_dir(ablation: AblationConfig) -> Path:
     return Path(ablation.reports_dir) / "episodes" / BEST
 
 
-def _read_json(path: Path) -> dict[str, Any]:
-    try:
-        return json.loads(path.read_text())
-    except FileNotFoundError:
-        raise FileNotFoundError(f"{path} is missing: run its ablation stage first") from None
-    except json.JSONDecodeError as err:
-        raise ValueError(f"{path}: corrupt JSON ({err})") from None
-
-
 #: Rates of the table, each with ``_ci_low`` / ``_ci_high`` in the evaluation summaries.
 TABLE_METRICS = (
     "success_rate",
@@ -288,22 +271,28 @@ def seed_mean(summaries: list[dict[str, Any]], key: str) -> tuple[float, float, 
     return agg.mean, agg.mean_low, agg.mean_high
 
 
-def config_results(ablation: AblationConfig, name: str, model: str) -> list[dict[str, Any]]:
-    """Return one row per (training count, test count) of ``name``: seed means, intervals."""
+def config_results(
+    ablation: AblationConfig, name: str, model: str, window: int
+) -> list[dict[str, Any]]:
+    """Return one row per (training count, test count) of ``name``: seed means, intervals.
+
+    ``window`` is the rolling window of the training curves (``train.rolling_window``).
+    """
     rows = []
     runs = ablation.runs_of(name)
     for n_train in sorted({n for n, _ in runs}):
         seeds = [s for n, s in runs if n == n_train]
         episodes_to = [
             _episodes_to_target(
-                runs_dir(ablation, name) / run_label(model, n_train, s) / "episodes.csv",
+                runs_dir(ablation, name) / run_label(model, n_train, s) / EPISODES,
                 ablation.targets.rolling_rate,
+                window,
             )
             for s in seeds
         ]
         for k in ablation.tests_of(name, n_train):
             summaries = [
-                _read_json(
+                read_test_summary(
                     metrics_dir(ablation, name) / run_label(model, n_train, s) / f"test_{k}.json"
                 )
                 for s in seeds
@@ -330,7 +319,7 @@ def config_results(ablation: AblationConfig, name: str, model: str) -> list[dict
 def baseline_results(ablation: AblationConfig, policy: str) -> list[dict[str, Any]]:
     rows = []
     for k in ablation.baseline_tests():
-        s = _read_json(baseline_dir(ablation, policy) / f"test_{k}.json")
+        s = read_test_summary(baseline_dir(ablation, policy) / f"test_{k}.json")
         row: dict[str, Any] = {
             "config": policy,
             "model": None,
@@ -360,17 +349,16 @@ def _mean_or_none(values: list[int | None]) -> float | None:
     return float(np.mean(values))
 
 
-def _episodes_to_target(episodes_csv: Path, rate: float, window: int = 100) -> int | None:
-    from cdr.results import read_episodes, training_curve
-
+def _episodes_to_target(episodes_csv: Path, rate: float, window: int) -> int | None:
     if not episodes_csv.is_file():
         raise FileNotFoundError(f"{episodes_csv} is missing: run its ablation train stage first")
     curve = training_curve(read_episodes(episodes_csv), window)
     return rates.episodes_to_threshold(curve["success_rate"], rate, curve["episode"])
 
 
-def score(row: dict[str, Any]) -> float:
-    return float(row["success_rate"]) + TIE_BREAK * float(row["crr"])
+def score(row: dict[str, Any], tie_break_weight: float) -> float:
+    """Return the selection's objective of a result row, the tune stage's: success, then CRR."""
+    return float(row["success_rate"]) + tie_break_weight * float(row["crr"])
 
 
 def _leaves(overrides: dict[str, Any], prefix: str = "") -> set[str]:
@@ -387,17 +375,18 @@ def select_best(
 ) -> dict[str, Any]:
     """Return the ``best`` preset: each model's improving departures combined; the better one.
 
-    A departure *improves* when its seed-mean test score (success rate + 0.001 CRR, the tune
-    stage's objective) on the ablation's intruder count beats its model's base. The model whose
-    best single configuration scored highest gives the preset. Its improving departures are
-    merged one by one, the larger gain first, and one is left out (under ``skipped``, with the
-    reason) when it sets a key that a larger gain set (two observation modes, say), or when
-    the merge is refused: by :class:`cdr.config.Params`, or by :func:`conflict` (random shift
-    on the diagram, whose gain was measured on the paper's image). If no departure improved,
-    the preset is that model's base. A greedy, documented choice: combinations are not
-    searched, and whether the merged ones add up is what the best runs measure.
+    A departure *improves* when its seed-mean test score (success rate +
+    ``tune.tie_break_weight`` x CRR, the tune stage's objective) on the ablation's intruder
+    count beats its model's base. The model whose best single configuration scored highest gives
+    the preset. Its improving departures are merged one by one, the larger gain first, and one
+    is left out (under ``skipped``, with the reason) when it sets a key that a larger gain set
+    (two observation modes, say), or when the merge is refused: by :class:`cdr.config.Params`,
+    or by :func:`conflict` (random shift on the diagram, whose gain was measured on the paper's
+    image). If no departure improved, the preset is that model's base. A greedy, documented
+    choice: combinations are not searched, and whether the merged ones add up is what the best
+    runs measure.
     """
-    scores = {name: score(rows[0]) for name, rows in results.items()}
+    scores = {name: score(rows[0], base.tune.tie_break_weight) for name, rows in results.items()}
     best_model = max(
         ablation.bases,
         key=lambda m: max(scores[c] for c, d in ablation.configs.items() if d.model == m),
@@ -455,12 +444,20 @@ def write_best(ablation: AblationConfig, best: dict[str, Any]) -> Path:
     return path
 
 
-def collect(ablation: AblationConfig, with_best: bool = True) -> dict[str, list[dict[str, Any]]]:
-    """Return every configuration's result rows (and the baselines'), by name."""
-    out = {name: config_results(ablation, name, d.model) for name, d in ablation.configs.items()}
+def collect(
+    ablation: AblationConfig, window: int, with_best: bool = True
+) -> dict[str, list[dict[str, Any]]]:
+    """Return every configuration's result rows (and the baselines'), by name.
+
+    ``window`` is the rolling window of the training curves (``train.rolling_window``).
+    """
+    out = {
+        name: config_results(ablation, name, d.model, window)
+        for name, d in ablation.configs.items()
+    }
     if with_best:
         best = read_best(best_path(ablation))
-        out[BEST] = config_results(ablation, BEST, best.model)
+        out[BEST] = config_results(ablation, BEST, best.model, window)
     for policy in ablation.baselines:
         out[policy] = baseline_results(ablation, policy)
     return out
@@ -547,7 +544,7 @@ def evaluate_stage(base: Params, ablation: AblationConfig, name: str) -> list[Pa
             dataset_path(p.generate.out_dir, "test", k),
             out,
             p,
-            model_path=Path(p.train.models_dir) / label / "model_best.zip",
+            model_path=Path(p.train.models_dir) / label / MODEL_BEST,
             episodes_csv=episodes,
             limit=ablation.test_scenarios,
         )
@@ -582,24 +579,27 @@ def select_stage(ablation: AblationConfig, base: Params | None = None) -> dict[s
     """
     if base is None:
         base = load_params(ablation.params)
+    window = base.train.rolling_window
     results = {
-        name: config_results(ablation, name, d.model) for name, d in ablation.configs.items()
+        name: config_results(ablation, name, d.model, window)
+        for name, d in ablation.configs.items()
     }
     best = select_best(base, ablation, results)
     write_best(ablation, best)
     return best
 
 
-def training_curves(ablation: AblationConfig, names: Iterable[str]) -> pd.DataFrame:
-    """Return the rolling success rate of every run of ``names``, one row per episode."""
-    from cdr.results import read_episodes, training_curve
+def training_curves(ablation: AblationConfig, names: Iterable[str], window: int) -> pd.DataFrame:
+    """Return the rolling success rate of every run of ``names``, one row per episode.
 
+    ``window`` is the rolling window (``train.rolling_window``).
+    """
     parts = []
     for name in names:
         model = departure(ablation, name).model
         for n, seed in ablation.runs_of(name):
-            path = runs_dir(ablation, name) / run_label(model, n, seed) / "episodes.csv"
-            curve = training_curve(read_episodes(path), 100)
+            path = runs_dir(ablation, name) / run_label(model, n, seed) / EPISODES
+            curve = training_curve(read_episodes(path), window)
             curve["config"], curve["model"], curve["n_intruders"], curve["seed"] = (
                 name,
                 model,

@@ -8,16 +8,27 @@ percentile interval from a stratified bootstrap over runs.
 The score matrix rliable takes has shape ``(n_seeds, n_tasks)``. Here a task is one (policy,
 intruder count) and each aggregate covers one, so ``n_tasks == 1`` and the stratified
 bootstrap simply resamples the seeds with replacement.
+
+Also the two seed aggregates that the figures and the report share, defined once here:
+:func:`own_test_results` (every policy on its own test set, over seeds) and
+:func:`seed_mean_curve` (a training curve's mean over seeds, with its band).
 """
 
 from __future__ import annotations
 
 import functools
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from types import ModuleType
+from typing import Any
 
 import numpy as np
+import pandas as pd
+from scipy import stats
+
+from cdr.names import MODELS, STATISTICS
+from cdr.results import policy_order
 
 #: Coverage of the intervals.
 CONFIDENCE = 0.95
@@ -126,3 +137,92 @@ def _bootstrap(scores: tuple[float, ...], reps: int, seed: int) -> SeedAggregate
         float(iqm_high),
         len(scores),
     )
+
+
+# --------------------------------------------------------------------------------------------
+# The seed aggregates of the figures and the report
+# --------------------------------------------------------------------------------------------
+
+
+def own_test_results(tests: pd.DataFrame, n_boot: int = N_BOOT, seed: int = 0) -> pd.DataFrame:
+    """Return one row per (policy, k) on its own test set, aggregated over seeds.
+
+    ``tests`` is :func:`cdr.results.load_test_metrics`. Learned agents count only on the test
+    set with ``n_intruders == train_intruders``. For each statistic ``s`` of a learned agent
+    (:func:`cdr.aggregates.seed_aggregate`): ``s`` the mean over seeds, ``s_iqm`` the
+    interquartile mean over seeds, ``s_ci_low`` / ``s_ci_high`` the 95% stratified bootstrap
+    interval of the mean over seeds (rliable, ``n_boot`` resamples seeded with ``seed``: the
+    defaults of ``Params.evaluate``), ``s_std`` the seeds' standard deviation (NaN for one
+    seed). With one seed the interval is that run's own. A baseline (one evaluation, no seeds)
+    keeps its own episode-bootstrap interval, and its ``s_iqm`` is ``s``. Also ``n_seeds`` and
+    ``n_episodes`` (test episodes per seed). Sorted by policy (learned agents, then baselines)
+    and ``k``.
+    """
+    columns = ["policy", "k", "n_seeds", "n_episodes"]
+    for s in STATISTICS:
+        columns += [s, f"{s}_iqm", f"{s}_std", f"{s}_ci_low", f"{s}_ci_high"]
+    if tests.empty:
+        return pd.DataFrame(columns=columns)
+    learned = tests["policy"].isin(MODELS)
+    own = tests[~learned | (tests["train_intruders"] == tests["n_intruders"])]
+    rows = []
+    for (policy, k), group in own.groupby(["policy", "n_intruders"], sort=False):
+        row: dict[str, Any] = {
+            "policy": policy,
+            "k": int(k),
+            "n_seeds": len(group),
+            "n_episodes": group["n_episodes"].mean(),
+        }
+        for s in STATISTICS:
+            row[f"{s}_std"] = group[s].std(ddof=1) if len(group) > 1 else math.nan
+            first = group.iloc[0]
+            own_interval = (first[f"{s}_ci_low"], first[f"{s}_ci_high"])
+            if policy not in MODELS:
+                row[s] = row[f"{s}_iqm"] = first[s]
+                row[f"{s}_ci_low"], row[f"{s}_ci_high"] = own_interval
+                continue
+            agg = seed_aggregate(group[s].to_numpy(), own_interval, reps=n_boot, seed=seed)
+            row[s], row[f"{s}_iqm"] = agg.mean, agg.iqm
+            row[f"{s}_ci_low"], row[f"{s}_ci_high"] = agg.mean_low, agg.mean_high
+        rows.append(row)
+    frame = pd.DataFrame(rows, columns=columns)
+    frame["_order"] = [policy_order(p) for p in frame["policy"]]
+    return frame.sort_values(["_order", "k"]).drop(columns="_order").reset_index(drop=True)
+
+
+def seed_mean_curve(
+    curves: pd.DataFrame, value: str, confidence: float = CONFIDENCE
+) -> pd.DataFrame:
+    """Return the mean of the training curve ``value`` over seeds per episode, with its band.
+
+    ``curves`` is :func:`cdr.results.load_training_curves`. One row per ``(model, n_intruders,
+    episode)`` with ``mean``, ``low``, ``high`` (the Student-t ``confidence`` band of the mean)
+    and ``n_seeds`` (the seeds with a defined value there). Only the episodes every seed of that
+    (model, intruders) pair reached are kept, so that the mean does not jump where a shorter run
+    ends. With fewer than two seeds the band is NaN.
+    """
+    columns = ["model", "n_intruders", "episode", "mean", "low", "high", "n_seeds"]
+    if curves.empty:
+        return pd.DataFrame(columns=columns)
+    parts = []
+    for (model, k), group in curves.groupby(["model", "n_intruders"], sort=False):
+        last = group.groupby("seed")["episode"].max().min()
+        g = group[group["episode"] <= last].groupby("episode")[value]
+        mean, std, n = g.mean(), g.std(ddof=1), g.count()
+        with np.errstate(invalid="ignore", divide="ignore"):
+            t = stats.t.ppf(0.5 + confidence / 2, (n - 1).where(n > 1))
+            half = t * std / np.sqrt(n)
+        parts.append(
+            pd.DataFrame(
+                {
+                    "model": model,
+                    "n_intruders": k,
+                    "episode": mean.index.to_numpy(),
+                    "mean": mean.to_numpy(),
+                    "low": (mean - half).to_numpy(),
+                    "high": (mean + half).to_numpy(),
+                    "n_seeds": n.to_numpy(),
+                }
+            )
+        )
+    return pd.concat(parts, ignore_index=True)[columns]

@@ -51,8 +51,6 @@ interval.
 
 from __future__ import annotations
 
-import json
-import math
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields
@@ -66,29 +64,16 @@ import pandas as pd
 from gymnasium import spaces
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from cdr.atomic import atomic_path, write_text
+from cdr.atomic import atomic_path
 from cdr.baselines import Baseline
 from cdr.config import PAPER_OBSERVATIONS, EnvConfig, ObservationMode, Params, WorldConfig
 from cdr.env import ConflictEnv, EpisodeAccounting
-from cdr.scenarios import Scenario, ScenarioSet, nominal_encounters
+from cdr.names import MODELS, STATISTICS
+from cdr.records import RecordedEpisode, RunInfo, write_json, write_recorded_episode
+from cdr.scenarios import ScenarioSet, nominal_encounters
 
 #: The columns of :func:`run_episodes`' table, in order.
 EPISODE_COLUMNS = ("scenario_id", *(f.name for f in fields(EpisodeAccounting)))
-#: Statistics of :func:`summarize` that come with a bootstrap interval, in order.
-STATISTICS = (
-    "success_rate",
-    "crr",
-    "collision_rate",
-    "out_of_bounds_rate",
-    "timeout_rate",
-    "los_per_episode",
-    "induced_los_per_episode",
-    "mean_min_separation",
-    "extra_path_pct",
-    "extra_time_pct",
-    "heading_changes_per_episode",
-    "speed_changes_per_episode",
-)
 #: Bootstrap resamples are drawn in blocks of about this many episode indices, which bounds the
 #: memory of the resample matrix for large evaluations.
 _BOOTSTRAP_BLOCK = 4_000_000
@@ -386,33 +371,9 @@ def summarize(
 # --------------------------------------------------------------------------------------------
 
 
-def _jsonable(value: Any) -> Any:
-    """Return ``value`` as plain JSON types; NaN and infinities become ``None`` (null)."""
-    if isinstance(value, Mapping):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, list | tuple | np.ndarray):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, bool | np.bool_):
-        return bool(value)
-    if isinstance(value, int | np.integer):
-        return int(value)
-    if isinstance(value, float | np.floating):
-        return float(value) if math.isfinite(value) else None
-    if value is None or isinstance(value, str):
-        return value
-    if value is pd.NA:
-        return None
-    raise TypeError(f"cannot write a {type(value).__name__} ({value!r}) to JSON")
-
-
-def _write_json_atomic(data: Any, path: str | Path) -> Path:
-    text = json.dumps(_jsonable(data), sort_keys=True, indent=2, allow_nan=False) + "\n"
-    return write_text(path, text)
-
-
 def write_summary(summary: Mapping[str, float], path: str | Path) -> Path:
     """Write ``summary`` as a JSON object (sorted keys, NaN as null) atomically; return the path."""
-    return _write_json_atomic(dict(summary), path)
+    return write_json(dict(summary), path)
 
 
 def write_episodes(episodes: pd.DataFrame, path: str | Path) -> Path:
@@ -421,7 +382,7 @@ def write_episodes(episodes: pd.DataFrame, path: str | Path) -> Path:
         with atomic_path(path) as tmp:
             episodes.to_csv(tmp, index=False)
         return Path(path)
-    return _write_json_atomic(episodes.to_dict(orient="records"), path)
+    return write_json(episodes.to_dict(orient="records"), path)
 
 
 # --------------------------------------------------------------------------------------------
@@ -449,103 +410,10 @@ def showcase_scenario(
     return int(enough[0]) if enough.size else int(np.argmax(counts))
 
 
-#: Fields of :class:`cdr.scenarios.Scenario` stored as arrays of one value per intruder.
-_INTRUDER_FIELDS = tuple(f.name for f in fields(Scenario) if f.name.startswith("intruder_"))
-
-
-@dataclass(frozen=True)
-class RecordedEpisode:
-    """One greedy test episode as the figures draw it: the scenario, the flown path, the outcome.
-
-    The evaluate stage writes one per policy and test set (:func:`write_recorded_episode`), so
-    that figure 6 and the GIFs are drawn from data and need no model file.
-    """
-
-    policy: str
-    """The policy flown (``cnn``, ``mvp``, ...)."""
-    scenarios: str
-    """The scenario set the episode comes from."""
-    scenario_index: int
-    """Index of the scenario in that set (:func:`showcase_scenario`)."""
-    scenario: Scenario
-    """The scenario's initial conditions: with :mod:`cdr.geometry`, every intruder's track."""
-    trajectory: np.ndarray
-    """``(n_points, 3)`` ownship ``(t, x, y)`` (steps, px), one point per decision boundary."""
-    episode: dict[str, Any]
-    """The episode's row of :func:`run_episodes` (NaN stored as None)."""
-    train_intruders: int | None = None
-    """Intruder count the learned policy was trained on (None for a baseline)."""
-    train_seed: int | None = None
-    """Seed of the learned policy's training run (None for a baseline)."""
-
-    @property
-    def n_intruders(self) -> int:
-        """Return the scenario's intruder count."""
-        return self.scenario.n_intruders
-
-    def to_json(self) -> dict[str, Any]:
-        """Return the record as plain JSON types (the trajectory as columns ``t``, ``x``, ``y``)."""
-        traj = np.asarray(self.trajectory, dtype=np.float64)
-        return _jsonable(
-            {
-                "policy": self.policy,
-                "n_intruders": self.n_intruders,
-                "scenarios": self.scenarios,
-                "scenario_index": self.scenario_index,
-                "train_intruders": self.train_intruders,
-                "train_seed": self.train_seed,
-                "scenario": {f.name: getattr(self.scenario, f.name) for f in fields(Scenario)},
-                "episode": self.episode,
-                "trajectory": {"t": traj[:, 0], "x": traj[:, 1], "y": traj[:, 2]},
-            }
-        )
-
-    @classmethod
-    def from_json(cls, data: Mapping[str, Any]) -> RecordedEpisode:
-        """Return the record that :meth:`to_json` wrote; ``KeyError`` or ``ValueError`` if bad."""
-        s = data["scenario"]
-        scenario = Scenario(
-            **{
-                f.name: (
-                    np.asarray(s[f.name], dtype=np.int64 if f.name == "intruder_spawn" else float)
-                    if f.name in _INTRUDER_FIELDS
-                    else float(s[f.name])
-                )
-                for f in fields(Scenario)
-            }
-        )
-        t = data["trajectory"]
-        trajectory = np.column_stack([np.asarray(t[c], dtype=np.float64) for c in "txy"])
-        if trajectory.shape[0] < 1:
-            raise ValueError("trajectory is empty: expected at least the starting point")
-        if int(data["n_intruders"]) != scenario.n_intruders:
-            raise ValueError(
-                f"n_intruders is {data['n_intruders']} but the scenario has "
-                f"{scenario.n_intruders} intruders"
-            )
-        return cls(
-            policy=str(data["policy"]),
-            scenarios=str(data["scenarios"]),
-            scenario_index=int(data["scenario_index"]),
-            scenario=scenario,
-            trajectory=trajectory,
-            episode=dict(data["episode"]),
-            train_intruders=data.get("train_intruders"),
-            train_seed=data.get("train_seed"),
-        )
-
-
-def write_recorded_episode(recorded: RecordedEpisode, path: str | Path) -> Path:
-    """Write ``recorded`` as JSON (sorted keys, exact floats) atomically; return the path."""
-    return _write_json_atomic(recorded.to_json(), path)
-
-
 # --------------------------------------------------------------------------------------------
 # The evaluate stage
 # --------------------------------------------------------------------------------------------
 
-#: Policies ``cdr evaluate`` knows: the two learning agents and the geometric baselines.
-LEARNED = ("cnn", "mlp")
 EXPERIMENT = "evaluate"
 
 
@@ -572,9 +440,9 @@ def evaluate_policy(
     from cdr.baselines import BASELINES, make_baseline
     from cdr.scenarios import load_scenarios
 
-    if policy not in LEARNED + BASELINES:
-        raise ValueError(f"unknown policy {policy!r}: expected one of {LEARNED + BASELINES}")
-    if policy in LEARNED and model_path is None:
+    if policy not in MODELS + BASELINES:
+        raise ValueError(f"unknown policy {policy!r}: expected one of {MODELS + BASELINES}")
+    if policy in MODELS and model_path is None:
         raise ValueError(f"policy {policy!r} needs --model PATH (a trained model zip)")
     if policy in BASELINES and model_path is not None:
         raise ValueError(f"policy {policy!r} is a baseline and takes no --model")
@@ -582,12 +450,12 @@ def evaluate_policy(
     scenarios = load_scenarios(scenarios_path, params.env.world)
     if limit is not None and limit < len(scenarios):
         scenarios = scenarios.head(limit)
-    if policy in LEARNED:
+    if policy in MODELS:
         agent = load_model(model_path, policy)
-        trained = _trained_info(Path(model_path))
+        trained = RunInfo.read(Path(model_path).parent)
         # The observation the model was trained on (run.json); a bare model zip: the paper's.
-        observation = trained.get("observation", PAPER_OBSERVATIONS[policy])
-        actions = trained.get("actions", "heading")
+        observation = (trained and trained.observation) or PAPER_OBSERVATIONS[policy]
+        actions = trained.actions if trained else "heading"
         if actions != params.env.actions:
             raise ValueError(
                 f"{model_path} was trained with env.actions {actions!r}, but the params set "
@@ -597,15 +465,15 @@ def evaluate_policy(
     else:
         agent = make_baseline(policy, params.env.world)
         observation = "positions"
-        trained = {}
+        trained = None
     info = {
         "policy": policy,
         "n_intruders": scenarios.n_intruders,
         "n_scenarios": len(scenarios),
         "scenarios": str(scenarios_path),
         "model": str(model_path) if model_path else None,
-        "train_intruders": trained.get("n_intruders"),
-        "train_seed": trained.get("seed"),
+        "train_intruders": trained.n_intruders if trained else None,
+        "train_seed": trained.seed if trained else None,
     }
     tags = {k: str(v) for k, v in info.items() if v is not None and k != "scenarios"}
     with tracking.tracked_run(
@@ -653,12 +521,3 @@ def evaluate_policy(
             if path is not None:
                 tracking.log_artifact_if_exists(path, run_id=run_id)
     return summary
-
-
-def _trained_info(model_path: Path) -> dict[str, Any]:
-    """Return the run.json written beside a trained model, if any."""
-    meta = model_path.parent / "run.json"
-    try:
-        return json.loads(meta.read_text()) if meta.exists() else {}
-    except json.JSONDecodeError:
-        return {}

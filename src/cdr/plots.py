@@ -58,15 +58,14 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle
 from PIL import Image
-from scipy import stats
 
 from cdr import geometry
+from cdr.aggregates import CONFIDENCE, own_test_results, seed_mean_curve
 from cdr.atomic import atomic_path
-from cdr.baselines import BASELINES
 from cdr.config import Params, TrainConfig, WorldConfig
 from cdr.env import intruder_tracks, rendering
-from cdr.evaluation import LEARNED, RecordedEpisode
-from cdr.report.claims import own_test_results
+from cdr.names import BASELINES, MODELS
+from cdr.records import RecordedEpisode
 from cdr.results import RunId, load_recorded_episodes, load_test_metrics, load_training_curves
 from cdr.scenarios import intruder_exit_step
 
@@ -105,8 +104,6 @@ FONTS = {
     "font.sans-serif": ["DejaVu Sans"],
     "mathtext.fontset": "dejavusans",
 }
-#: Level of the confidence bands and intervals.
-CONFIDENCE = 0.95
 #: Episodes in the rolling rates unless told otherwise (the training callback's default).
 DEFAULT_WINDOW = TrainConfig().rolling_window
 #: The paper's figure 6 shows the 2- and 3-intruder scenarios.
@@ -128,7 +125,7 @@ DISPLAY_NAMES = {
     "planner": "Planner",
 }
 #: Policies in the order of legends and bar groups, each with a fixed colour.
-POLICY_ORDER = (*LEARNED, *BASELINES)
+POLICY_ORDER = (*MODELS, *BASELINES)
 _PALETTE = sns.color_palette("colorblind", 10)
 POLICY_COLORS = {name: _PALETTE[i] for i, name in enumerate(POLICY_ORDER)}
 
@@ -159,41 +156,6 @@ def _intruders_label(k: int) -> str:
 # --------------------------------------------------------------------------------------------
 # Training curves
 # --------------------------------------------------------------------------------------------
-
-
-def seed_band(curves: pd.DataFrame, value: str, confidence: float = CONFIDENCE) -> pd.DataFrame:
-    """Return the mean of ``value`` over seeds per episode and its Student-t confidence band.
-
-    One row per ``(model, n_intruders, episode)`` with ``mean``, ``low``, ``high`` and
-    ``n_seeds`` (the seeds with a defined value there). Only the episodes every seed of that
-    (model, intruders) pair reached are kept, so that the mean does not jump where a shorter run
-    ends. With fewer than two seeds the band is NaN.
-    """
-    columns = ["model", "n_intruders", "episode", "mean", "low", "high", "n_seeds"]
-    if curves.empty:
-        return pd.DataFrame(columns=columns)
-    parts = []
-    for (model, k), group in curves.groupby(["model", "n_intruders"], sort=False):
-        last = group.groupby("seed")["episode"].max().min()
-        g = group[group["episode"] <= last].groupby("episode")[value]
-        mean, std, n = g.mean(), g.std(ddof=1), g.count()
-        with np.errstate(invalid="ignore", divide="ignore"):
-            t = stats.t.ppf(0.5 + confidence / 2, (n - 1).where(n > 1))
-            half = t * std / np.sqrt(n)
-        parts.append(
-            pd.DataFrame(
-                {
-                    "model": model,
-                    "n_intruders": k,
-                    "episode": mean.index.to_numpy(),
-                    "mean": mean.to_numpy(),
-                    "low": (mean - half).to_numpy(),
-                    "high": (mean + half).to_numpy(),
-                    "n_seeds": n.to_numpy(),
-                }
-            )
-        )
-    return pd.concat(parts, ignore_index=True)[columns]
 
 
 # --------------------------------------------------------------------------------------------
@@ -307,7 +269,7 @@ def figure3_success_rate(
     curves = _curves_or_skip("figure 3", runs_dir, models, intruders, window, seeds)
     if curves is None:
         return None
-    band = seed_band(curves, "success_rate")
+    band = seed_mean_curve(curves, "success_rate")
     ks = sorted(band["n_intruders"].unique())
     colors = dict(zip(ks, sns.color_palette("viridis", len(ks)), strict=True))
     styles = dict(zip(models, ("-", "--", ":", "-."), strict=False))
@@ -338,7 +300,7 @@ def figure_ablation_curves(
     if curves.empty:
         _skip("ablation curves", "no runs")
         return None
-    models = [m for m in ("cnn", "mlp") if m in set(curves["model"])]
+    models = [m for m in MODELS if m in set(curves["model"])]
     with _styled():
         fig = Figure(figsize=(7.5 * len(models), 4.8), layout="constrained")
         axes = fig.subplots(1, len(models), squeeze=False, sharey=True).ravel()
@@ -346,7 +308,7 @@ def figure_ablation_curves(
             part = curves[curves["model"] == model].assign(
                 model=lambda d: d["config"], n_intruders=0
             )
-            band = seed_band(part, "success_rate")
+            band = seed_mean_curve(part, "success_rate")
             configs = list(dict.fromkeys(part["model"]))
             colors = dict(zip(configs, sns.color_palette("tab10", len(configs)), strict=True))
             for config, b in band.groupby("model", sort=False):
@@ -372,7 +334,7 @@ def figure4_crr(
     curves = _curves_or_skip("figure 4", runs_dir, (model,), (n_intruders,), window, seeds)
     if curves is None:
         return None
-    band = seed_band(curves, "crr")
+    band = seed_mean_curve(curves, "crr")
     with _styled():
         fig = Figure(figsize=(7.5, 4.5), layout="constrained")
         ax = fig.subplots()
@@ -399,7 +361,7 @@ def figure4_crr_panels(
     curves = _curves_or_skip("figure 4 (panels)", runs_dir, (model,), intruders, window, seeds)
     if curves is None:
         return None
-    band = seed_band(curves, "crr")
+    band = seed_mean_curve(curves, "crr")
     ks = sorted(band["n_intruders"].unique())
     color = POLICY_COLORS.get(model, _PALETTE[0])
     with _styled():
@@ -418,7 +380,7 @@ def figure4_crr_panels(
 
 def figure5_cnn_vs_mlp(
     runs_dir: Path,
-    models: Sequence[str] = ("cnn", "mlp"),
+    models: Sequence[str] = MODELS,
     intruders: Sequence[int] = (1, 2, 3, 4),
     window: int = DEFAULT_WINDOW,
     seeds: Sequence[int] | None = None,
@@ -429,7 +391,7 @@ def figure5_cnn_vs_mlp(
     curves = _curves_or_skip("figure 5", runs_dir, models, intruders, window, seeds)
     if curves is None:
         return None
-    band = seed_band(curves, "success_rate")
+    band = seed_mean_curve(curves, "success_rate")
     ks = sorted(band["n_intruders"].unique())
     with _styled():
         rows, cols = _grid(len(ks))
@@ -468,7 +430,7 @@ def showcase_episodes(
     """
     counts = sorted(set(trained_counts))
     out: dict[str, dict[int, RecordedEpisode]] = {}
-    for model in LEARNED:
+    for model in MODELS:
         per_k = {}
         for k in intruders:
             for j in sorted({*counts, k}, key=lambda j: (abs(j - k), j)):
@@ -678,7 +640,7 @@ def figure6_trajectories(
 def own_count_summary(metrics: pd.DataFrame, stat: str) -> pd.DataFrame:
     """Return ``stat`` per policy and test intruder count: learned policies on their own count.
 
-    A view of :func:`cdr.report.claims.own_test_results`, so that the figure shows the
+    A view of :func:`cdr.aggregates.own_test_results`, so that the figure shows the
     report's numbers: for a learned policy ``mean`` is the mean over seeds and ``low`` /
     ``high`` its 95% stratified bootstrap interval over seeds (rliable; with one seed, the
     run's own interval); for a baseline, its value and its bootstrap interval over test
@@ -772,7 +734,7 @@ def generalization_matrix(
 
 
 def figure_generalization(
-    metrics_dir: Path, models: Sequence[str] = LEARNED, *, out_path: Path
+    metrics_dir: Path, models: Sequence[str] = MODELS, *, out_path: Path
 ) -> Path | None:
     """Return the path of the train-on-k, test-on-k' success-rate heatmaps, one per model."""
     metrics = load_test_metrics(metrics_dir)
@@ -925,7 +887,7 @@ def make_figures(
         figure4_crr_panels(
             runs_dir, "cnn", intruders, window, seeds, out_path=out_dir / FIGURE4_PANELS
         ),
-        figure5_cnn_vs_mlp(runs_dir, LEARNED, intruders, window, seeds, out_path=out_dir / FIGURE5),
+        figure5_cnn_vs_mlp(runs_dir, MODELS, intruders, window, seeds, out_path=out_dir / FIGURE5),
     ]
 
     showcase = showcase_episodes(
@@ -933,7 +895,7 @@ def make_figures(
     )
     drawn.append(figure6_trajectories(showcase, world, out_path=out_dir / FIGURE6))
     drawn.append(figure_test_bars(metrics_dir, out_path=out_dir / TEST_BARS))
-    drawn.append(figure_generalization(metrics_dir, LEARNED, out_path=out_dir / GENERALIZATION))
+    drawn.append(figure_generalization(metrics_dir, MODELS, out_path=out_dir / GENERALIZATION))
 
     rows = sorted({k for per_k in showcase.values() for k in per_k})
     for model, name in (("cnn", GIF_CNN), ("mlp", GIF_MLP)):

@@ -9,7 +9,8 @@ module and nothing else, so each file's layout is known in one place:
 | `<run>/summary.json`                    | `cdr train`    | :func:`load_run_summaries`       |
 | `<run>/episodes.csv`                    | `cdr train`    | :func:`load_training_curves`     |
 | `<run>/evaluations.csv`                 | `cdr train`    | :func:`read_evaluations`         |
-| `<metrics>/<label>/test_<k>.json`       | `cdr evaluate` | :func:`load_test_metrics`        |
+| `<metrics>/<label>/test_<k>.json`       | `cdr evaluate` | :func:`load_test_metrics`,       |
+|                                         |                | :func:`read_test_summary`        |
 | `<tuned>/<model>.yaml` (or one file)    | `cdr tune`     | :func:`load_tuned`               |
 | `<tune>/<model>.json`                   | `cdr tune`     | :func:`load_tuning_summaries`    |
 | `<trajectories>/<label>/test_<k>.json`  | `cdr evaluate` | :func:`load_recorded_episodes`   |
@@ -37,14 +38,18 @@ import pandas as pd
 import yaml
 
 from cdr import rates
-from cdr.baselines import BASELINES
-from cdr.evaluation import LEARNED, STATISTICS, RecordedEpisode
+from cdr.names import (
+    BASELINES,
+    EPISODES,
+    EVALUATIONS,
+    MODEL_BEST,
+    MODELS,
+    STATISTICS,
+    SUMMARY,
+    run_label,
+)
+from cdr.records import RecordedEpisode
 
-#: Files of a run folder.
-SUMMARY = "summary.json"
-EPISODES = "episodes.csv"
-EVALUATIONS = "evaluations.csv"
-BEST_MODEL = "model_best.zip"
 #: Figure files the report lists.
 FIGURE_SUFFIXES = (".png", ".gif")
 
@@ -72,7 +77,7 @@ class RunId:
     @property
     def label(self) -> str:
         """Return the run's folder name, ``<model>_<n_intruders>_s<seed>`` (``cnn_2_s0``)."""
-        return f"{self.model}_{self.n_intruders}_s{self.seed}"
+        return run_label(self.model, self.n_intruders, self.seed)
 
     @classmethod
     def parse(cls, label: str) -> RunId:
@@ -137,7 +142,7 @@ def best_model(models_dir: str | Path, run: RunId) -> Path:
     Models live apart from the run folders (``train.models_dir``), in DVC's cache: nothing the
     figures and the report read is a model file.
     """
-    return Path(models_dir) / run.label / BEST_MODEL
+    return Path(models_dir) / run.label / MODEL_BEST
 
 
 def find_runs(
@@ -351,8 +356,26 @@ TEST_KEY_COLUMNS = ("label", "policy", "n_intruders", "train_intruders", "train_
 
 def policy_order(policy: str) -> tuple[int, str]:
     """Return a sort key: learned agents, then baselines, in their order, then any other."""
-    order = (*LEARNED, *BASELINES)
+    order = (*MODELS, *BASELINES)
     return (order.index(policy), "") if policy in order else (len(order), policy)
+
+
+def read_test_summary(path: str | Path) -> dict[str, Any]:
+    """Return the summary that ``cdr evaluate`` wrote to ``path`` (``test_<k>.json``), as it is.
+
+    A missing file raises FileNotFoundError, one that is not a JSON object ValueError, each
+    naming the file.
+    """
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise FileNotFoundError(f"{path} is missing: run the stage that evaluates it") from None
+    except json.JSONDecodeError as err:
+        raise ValueError(f"{path}: not valid JSON ({err})") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: expected a JSON object, got {type(data).__name__}")
+    return data
 
 
 def load_test_metrics(metrics_dir: str | Path) -> pd.DataFrame:
@@ -360,7 +383,7 @@ def load_test_metrics(metrics_dir: str | Path) -> pd.DataFrame:
 
     Columns ``label, policy, n_intruders`` (of the test set), ``train_intruders, train_seed``
     (NaN for baselines; from the file, else the label's :class:`RunId`) and every statistic of
-    :data:`cdr.evaluation.STATISTICS` with its ``_ci_low`` / ``_ci_high`` (JSON null -> NaN). A
+    :data:`cdr.names.STATISTICS` with its ``_ci_low`` / ``_ci_high`` (JSON null -> NaN). A
     missing folder gives an empty table; an unreadable file raises ValueError naming it.
     """
     stat_columns = [f"{s}{suffix}" for s in STATISTICS for suffix in ("", "_ci_low", "_ci_high")]
@@ -372,12 +395,7 @@ def load_test_metrics(metrics_dir: str | Path) -> pd.DataFrame:
         name = _TEST_FILE.match(path.name)
         if name is None:
             continue
-        try:
-            data = json.loads(path.read_text())
-        except json.JSONDecodeError as err:
-            raise ValueError(f"{path}: not valid JSON ({err})") from None
-        if not isinstance(data, dict):
-            raise ValueError(f"{path}: expected a JSON object, got {type(data).__name__}")
+        data = read_test_summary(path)
         label = path.parent.name
         run = RunId.try_parse(label)
         row = {
@@ -400,7 +418,7 @@ def load_test_metrics(metrics_dir: str | Path) -> pd.DataFrame:
 # --------------------------------------------------------------------------------------------
 
 
-def load_tuned(tuned_path: str | Path, models: Sequence[str] = LEARNED) -> dict[str, dict]:
+def load_tuned(tuned_path: str | Path, models: Sequence[str] = MODELS) -> dict[str, dict]:
     """Return ``{model: {AgentConfig field: tuned value}}`` from the tune stage's output.
 
     ``tuned_path`` is a folder of ``<model>.yaml`` files, or one YAML file holding a mapping per
@@ -430,7 +448,7 @@ def load_tuned(tuned_path: str | Path, models: Sequence[str] = LEARNED) -> dict[
 
 
 def load_tuning_summaries(
-    tune_dir: str | Path, models: Sequence[str] = LEARNED
+    tune_dir: str | Path, models: Sequence[str] = MODELS
 ) -> dict[str, dict[str, Any]]:
     """Return ``{model: summary}`` for each ``<tune_dir>/<model>.json`` that exists.
 

@@ -53,6 +53,18 @@ from cdr.atomic import atomic_path, write_text
 from cdr.config import ObservationMode, Params
 from cdr.env import ConflictEnv
 from cdr.evaluation import run_episodes, summarize
+from cdr.names import (
+    EPISODES,
+    EVALUATIONS,
+    MODEL_BEST,
+    MODEL_FILES,
+    MODEL_LAST,
+    RUN_ARTIFACTS,
+    RUN_INFO,
+    SUMMARY,
+    run_label,
+)
+from cdr.records import RunInfo
 from cdr.scenarios import ScenarioSet, dataset_path, load_scenarios
 
 Model = Literal["cnn", "mlp"]
@@ -68,10 +80,6 @@ CHECKPOINT_DIR = "checkpoint"
 #: Folders of a run directory that only the run itself writes: SB3's logger CSV and the
 #: checkpoints. Neither is a DVC output (.dvcignore).
 WORK_DIRS = ("sb3", CHECKPOINT_DIR)
-#: Files of a finished run that are logged as artifacts of its MLflow run.
-RUN_ARTIFACTS = ("episodes.csv", "evaluations.csv", "summary.json", "run.json")
-#: The model files of a run, in its models directory (also logged as artifacts).
-MODEL_FILES = ("model_best.zip", "model_last.zip")
 
 
 @dataclass(frozen=True)
@@ -97,8 +105,8 @@ class RunSpec:
 
     @property
     def name(self) -> str:
-        """Return the run's display name, e.g. ``cnn-2i-s0``."""
-        return f"{self.model}-{self.n_intruders}i-s{self.seed}"
+        """Return the run's name (its MLflow run's), e.g. ``cnn_2_s0``."""
+        return run_label(self.model, self.n_intruders, self.seed)
 
 
 @dataclass
@@ -211,7 +219,7 @@ def train(
     ) as run:
         run_id = run.info.run_id
         for where in {spec.out, spec.models}:  # beside the models too: what cdr evaluate reads
-            _write_json(where / "run.json", {**build.run_info, "mlflow_run_id": run_id})
+            RunInfo(**build.run_info, mlflow_run_id=run_id).write(where)
         build.model.set_logger(
             tracking.sb3_logger_with_mlflow(spec.out / "sb3", formats=("csv",), run_id=run_id)
         )
@@ -279,7 +287,7 @@ def _build(spec: RunSpec, params: Params, ckpt: Checkpoint | None) -> _Build:
         )
     else:
         model = ckpt.restore(
-            spec.out / CHECKPOINT_DIR, env, spec.models / "model_best.zip", device=device
+            spec.out / CHECKPOINT_DIR, env, spec.models / MODEL_BEST, device=device
         )
         _rewind_run_dir(spec.out, ckpt)
     budget_steps = spec.timesteps or cfg.budget(spec.model)
@@ -310,8 +318,8 @@ def _rewind_run_dir(out: Path, ckpt: Checkpoint) -> None:
     """Cut the run directory back to ``ckpt``: what a kill -9 left later or half-written."""
     for stale in [*out.glob(".*.tmp"), *(out / CHECKPOINT_DIR).glob(".*.tmp")]:
         stale.unlink()  # temporaries of atomic writes (cdr.atomic)
-    truncate_csv(out / "episodes.csv", ckpt.episodes)
-    truncate_csv(out / "evaluations.csv", ckpt.evaluations)
+    truncate_csv(out / EPISODES, ckpt.episodes)
+    truncate_csv(out / EVALUATIONS, ckpt.evaluations)
 
 
 def _run_tags(run_info: dict[str, Any], parent_run_id: str | None) -> dict[str, str]:
@@ -334,7 +342,7 @@ def _callbacks(
     """Return the callbacks that observe SB3's loop: rows, evaluations, checkpoints, budget."""
     cfg, out = params.train, spec.out
     recorder = EpisodeRecorder(
-        out / "episodes.csv",
+        out / EPISODES,
         window=cfg.rolling_window,
         start_episode=ckpt.episodes if ckpt else 0,
         on_episode=_episode_logger(
@@ -344,8 +352,8 @@ def _callbacks(
     evaluation = PeriodicEvaluation(
         validation_evaluator(params, spec, build.val_set),
         every_steps=cfg.eval_every(spec.model),
-        csv_path=out / "evaluations.csv",
-        best_path=spec.models / "model_best.zip",
+        csv_path=out / EVALUATIONS,
+        best_path=spec.models / MODEL_BEST,
         start_index=ckpt.evaluations if ckpt else 0,
         best_score=ckpt.best_score if ckpt else None,
         next_step=ckpt.eval_next if ckpt else None,
@@ -409,10 +417,10 @@ def _finish(
     """Save the last model, evaluate it, write the summary and log the artifacts."""
     out, models, model = spec.out, spec.models, build.model
     recorder, evaluation = callbacks.recorder, callbacks.evaluation
-    _save(model, models / "model_last.zip")
+    _save(model, models / MODEL_LAST)
     final = evaluation.run_evaluation() if recorder.episodes else {}
-    if not (models / "model_best.zip").exists():
-        _save(model, models / "model_best.zip")
+    if not (models / MODEL_BEST).exists():
+        _save(model, models / MODEL_BEST)
     seconds = time.perf_counter() - started
     summary = {
         **build.run_info,
@@ -422,7 +430,7 @@ def _finish(
         "final_val": {k: v for k, v in final.items() if k != "evaluation"},
         "best_val_score": list(evaluation.best_score) if evaluation.best_score else None,
     }
-    _write_json(out / "summary.json", summary)
+    _write_json(out / SUMMARY, summary)
     for path in [*(out / n for n in RUN_ARTIFACTS), *(models / n for n in MODEL_FILES)]:
         tracking.log_artifact_if_exists(path, run_id=run_id)
     return TrainResult(
@@ -503,7 +511,7 @@ def _clear_run_dir(out: Path) -> None:
     if not out.is_dir():
         raise ValueError(f"--out {out} is a file, not a run directory")
     leftovers = {p.name for p in out.iterdir()} - set(WORK_DIRS)
-    if leftovers and not (out / "run.json").is_file():
+    if leftovers and not (out / RUN_INFO).is_file():
         raise ValueError(
             f"--out {out} is not a run directory (it holds no run.json) and is not empty; "
             "refusing to delete it: choose another --out"
@@ -513,11 +521,8 @@ def _clear_run_dir(out: Path) -> None:
 
 def _resumed_spec(spec: RunSpec, out: Path) -> RunSpec:
     """Return ``spec`` checked against the run in ``out``, with its budget if none was given."""
-    path = out / "run.json"
-    try:
-        recorded = json.loads(path.read_text()) if path.exists() else {}
-    except json.JSONDecodeError as err:
-        raise ValueError(f"{path}: corrupt run description ({err})") from None
+    info = RunInfo.read(out)
+    recorded = {} if info is None else {k: v for k, v in vars(info).items() if v is not None}
     for key in ("model", "observation", "n_intruders", "seed", "preset"):
         if key in recorded and recorded[key] != getattr(spec, key):
             raise ValueError(

@@ -46,6 +46,7 @@ from mlflow.tracking import MlflowClient
 from cdr import tracking
 from cdr.atomic import atomic_path, write_text
 from cdr.config import AgentConfig, Params, SearchDimension, TuneConfig
+from cdr.records import RunInfo
 from cdr.training import RunSpec, train, tuned_params_path
 
 EXPERIMENT = "tune"
@@ -214,9 +215,9 @@ class Objective:
             trial.set_user_attr(_RUN_ATTR, result.run_id)
             return objective_value(result.final or last, cfg.tie_break_weight)
         finally:
-            run_json = spec.out / "run.json"
-            if run_json.exists():
-                trial.set_user_attr(_RUN_ATTR, json.loads(run_json.read_text())["mlflow_run_id"])
+            info = RunInfo.read(spec.out)
+            if info is not None:
+                trial.set_user_attr(_RUN_ATTR, info.mlflow_run_id)
             shutil.rmtree(spec.out, ignore_errors=True)
 
 

@@ -16,6 +16,7 @@ import pandas as pd
 from cdr import ablation as ab
 from cdr.atomic import write_text
 from cdr.config import Params
+from cdr.names import run_label
 from cdr.report.text import fmt, fmt_ci, markdown_table
 
 _COLUMNS = (
@@ -177,7 +178,7 @@ def failures_table(ablation: ab.AblationConfig, best_model: str) -> str:
     folder = ab.episodes_dir(ablation)
     rows = []
     for n, seed, k in ab.evaluate_jobs(ablation, ab.BEST):
-        path = folder / ab.run_label(best_model, n, seed) / f"test_{k}.csv"
+        path = folder / run_label(best_model, n, seed) / f"test_{k}.csv"
         if not path.is_file():
             continue
         df = pd.read_csv(path)
@@ -309,13 +310,13 @@ def write_report(base: Params, ablation: ab.AblationConfig) -> list[Path]:
 
     out = Path(ablation.reports_dir)
     best = ab.read_best(ab.best_path(ablation))
-    results = ab.collect(ablation, with_best=True)
+    results = ab.collect(ablation, base.train.rolling_window, with_best=True)
     summary = ab.summary(ablation, results)
     summary["verdicts"] = targets(results, ablation.targets, ablation.best.intruders)
     summary["best"] = {"model": best.model, "about": best.about, "params": best.params}
     written = [out / "summary.json"]
     write_text(written[0], json.dumps(summary, indent=2, sort_keys=True) + "\n")
-    curves = ab.training_curves(ablation, ablation.configs)
+    curves = ab.training_curves(ablation, ablation.configs, base.train.rolling_window)
     fig = figure_ablation_curves(
         curves, ablation.targets.rolling_rate, out_path=out / "learning_curves.png"
     )

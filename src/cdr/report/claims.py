@@ -37,17 +37,18 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
-import numpy as np
 import pandas as pd
 import yaml
+from pydantic import Field, NonNegativeInt, PositiveInt, model_validator
 
-from cdr.aggregates import N_BOOT, seed_aggregate
-from cdr.evaluation import LEARNED, STATISTICS
-from cdr.rates import last_success_rate
+from cdr import aggregates
+from cdr.aggregates import own_test_results
+from cdr.config import ConfigError, StrictModel, validate
+from cdr.names import BASELINES, STATISTICS, Model
+from cdr.rates import episodes_to_threshold, last_success_rate
 from cdr.report.text import fmt, intruders, ints, not_run, row_text
-from cdr.results import policy_order
 
 Verdict = Literal["reproduced", "not reproduced", "not tested"]
 Comparison = Literal["better", "worse", "not distinguishable"]
@@ -99,29 +100,108 @@ def _packaged_claims() -> Claims:
     return _parse_claims(text, f"cdr/{CLAIMS_FILE}")
 
 
+class _ClaimSpec(StrictModel):
+    """The fields every claim has."""
+
+    id: str = Field(description="The claim's name (unique).")
+    title: str = Field(description="The report's heading; a format string of the claim's fields.")
+    statement: str = Field(description="The claim, quoted or closely paraphrased, with where.")
+
+
+class FinalRateSpec(_ClaimSpec):
+    """A claim that the final training success rate converges (:func:`final_rate`)."""
+
+    rule: Literal["final_rate"]
+    model: Model
+
+
+class TimingSpec(_ClaimSpec):
+    """A claim that a rate converges by an episode count (:func:`timing`)."""
+
+    rule: Literal["timing"]
+    model: Model
+    intruders: PositiveInt
+    rate: Literal["success_rate", "crr"]
+    rate_name: str
+    episodes: PositiveInt = Field(description="The paper's episode count.")
+    also_test: bool = Field(description="Whether the test set's rate is shown as well.")
+
+
+class OrderingSpec(_ClaimSpec):
+    """A claim that learning is slower with more intruders (:func:`ordering`)."""
+
+    rule: Literal["ordering"]
+    model: Model
+    common_level: float | None = Field(None, gt=0, le=1, description="The fallback's fraction.")
+    sensitivity: list[Annotated[float, Field(gt=0, le=1)]] = Field(default_factory=list)
+
+
+class ComparisonSpec(_ClaimSpec):
+    """A claim that one model does better than another per intruder count (:func:`comparison`)."""
+
+    rule: Literal["comparison"]
+    models: tuple[Model, Model]
+    statistic: Literal[STATISTICS]  # type: ignore[valid-type]
+    higher_is_better: bool
+    digits: NonNegativeInt
+    expected: dict[PositiveInt, Comparison] = Field(min_length=1)
+    rule_text: str
+    wording: dict[Comparison, str] = Field(default_factory=dict)
+
+
+class _Paper(StrictModel):
+    training_episodes: PositiveInt
+    intruders: list[PositiveInt] = Field(min_length=1)
+
+
+class _Thresholds(StrictModel):
+    converged: float = Field(gt=0, le=1)
+    episode_tolerance: float = Field(gt=0)
+    rounding: float = Field(ge=0)
+
+
+class ClaimsFile(StrictModel):
+    """The schema of the claims file: validated as params.yaml is, so that a misspelt or
+    missing key is refused by name when the file is read, not met in the middle of a report."""
+
+    paper: _Paper
+    thresholds: _Thresholds
+    reference_baselines: list[Literal[BASELINES]] = Field(min_length=1)  # type: ignore[valid-type]
+    claims: list[
+        Annotated[
+            FinalRateSpec | TimingSpec | OrderingSpec | ComparisonSpec, Field(discriminator="rule")
+        ]
+    ]
+
+    @model_validator(mode="after")
+    def _unique_ids(self) -> ClaimsFile:
+        ids = [c.id for c in self.claims]
+        repeated = sorted({i for i in ids if ids.count(i) > 1})
+        if repeated:
+            raise ValueError(f"claim ids must be unique; repeated: {repeated}")
+        return self
+
+
 def _parse_claims(text: str, where: str) -> Claims:
-    data = yaml.safe_load(text)
     try:
-        paper, thresholds = data["paper"], data["thresholds"]
-        claims = tuple(data["claims"])
-        out = Claims(
-            training_episodes=int(paper["training_episodes"]),
-            intruders=tuple(int(k) for k in paper["intruders"]),
-            converged=float(thresholds["converged"]),
-            episode_tolerance=float(thresholds["episode_tolerance"]),
-            rounding=float(thresholds["rounding"]),
-            reference_baselines=tuple(data["reference_baselines"]),
-            claims=claims,
-        )
-        for spec in claims:
-            if spec["rule"] not in RULES:
-                raise ValueError(
-                    f"{where}: claim {spec['id']!r} has rule {spec['rule']!r}; "
-                    f"expected one of {sorted(RULES)}"
-                )
-    except (KeyError, TypeError) as err:
-        raise ValueError(f"{where}: missing or malformed key {err}") from None
-    return out
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as err:
+        raise ValueError(f"{where}: not YAML ({err})") from None
+    try:
+        parsed = validate(ClaimsFile, data, source=where)
+    except ConfigError as err:
+        raise ValueError(str(err)) from None
+    return Claims(
+        training_episodes=parsed.paper.training_episodes,
+        intruders=tuple(parsed.paper.intruders),
+        converged=parsed.thresholds.converged,
+        episode_tolerance=parsed.thresholds.episode_tolerance,
+        rounding=parsed.thresholds.rounding,
+        reference_baselines=tuple(parsed.reference_baselines),
+        # The rules read each claim as the mapping the file wrote (exclude_unset: no key is
+        # added that the file lacks), validated.
+        claims=tuple(c.model_dump(exclude_unset=True) for c in parsed.claims),
+    )
 
 
 @dataclass(frozen=True)
@@ -143,52 +223,6 @@ class Claim:
 # --------------------------------------------------------------------------------------------
 # Aggregation and comparison
 # --------------------------------------------------------------------------------------------
-
-
-def own_test_results(tests: pd.DataFrame, n_boot: int = N_BOOT, seed: int = 0) -> pd.DataFrame:
-    """Return one row per (policy, k) on its own test set, aggregated over seeds.
-
-    ``tests`` is :func:`cdr.results.load_test_metrics`. Learned agents count only on the test
-    set with ``n_intruders == train_intruders``. For each statistic ``s`` of a learned agent
-    (:func:`cdr.aggregates.seed_aggregate`): ``s`` the mean over seeds, ``s_iqm`` the
-    interquartile mean over seeds, ``s_ci_low`` / ``s_ci_high`` the 95% stratified bootstrap
-    interval of the mean over seeds (rliable, ``n_boot`` resamples seeded with ``seed``: the
-    defaults of ``Params.evaluate``), ``s_std`` the seeds' standard deviation (NaN for one
-    seed). With one seed the interval is that run's own. A baseline (one evaluation, no seeds)
-    keeps its own episode-bootstrap interval, and its ``s_iqm`` is ``s``. Also ``n_seeds`` and
-    ``n_episodes`` (test episodes per seed). Sorted by policy (learned agents, then baselines)
-    and ``k``.
-    """
-    columns = ["policy", "k", "n_seeds", "n_episodes"]
-    for s in STATISTICS:
-        columns += [s, f"{s}_iqm", f"{s}_std", f"{s}_ci_low", f"{s}_ci_high"]
-    if tests.empty:
-        return pd.DataFrame(columns=columns)
-    learned = tests["policy"].isin(LEARNED)
-    own = tests[~learned | (tests["train_intruders"] == tests["n_intruders"])]
-    rows = []
-    for (policy, k), group in own.groupby(["policy", "n_intruders"], sort=False):
-        row: dict[str, Any] = {
-            "policy": policy,
-            "k": int(k),
-            "n_seeds": len(group),
-            "n_episodes": group["n_episodes"].mean(),
-        }
-        for s in STATISTICS:
-            row[f"{s}_std"] = group[s].std(ddof=1) if len(group) > 1 else math.nan
-            first = group.iloc[0]
-            own_interval = (first[f"{s}_ci_low"], first[f"{s}_ci_high"])
-            if policy not in LEARNED:
-                row[s] = row[f"{s}_iqm"] = first[s]
-                row[f"{s}_ci_low"], row[f"{s}_ci_high"] = own_interval
-                continue
-            agg = seed_aggregate(group[s].to_numpy(), own_interval, reps=n_boot, seed=seed)
-            row[s], row[f"{s}_iqm"] = agg.mean, agg.iqm
-            row[f"{s}_ci_low"], row[f"{s}_ci_high"] = agg.mean_low, agg.mean_high
-        rows.append(row)
-    frame = pd.DataFrame(rows, columns=columns)
-    frame["_order"] = [policy_order(p) for p in frame["policy"]]
-    return frame.sort_values(["_order", "k"]).drop(columns="_order").reset_index(drop=True)
 
 
 def compare_intervals(
@@ -222,20 +256,20 @@ def lookup(own: pd.DataFrame, policy: str, k: int) -> pd.Series | None:
 
 
 def seed_mean_curve(curves: pd.DataFrame, model: str, n_intruders: int) -> pd.DataFrame:
-    """Return ``episode, success_rate, crr, n_seeds``: the rolling curves averaged over seeds.
+    """Return ``episode, success_rate, crr, n_seeds``: the rolling curves of ``model`` with
+    ``n_intruders`` averaged over seeds (:func:`cdr.aggregates.seed_mean_curve`).
 
-    Only episodes that every seed reached are kept, so each point averages the same runs.
+    Only episodes that every seed reached are kept, so each point averages all ``n_seeds`` runs.
     """
-    columns = ["episode", "success_rate", "crr", "n_seeds"]
     sub = curves[(curves["model"] == model) & (curves["n_intruders"] == n_intruders)]
-    if sub.empty:
-        return pd.DataFrame(columns=columns)
-    last = sub.groupby("seed")["episode"].max().min()
-    sub = sub[sub["episode"] <= last]
-    grouped = sub.groupby("episode")
-    out = grouped[["success_rate", "crr"]].mean()
-    out["n_seeds"] = grouped["seed"].nunique()
-    return out.reset_index()[columns]
+    columns = {v: aggregates.seed_mean_curve(sub, v) for v in ("success_rate", "crr")}
+    return pd.DataFrame(
+        {
+            "episode": columns["success_rate"]["episode"].to_numpy(),
+            **{v: band["mean"].to_numpy() for v, band in columns.items()},
+            "n_seeds": sub["seed"].nunique(),
+        }
+    )
 
 
 def convergence_episode(
@@ -243,18 +277,10 @@ def convergence_episode(
 ) -> int | None:
     """Return the first episode from which ``rates`` stay >= ``threshold`` to the end, or None.
 
-    A rate within ``rounding`` below the threshold counts as reaching it. NaN (an undefined
-    rate, e.g. before a full window) counts as below the threshold.
+    :func:`cdr.rates.episodes_to_threshold` with ``rounding``: a rate within ``rounding`` below
+    the threshold counts as reaching it (sums of rates carry rounding error).
     """
-    rates = np.asarray(rates, dtype=np.float64)
-    if rates.size == 0:
-        return None
-    below = ~(rates >= threshold - rounding)
-    if below[-1]:
-        return None
-    failing = np.flatnonzero(below)
-    start = 0 if failing.size == 0 else int(failing[-1]) + 1
-    return int(np.asarray(episodes)[start])
+    return episodes_to_threshold(rates, threshold - rounding, episodes)
 
 
 def final_training_success(curves: pd.DataFrame, window: int) -> pd.DataFrame:

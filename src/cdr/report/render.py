@@ -10,7 +10,7 @@ from typing import Any
 import pandas as pd
 
 from cdr.config import AgentConfig, Params
-from cdr.evaluation import LEARNED
+from cdr.names import MODELS
 from cdr.report.claims import (
     Claim,
     Claims,
@@ -215,7 +215,7 @@ def results_table(tests: pd.DataFrame) -> str:
     header = ["Policy", "Intruders", "Seeds", "Test episodes", *(h for _, h, _ in RESULT_COLUMNS)]
     rows = []
     for _, r in own.iterrows():
-        learned = r["policy"] in LEARNED
+        learned = r["policy"] in MODELS
         cells = [
             f"`{r['policy']}`",
             str(r["k"]),
@@ -235,7 +235,7 @@ def results_table(tests: pd.DataFrame) -> str:
 
 def _own_runs(tests: pd.DataFrame) -> pd.DataFrame:
     """Return the learned runs on their own test sets, in report order."""
-    own = tests[tests["policy"].isin(LEARNED) & (tests["train_intruders"] == tests["n_intruders"])]
+    own = tests[tests["policy"].isin(MODELS) & (tests["train_intruders"] == tests["n_intruders"])]
     order = own.assign(_order=[policy_order(p) for p in own["policy"]])
     order = order.sort_values(["_order", "train_intruders", "train_seed", "n_intruders", "label"])
     return order.drop(columns="_order")
@@ -296,7 +296,7 @@ def baseline_verdicts(tests: pd.DataFrame, baselines: Sequence[str]) -> list[str
     """
     own = own_test_results(tests)
     sentences = []
-    for _, agent in own[own["policy"].isin(LEARNED)].iterrows():
+    for _, agent in own[own["policy"].isin(MODELS)].iterrows():
         for baseline in baselines:
             ref = lookup(own, baseline, agent["k"])
             if ref is None:
@@ -370,7 +370,7 @@ def generalization_section(tests: pd.DataFrame) -> str:
         "intruders and tested with k'. The diagonal (bold) is the own test set.",
         "",
     ]
-    for model in LEARNED:
+    for model in MODELS:
         lines += [generalization_table(tests, model), ""]
     return "\n".join(lines).rstrip()
 
@@ -389,7 +389,7 @@ def hyperparameter_table(params: Params, tuned: Mapping[str, Mapping[str, Any]])
     table1 = AgentConfig()
     names = dict(TABLE1)
     searched = sorted({k for values in tuned.values() for k in values} - set(names))
-    models = [m for m in LEARNED if m in tuned]
+    models = [m for m in MODELS if m in tuned]
     header = ["Parameter", "Table 1", "`paper` preset (params.yaml)"]
     header += [f"tuned `{m}`" for m in models]
     rows = []

@@ -1,0 +1,55 @@
+"""The names every layer shares: the models, the policies, the statistics and the files of a run.
+
+The bottom of the package, with no import of it: the training code, the evaluation, the results
+layer, the figures and the report all spell a model, a statistic or a file name through here, so
+that adding a model or renaming a file touches one line (as SB3 keeps its shared constants in
+``common/``). A figure or report stage that imports these names pulls in nothing of training.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+#: The learning agents, in the order every table and figure lists them.
+Model = Literal["cnn", "mlp"]
+MODELS: tuple[Model, ...] = ("cnn", "mlp")
+
+#: The geometric baselines over the same actions (:mod:`cdr.baselines`), in order.
+BASELINES = ("direct", "mvp", "mvp_turn", "planner")
+
+#: Statistics of an evaluation that come with a bootstrap interval, in order
+#: (:func:`cdr.evaluation.summarize`).
+STATISTICS = (
+    "success_rate",
+    "crr",
+    "collision_rate",
+    "out_of_bounds_rate",
+    "timeout_rate",
+    "los_per_episode",
+    "induced_los_per_episode",
+    "mean_min_separation",
+    "extra_path_pct",
+    "extra_time_pct",
+    "heading_changes_per_episode",
+    "speed_changes_per_episode",
+)
+
+#: Files of a training run: in its run folder (git) ...
+EPISODES = "episodes.csv"
+EVALUATIONS = "evaluations.csv"
+SUMMARY = "summary.json"
+RUN_INFO = "run.json"
+#: ... and in its models folder (DVC's cache), beside a copy of ``RUN_INFO``.
+MODEL_BEST = "model_best.zip"
+MODEL_LAST = "model_last.zip"
+#: A run folder's files, in the order a run writes them.
+RUN_ARTIFACTS = (EPISODES, EVALUATIONS, SUMMARY, RUN_INFO)
+MODEL_FILES = (MODEL_BEST, MODEL_LAST)
+
+
+def run_label(model: str, n_intruders: int, seed: int) -> str:
+    """Return a training run's name, ``<model>_<n_intruders>_s<seed>`` (``cnn_2_s0``).
+
+    The name of its run and models folders, of its metrics folder and of its MLflow run.
+    """
+    return f"{model}_{n_intruders}_s{seed}"
