@@ -37,7 +37,9 @@ stages:
         - src/cdr/env
         - src/cdr/evaluation.py
         - src/cdr/geometry.py
+        - src/cdr/names.py
         - src/cdr/rates.py
+        - src/cdr/records.py
         - src/cdr/scenarios.py
         - src/cdr/tracking.py
         - src/cdr/training.py
@@ -100,7 +102,9 @@ stages:
       - src/cdr/env
       - src/cdr/evaluation.py
       - src/cdr/geometry.py
+      - src/cdr/names.py
       - src/cdr/rates.py
+      - src/cdr/records.py
       - src/cdr/scenarios.py
       - src/cdr/tracking.py
       - src/cdr/training.py
@@ -161,7 +165,13 @@ stages:
       - models/${item.model}_${item.intruders}_s${item.seed}/model_best.zip
       - models/${item.model}_${item.intruders}_s${item.seed}/run.json
       - src/cdr/__init__.py
-      - src/cdr/agents
+      - src/cdr/agents/__init__.py
+      - src/cdr/agents/dqn.py
+      - src/cdr/agents/exploration.py
+      - src/cdr/agents/modules.py
+      - src/cdr/agents/networks.py
+      - src/cdr/agents/presets.py
+      - src/cdr/agents/replay.py
       - src/cdr/atomic.py
       - src/cdr/baselines.py
       - src/cdr/cli.py
@@ -169,6 +179,8 @@ stages:
       - src/cdr/env
       - src/cdr/evaluation.py
       - src/cdr/geometry.py
+      - src/cdr/names.py
+      - src/cdr/records.py
       - src/cdr/scenarios.py
       - src/cdr/tracking.py
     params:
@@ -195,7 +207,13 @@ stages:
       deps:
         - data/scenarios
         - src/cdr/__init__.py
-        - src/cdr/agents
+        - src/cdr/agents/__init__.py
+        - src/cdr/agents/dqn.py
+        - src/cdr/agents/exploration.py
+        - src/cdr/agents/modules.py
+        - src/cdr/agents/networks.py
+        - src/cdr/agents/presets.py
+        - src/cdr/agents/replay.py
         - src/cdr/atomic.py
         - src/cdr/baselines.py
         - src/cdr/cli.py
@@ -203,6 +221,8 @@ stages:
         - src/cdr/env
         - src/cdr/evaluation.py
         - src/cdr/geometry.py
+        - src/cdr/names.py
+        - src/cdr/records.py
         - src/cdr/scenarios.py
         - src/cdr/tracking.py
       params:
@@ -227,20 +247,17 @@ stages:
       - reports/trajectories
       - src/cdr/__init__.py
       - src/cdr/aggregates.py
-      - src/cdr/agents
       - src/cdr/atomic.py
-      - src/cdr/baselines.py
       - src/cdr/cli.py
       - src/cdr/config.py
       - src/cdr/env
-      - src/cdr/evaluation.py
       - src/cdr/geometry.py
+      - src/cdr/names.py
       - src/cdr/plots.py
       - src/cdr/rates.py
-      - src/cdr/report
+      - src/cdr/records.py
       - src/cdr/results.py
       - src/cdr/scenarios.py
-      - src/cdr/tracking.py
     params:
       - env.world
       - train.intruders
@@ -258,19 +275,20 @@ stages:
       - reports/metrics
       - reports/figures
       - reports/tuned
+      - src/cdr/claims.yaml
       - src/cdr/__init__.py
       - src/cdr/aggregates.py
-      - src/cdr/agents
       - src/cdr/atomic.py
-      - src/cdr/baselines.py
-      - src/cdr/claims.yaml
       - src/cdr/cli.py
       - src/cdr/config.py
-      - src/cdr/env
-      - src/cdr/evaluation.py
       - src/cdr/geometry.py
+      - src/cdr/names.py
       - src/cdr/rates.py
-      - src/cdr/report
+      - src/cdr/records.py
+      - src/cdr/report/__init__.py
+      - src/cdr/report/claims.py
+      - src/cdr/report/render.py
+      - src/cdr/report/text.py
       - src/cdr/results.py
       - src/cdr/scenarios.py
       - src/cdr/tracking.py

@@ -20,8 +20,8 @@ stages:
         - ../reports/tuned/${item.model}.yaml
         - ../src/cdr/__init__.py
         - ../src/cdr/ablation.py
-        - ../src/cdr/aggregates.py
         - ../src/cdr/agents
+        - ../src/cdr/aggregates.py
         - ../src/cdr/atomic.py
         - ../src/cdr/baselines.py
         - ../src/cdr/cli.py
@@ -29,7 +29,9 @@ stages:
         - ../src/cdr/env
         - ../src/cdr/evaluation.py
         - ../src/cdr/geometry.py
+        - ../src/cdr/names.py
         - ../src/cdr/rates.py
+        - ../src/cdr/records.py
         - ../src/cdr/results.py
         - ../src/cdr/scenarios.py
         - ../src/cdr/tracking.py
@@ -63,8 +65,8 @@ stages:
         - models/configs/${key}
         - ../src/cdr/__init__.py
         - ../src/cdr/ablation.py
-        - ../src/cdr/aggregates.py
         - ../src/cdr/agents
+        - ../src/cdr/aggregates.py
         - ../src/cdr/atomic.py
         - ../src/cdr/baselines.py
         - ../src/cdr/cli.py
@@ -72,7 +74,9 @@ stages:
         - ../src/cdr/env
         - ../src/cdr/evaluation.py
         - ../src/cdr/geometry.py
+        - ../src/cdr/names.py
         - ../src/cdr/rates.py
+        - ../src/cdr/records.py
         - ../src/cdr/results.py
         - ../src/cdr/scenarios.py
         - ../src/cdr/tracking.py
@@ -99,8 +103,8 @@ stages:
       - ../data/scenarios
       - ../src/cdr/__init__.py
       - ../src/cdr/ablation.py
-      - ../src/cdr/aggregates.py
       - ../src/cdr/agents
+      - ../src/cdr/aggregates.py
       - ../src/cdr/atomic.py
       - ../src/cdr/baselines.py
       - ../src/cdr/cli.py
@@ -108,7 +112,9 @@ stages:
       - ../src/cdr/env
       - ../src/cdr/evaluation.py
       - ../src/cdr/geometry.py
+      - ../src/cdr/names.py
       - ../src/cdr/rates.py
+      - ../src/cdr/records.py
       - ../src/cdr/results.py
       - ../src/cdr/scenarios.py
       - ../src/cdr/tracking.py
@@ -136,8 +142,8 @@ stages:
       - ../reports/ablation/metrics/configs
       - ../src/cdr/__init__.py
       - ../src/cdr/ablation.py
-      - ../src/cdr/aggregates.py
       - ../src/cdr/agents
+      - ../src/cdr/aggregates.py
       - ../src/cdr/atomic.py
       - ../src/cdr/baselines.py
       - ../src/cdr/cli.py
@@ -145,12 +151,17 @@ stages:
       - ../src/cdr/env
       - ../src/cdr/evaluation.py
       - ../src/cdr/geometry.py
+      - ../src/cdr/names.py
       - ../src/cdr/rates.py
+      - ../src/cdr/records.py
       - ../src/cdr/results.py
       - ../src/cdr/scenarios.py
       - ../src/cdr/tracking.py
       - ../src/cdr/training.py
     params:
+      - ../params.yaml:
+          - train.rolling_window
+          - tune.tie_break_weight
       - params.yaml:
           - configs
           - bases
@@ -168,8 +179,8 @@ stages:
       - ../reports/ablation/best.yaml
       - ../src/cdr/__init__.py
       - ../src/cdr/ablation.py
-      - ../src/cdr/aggregates.py
       - ../src/cdr/agents
+      - ../src/cdr/aggregates.py
       - ../src/cdr/atomic.py
       - ../src/cdr/baselines.py
       - ../src/cdr/cli.py
@@ -177,7 +188,9 @@ stages:
       - ../src/cdr/env
       - ../src/cdr/evaluation.py
       - ../src/cdr/geometry.py
+      - ../src/cdr/names.py
       - ../src/cdr/rates.py
+      - ../src/cdr/records.py
       - ../src/cdr/results.py
       - ../src/cdr/scenarios.py
       - ../src/cdr/tracking.py
@@ -209,8 +222,8 @@ stages:
       - models/best
       - ../src/cdr/__init__.py
       - ../src/cdr/ablation.py
-      - ../src/cdr/aggregates.py
       - ../src/cdr/agents
+      - ../src/cdr/aggregates.py
       - ../src/cdr/atomic.py
       - ../src/cdr/baselines.py
       - ../src/cdr/cli.py
@@ -218,7 +231,9 @@ stages:
       - ../src/cdr/env
       - ../src/cdr/evaluation.py
       - ../src/cdr/geometry.py
+      - ../src/cdr/names.py
       - ../src/cdr/rates.py
+      - ../src/cdr/records.py
       - ../src/cdr/results.py
       - ../src/cdr/scenarios.py
       - ../src/cdr/tracking.py
@@ -250,8 +265,8 @@ stages:
       - ../reports/ablation/best.yaml
       - ../src/cdr/__init__.py
       - ../src/cdr/ablation.py
-      - ../src/cdr/aggregates.py
       - ../src/cdr/agents
+      - ../src/cdr/aggregates.py
       - ../src/cdr/atomic.py
       - ../src/cdr/baselines.py
       - ../src/cdr/cli.py
@@ -259,8 +274,10 @@ stages:
       - ../src/cdr/env
       - ../src/cdr/evaluation.py
       - ../src/cdr/geometry.py
+      - ../src/cdr/names.py
       - ../src/cdr/plots.py
       - ../src/cdr/rates.py
+      - ../src/cdr/records.py
       - ../src/cdr/report
       - ../src/cdr/results.py
       - ../src/cdr/scenarios.py
@@ -269,6 +286,7 @@ stages:
     params:
       - ../params.yaml:
           - train.timesteps
+          - train.rolling_window
           - generate.splits
       - params.yaml:
     outs:

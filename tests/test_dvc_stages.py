@@ -9,16 +9,23 @@ functions of ``cli`` that it calls (its helpers, transitively) and by ``cli``'s 
 then, transitively, every ``cdr`` import found anywhere in those modules (module level or inside
 a function, since any function may run), plus the ``__init__.py`` of every package on the way
 (Python runs them on import). A file is covered when a stage lists it, or a folder above it, in
-its ``deps``.
+its ``deps``. The transitive closure is grimp's import graph (the library under import-linter);
+only the reading of which ``cli`` function a command runs is this file's own.
+
+And the other way: a stage lists no module it does not import, so that an edit to a training
+callback does not make the figures or the report stale (``tools/stage_deps.py`` writes the
+deps from the same closure).
 """
 
 from __future__ import annotations
 
 import ast
+import functools
 import os
 import re
 from pathlib import Path
 
+import grimp
 import pytest
 import yaml
 
@@ -64,22 +71,25 @@ def _with_parents(module: str) -> set[str]:
     return {".".join(parts[: i + 1]) for i in range(len(parts))}
 
 
+@functools.cache
+def _graph() -> grimp.ImportGraph:
+    """Return the import graph of the package (grimp: every import, in a function or not)."""
+    return grimp.build_graph(PACKAGE)
+
+
 def closure(seed_modules: set[str], done: frozenset[str] = frozenset()) -> set[Path]:
     """Return the files of ``seed_modules`` and of everything they import, transitively.
 
-    Modules in ``done`` count as included without their imports being followed.
+    The transitive part is grimp's (``find_upstream_modules``: the modules a module depends
+    on, imports inside functions included). Modules in ``done`` count as included without
+    their imports being followed; every package on the way adds its ``__init__.py``.
     """
-    done = set(done)
-    todo = set().union(*(_with_parents(m) for m in seed_modules)) - done
-    while todo:
-        module = todo.pop()
-        done.add(module)
-        path = _module_file(module)
-        tree = ast.parse(path.read_text())
-        package = module if path.name == "__init__.py" else module.rsplit(".", 1)[0]
-        for found in _imported_modules([tree], f"{package}.__init__"):
-            todo |= _with_parents(found) - done
-    return {_module_file(m) for m in done}
+    graph = _graph()
+    modules = set(done)
+    for module in set().union(*(_with_parents(m) for m in seed_modules)) - set(done):
+        modules |= {module, *graph.find_upstream_modules(module)}
+    modules = set().union(*(_with_parents(m) for m in modules))
+    return {_module_file(m) for m in modules}
 
 
 def _cli_apps(tree: ast.Module) -> dict[str, str | None]:
@@ -203,6 +213,25 @@ def test_stage_deps_cover_its_import_closure(pipeline: str, name: str):
         p.relative_to(ROOT).as_posix() for p in command_closure(command) if not _covered(p, deps)
     )
     assert not missing, f"{pipeline} stage {name!r} imports but does not depend on {missing}"
+
+
+@pytest.mark.parametrize(("pipeline", "name"), _pipeline_stages())
+def test_stage_deps_name_no_module_it_does_not_import(pipeline: str, name: str):
+    stage = _stages(ROOT / pipeline)[name]
+    body = stage.get("do", stage)
+    files = command_closure(cdr_command(body["cmd"]))
+    code = [d for d in _dep_paths(body, (ROOT / pipeline).parent) if d.startswith("src/")]
+    extra = [
+        d
+        for d in code
+        if (d.endswith(".py") or not Path(d).suffix) and not any(_covered(f, [d]) for f in files)
+    ]
+    assert not extra, f"{pipeline} stage {name!r} depends on {extra} but imports none of it"
+    # A folder dep is whole: each of its modules is imported (else it lists the files).
+    for d in code:
+        if (ROOT / d).is_dir():
+            modules = set((ROOT / d).rglob("*.py"))
+            assert modules <= files, f"{pipeline} {name!r}: {d} holds modules it does not import"
 
 
 def test_every_pipeline_is_checked():

@@ -47,7 +47,9 @@ stages:
       - ../../src/cdr/env
       - ../../src/cdr/evaluation.py
       - ../../src/cdr/geometry.py
+      - ../../src/cdr/names.py
       - ../../src/cdr/rates.py
+      - ../../src/cdr/records.py
       - ../../src/cdr/scenarios.py
       - ../../src/cdr/tracking.py
       - ../../src/cdr/training.py
@@ -108,7 +110,13 @@ stages:
       - models/tuned/${item.model}_${item.intruders}_s${item.seed}/model_best.zip
       - models/tuned/${item.model}_${item.intruders}_s${item.seed}/run.json
       - ../../src/cdr/__init__.py
-      - ../../src/cdr/agents
+      - ../../src/cdr/agents/__init__.py
+      - ../../src/cdr/agents/dqn.py
+      - ../../src/cdr/agents/exploration.py
+      - ../../src/cdr/agents/modules.py
+      - ../../src/cdr/agents/networks.py
+      - ../../src/cdr/agents/presets.py
+      - ../../src/cdr/agents/replay.py
       - ../../src/cdr/atomic.py
       - ../../src/cdr/baselines.py
       - ../../src/cdr/cli.py
@@ -116,6 +124,8 @@ stages:
       - ../../src/cdr/env
       - ../../src/cdr/evaluation.py
       - ../../src/cdr/geometry.py
+      - ../../src/cdr/names.py
+      - ../../src/cdr/records.py
       - ../../src/cdr/scenarios.py
       - ../../src/cdr/tracking.py
     params:
@@ -143,7 +153,8 @@ stages:
     cmd: >-
       cd ../.. && cdr train --model ${item.model} --intruders ${item.intruders}
       --seed ${item.seed} --out studies/paper/runs/table1/${item.model}_${item.intruders}_s${item.seed}
-      --models-out studies/paper/models/table1/${item.model}_${item.intruders}_s${item.seed} --params studies/paper/table1.yaml
+      --models-out studies/paper/models/table1/${item.model}_${item.intruders}_s${item.seed} --params
+      studies/paper/table1.yaml
     deps:
       - ../../data/scenarios/train_${item.intruders}.parquet
       - ../../data/scenarios/val_${item.intruders}.parquet
@@ -157,7 +168,9 @@ stages:
       - ../../src/cdr/env
       - ../../src/cdr/evaluation.py
       - ../../src/cdr/geometry.py
+      - ../../src/cdr/names.py
       - ../../src/cdr/rates.py
+      - ../../src/cdr/records.py
       - ../../src/cdr/scenarios.py
       - ../../src/cdr/tracking.py
       - ../../src/cdr/training.py
@@ -220,7 +233,13 @@ stages:
       - models/table1/${item.model}_${item.intruders}_s${item.seed}/model_best.zip
       - models/table1/${item.model}_${item.intruders}_s${item.seed}/run.json
       - ../../src/cdr/__init__.py
-      - ../../src/cdr/agents
+      - ../../src/cdr/agents/__init__.py
+      - ../../src/cdr/agents/dqn.py
+      - ../../src/cdr/agents/exploration.py
+      - ../../src/cdr/agents/modules.py
+      - ../../src/cdr/agents/networks.py
+      - ../../src/cdr/agents/presets.py
+      - ../../src/cdr/agents/replay.py
       - ../../src/cdr/atomic.py
       - ../../src/cdr/baselines.py
       - ../../src/cdr/cli.py
@@ -228,6 +247,8 @@ stages:
       - ../../src/cdr/env
       - ../../src/cdr/evaluation.py
       - ../../src/cdr/geometry.py
+      - ../../src/cdr/names.py
+      - ../../src/cdr/records.py
       - ../../src/cdr/scenarios.py
       - ../../src/cdr/tracking.py
     params:
@@ -270,7 +291,9 @@ stages:
       - ../../src/cdr/env
       - ../../src/cdr/evaluation.py
       - ../../src/cdr/geometry.py
+      - ../../src/cdr/names.py
       - ../../src/cdr/rates.py
+      - ../../src/cdr/records.py
       - ../../src/cdr/scenarios.py
       - ../../src/cdr/tracking.py
       - ../../src/cdr/training.py
@@ -333,7 +356,13 @@ stages:
       - models/best/${item.model}_${item.intruders}_s${item.seed}/model_best.zip
       - models/best/${item.model}_${item.intruders}_s${item.seed}/run.json
       - ../../src/cdr/__init__.py
-      - ../../src/cdr/agents
+      - ../../src/cdr/agents/__init__.py
+      - ../../src/cdr/agents/dqn.py
+      - ../../src/cdr/agents/exploration.py
+      - ../../src/cdr/agents/modules.py
+      - ../../src/cdr/agents/networks.py
+      - ../../src/cdr/agents/presets.py
+      - ../../src/cdr/agents/replay.py
       - ../../src/cdr/atomic.py
       - ../../src/cdr/baselines.py
       - ../../src/cdr/cli.py
@@ -341,6 +370,8 @@ stages:
       - ../../src/cdr/env
       - ../../src/cdr/evaluation.py
       - ../../src/cdr/geometry.py
+      - ../../src/cdr/names.py
+      - ../../src/cdr/records.py
       - ../../src/cdr/scenarios.py
       - ../../src/cdr/tracking.py
     params:
@@ -375,7 +406,13 @@ stages:
     deps:
       - ../../data/scenarios
       - ../../src/cdr/__init__.py
-      - ../../src/cdr/agents
+      - ../../src/cdr/agents/__init__.py
+      - ../../src/cdr/agents/dqn.py
+      - ../../src/cdr/agents/exploration.py
+      - ../../src/cdr/agents/modules.py
+      - ../../src/cdr/agents/networks.py
+      - ../../src/cdr/agents/presets.py
+      - ../../src/cdr/agents/replay.py
       - ../../src/cdr/atomic.py
       - ../../src/cdr/baselines.py
       - ../../src/cdr/cli.py
@@ -383,6 +420,8 @@ stages:
       - ../../src/cdr/env
       - ../../src/cdr/evaluation.py
       - ../../src/cdr/geometry.py
+      - ../../src/cdr/names.py
+      - ../../src/cdr/records.py
       - ../../src/cdr/scenarios.py
       - ../../src/cdr/tracking.py
     params:
@@ -415,20 +454,17 @@ stages:
         - ../../${item.reports}/trajectories
         - ../../src/cdr/__init__.py
         - ../../src/cdr/aggregates.py
-        - ../../src/cdr/agents
         - ../../src/cdr/atomic.py
-        - ../../src/cdr/baselines.py
         - ../../src/cdr/cli.py
         - ../../src/cdr/config.py
         - ../../src/cdr/env
-        - ../../src/cdr/evaluation.py
         - ../../src/cdr/geometry.py
+        - ../../src/cdr/names.py
         - ../../src/cdr/plots.py
         - ../../src/cdr/rates.py
-        - ../../src/cdr/report
+        - ../../src/cdr/records.py
         - ../../src/cdr/results.py
         - ../../src/cdr/scenarios.py
-        - ../../src/cdr/tracking.py
       params:
         - ../../params.yaml:
             - env.world
@@ -454,19 +490,20 @@ stages:
         - ../../${item.reports}/metrics
         - ../../${item.reports}/figures
         - ../../reports/tuned
+        - ../../src/cdr/claims.yaml
         - ../../src/cdr/__init__.py
         - ../../src/cdr/aggregates.py
-        - ../../src/cdr/agents
         - ../../src/cdr/atomic.py
-        - ../../src/cdr/baselines.py
-        - ../../src/cdr/claims.yaml
         - ../../src/cdr/cli.py
         - ../../src/cdr/config.py
-        - ../../src/cdr/env
-        - ../../src/cdr/evaluation.py
         - ../../src/cdr/geometry.py
+        - ../../src/cdr/names.py
         - ../../src/cdr/rates.py
-        - ../../src/cdr/report
+        - ../../src/cdr/records.py
+        - ../../src/cdr/report/__init__.py
+        - ../../src/cdr/report/claims.py
+        - ../../src/cdr/report/render.py
+        - ../../src/cdr/report/text.py
         - ../../src/cdr/results.py
         - ../../src/cdr/scenarios.py
         - ../../src/cdr/tracking.py
