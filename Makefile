@@ -10,7 +10,7 @@ UI_STAMP := $(VENV)/.installed-ui
 # Stage commands call `cdr`: put the environment's scripts first on PATH.
 export PATH := $(abspath $(BIN)):$(PATH)
 
-.PHONY: help setup system-deps repro test lint format ui lab dashboard plots clean-venv
+.PHONY: help setup system-deps repro test lint format ui lab dashboard plots golden clean-venv
 
 setup: $(STAMP)
 
@@ -40,6 +40,13 @@ system-deps:
 
 test: $(STAMP) $(UI_STAMP) system-deps
 	$(BIN)/pytest -n 2 --dist loadfile
+
+# The golden protocol (docs/refactoring.md): prove that the commits since BASE keep every
+# output (the tiny pipeline and one real stage of each kind, rerun here for both), then record
+# the stages they made stale with dvc commit. Refuses to record when any output differs.
+golden: $(STAMP)
+	@test -n "$(BASE)" || { echo "usage: make golden BASE=<the commit before the change>"; exit 2; }
+	$(BIN)/python tools/golden.py record $(BASE)
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
@@ -90,4 +97,5 @@ help:
 	@echo "make lab        JupyterLab on notebooks/, http://127.0.0.1:$(LAB_PORT) (LAB_PORT=...)"
 	@echo "make dashboard  optuna-dashboard on the tuning studies, http://127.0.0.1:$(DASHBOARD_PORT)"
 	@echo "make plots      the training curves in dvc_plots/index.html (offline)"
+	@echo "make golden BASE=<rev>  prove a refactoring keeps every output, then dvc commit"
 	@echo "make clean-venv remove .venv"

@@ -1,0 +1,326 @@
+"""The golden protocol: prove that a code change keeps every output, then record it with DVC.
+
+A source edit changes the hashes of the stages that import the edited module, so DVC calls
+hours of committed results stale even when the edit (a move, a rename, one definition instead
+of two) cannot change what they hold. DVC's way for such a change is ``dvc commit``: record the
+new code hashes beside the outputs already recorded. This script earns that record instead of
+assuming it. For each of two git revisions (the code before the change and after it) it runs,
+in throwaway copies outside the repository, on this machine:
+
+* the tiny profile's whole default pipeline (``profiles/tiny.yaml`` as params.yaml, a plain
+  ``dvc repro`` of every stage: generate, tune, train, evaluate, baselines, figures, report);
+* one real stage of each kind of every pipeline, with the committed params: ``generate``, the
+  cheapest ``train`` (an MLP run) and its ``evaluate``, one ``baselines``, the ``figures`` and
+  the ``report`` (``select`` too in the ablation).
+
+and compares the two revisions' outputs byte for byte, after removing only the fields that
+record wall time or a run id (``VOLATILE_KEYS``; in a model zip, the members' timestamps). Both
+runs are made here: results of training differ across CPUs, so a committed output made on
+another machine is never the reference.
+
+``check BASE [HEAD]`` exits 1 and names every file that differs. ``record BASE`` runs the check
+and, only when nothing differs, records the stages that the change made stale with DVC's Python
+API (``Repo.commit(force=True, allow_missing=True)``), which keeps the recorded hashes of
+outputs that this checkout's cache lacks. A change that alters any output must rerun the
+affected stages instead (``dvc repro``); this script refuses to record it.
+
+Usage::
+
+    python tools/golden.py check 7a6942c          # HEAD against 7a6942c
+    python tools/golden.py record 7a6942c         # the check, then dvc commit of stale stages
+    make golden BASE=7a6942c                      # the same as record
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import io
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tarfile
+import time
+import zipfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+#: Where each revision's golden outputs are kept (ignored by git), one folder per commit.
+CACHE = ROOT / ".golden"
+#: Fields that record wall time, a date or a run id: the only ones removed before comparing.
+VOLATILE_KEYS = frozenset(
+    {
+        "mlflow_run_id",
+        "run_id",
+        "train_seconds",
+        "wall_seconds",
+        "seconds",
+        "elapsed_s",
+        "started",
+        "finished",
+        "created",
+        "timestamp",
+        "steps_per_second",
+    }
+)
+#: The real stages, per pipeline: one of each kind, the cheapest where there is a choice.
+REAL_STAGES = {
+    "dvc.yaml": [
+        "generate",
+        "train@mlp-1-0",
+        "evaluate@mlp-1-0",
+        "baselines@mvp_turn",
+        "figures",
+        "report",
+    ],
+    "ablation/dvc.yaml": ["train@mlp", "evaluate@mlp", "baselines", "select", "report"],
+    "studies/paper/dvc.yaml": [
+        "train@mlp-1-0",
+        "evaluate@mlp-1-0",
+        "baselines@paper-mvp_turn",
+        "figures@tuned",
+        "report@tuned",
+    ],
+}
+#: Results of the committed study that a tiny-profile copy starts without (as in
+#: tests/scratch_repo.py), so that its ``dvc repro`` runs every stage from scratch.
+TINY_GENERATED = (
+    "dvc.lock",
+    "runs",
+    "reports/metrics",
+    "reports/figures",
+    "reports/tuned",
+    "reports/trajectories",
+    "reports/README.md",
+)
+#: Work files of a run that are not stage outputs (ignored by DVC and git).
+SKIP_PARTS = frozenset({"sb3", "checkpoint", "__pycache__"})
+
+
+def log(message: str) -> None:
+    print(f"[golden {time.strftime('%H:%M:%S')}] {message}", flush=True)
+
+
+def git(*args: str, cwd: Path = ROOT) -> str:
+    return subprocess.run(
+        ["git", *args], cwd=cwd, check=True, capture_output=True, text=True
+    ).stdout.strip()
+
+
+def export(rev: str, dest: Path) -> None:
+    """Write the tree of ``rev`` (its tracked files) to ``dest``."""
+    archive = subprocess.run(
+        ["git", "archive", "--format=tar", rev], cwd=ROOT, check=True, capture_output=True
+    ).stdout
+    dest.mkdir(parents=True)
+    with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
+        tar.extractall(dest, filter="data")
+
+
+def environment(tree: Path) -> dict[str, str]:
+    """Return the environment of a command that runs ``tree``'s code (not this checkout's).
+
+    The venv's editable install puts this checkout's ``src`` on ``sys.path`` through a .pth
+    file; PYTHONPATH comes before it, so ``cdr`` (the venv's script) imports ``tree/src``.
+    """
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(tree / "src")
+    env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
+    env["MLFLOW_TRACKING_URI"] = f"sqlite:///{tree / 'mlflow.db'}"
+    for name in ("MLFLOW_EXPERIMENT_ID", "MLFLOW_RUN_ID"):
+        env.pop(name, None)
+    return env
+
+
+def run(cmd: list[str] | str, cwd: Path, tree: Path, logfile: Path) -> None:
+    """Run ``cmd`` in ``cwd`` with ``tree``'s code; raise with the log's tail when it fails."""
+    with logfile.open("a") as out:
+        out.write(f"\n$ {cmd}\n")
+        out.flush()
+        done = subprocess.run(
+            cmd, cwd=cwd, env=environment(tree), shell=isinstance(cmd, str), stdout=out,
+            stderr=subprocess.STDOUT,
+        )  # fmt: skip
+    if done.returncode:
+        tail = logfile.read_text()[-3000:]
+        raise SystemExit(f"golden: {cmd!r} failed in {cwd} (exit {done.returncode}):\n{tail}")
+
+
+def stage_outputs(tree: Path, pipeline: str, name: str) -> tuple[str, list[str]]:
+    """Return a stage's resolved ``cmd`` and its outputs (outs, metrics, plots), as paths
+    relative to ``tree``, read through DVC's own API."""
+    from dvc.repo import Repo
+
+    with Repo(str(tree)) as repo:
+        (stage,) = repo.stage.collect(f"{pipeline}:{name}")
+        outs = [os.path.relpath(o.fs_path, tree) for o in stage.outs]
+        return stage.cmd, outs
+
+
+def build(rev: str) -> Path:
+    """Return the folder of ``rev``'s golden outputs, building it where it is missing."""
+    sha = git("rev-parse", "--verify", f"{rev}^{{commit}}")
+    folder = CACHE / sha
+    if (folder / "done.json").exists():
+        log(f"{rev} ({sha[:8]}): outputs already built in {folder}")
+        return folder
+    if folder.exists():
+        shutil.rmtree(folder)
+    folder.mkdir(parents=True)
+    logfile = folder / "log.txt"
+    started = time.monotonic()
+    # The tiny profile's whole default pipeline, from scratch.
+    tiny = folder / "tiny"
+    export(sha, tiny)
+    for name in TINY_GENERATED:
+        path = tiny / name
+        shutil.rmtree(path) if path.is_dir() else path.unlink(missing_ok=True)
+    shutil.copy2(tiny / "profiles" / "tiny.yaml", tiny / "params.yaml")
+    run(["git", "init", "-q"], tiny, tiny, logfile)
+    log(f"{rev}: tiny profile, dvc repro (log: {logfile})")
+    run([str(Path(sys.executable).parent / "dvc"), "repro"], tiny, tiny, logfile)
+    from dvc.repo import Repo
+
+    outputs: dict[str, list[str]] = {"tiny": []}
+    with Repo(str(tiny)) as repo:
+        for stage in repo.index.stages:
+            outputs["tiny"] += [os.path.relpath(o.fs_path, tiny) for o in stage.outs]
+    # One real stage of each kind of every pipeline, with the committed params.
+    real = folder / "real"
+    export(sha, real)
+    outputs["real"] = []
+    for pipeline, stages in REAL_STAGES.items():
+        for name in stages:
+            cmd, outs = stage_outputs(real, pipeline, name)
+            log(f"{rev}: {pipeline}:{name}")
+            run(cmd, (real / pipeline).parent, real, logfile)
+            outputs["real"] += outs
+    (folder / "done.json").write_text(
+        json.dumps({"rev": sha, "outputs": outputs, "seconds": time.monotonic() - started})
+    )
+    log(f"{rev}: built in {time.monotonic() - started:.0f} s")
+    return folder
+
+
+def _scrub(value: object) -> object:
+    if isinstance(value, dict):
+        return {k: _scrub(v) for k, v in value.items() if k not in VOLATILE_KEYS}
+    if isinstance(value, list):
+        return [_scrub(v) for v in value]
+    return value
+
+
+def canonical(path: Path) -> bytes:
+    """Return the bytes of ``path`` that a behaviour-preserving change must keep.
+
+    JSON and YAML files lose ``VOLATILE_KEYS`` (re-serialized with their key order kept); a
+    zip (an SB3 model) is compared member by member, without the members' timestamps; every
+    other file is compared as it is.
+    """
+    data = path.read_bytes()
+    if path.suffix == ".json":
+        return json.dumps(_scrub(json.loads(data)), indent=1).encode()
+    if path.suffix in {".yaml", ".yml"}:
+        import yaml
+
+        return yaml.safe_dump(_scrub(yaml.safe_load(data)), sort_keys=False).encode()
+    if path.suffix == ".zip":
+        with zipfile.ZipFile(path) as archive:
+            return b"".join(
+                n.encode() + hashlib.sha256(archive.read(n)).digest()
+                for n in sorted(archive.namelist())
+            )
+    return data
+
+
+def files(root: Path, outputs: list[str]) -> dict[str, Path]:
+    """Return every file under ``outputs`` (paths relative to ``root``), keyed by that path."""
+    found: dict[str, Path] = {}
+    for out in outputs:
+        path = root / out
+        candidates = [path] if path.is_file() else sorted(p for p in path.rglob("*") if p.is_file())
+        for file in candidates:
+            rel = file.relative_to(root)
+            if not SKIP_PARTS & set(rel.parts):
+                found[rel.as_posix()] = file
+    return found
+
+
+def compare(before: Path, after: Path) -> tuple[int, int, list[str]]:
+    """Return (files compared, bytes compared, differences) between two builds."""
+    outputs = json.loads((after / "done.json").read_text())["outputs"]
+    base_outputs = json.loads((before / "done.json").read_text())["outputs"]
+    n_files = n_bytes = 0
+    diffs: list[str] = []
+    for part in ("tiny", "real"):
+        if sorted(base_outputs[part]) != sorted(outputs[part]):
+            diffs.append(f"{part}: the stages' declared outputs differ")
+        old = files(before / part, base_outputs[part])
+        new = files(after / part, outputs[part])
+        for name in sorted(old.keys() | new.keys()):
+            if name not in old or name not in new:
+                diffs.append(f"{part}/{name}: only {'after' if name in new else 'before'}")
+                continue
+            a, b = canonical(old[name]), canonical(new[name])
+            n_files += 1
+            n_bytes += len(b)
+            if a != b:
+                diffs.append(f"{part}/{name}: differs")
+    return n_files, n_bytes, diffs
+
+
+def check(base: str, head: str) -> bool:
+    before, after = build(base), build(head)
+    n_files, n_bytes, diffs = compare(before, after)
+    for d in diffs:
+        log(f"DIFFERS {d}")
+    verdict = "identical" if not diffs else f"{len(diffs)} differences"
+    log(f"{base} vs {head}: {n_files} files, {n_bytes:,} bytes compared: {verdict}")
+    report = {"base": git("rev-parse", base), "head": git("rev-parse", head),
+              "files": n_files, "bytes": n_bytes, "differences": diffs}  # fmt: skip
+    (CACHE / "last_check.json").write_text(json.dumps(report, indent=1))
+    return not diffs
+
+
+def record() -> list[str]:
+    """Record every stale stage of the three pipelines with ``dvc commit``; return their names.
+
+    ``allow_missing`` keeps the recorded hash of an output this checkout's cache lacks (a model
+    trained on another machine), so only the code and params hashes are renewed. Run after
+    :func:`check` passed, never instead of it.
+    """
+    from dvc.repo import Repo
+
+    recorded = []
+    with Repo(str(ROOT)) as repo:
+        for pipeline in REAL_STAGES:
+            stale = repo.status(targets=[pipeline])
+            for name in stale:
+                log(f"dvc commit {name}")
+                repo.commit(name, force=True, allow_missing=True)
+                recorded.append(name)
+    return recorded
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("action", choices=["build", "check", "record"])
+    parser.add_argument("base", help="the revision before the change")
+    parser.add_argument("head", nargs="?", default="HEAD", help="the revision after (HEAD)")
+    args = parser.parse_args()
+    if args.action == "build":
+        build(args.base)
+        return
+    if git("status", "--porcelain", "--untracked-files=no") and args.head == "HEAD":
+        log("note: uncommitted changes are not part of HEAD and are not checked")
+    if not check(args.base, args.head):
+        raise SystemExit("golden: outputs differ; rerun the affected stages (dvc repro)")
+    if args.action == "record":
+        names = record()
+        log(f"recorded {len(names)} stages with dvc commit")
+
+
+if __name__ == "__main__":
+    main()
