@@ -14,6 +14,7 @@ stages:
       - src/cdr/cli.py
       - src/cdr/config.py
       - src/cdr/geometry.py
+      - src/cdr/names.py
       - src/cdr/scenarios.py
     params:
       - env.world  # the scenario files record the whole world they were drawn for

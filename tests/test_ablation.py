@@ -13,7 +13,7 @@ from tiny_profile import cdr, isolated_mlflow, ok, write_params
 
 from cdr import ablation as ab
 from cdr import rates
-from cdr.config import ConfigError, Params, load_params
+from cdr.config import ConfigError, Params, load_params, shift_conflict, validate
 from cdr.report.ablation import targets
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -168,10 +168,22 @@ def test_a_config_with_random_shift_on_an_image_anchored_at_the_ownship_is_refus
             },
         }
     )
-    message = rf"ablation config 'cnn_x': .*observations.cnn is '{mode}'"
+    message = rf"ablation config 'cnn_x':(.|\n)*observations.cnn is '{mode}'"
     with pytest.raises(ConfigError, match=message):
         ab.check_configs(Params(), a)
-    assert ab.conflict(ab.config_params(Params(), _ablation(), "cnn"), "cnn") is None
+    base = ab.config_params(Params(), _ablation(), "cnn")
+    assert shift_conflict(base.agent.augmentation, base.train.observation_of("cnn"), "cnn") is None
+
+
+@pytest.mark.parametrize("mode", ["ssd", "ego_image"])
+def test_cdr_train_refuses_the_pair_that_the_ablation_refuses(mode):
+    # One rule in Params: random shift on an image anchored at the ownship is refused anywhere.
+    data = {"agent": {"augmentation": "random_shift"}, "train": {"models": ["cnn"],
+            "observations": {"cnn": mode}}}  # fmt: skip
+    with pytest.raises(
+        ConfigError, match=rf"observations.cnn is '{mode}', anchored at the ownship"
+    ):
+        validate(Params, data)
 
 
 def test_with_no_improvement_best_is_the_better_base():

@@ -217,6 +217,30 @@ def test_evaluate_writes_rates_with_intervals_and_one_row_per_scenario(
     )
 
 
+def test_evaluate_says_how_many_scenarios_of_the_set_it_flew(tiny: Tiny) -> None:
+    # evaluate.test_scenarios cuts a set to its first scenarios: the output says so.
+    data = yaml.safe_load(tiny.params.read_text())
+    data["evaluate"]["test_scenarios"] = 5
+    cut = tiny.root / "cut.yaml"
+    cut.write_text(yaml.safe_dump(data))
+    scenarios = dataset_path(tiny.root / "data", "test", 1)
+    out = tiny.root / "eval" / "cut.json"
+    result = ok(cdr("evaluate", "--policy", "direct", "--scenarios", scenarios, "--out", out,
+                    "--params", cut))  # fmt: skip
+    assert f"direct on {scenarios} (5 of the set's {SPLITS['test'][0]} scenarios)" in result.output
+    assert json.loads(out.read_text())["n_episodes"] == 5
+
+
+def test_a_missing_scenario_file_points_to_cdr_generate(tiny: Tiny) -> None:
+    out = tiny.root / "eval" / "missing.json"
+    result = cdr("evaluate", "--policy", "direct", "--scenarios", tiny.root / "none.parquet",
+                 "--out", out, "--params", tiny.params)  # fmt: skip
+    assert result.exit_code == 2
+    assert "none.parquet: scenario file not found" in result.output
+    assert "cdr generate" in result.output and "dvc repro dvc.yaml:generate" in result.output
+    assert not out.exists()
+
+
 def test_mvp_resolves_more_conflicts_than_flying_direct(
     baselines: dict[str, tuple[dict, pd.DataFrame]],
 ) -> None:

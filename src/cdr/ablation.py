@@ -18,8 +18,9 @@ intruders and tested with every test set, beside the baselines. Everything is
     reports/ablation/README.md, summary.json, learning_curves.png
 
 A configuration's parameters are ``params.yaml`` with its overrides merged in
-(:func:`config_params`) and validated like any params file, and by :func:`conflict`, so an
-impossible combination is refused by name before anything trains.
+(:func:`config_params`) and validated like any params file (:class:`cdr.config.Params`, whose
+rules include :func:`cdr.config.shift_conflict`), so an impossible combination is refused by
+name before anything trains, and ``cdr train`` refuses the same ones.
 """
 
 from __future__ import annotations
@@ -37,8 +38,16 @@ from cdr import rates
 from cdr.agents.presets import Departure, best_params, merge, read_best
 from cdr.aggregates import seed_aggregate
 from cdr.atomic import write_text
-from cdr.config import ConfigError, Params, StrictModel, load_params, read_yaml, validate
-from cdr.names import EPISODES, MODEL_BEST, run_label
+from cdr.config import (
+    PAPER_OBSERVATIONS,
+    ConfigError,
+    Params,
+    StrictModel,
+    read_yaml,
+    shift_conflict,
+    validate,
+)
+from cdr.names import EPISODES, MODEL_BEST, MODELS, Model, run_label
 from cdr.results import read_episodes, read_test_summary, training_curve
 
 # The best preset's reading lives with the other presets (cdr.agents.presets), so that the
@@ -95,8 +104,8 @@ class AblationConfig(StrictModel):
     baselines: list[Literal["direct", "mvp", "mvp_turn", "planner"]] = Field(
         ["mvp_turn", "planner"], description="Baselines tested on the same sets."
     )
-    bases: dict[Literal["cnn", "mlp"], str] = Field(
-        default_factory=lambda: {"cnn": "cnn", "mlp": "mlp"},
+    bases: dict[Model, str] = Field(
+        default_factory=lambda: {m: m for m in MODELS},
         description="The configuration each model's departures are compared with.",
     )
     configs: dict[str, Departure] = Field(min_length=1)
@@ -164,46 +173,19 @@ def departure(ablation: AblationConfig, name: str) -> Departure:
     return ablation.configs[name]
 
 
-#: The image observations whose meaning survives a small translation, which random-shift
-#: augmentation assumes (DrQ: Kostrikov, Yarats and Fergus, 2020). The paper's image is drawn in
-#: a fixed, north-up frame, where a shifted frame is the same encounter a few pixels away. The
-#: ego image anchors the ownship at its centre, heading up, and in the solution space diagram a
-#: pixel is a velocity, with the ownship's own at the centre: a shift moves the ownship off its
-#: anchor (in the diagram, to another velocity), which is another situation.
-SHIFT_INVARIANT: tuple[str, ...] = ("image",)
-
-
-def conflict(params: Params, model: str) -> str | None:
-    """Return why ``params`` cannot work for ``model`` (a combination the ablation refuses).
-
-    The rules that :class:`cdr.config.Params` does not hold because the combination runs, but
-    its premise is false; today one: random shift on an observation anchored at the ownship.
-    """
-    mode = params.train.observation_of(model)
-    if params.agent.augmentation == "random_shift" and mode not in SHIFT_INVARIANT:
-        return (
-            f"agent.augmentation 'random_shift' assumes a translation-invariant image, but "
-            f"train.observations.{model} is {mode!r}, anchored at the ownship: use "
-            f"augmentation: none, or observations.{model} in {list(SHIFT_INVARIANT)}"
-        )
-    return None
-
-
-def _combined(base: Params, model: str, overrides: dict[str, Any], source: str) -> dict[str, Any]:
-    """Return ``base`` with ``overrides`` for ``model`` as data, or refuse a conflict by name."""
+def _combined(base: Params, model: str, overrides: dict[str, Any]) -> dict[str, Any]:
+    """Return ``base`` with ``overrides``, training ``model`` only, as data (not validated)."""
     data = merge(base.model_dump(mode="json"), overrides)
     data["train"]["models"] = [model]
-    why = conflict(validate(Params, data, source=source), model)
-    if why is not None:
-        raise ConfigError(f"{source}: {why}")
     return data
 
 
 def config_params(base: Params, ablation: AblationConfig, name: str) -> Params:
-    """Return the params of configuration ``name``: ``base`` with its overrides and folders."""
+    """Return the params of configuration ``name``: ``base`` with its overrides and folders,
+    validated once (:class:`cdr.config.Params` refuses an impossible combination by name)."""
     dep = departure(ablation, name)
     source = f"ablation config {name!r}"
-    data = _combined(base, dep.model, dep.params, source)
+    data = _combined(base, dep.model, dep.params)
     data["train"]["out_dir"] = str(runs_dir(ablation, name))
     data["train"]["models_dir"] = str(models_dir(ablation, name))
     data["evaluate"]["test_scenarios"] = ablation.test_scenarios
@@ -381,10 +363,10 @@ def select_best(
     the preset. Its improving departures are merged one by one, the larger gain first, and one
     is left out (under ``skipped``, with the reason) when it sets a key that a larger gain set
     (two observation modes, say), or when the merge is refused: by :class:`cdr.config.Params`,
-    or by :func:`conflict` (random shift on the diagram, whose gain was measured on the paper's
-    image). If no departure improved, the preset is that model's base. A greedy, documented
-    choice: combinations are not searched, and whether the merged ones add up is what the best
-    runs measure.
+    or by :func:`cdr.config.shift_conflict` (random shift on the diagram, whose gain was
+    measured on the paper's image). If no departure improved, the preset is that model's base.
+    A greedy, documented choice: combinations are not searched, and whether the merged ones add
+    up is what the best runs measure.
     """
     scores = {name: score(rows[0], base.tune.tie_break_weight) for name, rows in results.items()}
     best_model = max(
@@ -410,8 +392,19 @@ def select_best(
             skipped[name] = f"sets {', '.join(shared)}, as {', '.join(chosen)} did"
             continue
         merged = merge(params, overrides)
+        source = " + ".join([*chosen, name])
+        data = _combined(base, best_model, merged)
+        # The shift rule first, in its own words (the reason best.yaml records), then the rest.
+        why = shift_conflict(
+            data["agent"]["augmentation"],
+            data["train"]["observations"].get(best_model, PAPER_OBSERVATIONS[best_model]),
+            best_model,
+        )
+        if why is not None:
+            skipped[name] = f"{source}: {why}"
+            continue
         try:
-            _combined(base, best_model, merged, f"{' + '.join([*chosen, name])}")
+            validate(Params, data, source=source)
         except ConfigError as err:
             skipped[name] = str(err)
             continue
@@ -572,13 +565,12 @@ def baselines_stage(base: Params, ablation: AblationConfig) -> list[Path]:
     return written
 
 
-def select_stage(ablation: AblationConfig, base: Params | None = None) -> dict[str, Any]:
+def select_stage(ablation: AblationConfig, base: Params) -> dict[str, Any]:
     """Write the ``best`` preset from the single-departure results; return it.
 
-    ``base`` is the study's params that the configs extend (default: ``ablation.params``).
+    ``base`` is the study's params that the configs extend (``ablation.params``, or the file
+    that ``cdr ablation select --params`` names: the one every other ablation stage reads).
     """
-    if base is None:
-        base = load_params(ablation.params)
     window = base.train.rolling_window
     results = {
         name: config_results(ablation, name, d.model, window)

@@ -89,14 +89,19 @@ def generate(
 @app.command()
 def train(
     model: Annotated[
-        str, typer.Option(help="cnn (images, the paper's CNN-DQN) or mlp (positions).")
+        str,
+        typer.Option(
+            help="cnn (the paper's CNN-DQN) or mlp (its MLP-DQN); what each reads is params' "
+            "train.observations (the paper's: images for cnn, positions for mlp)."
+        ),
     ],
     intruders: Annotated[int, typer.Option(min=1, help="Intruders per scenario.")],
     seed: Annotated[int, typer.Option(min=0, help="Seeds Python, numpy, torch and the env.")] = 0,
     preset: Annotated[
         str | None,
         typer.Option(
-            help="paper (Table 1) or tuned (needs the tune stage); default: params' train.preset."
+            help="paper (Table 1), tuned (needs the tune stage) or best (the ablation's "
+            "combination, train.best_preset); default: params' train.preset."
         ),
     ] = None,
     episodes: Annotated[
@@ -136,6 +141,7 @@ def train(
 ) -> None:
     """Train one DQN (SB3) on the training scenarios, evaluating on the validation set."""
     from cdr.agents import MODELS, PRESETS
+    from cdr.names import MODEL_BEST
     from cdr.training import RunSpec, models_dir, run_dir
     from cdr.training import train as train_run
 
@@ -168,7 +174,7 @@ def train(
         f"in {result.seconds:.0f} s\n"
         f"  validation: success {f.get('success_rate', nan):.3f}, CRR {f.get('crr', nan):.3f}, "
         f"collisions {f.get('collision_rate', nan):.3f}\n"
-        f"  best model: {spec.models / 'model_best.zip'}  (MLflow run {result.run_id})"
+        f"  best model: {spec.models / MODEL_BEST}  (MLflow run {result.run_id})"
     )
 
 
@@ -207,48 +213,42 @@ def evaluate(
     ] = None,
     params: ParamsOption = Path("params.yaml"),
 ) -> None:
-    """Fly a policy deterministically over every scenario of a set; write its metrics."""
-    from cdr.evaluation import evaluate_policy
-    from cdr.scenarios import ScenarioFileError, dataset_path
+    """Fly a policy deterministically over the scenarios of a set; write its metrics.
+
+    Every scenario of the set, or its first ``evaluate.test_scenarios`` where params set that
+    (the output says how many of how many).
+    """
+    from cdr.evaluation import evaluate_policy, evaluation_jobs
+    from cdr.scenarios import ScenarioFileError, count_scenarios
 
     p = _params(params)
-    if all_tests is not None:
-        if any(v is not None for v in (scenarios, out, episodes_csv, trajectory)):
-            _fail("--all-tests DIR replaces --scenarios, --out, --episodes-csv and --trajectory")
-        jobs = [
-            (
-                dataset_path(p.generate.out_dir, "test", k),
-                all_tests / f"test_{k}.json",
-                episodes_dir / f"test_{k}.csv" if episodes_dir else None,
-                trajectories_dir / f"test_{k}.json" if trajectories_dir else None,
-            )
-            for k in p.generate.test_intruders
-        ]
-    elif scenarios is None or out is None:
-        _fail("give --scenarios FILE and --out FILE.json, or --all-tests DIR")
-    elif episodes_dir is not None or trajectories_dir is not None:
-        _fail("--episodes-dir and --trajectories-dir go with --all-tests")
-    else:
-        jobs = [(scenarios, out, episodes_csv, trajectory)]
-    for set_path, out_path, csv_path, trajectory_path in jobs:
+    try:
+        jobs = evaluation_jobs(
+            p, scenarios, out, episodes_csv, trajectory, all_tests, episodes_dir, trajectories_dir
+        )
+    except ValueError as err:
+        _fail(str(err))
+    for job in jobs:
         try:
+            total = count_scenarios(job.scenarios)
             s = evaluate_policy(
                 policy,
-                set_path,
-                out_path,
+                job.scenarios,
+                job.out,
                 p,
                 model,
-                csv_path,
+                job.episodes_csv,
                 limit=p.evaluate.test_scenarios,
-                trajectory_out=trajectory_path,
+                trajectory_out=job.trajectory,
             )
         except (ScenarioFileError, ValueError, FileNotFoundError) as err:
             _fail(str(err))
+        flown = f"{s['n_episodes']} of the set's {total} scenarios"
         typer.echo(
-            f"{policy} on {set_path} ({s['n_episodes']} episodes): "
+            f"{policy} on {job.scenarios} ({flown}): "
             f"success {s['success_rate']:.3f} [{s['success_rate_ci_low']:.3f}, "
             f"{s['success_rate_ci_high']:.3f}], CRR {s['crr']:.3f} [{s['crr_ci_low']:.3f}, "
-            f"{s['crr_ci_high']:.3f}], collisions {s['collision_rate']:.3f} -> {out_path}"
+            f"{s['crr_ci_high']:.3f}], collisions {s['collision_rate']:.3f} -> {job.out}"
         )
 
 
@@ -409,8 +409,8 @@ def bench_train_command(
     preset: Annotated[
         str | None,
         typer.Option(
-            help="paper (Table 1) or tuned (the tune stage's values); default: train.preset, "
-            "what the study trains."
+            help="paper (Table 1), tuned (the tune stage's values) or best (the ablation's "
+            "combination); default: train.preset, what the study trains."
         ),
     ] = None,
     repeats: Annotated[
@@ -537,9 +537,9 @@ def ablation_select(
     """Combine the improving departures into the best preset (reports/ablation/best.yaml)."""
     from cdr.ablation import select_stage
 
-    a, _ = _ablation(ablation, params)
+    a, base = _ablation(ablation, params)
     try:
-        best = select_stage(a)
+        best = select_stage(a, base)
     except (ConfigError, ValueError, FileNotFoundError) as err:
         _fail(str(err))
     typer.echo(f"best: {best['about']}")

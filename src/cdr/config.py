@@ -27,6 +27,8 @@ from typing import Any, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, PositiveInt, ValidationError, model_validator
 
+from cdr.names import MODELS, Model
+
 #: The paper's CNN (figure 2: 8x8/4, 4x4/2, 3x3/1) needs at least this many pixels per side.
 MIN_IMAGE_SIZE = 36
 
@@ -557,10 +559,10 @@ PAPER_OBSERVATIONS: dict[str, ObservationMode] = {"cnn": "image", "mlp": "positi
 class TrainConfig(StrictModel):
     """The ``train`` stage: the run matrix, its budget, evaluation and checkpoints."""
 
-    models: list[Literal["cnn", "mlp"]] = Field(
-        ["cnn", "mlp"], min_length=1, description="Models of the train matrix."
+    models: list[Model] = Field(
+        list(MODELS), min_length=1, description="Models of the train matrix."
     )
-    observations: dict[Literal["cnn", "mlp"], ObservationMode] = Field(
+    observations: dict[Model, ObservationMode] = Field(
         default_factory=lambda: dict(PAPER_OBSERVATIONS),
         description="The observation each model reads: the paper's image and positions, or "
         "an ego-centric mode (cnn: an image mode, image / ego_image / ssd; mlp: a vector "
@@ -577,19 +579,19 @@ class TrainConfig(StrictModel):
         "reports/ablation/best.yaml",
         description="The 'best' preset's file, written by the ablation's select stage.",
     )
-    timesteps: PositiveInt | dict[Literal["cnn", "mlp"], PositiveInt] = Field(
+    timesteps: PositiveInt | dict[Model, PositiveInt] = Field(
         default_factory=lambda: {"cnn": 12_000, "mlp": 40_000},
         description="Environment steps per run: one number for every model, or one per model "
         "({cnn: ..., mlp: ...}; the MLP's step costs a tenth of the CNN's: the defaults are "
         "~550 and ~2,000 episodes).",
     )
-    episodes: PositiveInt | dict[Literal["cnn", "mlp"], PositiveInt] | None = Field(
+    episodes: PositiveInt | dict[Model, PositiveInt] | None = Field(
         None,
         description="Episodes per run, instead of `timesteps` (one number, or one per model; "
         "null: the step budget). A study that must reach an episode count (the paper's "
         "figures) sets this.",
     )
-    eval_every_steps: PositiveInt | dict[Literal["cnn", "mlp"], PositiveInt] = Field(
+    eval_every_steps: PositiveInt | dict[Model, PositiveInt] = Field(
         default_factory=lambda: {"cnn": 4_000, "mlp": 10_000},
         description="Steps between validation runs: one number, or one per model (validating "
         "the cheap MLP steps as often as the CNN's costs it a sixth of its loop).",
@@ -884,7 +886,7 @@ class TuneConfig(StrictModel):
             "rates move in steps of 1/eval_episodes, larger than the weight)."
         ),
     )
-    models: dict[Literal["cnn", "mlp"], TuneBudget] = Field(
+    models: dict[Model, TuneBudget] = Field(
         default_factory=_default_budgets,
         description="Budget per model.",
     )
@@ -957,6 +959,10 @@ class Params(StrictModel):
                 f"but train.observations gives {vectors} (vectors): use augmentation: none, "
                 "or train only image models (train.models: [cnn])"
             )
+        for m in self.train.models:
+            why = shift_conflict(self.agent.augmentation, self.train.observation_of(m), m)
+            if why is not None:
+                raise ValueError(why)
         return self
 
     @model_validator(mode="after")
@@ -975,6 +981,30 @@ class Params(StrictModel):
 
 class ConfigError(ValueError):
     """A params file that cannot be used; the message names the file and the offending key."""
+
+
+#: The image observations whose meaning survives a small translation, which random-shift
+#: augmentation assumes (DrQ: Kostrikov, Yarats and Fergus, 2020). The paper's image is drawn in
+#: a fixed, north-up frame, where a shifted frame is the same encounter a few pixels away. The
+#: ego image anchors the ownship at its centre, heading up, and in the solution space diagram a
+#: pixel is a velocity, with the ownship's own at the centre: a shift moves the ownship off its
+#: anchor (in the diagram, to another velocity), which is another situation.
+SHIFT_INVARIANT: tuple[str, ...] = ("image",)
+
+
+def shift_conflict(augmentation: str, observation: str, model: str) -> str | None:
+    """Return why ``augmentation`` cannot work on ``model``'s ``observation``, or None.
+
+    One rule today: random shift on an image anchored at the ownship (:data:`SHIFT_INVARIANT`).
+    :class:`Params` refuses it, so ``cdr train`` and the ablation refuse the same pairs.
+    """
+    if augmentation == "random_shift" and observation not in SHIFT_INVARIANT:
+        return (
+            f"agent.augmentation 'random_shift' assumes a translation-invariant image, but "
+            f"train.observations.{model} is {observation!r}, anchored at the ownship: use "
+            f"augmentation: none, or observations.{model} in {list(SHIFT_INVARIANT)}"
+        )
+    return None
 
 
 def _format_validation_error(source: str, err: ValidationError) -> str:

@@ -417,6 +417,56 @@ def showcase_scenario(
 EXPERIMENT = "evaluate"
 
 
+@dataclass(frozen=True)
+class EvaluationJob:
+    """One scenario set to fly and where its results go (``cdr evaluate``)."""
+
+    scenarios: Path
+    out: Path
+    episodes_csv: Path | None = None
+    trajectory: Path | None = None
+
+
+def evaluation_jobs(
+    params: Params,
+    scenarios: Path | None = None,
+    out: Path | None = None,
+    episodes_csv: Path | None = None,
+    trajectory: Path | None = None,
+    all_tests: Path | None = None,
+    episodes_dir: Path | None = None,
+    trajectories_dir: Path | None = None,
+) -> list[EvaluationJob]:
+    """Return the sets ``cdr evaluate`` flies: one (``scenarios`` to ``out``), or every test set.
+
+    With ``all_tests`` (a folder), every test set of ``generate.test_intruders``: ``test_<k>``
+    to ``all_tests/test_<k>.json``, its episodes to ``episodes_dir/test_<k>.csv`` and its
+    showcase to ``trajectories_dir/test_<k>.json`` where those are given. ValueError for a
+    combination that mixes the two forms or lacks a path.
+    """
+    from cdr.scenarios import dataset_path
+
+    if all_tests is not None:
+        if any(v is not None for v in (scenarios, out, episodes_csv, trajectory)):
+            raise ValueError(
+                "--all-tests DIR replaces --scenarios, --out, --episodes-csv and --trajectory"
+            )
+        return [
+            EvaluationJob(
+                dataset_path(params.generate.out_dir, "test", k),
+                all_tests / f"test_{k}.json",
+                episodes_dir / f"test_{k}.csv" if episodes_dir else None,
+                trajectories_dir / f"test_{k}.json" if trajectories_dir else None,
+            )
+            for k in params.generate.test_intruders
+        ]
+    if scenarios is None or out is None:
+        raise ValueError("give --scenarios FILE and --out FILE.json, or --all-tests DIR")
+    if episodes_dir is not None or trajectories_dir is not None:
+        raise ValueError("--episodes-dir and --trajectories-dir go with --all-tests")
+    return [EvaluationJob(scenarios, out, episodes_csv, trajectory)]
+
+
 def evaluate_policy(
     policy: str,
     scenarios_path: str | Path,

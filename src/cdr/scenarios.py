@@ -435,9 +435,26 @@ def read_info(path: str | Path) -> dict:
     return json.loads(meta.get(_META_INFO, b"{}"))
 
 
-def _read_table(path: Path) -> pa.Table:
+def count_scenarios(path: str | Path) -> int:
+    """Return how many scenarios the file at ``path`` holds (from its metadata, unvalidated)."""
+    path = Path(path)
+    _check_exists(path)
+    try:
+        return pq.read_metadata(path).num_rows
+    except (pa.ArrowException, OSError) as err:
+        raise ScenarioFileError(f"{path}: not a readable Parquet file ({err})") from None
+
+
+def _check_exists(path: Path) -> None:
     if not path.is_file():
-        raise ScenarioFileError(f"{path}: scenario file not found")
+        raise ScenarioFileError(
+            f"{path}: scenario file not found; generate the study's sets with `cdr generate "
+            "--params params.yaml` (the pipeline's stage: `dvc repro dvc.yaml:generate`)"
+        )
+
+
+def _read_table(path: Path) -> pa.Table:
+    _check_exists(path)
     try:
         return pq.read_table(path)
     except (pa.ArrowException, OSError) as err:

@@ -22,7 +22,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 import mlflow
 import numpy as np
@@ -62,12 +62,12 @@ from cdr.names import (
     RUN_ARTIFACTS,
     RUN_INFO,
     SUMMARY,
+    Model,
     run_label,
 )
 from cdr.records import RunInfo
 from cdr.scenarios import ScenarioSet, dataset_path, load_scenarios
 
-Model = Literal["cnn", "mlp"]
 EXPERIMENT = "train"
 #: Episode columns also logged to MLflow, one point per episode: the learning curves (rolling
 #: success rate and CRR, figures 3 and 4), the return, length, outcome and epsilon. The raw

@@ -27,14 +27,13 @@ scaled to [-1, 1] by the environment and pass unchanged.
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Any
 
 import torch
 from gymnasium import spaces
 from stable_baselines3.common.torch_layers import FlattenExtractor, NatureCNN
 
-Model = Literal["cnn", "mlp"]
-MODELS: tuple[Model, ...] = ("cnn", "mlp")
+from cdr.names import MODELS, Model
 
 #: Units of the hidden fully connected layer (figure 2; Mnih et al. 2015).
 HIDDEN_UNITS = 512

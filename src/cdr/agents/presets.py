@@ -233,7 +233,7 @@ def _dqn_policy(model: Model, agent: AgentConfig) -> str | type[DQNPolicy]:
 class Departure(StrictModel):
     """One configuration: a model and the parameters in which it departs from the study's."""
 
-    model: Literal["cnn", "mlp"] = Field(description="The network: cnn or mlp.")
+    model: Model = Field(description="The network: cnn or mlp.")
     about: str = Field("", description="One line: what departs, and its source.")
     params: dict[str, Any] = Field(
         default_factory=dict,
