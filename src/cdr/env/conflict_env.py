@@ -85,6 +85,20 @@ ACTION_SETS = {"heading": 4, "heading_speed": 6}
 _SPEED_TOL = 1e-9
 
 
+@dataclass(frozen=True)
+class _DecisionEvents:
+    """What happens during one decision: when it ends and why, and each intruder's window."""
+
+    t_end: float
+    """Steps flown: the decision's length, or the time of the event that ended the episode."""
+    collided: bool
+    reached: bool
+    left: bool
+    segments: list[tuple[float, float, float, float, float, float] | None]
+    """Per intruder ``(dx, dy, dvx, dvy, lo, hi)``: its relative track over the part
+    ``[lo, hi]`` of the decision when it is on the canvas; None when it is not."""
+
+
 class RewardTerms(dict):
     """One decision's reward terms (``info["reward_terms"]``), a plain ``dict`` of floats.
 
@@ -505,6 +519,29 @@ class ConflictEnv(gym.Env):
 
     def step(self, action: int) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         self._require_reset("step")
+        vx, vy = self._apply_action(action)
+        x, y = self._x, self._y
+        events = self._decision_events(vx, vy)
+        d_flown, new_los = self._separation_flown(events)
+        self._advance(vx, vy, events.t_end)
+        ix, iy, active = self._intruders_at(self._t)
+        terms = self._reward_terms(events, d_flown, new_los, (x, y), ix, iy, active)
+        reward = sum(terms.values())
+        self._return += reward
+        for k, v in terms.items():
+            self._term_sums[k] += v
+        terminated = events.collided or events.reached or events.left
+        truncated = not terminated and self._decisions >= self._max_decisions
+        obs = self._obs.step((self._x, self._y), self._target, ix, iy, active, self._motion())
+        info: dict[str, Any] = {"reward_terms": terms}
+        if terminated or truncated:
+            metrics = self.accounting(events.reached, events.collided, events.left, truncated)
+            info["episode_metrics"] = metrics.to_dict()
+            info["min_separation_per_intruder"] = list(self._min_sep)
+        return obs, reward, terminated, truncated, info
+
+    def _apply_action(self, action: int) -> tuple[float, float]:
+        """Return the ownship's velocity (px/step) after ``action``; count the changes it made."""
         a = int(action)
         if not 0 <= a < self.action_space.n:
             raise ValueError(
@@ -535,10 +572,11 @@ class ConflictEnv(gym.Env):
         if abs((self._heading - old + math.pi) % _TWO_PI - math.pi) > _HEADING_TOL_RAD:
             self._heading_changes += 1
         self._heading %= _TWO_PI
-        vx = self._speed * math.cos(self._heading)
-        vy = self._speed * math.sin(self._heading)
-        T, t0, x, y = self._T, self._t, self._x, self._y
+        return self._speed * math.cos(self._heading), self._speed * math.sin(self._heading)
 
+    def _decision_events(self, vx: float, vy: float) -> _DecisionEvents:
+        """Return the events of the coming decision flown at ``(vx, vy)``, exactly timed."""
+        T, t0, x, y = self._T, self._t, self._x, self._y
         # Ownship-only events within the decision: target reached, canvas left.
         tx, ty = self._target
         t_target = _entry_time(tx - x, ty - y, -vx, -vy, self._r_tgt, 0.0, T)
@@ -546,7 +584,7 @@ class ConflictEnv(gym.Env):
 
         # Intruders: separation d(tau) = (p_i(t0) - p_own(t0)) + (v_i - v_own) tau over the
         # part [lo, hi] of the decision during which the intruder is on the canvas.
-        segments = []
+        segments: list[tuple[float, float, float, float, float, float] | None] = []
         t_collision = math.inf
         for x0, y0, ivx, ivy, spawn, gone in self._tracks:
             lo = max(spawn - t0, 0.0)
@@ -563,31 +601,48 @@ class ConflictEnv(gym.Env):
         collided = t_collision <= t_end < math.inf
         reached = not collided and t_target <= t_end < math.inf
         left = not collided and not reached and t_exit <= t_end < math.inf
+        return _DecisionEvents(t_end, collided, reached, left, segments)
 
-        # Smallest separation over the part of each window that was flown; losses of separation.
+    def _separation_flown(self, events: _DecisionEvents) -> tuple[list[float], int]:
+        """Return each intruder's smallest separation over the part of the decision flown and
+        the losses of separation that started in it; update the episode's minima and LoS."""
         d_flown = [math.inf] * self.n_intruders
         new_los = 0
-        for i, seg in enumerate(segments):
-            if seg is None or seg[4] > t_end:
+        for i, seg in enumerate(events.segments):
+            if seg is None or seg[4] > events.t_end:
                 continue
             dx, dy, dvx, dvy, lo, hi = seg
-            d = d_flown[i] = _min_distance(dx, dy, dvx, dvy, lo, min(hi, t_end))
+            d = d_flown[i] = _min_distance(dx, dy, dvx, dvy, lo, min(hi, events.t_end))
             if d < self._min_sep[i]:
                 self._min_sep[i] = d
             if d < self._r_sep:
                 if not self._in_los[i]:
                     new_los += 1
                 self._had_los[i] = True
-
         self._los_events += new_los
-        self._x = x + vx * t_end
-        self._y = y + vy * t_end
-        self._t = t0 + t_end
+        return d_flown, new_los
+
+    def _advance(self, vx: float, vy: float, t_end: float) -> None:
+        """Fly the ownship ``t_end`` steps at ``(vx, vy)``; record the point and the path."""
+        self._x = self._x + vx * t_end
+        self._y = self._y + vy * t_end
+        self._t = self._t + t_end
         self._path += self._speed * t_end
         self._decisions += 1
         self.trajectory.append((self._t, self._x, self._y))
 
-        ix, iy, active = self._intruders_at(self._t)
+    def _reward_terms(
+        self,
+        events: _DecisionEvents,
+        d_flown: list[float],
+        new_los: int,
+        start: tuple[float, float],
+        ix: np.ndarray,
+        iy: np.ndarray,
+        active: np.ndarray,
+    ) -> RewardTerms:
+        """Return the decision's reward terms (the class docstring's table); note which
+        intruders are inside the separation minimum at its end."""
         rw = self.cfg.reward
         proximity = 0.0
         d_crit = self._d_crit
@@ -598,11 +653,12 @@ class ConflictEnv(gym.Env):
             d = d_flown[i] if use_min else d_end
             if d <= d_crit:
                 proximity -= (d_crit - d) / d_crit
-        terms = RewardTerms(
+        (x, y), (tx, ty) = start, self._target
+        return RewardTerms(
             proximity=rw.proximity_weight * proximity,
-            collision=rw.collision if collided else 0.0,
-            out_of_bounds=rw.out_of_bounds if left else 0.0,
-            target=rw.target if reached else 0.0,
+            collision=rw.collision if events.collided else 0.0,
+            out_of_bounds=rw.out_of_bounds if events.left else 0.0,
+            target=rw.target if events.reached else 0.0,
             time=-rw.time_penalty if self._decisions > self._nominal_decisions else 0.0,
             # Phi(s') - Phi(s) with Phi = -progress_weight * (distance to target) / (distance
             # flown per decision): shaping that sums, over an episode, to the net progress.
@@ -611,18 +667,6 @@ class ConflictEnv(gym.Env):
             / self._decision_px,
             los=rw.loss_of_separation * new_los,
         )
-        reward = sum(terms.values())
-        self._return += reward
-        for k, v in terms.items():
-            self._term_sums[k] += v
-        terminated = collided or reached or left
-        truncated = not terminated and self._decisions >= self._max_decisions
-        obs = self._obs.step((self._x, self._y), self._target, ix, iy, active, self._motion())
-        info: dict[str, Any] = {"reward_terms": terms}
-        if terminated or truncated:
-            info["episode_metrics"] = self.accounting(reached, collided, left, truncated).to_dict()
-            info["min_separation_per_intruder"] = list(self._min_sep)
-        return obs, reward, terminated, truncated, info
 
     def accounting(
         self, reached: bool, collided: bool, left: bool, truncated: bool
