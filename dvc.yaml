@@ -10,12 +10,14 @@ stages:
     cmd: cdr generate --params params.yaml
     deps:
       - src/cdr/__init__.py
-      - src/cdr/atomic.py
       - src/cdr/cli.py
-      - src/cdr/config.py
-      - src/cdr/geometry.py
-      - src/cdr/names.py
-      - src/cdr/scenarios.py
+      - src/cdr/common/__init__.py
+      - src/cdr/common/atomic.py
+      - src/cdr/common/config.py
+      - src/cdr/common/names.py
+      - src/cdr/sim/__init__.py
+      - src/cdr/sim/geometry.py
+      - src/cdr/sim/scenarios.py
     params:
       - env.world  # the scenario files record the whole world they were drawn for
       - scenarios
@@ -31,20 +33,16 @@ stages:
         - data/scenarios
         - src/cdr/__init__.py
         - src/cdr/agents
-        - src/cdr/atomic.py
-        - src/cdr/baselines.py
         - src/cdr/cli.py
-        - src/cdr/config.py
-        - src/cdr/env
-        - src/cdr/evaluation.py
-        - src/cdr/geometry.py
-        - src/cdr/names.py
-        - src/cdr/rates.py
-        - src/cdr/records.py
-        - src/cdr/scenarios.py
-        - src/cdr/tracking.py
-        - src/cdr/training.py
-        - src/cdr/tuning.py
+        - src/cdr/common
+        - src/cdr/learn
+        - src/cdr/outputs/__init__.py
+        - src/cdr/outputs/records.py
+        - src/cdr/sim/__init__.py
+        - src/cdr/sim/baselines.py
+        - src/cdr/sim/env
+        - src/cdr/sim/geometry.py
+        - src/cdr/sim/scenarios.py
       params:
         - env
         - agent
@@ -96,19 +94,19 @@ stages:
       - reports/tuned/${item.model}.yaml
       - src/cdr/__init__.py
       - src/cdr/agents
-      - src/cdr/atomic.py
-      - src/cdr/baselines.py
       - src/cdr/cli.py
-      - src/cdr/config.py
-      - src/cdr/env
-      - src/cdr/evaluation.py
-      - src/cdr/geometry.py
-      - src/cdr/names.py
-      - src/cdr/rates.py
-      - src/cdr/records.py
-      - src/cdr/scenarios.py
-      - src/cdr/tracking.py
-      - src/cdr/training.py
+      - src/cdr/common
+      - src/cdr/learn/__init__.py
+      - src/cdr/learn/evaluation.py
+      - src/cdr/learn/tracking.py
+      - src/cdr/learn/training.py
+      - src/cdr/outputs/__init__.py
+      - src/cdr/outputs/records.py
+      - src/cdr/sim/__init__.py
+      - src/cdr/sim/baselines.py
+      - src/cdr/sim/env
+      - src/cdr/sim/geometry.py
+      - src/cdr/sim/scenarios.py
     params:
       - env
       - agent
@@ -173,17 +171,21 @@ stages:
       - src/cdr/agents/networks.py
       - src/cdr/agents/presets.py
       - src/cdr/agents/replay.py
-      - src/cdr/atomic.py
-      - src/cdr/baselines.py
       - src/cdr/cli.py
-      - src/cdr/config.py
-      - src/cdr/env
-      - src/cdr/evaluation.py
-      - src/cdr/geometry.py
-      - src/cdr/names.py
-      - src/cdr/records.py
-      - src/cdr/scenarios.py
-      - src/cdr/tracking.py
+      - src/cdr/common/__init__.py
+      - src/cdr/common/atomic.py
+      - src/cdr/common/config.py
+      - src/cdr/common/names.py
+      - src/cdr/learn/__init__.py
+      - src/cdr/learn/evaluation.py
+      - src/cdr/learn/tracking.py
+      - src/cdr/outputs/__init__.py
+      - src/cdr/outputs/records.py
+      - src/cdr/sim/__init__.py
+      - src/cdr/sim/baselines.py
+      - src/cdr/sim/env
+      - src/cdr/sim/geometry.py
+      - src/cdr/sim/scenarios.py
     params:
       - env
       - evaluate
@@ -215,17 +217,21 @@ stages:
         - src/cdr/agents/networks.py
         - src/cdr/agents/presets.py
         - src/cdr/agents/replay.py
-        - src/cdr/atomic.py
-        - src/cdr/baselines.py
         - src/cdr/cli.py
-        - src/cdr/config.py
-        - src/cdr/env
-        - src/cdr/evaluation.py
-        - src/cdr/geometry.py
-        - src/cdr/names.py
-        - src/cdr/records.py
-        - src/cdr/scenarios.py
-        - src/cdr/tracking.py
+        - src/cdr/common/__init__.py
+        - src/cdr/common/atomic.py
+        - src/cdr/common/config.py
+        - src/cdr/common/names.py
+        - src/cdr/learn/__init__.py
+        - src/cdr/learn/evaluation.py
+        - src/cdr/learn/tracking.py
+        - src/cdr/outputs/__init__.py
+        - src/cdr/outputs/records.py
+        - src/cdr/sim/__init__.py
+        - src/cdr/sim/baselines.py
+        - src/cdr/sim/env
+        - src/cdr/sim/geometry.py
+        - src/cdr/sim/scenarios.py
       params:
         - env
         - evaluate
@@ -247,18 +253,15 @@ stages:
       - reports/metrics
       - reports/trajectories
       - src/cdr/__init__.py
-      - src/cdr/aggregates.py
-      - src/cdr/atomic.py
       - src/cdr/cli.py
-      - src/cdr/config.py
-      - src/cdr/env
-      - src/cdr/geometry.py
-      - src/cdr/names.py
-      - src/cdr/plots.py
-      - src/cdr/rates.py
-      - src/cdr/records.py
-      - src/cdr/results.py
-      - src/cdr/scenarios.py
+      - src/cdr/common
+      - src/cdr/outputs
+      - src/cdr/sim/__init__.py
+      - src/cdr/sim/env
+      - src/cdr/sim/geometry.py
+      - src/cdr/sim/scenarios.py
+      - src/cdr/study/__init__.py
+      - src/cdr/study/plots.py
     params:
       - env.world
       - train.intruders
@@ -278,21 +281,19 @@ stages:
       - reports/tuned
       - src/cdr/claims.yaml
       - src/cdr/__init__.py
-      - src/cdr/aggregates.py
-      - src/cdr/atomic.py
       - src/cdr/cli.py
-      - src/cdr/config.py
-      - src/cdr/geometry.py
-      - src/cdr/names.py
-      - src/cdr/rates.py
-      - src/cdr/records.py
-      - src/cdr/report/__init__.py
-      - src/cdr/report/claims.py
-      - src/cdr/report/render.py
-      - src/cdr/report/text.py
-      - src/cdr/results.py
-      - src/cdr/scenarios.py
-      - src/cdr/tracking.py
+      - src/cdr/common
+      - src/cdr/learn/__init__.py
+      - src/cdr/learn/tracking.py
+      - src/cdr/outputs
+      - src/cdr/sim/__init__.py
+      - src/cdr/sim/geometry.py
+      - src/cdr/sim/scenarios.py
+      - src/cdr/study/__init__.py
+      - src/cdr/study/report/__init__.py
+      - src/cdr/study/report/claims.py
+      - src/cdr/study/report/render.py
+      - src/cdr/study/report/text.py
     params:
       - profile
       - env.reward

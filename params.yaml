@@ -1,4 +1,4 @@
-# Every knob of the study. Validated by cdr.config at the start of every stage: an unknown key,
+# Every knob of the study. Validated by cdr.common.config at the start of every stage: an unknown key,
 # a wrong type or an out-of-range value stops the stage with a message naming the key.
 # Units: px (canvas pixels), steps (simulation time steps), px/step, degrees.
 
@@ -142,7 +142,8 @@ train:                        # the run matrix and its budget
 
 evaluate:                     # test-set evaluation (every policy, every intruder count)
   n_envs: 32
-  n_boot: 1000                # bootstrap resamples of the 95% intervals
+  n_boot: 1000                # bootstrap resamples of each evaluation's 95% intervals (per run;
+                              #   the report's intervals over seeds draw a fixed 1000)
   seed: 0
   test_scenarios: 300         # the first 300 of each test set (null: all 1000)
 

@@ -19,23 +19,21 @@ stages:
         - ../data/scenarios
         - ../reports/tuned/${item.model}.yaml
         - ../src/cdr/__init__.py
-        - ../src/cdr/ablation.py
         - ../src/cdr/agents
-        - ../src/cdr/aggregates.py
-        - ../src/cdr/atomic.py
-        - ../src/cdr/baselines.py
         - ../src/cdr/cli.py
-        - ../src/cdr/config.py
-        - ../src/cdr/env
-        - ../src/cdr/evaluation.py
-        - ../src/cdr/geometry.py
-        - ../src/cdr/names.py
-        - ../src/cdr/rates.py
-        - ../src/cdr/records.py
-        - ../src/cdr/results.py
-        - ../src/cdr/scenarios.py
-        - ../src/cdr/tracking.py
-        - ../src/cdr/training.py
+        - ../src/cdr/common
+        - ../src/cdr/learn/__init__.py
+        - ../src/cdr/learn/evaluation.py
+        - ../src/cdr/learn/tracking.py
+        - ../src/cdr/learn/training.py
+        - ../src/cdr/outputs
+        - ../src/cdr/sim/__init__.py
+        - ../src/cdr/sim/baselines.py
+        - ../src/cdr/sim/env
+        - ../src/cdr/sim/geometry.py
+        - ../src/cdr/sim/scenarios.py
+        - ../src/cdr/study/__init__.py
+        - ../src/cdr/study/ablation.py
       params:
         - ../params.yaml:
             - env
@@ -64,23 +62,21 @@ stages:
         - ../data/scenarios
         - models/configs/${key}
         - ../src/cdr/__init__.py
-        - ../src/cdr/ablation.py
         - ../src/cdr/agents
-        - ../src/cdr/aggregates.py
-        - ../src/cdr/atomic.py
-        - ../src/cdr/baselines.py
         - ../src/cdr/cli.py
-        - ../src/cdr/config.py
-        - ../src/cdr/env
-        - ../src/cdr/evaluation.py
-        - ../src/cdr/geometry.py
-        - ../src/cdr/names.py
-        - ../src/cdr/rates.py
-        - ../src/cdr/records.py
-        - ../src/cdr/results.py
-        - ../src/cdr/scenarios.py
-        - ../src/cdr/tracking.py
-        - ../src/cdr/training.py
+        - ../src/cdr/common
+        - ../src/cdr/learn/__init__.py
+        - ../src/cdr/learn/evaluation.py
+        - ../src/cdr/learn/tracking.py
+        - ../src/cdr/learn/training.py
+        - ../src/cdr/outputs
+        - ../src/cdr/sim/__init__.py
+        - ../src/cdr/sim/baselines.py
+        - ../src/cdr/sim/env
+        - ../src/cdr/sim/geometry.py
+        - ../src/cdr/sim/scenarios.py
+        - ../src/cdr/study/__init__.py
+        - ../src/cdr/study/ablation.py
       params:
         - ../params.yaml:
             - env
@@ -102,23 +98,21 @@ stages:
     deps:
       - ../data/scenarios
       - ../src/cdr/__init__.py
-      - ../src/cdr/ablation.py
       - ../src/cdr/agents
-      - ../src/cdr/aggregates.py
-      - ../src/cdr/atomic.py
-      - ../src/cdr/baselines.py
       - ../src/cdr/cli.py
-      - ../src/cdr/config.py
-      - ../src/cdr/env
-      - ../src/cdr/evaluation.py
-      - ../src/cdr/geometry.py
-      - ../src/cdr/names.py
-      - ../src/cdr/rates.py
-      - ../src/cdr/records.py
-      - ../src/cdr/results.py
-      - ../src/cdr/scenarios.py
-      - ../src/cdr/tracking.py
-      - ../src/cdr/training.py
+      - ../src/cdr/common
+      - ../src/cdr/learn/__init__.py
+      - ../src/cdr/learn/evaluation.py
+      - ../src/cdr/learn/tracking.py
+      - ../src/cdr/learn/training.py
+      - ../src/cdr/outputs
+      - ../src/cdr/sim/__init__.py
+      - ../src/cdr/sim/baselines.py
+      - ../src/cdr/sim/env
+      - ../src/cdr/sim/geometry.py
+      - ../src/cdr/sim/scenarios.py
+      - ../src/cdr/study/__init__.py
+      - ../src/cdr/study/ablation.py
     params:
       - ../params.yaml:
           - env
@@ -141,23 +135,21 @@ stages:
       - runs/configs
       - ../reports/ablation/metrics/configs
       - ../src/cdr/__init__.py
-      - ../src/cdr/ablation.py
       - ../src/cdr/agents
-      - ../src/cdr/aggregates.py
-      - ../src/cdr/atomic.py
-      - ../src/cdr/baselines.py
       - ../src/cdr/cli.py
-      - ../src/cdr/config.py
-      - ../src/cdr/env
-      - ../src/cdr/evaluation.py
-      - ../src/cdr/geometry.py
-      - ../src/cdr/names.py
-      - ../src/cdr/rates.py
-      - ../src/cdr/records.py
-      - ../src/cdr/results.py
-      - ../src/cdr/scenarios.py
-      - ../src/cdr/tracking.py
-      - ../src/cdr/training.py
+      - ../src/cdr/common
+      - ../src/cdr/learn/__init__.py
+      - ../src/cdr/learn/evaluation.py
+      - ../src/cdr/learn/tracking.py
+      - ../src/cdr/learn/training.py
+      - ../src/cdr/outputs
+      - ../src/cdr/sim/__init__.py
+      - ../src/cdr/sim/baselines.py
+      - ../src/cdr/sim/env
+      - ../src/cdr/sim/geometry.py
+      - ../src/cdr/sim/scenarios.py
+      - ../src/cdr/study/__init__.py
+      - ../src/cdr/study/ablation.py
     params:
       - ../params.yaml:
           - train.rolling_window
@@ -178,23 +170,21 @@ stages:
       - ../reports/tuned
       - ../reports/ablation/best.yaml
       - ../src/cdr/__init__.py
-      - ../src/cdr/ablation.py
       - ../src/cdr/agents
-      - ../src/cdr/aggregates.py
-      - ../src/cdr/atomic.py
-      - ../src/cdr/baselines.py
       - ../src/cdr/cli.py
-      - ../src/cdr/config.py
-      - ../src/cdr/env
-      - ../src/cdr/evaluation.py
-      - ../src/cdr/geometry.py
-      - ../src/cdr/names.py
-      - ../src/cdr/rates.py
-      - ../src/cdr/records.py
-      - ../src/cdr/results.py
-      - ../src/cdr/scenarios.py
-      - ../src/cdr/tracking.py
-      - ../src/cdr/training.py
+      - ../src/cdr/common
+      - ../src/cdr/learn/__init__.py
+      - ../src/cdr/learn/evaluation.py
+      - ../src/cdr/learn/tracking.py
+      - ../src/cdr/learn/training.py
+      - ../src/cdr/outputs
+      - ../src/cdr/sim/__init__.py
+      - ../src/cdr/sim/baselines.py
+      - ../src/cdr/sim/env
+      - ../src/cdr/sim/geometry.py
+      - ../src/cdr/sim/scenarios.py
+      - ../src/cdr/study/__init__.py
+      - ../src/cdr/study/ablation.py
     params:
       - ../params.yaml:
           - env
@@ -221,23 +211,21 @@ stages:
       - ../reports/ablation/best.yaml
       - models/best
       - ../src/cdr/__init__.py
-      - ../src/cdr/ablation.py
       - ../src/cdr/agents
-      - ../src/cdr/aggregates.py
-      - ../src/cdr/atomic.py
-      - ../src/cdr/baselines.py
       - ../src/cdr/cli.py
-      - ../src/cdr/config.py
-      - ../src/cdr/env
-      - ../src/cdr/evaluation.py
-      - ../src/cdr/geometry.py
-      - ../src/cdr/names.py
-      - ../src/cdr/rates.py
-      - ../src/cdr/records.py
-      - ../src/cdr/results.py
-      - ../src/cdr/scenarios.py
-      - ../src/cdr/tracking.py
-      - ../src/cdr/training.py
+      - ../src/cdr/common
+      - ../src/cdr/learn/__init__.py
+      - ../src/cdr/learn/evaluation.py
+      - ../src/cdr/learn/tracking.py
+      - ../src/cdr/learn/training.py
+      - ../src/cdr/outputs
+      - ../src/cdr/sim/__init__.py
+      - ../src/cdr/sim/baselines.py
+      - ../src/cdr/sim/env
+      - ../src/cdr/sim/geometry.py
+      - ../src/cdr/sim/scenarios.py
+      - ../src/cdr/study/__init__.py
+      - ../src/cdr/study/ablation.py
     params:
       - ../params.yaml:
           - env
@@ -264,25 +252,21 @@ stages:
       - ../reports/ablation/episodes
       - ../reports/ablation/best.yaml
       - ../src/cdr/__init__.py
-      - ../src/cdr/ablation.py
       - ../src/cdr/agents
-      - ../src/cdr/aggregates.py
-      - ../src/cdr/atomic.py
-      - ../src/cdr/baselines.py
       - ../src/cdr/cli.py
-      - ../src/cdr/config.py
-      - ../src/cdr/env
-      - ../src/cdr/evaluation.py
-      - ../src/cdr/geometry.py
-      - ../src/cdr/names.py
-      - ../src/cdr/plots.py
-      - ../src/cdr/rates.py
-      - ../src/cdr/records.py
-      - ../src/cdr/report
-      - ../src/cdr/results.py
-      - ../src/cdr/scenarios.py
-      - ../src/cdr/tracking.py
-      - ../src/cdr/training.py
+      - ../src/cdr/common
+      - ../src/cdr/learn/__init__.py
+      - ../src/cdr/learn/evaluation.py
+      - ../src/cdr/learn/tracking.py
+      - ../src/cdr/learn/training.py
+      - ../src/cdr/outputs
+      - ../src/cdr/sim/__init__.py
+      - ../src/cdr/sim/baselines.py
+      - ../src/cdr/sim/env
+      - ../src/cdr/sim/geometry.py
+      - ../src/cdr/sim/scenarios.py
+      - ../src/cdr/study
+      - ../src/cdr/study/report
     params:
       - ../params.yaml:
           - train.timesteps

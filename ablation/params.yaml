@@ -1,11 +1,11 @@
 # The ablation of issue 12 (`dvc repro ablation/dvc.yaml`; README, "The ablation"): what a
 # learned agent needs in order to beat MVP. Each config departs from the study's agent (the
 # tuned preset, the shaped reward, the paper's observation of its model) in one way: `params`
-# are overrides of ../params.yaml, nested like it, validated like it (cdr.ablation). Every
+# are overrides of ../params.yaml, nested like it, validated like it (cdr.study.ablation). Every
 # config trains with `seeds` on `intruders`, with params.yaml's per-run budget, and is tested
 # on all of that count's test scenarios. The departures that beat their model's base are then
 # combined into `best` (reports/ablation/best.yaml, the `best` preset), the larger gain first,
-# leaving out one that sets a key already set or that conflicts (cdr.ablation.select_best),
+# leaving out one that sets a key already set or that conflicts (cdr.study.ablation.select_best),
 # trained with best.intruders and tested on best.test_intruders beside the baselines.
 
 params: params.yaml           # the study's params, which every config extends

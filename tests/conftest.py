@@ -37,8 +37,8 @@ from pathlib import Path  # noqa: E402
 
 import pytest  # noqa: E402
 
-from cdr.config import WorldConfig  # noqa: E402
-from cdr.scenarios import ScenarioSet, generate_scenarios, write_scenarios  # noqa: E402
+from cdr.common.config import WorldConfig  # noqa: E402
+from cdr.sim.scenarios import ScenarioSet, generate_scenarios, write_scenarios  # noqa: E402
 
 
 @pytest.fixture(scope="session")

@@ -1,4 +1,4 @@
-"""Tests for the ablation (cdr.ablation, cdr.report.ablation): its configs, its selection,
+"""Tests for the ablation (cdr.study.ablation, cdr.study.report.ablation): its configs, selection,
 the ``best`` preset, and a tiny ablation run end to end, in-process."""
 
 from __future__ import annotations
@@ -11,10 +11,10 @@ import pytest
 import yaml
 from tiny_profile import cdr, isolated_mlflow, ok, write_params
 
-from cdr import ablation as ab
-from cdr import rates
-from cdr.config import ConfigError, Params, load_params, shift_conflict, validate
-from cdr.report.ablation import targets
+from cdr.common import rates
+from cdr.common.config import ConfigError, Params, load_params, shift_conflict, validate
+from cdr.study import ablation as ab
+from cdr.study.report.ablation import targets
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -8,11 +8,11 @@ import pandas as pd
 import pytest
 from test_env import FAR_AWAY, scenario
 
-from cdr.baselines import BASELINES, make_baseline
-from cdr.config import ConfigError, EnvConfig, Params, SpeedConfig, validate
-from cdr.env import Action, ConflictEnv
-from cdr.evaluation import run_episodes
-from cdr.scenarios import generate_scenarios
+from cdr.common.config import ConfigError, EnvConfig, Params, SpeedConfig, validate
+from cdr.learn.evaluation import run_episodes
+from cdr.sim.baselines import BASELINES, make_baseline
+from cdr.sim.env import Action, ConflictEnv
+from cdr.sim.scenarios import generate_scenarios
 
 SPEED = EnvConfig(actions="heading_speed")  # steps of 0.5 px/step within [1.5, 3.5]
 

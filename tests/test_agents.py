@@ -18,8 +18,8 @@ from cdr.agents import (
     policy_kwargs,
     policy_name,
 )
-from cdr.config import ConfigError, validate
-from cdr.env import ConflictEnv
+from cdr.common.config import ConfigError, validate
+from cdr.sim.env import ConflictEnv
 
 #: Small enough that a test allocates kilobytes, trains after a few steps, and sees targets update.
 TINY = {"buffer_size": 500, "learning_starts": 20, "batch_size": 8, "target_update_interval": 50}

@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from cdr import aggregates
-from cdr.aggregates import seed_aggregate
+from cdr.outputs import aggregates
+from cdr.outputs.aggregates import seed_aggregate
 
 
 def test_three_seeds_by_hand():

@@ -5,16 +5,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cdr import geometry
-from cdr.baselines import (
+from cdr.common.config import WorldConfig
+from cdr.sim import geometry
+from cdr.sim.baselines import (
     BASELINES,
     DirectPolicy,
     MVPPolicy,
     make_baseline,
     mvp_velocity_change,
 )
-from cdr.config import WorldConfig
-from cdr.env import Action, Traffic
+from cdr.sim.env import Action, Traffic
 
 WORLD = WorldConfig()  # R = 40 px, look-ahead 120 steps
 R_MARGIN = 1.05 * WORLD.separation_px  # 42 px

@@ -22,9 +22,9 @@ from tiny_profile import INTRUDERS, SPLITS, cdr, isolated_mlflow, ok, tmp_files,
 
 from cdr.agents import build_model
 from cdr.cli import app
-from cdr.config import load_params
-from cdr.env import ConflictEnv
-from cdr.scenarios import dataset_path, load_scenarios
+from cdr.common.config import load_params
+from cdr.sim.env import ConflictEnv
+from cdr.sim.scenarios import dataset_path, load_scenarios
 
 ROOT = Path(__file__).resolve().parents[1]
 CLI = typer.main.get_command(app)
@@ -465,3 +465,27 @@ def test_bench_train_measures_both_memory_formats_in_one_run(tiny: Tiny) -> None
     refused = cdr(*args, "--memory-format", "nhwc", "--params", tiny.params)
     assert refused.exit_code != 0
     assert "--memory-format must be one of channels_last, default, got 'nhwc'" in refused.output
+
+
+# --------------------------------------------------------------------------------------------
+# metrics
+# --------------------------------------------------------------------------------------------
+
+
+def test_metrics_prints_the_reports_results_table_from_the_committed_summaries() -> None:
+    root = Path(__file__).resolve().parents[1]
+    metrics = root / "reports" / "paper" / "metrics"
+    result = ok(cdr("metrics", "--metrics-dir", metrics))
+    lines = result.output.splitlines()
+    assert lines[0] == str(metrics)
+    assert lines[2].startswith("| Policy | Intruders | Seeds | Test episodes | Success rate |")
+    # One row per policy and own test set: 2 models x 4 counts + 4 baselines x 6 test sets.
+    rows = [line for line in lines if line.startswith("| `")]
+    assert len(rows) == 2 * 4 + 4 * 6
+    assert rows[0].startswith("| `cnn` | 1 | 5 | 1000 |")
+
+
+def test_metrics_refuses_a_missing_folder(tmp_path: Path) -> None:
+    result = cdr("metrics", "--metrics-dir", tmp_path / "none")
+    assert result.exit_code == 2
+    assert "none: no such folder of test summaries" in result.output

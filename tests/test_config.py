@@ -1,4 +1,4 @@
-"""Tests of cdr.config: defaults, load_params and its error messages, cross-field validators."""
+"""Tests of cdr.common.config: defaults, load_params and its error messages, cross-field checks."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import pydantic
 import pytest
 import yaml
 
-from cdr.config import (
+from cdr.common.config import (
     MIN_IMAGE_SIZE,
     ConfigError,
     EnvConfig,
@@ -59,13 +59,13 @@ def differing_keys(code: Any, file: Any, key: str = "") -> list[str]:
 
 
 def test_the_code_defaults_are_params_yaml_s():
-    # One source of defaults: cdr.config's defaults are the study's settings, and params.yaml
+    # One source of defaults: cdr.common.config's defaults are the study's settings, and params.yaml
     # spells each of them out (so that DVC tracks it). A change of the study's settings is a
     # change of both, which this test keeps together.
     differing = differing_keys(
         Params().model_dump(), load_params(ROOT / "params.yaml").model_dump()
     )
-    assert not differing, "cdr.config default != params.yaml:\n" + "\n".join(differing)
+    assert not differing, "cdr.common.config default != params.yaml:\n" + "\n".join(differing)
 
 
 def test_differing_keys_names_each_leaf():
@@ -266,7 +266,7 @@ def test_every_shipped_parameter_file_validates(name, profile):
 
 @pytest.mark.parametrize("name", ["params.yaml", "profiles/tiny.yaml"])
 def test_every_param_a_stage_declares_is_spelled_out_in_each_profile(name):
-    # DVC reads a stage's params from the file itself, not from the defaults of cdr.config: a
+    # DVC reads a stage's params from the file itself, not from the defaults of cdr.common.config: a
     # profile that leaves out a declared key makes that stage fail with "missing from params".
     root = Path(__file__).resolve().parents[1]
     stages = yaml.safe_load((root / "dvc.yaml").read_text())["stages"]

@@ -58,7 +58,7 @@ def _imported_modules(nodes: list[ast.AST], current: str) -> set[str]:
                     base = ".".join([*parts, node.module] if node.module else parts)
                 else:
                     base = node.module or ""
-                # `from cdr.env import rendering` imports a submodule; `import x` of a name not.
+                # `from cdr.sim.env import rendering` imports a submodule; `import x` of a name not.
                 names = [base, *(f"{base}.{a.name}" for a in node.names)]
             else:
                 continue
@@ -250,19 +250,24 @@ def test_cdr_command_is_read_after_a_cd_and_through_a_sub_app():
 
 
 def test_deps_are_resolved_from_their_pipeline_folder():
-    geometry = SRC / "cdr" / "geometry.py"
+    geometry = SRC / "cdr" / "sim" / "geometry.py"
     assert _dep_paths({"deps": ["../src/cdr"]}, ROOT / "ablation") == ["src/cdr"]
-    assert _covered(geometry, _dep_paths({"deps": ["../../src/cdr/geometry.py"]}, ROOT / "a/b"))
+    assert _covered(geometry, _dep_paths({"deps": ["../../src/cdr/sim/geometry.py"]}, ROOT / "a/b"))
     # The same path read from the root points outside the package.
     assert not _covered(geometry, _dep_paths({"deps": ["../src/cdr"]}, ROOT))
 
 
 def test_closure_follows_imports_inside_functions():
-    # `cdr train` imports cdr.training inside its function; training imports the agents.
+    # `cdr train` imports cdr.learn.training inside its function; training imports the agents.
     files = {p.relative_to(SRC).as_posix() for p in command_closure("train")}
-    assert {"cdr/cli.py", "cdr/__init__.py", "cdr/training.py", "cdr/agents/__init__.py"} <= files
+    assert {
+        "cdr/cli.py",
+        "cdr/__init__.py",
+        "cdr/learn/training.py",
+        "cdr/agents/__init__.py",
+    } <= files
     # ... and nothing of the figures: cdr generate does not import plotting.
-    assert "cdr/plots.py" not in {
+    assert "cdr/study/plots.py" not in {
         p.relative_to(SRC).as_posix() for p in command_closure("generate")
     }
 
@@ -270,15 +275,19 @@ def test_closure_follows_imports_inside_functions():
 def test_a_sub_app_command_has_its_own_closure():
     train = {p.relative_to(SRC).as_posix() for p in command_closure("ablation train")}
     report = {p.relative_to(SRC).as_posix() for p in command_closure("ablation report")}
-    assert {"cdr/cli.py", "cdr/ablation.py", "cdr/training.py"} <= train
+    assert {"cdr/cli.py", "cdr/study/ablation.py", "cdr/learn/training.py"} <= train
     # Training an ablation configuration imports no report code; the ablation's report does.
-    assert not {f for f in train if f.startswith("cdr/report/")}
-    assert {"cdr/report/__init__.py", "cdr/report/ablation.py", "cdr/plots.py"} <= report
+    assert not {f for f in train if f.startswith("cdr/study/report/")}
+    assert {
+        "cdr/study/report/__init__.py",
+        "cdr/study/report/ablation.py",
+        "cdr/study/plots.py",
+    } <= report
 
 
 def test_a_missing_dep_is_found():
     files = command_closure("generate")
-    geometry = SRC / "cdr" / "geometry.py"
+    geometry = SRC / "cdr" / "sim" / "geometry.py"
     assert geometry in files
-    assert not _covered(geometry, ["src/cdr/scenarios.py"])
+    assert not _covered(geometry, ["src/cdr/sim/scenarios.py"])
     assert _covered(geometry, ["src/cdr"])

@@ -1,4 +1,4 @@
-"""Tests of cdr.env.ConflictEnv: the Gymnasium contract, determinism, and hand-made encounters
+"""Tests of cdr.sim.env.ConflictEnv: the Gymnasium contract, determinism, and hand-made encounters
 whose outcome can be worked out on paper.
 
 The hand-made encounters are worked out for a pinned world, ``HAND``: decisions of 6 steps,
@@ -32,8 +32,7 @@ from hypothesis import strategies as st
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import cdr
-from cdr import geometry
-from cdr.config import (
+from cdr.common.config import (
     ConfigError,
     EnvConfig,
     RewardConfig,
@@ -41,9 +40,10 @@ from cdr.config import (
     WorldConfig,
     load_params,
 )
-from cdr.env import REWARD_TERMS, Action, ConflictEnv, rendering
-from cdr.env.conflict_env import _entry_time, _min_distance
-from cdr.scenarios import (
+from cdr.sim import geometry
+from cdr.sim.env import REWARD_TERMS, Action, ConflictEnv, rendering
+from cdr.sim.env.conflict_env import _entry_time, _min_distance
+from cdr.sim.scenarios import (
     Scenario,
     generate_scenarios,
     load_scenarios,
@@ -213,7 +213,7 @@ def test_observations_stay_in_their_space(mode):
 EPISODE_DIGEST = """
 import hashlib
 import numpy as np
-from cdr.env import ConflictEnv
+from cdr.sim.env import ConflictEnv
 
 digest, ended = hashlib.sha256(), 0
 for mode in ("image", "positions"):
@@ -917,15 +917,15 @@ def test_render_rgb_array_draws_the_environment_s_state_in_the_hand_world():
 
 
 def test_rendering_needs_no_environment():
-    # The renderer draws the state it is given: it imports nothing of cdr.env.
-    tree = ast.parse((ROOT / "src" / "cdr" / "env" / "rendering.py").read_text())
+    # The renderer draws the state it is given: it imports nothing of cdr.sim.env.
+    tree = ast.parse((ROOT / "src" / "cdr" / "sim" / "env" / "rendering.py").read_text())
     imported = {
         node.module if isinstance(node, ast.ImportFrom) else alias.name
         for node in ast.walk(tree)
         if isinstance(node, ast.Import | ast.ImportFrom)
         for alias in node.names
     }
-    assert imported == {"__future__", "numpy", "numpy.typing", "PIL", "cdr.config"}
+    assert imported == {"__future__", "numpy", "numpy.typing", "PIL", "cdr.common.config"}
 
 
 @pytest.mark.parametrize("method", ["step", "traffic", "render"])
@@ -1044,7 +1044,7 @@ def test_a_scenario_with_the_wrong_intruder_count_is_refused():
     ):
         env.reset(options={"scenario": scenario()})
     with pytest.raises(
-        TypeError, match=re.escape("options['scenario'] must be a cdr.scenarios.Scenario")
+        TypeError, match=re.escape("options['scenario'] must be a cdr.sim.scenarios.Scenario")
     ):
         env.reset(options={"scenario": {"own_x": 1.0}})
 
@@ -1065,7 +1065,7 @@ def test_numpy_actions_are_accepted():
 
 
 # --------------------------------------------------------------------------------------------
-# The environment's scalar event detection agrees with cdr.geometry
+# The environment's scalar event detection agrees with cdr.sim.geometry
 # --------------------------------------------------------------------------------------------
 
 position = st.floats(-300.0, 300.0)

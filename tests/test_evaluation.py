@@ -10,10 +10,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from cdr.baselines import make_baseline
-from cdr.config import EnvConfig, WorldConfig
-from cdr.env import ConflictEnv
-from cdr.evaluation import (
+from cdr.common.config import EnvConfig, WorldConfig
+from cdr.learn.evaluation import (
     EPISODE_COLUMNS,
     STATISTICS,
     EvaluationResult,
@@ -22,7 +20,9 @@ from cdr.evaluation import (
     write_episodes,
     write_summary,
 )
-from cdr.scenarios import generate_scenarios
+from cdr.sim.baselines import make_baseline
+from cdr.sim.env import ConflictEnv
+from cdr.sim.scenarios import generate_scenarios
 
 WORLD = WorldConfig()
 ENV = EnvConfig()
@@ -57,7 +57,7 @@ def test_one_row_per_scenario_each_id_once(one_intruder, mvp_episodes):
 
 def test_direct_loses_separation_in_every_nominal_conflict(direct_episodes):
     # Flying direct is flying the nominal route: every nominal conflict is a loss of separation,
-    # which checks the environment's accounting against cdr.scenarios.nominal_encounters.
+    # which checks the environment's accounting against cdr.sim.scenarios.nominal_encounters.
     assert (direct_episodes["nominal_conflicts"] >= 1).all()
     assert (direct_episodes["los_intruders"] == direct_episodes["nominal_conflicts"]).all()
     s = summarize(direct_episodes)
@@ -300,8 +300,8 @@ def test_write_episodes_round_trips(tmp_path, direct_episodes):
 
 
 def test_showcase_scenario_takes_the_first_with_two_conflicts():
-    from cdr.evaluation import showcase_scenario
-    from cdr.scenarios import nominal_encounters
+    from cdr.learn.evaluation import showcase_scenario
+    from cdr.sim.scenarios import nominal_encounters
 
     s = generate_scenarios(20, 3, seed=5)
     counts = nominal_encounters(s, WORLD).conflict.sum(axis=1)
@@ -327,10 +327,10 @@ def _fly(policy, scenario) -> np.ndarray:
 def test_evaluate_policy_records_the_showcase_episode_as_flown(tmp_path):
     from tiny_profile import isolated_mlflow
 
-    from cdr.config import Params
-    from cdr.evaluation import evaluate_policy, showcase_scenario
-    from cdr.results import load_recorded_episode
-    from cdr.scenarios import write_scenarios
+    from cdr.common.config import Params
+    from cdr.learn.evaluation import evaluate_policy, showcase_scenario
+    from cdr.outputs.results import load_recorded_episode
+    from cdr.sim.scenarios import write_scenarios
 
     scenarios = generate_scenarios(12, 2, seed=7)
     set_path = write_scenarios(scenarios, tmp_path / "test_2.parquet")
@@ -360,8 +360,8 @@ def test_evaluate_policy_records_the_showcase_episode_as_flown(tmp_path):
 
 
 def test_recorded_episode_round_trips_exactly(tmp_path):
-    from cdr.evaluation import RecordedEpisode, write_recorded_episode
-    from cdr.results import load_recorded_episode
+    from cdr.learn.evaluation import RecordedEpisode, write_recorded_episode
+    from cdr.outputs.results import load_recorded_episode
 
     scenarios = generate_scenarios(3, 2, seed=9)
     flown = run_episodes(
@@ -387,7 +387,7 @@ def test_recorded_episode_round_trips_exactly(tmp_path):
 
 
 def test_a_file_that_is_no_recorded_episode_is_named(tmp_path):
-    from cdr.results import load_recorded_episode
+    from cdr.outputs.results import load_recorded_episode
 
     path = tmp_path / "test_2.json"
     path.write_text('{"policy": "mvp"}')

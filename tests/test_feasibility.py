@@ -5,10 +5,10 @@ from __future__ import annotations
 import pytest
 from test_env import FAR_AWAY, HEAD_ON, scenario
 
-from cdr.config import EnvConfig, ScenarioConfig
-from cdr.env import Action, ConflictEnv
-from cdr.feasibility import find_manoeuvre, flies_clear, manoeuvres
-from cdr.scenarios import generate_scenarios
+from cdr.common.config import EnvConfig, ScenarioConfig
+from cdr.sim.env import Action, ConflictEnv
+from cdr.sim.feasibility import find_manoeuvre, flies_clear, manoeuvres
+from cdr.sim.scenarios import generate_scenarios
 
 
 def test_manoeuvres_start_with_the_direct_flight_and_are_distinct():

@@ -1,4 +1,4 @@
-"""Tests of cdr.geometry: hand-made encounters whose answers can be checked on paper, then
+"""Tests of cdr.sim.geometry: hand-made encounters whose answers can be checked on paper, then
 properties against a brute-force minimum over a fine time grid.
 
 Convention of the module under test: ``(dx, dy)`` is the intruder relative to the ownship and
@@ -15,7 +15,7 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from cdr import geometry
+from cdr.sim import geometry
 
 # --------------------------------------------------------------------------------------------
 # Hand-made encounters
@@ -269,7 +269,7 @@ def test_functions_broadcast_over_scenarios_and_intruders():
 
 GRID_POINTS = 20_001
 position = st.floats(-500.0, 500.0, allow_nan=False)
-#: Relative speeds below 1e-6 px/step count as zero in cdr.geometry; keep clear of that band.
+#: Relative speeds below 1e-6 px/step count as zero in cdr.sim.geometry; keep clear of that band.
 velocity = st.one_of(st.just(0.0), st.floats(-10.0, 10.0).filter(lambda v: abs(v) >= 1e-3))
 start_time = st.floats(-50.0, 50.0, allow_nan=False)
 duration = st.floats(0.0, 100.0, allow_nan=False)

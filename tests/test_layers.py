@@ -28,25 +28,43 @@ def _lint(cwd: Path, src: Path) -> subprocess.CompletedProcess[str]:
 def test_the_layers_contract_is_kept():
     done = _lint(ROOT, ROOT / "src")
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
-    assert "1 kept, 0 broken" in done.stdout
+    assert "2 kept, 0 broken" in done.stdout
 
 
 def test_an_upward_import_breaks_the_contract(tmp_path: Path):
     # A copy of the package in which the results layer imports the figures (an upward arrow).
     shutil.copytree(ROOT / "src" / "cdr", tmp_path / "src" / "cdr")
-    results = tmp_path / "src" / "cdr" / "results.py"
-    results.write_text(results.read_text() + "\n\ndef _upward() -> None:\n    import cdr.plots\n")
+    results = tmp_path / "src" / "cdr" / "outputs" / "results.py"
+    results.write_text(
+        results.read_text() + "\n\ndef _upward() -> None:\n    import cdr.study.plots\n"
+    )
     shutil.copy2(ROOT / "pyproject.toml", tmp_path / "pyproject.toml")
     done = _lint(tmp_path, tmp_path / "src")
     assert done.returncode == 1, done.stdout[-3000:]
-    assert "BROKEN" in done.stdout and "cdr.results -> cdr.plots" in done.stdout
+    assert "BROKEN" in done.stdout and "cdr.outputs.results -> cdr.study.plots" in done.stdout
 
 
 def test_every_module_is_in_a_layer():
     config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["importlinter"]
-    (contract,) = config["contracts"]
-    named = {n.strip() for layer in contract["layers"] for n in layer.split("|")}
-    package = ROOT / "src" / "cdr"
-    top = {p.stem for p in package.glob("*.py") if p.stem != "__init__"}
-    top |= {p.parent.name for p in package.glob("*/__init__.py")}
-    assert top == named, f"not in a layer: {sorted(top - named)}; gone: {sorted(named - top)}"
+    folders, modules = config["contracts"]
+    package = ROOT / "src"
+
+    def layered(contract: dict) -> set[str]:
+        return {n.strip() for layer in contract["layers"] for n in layer.split("|")}
+
+    def name(path: Path) -> str:
+        parts = path.relative_to(package).with_suffix("").parts
+        return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+    # Every folder of cdr, and every module at the top (cli, bench), is in the folders' contract.
+    top = {name(p) for p in (package / "cdr").glob("*.py")} | {
+        name(p) for p in (package / "cdr").glob("*/__init__.py")
+    }
+    assert top - {"cdr"} == layered(folders)
+    # Every module is in, or under, one layer of the modules' contract.
+    named = layered(modules)
+    for path in (package / "cdr").rglob("*.py"):
+        module = name(path)
+        if module in {"cdr", *layered(folders)} - named:
+            continue  # a folder's __init__ (a docstring)
+        assert any(module == n or module.startswith(n + ".") for n in named), module

@@ -42,9 +42,9 @@ import torch
 from tiny_profile import cdr, isolated_mlflow, ok, write_params
 
 from cdr.agents import load_model
-from cdr.config import Params, load_params
-from cdr.env import ConflictEnv
-from cdr.scenarios import load_scenarios
+from cdr.common.config import Params, load_params
+from cdr.sim.env import ConflictEnv
+from cdr.sim.scenarios import load_scenarios
 
 #: Training steps of each run (see the module docstring).
 TIMESTEPS = 6_000

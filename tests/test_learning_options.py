@@ -25,7 +25,7 @@ from cdr.agents.dqn import (
 from cdr.agents.modules import DrQDQNPolicy, DuelingQNetwork, ShiftedNatureCNN
 from cdr.agents.replay import PrioritizedReplayBuffer
 from cdr.agents.wrappers import LearnedReward, learned_reward_wrapper
-from cdr.config import (
+from cdr.common.config import (
     AgentConfig,
     ConfigError,
     EnvConfig,
@@ -33,8 +33,8 @@ from cdr.config import (
     Params,
     validate,
 )
-from cdr.env import Action, ConflictEnv
-from cdr.scenarios import generate_scenarios
+from cdr.sim.env import Action, ConflictEnv
+from cdr.sim.scenarios import generate_scenarios
 
 # A batch of three transitions, four actions. Rows: next-state Q-values.
 REWARDS = th.tensor([[1.0], [-2.0], [0.5]])

@@ -3,7 +3,7 @@
 The paper's ``image`` and ``positions`` are pinned in ``test_env.py``. Here: the two
 environment checkers on every new mode; the ego frame's invariance (a scenario turned about the
 ownship gives the same observation); the solution space diagram's geometry checked against
-:mod:`cdr.geometry` (inside a drawn obstacle means a loss of separation, outside means none);
+:mod:`cdr.sim.geometry` (inside a drawn obstacle means a loss of separation, outside means none);
 hand-worked features, pixels and velocity obstacles; and bad input.
 
 Hand-made scenarios put the ownship at the canvas' centre, (400, 300), so that the canvas'
@@ -20,12 +20,12 @@ from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 from test_env import scenario
 
-from cdr import geometry
-from cdr.config import ConfigError, EnvConfig, ObservationConfig, WorldConfig
-from cdr.env import Action, ConflictEnv
-from cdr.env.observations import EGO_INTRUDER_FEATURES, is_image_observation
-from cdr.env.ssd import quadratic_basis, velocity_grid, velocity_obstacles
-from cdr.scenarios import Scenario, generate_scenarios
+from cdr.common.config import ConfigError, EnvConfig, ObservationConfig, WorldConfig
+from cdr.sim import geometry
+from cdr.sim.env import Action, ConflictEnv
+from cdr.sim.env.observations import EGO_INTRUDER_FEATURES, is_image_observation
+from cdr.sim.env.ssd import quadratic_basis, velocity_grid, velocity_obstacles
+from cdr.sim.scenarios import Scenario, generate_scenarios
 
 NEW_MODES = ("ego_image", "ssd", "ego_positions")
 CENTRE = (400.0, 300.0)
@@ -284,7 +284,7 @@ def test_ssd_marks_the_current_velocity_and_the_one_towards_the_target():
 
 @pytest.mark.parametrize("n_intruders", [1, 4, 8])
 def test_ssd_obstacles_are_the_velocities_that_lose_separation(n_intruders):
-    """Fly every pixel's velocity in cdr.geometry: inside an obstacle <=> a loss within T."""
+    """Fly every pixel's velocity in cdr.sim.geometry: inside an obstacle <=> a loss within T."""
     world = WorldConfig()
     env = ConflictEnv(n_intruders, "ssd", scenarios=generate_scenarios(8, n_intruders, seed=3))
     obs_cfg = ObservationConfig()

@@ -6,11 +6,11 @@ import pytest
 from test_baselines import traffic
 from test_env import FAR_AWAY, HEAD_ON, scenario
 
-from cdr.baselines import BASELINES, PlannerPolicy, candidate_plans, make_baseline
-from cdr.config import EnvConfig, ScenarioConfig, WorldConfig
-from cdr.env import Action, ConflictEnv
-from cdr.evaluation import run_episodes
-from cdr.scenarios import generate_scenarios
+from cdr.common.config import EnvConfig, ScenarioConfig, WorldConfig
+from cdr.learn.evaluation import run_episodes
+from cdr.sim.baselines import BASELINES, PlannerPolicy, candidate_plans, make_baseline
+from cdr.sim.env import Action, ConflictEnv
+from cdr.sim.scenarios import generate_scenarios
 
 WORLD = WorldConfig()  # 8-step decisions, R = 40 px
 

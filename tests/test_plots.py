@@ -20,18 +20,20 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 from PIL import Image
 
-from cdr import aggregates, geometry, plots, results
 from cdr.agents.callbacks import EPISODE_COLUMNS
-from cdr.baselines import make_baseline
-from cdr.config import EnvConfig, Params, WorldConfig
-from cdr.env import ConflictEnv
-from cdr.evaluation import (
+from cdr.common.config import EnvConfig, Params, WorldConfig
+from cdr.learn.evaluation import (
     RecordedEpisode,
     run_episodes,
     showcase_scenario,
     write_recorded_episode,
 )
-from cdr.scenarios import generate_scenarios, intruder_exit_step
+from cdr.outputs import aggregates, results
+from cdr.sim import geometry
+from cdr.sim.baselines import make_baseline
+from cdr.sim.env import ConflictEnv
+from cdr.sim.scenarios import generate_scenarios, intruder_exit_step
+from cdr.study import plots
 
 WORLD = WorldConfig()
 ENV = EnvConfig()
@@ -123,7 +125,7 @@ def drawn(monkeypatch) -> list[Figure]:
 
 
 def test_training_curves_are_the_results_layers_full_window_rates(runs_dir):
-    # The figures draw cdr.results' curves (cdr.rates): no rate before a full window.
+    # The figures draw cdr.outputs.results' curves (cdr.common.rates): no rate before a full window.
     curves = results.load_training_curves(runs_dir, 10, ("cnn",), (1,))
     assert sorted(curves["seed"].unique()) == [0, 1]
     s0 = curves[curves["seed"] == 0].set_index("episode")
@@ -184,7 +186,7 @@ def test_training_figures_plot_the_rolling_rates(runs_dir, drawn, tmp_path):
 
 def test_missing_runs_skip_the_figure(tmp_path, caplog):
     out = tmp_path / "figure3.png"
-    with caplog.at_level(logging.WARNING, logger="cdr.plots"):
+    with caplog.at_level(logging.WARNING, logger="cdr.study.plots"):
         assert plots.figure3_success_rate(tmp_path / "no_runs", out_path=out) is None
         assert plots.figure4_crr(tmp_path / "no_runs", out_path=out) is None
         assert plots.figure5_cnn_vs_mlp(tmp_path / "no_runs", out_path=out) is None
@@ -206,8 +208,9 @@ def test_test_metrics_are_read_with_nulls_as_nan(metrics_dir):
     assert cnn.loc[1, "train_intruders"] == 2 and cnn.loc[1, "success_rate"] == pytest.approx(0.7)
 
 
-def test_own_count_summary_averages_seeds_with_a_seed_bootstrap_interval(metrics_dir):
-    summary = plots.own_count_summary(plots.load_test_metrics(metrics_dir), "success_rate")
+def test_count_view_averages_seeds_with_a_seed_bootstrap_interval(metrics_dir):
+    own = aggregates.own_test_results(plots.load_test_metrics(metrics_dir))
+    summary = plots.count_view(own, "success_rate")
     cnn1 = summary[(summary["policy"] == "cnn") & (summary["n_intruders"] == 1)].iloc[0]
     # Seeds 0 and 1 of cnn trained and tested on 1 intruder: 0.9 and 1.0. Resampled means are
     # 0.9, 0.95, 1.0 with 1/4, 1/2, 1/4: the 95% interval over seeds is [0.9, 1.0].
@@ -316,7 +319,7 @@ def _ownship_line(ax) -> np.ndarray:
 
 
 def test_showcase_episodes_fall_back_to_the_nearest_count(recorded, caplog):
-    with caplog.at_level(logging.WARNING, logger="cdr.plots"):
+    with caplog.at_level(logging.WARNING, logger="cdr.study.plots"):
         shown = plots.showcase_episodes(recorded, trained_counts=(1, 2, 3), seed=0)
     assert list(shown) == ["cnn", "mlp", "mvp"]
     # cnn has a run trained on 2 only: it stands in for 3; mlp has a 3-intruder run only.
@@ -444,8 +447,8 @@ def test_make_figures_draws_what_its_inputs_allow(
 _DRAW_TWICE = """
 import sys
 from pathlib import Path
-from cdr import plots
-from cdr.config import Params
+from cdr.study import plots
+from cdr.common.config import Params
 
 runs, metrics, trajectories, out = map(Path, sys.argv[1:5])
 params = Params()

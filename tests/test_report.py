@@ -13,9 +13,10 @@ import pandas as pd
 import pytest
 import yaml
 
-from cdr.config import Params
-from cdr.evaluation import STATISTICS
-from cdr.report import (
+from cdr.common.config import Params
+from cdr.learn.evaluation import STATISTICS
+from cdr.outputs.results import load_test_metrics, load_training_curves
+from cdr.study.report import (
     Claim,
     build_report,
     compare_intervals,
@@ -31,7 +32,6 @@ from cdr.report import (
     seed_mean_curve,
     tuning_table,
 )
-from cdr.results import load_test_metrics, load_training_curves
 
 SRC_CLAIMS = Path(__file__).resolve().parents[1] / "src" / "cdr" / "claims.yaml"
 
@@ -454,7 +454,7 @@ def test_claims_file_holds_the_papers_numbers():
 
 def test_no_number_of_the_paper_is_typed_in_the_report_code():
     source = "\n".join(
-        p.read_text() for p in (Path(__file__).parents[1] / "src/cdr/report").glob("*.py")
+        p.read_text() for p in (Path(__file__).parents[1] / "src/cdr/study/report").glob("*.py")
     )
     for number in ("0.95", "1.5", "1000", "1,000", "1500", "1,500", "2000", "2,000"):
         # As a number of its own, not inside another one (0.953 in a docstring's example).
@@ -510,8 +510,8 @@ def test_claims_without_inputs_are_not_tested(tmp_path):
 
 
 def test_the_budget_is_written_in_the_unit_it_was_set_in():
-    from cdr.config import TrainConfig
-    from cdr.report.render import _budget_text
+    from cdr.common.config import TrainConfig
+    from cdr.study.report.render import _budget_text
 
     assert _budget_text(TrainConfig(timesteps=1000)) == (
         "1,000 environment steps (decisions) per run"

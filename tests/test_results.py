@@ -1,4 +1,4 @@
-"""Tests for the results layer (cdr.results) and the one definition of the rolling rates."""
+"""Tests for the results layer (cdr.outputs.results) and the one definition of the rolling rates."""
 
 from __future__ import annotations
 
@@ -14,9 +14,10 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from cdr import rates, results
 from cdr.agents.callbacks import EPISODE_COLUMNS, EpisodeRecorder
-from cdr.results import RunId
+from cdr.common import rates
+from cdr.outputs import results
+from cdr.outputs.results import RunId
 
 # --------------------------------------------------------------------------------------------
 # RunId
@@ -140,7 +141,7 @@ def _fly(recorder: EpisodeRecorder, episodes: list[tuple[int, int, int]]) -> Non
 
 
 def test_episode_csv_rolling_columns_follow_the_one_definition(tmp_path):
-    """The training CSV's columns equal cdr.rates over the episodes, across a resume too."""
+    """The training CSV's columns equal cdr.common.rates over the episodes, across a resume too."""
     csv = tmp_path / "episodes.csv"
     flown = [(1, 1, 1), (0, 0, 2), (1, 1, 1), (1, 2, 2), (0, 0, 0), (1, 1, 1), (0, 1, 2)]
     _fly(EpisodeRecorder(csv, window=3), flown[:4])
@@ -153,7 +154,7 @@ def test_episode_csv_rolling_columns_follow_the_one_definition(tmp_path):
     expected = [math.nan, math.nan, 2 / 3, 2 / 3, 2 / 3, 2 / 3, 1 / 3]
     np.testing.assert_allclose(df["success_rate"], expected, atol=1e-6)
     # CRR pools the window: resolved / nominal over episodes 1-3 = 2/4, 2-4 = 3/5, 3-5 = 3/3,
-    # 4-6 = 3/3, 5-7 = 2/3 (worked out by hand from `flown`, not by cdr.rates).
+    # 4-6 = 3/3, 5-7 = 2/3 (worked out by hand from `flown`, not by cdr.common.rates).
     np.testing.assert_allclose(
         df["crr"], [math.nan, math.nan, 2 / 4, 3 / 5, 1.0, 1.0, 2 / 3], atol=1e-6
     )

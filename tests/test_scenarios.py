@@ -1,4 +1,4 @@
-"""Tests of cdr.scenarios: the nominal encounter geometry, the generator and Parquet storage."""
+"""Tests of cdr.sim.scenarios: the nominal encounter geometry, the generator and Parquet storage."""
 
 from __future__ import annotations
 
@@ -13,9 +13,9 @@ import pyarrow.parquet as pq
 import pydantic
 import pytest
 
-from cdr import geometry
-from cdr.config import ConfigError, ScenarioConfig, WorldConfig, validate
-from cdr.scenarios import (
+from cdr.common.config import ConfigError, ScenarioConfig, WorldConfig, validate
+from cdr.sim import geometry
+from cdr.sim.scenarios import (
     Scenario,
     ScenarioFileError,
     ScenarioSet,

@@ -12,8 +12,8 @@ import pytest
 import yaml
 from scratch_repo import ROOT, dvc, git, scratch_copy, stages_run
 
-from cdr.config import ConfigError, load_params
-from cdr.report.claims import load_claims
+from cdr.common.config import ConfigError, load_params
+from cdr.study.report.claims import load_claims
 
 STUDY = ROOT / "studies" / "paper"
 #: The study's groups of runs: their parameter file and their train / evaluate stages.

@@ -1,4 +1,4 @@
-"""Tests of cdr.tracking: URI resolution, run context and statuses, resume, SB3 logger output.
+"""Tests of cdr.learn.tracking: URI resolution, run context and statuses, resume, SB3 logger output.
 
 All tests share one SQLite store in a temporary folder, so MLflow's schema migrations run once.
 """
@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from mlflow.tracking import MlflowClient
 
-from cdr import tracking
+from cdr.learn import tracking
 
 #: Environment variables that MLflow sets itself or that would change what a test sees.
 _ENV_VARS = (

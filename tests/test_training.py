@@ -1,4 +1,4 @@
-"""Tests of ``cdr train`` (cdr.training and cdr.agents.callbacks) on the tiny profile.
+"""Tests of ``cdr train`` (cdr.learn.training and cdr.agents.callbacks) on the tiny profile.
 
 One MLP run (1 intruder) and one CNN run (2 intruders, 36 x 36 images) of 600 steps are trained
 once per module; the tests read what they wrote: the episode and evaluation CSVs, the models, the
@@ -131,7 +131,7 @@ def test_episode_rows_count_every_episode_and_its_steps(runs: dict[str, Path], m
     assert set(df["success"]) <= {0, 1}
     assert (df["reward_target"] == 10.0 * df["success"]).all()
     # Fewer than rolling_window (100) episodes: no full window, so no rolling rate yet
-    # (cdr.rates; the values over a full window are pinned in tests/test_results.py).
+    # (cdr.common.rates; the values over a full window are pinned in tests/test_results.py).
     assert df["success_rate"].isna().all() and df["crr"].isna().all()
 
 

@@ -20,13 +20,12 @@ import pytest
 import yaml
 from mlflow.tracking import MlflowClient
 
-import cdr.tuning
-from cdr import tracking
+import cdr.learn.tuning
 from cdr.agents import load_preset
-from cdr.config import AgentConfig, Params, SearchDimension, load_params
-from cdr.scenarios import dataset_path, generate_set, split_seed
-from cdr.training import tuned_params_path
-from cdr.tuning import (
+from cdr.common.config import AgentConfig, Params, SearchDimension, load_params
+from cdr.learn import tracking
+from cdr.learn.training import tuned_params_path
+from cdr.learn.tuning import (
     MLflowTrialLogger,
     enqueue_starting_points,
     make_pruner,
@@ -39,6 +38,7 @@ from cdr.tuning import (
     trial_origin,
     tune,
 )
+from cdr.sim.scenarios import dataset_path, generate_set, split_seed
 
 PARAMS_YAML = Path(__file__).parents[1] / "params.yaml"
 COMPLETE, PRUNED, FAIL = (
@@ -338,7 +338,7 @@ def test_a_bug_in_a_trial_stops_the_study_instead_of_failing_one_trial(
     def broken_train(*args, **kwargs):
         raise ValueError("a bug in training")
 
-    monkeypatch.setattr(cdr.tuning, "train", broken_train)
+    monkeypatch.setattr(cdr.learn.tuning, "train", broken_train)
     with pytest.raises(ValueError, match="a bug in training"):
         tune(tiny, "mlp", n_trials=3)
     study = optuna.load_study(study_name="cdr-mlp-1i", storage=tiny.tune.storage)

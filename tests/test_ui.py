@@ -23,7 +23,7 @@ from pathlib import Path
 import nbformat
 import yaml
 
-from cdr.config import load_params
+from cdr.common.config import load_params
 
 ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = ROOT / "notebooks"

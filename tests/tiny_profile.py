@@ -21,7 +21,7 @@ from click.testing import Result
 from typer.testing import CliRunner
 
 from cdr.cli import app
-from cdr.config import Params
+from cdr.common.config import Params
 
 #: Intruder counts of the tiny datasets.
 INTRUDERS = (1, 2)
@@ -35,7 +35,7 @@ CHECKPOINT_EVERY = 200
 EVAL_EPISODES = 10
 #: The paper's schedule shrunk to fit ~20 episodes: 5 episodes at eps0, then x 0.95 each.
 EPS0, EPS_MIN, EPS_DECAY, EPS_THRESHOLD = 0.9, 0.05, 0.05, 5
-#: The smallest image the paper's CNN accepts (cdr.config.MIN_IMAGE_SIZE).
+#: The smallest image the paper's CNN accepts (cdr.common.config.MIN_IMAGE_SIZE).
 IMAGE_PX = 36
 
 #: Environment variables that MLflow sets itself or that would change what a test sees.

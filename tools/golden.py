@@ -18,11 +18,14 @@ record wall time or a run id (``VOLATILE_KEYS``; in a model zip, the members' ti
 runs are made here: results of training differ across CPUs, so a committed output made on
 another machine is never the reference.
 
-``check BASE [HEAD]`` exits 1 and names every file that differs. ``record BASE`` runs the check
-and, only when nothing differs, records the stages that the change made stale with DVC's Python
-API (``Repo.commit(force=True, allow_missing=True)``), which keeps the recorded hashes of
-outputs that this checkout's cache lacks. A change that alters any output must rerun the
-affected stages instead (``dvc repro``); this script refuses to record it.
+``check BASE [HEAD]`` exits 1 and names every file that differs, with its stage. ``record BASE``
+runs the check and records the stages that the change made stale with DVC's Python API (what
+``Repo.commit(force=True, allow_missing=True)`` does, less the run cache, which cannot hash an
+output this checkout's cache lacks; the recorded hashes of such outputs are kept), for every
+kind of stage whose outputs were byte-identical.
+A change that alters any output must rerun the affected stages instead: ``record`` reruns
+them itself where they are figures or report stages (minutes, from git-tracked files), and
+refuses to record anything when another kind's output differs (a train, an evaluate, ...).
 
 Usage::
 
@@ -45,6 +48,7 @@ import tarfile
 import time
 import zipfile
 from pathlib import Path
+from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 #: Where each revision's golden outputs are kept (ignored by git), one folder per commit.
@@ -84,6 +88,9 @@ REAL_STAGES = {
         "report@tuned",
     ],
 }
+#: Kinds of stage that read only git-tracked files and take minutes: where only their outputs
+#: differ (a report's wording), ``record`` reruns them instead of refusing.
+RERUNNABLE = frozenset({"figures", "report"})
 #: Results of the committed study that a tiny-profile copy starts without (as in
 #: tests/scratch_repo.py), so that its ``dvc repro`` runs every stage from scratch.
 TINY_GENERATED = (
@@ -248,60 +255,122 @@ def files(root: Path, outputs: list[str]) -> dict[str, Path]:
     return found
 
 
-def compare(before: Path, after: Path) -> tuple[int, int, list[str]]:
-    """Return (files compared, bytes compared, differences) between two builds."""
+def stage_files(build_dir: Path) -> dict[str, dict[str, str]]:
+    """Return, per part (``tiny``, ``real``), each output file of a build -> the stage that
+    wrote it (``dvc.yaml:report``, ``studies/paper/dvc.yaml:figures@tuned``)."""
+    from dvc.repo import Repo
+
+    owner: dict[str, dict[str, str]] = {"tiny": {}, "real": {}}
+    tiny = build_dir / "tiny"
+    with Repo(str(tiny)) as repo:
+        for stage in repo.index.stages:
+            outs = [os.path.relpath(o.fs_path, tiny) for o in stage.outs]
+            for name in files(tiny, outs):
+                owner["tiny"][name] = f"dvc.yaml:{stage.name}"
+    real = build_dir / "real"
+    for pipeline, stages in REAL_STAGES.items():
+        for stage in stages:
+            _, outs = stage_outputs(real, pipeline, stage)
+            for name in files(real, outs):
+                owner["real"][name] = f"{pipeline}:{stage}"
+    return owner
+
+
+def kind(stage: str) -> str:
+    """Return a stage's kind: its name without the pipeline and the matrix item (``report``)."""
+    return stage.rsplit(":", 1)[-1].split("@")[0]
+
+
+def compare(before: Path, after: Path) -> tuple[int, int, list[tuple[str, str]]]:
+    """Return (files compared, bytes compared, differences as (stage, what)) of two builds."""
     outputs = json.loads((after / "done.json").read_text())["outputs"]
     base_outputs = json.loads((before / "done.json").read_text())["outputs"]
+    owner = stage_files(after)
     n_files = n_bytes = 0
-    diffs: list[str] = []
+    diffs: list[tuple[str, str]] = []
     for part in ("tiny", "real"):
         if sorted(base_outputs[part]) != sorted(outputs[part]):
-            diffs.append(f"{part}: the stages' declared outputs differ")
+            diffs.append(("?", f"{part}: the stages' declared outputs differ"))
         old = files(before / part, base_outputs[part])
         new = files(after / part, outputs[part])
         for name in sorted(old.keys() | new.keys()):
+            stage = owner[part].get(name, "?")
             if name not in old or name not in new:
-                diffs.append(f"{part}/{name}: only {'after' if name in new else 'before'}")
+                diffs.append((stage, f"{part}/{name}: only {'after' if name in new else 'before'}"))
                 continue
             a, b = canonical(old[name]), canonical(new[name])
             n_files += 1
             n_bytes += len(b)
             if a != b:
-                diffs.append(f"{part}/{name}: differs")
+                diffs.append((stage, f"{part}/{name}: differs"))
     return n_files, n_bytes, diffs
 
 
-def check(base: str, head: str) -> bool:
+def check(base: str, head: str) -> list[tuple[str, str]]:
+    """Build both revisions (or reuse their builds), compare; return the differences."""
     before, after = build(base), build(head)
     n_files, n_bytes, diffs = compare(before, after)
-    for d in diffs:
-        log(f"DIFFERS {d}")
+    for stage, what in diffs:
+        log(f"DIFFERS {what} (stage {stage})")
     verdict = "identical" if not diffs else f"{len(diffs)} differences"
     log(f"{base} vs {head}: {n_files} files, {n_bytes:,} bytes compared: {verdict}")
     report = {"base": git("rev-parse", base), "head": git("rev-parse", head),
               "files": n_files, "bytes": n_bytes, "differences": diffs}  # fmt: skip
     (CACHE / "last_check.json").write_text(json.dumps(report, indent=1))
-    return not diffs
+    return diffs
 
 
-def record() -> list[str]:
-    """Record every stale stage of the three pipelines with ``dvc commit``; return their names.
+def _commit(repo: Any, target: str) -> None:
+    """``dvc commit --force`` of ``target`` that keeps what this checkout lacks.
 
+    ``Repo.commit(force=True, allow_missing=True)`` is DVC's own form, but it also writes the
+    stage to the run cache, which hashes every output and fails on one this checkout lacks (a
+    model in another machine's cache). So the same steps without the run cache: save the
+    stage (missing deps and outs keep their recorded hashes), commit it, dump its lock entry.
+    """
+    with repo.lock:
+        for info in repo.stage.collect_granular(target):
+            stage = info.stage
+            stage.save(allow_missing=True, run_cache=False)
+            stage.commit(allow_missing=True)
+            stage.dvcfile.dump_stages([stage], update_pipeline=False)
+
+
+def record(diffs: list[tuple[str, str]]) -> tuple[list[str], list[str]]:
+    """Record the stale stages of the three pipelines; return (committed, rerun).
+
+    A stale stage whose kind had no differing output is recorded with ``dvc commit``:
     ``allow_missing`` keeps the recorded hash of an output this checkout's cache lacks (a model
-    trained on another machine), so only the code and params hashes are renewed. Run after
-    :func:`check` passed, never instead of it.
+    trained on another machine), so only the code and params hashes are renewed. A stage whose
+    kind did differ is rerun (``dvc repro --single-item``), which only :data:`RERUNNABLE`
+    kinds may be here: any other difference refuses the whole record before anything is done.
     """
     from dvc.repo import Repo
 
-    recorded = []
+    changed = {kind(stage) for stage, _ in diffs}
+    refused = sorted(changed - RERUNNABLE)
+    if refused:
+        raise SystemExit(
+            f"golden: outputs of {refused} stages differ: rerun them (dvc repro); nothing recorded"
+        )
+    committed, rerun = [], []
     with Repo(str(ROOT)) as repo:
         for pipeline in REAL_STAGES:
-            stale = repo.status(targets=[pipeline])
-            for name in stale:
+            for name in repo.status(targets=[pipeline]):
+                if kind(name) in changed:
+                    rerun.append(name)
+                    continue
                 log(f"dvc commit {name}")
-                repo.commit(name, force=True, allow_missing=True)
-                recorded.append(name)
-    return recorded
+                _commit(repo, name)
+                committed.append(name)
+    for name in rerun:
+        log(f"dvc repro --single-item {name} (its kind's outputs changed)")
+        done = subprocess.run(
+            [str(Path(sys.executable).parent / "dvc"), "repro", "--single-item", name], cwd=ROOT
+        )
+        if done.returncode:
+            raise SystemExit(f"golden: dvc repro {name} failed (exit {done.returncode})")
+    return committed, rerun
 
 
 def main() -> None:
@@ -315,11 +384,11 @@ def main() -> None:
         return
     if git("status", "--porcelain", "--untracked-files=no") and args.head == "HEAD":
         log("note: uncommitted changes are not part of HEAD and are not checked")
-    if not check(args.base, args.head):
-        raise SystemExit("golden: outputs differ; rerun the affected stages (dvc repro)")
-    if args.action == "record":
-        names = record()
-        log(f"recorded {len(names)} stages with dvc commit")
+    diffs = check(args.base, args.head)
+    if args.action == "check":
+        raise SystemExit(1 if diffs else 0)
+    committed, rerun = record(diffs)
+    log(f"recorded {len(committed)} stages with dvc commit, reran {len(rerun)}: {rerun}")
 
 
 if __name__ == "__main__":

@@ -32,7 +32,7 @@ def src_deps(files: set[Path]) -> list[str]:
     out: set[str] = set()
     for file in files:
         folder = file.parent
-        package = {p for p in folder.glob("*.py")}
+        package = set(folder.rglob("*.py"))
         if folder != deps.SRC / deps.PACKAGE and package <= files:
             out.add(folder.relative_to(ROOT).as_posix())
         else:

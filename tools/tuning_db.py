@@ -13,15 +13,15 @@ What the committed records hold, and so what a rebuilt trial holds:
   ``enqueued #k``, ``TPE``, ``random``); a pruned trial's value is its last validation value,
   as Optuna records it;
 * the parameters of three kinds of trials only: Table 1's (the ``agent`` section, adjusted to
-  the choices as ``cdr.tuning.paper_point`` does), each enqueued point's (``tune.models.<m>.
+  the choices as ``cdr.learn.tuning.paper_point`` does), each enqueued point's (``tune.models.<m>.
   enqueue``) and the best trial's (the summary's ``best_params``). The other sampled trials'
   parameters and every trial's intermediate values (the pruner's curve) are not committed:
   those trials carry a value but no parameters (user attr ``params_recorded: false``).
 
 The parameters and search space are the ones the committed study ran with: the ``tune@<model>``
-record of ``dvc.lock`` laid over ``params.yaml`` and validated as :class:`cdr.config.Params`
+record of ``dvc.lock`` laid over ``params.yaml`` and validated as :class:`cdr.common.config.Params`
 (``params.yaml`` alone when the lock has no record). Each parameter's distribution is the one
-``cdr.tuning.suggest`` draws it from; a value Optuna ran outside a numeric range (Table 1's
+``cdr.learn.tuning.suggest`` draws it from; a value Optuna ran outside a numeric range (Table 1's
 ``eps_decay``) widens that trial's range to hold it, since ``create_trial`` refuses it otherwise.
 The checks that the records agree with each other (Table 1's adjustment, the best trial's
 parameters) stop the script with the file and the key that disagree.
@@ -48,9 +48,16 @@ from typing import Any
 import optuna
 import yaml
 
-from cdr.atomic import atomic_path
-from cdr.config import ConfigError, Params, SearchDimension, merge, read_params_data, validate
-from cdr.tuning import paper_point, suggest
+from cdr.common.atomic import atomic_path
+from cdr.common.config import (
+    ConfigError,
+    Params,
+    SearchDimension,
+    merge,
+    read_params_data,
+    validate,
+)
+from cdr.learn.tuning import paper_point, suggest
 
 #: How to get a real study (every trial's parameters and intermediate values).
 FULL_STUDY_HINT = "dvc repro -f -s tune@{model}"
@@ -87,7 +94,7 @@ def study_params(root: Path, params_file: str, lock_file: str, model: str) -> Pa
 def distributions_of(
     point: dict[str, Any], space: dict[str, SearchDimension]
 ) -> dict[str, optuna.distributions.BaseDistribution]:
-    """Return the distribution of each parameter of ``point``, as ``cdr.tuning.suggest`` draws it.
+    """Return the distribution of each parameter of ``point``, as cdr.learn.tuning.suggest draws it.
 
     A numeric value outside its range (a fixed point Optuna ran as given) widens the range.
     """

@@ -10,4 +10,4 @@ __version__ = "0.1.0"
 ENV_ID = "cdr/ConflictResolution-v0"
 
 if ENV_ID not in gym.registry:
-    gym.register(id=ENV_ID, entry_point="cdr.env.conflict_env:ConflictEnv")
+    gym.register(id=ENV_ID, entry_point="cdr.sim.env.conflict_env:ConflictEnv")

@@ -7,9 +7,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cdr.config import EnvConfig, ScenarioConfig
-from cdr.env import ConflictEnv
-from cdr.scenarios import generate_scenarios
+from cdr.common.config import EnvConfig, ScenarioConfig
+from cdr.sim.env import ConflictEnv
+from cdr.sim.scenarios import generate_scenarios
 
 #: Decisions per episode of the trivial environment (about a nominal flight).
 _TRIVIAL_EPISODE = 20
@@ -154,9 +154,9 @@ def bench_train(
 
     from cdr.agents import load_preset, policy_kwargs, policy_name
     from cdr.agents.presets import resolve_device
-    from cdr.env import ConflictEnv
-    from cdr.tracking import setup_experiment
-    from cdr.training import EXPERIMENT, RunSpec, train, tuned_params_path
+    from cdr.learn.tracking import setup_experiment
+    from cdr.learn.training import EXPERIMENT, RunSpec, train, tuned_params_path
+    from cdr.sim.env import ConflictEnv
 
     workdir = Path(workdir)
     preset = preset or params.train.preset

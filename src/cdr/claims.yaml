@@ -1,5 +1,5 @@
 # The paper's claims (section 5), its numbers, and the parameters of the rules that decide them.
-# Read by cdr.report.claims (load_claims); no number of the paper is typed in the Python code.
+# Read by cdr.study.report.claims (load_claims); no number of the paper is typed in the Python code.
 # Text fields are Python format strings: {episodes:,} is the claim's `episodes`, and so on.
 
 paper:
@@ -20,7 +20,7 @@ thresholds:
 # baselines").
 reference_baselines: [mvp, mvp_turn]
 
-# The claims, in the report's order. `rule` names the verdict function of cdr.report.claims.
+# The claims, in the report's order. `rule` names the verdict function of cdr.study.report.claims.
 claims:
   - id: success_converges
     rule: final_rate

@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from cdr.config import ConfigError, load_params
+from cdr.common.config import ConfigError, load_params
 
 app = typer.Typer(
     help="Reproducibility study of CNN-DQN airborne conflict resolution.",
@@ -53,7 +53,7 @@ def generate(
     ] = None,
 ) -> None:
     """Generate scenario datasets as Parquet: one set (--out), or all train/val/test sets."""
-    from cdr.scenarios import dataset_path, generate_set, nominal_encounters, split_seed
+    from cdr.sim.scenarios import dataset_path, generate_set, nominal_encounters, split_seed
 
     p = _params(params)
     world, gen = p.env.world, p.scenarios
@@ -141,9 +141,9 @@ def train(
 ) -> None:
     """Train one DQN (SB3) on the training scenarios, evaluating on the validation set."""
     from cdr.agents import MODELS, PRESETS
-    from cdr.names import MODEL_BEST
-    from cdr.training import RunSpec, models_dir, run_dir
-    from cdr.training import train as train_run
+    from cdr.common.names import MODEL_BEST
+    from cdr.learn.training import RunSpec, models_dir, run_dir
+    from cdr.learn.training import train as train_run
 
     p = _params(params)
     if model not in MODELS:
@@ -218,8 +218,8 @@ def evaluate(
     Every scenario of the set, or its first ``evaluate.test_scenarios`` where params set that
     (the output says how many of how many).
     """
-    from cdr.evaluation import evaluate_policy, evaluation_jobs
-    from cdr.scenarios import ScenarioFileError, count_scenarios
+    from cdr.learn.evaluation import evaluate_policy, evaluation_jobs
+    from cdr.sim.scenarios import ScenarioFileError, count_scenarios
 
     p = _params(params)
     try:
@@ -276,7 +276,7 @@ def tune(
 ) -> None:
     """Tune the DQN's hyperparameters with Optuna; write the tuned preset."""
     from cdr.agents import MODELS
-    from cdr.tuning import tune as run_tune
+    from cdr.learn.tuning import tune as run_tune
 
     p = _params(params)
     if model not in MODELS:
@@ -305,7 +305,7 @@ def figures(
     out_dir: Annotated[Path, typer.Option(help="Where the figures go.")] = Path("reports/figures"),
 ) -> None:
     """Draw the paper's figures 3-6 and this study's extra figures from the study's outputs."""
-    from cdr.plots import make_figures
+    from cdr.study.plots import make_figures
 
     p = _params(params)
     written = make_figures(
@@ -330,7 +330,7 @@ def report(
     out: Annotated[Path, typer.Option(help="The report.")] = Path("reports/README.md"),
 ) -> None:
     """Write reports/README.md: what was run, results with CIs, the paper's claims checked."""
-    from cdr.report import build_report
+    from cdr.study.report import build_report
 
     p = _params(params)
     path = build_report(
@@ -347,6 +347,29 @@ def report(
 
 
 @app.command()
+def metrics(
+    metrics_dir: Annotated[
+        Path,
+        typer.Option(
+            help="Test-set summaries: reports/metrics (the default study), reports/paper/metrics "
+            "(the paper-budget study), reports/paper_best/metrics, ..."
+        ),
+    ] = Path("reports/metrics"),
+) -> None:
+    """Print every policy's results on its own test sets: seed means with 95% intervals.
+
+    The table of the report (reports/README.md), read from the committed test summaries: no
+    model, no data, nothing run. `dvc metrics show` prints every file's every number instead.
+    """
+    from cdr.outputs.results import load_test_metrics
+    from cdr.study.report.render import results_table
+
+    if not metrics_dir.is_dir():
+        _fail(f"{metrics_dir}: no such folder of test summaries (cdr evaluate --all-tests DIR)")
+    typer.echo(f"{metrics_dir}\n\n{results_table(load_test_metrics(metrics_dir))}")
+
+
+@app.command()
 def solvable(
     scenarios: Annotated[Path, typer.Argument(help="A stored scenario set (Parquet).")],
     first: Annotated[
@@ -357,9 +380,9 @@ def solvable(
     """Count the scenarios that a simple manoeuvre flies without any loss of separation."""
     from tqdm.auto import tqdm
 
-    from cdr.env import ConflictEnv
-    from cdr.feasibility import find_manoeuvre
-    from cdr.scenarios import load_scenarios
+    from cdr.sim.env import ConflictEnv
+    from cdr.sim.feasibility import find_manoeuvre
+    from cdr.sim.scenarios import load_scenarios
 
     p = _params(params)
     try:
@@ -467,7 +490,7 @@ AblationOption = Annotated[Path, typer.Option("--ablation", help="The ablation's
 
 
 def _ablation(path: Path, params: Path | None):
-    from cdr.ablation import check_configs, load_ablation
+    from cdr.study.ablation import check_configs, load_ablation
 
     try:
         ablation = load_ablation(path)
@@ -487,7 +510,7 @@ def ablation_train(
     ] = None,
 ) -> None:
     """Train every seed (and, for best, every intruder count) of one configuration."""
-    from cdr.ablation import train_stage
+    from cdr.study.ablation import train_stage
 
     a, base = _ablation(ablation, params)
     try:
@@ -503,7 +526,7 @@ def ablation_evaluate(
     params: Annotated[Path | None, typer.Option(help="The study's params.")] = None,
 ) -> None:
     """Test every run of one configuration on its test sets."""
-    from cdr.ablation import evaluate_stage
+    from cdr.study.ablation import evaluate_stage
 
     a, base = _ablation(ablation, params)
     try:
@@ -519,7 +542,7 @@ def ablation_baselines(
     params: Annotated[Path | None, typer.Option(help="The study's params.")] = None,
 ) -> None:
     """Fly the ablation's baselines over every test set its runs are tested on."""
-    from cdr.ablation import baselines_stage
+    from cdr.study.ablation import baselines_stage
 
     a, base = _ablation(ablation, params)
     try:
@@ -535,7 +558,7 @@ def ablation_select(
     params: Annotated[Path | None, typer.Option(help="The study's params.")] = None,
 ) -> None:
     """Combine the improving departures into the best preset (reports/ablation/best.yaml)."""
-    from cdr.ablation import select_stage
+    from cdr.study.ablation import select_stage
 
     a, base = _ablation(ablation, params)
     try:
@@ -551,7 +574,7 @@ def ablation_report(
     params: Annotated[Path | None, typer.Option(help="The study's params.")] = None,
 ) -> None:
     """Write reports/ablation/README.md, summary.json and the learning-curve figure."""
-    from cdr.report.ablation import write_report
+    from cdr.study.report.ablation import write_report
 
     a, base = _ablation(ablation, params)
     try:

@@ -1,7 +1,7 @@
 # The paper-budget study (issue 13; README, "The paper-budget study"): the study's agents trained
 # long enough for every claim of the paper to get a verdict. `dvc repro studies/paper/dvc.yaml`.
 # This file states only what differs from the default profile; every other key is
-# ../../params.yaml's (`extends`, resolved by cdr.config.load_params), except the run matrix,
+# ../../params.yaml's (`extends`, resolved by cdr.common.config.load_params), except the run matrix,
 # which dvc.yaml reads from here (DVC's vars do not follow `extends`).
 extends: ../../params.yaml
 profile: paper

@@ -21,9 +21,9 @@ import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 from tqdm.auto import tqdm
 
-from cdr import rates
 from cdr.agents.checkpoint import Checkpoint
-from cdr.atomic import atomic_path
+from cdr.common import rates
+from cdr.common.atomic import atomic_path
 
 #: Columns of the per-episode CSV, in order (the environment's accounting, renamed for plots).
 EPISODE_COLUMNS = (
@@ -111,7 +111,8 @@ def _csv_value(v: Any) -> Any:
 class EpisodeRecorder(BaseCallback):
     """Write one CSV row per finished episode and keep rolling success rate and CRR.
 
-    The rolling columns ``success_rate`` and ``crr`` follow :mod:`cdr.rates` (the definition the
+    The rolling columns ``success_rate`` and ``crr`` follow :mod:`cdr.common.rates` (the definition
+    the
     figures and the report use): empty in the CSV, NaN here, until ``window`` episodes are flown.
 
     :param csv_path: the per-episode CSV (appended to, so a resumed run continues it).
@@ -148,12 +149,12 @@ class EpisodeRecorder(BaseCallback):
 
     @property
     def success_rate(self) -> float:
-        """Return the rolling success rate (NaN before a full window, :mod:`cdr.rates`)."""
+        """Return the rolling success rate (NaN before a full window, :mod:`cdr.common.rates`)."""
         return rates.last_success_rate(self._success, self.window)
 
     @property
     def crr(self) -> float:
-        """Return the rolling CRR (NaN before a full window or without conflicts; cdr.rates)."""
+        """Return the rolling CRR (cdr.common.rates; NaN before a full window or no conflict)."""
         return rates.last_crr(self._resolved, self._nominal, self.window)
 
     def _on_step(self) -> bool:

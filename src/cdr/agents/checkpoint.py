@@ -37,7 +37,7 @@ import numpy as np
 import torch
 
 from cdr.agents.dqn import Agent, algorithm_of
-from cdr.atomic import atomic_path, write_text
+from cdr.common.atomic import atomic_path, write_text
 
 #: The file naming the committed snapshot; its presence is what ``--resume`` looks for.
 STATE_FILE = "state.json"

@@ -229,7 +229,7 @@ class EpisodicEpsilonQRDQN(EpisodicEpsilon, QRDQN):
     QR-DQN (Dabney et al., AAAI 2018) learns ``n_quantiles`` quantiles of the return per action
     with the quantile Huber loss, and acts on their mean. Its update is sb3-contrib's, unchanged:
     it has no double targets, dueling head or importance weights, which
-    :class:`cdr.config.AgentConfig` therefore refuses with it.
+    :class:`cdr.common.config.AgentConfig` therefore refuses with it.
     """
 
 

@@ -33,7 +33,7 @@ import torch
 from gymnasium import spaces
 from stable_baselines3.common.torch_layers import FlattenExtractor, NatureCNN
 
-from cdr.names import MODELS, Model
+from cdr.common.names import MODELS, Model
 
 #: Units of the hidden fully connected layer (figure 2; Mnih et al. 2015).
 HIDDEN_UNITS = 512

@@ -29,7 +29,7 @@ from cdr.agents.modules import (
 )
 from cdr.agents.networks import MODELS, Model, policy_kwargs, policy_name
 from cdr.agents.replay import PrioritizedReplayBuffer
-from cdr.config import (
+from cdr.common.config import (
     IMAGE_OBSERVATIONS,
     AgentConfig,
     ConfigError,
@@ -41,7 +41,7 @@ from cdr.config import (
 )
 
 PresetName = Literal["paper", "tuned", "best"]
-#: ``best``: the ablation's winning combination (cdr.ablation), on top of ``tuned``.
+#: ``best``: the ablation's winning combination (cdr.study.ablation), on top of ``tuned``.
 PRESETS: tuple[PresetName, ...] = ("paper", "tuned", "best")
 
 
@@ -94,7 +94,7 @@ def load_preset(
         raise ConfigError(f"unknown model {model!r}: expected one of {MODELS}")
     data = dict(overrides or {})
     source = "agent parameters"
-    # ``best`` is ``tuned`` plus the ablation's departures, which cdr.ablation.best_params
+    # ``best`` is ``tuned`` plus the ablation's departures, which cdr.study.ablation.best_params
     # merges into the params (and so into ``overrides``) before the agent is built.
     if name in ("tuned", "best"):
         path = Path(tuned_path)
@@ -227,7 +227,7 @@ def _dqn_policy(model: Model, agent: AgentConfig) -> str | type[DQNPolicy]:
     return DrQDQNPolicy if shifted else policy_name(model)
 
 
-# --- the best preset: the ablation's combination (cdr.ablation writes it) ---------------
+# --- the best preset: the ablation's combination (cdr.study.ablation writes it) ---------------
 
 
 class Departure(StrictModel):
@@ -253,7 +253,7 @@ class Departure(StrictModel):
 
 
 def read_best(path: str | Path) -> Departure:
-    """Return the ``best`` preset (written by :func:`cdr.ablation.select_best`), or refuse."""
+    """Return the ``best`` preset (written by :func:`cdr.study.ablation.select_best`), or refuse."""
     path = Path(path)
     if not path.is_file():
         raise ConfigError(

@@ -1,6 +1,7 @@
 """The reward an agent learns from, when a learning option makes it differ from the env's.
 
-Two learning options of :class:`cdr.config.AgentConfig` change what the agent learns, not what
+Two learning options of :class:`cdr.common.config.AgentConfig` change what the agent learns, not
+what
 the environment reports: the episode metrics, the returns in ``episodes.csv`` and every test
 number stay the environment's own reward and outcomes. They are one Gymnasium wrapper, put
 around the training environment only (outside SB3's ``Monitor``, whose episode return is the

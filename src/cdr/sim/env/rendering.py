@@ -1,7 +1,7 @@
 """Pictures of an episode like the paper's figures 1 and 6: trails, protected zones, the target.
 
 The renderer draws the state it is given, as Gymnasium's classic-control renderers do: it knows
-nothing of :class:`cdr.env.ConflictEnv`, so a recorded episode can be drawn without one.
+nothing of :class:`cdr.sim.env.ConflictEnv`, so a recorded episode can be drawn without one.
 """
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from PIL import Image, ImageDraw
 
-from cdr.config import WorldConfig
+from cdr.common.config import WorldConfig
 
 BACKGROUND = (255, 255, 255)
 OWNSHIP = (31, 119, 180)

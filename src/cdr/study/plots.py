@@ -22,19 +22,20 @@ Inputs (the layout of the other stages' outputs):
 
 * training runs: ``<runs_dir>/<model>_<k>_s<seed>/episodes.csv`` (columns of
   :data:`cdr.agents.callbacks.EPISODE_COLUMNS`);
-* test evaluations: ``<metrics_dir>/<label>/test_<k>.json`` (:func:`cdr.evaluation.summarize`
+* test evaluations: ``<metrics_dir>/<label>/test_<k>.json`` (:func:`cdr.learn.evaluation.summarize`
   plus ``policy``, ``n_intruders``, ``train_intruders``, ``train_seed``), where ``label`` is a
   run directory's name (``cnn_2_s0``) or a baseline's (``mvp``);
 * recorded test episodes: ``<trajectories_dir>/<label>/test_<k>.json``
-  (:class:`cdr.evaluation.RecordedEpisode`, read by :func:`cdr.results.load_recorded_episodes`),
+  (:class:`cdr.outputs.records.RecordedEpisode`, read by
+  :func:`cdr.outputs.results.load_recorded_episodes`),
   the showcase scenario of each test set as each policy flew it in the evaluate stage.
 
 No model file is read and no policy is flown: figure 6 and the GIFs draw the recorded episodes.
 Text is set in DejaVu Sans (:data:`FONTS`), PNGs carry no software version and GIFs use one
 fixed palette, so the same inputs give the same bytes.
 
-Training curves are :func:`cdr.results.load_training_curves`: the rolling rates of
-:mod:`cdr.rates` (NaN until a full window of episodes has been flown), recomputed from each
+Training curves are :func:`cdr.outputs.results.load_training_curves`: the rolling rates of
+:mod:`cdr.common.rates` (NaN until a full window of episodes has been flown), recomputed from each
 episode's ``success``, ``resolved_conflicts`` and ``nominal_conflicts``. Curves of several
 seeds are averaged episode by episode over the episodes every seed reached, with a 95%
 Student-t confidence band of the mean (no band with one seed).
@@ -59,15 +60,20 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Circle
 from PIL import Image
 
-from cdr import geometry
-from cdr.aggregates import CONFIDENCE, own_test_results, seed_mean_curve
-from cdr.atomic import atomic_path
-from cdr.config import Params, TrainConfig, WorldConfig
-from cdr.env import intruder_tracks, rendering
-from cdr.names import BASELINES, MODELS
-from cdr.records import RecordedEpisode
-from cdr.results import RunId, load_recorded_episodes, load_test_metrics, load_training_curves
-from cdr.scenarios import intruder_exit_step
+from cdr.common.atomic import atomic_path
+from cdr.common.config import Params, TrainConfig, WorldConfig
+from cdr.common.names import BASELINES, MODELS
+from cdr.outputs.aggregates import CONFIDENCE, own_test_results, seed_mean_curve
+from cdr.outputs.records import RecordedEpisode
+from cdr.outputs.results import (
+    RunId,
+    load_recorded_episodes,
+    load_test_metrics,
+    load_training_curves,
+)
+from cdr.sim import geometry
+from cdr.sim.env import intruder_tracks, rendering
+from cdr.sim.scenarios import intruder_exit_step
 
 logger = logging.getLogger(__name__)
 
@@ -137,7 +143,7 @@ def _rgb(color: tuple[int, int, int]) -> tuple[float, float, float]:
     return r / 255, g / 255, b / 255
 
 
-#: Figure 6 uses the colours of the environment's own rendering (:mod:`cdr.env.rendering`).
+#: Figure 6 uses the colours of the environment's own rendering (:mod:`cdr.sim.env.rendering`).
 OWNSHIP_COLOR = _rgb(rendering.OWNSHIP)
 INTRUDER_COLOR = _rgb(rendering.INTRUDER)
 ZONE_COLOR = _rgb(rendering.ZONE)
@@ -295,7 +301,7 @@ def figure_ablation_curves(
     """Return the ablation's learning-curve figure: a panel per model, a line per config.
 
     ``curves`` holds ``config, model, seed, episode, success_rate`` of the single-departure
-    runs (cdr.ablation.training_curves); ``target`` is drawn as a dashed line.
+    runs (cdr.study.ablation.training_curves); ``target`` is drawn as a dashed line.
     """
     if curves.empty:
         _skip("ablation curves", "no runs")
@@ -423,7 +429,8 @@ def showcase_episodes(
 ) -> dict[str, dict[int, RecordedEpisode]]:
     """Return the recorded episodes figure 6 shows: policy label -> intruder count -> episode.
 
-    ``recorded`` is :func:`cdr.results.load_recorded_episodes` (``(label, k)`` -> episode). For
+    ``recorded`` is :func:`cdr.outputs.results.load_recorded_episodes` (``(label, k)`` -> episode).
+    For
     each learned model, the run of ``seed`` trained on ``k`` intruders, else the one trained on
     the nearest count of ``trained_counts`` (with a warning); then :data:`SHOWCASE_BASELINE`.
     Policies with no recording for any of ``intruders`` are left out.
@@ -572,7 +579,8 @@ def _row_scenario(episodes: Mapping[str, Mapping[int, RecordedEpisode]], k: int)
         index = {label: key[0] for label, key in flown.items()}
         raise ValueError(
             f"figure 6: the {k}-intruder episodes were recorded on different scenarios (index "
-            f"by policy: {index}); expected one, cdr.evaluation.showcase_scenario of one test set"
+            f"by policy: {index}); expected one, cdr.learn.evaluation.showcase_scenario of one "
+            "test set"
         )
     return next(iter(flown.values()))[0]
 
@@ -637,21 +645,15 @@ def figure6_trajectories(
 # --------------------------------------------------------------------------------------------
 
 
-def own_count_summary(metrics: pd.DataFrame, stat: str) -> pd.DataFrame:
-    """Return ``stat`` per policy and test intruder count: learned policies on their own count.
+def count_view(table: pd.DataFrame, stat: str) -> pd.DataFrame:
+    """Return ``policy, n_intruders, mean, low, high, n`` of ``stat`` from ``table``.
 
-    A view of :func:`cdr.aggregates.own_test_results`, so that the figure shows the
+    ``table`` is :func:`cdr.outputs.aggregates.own_test_results`, so that the figure shows the
     report's numbers: for a learned policy ``mean`` is the mean over seeds and ``low`` /
     ``high`` its 95% stratified bootstrap interval over seeds (rliable; with one seed, the
     run's own interval); for a baseline, its value and its bootstrap interval over test
-    episodes. ``n`` is the number of seeds. Columns ``policy, n_intruders, mean, low, high,
-    n``, in :data:`POLICY_ORDER`.
+    episodes. ``n`` is the number of seeds. A renaming view: no number is computed here.
     """
-    return _own_view(own_test_results(metrics), stat)
-
-
-def _own_view(table: pd.DataFrame, stat: str) -> pd.DataFrame:
-    """Return :func:`own_count_summary`'s columns for ``stat`` from ``own_test_results``."""
     names = {
         "k": "n_intruders",
         stat: "mean",
@@ -690,15 +692,15 @@ def figure_test_bars(metrics_dir: Path, *, out_path: Path) -> Path | None:
     """Return the path of the test-set success rate and CRR of every policy, as grouped bars.
 
     Learned policies on the intruder count they were trained on, averaged over seeds (see
-    :func:`own_count_summary`); baselines on every test set.
+    :func:`count_view`); baselines on every test set.
     """
     # One aggregation (it bootstraps every statistic), two views of it.
     table = own_test_results(load_test_metrics(metrics_dir))
-    success = _own_view(table, "success_rate")
+    success = count_view(table, "success_rate")
     if success.empty:
         _skip("test bars", f"no test_<k>.json under {metrics_dir}")
         return None
-    crr = _own_view(table, "crr")
+    crr = count_view(table, "crr")
     with _styled():
         fig = Figure(figsize=(12, 4.6), layout="constrained")
         ax_sr, ax_crr = fig.subplots(1, 2)
@@ -779,9 +781,9 @@ def figure_generalization(
 def episode_frames(recorded: RecordedEpisode, world: WorldConfig) -> list[np.ndarray]:
     """Return the ``(H, W, 3)`` frames of a recorded episode: its start and every decision.
 
-    Frame ``i`` is :func:`cdr.env.rendering.render_frame` of the episode up to decision ``i``,
-    intruders placed by :func:`cdr.env.intruder_tracks`: the picture that
-    :meth:`cdr.env.ConflictEnv.render` showed at that decision.
+    Frame ``i`` is :func:`cdr.sim.env.rendering.render_frame` of the episode up to decision ``i``,
+    intruders placed by :func:`cdr.sim.env.intruder_tracks`: the picture that
+    :meth:`cdr.sim.env.ConflictEnv.render` showed at that decision.
     """
     trajectory = recorded.trajectory
     ix, iy, active = intruder_tracks(recorded.scenario, world, trajectory[:, 0])

@@ -11,8 +11,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from cdr import geometry
-from cdr.config import (
+from cdr.common.config import (
     OBSERVATION_MODES,
     EnvConfig,
     ObservationMode,
@@ -20,7 +19,8 @@ from cdr.config import (
     WorldConfig,
     validate,
 )
-from cdr.env.observations import (
+from cdr.sim import geometry
+from cdr.sim.env.observations import (
     EgoImageObservation,
     EgoPositionObservation,
     ImageObservation,
@@ -28,8 +28,8 @@ from cdr.env.observations import (
     PositionObservation,
     SsdObservation,
 )
-from cdr.env.rendering import render_frame
-from cdr.scenarios import (
+from cdr.sim.env.rendering import render_frame
+from cdr.sim.scenarios import (
     Scenario,
     ScenarioSet,
     generate_scenarios,
@@ -61,7 +61,7 @@ _GENERATED_POOL = 256
 class Action(IntEnum):
     """The paper's four heading actions and two speed actions, applied at the start of a decision.
 
-    Headings in the mathematical convention of :mod:`cdr.config`: counter-clockwise positive.
+    Headings in the mathematical convention of :mod:`cdr.common.config`: counter-clockwise positive.
     ``SLOWER`` and ``FASTER`` exist only with ``env.actions = "heading_speed"``.
     """
 
@@ -236,7 +236,7 @@ class ConflictEnv(gym.Env):
 
     Three ego-centric modes (not the paper's; the paper's future work, issue 11) use the
     ownship's frame, forward along its heading and left 90 degrees counter-clockwise of it
-    (:mod:`cdr.env.observations`), so an encounter looks the same wherever and in whatever
+    (:mod:`cdr.sim.env.observations`), so an encounter looks the same wherever and in whatever
     direction it happens:
 
     | Mode              | Space                                   | Shows                        |
@@ -257,7 +257,7 @@ class ConflictEnv(gym.Env):
     |                   |                                         | 170 where flying it loses    |
     |                   |                                         | separation within            |
     |                   |                                         | ``world.lookahead_steps``    |
-    |                   |                                         | (:mod:`cdr.env.ssd`), the    |
+    |                   |                                         | (:mod:`cdr.sim.env.ssd`), the|
     |                   |                                         | current velocity 255, the    |
     |                   |                                         | one towards the target 85    |
     | ``ego_positions`` | ``Box(-1, 1, (3 + 8 max_intruders,),    | bluesky-gym HorizontalCR's   |
@@ -272,13 +272,13 @@ class ConflictEnv(gym.Env):
     |                   |                                         | / (2 x 5 px/step)            |
 
     ``image``, ``ego_image`` and ``ssd`` are frame stacks for the CNN
-    (:func:`cdr.env.observations.is_image_observation`); ``positions`` and ``ego_positions``
+    (:func:`cdr.sim.env.observations.is_image_observation`); ``positions`` and ``ego_positions``
     are vectors for the MLP.
 
     ## Rewards
 
     Per decision, each term reported in ``info["reward_terms"]``; the values in brackets are
-    the defaults of :class:`cdr.config.RewardConfig`, which are ``params.yaml``'s:
+    the defaults of :class:`cdr.common.config.RewardConfig`, which are ``params.yaml``'s:
 
     | Term            | Value                                                            |
     |-----------------|------------------------------------------------------------------|
@@ -303,7 +303,7 @@ class ConflictEnv(gym.Env):
 
     ## Starting State
 
-    A scenario (:class:`cdr.scenarios.Scenario`): passed as ``reset(options={"scenario": s})``
+    A scenario (:class:`cdr.sim.scenarios.Scenario`): passed as ``reset(options={"scenario": s})``
     to replay it exactly; otherwise drawn uniformly from ``scenarios`` (a stored set) or, without
     one, from the generator seeded by the environment's own ``np_random``.
     ``step()``, ``traffic()`` and ``render()`` before the first ``reset()`` raise
@@ -319,9 +319,10 @@ class ConflictEnv(gym.Env):
 
     ``n_intruders`` (1 to any; the positions modes up to ``observation.max_intruders``),
     ``observation`` (one of :data:`OBSERVATION_MODES`: ``"image"`` (default), ``"positions"``,
-    ``"ego_image"``, ``"ssd"``, ``"ego_positions"``), ``config`` (:class:`cdr.config.EnvConfig`
-    or a dict of its sections), ``generator`` (:class:`cdr.config.ScenarioConfig` or dict),
-    ``scenarios`` (a :class:`cdr.scenarios.ScenarioSet`), ``render_mode`` (``"rgb_array"``).
+    ``"ego_image"``, ``"ssd"``, ``"ego_positions"``), ``config``
+    (:class:`cdr.common.config.EnvConfig`
+    or a dict of its sections), ``generator`` (:class:`cdr.common.config.ScenarioConfig` or dict),
+    ``scenarios`` (a :class:`cdr.sim.scenarios.ScenarioSet`), ``render_mode`` (``"rgb_array"``).
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 10}
@@ -415,7 +416,9 @@ class ConflictEnv(gym.Env):
         if s is None:
             s = self._draw_scenario()
         elif not isinstance(s, Scenario):
-            raise TypeError(f"options['scenario'] must be a cdr.scenarios.Scenario, got {type(s)}")
+            raise TypeError(
+                f"options['scenario'] must be a cdr.sim.scenarios.Scenario, got {type(s)}"
+            )
         elif s.n_intruders != self.n_intruders:
             raise ValueError(
                 f"options['scenario'] has {s.n_intruders} intruders, the environment has "
@@ -452,7 +455,7 @@ class ConflictEnv(gym.Env):
         self._return = 0.0
         self._term_sums = dict.fromkeys(REWARD_TERMS, 0.0)
         # Per-intruder state as Python lists: with 1-8 intruders numpy's per-call overhead would
-        # dominate the step; cdr.geometry holds the vectorized forms these loops are tested on.
+        # dominate the step; cdr.sim.geometry holds the vectorized forms these loops are tested on.
         self._tracks = list(
             zip(
                 self._ix0.tolist(),
@@ -736,7 +739,7 @@ def intruder_tracks(
 
     Three ``(len(times), n_intruders)`` arrays, positions in px: intruders fly straight at
     constant speed, ``p_i(t) = p_i + v_i (t - spawn_i)``, and are on the canvas from their spawn
-    step until :func:`cdr.scenarios.intruder_exit_step`.
+    step until :func:`cdr.sim.scenarios.intruder_exit_step`.
     """
     t = np.asarray(times, dtype=np.float64)[:, None]
     vx, vy = geometry.heading_vector(scenario.intruder_heading_deg)
@@ -753,7 +756,7 @@ def _entry_time(
 ) -> float:
     """Return the first time in ``[lo, hi]`` with ``|d + dv t| < radius``, else +inf.
 
-    The scalar form of :func:`cdr.geometry.first_entry_on_interval`.
+    The scalar form of :func:`cdr.sim.geometry.first_entry_on_interval`.
     """
     px, py = dx + dvx * lo, dy + dvy * lo
     c = px * px + py * py - radius * radius

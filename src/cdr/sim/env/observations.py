@@ -16,8 +16,13 @@ from typing import NamedTuple
 import numpy as np
 from gymnasium import spaces
 
-from cdr.config import IMAGE_OBSERVATIONS, ObservationConfig, WorldConfig, is_image_observation
-from cdr.env.ssd import quadratic_basis, velocity_grid, velocity_obstacles
+from cdr.common.config import (
+    IMAGE_OBSERVATIONS,
+    ObservationConfig,
+    WorldConfig,
+    is_image_observation,
+)
+from cdr.sim.env.ssd import quadratic_basis, velocity_grid, velocity_obstacles
 
 __all__ = ["IMAGE_OBSERVATIONS", "is_image_observation"]
 
@@ -281,7 +286,7 @@ class SsdObservation(_EgoFrames):
     Each frame is the ownship's velocity plane in its own frame (forward up, left on the left)
     over ``+-max_speed_px_per_step`` on both axes, ``S = ssd_size_px`` pixels a side. A pixel is
     ``intruder_intensity`` when its velocity (at the pixel's centre) is in some intruder's
-    velocity obstacle (:mod:`cdr.env.ssd`: flying it, with the intruders straight on, loses
+    velocity obstacle (:mod:`cdr.sim.env.ssd`: flying it, with the intruders straight on, loses
     separation within ``world.lookahead_steps``), else 0. The current velocity is a square of
     ``ownship_intensity``, and the velocity towards the target at the current speed one of
     ``target_intensity``. The stack shows how the obstacles move between decisions.

@@ -8,8 +8,8 @@
 * :func:`write_json`: the JSON form of both and of the evaluation summaries (sorted keys, NaN
   as null, atomic).
 
-Low in the package (it imports only :mod:`cdr.atomic`, :mod:`cdr.names` and
-:mod:`cdr.scenarios`), so that the figures and the report read these records without importing
+Low in the package (it imports only :mod:`cdr.common.atomic`, :mod:`cdr.common.names` and
+:mod:`cdr.sim.scenarios`), so that the figures and the report read these records without importing
 the evaluation, the agents or the environment.
 """
 
@@ -25,9 +25,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from cdr.atomic import write_text
-from cdr.names import RUN_INFO
-from cdr.scenarios import Scenario
+from cdr.common.atomic import write_text
+from cdr.common.names import RUN_INFO
+from cdr.sim.scenarios import Scenario
 
 # --------------------------------------------------------------------------------------------
 # JSON
@@ -63,7 +63,7 @@ def write_json(data: Any, path: str | Path) -> Path:
 # Recorded episodes: what figure 6 and the GIFs draw
 # --------------------------------------------------------------------------------------------
 
-#: Fields of :class:`cdr.scenarios.Scenario` stored as arrays of one value per intruder.
+#: Fields of :class:`cdr.sim.scenarios.Scenario` stored as arrays of one value per intruder.
 _INTRUDER_FIELDS = tuple(f.name for f in fields(Scenario) if f.name.startswith("intruder_"))
 
 
@@ -82,7 +82,7 @@ class RecordedEpisode:
     scenario_index: int
     """Index of the scenario in that set (:func:`showcase_scenario`)."""
     scenario: Scenario
-    """The scenario's initial conditions: with :mod:`cdr.geometry`, every intruder's track."""
+    """The scenario's initial conditions: with :mod:`cdr.sim.geometry`, every intruder's track."""
     trajectory: np.ndarray
     """``(n_points, 3)`` ownship ``(t, x, y)`` (steps, px), one point per decision boundary."""
     episode: dict[str, Any]

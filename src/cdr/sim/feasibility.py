@@ -16,8 +16,8 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 
-from cdr.env import Action, ConflictEnv
-from cdr.scenarios import Scenario
+from cdr.sim.env import Action, ConflictEnv
+from cdr.sim.scenarios import Scenario
 
 
 def manoeuvres(max_start: int, max_turns: int, max_hold: int) -> Iterator[tuple[Action, ...]]:

@@ -27,8 +27,8 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from cdr.names import MODELS, STATISTICS
-from cdr.results import policy_order
+from cdr.common.names import MODELS, STATISTICS
+from cdr.outputs.results import policy_order
 
 #: Coverage of the intervals.
 CONFIDENCE = 0.95
@@ -147,9 +147,10 @@ def _bootstrap(scores: tuple[float, ...], reps: int, seed: int) -> SeedAggregate
 def own_test_results(tests: pd.DataFrame, n_boot: int = N_BOOT, seed: int = 0) -> pd.DataFrame:
     """Return one row per (policy, k) on its own test set, aggregated over seeds.
 
-    ``tests`` is :func:`cdr.results.load_test_metrics`. Learned agents count only on the test
+    ``tests`` is :func:`cdr.outputs.results.load_test_metrics`. Learned agents count only on the
+    test
     set with ``n_intruders == train_intruders``. For each statistic ``s`` of a learned agent
-    (:func:`cdr.aggregates.seed_aggregate`): ``s`` the mean over seeds, ``s_iqm`` the
+    (:func:`cdr.outputs.aggregates.seed_aggregate`): ``s`` the mean over seeds, ``s_iqm`` the
     interquartile mean over seeds, ``s_ci_low`` / ``s_ci_high`` the 95% stratified bootstrap
     interval of the mean over seeds (rliable, ``n_boot`` resamples seeded with ``seed``: the
     defaults of ``Params.evaluate``), ``s_std`` the seeds' standard deviation (NaN for one
@@ -195,7 +196,8 @@ def seed_mean_curve(
 ) -> pd.DataFrame:
     """Return the mean of the training curve ``value`` over seeds per episode, with its band.
 
-    ``curves`` is :func:`cdr.results.load_training_curves`. One row per ``(model, n_intruders,
+    ``curves`` is :func:`cdr.outputs.results.load_training_curves`. One row per ``(model,
+    n_intruders,
     episode)`` with ``mean``, ``low``, ``high`` (the Student-t ``confidence`` band of the mean)
     and ``n_seeds`` (the seeds with a defined value there). Only the episodes every seed of that
     (model, intruders) pair reached are kept, so that the mean does not jump where a shorter run

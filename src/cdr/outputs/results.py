@@ -1,6 +1,7 @@
 """The one reader of what the pipeline writes: runs, test metrics, tuning results, figures.
 
-:mod:`cdr.report`, :mod:`cdr.plots` and the notebooks read the pipeline's outputs through this
+:mod:`cdr.study.report`, :mod:`cdr.study.plots` and the notebooks read the pipeline's outputs
+through this
 module and nothing else, so each file's layout is known in one place:
 
 | Output                                  | Written by     | Read by                          |
@@ -18,7 +19,7 @@ module and nothing else, so each file's layout is known in one place:
 
 A run's identity (model, intruder count, seed) is a :class:`RunId`; its folder name is
 :attr:`RunId.label`, parsed back by :meth:`RunId.parse`, and nowhere else. The training curves
-are recomputed from each episode's outcome with :mod:`cdr.rates`, not read from the rolling
+are recomputed from each episode's outcome with :mod:`cdr.common.rates`, not read from the rolling
 columns the run stored.
 """
 
@@ -37,8 +38,8 @@ import numpy as np
 import pandas as pd
 import yaml
 
-from cdr import rates
-from cdr.names import (
+from cdr.common import rates
+from cdr.common.names import (
     BASELINES,
     EPISODES,
     EVALUATIONS,
@@ -48,7 +49,7 @@ from cdr.names import (
     SUMMARY,
     run_label,
 )
-from cdr.records import RecordedEpisode
+from cdr.outputs.records import RecordedEpisode
 
 #: Figure files the report lists.
 FIGURE_SUFFIXES = (".png", ".gif")
@@ -288,7 +289,7 @@ def read_evaluations(path: str | Path) -> pd.DataFrame:
 
 
 def training_curve(episodes: pd.DataFrame, window: int) -> pd.DataFrame:
-    """Return ``episode, success, success_rate, crr`` of one run's episodes (:mod:`cdr.rates`).
+    """Return ``episode, success, success_rate, crr`` of one run's episodes (cdr.common.rates).
 
     ``success`` is the episode's own outcome (0/1); the rates are over the last ``window``
     episodes, NaN until ``window`` episodes have been flown.
@@ -383,7 +384,7 @@ def load_test_metrics(metrics_dir: str | Path) -> pd.DataFrame:
 
     Columns ``label, policy, n_intruders`` (of the test set), ``train_intruders, train_seed``
     (NaN for baselines; from the file, else the label's :class:`RunId`) and every statistic of
-    :data:`cdr.names.STATISTICS` with its ``_ci_low`` / ``_ci_high`` (JSON null -> NaN). A
+    :data:`cdr.common.names.STATISTICS` with its ``_ci_low`` / ``_ci_high`` (JSON null -> NaN). A
     missing folder gives an empty table; an unreadable file raises ValueError naming it.
     """
     stat_columns = [f"{s}{suffix}" for s in STATISTICS for suffix in ("", "_ci_low", "_ci_high")]

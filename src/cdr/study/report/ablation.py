@@ -13,11 +13,11 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from cdr import ablation as ab
-from cdr.atomic import write_text
-from cdr.config import Params
-from cdr.names import run_label
-from cdr.report.text import fmt, fmt_ci, markdown_table
+from cdr.common.atomic import write_text
+from cdr.common.config import Params
+from cdr.common.names import run_label
+from cdr.study import ablation as ab
+from cdr.study.report.text import fmt, fmt_ci, markdown_table
 
 _COLUMNS = (
     ("success_rate", "success"),
@@ -266,7 +266,8 @@ def render(
             "larger gain first. It leaves out a departure that sets a key a larger gain set "
             "(a second observation mode), or that cannot work with those merged: random-shift "
             "augmentation, measured on the paper's north-up image, on an observation anchored "
-            "at the ownship (the ego image, the diagram; `cdr.ablation.conflict`). Its overrides "
+            "at the ownship (the ego image, the diagram; `cdr.common.config.shift_conflict`). "
+            "Its overrides "
             "of `params.yaml`, the `best` preset (`cdr train --preset best`), and why each "
             "departure was left out, are in [best.yaml](best.yaml).",
             "",
@@ -306,7 +307,7 @@ def render(
 
 def write_report(base: Params, ablation: ab.AblationConfig) -> list[Path]:
     """Write the ablation's README, summary.json and learning-curve figure; return the paths."""
-    from cdr.plots import figure_ablation_curves
+    from cdr.study.plots import figure_ablation_curves
 
     out = Path(ablation.reports_dir)
     best = ab.read_best(ab.best_path(ablation))

@@ -27,7 +27,7 @@ from typing import Any, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, PositiveInt, ValidationError, model_validator
 
-from cdr.names import MODELS, Model
+from cdr.common.names import MODELS, Model
 
 #: The paper's CNN (figure 2: 8x8/4, 4x4/2, 3x3/1) needs at least this many pixels per side.
 MIN_IMAGE_SIZE = 36
@@ -221,7 +221,7 @@ class SpeedConfig(StrictModel):
 
 
 class EnvConfig(StrictModel):
-    """Everything :class:`cdr.env.ConflictEnv` needs besides the scenario."""
+    """Everything :class:`cdr.sim.env.ConflictEnv` needs besides the scenario."""
 
     world: WorldConfig = Field(default_factory=WorldConfig)
     reward: RewardConfig = Field(default_factory=RewardConfig)
@@ -701,7 +701,13 @@ class EvaluateConfig(StrictModel):
     """The ``evaluate`` stage: how test sets are flown and summarized."""
 
     n_envs: int = Field(32, ge=1, description="Environments of the evaluation VecEnv.")
-    n_boot: int = Field(1000, ge=1, description="Bootstrap resamples of the 95% intervals.")
+    n_boot: int = Field(
+        1000,
+        ge=1,
+        description="Bootstrap resamples of each evaluation's 95% intervals over its test "
+        "episodes (per run; the report's intervals over seeds draw a fixed "
+        "cdr.outputs.aggregates.N_BOOT).",
+    )
     seed: int = Field(0, ge=0, description="Seed of the bootstrap resampling.")
     test_scenarios: int | None = Field(
         300, ge=1, description="Evaluate the first n test scenarios only (None: all)."

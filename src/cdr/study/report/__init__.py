@@ -1,16 +1,16 @@
 """``reports/README.md`` from the pipeline's outputs: what was run, the results, the paper's claims.
 
 Every number in the report is read from a file: the pipeline's outputs, through
-:mod:`cdr.results`, and the paper's claims, numbers and thresholds, from the claims file
+:mod:`cdr.outputs.results`, and the paper's claims, numbers and thresholds, from the claims file
 ``cdr/claims.yaml`` (:func:`load_claims`). Any input may be missing; that part of the report then
 says "Not run". The package is split as the work is:
 
-| Module                  | Does                                                               |
-|-------------------------|--------------------------------------------------------------------|
-| :mod:`cdr.results`      | loading: runs, training curves, test metrics, tuning, figures      |
-| :mod:`cdr.report.claims`| deciding: aggregation over seeds, interval comparison, verdicts    |
-| :mod:`cdr.report.render`| rendering: one markdown section per function                       |
-| :mod:`cdr.report.text`  | number and table formatting                                        |
+| Module                         | Does                                                         |
+|--------------------------------|--------------------------------------------------------------|
+| :mod:`cdr.outputs.results`     | loading: runs, training curves, test metrics, tuning, figures|
+| :mod:`cdr.study.report.claims` | deciding: aggregation over seeds, comparisons, verdicts      |
+| :mod:`cdr.study.report.render` | rendering: one markdown section per function                 |
+| :mod:`cdr.study.report.text`   | number and table formatting                                  |
 
 The report is deterministic: rows are sorted, floats have fixed formats and nothing depends on
 the clock, so two builds from the same files give the same bytes.
@@ -20,10 +20,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from cdr import results
-from cdr.atomic import write_text
-from cdr.config import Params
-from cdr.report.claims import (
+from cdr.common.atomic import write_text
+from cdr.common.config import Params
+from cdr.outputs import results
+from cdr.study.report.claims import (
     Claim,
     Claims,
     Comparison,
@@ -37,7 +37,7 @@ from cdr.report.claims import (
     paper_claims,
     seed_mean_curve,
 )
-from cdr.report.render import (
+from cdr.study.report.render import (
     baseline_verdicts,
     claims_section,
     figures_section,
@@ -52,7 +52,7 @@ from cdr.report.render import (
     tuning_table,
     verdicts_section,
 )
-from cdr.report.text import fmt, fmt_ci
+from cdr.study.report.text import fmt, fmt_ci
 
 __all__ = [
     "Claim",
@@ -100,7 +100,7 @@ def provenance(root: str | Path | None = None) -> dict[str, str]:
     stay the same between two builds from the same checkout: no timestamps, and not
     ``git.dirty``, which writing the report itself can flip.
     """
-    from cdr.tracking import _git, run_tags
+    from cdr.learn.tracking import _git, run_tags
 
     where = Path.cwd() if root is None else Path(root)
     tags = run_tags(root=where)

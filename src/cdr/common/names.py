@@ -14,11 +14,11 @@ from typing import Literal
 Model = Literal["cnn", "mlp"]
 MODELS: tuple[Model, ...] = ("cnn", "mlp")
 
-#: The geometric baselines over the same actions (:mod:`cdr.baselines`), in order.
+#: The geometric baselines over the same actions (:mod:`cdr.sim.baselines`), in order.
 BASELINES = ("direct", "mvp", "mvp_turn", "planner")
 
 #: Statistics of an evaluation that come with a bootstrap interval, in order
-#: (:func:`cdr.evaluation.summarize`).
+#: (:func:`cdr.learn.evaluation.summarize`).
 STATISTICS = (
     "success_rate",
     "crr",

@@ -2,7 +2,7 @@
 
 ## Protocol
 
-Every scenario of a stored :class:`cdr.scenarios.ScenarioSet` is flown exactly once, replayed
+Every scenario of a stored :class:`cdr.sim.scenarios.ScenarioSet` is flown exactly once, replayed
 exactly (``reset(options={"scenario": s})``), with deterministic actions: a baseline's
 :meth:`act` on the true traffic, or an SB3 model's ``predict(obs, deterministic=True)``. The
 episodes run in a stable-baselines3 :class:`DummyVecEnv` of ``n_envs`` environments, each
@@ -11,9 +11,9 @@ an episode's result does not depend on ``n_envs``.
 
 ## Metrics
 
-Per episode, :class:`cdr.env.EpisodeAccounting` records what happened. A *nominal conflict* is
+Per episode, :class:`cdr.sim.env.EpisodeAccounting` records what happened. A *nominal conflict* is
 an intruder that would come closer than the separation minimum ``R`` if the ownship flew its
-nominal straight route to the target (:func:`cdr.scenarios.nominal_encounters`); it is
+nominal straight route to the target (:func:`cdr.sim.scenarios.nominal_encounters`); it is
 *resolved* when separation with that intruder is never lost during the episode and the episode
 did not end (by failure) before the nominal loss of separation would have happened. Over the
 ``N`` episodes of an evaluation:
@@ -64,13 +64,13 @@ import pandas as pd
 from gymnasium import spaces
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from cdr.atomic import atomic_path
-from cdr.baselines import Baseline
-from cdr.config import PAPER_OBSERVATIONS, EnvConfig, ObservationMode, Params, WorldConfig
-from cdr.env import ConflictEnv, EpisodeAccounting
-from cdr.names import MODELS, STATISTICS
-from cdr.records import RecordedEpisode, RunInfo, write_json, write_recorded_episode
-from cdr.scenarios import ScenarioSet, nominal_encounters
+from cdr.common.atomic import atomic_path
+from cdr.common.config import PAPER_OBSERVATIONS, EnvConfig, ObservationMode, Params, WorldConfig
+from cdr.common.names import MODELS, STATISTICS
+from cdr.outputs.records import RecordedEpisode, RunInfo, write_json, write_recorded_episode
+from cdr.sim.baselines import Baseline
+from cdr.sim.env import ConflictEnv, EpisodeAccounting
+from cdr.sim.scenarios import ScenarioSet, nominal_encounters
 
 #: The columns of :func:`run_episodes`' table, in order.
 EPISODE_COLUMNS = ("scenario_id", *(f.name for f in fields(EpisodeAccounting)))
@@ -212,7 +212,7 @@ def run_episodes(
 ) -> pd.DataFrame | EvaluationResult:
     """Return one row per scenario (``scenario_id`` and the episode metrics), in scenario order.
 
-    ``policy`` is a baseline (:mod:`cdr.baselines`, anything with ``act(traffic)``) or an SB3
+    ``policy`` is a baseline (:mod:`cdr.sim.baselines`, anything with ``act(traffic)``) or an SB3
     model (anything with ``predict``; its observation space must equal the environment's).
     With ``record_trajectories`` an :class:`EvaluationResult` is returned instead, holding the
     same table and each episode's ownship trajectory.
@@ -444,7 +444,7 @@ def evaluation_jobs(
     showcase to ``trajectories_dir/test_<k>.json`` where those are given. ValueError for a
     combination that mixes the two forms or lacks a path.
     """
-    from cdr.scenarios import dataset_path
+    from cdr.sim.scenarios import dataset_path
 
     if all_tests is not None:
         if any(v is not None for v in (scenarios, out, episodes_csv, trajectory)):
@@ -485,10 +485,10 @@ def evaluate_policy(
     (what figure 6 and the GIFs draw). All are written atomically, so a failed run leaves no
     partial file.
     """
-    from cdr import tracking
     from cdr.agents import load_model
-    from cdr.baselines import BASELINES, make_baseline
-    from cdr.scenarios import load_scenarios
+    from cdr.learn import tracking
+    from cdr.sim.baselines import BASELINES, make_baseline
+    from cdr.sim.scenarios import load_scenarios
 
     if policy not in MODELS + BASELINES:
         raise ValueError(f"unknown policy {policy!r}: expected one of {MODELS + BASELINES}")

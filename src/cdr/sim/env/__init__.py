@@ -1,7 +1,7 @@
 """The conflict-resolution environment, its observation builders and its rendering."""
 
 from cdr import ENV_ID
-from cdr.env.conflict_env import (
+from cdr.sim.env.conflict_env import (
     OBSERVATION_MODES,
     REWARD_TERMS,
     TURN_DEG,

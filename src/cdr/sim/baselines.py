@@ -1,7 +1,7 @@
 """Geometric baselines over the environment's four actions: fly direct, or resolve with MVP.
 
-Both policies read the true traffic picture (:meth:`cdr.env.ConflictEnv.traffic`) instead of an
-observation, and answer with one of the environment's actions (:class:`cdr.env.Action`):
+Both policies read the true traffic picture (:meth:`cdr.sim.env.ConflictEnv.traffic`) instead of an
+observation, and answer with one of the environment's actions (:class:`cdr.sim.env.Action`):
 
 | Action       | Heading after the action             |
 |--------------|--------------------------------------|
@@ -29,9 +29,9 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from cdr import geometry
-from cdr.config import WorldConfig
-from cdr.env import TURN_DEG, Action, Traffic
+from cdr.common.config import WorldConfig
+from cdr.sim import geometry
+from cdr.sim.env import TURN_DEG, Action, Traffic
 
 BASELINES = ("direct", "mvp", "mvp_turn", "planner")
 
@@ -71,7 +71,7 @@ def mvp_velocity_change(
     """Return the ownship's MVP velocity change ``(dvx_own, dvy_own)`` for each intruder (px/step).
 
     ``(dx, dy)`` is each intruder's position relative to the ownship and ``(dvx, dvy)`` its
-    velocity relative to the ownship (the :mod:`cdr.geometry` convention). With the relative
+    velocity relative to the ownship (the :mod:`cdr.sim.geometry` convention). With the relative
     position at the closest point of approach ``d_cpa = d + dv tcpa`` (intruder minus ownship),
     MVP moves the predicted CPA radially out of the protected zone of radius
     ``R_m = margin_factor * separation`` within the time left until it::
@@ -110,11 +110,11 @@ class MVPPolicy:
 
     1. Detection: every *active* intruder whose straight track, against the ownship's current
        velocity, enters the separation minimum ``R = world.separation_px`` within
-       ``world.lookahead_steps`` (:func:`cdr.geometry.in_conflict`) is in conflict.
+       ``world.lookahead_steps`` (:func:`cdr.sim.geometry.in_conflict`) is in conflict.
     2. Resolution: the ownship's velocity changes of :func:`mvp_velocity_change`, one per
        conflict, are summed and added to the current velocity; the heading of the result is the
        resolution heading.
-    3. Action: the action whose heading (table in :mod:`cdr.baselines`) is nearest to the
+    3. Action: the action whose heading (table in :mod:`cdr.sim.baselines`) is nearest to the
        resolution heading; ties go to the lower action number.
 
     With no conflict on the current heading the policy resumes its route: ``DIRECT`` if heading
@@ -229,7 +229,8 @@ def candidate_plans(
     The empty prefix (head for the target now) comes first, then ``start`` (0 to ``max_start``)
     decisions of ``DIRECT`` or ``KEEP``, a turn of 1 to ``max_turns`` decisions and a hold of 0
     to ``max_hold``; then holding the current heading for 1 to ``max_hold`` decisions. The family
-    of :func:`cdr.feasibility.manoeuvres`, with ``KEEP`` leads, which a plan re-made after a turn
+    of :func:`cdr.sim.feasibility.manoeuvres`, with ``KEEP`` leads, which a plan re-made after a
+    turn
     needs to carry on with it.
     """
     seen: set[tuple[Action, ...]] = set()
@@ -269,11 +270,11 @@ class PlanChoice:
 class PlannerPolicy:
     """Receding-horizon search over simple manoeuvres, intruders predicted in a straight line.
 
-    The study's ceiling. :func:`cdr.feasibility.find_manoeuvre` flies simple manoeuvres in the
+    The study's ceiling. :func:`cdr.sim.feasibility.find_manoeuvre` flies simple manoeuvres in the
     environment itself and finds a clear one for almost every scenario, but it knows the whole
     future (every intruder, spawned or not). This policy searches the same family of manoeuvres
     from what a state-based method knows at a decision, the traffic picture MVP reads
-    (:class:`cdr.env.Traffic`), and re-plans at every decision:
+    (:class:`cdr.sim.env.Traffic`), and re-plans at every decision:
 
     1. Candidates (:func:`candidate_plans`): head for the target at once; or lead with
        ``start`` decisions of ``DIRECT`` or of ``KEEP``, turn the same way (+-30 degrees) for
@@ -282,7 +283,8 @@ class PlannerPolicy:
     2. Prediction: the *active* intruders fly straight at their current velocity until they leave
        the canvas; intruders not yet spawned are unknown. Every plan is a polyline, and the smallest
        distance to each intruder over each straight segment is exact (closest point of approach,
-       :func:`cdr.geometry.min_distance_on_interval`), for all plans x segments x intruders at once.
+       :func:`cdr.sim.geometry.min_distance_on_interval`), for all plans x segments x intruders at
+       once.
     3. Choice: among the plans that stay on the canvas and keep every predicted distance at or
        above ``margin_factor * R``, the one that reaches the target soonest (at constant speed the
        least extra path too); ties go to the plan listed first, the least deviation. Without such a
@@ -294,7 +296,8 @@ class PlannerPolicy:
 
     ``world`` gives the decision length, the separation minimum, the target radius and the
     canvas; ``max_start``, ``max_turns`` and ``max_hold`` bound :func:`candidate_plans`
-    (``max_turns = 5`` and ``max_hold = 4`` are :mod:`cdr.feasibility`'s search; ``max_start = 2``
+    (``max_turns = 5`` and ``max_hold = 4`` are :mod:`cdr.sim.feasibility`'s search; ``max_start =
+    2``
     gives 255 plans, ~1 ms a decision with 4 intruders and ~1.7 ms with 8; on 300 generated
     4-intruder scenarios it has the success and CRR of ``max_start = 4`` (455 plans) at a third
     of the cost); a plan is clear when its predicted closest approach keeps ``margin_factor * R``.

@@ -43,11 +43,11 @@ import optuna
 import yaml
 from mlflow.tracking import MlflowClient
 
-from cdr import tracking
-from cdr.atomic import atomic_path, write_text
-from cdr.config import AgentConfig, Params, SearchDimension, TuneConfig
-from cdr.records import RunInfo
-from cdr.training import RunSpec, train, tuned_params_path
+from cdr.common.atomic import atomic_path, write_text
+from cdr.common.config import AgentConfig, Params, SearchDimension, TuneConfig
+from cdr.learn import tracking
+from cdr.learn.training import RunSpec, train, tuned_params_path
+from cdr.outputs.records import RunInfo
 
 EXPERIMENT = "tune"
 _PARENT_ATTR = "mlflow_parent_run_id"

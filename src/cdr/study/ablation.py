@@ -18,8 +18,8 @@ intruders and tested with every test set, beside the baselines. Everything is
     reports/ablation/README.md, summary.json, learning_curves.png
 
 A configuration's parameters are ``params.yaml`` with its overrides merged in
-(:func:`config_params`) and validated like any params file (:class:`cdr.config.Params`, whose
-rules include :func:`cdr.config.shift_conflict`), so an impossible combination is refused by
+(:func:`config_params`) and validated like any params file (:class:`cdr.common.config.Params`, whose
+rules include :func:`cdr.common.config.shift_conflict`), so an impossible combination is refused by
 name before anything trains, and ``cdr train`` refuses the same ones.
 """
 
@@ -34,11 +34,10 @@ import pandas as pd
 import yaml
 from pydantic import Field, model_validator
 
-from cdr import rates
 from cdr.agents.presets import Departure, best_params, merge, read_best
-from cdr.aggregates import seed_aggregate
-from cdr.atomic import write_text
-from cdr.config import (
+from cdr.common import rates
+from cdr.common.atomic import write_text
+from cdr.common.config import (
     PAPER_OBSERVATIONS,
     ConfigError,
     Params,
@@ -47,8 +46,9 @@ from cdr.config import (
     shift_conflict,
     validate,
 )
-from cdr.names import EPISODES, MODEL_BEST, MODELS, Model, run_label
-from cdr.results import read_episodes, read_test_summary, training_curve
+from cdr.common.names import EPISODES, MODEL_BEST, MODELS, Model, run_label
+from cdr.outputs.aggregates import seed_aggregate
+from cdr.outputs.results import read_episodes, read_test_summary, training_curve
 
 # The best preset's reading lives with the other presets (cdr.agents.presets), so that the
 # default study's train stage does not depend on this module; re-exported here.
@@ -182,7 +182,7 @@ def _combined(base: Params, model: str, overrides: dict[str, Any]) -> dict[str, 
 
 def config_params(base: Params, ablation: AblationConfig, name: str) -> Params:
     """Return the params of configuration ``name``: ``base`` with its overrides and folders,
-    validated once (:class:`cdr.config.Params` refuses an impossible combination by name)."""
+    validated once (:class:`cdr.common.config.Params` refuses an impossible combination by name)."""
     dep = departure(ablation, name)
     source = f"ablation config {name!r}"
     data = _combined(base, dep.model, dep.params)
@@ -242,7 +242,7 @@ TABLE_METRICS = (
 def seed_mean(summaries: list[dict[str, Any]], key: str) -> tuple[float, float, float]:
     """Return the mean of ``key`` over seeds and the 95% stratified bootstrap interval of it.
 
-    :func:`cdr.aggregates.seed_aggregate` (rliable; Agarwal et al. 2021), as the study's
+    :func:`cdr.outputs.aggregates.seed_aggregate` (rliable; Agarwal et al. 2021), as the study's
     report aggregates seeds: the interval resamples the seeds, so it is the uncertainty of the
     mean over seeds. With one seed it is that run's own bootstrap interval over test episodes.
     """
@@ -362,8 +362,9 @@ def select_best(
     count beats its model's base. The model whose best single configuration scored highest gives
     the preset. Its improving departures are merged one by one, the larger gain first, and one
     is left out (under ``skipped``, with the reason) when it sets a key that a larger gain set
-    (two observation modes, say), or when the merge is refused: by :class:`cdr.config.Params`,
-    or by :func:`cdr.config.shift_conflict` (random shift on the diagram, whose gain was
+    (two observation modes, say), or when the merge is refused: by
+    :class:`cdr.common.config.Params`,
+    or by :func:`cdr.common.config.shift_conflict` (random shift on the diagram, whose gain was
     measured on the paper's image). If no departure improved, the preset is that model's base.
     A greedy, documented choice: combinations are not searched, and whether the merged ones add
     up is what the best runs measure.
@@ -491,7 +492,7 @@ def run_config(
     train_one: Callable[..., Any],
 ) -> None:
     """Train every run of configuration ``name`` (``train_one(spec, params)`` each)."""
-    from cdr.training import RunSpec
+    from cdr.learn.training import RunSpec
 
     p = config_params(base, ablation, name)
     model = p.train.models[0]
@@ -513,7 +514,7 @@ def run_config(
 
 def train_stage(base: Params, ablation: AblationConfig, name: str) -> None:
     """Train every run of configuration ``name``."""
-    from cdr.training import train
+    from cdr.learn.training import train
 
     check_configs(base, ablation)
     # One MLflow experiment per configuration: its runs side by side in the UI.
@@ -522,8 +523,8 @@ def train_stage(base: Params, ablation: AblationConfig, name: str) -> None:
 
 def evaluate_stage(base: Params, ablation: AblationConfig, name: str) -> list[Path]:
     """Test every run of ``name`` on its test sets; write the summaries (and best's episodes)."""
-    from cdr.evaluation import evaluate_policy
-    from cdr.scenarios import dataset_path
+    from cdr.learn.evaluation import evaluate_policy
+    from cdr.sim.scenarios import dataset_path
 
     p = config_params(base, ablation, name)
     model = p.train.models[0]
@@ -547,8 +548,8 @@ def evaluate_stage(base: Params, ablation: AblationConfig, name: str) -> list[Pa
 
 def baselines_stage(base: Params, ablation: AblationConfig) -> list[Path]:
     """Fly every ablation baseline over every test set the ablation's runs are tested on."""
-    from cdr.evaluation import evaluate_policy
-    from cdr.scenarios import dataset_path
+    from cdr.learn.evaluation import evaluate_policy
+    from cdr.sim.scenarios import dataset_path
 
     written = []
     for policy in ablation.baselines:

@@ -18,13 +18,14 @@ How results are aggregated and compared (also used by the report's other section
 
 * A learned agent's *own* test set has as many intruders as it was trained on. Over the seeds of
   one (model, intruder count): the mean and the interquartile mean, each with a 95% stratified
-  bootstrap interval over seeds (rliable 1.2.0; Agarwal et al. 2021; :mod:`cdr.aggregates`),
+  bootstrap interval over seeds (rliable 1.2.0; Agarwal et al. 2021; :mod:`cdr.outputs.aggregates`),
   and the standard deviation. The rules compare the interval of the mean; a baseline (one
   evaluation) brings its own episode-bootstrap interval
   (:func:`own_test_results`).
 * Two intervals: **better** if the first lies entirely above the second, **worse** if entirely
   below, otherwise **not distinguishable** (:func:`compare_intervals`).
-* A training curve is the rolling rate of :mod:`cdr.rates`, averaged over seeds on the episodes
+* A training curve is the rolling rate of :mod:`cdr.common.rates`, averaged over seeds on the
+episodes
   every seed reached (:func:`seed_mean_curve`).
 """
 
@@ -43,12 +44,12 @@ import pandas as pd
 import yaml
 from pydantic import Field, NonNegativeInt, PositiveInt, model_validator
 
-from cdr import aggregates
-from cdr.aggregates import own_test_results
-from cdr.config import ConfigError, StrictModel, validate
-from cdr.names import BASELINES, STATISTICS, Model
-from cdr.rates import episodes_to_threshold, last_success_rate
-from cdr.report.text import fmt, intruders, ints, not_run, row_text
+from cdr.common.config import ConfigError, StrictModel, validate
+from cdr.common.names import BASELINES, STATISTICS, Model
+from cdr.common.rates import episodes_to_threshold, last_success_rate
+from cdr.outputs import aggregates
+from cdr.outputs.aggregates import own_test_results
+from cdr.study.report.text import fmt, intruders, ints, not_run, row_text
 
 Verdict = Literal["reproduced", "not reproduced", "not tested"]
 Comparison = Literal["better", "worse", "not distinguishable"]
@@ -257,7 +258,7 @@ def lookup(own: pd.DataFrame, policy: str, k: int) -> pd.Series | None:
 
 def seed_mean_curve(curves: pd.DataFrame, model: str, n_intruders: int) -> pd.DataFrame:
     """Return ``episode, success_rate, crr, n_seeds``: the rolling curves of ``model`` with
-    ``n_intruders`` averaged over seeds (:func:`cdr.aggregates.seed_mean_curve`).
+    ``n_intruders`` averaged over seeds (:func:`cdr.outputs.aggregates.seed_mean_curve`).
 
     Only episodes that every seed reached are kept, so each point averages all ``n_seeds`` runs.
     """
@@ -277,7 +278,8 @@ def convergence_episode(
 ) -> int | None:
     """Return the first episode from which ``rates`` stay >= ``threshold`` to the end, or None.
 
-    :func:`cdr.rates.episodes_to_threshold` with ``rounding``: a rate within ``rounding`` below
+    :func:`cdr.common.rates.episodes_to_threshold` with ``rounding``: a rate within ``rounding``
+    below
     the threshold counts as reaching it (sums of rates carry rounding error).
     """
     return episodes_to_threshold(rates, threshold - rounding, episodes)
@@ -286,7 +288,7 @@ def convergence_episode(
 def final_training_success(curves: pd.DataFrame, window: int) -> pd.DataFrame:
     """Return ``model, n_intruders, seed, episodes, final_success``: success of the last window.
 
-    ``final_success`` is the rolling success rate (:mod:`cdr.rates`, the one definition) at
+    ``final_success`` is the rolling success rate (:mod:`cdr.common.rates`, the one definition) at
     each run's last episode: the fraction of successes among its last ``window`` episodes, NaN
     for a run shorter than the window.
     """

@@ -1,14 +1,16 @@
 """The rolling success rate and conflict resolution rate (CRR) of training: the one definition.
 
 The training callback (:class:`cdr.agents.callbacks.EpisodeRecorder`), the results layer
-(:mod:`cdr.results`), the figures and the report all compute the rates here. Pure numpy, so that
+(:mod:`cdr.outputs.results`), the figures and the report all compute the rates here. Pure numpy, so
+that
 every step of the pipeline can import it.
 
 Definition, at episode ``i`` (1-based) with a window of ``w`` episodes:
 
 * **success rate**: the fraction of successful episodes among episodes ``i - w + 1 .. i``;
 * **CRR**: the sum of resolved nominal conflicts over the same episodes divided by the sum of
-  their nominal conflicts (a ratio of sums, as the test CRR of :mod:`cdr.evaluation`); NaN when
+  their nominal conflicts (a ratio of sums, as the test CRR of :mod:`cdr.learn.evaluation`); NaN
+  when
   the window holds no nominal conflict.
 
 Both are NaN before the window is full (``i < w``). A partial window would average the first

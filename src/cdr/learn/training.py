@@ -35,7 +35,6 @@ from stable_baselines3.common.callbacks import (
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.utils import set_random_seed
 
-from cdr import tracking
 from cdr.agents import build_model, load_preset
 from cdr.agents.callbacks import (
     Checkpointer,
@@ -49,11 +48,9 @@ from cdr.agents.checkpoint import Checkpoint, ReplayableReset
 from cdr.agents.dqn import Agent
 from cdr.agents.presets import best_params, resolve_device
 from cdr.agents.wrappers import learned_reward_wrapper
-from cdr.atomic import atomic_path, write_text
-from cdr.config import ObservationMode, Params
-from cdr.env import ConflictEnv
-from cdr.evaluation import run_episodes, summarize
-from cdr.names import (
+from cdr.common.atomic import atomic_path, write_text
+from cdr.common.config import ObservationMode, Params
+from cdr.common.names import (
     EPISODES,
     EVALUATIONS,
     MODEL_BEST,
@@ -65,8 +62,11 @@ from cdr.names import (
     Model,
     run_label,
 )
-from cdr.records import RunInfo
-from cdr.scenarios import ScenarioSet, dataset_path, load_scenarios
+from cdr.learn import tracking
+from cdr.learn.evaluation import run_episodes, summarize
+from cdr.outputs.records import RunInfo
+from cdr.sim.env import ConflictEnv
+from cdr.sim.scenarios import ScenarioSet, dataset_path, load_scenarios
 
 EXPERIMENT = "train"
 #: Episode columns also logged to MLflow, one point per episode: the learning curves (rolling
@@ -317,7 +317,7 @@ def _build(spec: RunSpec, params: Params, ckpt: Checkpoint | None) -> _Build:
 def _rewind_run_dir(out: Path, ckpt: Checkpoint) -> None:
     """Cut the run directory back to ``ckpt``: what a kill -9 left later or half-written."""
     for stale in [*out.glob(".*.tmp"), *(out / CHECKPOINT_DIR).glob(".*.tmp")]:
-        stale.unlink()  # temporaries of atomic writes (cdr.atomic)
+        stale.unlink()  # temporaries of atomic writes (cdr.common.atomic)
     truncate_csv(out / EPISODES, ckpt.episodes)
     truncate_csv(out / EVALUATIONS, ckpt.evaluations)
 

@@ -25,9 +25,9 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 from numpy.typing import NDArray
 
-from cdr import geometry
-from cdr.atomic import atomic_path
-from cdr.config import ScenarioConfig, WorldConfig
+from cdr.common.atomic import atomic_path
+from cdr.common.config import ScenarioConfig, WorldConfig
+from cdr.sim import geometry
 
 SCHEMA_VERSION = 1
 _META_VERSION = b"cdr.schema_version"

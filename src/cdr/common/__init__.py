@@ -1,0 +1,1 @@
+"""What every layer shares: the names, the typed params, atomic writes, the rolling rates."""
