@@ -102,6 +102,17 @@ TINY_GENERATED = (
     "reports/trajectories",
     "reports/README.md",
 )
+#: What a stage's outputs can depend on: a build is keyed by their git hashes (:func:`build_key`).
+INPUTS = (
+    "src",
+    "params.yaml",
+    "profiles",
+    "dvc.yaml",
+    "ablation/dvc.yaml",
+    "ablation/params.yaml",
+    "studies/paper",
+    ".dvc/config",
+)
 #: Work files of a run that are not stage outputs (ignored by DVC and git).
 SKIP_PARTS = frozenset({"sb3", "checkpoint", "__pycache__"})
 
@@ -166,10 +177,18 @@ def stage_outputs(tree: Path, pipeline: str, name: str) -> tuple[str, list[str]]
         return stage.cmd, outs
 
 
+def build_key(sha: str) -> str:
+    """Return the name of a build: the git hashes of what the outputs can depend on at ``sha``
+    (the code, the params and pipeline files, the profiles), so that a commit that changes only
+    docs or tests reuses the build of the commit before it."""
+    listing = git("ls-tree", "-r", sha, "--", *INPUTS)
+    return hashlib.sha256(listing.encode()).hexdigest()[:20]
+
+
 def build(rev: str) -> Path:
     """Return the folder of ``rev``'s golden outputs, building it where it is missing."""
     sha = git("rev-parse", "--verify", f"{rev}^{{commit}}")
-    folder = CACHE / sha
+    folder = CACHE / build_key(sha)
     if (folder / "done.json").exists():
         log(f"{rev} ({sha[:8]}): outputs already built in {folder}")
         return folder
