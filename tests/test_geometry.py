@@ -160,41 +160,6 @@ def test_first_entry_at_relative_rest():
     assert outside == math.inf
 
 
-def test_window_encounter_head_on():
-    arr = {k: np.array([v, v, v]) for k, v in HEAD_ON.items()}
-    t0 = np.array([0.0, 0.0, 18.0])
-    t1 = np.array([30.0, 10.0, 30.0])
-    tcpa_in_window, t_entry = geometry.window_encounter(**arr, t0=t0, t1=t1, radius=50.0)
-    np.testing.assert_allclose(tcpa_in_window, [20.0, 10.0, 20.0])
-    np.testing.assert_allclose(t_entry, [15.0, math.inf, 18.0])
-
-
-def test_window_encounter_agrees_with_the_separate_functions():
-    rng = np.random.default_rng(0)
-    n = 20_000
-    dx, dy = rng.uniform(-400, 400, (2, n))
-    dvx, dvy = rng.uniform(-8, 8, (2, n))
-    dvx[:500] = dvy[:500] = 0.0  # parallel flight at equal speed
-    dx[:250] = rng.uniform(-20, 20, 250)  # ... some of it inside the zone
-    dy[:250] = 0.0
-    t0 = rng.uniform(-50, 100, n)
-    t1 = t0 + rng.uniform(-10, 100, n)  # some windows empty
-    radius = 40.0
-    tcpa_in_window, t_entry = geometry.window_encounter(dx, dy, dvx, dvy, t0, t1, radius)
-    t_min, _ = geometry.min_distance_on_interval(dx, dy, dvx, dvy, t0, t1)
-    first = geometry.first_entry_on_interval(dx, dy, dvx, dvy, radius, t0, t1)
-    np.testing.assert_allclose(tcpa_in_window, t_min, rtol=1e-12, atol=1e-9)
-    np.testing.assert_array_equal(np.isfinite(t_entry), np.isfinite(first))
-    np.testing.assert_allclose(t_entry, first, rtol=1e-12, atol=1e-9)
-    # The sample exercises every branch.
-    assert np.isfinite(first).sum() > 500
-    # Inside the zone at relative rest: entered at the start of every non-empty window.
-    at_rest_inside = slice(0, 250)
-    nonempty = t1[at_rest_inside] >= t0[at_rest_inside]
-    np.testing.assert_array_equal(np.isfinite(first[at_rest_inside]), nonempty)
-    np.testing.assert_array_equal(first[at_rest_inside][nonempty], t0[at_rest_inside][nonempty])
-
-
 def test_time_to_exit_box():
     w, h = 800.0, 600.0
     assert geometry.time_to_exit_box(400.0, 300.0, 10.0, 0.0, w, h) == pytest.approx(40.0)
@@ -254,10 +219,6 @@ def test_functions_broadcast_over_scenarios_and_intruders():
     np.testing.assert_allclose(d_min, [[100.0, 0.0], [200.0, 100.0], [300.0, 200.0]], atol=1e-9)
     first = geometry.first_entry_on_interval(dx, dy, dvx, dvy, 50.0, 0.0, 10.0)
     np.testing.assert_allclose(first, [[math.inf, 7.5], [math.inf, math.inf], [math.inf] * 2])
-    t0, t1 = np.zeros((3, 2)), np.full((3, 2), 10.0)
-    tw, te = geometry.window_encounter(dx, dy, dvx, dvy, t0, t1, 50.0)
-    np.testing.assert_allclose(tw, t_min)
-    np.testing.assert_allclose(te, first)
     # Broadcasting shapes (N, 1) against (1, M) directly.
     tcpa_b, _ = geometry.cpa(dx[:, :1], 0.0, dvx[:1, :], 0.0)
     np.testing.assert_allclose(tcpa_b, tcpa)
@@ -329,24 +290,6 @@ def test_first_entry_on_interval_matches_a_grid_search(dx, dy, dvx, dvy, r, t0, 
     else:
         assert d_entry == pytest.approx(r, abs=tol)
     assert (d[t < t_entry] >= r - tol).all(), "inside the zone before the reported entry"
-
-
-@settings(max_examples=200, deadline=None)
-@given(position, position, velocity, velocity, radius, start_time, duration)
-def test_window_encounter_agrees_on_random_tracks(dx, dy, dvx, dvy, r, t0, length):
-    # Known disagreement, left for a geometry fix (every stage depends on geometry.py): a
-    # track that starts exactly on the zone's edge (d == r at t0) counts as an entry at t0 for
-    # first_entry_on_interval and as none for window_encounter. Found by hypothesis
-    # (dx=0, dy=r=49.25, length=0); every other track must agree.
-    start = math.hypot(dx + dvx * t0, dy + dvy * t0)
-    assume(not math.isclose(start, r, rel_tol=1e-12, abs_tol=1e-9))
-    t1 = t0 + length
-    args = [np.array([v]) for v in (dx, dy, dvx, dvy, t0, t1)]
-    tw, te = geometry.window_encounter(*args, radius=r)
-    t_min, _ = geometry.min_distance_on_interval(dx, dy, dvx, dvy, t0, t1)
-    first = geometry.first_entry_on_interval(dx, dy, dvx, dvy, r, t0, t1)
-    assert tw[0] == pytest.approx(float(t_min), rel=1e-12, abs=1e-9)
-    assert te[0] == pytest.approx(float(first), rel=1e-12, abs=1e-9)
 
 
 # --------------------------------------------------------------------------------------------

@@ -118,37 +118,6 @@ def first_entry_on_interval(
     return np.where(hit, start, np.inf)
 
 
-def window_encounter(
-    dx: np.ndarray,
-    dy: np.ndarray,
-    dvx: np.ndarray,
-    dvy: np.ndarray,
-    t0: np.ndarray,
-    t1: np.ndarray,
-    radius: float,
-) -> tuple[FloatArray, FloatArray]:
-    """Return ``(tcpa_in_window, t_entry)`` for straight tracks over windows ``[t0, t1]``.
-
-    The fused form of :func:`min_distance_on_interval` and :func:`first_entry_on_interval`
-    that the environment calls every decision: ``tcpa_in_window`` is the time of the smallest
-    separation within the window (evaluate the separation there, or clip it to a shorter
-    window), ``t_entry`` the first time the separation is below ``radius`` (``+inf`` if never).
-    Arguments must be float arrays of one shape; empty windows (``t1 < t0``) never enter.
-    """
-    dv2 = dvx * dvx + dvy * dvy
-    moving = dv2 > _EPS_SPEED2
-    safe = np.where(moving, dv2, 1.0)
-    tcpa = np.where(moving, (dx * dvx + dy * dvy) / -safe, 0.0)
-    cx, cy = dx + dvx * tcpa, dy + dvy * tcpa
-    gap = radius * radius - (cx * cx + cy * cy)
-    half = np.sqrt(np.maximum(gap, 0.0) / safe)
-    t_in = np.where(moving, tcpa - half, -np.inf)
-    t_out = np.where(moving, tcpa + half, np.inf)
-    start = np.maximum(t_in, t0)
-    hit = (gap > 0.0) & (start <= np.minimum(t_out, t1)) & (start < t_out)
-    return np.clip(tcpa, t0, np.maximum(t0, t1)), np.where(hit, start, np.inf)
-
-
 def loss_of_separation(distance: ArrayLike, separation: ArrayLike) -> NDArray[np.bool_]:
     """Return whether ``distance`` is below the separation minimum (a loss of separation)."""
     return np.asarray(distance) < np.asarray(separation)

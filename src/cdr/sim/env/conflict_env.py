@@ -766,7 +766,7 @@ def _entry_time(
     b = px * dvx + py * dvy
     if a == 0.0 or b >= 0.0:
         return math.inf
-    # The same form as the vectorized geometry: the gap at the closest point decides.
+    # The gap at the closest point decides (zone_crossing computes it from dcpa instead).
     t_cpa = -b / a
     cx, cy = px + dvx * t_cpa, py + dvy * t_cpa
     gap = radius * radius - (cx * cx + cy * cy)
