@@ -9,11 +9,16 @@ margins beyond the spread measured over seeds, on three seeds, never one run's e
 Measured on a 2-core AMD EPYC (family 25), 6,000 steps (about 300 episodes) of the study's MLP
 settings, 100 validation scenarios, `direct` at 0.20:
 
-| run                                   | validation success (seeds 0-4)  | start value - bound |
+| run                                   | validation success              | start value - bound |
 |---------------------------------------|---------------------------------|---------------------|
-| the study's learner                   | 0.42, 0.53, 0.52, 0.40, 0.47    | 2.1 to 2.4          |
-| target network never updated          | 0.57, 0.50, 0.57 (seeds 0-2)    | 0.0 to 0.2          |
-| reward with its sign flipped          | 0.01, 0.00, 0.00 (seeds 0-2)    | (not reached)       |
+| the study's learner (seeds 0-4)       | 0.42, 0.53, 0.52, 0.40, 0.47    | 2.1 to 2.4          |
+| ... with the suite's settings (0-2)   | 0.52, 0.46, 0.47                | 2.2 to 2.4          |
+| target network never updated (0-2)    | 0.57, 0.50, 0.57                | 0.0 to 0.2          |
+| reward with its sign flipped (0-2)    | 0.00, 0.00, 0.00                | -1.3 to -1.2        |
+
+(The suite's settings: one thread and ``MKL_CBWR=COMPATIBLE``, tests/conftest.py; the other rows
+were measured without ``MKL_CBWR``. The last two rows are this test run with the breakage
+planted: the frozen network fails the value assertion only, the flipped sign both.)
 
 The success margins (every seed >= `direct` + 0.10, the seed mean >= `direct` + 0.15) sit about
 two seed standard deviations (0.056) below the worst seed and the mean measured, and catch a
