@@ -38,16 +38,13 @@ import torch
 
 from cdr.agents.dqn import Agent, algorithm_of
 from cdr.common.atomic import atomic_path, write_text
+from cdr.common.names import MODEL_BEST
 
 #: The file naming the committed snapshot; its presence is what ``--resume`` looks for.
 STATE_FILE = "state.json"
-#: File names inside a snapshot folder.
-MODEL_FILE, BUFFER_FILE, RNG_FILE, BEST_MODEL = (
-    "model.zip",
-    "replay_buffer.pkl",
-    "rng.pkl",
-    "model_best.zip",
-)
+#: File names inside a snapshot folder; the best model so far keeps its run-folder name.
+MODEL_FILE, BUFFER_FILE, RNG_FILE = ("model.zip", "replay_buffer.pkl", "rng.pkl")
+BEST_MODEL = MODEL_BEST
 
 
 class ReplayableReset(gym.Wrapper):

@@ -131,12 +131,12 @@ def tuned_params_path(params: Params, model: str) -> Path:
 
 def run_dir(params: Params, model: str, n_intruders: int, seed: int) -> Path:
     """Return the default run directory ``<train.out_dir>/<model>_<n>_s<seed>``."""
-    return Path(params.train.out_dir) / f"{model}_{n_intruders}_s{seed}"
+    return Path(params.train.out_dir) / run_label(model, n_intruders, seed)
 
 
 def models_dir(params: Params, model: str, n_intruders: int, seed: int) -> Path:
     """Return the default models directory ``<train.models_dir>/<model>_<n>_s<seed>``."""
-    return Path(params.train.models_dir) / f"{model}_{n_intruders}_s{seed}"
+    return Path(params.train.models_dir) / run_label(model, n_intruders, seed)
 
 
 def seed_everything(seed: int, torch_threads: int) -> None:

@@ -15,7 +15,7 @@ import pandas as pd
 
 from cdr.common.atomic import write_text
 from cdr.common.config import Params
-from cdr.common.names import run_label
+from cdr.common.names import MODELS, run_label
 from cdr.study import ablation as ab
 from cdr.study.report.text import fmt, fmt_ci, markdown_table
 
@@ -229,7 +229,7 @@ def render(
     figure: str | None,
 ) -> str:
     """Return the README's markdown."""
-    budget = ", ".join(f"{m} {base.train.budget(m):,} steps" for m in ("cnn", "mlp"))
+    budget = ", ".join(f"{m} {base.train.budget(m):,} steps" for m in MODELS)
     n_test = ablation.test_scenarios or base.generate.splits["test"].count
     parts = [
         "# Ablation: what a learned resolver needs in order to beat MVP",

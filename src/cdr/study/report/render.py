@@ -10,7 +10,7 @@ from typing import Any
 import pandas as pd
 
 from cdr.common.config import AgentConfig, Params
-from cdr.common.names import MODELS
+from cdr.common.names import MODELS, run_label
 from cdr.outputs.aggregates import N_BOOT
 from cdr.outputs.results import number, policy_order
 from cdr.study.report.claims import (
@@ -195,7 +195,7 @@ def header_section(
             ("Total training time", fmt_duration(float(summaries["train_seconds"].sum()))),
         ]
     if missing:
-        names = ", ".join(f"`{m}_{k}_s{s}`" for m, k, s in missing)
+        names = ", ".join(f"`{run_label(m, k, s)}`" for m, k, s in missing)
         rows.append(("Runs of the matrix not run", names))
     rows.append(("Git commit (code)", f"`{prov.get('git.commit', 'unknown')}`"))
     versions = sorted((k.removeprefix("version."), v) for k, v in prov.items() if k != "git.commit")
