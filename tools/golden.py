@@ -14,7 +14,10 @@ in throwaway copies outside the repository, on this machine:
   the ``report`` (``select`` too in the ablation).
 
 and compares the two revisions' outputs byte for byte, after removing only the fields that
-record wall time or a run id (``VOLATILE_KEYS``; in a model zip, the members' timestamps). Both
+record wall time, a memory address or a run id (``VOLATILE_KEYS``; in a model zip, the members'
+timestamps and, in SB3's ``data`` member, ``start_time``, the episodes' wall ``t``, the
+address-bearing reprs beside each stored class and the observation space's unused generator:
+:func:`_sb3_data`). Both
 runs are made here: results of training differ across CPUs, so a committed output made on
 another machine is never the reference.
 
@@ -254,11 +257,49 @@ def canonical(path: Path) -> bytes:
         return yaml.safe_dump(_scrub(yaml.safe_load(data)), sort_keys=False).encode()
     if path.suffix == ".zip":
         with zipfile.ZipFile(path) as archive:
-            return b"".join(
-                n.encode() + hashlib.sha256(archive.read(n)).digest()
-                for n in sorted(archive.namelist())
-            )
+            members = {n: archive.read(n) for n in sorted(archive.namelist())}
+        if "data" in members and "policy.pth" in members:  # an SB3 model
+            members["data"] = _sb3_data(members["data"])
+        return b"".join(n.encode() + hashlib.sha256(m).digest() for n, m in members.items())
     return data
+
+
+def _sb3_data(raw: bytes) -> bytes:
+    """Return an SB3 model's ``data`` member without what records wall time or memory.
+
+    SB3 writes, beside the model's real state: ``start_time`` (the wall clock when ``learn``
+    started), each recent episode's ``t`` in ``ep_info_buffer`` (wall seconds since the Monitor
+    started), for every class it stores (the policy's, the replay buffer's), reprs of its
+    attributes that name memory addresses, and the observation space's random generator
+    (seeded from OS entropy, never drawn from). Those four are removed; a class is kept as its
+    ``:serialized:`` pickle, the observation space as its other attributes, and every other
+    field as it is.
+    """
+    import base64
+
+    import cloudpickle
+
+    data = json.loads(raw)
+    data.pop("start_time", None)
+    for key, value in data.items():
+        if isinstance(value, dict) and ":serialized:" in value:
+            data[key] = {k: value[k] for k in (":type:", ":serialized:") if k in value}
+    space = data.get("observation_space")
+    if isinstance(space, dict) and ":serialized:" in space:
+        # The observation space's own generator: seeded from OS entropy when something first
+        # touches it, and never used to draw anything the run does (observations come from
+        # the environment). Its bounds, shape and dtype are kept.
+        box = cloudpickle.loads(base64.b64decode(space[":serialized:"]))
+        data["observation_space"] = {
+            k: base64.b64encode(cloudpickle.dumps(v)).decode()
+            for k, v in sorted(vars(box).items())
+            if k != "_np_random"
+        }
+    info = data.get("ep_info_buffer")
+    if isinstance(info, dict) and ":serialized:" in info:
+        episodes = cloudpickle.loads(base64.b64decode(info[":serialized:"]))
+        data["ep_info_buffer"] = [{k: v for k, v in e.items() if k != "t"} for e in episodes]
+    return json.dumps(data, sort_keys=True, default=repr).encode()
 
 
 def files(root: Path, outputs: list[str]) -> dict[str, Path]:
