@@ -169,13 +169,24 @@ def run(cmd: list[str] | str, cwd: Path, tree: Path, logfile: Path) -> None:
         raise SystemExit(f"golden: {cmd!r} failed in {cwd} (exit {done.returncode}):\n{tail}")
 
 
+def own_repo(tree: Path) -> None:
+    """Make ``tree`` a git repository of its own, so that DVC reads its pipelines, not those
+    of the checkout around ``.golden/`` (DVC takes the enclosing git root as the project's)."""
+    if not (tree / ".git").exists():
+        subprocess.run(["git", "init", "-q"], cwd=tree, check=True)
+
+
 def stage_outputs(tree: Path, pipeline: str, name: str) -> tuple[str, list[str]]:
     """Return a stage's resolved ``cmd`` and its outputs (outs, metrics, plots), as paths
-    relative to ``tree``, read through DVC's own API."""
+    relative to ``tree``, read through DVC's own API from ``tree``'s own pipeline files."""
     from dvc.repo import Repo
 
+    own_repo(tree)
     with Repo(str(tree)) as repo:
-        (stage,) = repo.stage.collect(f"{pipeline}:{name}")
+        # A target is read relative to the working directory, not to the repository.
+        (stage,) = repo.stage.collect(f"{tree / pipeline}:{name}")
+        if Path(stage.wdir).resolve() != (tree / pipeline).parent.resolve():
+            raise SystemExit(f"golden: DVC read {stage.wdir}, not {tree}: refusing to compare")
         outs = [os.path.relpath(o.fs_path, tree) for o in stage.outs]
         return stage.cmd, outs
 
@@ -219,6 +230,7 @@ def build(rev: str) -> Path:
     # One real stage of each kind of every pipeline, with the committed params.
     real = folder / "real"
     export(sha, real)
+    own_repo(real)
     outputs["real"] = []
     for pipeline, stages in REAL_STAGES.items():
         for name in stages:
@@ -322,6 +334,7 @@ def stage_files(build_dir: Path) -> dict[str, dict[str, str]]:
 
     owner: dict[str, dict[str, str]] = {"tiny": {}, "real": {}}
     tiny = build_dir / "tiny"
+    own_repo(tiny)
     with Repo(str(tiny)) as repo:
         for stage in repo.index.stages:
             outs = [os.path.relpath(o.fs_path, tiny) for o in stage.outs]
@@ -342,23 +355,21 @@ def kind(stage: str) -> str:
 
 
 def compare(before: Path, after: Path) -> tuple[int, int, list[tuple[str, str]]]:
-    """Return (files compared, bytes compared, differences as (stage, what)) of two builds."""
-    outputs = json.loads((after / "done.json").read_text())["outputs"]
-    base_outputs = json.loads((before / "done.json").read_text())["outputs"]
-    owner = stage_files(after)
+    """Return (files compared, bytes compared, differences as (stage, what)) of two builds.
+
+    The files are every output of the stages each build ran, listed from its own pipelines.
+    """
+    old_owner, new_owner = stage_files(before), stage_files(after)
     n_files = n_bytes = 0
     diffs: list[tuple[str, str]] = []
     for part in ("tiny", "real"):
-        if sorted(base_outputs[part]) != sorted(outputs[part]):
-            diffs.append(("?", f"{part}: the stages' declared outputs differ"))
-        old = files(before / part, base_outputs[part])
-        new = files(after / part, outputs[part])
+        old, new = old_owner[part], new_owner[part]
         for name in sorted(old.keys() | new.keys()):
-            stage = owner[part].get(name, "?")
+            stage = new.get(name) or old[name]
             if name not in old or name not in new:
                 diffs.append((stage, f"{part}/{name}: only {'after' if name in new else 'before'}"))
                 continue
-            a, b = canonical(old[name]), canonical(new[name])
+            a, b = canonical(before / part / name), canonical(after / part / name)
             n_files += 1
             n_bytes += len(b)
             if a != b:
