@@ -54,7 +54,13 @@ from pathlib import Path
 from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
-#: Where each revision's golden outputs are kept (ignored by git), one folder per commit.
+sys.path.insert(0, str(ROOT / "tests"))
+
+# The committed results that a tiny-profile copy starts without, so that its `dvc repro` runs
+# every stage from scratch: the end-to-end tests' list.
+from scratch_repo import GENERATED  # noqa: E402
+
+#: Where each revision's golden outputs are kept (ignored by git), one folder per build key.
 CACHE = ROOT / ".golden"
 #: Fields that record wall time, a date or a run id: the only ones removed before comparing.
 VOLATILE_KEYS = frozenset(
@@ -94,17 +100,6 @@ REAL_STAGES = {
 #: Kinds of stage that read only git-tracked files and take minutes: where only their outputs
 #: differ (a report's wording), ``record`` reruns them instead of refusing.
 RERUNNABLE = frozenset({"figures", "report"})
-#: Results of the committed study that a tiny-profile copy starts without (as in
-#: tests/scratch_repo.py), so that its ``dvc repro`` runs every stage from scratch.
-TINY_GENERATED = (
-    "dvc.lock",
-    "runs",
-    "reports/metrics",
-    "reports/figures",
-    "reports/tuned",
-    "reports/trajectories",
-    "reports/README.md",
-)
 #: What a stage's outputs can depend on: a build is keyed by their git hashes (:func:`build_key`).
 INPUTS = (
     "src",
@@ -214,7 +209,7 @@ def build(rev: str) -> Path:
     # The tiny profile's whole default pipeline, from scratch.
     tiny = folder / "tiny"
     export(sha, tiny)
-    for name in TINY_GENERATED:
+    for name in GENERATED:
         path = tiny / name
         shutil.rmtree(path) if path.is_dir() else path.unlink(missing_ok=True)
     shutil.copy2(tiny / "profiles" / "tiny.yaml", tiny / "params.yaml")
@@ -391,20 +386,46 @@ def check(base: str, head: str) -> list[tuple[str, str]]:
     return diffs
 
 
-def _commit(repo: Any, target: str) -> None:
-    """``dvc commit --force`` of ``target`` that keeps what this checkout lacks.
+def _commit(repo: Any, targets: list[str]) -> None:
+    """``dvc commit --force`` of ``targets`` that keeps what this checkout lacks.
 
     ``Repo.commit(force=True, allow_missing=True)`` is DVC's own form, but it also writes the
     stage to the run cache, which hashes every output and fails on one this checkout lacks (a
-    model in another machine's cache). So the same steps without the run cache: save the
-    stage (missing deps and outs keep their recorded hashes), commit it, dump its lock entry.
+    model in another machine's cache). So the same steps without the run cache: save each
+    stage (missing deps and outs keep their recorded hashes), commit it, and dump the lock
+    entries, once per pipeline file.
     """
     with repo.lock:
-        for info in repo.stage.collect_granular(target):
-            stage = info.stage
-            stage.save(allow_missing=True, run_cache=False)
-            stage.commit(allow_missing=True)
-            stage.dvcfile.dump_stages([stage], update_pipeline=False)
+        by_file: dict[Any, list[Any]] = {}
+        for target in targets:
+            for info in repo.stage.collect_granular(target):
+                stage = info.stage
+                stage.save(allow_missing=True, run_cache=False)
+                stage.commit(allow_missing=True)
+                by_file.setdefault(stage.dvcfile, []).append(stage)
+        for dvcfile, stages in by_file.items():
+            dvcfile.dump_stages(stages, update_pipeline=False)
+
+
+def _needs_record(changes: list[Any]) -> bool:
+    """Return whether a stage's ``dvc status`` shows more than what this checkout lacks.
+
+    Outputs "not in cache" and deps "deleted" (a model trained on another machine, data not
+    pulled) are what a fresh clone always shows; a changed code dep, param or command is what
+    a record renews.
+    """
+    for change in changes:
+        if not isinstance(change, dict):
+            return True
+        for key, entries in change.items():
+            if key == "changed outs":
+                continue
+            missing = isinstance(entries, dict) and all(
+                v in ("deleted", "not in cache") for v in entries.values()
+            )
+            if not missing:
+                return True
+    return False
 
 
 def record(diffs: list[tuple[str, str]]) -> tuple[list[str], list[str]]:
@@ -427,17 +448,24 @@ def record(diffs: list[tuple[str, str]]) -> tuple[list[str], list[str]]:
     committed, rerun = [], []
     with Repo(str(ROOT)) as repo:
         for pipeline in REAL_STAGES:
-            for name in repo.status(targets=[pipeline]):
-                if kind(name) in changed:
-                    rerun.append(name)
-                    continue
-                log(f"dvc commit {name}")
-                _commit(repo, name)
-                committed.append(name)
+            stale = [n for n, c in repo.status(targets=[pipeline]).items() if _needs_record(c)]
+            rerun += [n for n in stale if kind(n) in changed]
+            names = [n for n in stale if kind(n) not in changed]
+            if names:
+                log(f"dvc commit of {len(names)} stages of {pipeline}")
+                _commit(repo, names)
+                committed += names
     for name in rerun:
         log(f"dvc repro --single-item {name} (its kind's outputs changed)")
+        # The stage commands call `cdr`: this environment's scripts first on PATH.
+        env = {
+            **os.environ,
+            "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}",
+        }
         done = subprocess.run(
-            [str(Path(sys.executable).parent / "dvc"), "repro", "--single-item", name], cwd=ROOT
+            [str(Path(sys.executable).parent / "dvc"), "repro", "--single-item", name],
+            cwd=ROOT,
+            env=env,
         )
         if done.returncode:
             raise SystemExit(f"golden: dvc repro {name} failed (exit {done.returncode})")
