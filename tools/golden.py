@@ -5,7 +5,7 @@ hours of committed results stale even when the edit (a move, a rename, one defin
 of two) cannot change what they hold. DVC's way for such a change is ``dvc commit``: record the
 new code hashes beside the outputs already recorded. This script earns that record instead of
 assuming it. For each of two git revisions (the code before the change and after it) it runs,
-in throwaway copies outside the repository, on this machine:
+in throwaway copies under ``.golden/`` (ignored by git), on this machine:
 
 * the tiny profile's whole default pipeline (``profiles/tiny.yaml`` as params.yaml, a plain
   ``dvc repro`` of every stage: generate, tune, train, evaluate, baselines, figures, report);
@@ -17,16 +17,14 @@ and compares the two revisions' outputs byte for byte, after removing only the f
 record wall time, a memory address or a run id (``VOLATILE_KEYS``; in a model zip, the members'
 timestamps and, in SB3's ``data`` member, ``start_time``, the episodes' wall ``t``, the
 address-bearing reprs beside each stored class and the observation space's unused generator:
-:func:`_sb3_data`). Both
-runs are made here: results of training differ across CPUs, so a committed output made on
-another machine is never the reference.
+:func:`_sb3_data`). Both runs are made here: results of training differ across CPUs, so a
+committed output made on another machine is never the reference.
 
 ``check BASE [HEAD]`` exits 1 and names every file that differs, with its stage. ``record BASE``
 runs the check and records the stages that the change made stale with DVC's Python API (what
 ``Repo.commit(force=True, allow_missing=True)`` does, less the run cache, which cannot hash an
 output this checkout's cache lacks; the recorded hashes of such outputs are kept), for every
-kind of stage whose outputs were byte-identical.
-A change that alters any output must rerun the affected stages instead: ``record`` reruns
+kind of stage whose outputs were byte-identical. A change that alters any output must rerun the affected stages instead: ``record`` reruns
 them itself where they are figures or report stages (minutes, from git-tracked files), and
 refuses to record anything when another kind's output differs (a train, an evaluate, ...).
 
