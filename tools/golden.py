@@ -24,9 +24,10 @@ committed output made on another machine is never the reference.
 runs the check and records the stages that the change made stale with DVC's Python API (what
 ``Repo.commit(force=True, allow_missing=True)`` does, less the run cache, which cannot hash an
 output this checkout's cache lacks; the recorded hashes of such outputs are kept), for every
-kind of stage whose outputs were byte-identical. A change that alters any output must rerun the affected stages instead: ``record`` reruns
-them itself where they are figures or report stages (minutes, from git-tracked files), and
-refuses to record anything when another kind's output differs (a train, an evaluate, ...).
+kind of stage whose outputs were byte-identical. A change that alters any output must rerun
+the affected stages instead: ``record`` reruns them itself where they are figures or report
+stages (minutes, from git-tracked files), and refuses to record anything when another kind's
+output differs (a train, an evaluate, ...).
 
 Usage::
 
