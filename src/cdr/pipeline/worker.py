@@ -1,0 +1,252 @@
+"""The Ray task that runs one stage's command on a node, and what it sends back.
+
+A stage runs in one of two places:
+
+- **shared** (the default): the repository the driver runs in, which the node sees at the same
+  path (this machine, or a cluster whose nodes mount the repository, e.g. over NFS). The
+  command writes its outputs in place; the driver records them.
+- **remote**: a checkout of its own on the node, for a cluster without a shared filesystem.
+  The code comes as Ray's ``working_dir`` (the repository's git-tracked files, uploaded once
+  by Ray), the lock files and the git-kept outputs of upstream stages come with the task, the
+  cached deps come from the DVC remote (``dvc pull``); the node records the stage with
+  ``dvc commit --force``, pushes its cached outputs to the remote, and sends back its lock
+  entry and its git-kept outputs. No file moves any other way.
+
+The command's environment is the driver's, not the Ray worker's (Ray sets ``OMP_NUM_THREADS``
+to a task's CPUs; a stage's float results depend on its thread counts, which its params
+record). Its output goes to a log file; the last lines come back with a failure.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+#: Lines of a failed stage's log shown with the failure.
+LOG_TAIL_LINES = 30
+#: Linux's prctl option that sends a child a signal when its parent dies: a stage's command
+#: dies with the Ray worker that runs it (a cancelled task, a lost node), never running on
+#: unrecorded.
+_PR_SET_PDEATHSIG = 1
+#: How often an interrupted ``dvc push`` is retried before the stage fails; DVC sends only
+#: what the remote lacks, so each try resumes where the last stopped.
+PUSH_TRIES = 3
+
+
+@dataclass(frozen=True)
+class Job:
+    """One stage to run, as the driver dispatches it."""
+
+    address: str
+    cmd: str
+    #: The folder the command runs in, relative to the repository root.
+    wdir: str
+    #: The driver's repository root (the shared filesystem's path to it).
+    root: str
+    #: The command's environment: the whole of it, or (``node_env``) the variables laid over
+    #: the node's own environment.
+    env: dict[str, str]
+    #: Where the command's output goes (shared mode; remote mode writes it in its checkout).
+    log: str
+    #: ``shared`` or ``remote`` (see the module docstring).
+    transfer: str = "shared"
+    #: Remote mode: files to write into the node's checkout before the run (the lock files,
+    #: git-kept outputs of upstream stages), path relative to the root -> bytes.
+    files: dict[str, bytes] = field(default_factory=dict)
+    #: Remote mode: cached deps to pull, and the DVC remote's name and config section.
+    pull: tuple[str, ...] = ()
+    remote: str | None = None
+    remote_config: dict[str, Any] = field(default_factory=dict)
+    #: Remote mode: the stage's git-kept outputs, sent back as bytes.
+    git_outs: tuple[str, ...] = ()
+    #: Remote mode: the stage's ``dvc.yaml`` and name, for ``dvc commit`` and ``dvc push``.
+    dvcfile: str = "dvc.yaml"
+    name: str = ""
+    node_env: bool = False
+
+    def environment(self) -> dict[str, str]:
+        """Return the command's environment on this node."""
+        if not self.node_env:
+            return dict(self.env)
+        env = {**os.environ, **self.env}
+        if "OMP_NUM_THREADS" not in self.env:  # Ray's, set to the task's CPUs
+            env.pop("OMP_NUM_THREADS", None)
+        # `cdr` and `dvc` are those of the Python environment that runs this Ray worker.
+        scripts = str(Path(sys.executable).parent)
+        if scripts not in env.get("PATH", "").split(os.pathsep):
+            env["PATH"] = os.pathsep.join([scripts, env.get("PATH", "")])
+        return env
+
+
+@dataclass
+class Outcome:
+    """What a finished task sends back."""
+
+    address: str
+    returncode: int
+    seconds: float
+    #: The peak resident memory of the command (its largest process), in bytes.
+    peak_rss: int
+    node: str
+    log_tail: str = ""
+    #: Remote mode: the lock entry the node's DVC wrote, and the git-kept outputs.
+    lock_entry: dict[str, Any] | None = None
+    files: dict[str, bytes] = field(default_factory=dict)
+    #: Remote mode: what went wrong after the command (pull, commit, push), if anything.
+    error: str = ""
+
+
+def _die_with_parent() -> None:
+    ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+
+
+def _tail(path: Path, lines: int = LOG_TAIL_LINES) -> str:
+    try:
+        text = path.read_text(errors="replace")
+    except OSError:
+        return ""
+    return "\n".join(text.splitlines()[-lines:])
+
+
+def _node() -> str:
+    """Return the node as ``IP/node-id prefix`` (loopback nodes share an IP)."""
+    try:
+        import ray
+
+        node_id = ray.get_runtime_context().get_node_id()
+        return f"{ray.util.get_node_ip_address()}/{node_id[:6]}"
+    except Exception:  # outside Ray (tests of this module)
+        return socket.gethostname()
+
+
+def execute(cmd: str, cwd: Path, env: dict[str, str], log: Path) -> tuple[int, float, int]:
+    """Run ``cmd`` in a shell in ``cwd``, output to ``log``; return its exit status, its wall
+    seconds and the peak resident memory of its largest process (bytes)."""
+    log.parent.mkdir(parents=True, exist_ok=True)
+    started = time.perf_counter()
+    with log.open("ab") as out:
+        out.write(f"$ {cmd}\n".encode())
+        out.flush()
+        proc = subprocess.Popen(
+            cmd,
+            shell=True,
+            cwd=cwd,
+            env=env,
+            stdout=out,
+            stderr=subprocess.STDOUT,
+            stdin=subprocess.DEVNULL,
+            preexec_fn=_die_with_parent,
+        )
+        try:
+            _, status, usage = os.wait4(proc.pid, 0)
+        except BaseException:
+            proc.kill()
+            proc.wait()
+            raise
+        proc.returncode = os.waitstatus_to_exitcode(status)
+    # ru_maxrss is in KiB on Linux; for a waited-for child it covers its own children too.
+    return proc.returncode, time.perf_counter() - started, int(usage.ru_maxrss) * 1024
+
+
+def run_stage(job: Job) -> Outcome:
+    """Run ``job``'s stage; return its outcome (a failed command is an outcome, not an
+    exception: the driver reports it and skips the stage's dependents)."""
+    if job.transfer == "remote":
+        return _run_remote(job)
+    root = Path(job.root)
+    log = Path(job.log)
+    code, seconds, rss = execute(job.cmd, root / job.wdir, job.environment(), log)
+    return Outcome(
+        job.address, code, seconds, rss, _node(), log_tail="" if code == 0 else _tail(log)
+    )
+
+
+def _dvc(args: list[str], cwd: Path, env: dict[str, str], log: Path) -> None:
+    code, _, _ = execute(" ".join(["dvc", *args]), cwd, env, log)
+    if code != 0:
+        raise RuntimeError(f"dvc {' '.join(args)} exited {code}")
+
+
+def _run_remote(job: Job) -> Outcome:
+    """Run the stage in a checkout of its own (see the module docstring)."""
+    source = Path.cwd()  # Ray's copy of the working_dir, shared by the job's tasks on a node
+    work = Path(tempfile.mkdtemp(prefix="cdr-repro-"))
+    checkout = work / "repo"
+    shutil.copytree(source, checkout, symlinks=True)
+    log = checkout / ".dvc" / "tmp" / "cdr-repro.log"
+    env = job.environment()
+    # The checkout's code, not the node's installed copy: the code whose hashes DVC records.
+    env["PYTHONPATH"] = os.pathsep.join(
+        p for p in [str(checkout / "src"), env.get("PYTHONPATH", "")] if p
+    )
+    try:
+        for rel, data in job.files.items():
+            target = checkout / rel
+            target.parent.mkdir(parents=True, exist_ok=True)
+            target.write_bytes(data)
+        _write_remote_config(checkout, job)
+        try:
+            if job.pull:
+                _dvc(["pull", *job.pull], checkout, env, log)
+        except RuntimeError as err:
+            return Outcome(job.address, 1, 0.0, 0, _node(), _tail(log), error=str(err))
+        code, seconds, rss = execute(job.cmd, checkout / job.wdir, env, log)
+        if code != 0:
+            return Outcome(job.address, code, seconds, rss, _node(), _tail(log))
+        target = f"{job.dvcfile}:{job.name}"
+        try:
+            _dvc(["commit", "--force", target], checkout, env, log)
+            for attempt in range(PUSH_TRIES):
+                try:
+                    _dvc(
+                        ["push", *(["-r", job.remote] if job.remote else []), target],
+                        checkout,
+                        env,
+                        log,
+                    )
+                    break
+                except RuntimeError:
+                    if attempt == PUSH_TRIES - 1:
+                        raise
+        except RuntimeError as err:
+            return Outcome(job.address, 1, seconds, rss, _node(), _tail(log), error=str(err))
+        from dvc.utils.serialize import load_yaml
+
+        lock = load_yaml(str(checkout / Path(job.dvcfile).with_name("dvc.lock")))
+        entry = lock["stages"][job.name]
+        files = {}
+        for out in job.git_outs:
+            path = checkout / out
+            for file in (
+                [path] if path.is_file() else sorted(p for p in path.rglob("*") if p.is_file())
+            ):
+                files[file.relative_to(checkout).as_posix()] = file.read_bytes()
+        return Outcome(job.address, 0, seconds, rss, _node(), lock_entry=entry, files=files)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
+def _write_remote_config(checkout: Path, job: Job) -> None:
+    """Give the node's checkout the driver's remote (its section of ``.dvc/config`` and
+    ``config.local`` merged) as the default remote, in ``.dvc/config.local``; the checkout
+    has no ``.git`` (Ray's working_dir leaves it out), so DVC runs without git there."""
+    import configobj
+
+    name = job.remote or "origin"
+    config = configobj.ConfigObj(str(checkout / ".dvc" / "config.local"))
+    config["core"] = {**config.get("core", {}), "remote": name, "no_scm": "true"}
+    config[f'remote "{name}"'] = {k: str(v) for k, v in job.remote_config.items()}
+    config.write()
+
+
+__all__ = ["Job", "Outcome", "execute", "run_stage"]
