@@ -188,9 +188,20 @@ def stage_outputs(tree: Path, pipeline: str, name: str) -> tuple[str, list[str]]
 def build_key(sha: str) -> str:
     """Return the name of a build: the git hashes of what the outputs can depend on at ``sha``
     (the code, the params and pipeline files, the profiles), so that a commit that changes only
-    docs or tests reuses the build of the commit before it."""
-    listing = git("ls-tree", "-r", sha, "--", *INPUTS)
-    return hashlib.sha256(listing.encode()).hexdigest()[:20]
+    docs or tests reuses the build of the commit before it.
+
+    Recorded results among them (a lock file, ``studies/paper/runs``: :data:`GENERATED`) are
+    left out: a build deletes them before it runs, so a commit that only records stages
+    reuses the build of the code it records."""
+    lines = git("ls-tree", "-r", sha, "--", *INPUTS).splitlines()
+    kept = [
+        line
+        for line in lines
+        if not any(
+            (path := line.split("\t", 1)[1]) == g or path.startswith(g + "/") for g in GENERATED
+        )
+    ]
+    return hashlib.sha256("\n".join(kept).encode()).hexdigest()[:20]
 
 
 def build(rev: str) -> Path:
