@@ -156,6 +156,7 @@ def _init_ray(options: Options, root: Path) -> Any:
     cpus = options.num_cpus or os.cpu_count() or 1
     memory = max(psutil.virtual_memory().total - OBJECT_STORE_BYTES - DRIVER_RESERVE_BYTES, 1024**3)
     return ray.init(
+        address="local",  # a new instance of our own, never a cluster found on the machine
         num_cpus=cpus,
         object_store_memory=OBJECT_STORE_BYTES,
         _memory=memory,

@@ -1,0 +1,311 @@
+"""``cdr repro`` end to end, on the tiny profile: the stages run in parallel on Ray, recorded
+with DVC, equal to a sequential ``dvc repro``; a stage lost with its node is retried and
+resumes; a failing stage skips its dependents only; Ctrl-C records nothing half-way; the
+results travel through a DVC remote to a fresh clone.
+
+Ray runs on loopback only: embedded (``ray.init`` in ``cdr repro``) or a two-node cluster of
+Ray's own ``cluster_utils`` in this process, with logical CPUs and health checks slowed down
+for a starved 2-core machine. Outputs are compared with the golden protocol's canonical form
+(``tools/golden.py``: without the fields that record wall time and run ids).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+from scratch_repo import dvc, env, git, scratch_copy
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tools"))
+
+import golden  # noqa: E402
+
+CDR = Path(sys.executable).parent / "cdr"
+#: Ray's health checks, slowed for a 2-core machine that runs the test suite beside the
+#: cluster (the defaults declare a busy node dead), still quick enough to see a removed node.
+HEALTH = {
+    "health_check_initial_delay_ms": 5000,
+    "health_check_period_ms": 2000,
+    "health_check_timeout_ms": 10000,
+    "health_check_failure_threshold": 5,
+}
+#: The report states the total training time in seconds: wall time, not a result.
+WALL_TIME_LINES = ("| Total training time |",)
+
+
+def cdr(repo: Path, *args: str, extra_env: dict[str, str] | None = None, timeout: int = 1200):
+    """Return the finished ``cdr ARGS`` run in ``repo``."""
+    return subprocess.run(
+        [str(CDR), *args],
+        cwd=repo,
+        env={**env(repo), **(extra_env or {})},
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+
+
+def outputs(repo: Path, dvcfile: str = "dvc.yaml") -> dict[str, bytes]:
+    """Return every output file of ``dvcfile``'s stages, in the golden protocol's canonical
+    form (the report's wall-time line left out)."""
+    from dvc.repo import Repo
+
+    outs: list[str] = []
+    with Repo(str(repo)) as dvc_repo:
+        for stage in dvc_repo.index.stages:
+            if stage.dvcfile.path == str(repo / dvcfile):
+                outs += [os.path.relpath(o.fs_path, repo) for o in stage.outs]
+    found = {}
+    for rel, path in golden.files(repo, outs).items():
+        data = golden.canonical(path)
+        if path.suffix == ".md":
+            data = b"\n".join(
+                line
+                for line in data.split(b"\n")
+                if not line.startswith(tuple(w.encode() for w in WALL_TIME_LINES))
+            )
+        found[rel] = data
+    return found
+
+
+def stages_run(output: str) -> set[str]:
+    """Return the stages a ``cdr repro`` output says it started."""
+    return set(re.findall(r"\] run (\S+)", output))
+
+
+def differences(a: dict[str, bytes], b: dict[str, bytes]) -> list[str]:
+    return sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
+
+
+def clean(repo: Path, *targets: str) -> str:
+    done = dvc(repo, "status", *(targets or ("dvc.yaml",)))
+    assert done.returncode == 0, done.stderr
+    return done.stdout.strip()
+
+
+@pytest.fixture(scope="module")
+def sequential(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The tiny profile through a plain, sequential ``dvc repro``: the reference."""
+    repo = scratch_copy(tmp_path_factory.mktemp("sequential"))
+    done = dvc(repo, "repro")
+    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
+    return repo
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    """A two-node Ray cluster on loopback (one logical CPU each), shut down afterwards."""
+    from ray.cluster_utils import Cluster
+
+    head = {"num_cpus": 1, "include_dashboard": False, "_system_config": HEALTH}
+    cluster = Cluster(initialize_head=True, head_node_args=head)
+    cluster.add_node(num_cpus=1)
+    cluster.wait_for_nodes()
+    yield cluster
+    cluster.shutdown()
+
+
+@pytest.fixture(scope="module")
+def on_cluster(tmp_path_factory: pytest.TempPathFactory, cluster) -> tuple[Path, Path, str]:
+    """The tiny profile through ``cdr repro`` on the two-node cluster, each node in a checkout
+    of its own and the data through a local-directory DVC remote (no shared filesystem in
+    use): the repository, the remote and the command's output."""
+    repo = scratch_copy(tmp_path_factory.mktemp("cluster"))
+    remote = tmp_path_factory.mktemp("remote")
+    assert dvc(repo, "remote", "add", "-d", "store", str(remote)).returncode == 0
+    done = cdr(repo, "repro", "--address", cluster.address, "--transfer", "remote")
+    assert done.returncode == 0, done.stdout[-4000:] + done.stderr[-3000:]
+    return repo, remote, done.stdout
+
+
+def test_the_cluster_run_equals_a_sequential_dvc_repro(sequential: Path, on_cluster):
+    repo, _, _ = on_cluster
+    assert differences(outputs(sequential), outputs(repo)) == []
+    # Recorded by DVC: nothing stale, and a plain dvc repro runs nothing.
+    assert clean(repo) == "Data and pipelines are up to date."
+    dry = dvc(repo, "repro", "--dry")
+    assert "Running stage" not in dry.stdout, dry.stdout
+    # The lock records the same code, params and outputs as the sequential run's.
+    lock = yaml.safe_load((repo / "dvc.lock").read_text())["stages"]
+    reference = yaml.safe_load((sequential / "dvc.lock").read_text())["stages"]
+    assert lock.keys() == reference.keys()
+    for name in ("generate", "train@cnn-1-0", "baselines@planner"):
+        assert lock[name]["deps"] == reference[name]["deps"], name
+        cached = [o for o in lock[name]["outs"] if o["path"].startswith(("data/", "models/"))]
+        assert cached == [
+            o for o in reference[name]["outs"] if o["path"].startswith(("data/", "models/"))
+        ], name
+
+
+def test_the_cluster_run_used_both_nodes_and_reported_each_stage(on_cluster):
+    _, _, output = on_cluster
+    table = output[output.index("\nstage ") :]
+    rows = [line.split() for line in table.splitlines()[2:] if line.strip() and "(" not in line]
+    assert len(rows) == 17 and all(r[-1] == "done" for r in rows), table
+    assert len({r[1] for r in rows}) == 2, table  # stage, node, wall, result
+    assert "17/17 done" in output
+
+
+def test_every_worker_logged_into_one_mlflow_store(on_cluster):
+    import mlflow
+
+    repo, _, _ = on_cluster
+    client = mlflow.MlflowClient(tracking_uri=f"sqlite:///{repo / 'mlflow.db'}")
+    train = client.get_experiment_by_name("train")
+    runs = client.search_runs([train.experiment_id], max_results=100)
+    top = [r for r in runs if "mlflow.parentRunId" not in r.data.tags]
+    # The four train runs of the tiny profile, each finished, from processes on both nodes.
+    assert sorted(r.info.run_name for r in top) == ["cnn_1_s0", "cnn_2_s0", "mlp_1_s0", "mlp_2_s0"]
+    assert {r.info.status for r in top} == {"FINISHED"}
+
+
+def test_a_fresh_clone_pulls_the_results_and_has_nothing_to_run(on_cluster, tmp_path: Path):
+    repo, _, _ = on_cluster
+    # The remote as a user shares it: in the committed config (dvc remote add -d).
+    assert "store" in (repo / ".dvc" / "config").read_text()
+    git(repo, "add", "-A")
+    git(repo, "commit", "-qm", "the tiny study")
+    clone = tmp_path / "clone"
+    git(tmp_path, "clone", "-q", str(repo), str(clone))
+    assert not (clone / "models").exists()
+    pulled = dvc(clone, "pull")
+    assert pulled.returncode == 0, pulled.stderr[-3000:]
+    assert (clone / "models" / "cnn_1_s0" / "model_best.zip").is_file()
+    assert clean(clone) == "Data and pipelines are up to date."
+    dry = dvc(clone, "repro", "--allow-missing", "--dry")
+    assert "Running stage" not in dry.stdout, dry.stdout
+
+
+@pytest.fixture
+def subset(tmp_path: Path) -> Path:
+    """A tiny-profile copy for runs of a few stages."""
+    return scratch_copy(tmp_path / "repo")
+
+
+def test_embedded_ray_runs_with_no_configuration_and_pushes_to_the_remote(
+    subset: Path, tmp_path: Path
+):
+    remote = tmp_path / "remote"
+    assert dvc(subset, "remote", "add", "-d", "store", str(remote)).returncode == 0
+    done = cdr(subset, "repro", "train@mlp-1-0", extra_env={"RAY_ADDRESS": ""})
+    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
+    ran = stages_run(done.stdout)
+    assert ran == {"generate", "tune@mlp", "train@mlp-1-0"}
+    assert clean(subset, "train@mlp-1-0") == "Data and pipelines are up to date."
+    # Each finished stage went to the remote: nothing is left to push.
+    cloud = dvc(subset, "status", "--cloud", "train@mlp-1-0")
+    assert cloud.returncode == 0 and "are in sync" in cloud.stdout, cloud.stdout
+    assert len([p for p in remote.rglob("*") if p.is_file()]) >= 4  # 3 model files + data
+    # And a second call runs nothing.
+    again = cdr(subset, "repro", "train@mlp-1-0", extra_env={"RAY_ADDRESS": ""})
+    assert again.returncode == 0 and "] run " not in again.stdout, again.stdout
+
+
+def test_a_failing_stage_skips_its_dependents_and_the_others_are_recorded(subset: Path):
+    # Plant a failure: tune@cnn's command exits 1 after it ran.
+    pipeline = subset / "dvc.yaml"
+    text = pipeline.read_text()
+    planted = "cmd: cdr tune --model ${item} --fresh --params params.yaml"
+    assert planted in text
+    pipeline.write_text(text.replace(planted, planted + ' && test "${item}" != cnn'))
+    done = cdr(subset, "repro", "train@mlp-1-0", "train@cnn-1-0")
+    assert done.returncode == 1, done.stdout[-3000:]
+    assert "FAILED tune@cnn: exit status 1" in done.stdout
+    assert 'command: cdr tune --model cnn --fresh --params params.yaml && test "cnn" != cnn' in (
+        done.stdout
+    )
+    assert "log tail:" in done.stdout
+    assert "skip train@cnn-1-0: an upstream stage failed" in done.stdout
+    # The others finished and are recorded; the failed stage and its dependent are not.
+    assert clean(subset, "train@mlp-1-0") == "Data and pipelines are up to date."
+    lock = yaml.safe_load((subset / "dvc.lock").read_text())["stages"]
+    assert {"generate", "tune@mlp", "train@mlp-1-0"} <= lock.keys()
+    assert "tune@cnn" not in lock and "train@cnn-1-0" not in lock
+    assert not (subset / "runs" / "cnn_1_s0" / "run.json").exists()
+
+
+def test_ctrl_c_records_nothing_half_way_and_the_next_call_continues(subset: Path):
+    proc = subprocess.Popen(
+        [str(CDR), "repro", "train@mlp-1-0"],
+        cwd=subset,
+        env=env(subset),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    lines = []
+    for line in proc.stdout:  # interrupt once the tune stage is running
+        lines.append(line)
+        if "] run tune@mlp" in line:
+            proc.send_signal(signal.SIGINT)
+            break
+    rest, _ = proc.communicate(timeout=300)
+    output = "".join(lines) + rest
+    assert proc.returncode == 130, output[-3000:]
+    assert "Interrupted" in output
+    lock = yaml.safe_load((subset / "dvc.lock").read_text())["stages"]
+    assert "generate" in lock and "tune@mlp" not in lock and "train@mlp-1-0" not in lock
+    again = cdr(subset, "repro", "train@mlp-1-0")
+    assert again.returncode == 0, again.stdout[-3000:]
+    ran = stages_run(again.stdout)
+    assert ran == {"tune@mlp", "train@mlp-1-0"}
+    assert clean(subset, "train@mlp-1-0") == "Data and pipelines are up to date."
+
+
+def test_a_train_stage_lost_with_its_node_resumes_on_another_with_the_same_outputs(
+    subset: Path,
+):
+    """The node running a train stage is removed after its first checkpoint: the stage is
+    retried on a new node, resumes from the checkpoint, and its outputs equal those of the
+    uninterrupted run of the same stage in the same copy."""
+    from ray.cluster_utils import Cluster
+
+    params = yaml.safe_load((subset / "params.yaml").read_text())
+    # Long enough to be caught between checkpoints: 4 checkpoints of a CNN run.
+    params["train"]["timesteps"] = {"cnn": 4000, "mlp": 300}
+    params["train"]["checkpoint_every_steps"] = 1000
+    params["train"]["eval_every_steps"] = 2000
+    (subset / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
+    stage = "train@cnn-1-0"
+    first = cdr(subset, "repro", stage)
+    assert first.returncode == 0, first.stdout[-3000:]
+    reference = {k: v for k, v in outputs(subset).items() if "cnn_1_s0" in k}
+    assert len(reference) >= 5
+
+    head = {"num_cpus": 0, "include_dashboard": False, "_system_config": HEALTH}
+    cluster = Cluster(initialize_head=True, head_node_args=head)
+    try:
+        doomed = cluster.add_node(num_cpus=1)
+        cluster.wait_for_nodes()
+        proc = subprocess.Popen(
+            [str(CDR), "repro", "--force", "-s", stage, "--address", cluster.address],
+            cwd=subset,
+            env=env(subset),
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+        )
+        state = subset / "runs" / "cnn_1_s0" / "checkpoint" / "state.json"
+        deadline = time.monotonic() + 600
+        while not state.exists() and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert state.exists(), "no checkpoint appeared"
+        cluster.add_node(num_cpus=1)
+        cluster.remove_node(doomed, allow_graceful=False)
+        output, _ = proc.communicate(timeout=900)
+    finally:
+        cluster.shutdown()
+    assert proc.returncode == 0, output[-4000:]
+    assert f"{stage}: lost" in output and f"resume {stage}" in output, output[-4000:]
+    assert "done (resumed) after 2 attempts" in output
+    again = {k: v for k, v in outputs(subset).items() if "cnn_1_s0" in k}
+    assert differences(reference, again) == []
+    assert clean(subset, stage) == "Data and pipelines are up to date."
