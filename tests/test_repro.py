@@ -37,8 +37,26 @@ HEALTH = {
     "health_check_timeout_ms": 10000,
     "health_check_failure_threshold": 5,
 }
-#: The report states the total training time in seconds: wall time, not a result.
-WALL_TIME_LINES = ("| Total training time |",)
+#: What a report states in wall time, not a result: the total training time, and the last
+#: column of a table headed "Seconds" (the tuning table's).
+WALL_TIME_LINE = "| Total training time |"
+WALL_TIME_COLUMN = "Seconds"
+
+
+def _without_wall_time(markdown: str) -> str:
+    """Return a report without what states wall time (see ``WALL_TIME_LINE``)."""
+    out, timed_table = [], False
+    for line in markdown.split("\n"):
+        if line.startswith(WALL_TIME_LINE):
+            continue
+        if not line.startswith("|"):
+            timed_table = False
+        elif line.rstrip().endswith(f"| {WALL_TIME_COLUMN} |"):
+            timed_table = True
+        if timed_table:
+            line = line.rstrip().rstrip("|").rsplit("|", 1)[0] + "|"
+        out.append(line)
+    return "\n".join(out)
 
 
 def cdr(repo: Path, *args: str, extra_env: dict[str, str] | None = None, timeout: int = 1200):
@@ -67,11 +85,7 @@ def outputs(repo: Path, dvcfile: str = "dvc.yaml") -> dict[str, bytes]:
     for rel, path in golden.files(repo, outs).items():
         data = golden.canonical(path)
         if path.suffix == ".md":
-            data = b"\n".join(
-                line
-                for line in data.split(b"\n")
-                if not line.startswith(tuple(w.encode() for w in WALL_TIME_LINES))
-            )
+            data = _without_wall_time(data.decode()).encode()
         found[rel] = data
     return found
 
@@ -309,3 +323,81 @@ def test_a_train_stage_lost_with_its_node_resumes_on_another_with_the_same_outpu
     again = {k: v for k, v in outputs(subset).items() if "cnn_1_s0" in k}
     assert differences(reference, again) == []
     assert clean(subset, stage) == "Data and pipelines are up to date."
+
+
+WRITER = """
+import sys, mlflow
+mlflow.set_tracking_uri(sys.argv[1])
+mlflow.set_experiment("train")
+with mlflow.start_run(run_name=f"writer{sys.argv[2]}") as run:
+    for step in range(40):
+        mlflow.log_metric("loss", 1.0 / (step + 1), step=step)
+"""
+
+
+def test_stages_started_together_write_into_the_store_the_driver_prepared(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+):
+    import mlflow
+
+    from cdr.pipeline.runner import prepare_tracking
+
+    monkeypatch.delenv("MLFLOW_TRACKING_URI", raising=False)
+    prepare_tracking(tmp_path)  # as cdr repro does before any stage starts
+    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    writers = [
+        subprocess.Popen([sys.executable, "-c", WRITER, uri, str(i)], cwd=tmp_path)
+        for i in range(4)
+    ]
+    assert [w.wait(timeout=300) for w in writers] == [0, 0, 0, 0]
+    client = mlflow.MlflowClient(tracking_uri=uri)
+    train = client.get_experiment_by_name("train")
+    runs = client.search_runs([train.experiment_id])
+    assert sorted(r.info.run_name for r in runs) == [f"writer{i}" for i in range(4)]
+    for run in runs:
+        assert run.info.status == "FINISHED"
+        assert len(client.get_metric_history(run.info.run_id, "loss")) == 40
+
+
+SLOW_STAGE = """\
+stages:
+  copy:
+    cmd: python -c "import time; time.sleep(8); open('out.txt', 'w').write(open('in.txt').read())"
+    deps:
+      - in.txt
+    outs:
+      - out.txt
+"""
+
+
+def test_a_stage_whose_deps_moved_while_it_ran_is_refused_and_not_recorded(tmp_path: Path):
+    repo = tmp_path / "repo"
+    repo.mkdir()
+    git(repo, "init", "-q")
+    assert dvc(repo, "init", "-q").returncode == 0
+    (repo / "dvc.yaml").write_text(SLOW_STAGE)
+    (repo / "in.txt").write_text("before")
+    proc = subprocess.Popen(
+        [str(CDR), "repro", "--cpus", "1"],
+        cwd=repo,
+        env=env(repo),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    lines = []
+    for line in proc.stdout:
+        lines.append(line)
+        if "] run copy" in line:
+            (repo / "in.txt").write_text("after")  # while the command sleeps
+            break
+    rest, _ = proc.communicate(timeout=300)
+    output = "".join(lines) + rest
+    assert proc.returncode == 1, output
+    assert "REFUSED copy: copy: its deps changed while it ran (in.txt)" in output
+    assert not (repo / "dvc.lock").exists()
+    # Run again: now recorded, with the deps it ran on.
+    again = cdr(repo, "repro", "--cpus", "1")
+    assert again.returncode == 0, again.stdout[-2000:]
+    assert (repo / "out.txt").read_text() == "after"
+    assert clean(repo) == "Data and pipelines are up to date."

@@ -110,6 +110,8 @@ INPUTS = (
     "studies/paper",
     ".dvc/config",
 )
+#: The files that say how a build is made: part of its key (:func:`build_key`).
+PROCEDURE = (Path(__file__), ROOT / "tests" / "scratch_repo.py")
 #: Work files of a run that are not stage outputs (ignored by DVC and git).
 SKIP_PARTS = frozenset({"sb3", "checkpoint", "__pycache__"})
 
@@ -192,7 +194,8 @@ def build_key(sha: str) -> str:
 
     Recorded results among them (a lock file, ``studies/paper/runs``: :data:`GENERATED`) are
     left out: a build deletes them before it runs, so a commit that only records stages
-    reuses the build of the code it records."""
+    reuses the build of the code it records. The procedure in use (:data:`PROCEDURE`) is part
+    of the key."""
     lines = git("ls-tree", "-r", sha, "--", *INPUTS).splitlines()
     kept = [
         line
@@ -201,6 +204,9 @@ def build_key(sha: str) -> str:
             (path := line.split("\t", 1)[1]) == g or path.startswith(g + "/") for g in GENERATED
         )
     ]
+    # And the procedure that builds it (this file, the scratch copy's rules): a build made by
+    # another procedure (one that ran other pipelines) is not comparable.
+    kept += [hashlib.sha256(Path(f).read_bytes()).hexdigest() for f in PROCEDURE]
     return hashlib.sha256("\n".join(kept).encode()).hexdigest()[:20]
 
 

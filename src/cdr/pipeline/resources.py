@@ -17,7 +17,6 @@ committed): per stage, its last wall time, peak memory, node and result.
 from __future__ import annotations
 
 import json
-import re
 import shlex
 import time
 from dataclasses import dataclass
@@ -48,11 +47,23 @@ class Reservation:
     measured: bool
 
 
+def command_words(cmd: str) -> list[str]:
+    """Return the words of the last command of a stage's shell line (after any ``cd ... &&``
+    or ``;``), quotes respected; none where the line does not parse."""
+    lexer = shlex.shlex(cmd, posix=True, punctuation_chars=";&|")
+    lexer.whitespace_split = True
+    try:
+        tokens = list(lexer)
+    except ValueError:
+        return []
+    cuts = [i for i, t in enumerate(tokens) if t in {"&&", ";", "||", "|", "&"}]
+    return tokens[cuts[-1] + 1 :] if cuts else tokens
+
+
 def command_kind(cmd: str) -> str:
     """Return the ``cdr`` command a stage runs (``train``, ``ablation train``), or its first
     word for any other command; a leading ``cd ... &&`` is skipped."""
-    last = re.split(r"&&|;", cmd)[-1]
-    words = shlex.split(last)
+    words = command_words(cmd)
     if not words:
         return ""
     if Path(words[0]).name != "cdr":

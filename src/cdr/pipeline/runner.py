@@ -24,7 +24,6 @@ from __future__ import annotations
 import json
 import os
 import re
-import shlex
 import signal
 import sys
 import time
@@ -97,7 +96,7 @@ def _run_dir(cmd: str) -> str | None:
     """Return a ``cdr train`` command's ``--out`` (where its checkpoint lives), else None."""
     if resources.command_kind(cmd).split()[-1] != "train":
         return None
-    words = shlex.split(re.split(r"&&|;", cmd)[-1])
+    words = resources.command_words(cmd)
     for i, word in enumerate(words):
         if word == "--out" and i + 1 < len(words):
             return words[i + 1]
@@ -300,6 +299,11 @@ class Runner:
             marker.parent.mkdir(parents=True, exist_ok=True)
             marker.write_text(json.dumps(record.dispatched, sort_keys=True))
         need = resources.reservation(info.cmd, info.params, self.history.peak_rss(info.address))
+        largest = self._largest_node_cpus()
+        if need.cpus > largest:
+            # Ray would wait for a node that never comes: reserve the largest node whole. The
+            # command still runs with the threads its params give it.
+            need = replace(need, cpus=float(largest))
         log = self.root / LOG_DIR / f"{_safe(info.address)}.log"
         if not retry:
             log.unlink(missing_ok=True)
@@ -453,6 +457,12 @@ class Runner:
             return f", {more}"
         eta = schedule.simulate(stages, self._cluster_cpus()).wall_seconds
         return f", ~{_clock(eta)} left" + (f" + {more}" if more else "")
+
+    def _largest_node_cpus(self) -> int:
+        import ray
+
+        sizes = [n.get("Resources", {}).get("CPU", 0) for n in ray.nodes() if n.get("Alive")]
+        return max(int(max(sizes, default=1)), 1)
 
     def _cluster_cpus(self) -> int:
         import ray

@@ -34,7 +34,7 @@ class Schedule:
     #: The longest chain of dependent stages (the critical path), first to last.
     critical_path: tuple[str, ...]
     critical_seconds: float
-    #: The sum of every stage's seconds x CPUs: the run's CPU-seconds.
+    #: The sum of every stage's seconds x CPUs (at most ``cores``): the run's CPU-seconds.
     work_cpu_seconds: float
     #: When each stage started, in simulated seconds.
     starts: Mapping[str, float]
@@ -88,8 +88,8 @@ def critical_path(stages: Iterable[SimStage]) -> tuple[tuple[str, ...], float]:
 def simulate(stages: Iterable[SimStage], cores: int) -> Schedule:
     """Return the list schedule of ``stages`` on ``cores`` CPUs (see the module docstring).
 
-    A stage that asks for more CPUs than there are runs alone on all of them, as Ray would
-    refuse it: the caller should not plan one.
+    A stage that asks for more CPUs than there are runs alone on all of them, as ``cdr
+    repro`` runs it (its reservation is capped at the largest node; its threads stay).
     """
     if cores < 1:
         raise ValueError(f"cores must be at least 1, got {cores}")
@@ -126,7 +126,7 @@ def simulate(stages: Iterable[SimStage], cores: int) -> Schedule:
                     if not ups and other not in starts and other not in ready:
                         ready.append(other)
     path, path_seconds = critical_path(stages.values())
-    work = sum(s.seconds * s.cpus for s in stages.values())
+    work = sum(s.seconds * min(s.cpus, cores) for s in stages.values())
     return Schedule(cores, now, path, path_seconds, work, starts)
 
 

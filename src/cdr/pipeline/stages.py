@@ -131,8 +131,9 @@ class Project:
             )
         except Exception as err:  # DVC's own errors name the bad target
             raise StageError(f"cannot collect the stages of {list(targets)}: {err}") from err
-        graph = None if single_item else get_active_graph(self.repo.index.graph)
-        steps = chosen if graph is None else plan_repro(graph, chosen)
+        graph = get_active_graph(self.repo.index.graph)
+        # -s: only the targets, still each after those of them it depends on.
+        steps = chosen if single_item else plan_repro(graph, chosen)
         steps = [s for s in steps if s.cmd]  # a data source (a .dvc file) runs nothing
         planned = {s.addressing for s in steps}
         produced = {
@@ -141,7 +142,7 @@ class Project:
         infos = []
         for stage in steps:
             self._stages[stage.addressing] = stage
-            ups = set() if graph is None else {u.addressing for u in graph.successors(stage)}
+            ups = {u.addressing for u in graph.successors(stage)}
             infos.append(self._info(stage, frozenset(ups & planned), produced))
         return infos
 
