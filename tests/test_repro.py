@@ -11,15 +11,19 @@ for a starved 2-core machine. Outputs are compared with the golden protocol's ca
 
 from __future__ import annotations
 
+import contextlib
+import io
 import os
 import re
 import signal
 import subprocess
 import sys
 import time
+import zipfile
 from pathlib import Path
 
 import pytest
+import torch
 import yaml
 from scratch_repo import dvc, env, git, scratch_copy
 
@@ -90,6 +94,12 @@ def outputs(repo: Path, dvcfile: str = "dvc.yaml") -> dict[str, bytes]:
     return found
 
 
+def _parameters(model_zip: Path) -> dict:
+    """Return an SB3 model file's network parameters."""
+    with zipfile.ZipFile(model_zip) as archive:
+        return torch.load(io.BytesIO(archive.read("policy.pth")), weights_only=True)
+
+
 def stages_run(output: str) -> set[str]:
     """Return the stages a ``cdr repro`` output says it started."""
     return set(re.findall(r"\] run (\S+)", output))
@@ -147,16 +157,19 @@ def test_the_cluster_run_equals_a_sequential_dvc_repro(sequential: Path, on_clus
     assert clean(repo) == "Data and pipelines are up to date."
     dry = dvc(repo, "repro", "--dry")
     assert "Running stage" not in dry.stdout, dry.stdout
-    # The lock records the same code, params and outputs as the sequential run's.
+    # The lock records the same code, params and data as the sequential run's (a model file's
+    # bytes hold its wall-clock start: the canonical comparison above covers the models).
     lock = yaml.safe_load((repo / "dvc.lock").read_text())["stages"]
     reference = yaml.safe_load((sequential / "dvc.lock").read_text())["stages"]
     assert lock.keys() == reference.keys()
-    for name in ("generate", "train@cnn-1-0", "baselines@planner"):
-        assert lock[name]["deps"] == reference[name]["deps"], name
-        cached = [o for o in lock[name]["outs"] if o["path"].startswith(("data/", "models/"))]
-        assert cached == [
-            o for o in reference[name]["outs"] if o["path"].startswith(("data/", "models/"))
-        ], name
+
+    def deps(entry: dict) -> list:  # the code and the params
+        return [d for d in entry["deps"] if d["path"].startswith("src/") or "md5" not in d]
+
+    for name in reference:
+        assert deps(lock[name]) == deps(reference[name]), name
+        assert lock[name]["cmd"] == reference[name]["cmd"], name
+    assert lock["generate"]["outs"] == reference["generate"]["outs"]
 
 
 def test_the_cluster_run_used_both_nodes_and_reported_each_stage(on_cluster):
@@ -190,11 +203,11 @@ def test_a_fresh_clone_pulls_the_results_and_has_nothing_to_run(on_cluster, tmp_
     clone = tmp_path / "clone"
     git(tmp_path, "clone", "-q", str(repo), str(clone))
     assert not (clone / "models").exists()
-    pulled = dvc(clone, "pull")
+    pulled = dvc(clone, "pull", "dvc.yaml")  # the tiny profile ran the default pipeline
     assert pulled.returncode == 0, pulled.stderr[-3000:]
     assert (clone / "models" / "cnn_1_s0" / "model_best.zip").is_file()
     assert clean(clone) == "Data and pipelines are up to date."
-    dry = dvc(clone, "repro", "--allow-missing", "--dry")
+    dry = dvc(clone, "repro", "--allow-missing", "--dry", "dvc.yaml")
     assert "Running stage" not in dry.stdout, dry.stdout
 
 
@@ -286,6 +299,7 @@ def test_a_train_stage_lost_with_its_node_resumes_on_another_with_the_same_outpu
     # Long enough to be caught between checkpoints: 4 checkpoints of a CNN run.
     params["train"]["timesteps"] = {"cnn": 4000, "mlp": 300}
     params["train"]["checkpoint_every_steps"] = 1000
+    params["train"]["checkpoint_replay_buffer"] = True  # what makes a resume exact
     params["train"]["eval_every_steps"] = 2000
     (subset / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
     stage = "train@cnn-1-0"
@@ -293,12 +307,15 @@ def test_a_train_stage_lost_with_its_node_resumes_on_another_with_the_same_outpu
     assert first.returncode == 0, first.stdout[-3000:]
     reference = {k: v for k, v in outputs(subset).items() if "cnn_1_s0" in k}
     assert len(reference) >= 5
+    last_tensors = _parameters(subset / "models" / "cnn_1_s0" / "model_last.zip")
+    last_parameters = last_tensors.keys()
 
+    # The head has no CPUs: the driver attaches to its raylet (loopback nodes share one IP, and
+    # a driver attached to the doomed node's raylet would die with it), and the stage waits
+    # for a node with a CPU, which joins once the stage is dispatched.
     head = {"num_cpus": 0, "include_dashboard": False, "_system_config": HEALTH}
     cluster = Cluster(initialize_head=True, head_node_args=head)
     try:
-        doomed = cluster.add_node(num_cpus=1)
-        cluster.wait_for_nodes()
         proc = subprocess.Popen(
             [str(CDR), "repro", "--force", "-s", stage, "--address", cluster.address],
             cwd=subset,
@@ -307,6 +324,12 @@ def test_a_train_stage_lost_with_its_node_resumes_on_another_with_the_same_outpu
             stderr=subprocess.STDOUT,
             text=True,
         )
+        lines = []
+        for line in proc.stdout:
+            lines.append(line)
+            if f"] run {stage}" in line:
+                break
+        doomed = cluster.add_node(num_cpus=1)
         state = subset / "runs" / "cnn_1_s0" / "checkpoint" / "state.json"
         deadline = time.monotonic() + 600
         while not state.exists() and proc.poll() is None and time.monotonic() < deadline:
@@ -314,14 +337,29 @@ def test_a_train_stage_lost_with_its_node_resumes_on_another_with_the_same_outpu
         assert state.exists(), "no checkpoint appeared"
         cluster.add_node(num_cpus=1)
         cluster.remove_node(doomed, allow_graceful=False)
-        output, _ = proc.communicate(timeout=900)
+        # A lost machine takes every process with it; on loopback the Ray worker that runs the
+        # stage outlives its raylet, so it is killed as the machine's death would (the reaper
+        # beside the command then kills the command's process group).
+        log = subset / ".dvc" / "tmp" / "cdr-repro" / "logs" / f"{stage}.log"
+        worker = int(re.search(r"pid (\d+) holds", log.read_text(errors="replace")).group(1))
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(worker, signal.SIGKILL)
+        rest, _ = proc.communicate(timeout=900)
+        output = "".join(lines) + rest
     finally:
         cluster.shutdown()
-    assert proc.returncode == 0, output[-4000:]
-    assert f"{stage}: lost" in output and f"resume {stage}" in output, output[-4000:]
+    events = "\n".join(ln for ln in output.splitlines() if ln.startswith(("[", "  ", "stage")))
+    assert proc.returncode == 0, events[-4000:]
+    assert f"{stage}: lost" in output and f"retry {stage}" in output, events[-4000:]
     assert "done (resumed) after 2 attempts" in output
     again = {k: v for k, v in outputs(subset).items() if "cnn_1_s0" in k}
-    assert differences(reference, again) == []
+    # Equal as cdr train --resume promises (tests/test_training.py): every file, and the last
+    # model's parameters (its zip also keeps SB3's bookkeeping of the interrupted process).
+    last = "models/cnn_1_s0/model_last.zip"
+    assert differences(reference, again) in ([], [last])
+    assert last_parameters == _parameters(subset / last).keys() and all(
+        torch.equal(last_tensors[k], _parameters(subset / last)[k]) for k in last_tensors
+    )
     assert clean(subset, stage) == "Data and pipelines are up to date."
 
 

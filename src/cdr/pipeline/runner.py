@@ -49,6 +49,8 @@ FORWARDED_ENV = re.compile(
 )
 #: Where each stage's log goes, relative to the repository root.
 LOG_DIR = Path(".dvc") / "tmp" / "cdr-repro" / "logs"
+#: The lock each stage's running attempt holds (see :class:`cdr.pipeline.worker.Job`).
+LOCK_DIR = Path(".dvc") / "tmp" / "cdr-repro" / "locks"
 #: Where the deps of a dispatched train stage are kept until it is recorded: a retry resumes
 #: its checkpoint only when they still match.
 RESUME_DIR = Path(".dvc") / "tmp" / "cdr-repro" / "resume"
@@ -105,22 +107,23 @@ def _run_dir(cmd: str) -> str | None:
     return None
 
 
-def _can_resume(root: Path, info: StageInfo, dispatched: dict[str, Any]) -> bool:
-    """Return whether a train stage left a checkpoint that a retry can resume: its state
-    file survived, and the deps it was started with are the deps now."""
+def _resumable(root: Path, info: StageInfo, dispatched: dict[str, Any]) -> Path | None:
+    """Return the checkpoint state file a train stage may resume, where an earlier attempt
+    was started with the deps it has now (else None)."""
     run_dir = _run_dir(info.cmd)
     marker = root / RESUME_DIR / f"{_safe(info.address)}.json"
     if run_dir is None or not marker.exists():
-        return False
+        return None
     from cdr.agents.checkpoint import STATE_FILE
     from cdr.learn.training import CHECKPOINT_DIR
 
-    state = root / info.wdir / run_dir / CHECKPOINT_DIR / STATE_FILE
     try:
         started_with = json.loads(marker.read_text())
     except json.JSONDecodeError:
-        return False
-    return state.exists() and started_with == dispatched
+        return None
+    if started_with != dispatched:
+        return None
+    return root / info.wdir / run_dir / CHECKPOINT_DIR / STATE_FILE
 
 
 def prepare_tracking(root: Path) -> None:
@@ -286,14 +289,12 @@ class Runner:
         info = record.info
         if not retry:
             record.dispatched = self.project.dep_hashes(info.address)
-        cmd = info.cmd
         marker = self.root / RESUME_DIR / f"{_safe(info.address)}.json"
-        resume = retry and _can_resume(self.root, info, record.dispatched)
-        if not retry and _can_resume(self.root, info, record.dispatched):
-            resume = True  # a checkpoint an interrupted call left, started with these deps
-        if resume:
-            cmd = f"{cmd} --resume"
-        elif self.options.transfer == "shared":
+        # A train stage may resume its checkpoint when it was started with the deps it has
+        # now (a retry, or a call that an interrupted one left); the worker resumes only if
+        # the checkpoint is there once it holds the stage's lock.
+        resumable = _resumable(self.root, info, record.dispatched)
+        if not resumable and not retry and self.options.transfer == "shared":
             self.project.remove_outs(info.address)
         if _run_dir(info.cmd) is not None:
             marker.parent.mkdir(parents=True, exist_ok=True)
@@ -309,7 +310,7 @@ class Runner:
             log.unlink(missing_ok=True)
         job = Job(
             address=info.address,
-            cmd=cmd,
+            cmd=info.cmd,
             wdir=info.wdir,
             root=str(self.root),
             env=self._stage_env(),
@@ -318,6 +319,8 @@ class Runner:
             transfer=self.options.transfer,
             dvcfile=info.dvcfile,
             name=info.name,
+            lock=str(self.root / LOCK_DIR / f"{_safe(info.address)}.lock"),
+            resume_state=str(resumable or ""),
         )
         if self.options.transfer == "remote":
             job = replace(job, **self._remote_payload(info))
@@ -325,9 +328,9 @@ class Runner:
             num_cpus=need.cpus, memory=need.memory, max_retries=0, name=info.address
         ).remote(job)
         self.running[ref] = info.address
-        record.state, record.started, record.resumed = "running", time.monotonic(), resume
+        record.state, record.started = "running", time.monotonic()
         record.attempts += 1
-        what = "resume" if resume else ("retry" if retry else "run")
+        what = "retry" if retry else "run"
         self._progress(
             f"{what} {info.address} ({need.cpus:g} CPU, {need.memory / 1024**3:.1f} GiB"
             f"{' measured' if need.measured else ''})"
@@ -376,16 +379,18 @@ class Runner:
             record.state, record.detail = "pending", "cancelled"
             return
         except ray.exceptions.RayTaskError as err:  # our own code raised on the node
-            self._fail(record, f"the task raised: {err}")
+            cause = err.cause if isinstance(err.cause, BaseException) else err
+            self._fail(record, f"the task raised {type(cause).__name__}: {_first_line(cause)}")
             return
         except ray.exceptions.RayError as err:  # the node or its worker was lost
+            why = f"{type(err).__name__}: {_first_line(err)}"
             if record.attempts <= self.options.retries and not self.interrupted:
-                self.echo(f"  {address}: lost ({type(err).__name__}); retrying")
+                self.echo(f"  {address}: lost ({why}); retrying")
                 self._submit(record, retry=True)
             else:
-                self._fail(record, f"lost {record.attempts} times ({type(err).__name__})")
+                self._fail(record, f"lost {record.attempts} times ({why})")
             return
-        record.node = outcome.node
+        record.node, record.resumed = outcome.node, outcome.resumed
         if outcome.returncode != 0:
             detail = outcome.error or f"exit status {outcome.returncode}"
             self._fail(
@@ -515,6 +520,14 @@ class Runner:
             self.echo(f"{address}: {status}")
         self.project.close()
         return 0
+
+
+def _first_line(err: BaseException, limit: int = 200) -> str:
+    """Return the first line of an error's message, cut at ``limit`` characters (Ray's carry
+    whole log dumps)."""
+    text = str(err).strip().splitlines()
+    line = text[0] if text else type(err).__name__
+    return line if len(line) <= limit else line[: limit - 3] + "..."
 
 
 def _indent(text: str) -> str:

@@ -23,9 +23,10 @@ from cdr.pipeline.stages import StageInfo
 
 #: A train stage's wall time beyond the training loop its summary records: the start-up
 #: (imports, data, environments), the final evaluations and the writing of the model. Measured
-#: on the 2-core AMD EPYC: an MLP stage of 40,000 steps (``train@mlp-1-0``) took 21 s more than
-#: its ``train_seconds``.
-TRAIN_OVERHEAD_S = 21.0
+#: on the 2-core AMD EPYC (``tools/bench_parallel.py``): the MLP stages of 40,000 steps
+#: (``train@mlp-1-0``, ``train@mlp-2-0``) took 11.8 s and 11.2 s more than their
+#: ``train_seconds``.
+TRAIN_OVERHEAD_S = 11.5
 #: Seconds per stage by kind where no run recorded its time: the paper study's measured costs
 #: on the 2-core machine (docs/paper-study.md): an evaluate stage 16-75 s (MLP to CNN), the
 #: baselines 12-114 s per group (direct to the planner), figures and report 10-23 s each.

@@ -20,6 +20,7 @@ record). Its output goes to a log file; the last lines come back with a failure.
 from __future__ import annotations
 
 import ctypes
+import fcntl
 import os
 import shutil
 import signal
@@ -28,19 +29,39 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 #: Lines of a failed stage's log shown with the failure.
 LOG_TAIL_LINES = 30
-#: Linux's prctl option that sends a child a signal when its parent dies: a stage's command
-#: dies with the Ray worker that runs it (a cancelled task, a lost node), never running on
-#: unrecorded.
+#: Linux's prctl option that sends a child a signal when its parent dies. A stage's command
+#: runs in a process group of its own, beside a small reaper that gets SIGTERM when the Ray
+#: worker dies (a cancelled task, a lost node) and then kills the whole group: the command's
+#: shell and every process under it, never left running unrecorded.
 _PR_SET_PDEATHSIG = 1
+_REAPER = """
+import os, signal, sys, time
+group = int(sys.argv[1])
+def reap(*_):
+    try:
+        os.killpg(group, signal.SIGKILL)
+    finally:
+        os._exit(0)
+signal.signal(signal.SIGTERM, reap)
+if os.getppid() != int(sys.argv[2]):  # the worker died before the signal was armed
+    reap()
+while True:
+    time.sleep(3600)
+"""
 #: How often an interrupted ``dvc push`` is retried before the stage fails; DVC sends only
 #: what the remote lacks, so each try resumes where the last stopped.
 PUSH_TRIES = 3
+#: How long a retried stage waits for an earlier attempt that still runs (on a node the
+#: driver lost but that did not die) to exit, before it fails.
+LOCK_WAIT_S = 600.0
 
 
 @dataclass(frozen=True)
@@ -73,6 +94,12 @@ class Job:
     dvcfile: str = "dvc.yaml"
     name: str = ""
     node_env: bool = False
+    #: Shared mode: a lock file that one attempt of the stage holds while its command runs
+    #: (the command inherits it), so that a retry waits for an attempt on a lost node that is
+    #: still running; and a train stage's checkpoint state file: where it exists once the lock
+    #: is held, the command resumes from it (``--resume``).
+    lock: str = ""
+    resume_state: str = ""
 
     def environment(self) -> dict[str, str]:
         """Return the command's environment on this node."""
@@ -104,10 +131,12 @@ class Outcome:
     files: dict[str, bytes] = field(default_factory=dict)
     #: Remote mode: what went wrong after the command (pull, commit, push), if anything.
     error: str = ""
+    #: Whether the command resumed a checkpoint.
+    resumed: bool = False
 
 
-def _die_with_parent() -> None:
-    ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+def _term_with_parent() -> None:
+    ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
 def _tail(path: Path, lines: int = LOG_TAIL_LINES) -> str:
@@ -129,9 +158,12 @@ def _node() -> str:
         return socket.gethostname()
 
 
-def execute(cmd: str, cwd: Path, env: dict[str, str], log: Path) -> tuple[int, float, int]:
+def execute(
+    cmd: str, cwd: Path, env: dict[str, str], log: Path, keep_fds: tuple[int, ...] = ()
+) -> tuple[int, float, int]:
     """Run ``cmd`` in a shell in ``cwd``, output to ``log``; return its exit status, its wall
-    seconds and the peak resident memory of its largest process (bytes)."""
+    seconds and the peak resident memory of its largest process (bytes). ``keep_fds`` stay
+    open in the command (a lock it holds until it exits)."""
     log.parent.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
     with log.open("ab") as out:
@@ -145,14 +177,23 @@ def execute(cmd: str, cwd: Path, env: dict[str, str], log: Path) -> tuple[int, f
             stdout=out,
             stderr=subprocess.STDOUT,
             stdin=subprocess.DEVNULL,
-            preexec_fn=_die_with_parent,
+            start_new_session=True,
+            pass_fds=keep_fds,
+        )
+        reaper = subprocess.Popen(
+            [sys.executable, "-c", _REAPER, str(proc.pid), str(os.getpid())],
+            preexec_fn=_term_with_parent,
+            stdin=subprocess.DEVNULL,
         )
         try:
             _, status, usage = os.wait4(proc.pid, 0)
         except BaseException:
-            proc.kill()
+            os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
             raise
+        finally:
+            reaper.kill()  # SIGKILL: the reaper's handler does not run
+            reaper.wait()
         proc.returncode = os.waitstatus_to_exitcode(status)
     # ru_maxrss is in KiB on Linux; for a waited-for child it covers its own children too.
     return proc.returncode, time.perf_counter() - started, int(usage.ru_maxrss) * 1024
@@ -165,10 +206,50 @@ def run_stage(job: Job) -> Outcome:
         return _run_remote(job)
     root = Path(job.root)
     log = Path(job.log)
-    code, seconds, rss = execute(job.cmd, root / job.wdir, job.environment(), log)
+    with _held(Path(job.lock) if job.lock else None, log) as fds:
+        resumed = bool(job.resume_state) and Path(job.resume_state).exists()
+        cmd = f"{job.cmd} --resume" if resumed else job.cmd
+        code, seconds, rss = execute(cmd, root / job.wdir, job.environment(), log, fds)
     return Outcome(
-        job.address, code, seconds, rss, _node(), log_tail="" if code == 0 else _tail(log)
+        job.address,
+        code,
+        seconds,
+        rss,
+        _node(),
+        log_tail="" if code == 0 else _tail(log),
+        resumed=resumed,
     )
+
+
+@contextmanager
+def _held(lock: Path | None, log: Path, wait_s: float = LOCK_WAIT_S) -> Iterator[tuple[int, ...]]:
+    """Hold ``lock`` (an exclusive ``flock``) and yield its descriptor for the command to
+    inherit; wait while an earlier attempt holds it (its command still running on a node the
+    driver lost), failing after ``wait_s``."""
+    if lock is None:
+        yield ()
+        return
+    lock.parent.mkdir(parents=True, exist_ok=True)
+    fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        deadline = time.monotonic() + wait_s
+        while True:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                break
+            except BlockingIOError:
+                if time.monotonic() > deadline:
+                    raise TimeoutError(
+                        f"{lock}: an earlier attempt of this stage still holds it after "
+                        f"{wait_s:.0f} s"
+                    ) from None
+                time.sleep(1.0)
+        log.parent.mkdir(parents=True, exist_ok=True)
+        with log.open("ab") as out:
+            out.write(f"[{socket.gethostname()} pid {os.getpid()} holds {lock}]\n".encode())
+        yield (fd,)
+    finally:
+        os.close(fd)
 
 
 def _dvc(args: list[str], cwd: Path, env: dict[str, str], log: Path) -> None:
