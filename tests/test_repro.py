@@ -75,6 +75,18 @@ def cdr(repo: Path, *args: str, extra_env: dict[str, str] | None = None, timeout
     )
 
 
+def start_cdr(repo: Path, *args: str) -> subprocess.Popen:
+    """Return a running ``cdr ARGS`` in ``repo``, its output (stdout and stderr) a pipe."""
+    return subprocess.Popen(
+        [str(CDR), *args],
+        cwd=repo,
+        env=env(repo),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+
+
 def outputs(repo: Path, dvcfile: str = "dvc.yaml") -> dict[str, bytes]:
     """Return every output file of ``dvcfile``'s stages, in the golden protocol's canonical
     form (the report's wall-time line left out)."""
@@ -260,14 +272,7 @@ def test_a_failing_stage_skips_its_dependents_and_the_others_are_recorded(subset
 
 
 def test_ctrl_c_records_nothing_half_way_and_the_next_call_continues(subset: Path):
-    proc = subprocess.Popen(
-        [str(CDR), "repro", "train@mlp-1-0"],
-        cwd=subset,
-        env=env(subset),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
+    proc = start_cdr(subset, "repro", "train@mlp-1-0")
     lines = []
     for line in proc.stdout:  # interrupt once the tune stage is running
         lines.append(line)
@@ -316,14 +321,7 @@ def test_a_train_stage_lost_with_its_node_resumes_on_another_with_the_same_outpu
     head = {"num_cpus": 0, "include_dashboard": False, "_system_config": HEALTH}
     cluster = Cluster(initialize_head=True, head_node_args=head)
     try:
-        proc = subprocess.Popen(
-            [str(CDR), "repro", "--force", "-s", stage, "--address", cluster.address],
-            cwd=subset,
-            env=env(subset),
-            stdout=subprocess.PIPE,
-            stderr=subprocess.STDOUT,
-            text=True,
-        )
+        proc = start_cdr(subset, "repro", "--force", "-s", stage, "--address", cluster.address)
         lines = []
         for line in proc.stdout:
             lines.append(line)
@@ -415,14 +413,7 @@ def test_a_stage_whose_deps_moved_while_it_ran_is_refused_and_not_recorded(tmp_p
     assert dvc(repo, "init", "-q").returncode == 0
     (repo / "dvc.yaml").write_text(SLOW_STAGE)
     (repo / "in.txt").write_text("before")
-    proc = subprocess.Popen(
-        [str(CDR), "repro", "--cpus", "1"],
-        cwd=repo,
-        env=env(repo),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
+    proc = start_cdr(repo, "repro", "--cpus", "1")
     lines = []
     for line in proc.stdout:
         lines.append(line)
