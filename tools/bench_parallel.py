@@ -10,8 +10,10 @@ both arms, since a stage's results depend on its threads), after ``dvc repro gen
 3. **threads:** ``train@mlp-1-0`` alone with ``train.torch_threads: 2``, against the two
    1-thread train stages that ran side by side in (2).
 
-Prints a table of wall times (and the CPU model) for the README. Takes about 20 minutes on 2
-cores. Usage: ``python tools/bench_parallel.py [--keep DIR]``.
+Prints a table of wall times (and the CPU model) for the README, whether the parallel run's
+outputs equal the sequential run's (canonical form, as the golden protocol compares) and DVC's
+status afterwards. Takes about 8 minutes on 2 cores.
+Usage: ``python tools/bench_parallel.py [--keep DIR]``.
 """
 
 from __future__ import annotations
@@ -68,6 +70,21 @@ def train_seconds(repo: Path, run: str) -> float:
     return json.loads((repo / "runs" / run / "summary.json").read_text())["train_seconds"]
 
 
+def stage_outputs(repo: Path) -> dict[str, bytes]:
+    """Return the four stages' output files in the golden protocol's canonical form (without
+    the fields that record wall time and run ids)."""
+    sys.path.insert(0, str(ROOT / "tools"))
+    import golden
+    from dvc.repo import Repo
+
+    outs: list[str] = []
+    with Repo(str(repo)) as dvc_repo:
+        for stage in dvc_repo.index.stages:
+            if stage.name in STAGES and stage.dvcfile.path == str(repo / "dvc.yaml"):
+                outs += [os.path.relpath(o.fs_path, repo) for o in stage.outs]
+    return {rel: golden.canonical(path) for rel, path in golden.files(repo, outs).items()}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--keep", type=Path, help="work in this folder and keep it")
@@ -90,7 +107,17 @@ def main() -> None:
     overheads = [
         sequential[f"train@mlp-{k}-0"] - train_seconds(repo, f"mlp_{k}_s0") for k in (1, 2)
     ]
+    before = stage_outputs(repo)
     parallel = timed(repo, str(BIN / "cdr"), "repro", "--force", "-s", *STAGES)
+    after = stage_outputs(repo)
+    differ = sorted(k for k in set(before) | set(after) if before.get(k) != after.get(k))
+    status = subprocess.run(
+        [str(BIN / "dvc"), "status", *STAGES],
+        cwd=repo,
+        env=env(repo),
+        capture_output=True,
+        text=True,
+    ).stdout.strip()
     history = json.loads((repo / ".dvc" / "tmp" / "cdr-repro" / "history.json").read_text())
     print(f"parallel: {parallel:.1f} s", flush=True)
 
@@ -108,6 +135,8 @@ def main() -> None:
         print(f"| ... {stage} in it | {history[stage]['seconds']:.0f} s |")
     print(f"| one train stage, 2 threads | {two_threads:.0f} s |")
     print(f"| two train stages, 1 thread each, side by side | {side_by_side:.0f} s |")
+    print(f"\noutputs of the parallel run equal the sequential run's: {not differ} {differ}")
+    print(f"dvc status of the four after cdr repro: {status}")
     print(
         f"\ntrain stage overhead beyond train_seconds: {', '.join(f'{o:.1f}' for o in overheads)} s"
     )
