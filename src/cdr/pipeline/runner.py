@@ -34,7 +34,7 @@ from typing import Any
 
 from cdr.pipeline import resources, schedule
 from cdr.pipeline.stages import Project, StageError, StageInfo
-from cdr.pipeline.worker import Job, Outcome, run_stage
+from cdr.pipeline.worker import Job, Outcome, read_files, run_stage
 
 #: Ray's object store, capped: the tasks pass small things (a lock entry, a few files), and
 #: the memory is the stages' (a CNN run holds a replay buffer of several GB).
@@ -348,16 +348,7 @@ class Runner:
         return bool(self.options.address or os.environ.get("RAY_ADDRESS"))
 
     def _remote_payload(self, info: StageInfo) -> dict[str, Any]:
-        files: dict[str, bytes] = {}
-        for lock in self.root.rglob("dvc.lock"):
-            if ".dvc" not in lock.parts and ".golden" not in lock.parts:
-                files[lock.relative_to(self.root).as_posix()] = lock.read_bytes()
-        for dep in info.git_deps:
-            path = self.root / dep
-            for file in (
-                [path] if path.is_file() else sorted(p for p in path.rglob("*") if p.is_file())
-            ):
-                files[file.relative_to(self.root).as_posix()] = file.read_bytes()
+        files = read_files(self.root, (*self.project.lock_files(), *info.git_deps))
         remote = self.options.remote or self.project.repo.config["core"].get("remote")
         config = dict(self.project.repo.config["remote"].get(remote, {}))
         return {

@@ -181,6 +181,13 @@ class Project:
             params=params,
         )
 
+    def lock_files(self) -> tuple[str, ...]:
+        """Return the repository's lock files that exist (relative to the root): what a
+        checkout without the shared filesystem needs to see the stages as recorded here."""
+        locks = (getattr(s.dvcfile, "_lockfile", None) for s in self.repo.index.stages)
+        paths = {lock.path for lock in locks if lock is not None}  # a .dvc file has none
+        return tuple(sorted(_rel(self.root, p) for p in paths if os.path.exists(p)))
+
     def _stage(self, address: str) -> Any:
         try:
             return self._stages[address]

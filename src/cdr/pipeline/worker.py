@@ -305,16 +305,22 @@ def _run_remote(job: Job) -> Outcome:
 
         lock = load_yaml(str(checkout / Path(job.dvcfile).with_name("dvc.lock")))
         entry = lock["stages"][job.name]
-        files = {}
-        for out in job.git_outs:
-            path = checkout / out
-            for file in (
-                [path] if path.is_file() else sorted(p for p in path.rglob("*") if p.is_file())
-            ):
-                files[file.relative_to(checkout).as_posix()] = file.read_bytes()
+        files = read_files(checkout, job.git_outs)
         return Outcome(job.address, 0, seconds, rss, _node(), lock_entry=entry, files=files)
     finally:
         shutil.rmtree(work, ignore_errors=True)
+
+
+def read_files(root: Path, paths: tuple[str, ...]) -> dict[str, bytes]:
+    """Return the bytes of every file at or under ``paths`` (relative to ``root``), keyed by
+    its path relative to ``root``: what travels with a task or its outcome."""
+    files = {}
+    for rel in paths:
+        path = root / rel
+        found = [path] if path.is_file() else sorted(p for p in path.rglob("*") if p.is_file())
+        for file in found:
+            files[file.relative_to(root).as_posix()] = file.read_bytes()
+    return files
 
 
 def _write_remote_config(checkout: Path, job: Job) -> None:
@@ -330,4 +336,4 @@ def _write_remote_config(checkout: Path, job: Job) -> None:
     config.write()
 
 
-__all__ = ["Job", "Outcome", "execute", "run_stage"]
+__all__ = ["Job", "Outcome", "execute", "read_files", "run_stage"]
