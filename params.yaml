@@ -79,6 +79,7 @@ agent:                        # DQN hyperparameters: the `paper` preset (Table 1
   learning_rate: 0.025        # Table 1
   gamma: 0.95                 # Table 1
   exploration: paper          # per-episode decay after a threshold (section 3.2.1); or `linear`
+                              # (SB3's), `linear_episode`, `multiplicative_step` (studies/readings)
   eps0: 0.9                   # Table 1
   eps_min: 0.05               # Table 1
   eps_decay: 0.0009           # Table 1: epsilon *= (1 - eps_decay) per episode
@@ -108,6 +109,8 @@ agent:                        # DQN hyperparameters: the `paper` preset (Table 1
   action_change_penalty: 0.0  # <= 0, learned at each change of action (0: off)
   augmentation: none          # or random_shift: DrQ's image shift (Kostrikov et al. 2020)
   shift_pad: 4                # random_shift: padding, px (DrQ: 4)
+  cnn_architecture: nature    # the 8/4/3 filters; kernels_20_12_7: the kernel sentence read
+                              # literally (studies/readings)
 
 train:                        # the run matrix and its budget
   models: [cnn, mlp]

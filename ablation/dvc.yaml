@@ -265,8 +265,14 @@ stages:
       - ../src/cdr/sim/env
       - ../src/cdr/sim/geometry.py
       - ../src/cdr/sim/scenarios.py
-      - ../src/cdr/study
-      - ../src/cdr/study/report
+      - ../src/cdr/study/__init__.py
+      - ../src/cdr/study/ablation.py
+      - ../src/cdr/study/plots.py
+      - ../src/cdr/study/report/__init__.py
+      - ../src/cdr/study/report/ablation.py
+      - ../src/cdr/study/report/claims.py
+      - ../src/cdr/study/report/render.py
+      - ../src/cdr/study/report/text.py
     params:
       - ../params.yaml:
           - train.timesteps

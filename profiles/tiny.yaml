@@ -110,6 +110,7 @@ agent:
   action_change_penalty: 0.0
   augmentation: none
   shift_pad: 4
+  cnn_architecture: nature
 train:
   models:
   - cnn

@@ -56,6 +56,31 @@ def test_cnn_matches_figure_2():
     assert model.replay_buffer.next_observations.nbytes == 2_822_400
 
 
+def test_kernel_sentence_cnn_has_kernels_20_12_7_with_same_padding():
+    from cdr.agents.networks import same_padding
+
+    env = ConflictEnv(n_intruders=1, observation="image")
+    agent = AgentConfig(buffer_size=100, cnn_architecture="kernels_20_12_7")
+    q_net = build_model("cnn", env, agent, seed=0).q_net
+    convs = layers(q_net.features_extractor, nn.Conv2d)
+    assert [tuple(c.weight.shape) for c in convs] == [
+        (32, 4, 20, 20),
+        (64, 32, 12, 12),
+        (64, 64, 7, 7),
+    ]
+    assert [c.stride for c in convs] == [(4, 4), (2, 2), (1, 1)]
+    # TensorFlow's "same": 84 -> ceil(84 / 4) = 21 -> 11 -> 11; 64 * 11 * 11 = 7744.
+    assert same_padding(84, 20, 4) == (8, 8, 8, 8)
+    assert same_padding(21, 12, 2) == (5, 6, 5, 6)
+    assert q_net.features_extractor.cnn(torch.zeros(1, 4, 84, 84)).shape == (1, 7744)
+    linears = layers(q_net, nn.Linear)
+    assert [(lin.in_features, lin.out_features) for lin in linears] == [(7744, 512), (512, 4)]
+    assert len(layers(q_net, nn.ReLU)) == 4
+    assert q_net(torch.zeros(2, 4, 84, 84)).shape == (2, 4)
+    with pytest.raises(ValueError, match="no shifted variant"):
+        AgentConfig(cnn_architecture="kernels_20_12_7", augmentation="random_shift")
+
+
 def test_channels_last_cnn_is_the_same_function_in_another_layout():
     from stable_baselines3.common.torch_layers import NatureCNN
 
@@ -192,7 +217,7 @@ class RateLog(BaseCallback):
 
 
 def visible_decay_config(**extra) -> AgentConfig:
-    return AgentConfig(eps_threshold_episodes=1, eps_decay=0.5, **TINY, **extra)
+    return AgentConfig(**{"eps_threshold_episodes": 1, "eps_decay": 0.5, **TINY, **extra})
 
 
 @pytest.fixture
@@ -229,6 +254,41 @@ def test_linear_exploration_follows_training_progress():
     # Step 50 of 200 is a quarter of the way: halfway down the first half, 0.9 - 0.85 / 2.
     assert log.seen[50][1] == pytest.approx(0.475)
     assert model.exploration_rate == 0.05
+
+
+def test_linear_episode_reading_subtracts_the_decay_per_episode():
+    env = ConflictEnv(n_intruders=1, observation="positions")
+    agent = visible_decay_config(exploration="linear_episode", eps_decay=0.3)
+    model = build_model("mlp", env, agent, seed=3)
+    log = RateLog()
+    model.learn(total_timesteps=300, callback=log)
+    rates = {episode: rate for episode, rate in log.seen}
+    assert len(rates) >= 4
+    assert rates[0] == rates[1] == 0.9
+    assert rates[2] == pytest.approx(0.6)
+    assert rates[3] == pytest.approx(0.3)
+    assert all(rate == pytest.approx(0.05) for episode, rate in log.seen if episode >= 4)
+    # Table 1's 0.0009 read this way reaches the floor 945 episodes after the threshold.
+    assert PaperEpsilonSchedule(0.9, 0.05, 0.0009, 50, "linear").episodes_to_floor() == 995
+
+
+def test_multiplicative_step_reading_decays_every_step_from_learning_starts():
+    env = ConflictEnv(n_intruders=1, observation="positions")
+    agent = visible_decay_config(exploration="multiplicative_step", eps_decay=0.01)
+    model = build_model("mlp", env, agent, seed=3)
+    steps: list[tuple[int, float]] = []
+
+    class StepLog(BaseCallback):
+        def _on_step(self) -> bool:
+            steps.append((self.model.num_timesteps, self.model.exploration_rate))
+            return True
+
+    model.learn(total_timesteps=120, callback=StepLog())
+    # The rate a step was taken with is set from the steps before it (num_timesteps - 1).
+    for t, rate in steps:
+        assert rate == pytest.approx(paper_epsilon(t - 1, 0.9, 0.05, 0.01, 20)), t
+    assert steps[19][1] == 0.9 and steps[-1][1] < 0.9
+    assert model.episode_schedule == PaperEpsilonSchedule(0.9, 0.05, 0.01, 20, "multiplicative")
 
 
 def test_loss_is_huber(monkeypatch):

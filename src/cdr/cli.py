@@ -21,6 +21,11 @@ ablation_app = typer.Typer(
     help="The ablation of ablation/dvc.yaml: one departure at a time, then the best combination."
 )
 app.add_typer(ablation_app, name="ablation")
+readings_app = typer.Typer(
+    help="The readings study of studies/readings: the paper's claims under each reading of "
+    "what it leaves open."
+)
+app.add_typer(readings_app, name="readings")
 
 ParamsOption = Annotated[
     Path, typer.Option("--params", help="The study's parameter file (validated before use).")
@@ -744,6 +749,25 @@ def ablation_report(
     a, base = _ablation(ablation, params)
     try:
         for path in write_report(base, a):
+            typer.echo(f"wrote {path}")
+    except (ConfigError, ValueError, FileNotFoundError) as err:
+        _fail(str(err))
+
+
+@readings_app.command("report")
+def readings_report(
+    plan: Annotated[
+        Path, typer.Option(help="The readings study's plan: points, readings, rules, runs.")
+    ] = Path("studies/readings/plan.yaml"),
+    out: Annotated[Path, typer.Option(help="The report (markdown).")] = Path(
+        "reports/readings/README.md"
+    ),
+) -> None:
+    """Write the readings report: each reading's verdict on each of the paper's claims."""
+    from cdr.study.report.readings import write_report
+
+    try:
+        for path in write_report(plan, out):
             typer.echo(f"wrote {path}")
     except (ConfigError, ValueError, FileNotFoundError) as err:
         _fail(str(err))

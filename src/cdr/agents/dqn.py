@@ -26,7 +26,13 @@ from stable_baselines3.common.save_util import load_from_zip_file
 from stable_baselines3.common.type_aliases import GymEnv
 from stable_baselines3.dqn.policies import DQNPolicy
 
-from cdr.agents.exploration import EXPLORATION_KINDS, ExplorationKind, PaperEpsilonSchedule
+from cdr.agents.exploration import (
+    DECAY_FORMS,
+    EXPLORATION_KINDS,
+    STEP_CLOCKS,
+    ExplorationKind,
+    PaperEpsilonSchedule,
+)
 from cdr.agents.replay import PrioritizedReplayBuffer, PrioritizedReplayBufferSamples
 
 
@@ -40,8 +46,10 @@ class EpisodicEpsilon:
     :param exploration: ``"paper"``: epsilon is
         :class:`~cdr.agents.exploration.PaperEpsilonSchedule` of the number of finished
         episodes, from ``exploration_initial_eps`` (eps0) to ``exploration_final_eps``
-        (eps_min); ``"linear"``: SB3's own schedule of training progress, using
-        ``exploration_fraction``.
+        (eps_min); ``"linear_episode"`` and ``"multiplicative_step"``: the readings of the
+        same decay in :mod:`cdr.agents.exploration` (the second's clock is the step, its
+        threshold ``learning_starts``); ``"linear"``: SB3's own schedule of training progress,
+        using ``exploration_fraction``.
     :param exploration_decay: the paper's per-episode decay factor (Table 1: 0.0009).
     :param exploration_threshold_episodes: episodes played at eps0 before the decay starts.
 
@@ -84,12 +92,18 @@ class EpisodicEpsilon:
             if self.replay_buffer_kwargs.get("n_steps") == self.n_steps:  # type: ignore[attr-defined]
                 warnings.filterwarnings("ignore", message=r"`n_steps=\d+` is ignored")
             super()._setup_model()  # type: ignore[misc]
-        if self.exploration == "paper":
+        if self.exploration in DECAY_FORMS:
+            steps = self.exploration in STEP_CLOCKS
             self.episode_schedule = PaperEpsilonSchedule(
                 eps0=self.exploration_initial_eps,
                 eps_min=self.exploration_final_eps,
                 decay=self.exploration_decay,
-                threshold=self.exploration_threshold_episodes,
+                threshold=(
+                    self.learning_starts  # type: ignore[attr-defined]
+                    if steps
+                    else self.exploration_threshold_episodes
+                ),
+                form=DECAY_FORMS[self.exploration],
             )
         else:
             self.episode_schedule = None
@@ -100,6 +114,8 @@ class EpisodicEpsilon:
     def _scheduled_rate(self) -> float:
         if self.episode_schedule is None:
             return float(self.exploration_schedule(self._current_progress_remaining))  # type: ignore[attr-defined]
+        if self.exploration in STEP_CLOCKS:
+            return self.episode_schedule(self.num_timesteps)  # type: ignore[attr-defined]
         return self.episode_schedule(self._episode_num)
 
     def _on_step(self) -> None:

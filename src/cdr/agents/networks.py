@@ -20,6 +20,13 @@ would forbid negative Q-values, which the proximity, collision and out-of-bounds
 common, so the output is linear as in Mnih et al. (a documented reading). On 84 x 84 inputs
 the convolutions give 20 x 20, 9 x 9, then 7 x 7 maps, so ``n_flatten = 64 * 7 * 7 = 3136``.
 
+The readings study (``studies/readings``) also runs a literal reading of the paper's other
+sentence about the filters, "Sub-sampling was achieved without pooling layer by making the
+convolutional kernels larger (ranging from 20x20 pixels to 7x7 pixels per kernel)":
+``cnn_architecture: kernels_20_12_7`` (:class:`LargeKernelCNN`), kernels of 20, 12 and 7
+pixels with the paper's strides 4, 2, 1. The study's own reading is that the sentence gives the
+*feature maps*, 20 x 20 down to 7 x 7, which are exactly those of the 8/4/3 filters above.
+
 SB3 divides ``uint8`` image observations by 255 before the network (``normalize_images=True``,
 the policy default), so the CNN sees values in [0, 1]; positions observations are already
 scaled to [-1, 1] by the environment and pass unchanged.
@@ -27,13 +34,15 @@ scaled to [-1, 1] by the environment and pass unchanged.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import torch
 from gymnasium import spaces
-from stable_baselines3.common.torch_layers import FlattenExtractor, NatureCNN
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, FlattenExtractor, NatureCNN
+from torch import nn
 
-from cdr.common.names import MODELS, Model
+from cdr.common.names import CNN_ARCHITECTURES, MODELS, CnnArchitecture, Model
 
 #: Units of the hidden fully connected layer (figure 2; Mnih et al. 2015).
 HIDDEN_UNITS = 512
@@ -79,7 +88,77 @@ class ChannelsLastNatureCNN(NatureCNN):
         return self.linear(self.cnn(observations.contiguous(memory_format=torch.channels_last)))
 
 
-def policy_kwargs(model: Model, channels_last: bool = False) -> dict[str, Any]:
+def same_padding(size: int, kernel: int, stride: int) -> tuple[int, int, int, int]:
+    """Return TensorFlow's ``padding="same"`` for one square layer: (left, right, top, bottom).
+
+    The output has ``ceil(size / stride)`` pixels; the padding that makes it so is split with
+    the odd pixel on the right and bottom, as TensorFlow (the paper's backend) splits it.
+    """
+    out = math.ceil(size / stride)
+    total = max((out - 1) * stride + kernel - size, 0)
+    return (total // 2, total - total // 2, total // 2, total - total // 2)
+
+
+class LargeKernelCNN(BaseFeaturesExtractor):
+    """The paper's kernel sentence read literally: convolutions of 20, 12 and 7 pixels.
+
+    "Sub-sampling was achieved without pooling layer by making the convolutional kernels
+    larger (ranging from 20x20 pixels to 7x7 pixels per kernel)" (section 3.2.2). The paper
+    gives the first and last sizes; the middle one, 12, is about their geometric mean (11.8).
+    Filter counts (32, 64, 64), strides (4, 2, 1), the ReLUs and the 512-unit layer are figure
+    2's, as in :class:`NatureCNN`. A 20-pixel kernel with stride 4, then 12 with stride 2,
+    leave no room for a 7-pixel one on an 84 x 84 image without padding, so every layer pads as
+    TensorFlow's ``padding="same"`` does (:func:`same_padding`): 84 -> 21 -> 11 -> 11 pixels,
+    ``n_flatten = 64 * 11 * 11 = 7744``. About nine times the multiply-adds of NatureCNN.
+
+    :param observation_space: the image observation space, channels first.
+    :param features_dim: units of the last layer, 512 as in Mnih et al. 2015.
+    :param normalized_image: as in :class:`NatureCNN`.
+    :param channels_last: run the convolutions in channels-last format (as
+        :class:`ChannelsLastNatureCNN` does).
+    """
+
+    KERNELS = (20, 12, 7)
+    STRIDES = (4, 2, 1)
+    FILTERS = (32, 64, 64)
+
+    def __init__(
+        self,
+        observation_space: spaces.Box,
+        features_dim: int = HIDDEN_UNITS,
+        normalized_image: bool = False,
+        channels_last: bool = False,
+    ) -> None:
+        super().__init__(observation_space, features_dim)
+        channels, height, width = observation_space.shape
+        if height != width:
+            raise ValueError(f"LargeKernelCNN needs square images, got {height} x {width}")
+        layers: list[nn.Module] = []
+        size, depth = height, channels
+        for kernel, stride, filters in zip(self.KERNELS, self.STRIDES, self.FILTERS, strict=True):
+            layers += [
+                nn.ZeroPad2d(same_padding(size, kernel, stride)),
+                nn.Conv2d(depth, filters, kernel_size=kernel, stride=stride),
+                nn.ReLU(),
+            ]
+            size, depth = math.ceil(size / stride), filters
+        layers.append(nn.Flatten())
+        self.cnn = nn.Sequential(*layers)
+        self.linear = nn.Sequential(nn.Linear(depth * size * size, features_dim), nn.ReLU())
+        self.channels_last = channels_last
+        if channels_last:
+            self.cnn.to(memory_format=torch.channels_last)
+
+    def forward(self, observations: torch.Tensor) -> torch.Tensor:
+        """Return the features of ``observations`` (channels first, as SB3 gives them)."""
+        if self.channels_last:
+            observations = observations.contiguous(memory_format=torch.channels_last)
+        return self.linear(self.cnn(observations))
+
+
+def policy_kwargs(
+    model: Model, channels_last: bool = False, architecture: CnnArchitecture = "nature"
+) -> dict[str, Any]:
     """Return the ``policy_kwargs`` that make SB3's DQN policy build ``model``'s Q-network.
 
     ``cnn``: :class:`NatureCNN` with ``features_dim=512`` and an empty head, so the Q-network is
@@ -88,8 +167,20 @@ def policy_kwargs(model: Model, channels_last: bool = False) -> dict[str, Any]:
     so Linear(obs_dim, 512) -> ReLU -> Linear(512, 4). A new dict on every call, so a caller
     may add keys (``optimizer_kwargs``) without changing the next model's. ``channels_last``
     (cnn only) takes :class:`ChannelsLastNatureCNN`, the same network in a faster layout.
+    ``architecture`` (cnn only): ``kernels_20_12_7`` takes :class:`LargeKernelCNN`.
     """
     _check_model(model)
+    if architecture not in CNN_ARCHITECTURES:
+        raise ValueError(f"architecture must be one of {CNN_ARCHITECTURES}, got {architecture!r}")
+    if model == "cnn" and architecture == "kernels_20_12_7":
+        return {
+            "features_extractor_class": LargeKernelCNN,
+            "features_extractor_kwargs": {
+                "features_dim": HIDDEN_UNITS,
+                "channels_last": channels_last,
+            },
+            "net_arch": [],
+        }
     if model == "cnn":
         return {
             "features_extractor_class": ChannelsLastNatureCNN if channels_last else NatureCNN,

@@ -140,7 +140,7 @@ def build_model(
     are the training environment's (:mod:`cdr.agents.wrappers`). ``channels_last`` runs the
     CNN's convolutions in channels-last format (the same network; see ``train.channels_last``).
     """
-    kwargs = policy_kwargs(model, channels_last=channels_last)
+    kwargs = policy_kwargs(model, channels_last=channels_last, architecture=agent.cnn_architecture)
     space = env.observation_space
     if model == "cnn" and not is_image_space(space):
         raise ValueError(

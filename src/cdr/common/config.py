@@ -27,7 +27,7 @@ from typing import Any, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, PositiveInt, ValidationError, model_validator
 
-from cdr.common.names import MODELS, Model
+from cdr.common.names import MODELS, CnnArchitecture, ExplorationKind, Model
 
 #: The paper's CNN (figure 2: 8x8/4, 4x4/2, 3x3/1) needs at least this many pixels per side.
 MIN_IMAGE_SIZE = 36
@@ -359,11 +359,15 @@ class AgentConfig(StrictModel):
 
     learning_rate: float = Field(0.025, gt=0, description="Adam step size α (paper Table 1).")
     gamma: float = Field(0.95, ge=0, le=1, description="Discount factor γ (paper Table 1).")
-    exploration: Literal["paper", "linear"] = Field(
+    exploration: ExplorationKind = Field(
         "paper",
         description=(
-            "Epsilon schedule: 'paper' decays per episode after a threshold (section 3.2.1); "
-            "'linear' is SB3's anneal over the first exploration_fraction of training."
+            "Epsilon schedule: 'paper' multiplies epsilon by 1 - eps_decay per episode after a "
+            "threshold (section 3.2.1, the study's reading); 'linear_episode' subtracts "
+            "eps_decay per episode after the threshold, 'multiplicative_step' multiplies by "
+            "1 - eps_decay per step from learning_starts (the readings study's other readings "
+            "of Table 1's 0.0009; cdr.agents.exploration); 'linear' is SB3's anneal over the "
+            "first exploration_fraction of training."
         ),
     )
     eps0: float = Field(
@@ -520,6 +524,13 @@ class AgentConfig(StrictModel):
         "and Fergus, 2020); acting sees them unshifted.",
     )
     shift_pad: int = Field(4, ge=1, le=16, description="random_shift: padding, px (DrQ: 4).")
+    cnn_architecture: CnnArchitecture = Field(
+        "nature",
+        description="The CNN's convolutions: 'nature', the 8/4/3 filters with strides 4/2/1 "
+        "(figure 2's text and the Atari DQN; the paper's '20x20 to 7x7' read as their feature "
+        "maps), or 'kernels_20_12_7', that sentence read as kernel sizes (strides 4/2/1, "
+        "TensorFlow's 'same' padding; cdr.agents.networks.LargeKernelCNN). Unused by the MLP.",
+    )
 
     @model_validator(mode="after")
     def _consistent(self) -> AgentConfig:
@@ -544,6 +555,11 @@ class AgentConfig(StrictModel):
                     "QR-DQN has no double targets, dueling head, importance weights or shifted "
                     "targets): turn them off, or use algorithm: dqn"
                 )
+        if self.cnn_architecture != "nature" and self.augmentation != "none":
+            raise ValueError(
+                f"cnn_architecture {self.cnn_architecture!r} has no shifted variant: use "
+                "augmentation: none, or cnn_architecture: nature"
+            )
         if self.prioritized_replay and self.optimize_memory_usage:
             raise ValueError(
                 "prioritized_replay needs optimize_memory_usage: false (the prioritized buffer "

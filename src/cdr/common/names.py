@@ -14,6 +14,19 @@ from typing import Literal
 Model = Literal["cnn", "mlp"]
 MODELS: tuple[Model, ...] = ("cnn", "mlp")
 
+#: Epsilon schedules (:mod:`cdr.agents.exploration`): the paper's decay as the study reads it,
+#: SB3's linear anneal, and the readings study's two other readings of the paper's decay.
+ExplorationKind = Literal["paper", "linear", "linear_episode", "multiplicative_step"]
+EXPLORATION_KINDS: tuple[ExplorationKind, ...] = (
+    "paper",
+    "linear",
+    "linear_episode",
+    "multiplicative_step",
+)
+#: The CNN's convolution stacks (:mod:`cdr.agents.networks`).
+CnnArchitecture = Literal["nature", "kernels_20_12_7"]
+CNN_ARCHITECTURES: tuple[CnnArchitecture, ...] = ("nature", "kernels_20_12_7")
+
 #: The geometric baselines over the same actions (:mod:`cdr.sim.baselines`), in order.
 BASELINES = ("direct", "mvp", "mvp_turn", "planner")
 
