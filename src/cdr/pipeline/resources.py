@@ -3,7 +3,10 @@
 **CPUs** come from the stage's own params, never changed behind its lock (a stage's float
 results depend on its thread counts): a train stage reserves ``train.torch_threads``, a tune
 stage ``tune.n_workers x train.torch_threads``, any other stage one CPU (an evaluate or
-baselines stage steps its vectorized envs in one process).
+baselines stage steps its vectorized envs in one process). The values are those of the
+parameter file the command reads (its ``--params``, with what that file ``extends``:
+:func:`command_params`), which DVC's flat view of the declared params cannot tell apart
+when several declared files set the same key.
 
 **Memory** is what the stage was measured to take the last time it ran here (its command's
 peak resident memory, kept in :class:`History`), with a margin; a stage never measured
@@ -58,6 +61,57 @@ def command_words(cmd: str) -> list[str]:
         return []
     cuts = [i for i, t in enumerate(tokens) if t in {"&&", ";", "||", "|", "&"}]
     return tokens[cuts[-1] + 1 :] if cuts else tokens
+
+
+def command_params_file(cmd: str, wdir: Path) -> Path | None:
+    """Return the parameter file a ``cdr`` command reads: its ``--params`` (default
+    ``params.yaml``), resolved against ``wdir`` and any ``cd`` before the command; None for a
+    command that is not ``cdr``'s or a line that does not parse."""
+    lexer = shlex.shlex(cmd, posix=True, punctuation_chars=";&|")
+    lexer.whitespace_split = True
+    try:
+        tokens = list(lexer)
+    except ValueError:
+        return None
+    cwd, segment, words = Path(wdir), [], []
+    for token in [*tokens, ";"]:
+        if token not in {"&&", ";", "||", "|", "&"}:
+            segment.append(token)
+            continue
+        if len(segment) == 2 and segment[0] == "cd":
+            cwd = cwd / segment[1]
+        elif segment:
+            words = segment
+        segment = []
+    if not words or Path(words[0]).name != "cdr":
+        return None
+    path = "params.yaml"
+    for i, word in enumerate(words):
+        if word == "--params" and i + 1 < len(words):
+            path = words[i + 1]
+        elif word.startswith("--params="):
+            path = word.split("=", 1)[1]
+    return (cwd / path).resolve()
+
+
+def command_params(cmd: str, wdir: Path) -> dict[str, Any]:
+    """Return the thread settings a ``cdr`` command runs with (``{"train.torch_threads": 1,
+    "tune.n_workers": 2}``), from the file :func:`command_params_file` finds, ``extends``
+    followed; empty when there is none or it does not validate (the declared params then
+    decide)."""
+    from cdr.common.config import ConfigError, load_params
+
+    path = command_params_file(cmd, wdir)
+    if path is None or not path.is_file():
+        return {}
+    try:
+        params = load_params(path)
+    except (ConfigError, OSError):
+        return {}
+    return {
+        "train.torch_threads": params.train.torch_threads,
+        "tune.n_workers": params.tune.n_workers,
+    }
 
 
 def command_kind(cmd: str) -> str:

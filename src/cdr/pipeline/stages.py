@@ -19,6 +19,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from cdr.pipeline.resources import command_params
+
 
 class StageError(RuntimeError):
     """A stage cannot be planned, recorded, pushed or pulled; the message says which and why."""
@@ -166,12 +168,15 @@ class Project:
                     or out_path.startswith(rel + os.sep)
                 ):
                     (cached_deps if cached else git_deps).add(out_path)
+        cmd = stage.cmd if isinstance(stage.cmd, str) else " && ".join(stage.cmd)
+        # What the command reads wins over DVC's flat view of several files' declared params.
+        params.update(command_params(cmd, Path(stage.wdir)))
         outs = [(o.use_cache, _rel(self.root, o.fs_path)) for o in stage.outs]
         return StageInfo(
             address=stage.addressing,
             name=stage.name,
             dvcfile=_rel(self.root, stage.dvcfile.path),
-            cmd=stage.cmd if isinstance(stage.cmd, str) else " && ".join(stage.cmd),
+            cmd=cmd,
             wdir=_rel(self.root, stage.wdir),
             upstream=upstream,
             cached_outs=tuple(p for c, p in outs if c),

@@ -180,10 +180,14 @@ def execute(
             start_new_session=True,
             pass_fds=keep_fds,
         )
+        # In a session of its own too: Ray stops its workers by killing their process group,
+        # and a reaper in the worker's group would die with it before it could act (a Ctrl-C
+        # of `cdr repro` once left a training run going that way).
         reaper = subprocess.Popen(
             [sys.executable, "-c", _REAPER, str(proc.pid), str(os.getpid())],
             preexec_fn=_term_with_parent,
             stdin=subprocess.DEVNULL,
+            start_new_session=True,
         )
         try:
             _, status, usage = os.wait4(proc.pid, 0)

@@ -1,0 +1,97 @@
+"""Run a long study in parts, in a chosen order, committing each part as it finishes.
+
+``cdr repro`` runs the stale stages of the targets it is given on every core; this driver calls
+it once per *part* (one ``--glob`` target each, in the order given), and after each part
+commits what that part recorded: the pipeline's lock file and its git-tracked outputs. A
+session that ends in the middle keeps every finished part, and a later sitting (or another
+machine, with ``--allow-missing``) continues with the parts that are left: a part whose stages
+are up to date runs nothing. Example, the readings screen, cheapest and nearest the paper
+first (the order of ``studies/readings/plan.yaml``'s readings)::
+
+    python tools/run_in_parts.py --pipeline studies/readings/dvc.yaml \\
+        --commit studies/readings/dvc.lock studies/readings/runs reports/readings \\
+        --parts base lr_atari eps_linear_episode ...
+
+Each part is ``<pipeline>:*@<part>-*`` (every stage whose name after the ``@`` starts with the
+part and a dash), run with ``-s`` (``--single-item``): the upstream stages of other pipelines
+(the scenario data, the tuning) are not rerun from here, even while a code change that the
+golden protocol is proving leaves them stale (``--with-upstream`` runs them).
+``--stop-after HH:MM`` (UTC) starts no part after that time, so that a sitting ends at a part
+boundary. Commits name only the paths given (``git commit -- PATHS``),
+so that whatever else is staged stays out of them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as dt
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _now() -> str:
+    return dt.datetime.now(dt.UTC).strftime("%H:%M:%S")
+
+
+def _past(stop: str | None) -> bool:
+    if stop is None:
+        return False
+    hour, minute = (int(x) for x in stop.split(":"))
+    now = dt.datetime.now(dt.UTC)
+    return (now.hour, now.minute) >= (hour, minute)
+
+
+def _commit(paths: list[str], message: str) -> None:
+    existing = [p for p in paths if (ROOT / p).exists()]
+    subprocess.run(["git", "add", "--", *existing], cwd=ROOT, check=True)
+    staged = subprocess.run(
+        ["git", "diff", "--cached", "--quiet", "--", *existing], cwd=ROOT, check=False
+    )
+    if staged.returncode == 0:
+        print(f"[parts {_now()}] nothing new to commit", flush=True)
+        return
+    for attempt in range(10):  # another git command may hold the index for a moment
+        done = subprocess.run(
+            ["git", "commit", "-q", "-m", message, "--", *existing], cwd=ROOT, check=False
+        )
+        if done.returncode == 0:
+            return
+        time.sleep(3 + attempt)
+    raise SystemExit(f"could not commit {existing}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--pipeline", required=True, help="The dvc.yaml of the study.")
+    parser.add_argument("--parts", nargs="+", required=True, help="Stage-name prefixes, in order.")
+    parser.add_argument("--commit", nargs="+", required=True, help="Paths each commit takes.")
+    parser.add_argument("--stop-after", help="UTC HH:MM after which no part starts.")
+    parser.add_argument("--with-upstream", action="store_true", help="Also run stale upstream.")
+    parser.add_argument("--cdr", default=str(ROOT / ".venv" / "bin" / "cdr"))
+    args = parser.parse_args(argv)
+    failed = []
+    for part in args.parts:
+        if _past(args.stop_after):
+            print(f"[parts {_now()}] past {args.stop_after}: not starting {part}", flush=True)
+            break
+        target = f"{args.pipeline}:*@{part}-*"
+        print(f"[parts {_now()}] {part}: cdr repro --glob {target}", flush=True)
+        single = [] if args.with_upstream else ["-s"]
+        code = subprocess.run([args.cdr, "repro", *single, "--glob", target], cwd=ROOT, check=False)
+        if code.returncode == 130:
+            return 130
+        if code.returncode != 0:
+            failed.append(part)
+        _commit(args.commit, f"{Path(args.pipeline).parent.name}: part {part} recorded")
+        print(f"[parts {_now()}] {part}: exit {code.returncode}", flush=True)
+    if failed:
+        print(f"[parts {_now()}] failed parts: {' '.join(failed)}", flush=True)
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
