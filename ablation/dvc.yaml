@@ -272,6 +272,7 @@ stages:
       - ../src/cdr/study/report/ablation.py
       - ../src/cdr/study/report/claims.py
       - ../src/cdr/study/report/render.py
+      - ../src/cdr/study/report/stability.py
       - ../src/cdr/study/report/text.py
     params:
       - ../params.yaml:

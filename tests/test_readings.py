@@ -2,13 +2,17 @@
 
 from __future__ import annotations
 
+import json
+import shutil
 from pathlib import Path
 
+import pandas as pd
 import pytest
 import yaml
 from scratch_repo import ROOT
 
 from cdr.common.config import ConfigError
+from cdr.common.names import STATISTICS
 from cdr.study.readings import (
     Run,
     departure,
@@ -73,3 +77,88 @@ def test_a_plan_that_disagrees_with_itself_is_refused(tmp_path: Path):
     bad.write_text(yaml.safe_dump(data))
     with pytest.raises(ConfigError, match="base-cnn-1-s7"):
         load_plan(bad)
+
+
+# The report, on synthetic runs ----------------------------------------------------------------
+
+#: Long enough for every claim's rule: the paper's curves run to about 2,000 episodes.
+N_EPISODES = 2300
+
+
+def _run(runs: Path, label: str, first_success: int | None) -> None:
+    """Write ``label``'s episodes: failures, then successes from ``first_success`` on."""
+    run = runs / label
+    run.mkdir(parents=True)
+    ok = [int(first_success is not None and e >= first_success) for e in range(1, N_EPISODES + 1)]
+    pd.DataFrame(
+        {
+            "episode": range(1, N_EPISODES + 1),
+            "success": ok,
+            "nominal_conflicts": [1] * N_EPISODES,
+            "resolved_conflicts": ok,
+        }
+    ).to_csv(run / "episodes.csv", index=False)
+    (run / "summary.json").write_text(json.dumps({"episodes_trained": N_EPISODES}))
+
+
+def _test(metrics: Path, label: str, k: int, success: float) -> None:
+    model, n, seed = label.split("_")
+    data = {}
+    for stat in STATISTICS:
+        data.update({stat: 0.0, f"{stat}_ci_low": 0.0, f"{stat}_ci_high": 0.0})
+    for stat in ("success_rate", "crr"):
+        data.update({stat: success, f"{stat}_ci_low": success - 0.01, f"{stat}_ci_high": success})
+    data.update(
+        {"policy": model, "n_intruders": k, "train_intruders": int(n), "train_seed": int(seed[1:])}
+    )
+    data["n_episodes"] = 1000
+    (metrics / label).mkdir(parents=True)
+    (metrics / label / f"test_{k}.json").write_text(json.dumps(data))
+
+
+@pytest.fixture
+def synthetic(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    """A copy of the study's parameter files and plan, with runs of two readings: the base
+    never succeeds; `lr_atari` succeeds from episode 200 on (seed 0) and 300 on (seed 1)."""
+    for rel in ("params.yaml", "studies/paper/params.yaml", "studies/paper/table1.yaml"):
+        (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(ROOT / rel, tmp_path / rel)
+    shutil.copytree(STUDY / "params", tmp_path / "studies/readings/params")
+    for rel in ("params.yaml", "plan.yaml"):
+        shutil.copy(STUDY / rel, tmp_path / "studies/readings" / rel)
+    runs, metrics = tmp_path / "studies/readings/runs", tmp_path / "reports/readings/metrics"
+    for model in ("cnn", "mlp"):
+        for seed, first in ((0, 200), (1, 300)):
+            label = f"{model}_1_s{seed}"
+            _run(runs / "base", label, None)
+            _test(metrics / "base", label, 1, 0.2)
+            _run(runs / "lr_atari", label, first)
+            _test(metrics / "lr_atari", label, 1, 0.99 if model == "cnn" else 0.97)
+    monkeypatch.chdir(tmp_path)  # the plan's reference paths are relative to the root
+    return tmp_path
+
+
+def test_the_report_judges_each_reading_and_answers_the_question(synthetic: Path):
+    from cdr.study.report.readings import write_report
+
+    (out,) = write_report("studies/readings/plan.yaml", "reports/readings/README.md")
+    text = out.read_text()
+    rows: dict[str, str] = {}  # the first table's rows: the verdicts
+    for line in text.splitlines():
+        if line.startswith("| "):
+            rows.setdefault(line.split(" | ")[0].strip("| `"), line)
+    base, ours = rows["base"], rows["lr_atari"]
+    assert base.count("**not reproduced**") == 3 and base.count("not tested") == 3
+    # Claim 1 on one intruder only, claims 2 and 3 in time; 4-6 need more counts.
+    assert "**reproduced** (1 intruder only)" in ours
+    assert ours.count("**reproduced**") == 3 and ours.count("not tested") == 3
+    assert rows["eps0_text"].count("not run") == 6
+    assert "Yes: `lr_atari` reproduce the paper's 1-intruder curves" in text
+    assert "The closest is `lr_atari` (the learning rate): final training success 1.000" in text
+    assert "- `lr_atari`: moves a claim (claim 1 not reproduced -> reproduced" in text
+    assert "goes to the confirm." in text
+    assert "`agent.learning_rate`: 0.025 -> 0.00025" in text
+    assert "Not finished yet: `eps_linear_episode`" in text
+    # The same files give the same bytes.
+    again = write_report("studies/readings/plan.yaml", "reports/readings/README.md")[0]
+    assert again.read_text() == text

@@ -660,3 +660,48 @@ def test_provenance_names_the_code_commit_not_the_results_commit(tmp_path: Path)
     git("add", "-A")
     git("commit", "-qm", "params")
     assert provenance(tmp_path)["git.commit"] == git("rev-parse", "HEAD")
+
+
+# --- verdict stability (issue 23) ---------------------------------------------------------------
+
+
+def test_a_verdict_that_one_seed_decides_is_marked_fragile(tmp_path):
+    runs, metrics = tmp_path / "runs", tmp_path / "metrics"
+    for seed in (0, 1, 2):
+        _write_run(runs, "cnn", 1, seed, _steps(5), _steps(5), 10.0)
+    # Seed 1 is far below the others: with it, cnn and mvp overlap; without it, cnn is above.
+    _test_json(metrics, "cnn_1_s0", 1, (0.950, 0.940, 0.960), (0.99, 0.98, 1.0))
+    _test_json(metrics, "cnn_1_s1", 1, (0.700, 0.680, 0.720), (0.99, 0.98, 1.0))
+    _test_json(metrics, "cnn_1_s2", 1, (0.955, 0.945, 0.965), (0.99, 0.98, 1.0))
+    _test_json(metrics, "mvp", 1, (0.900, 0.890, 0.910), (0.99, 0.98, 1.0))
+    params = _params().model_copy(deep=True)
+    params.train.seeds = [0, 1, 2]
+    out = build_report(
+        params, runs, metrics, tmp_path / "f", tmp_path / "t.yaml", tmp_path / "t", tmp_path / "R.md"
+    ).read_text()
+    sentence = next(s for s in out.splitlines() if s.startswith("- With 1 intruder, `cnn`"))
+    assert "**not distinguishable from** `mvp` on success rate" in sentence
+    assert "(**fragile**: without seed 1: better)" in sentence
+    # CRR is the same for every seed: leaving any out keeps the verdict, so no mark.
+    assert sentence.count("fragile") == 1
+    assert "Without any one seed" in out
+    assert "with each of the seeds (0, 1, 2) left out in turn" in out
+
+
+def test_stability_flips_and_texts():
+    from cdr.study.report import stability
+
+    verdicts = {"a": "reproduced", "b": "not reproduced"}
+    same = stability.flips(verdicts, lambda seed: dict(verdicts), [0, 1, 2])
+    assert same == {}
+    changed = stability.flips(
+        verdicts, lambda seed: {"a": "reproduced" if seed else "not reproduced"}, [0, 1]
+    )
+    # Without seed 0, a changes; b has no counterpart without either seed: changed to None.
+    assert changed == {"a": {0: "not reproduced"}, "b": {0: None, 1: None}}
+    assert stability.stability_text("a", changed, [0, 1]) == (
+        "**fragile** (without seed 0: not reproduced)"
+    )
+    assert stability.stability_text("c", changed, [0, 1]) == stability.STABLE
+    assert stability.stability_text("a", changed, [0]) == stability.NOT_ASSESSED
+    assert stability.changes_text({2: True, 1: False}) == "without seed 1: no; without seed 2: yes"

@@ -517,6 +517,7 @@ stages:
         - ../../src/cdr/study/report/__init__.py
         - ../../src/cdr/study/report/claims.py
         - ../../src/cdr/study/report/render.py
+        - ../../src/cdr/study/report/stability.py
         - ../../src/cdr/study/report/text.py
       params:
         - ../../params.yaml:

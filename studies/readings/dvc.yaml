@@ -132,3 +132,42 @@ stages:
       metrics:
         - ../../reports/readings/metrics/${item.reading}/${item.model}_${item.intruders}_s${item.seed}:
             cache: false
+
+  # The report: every reading's verdicts on the paper's claims, the plan's rules applied, and
+  # the answer. It reads whatever runs have finished (a run not finished shows as "not run").
+  report:
+    cmd: >-
+      cd ../.. && cdr readings report --plan studies/readings/plan.yaml
+      --out reports/readings/README.md
+    deps:
+      - plan.yaml
+      - params
+      - params.yaml
+      - ../paper/params.yaml
+      - ../paper/table1.yaml
+      - ../../params.yaml
+      - runs
+      - ../../reports/readings/metrics
+      - ../paper/runs/tuned
+      - ../../reports/paper/metrics
+      - ../../src/cdr/claims.yaml
+      - ../../src/cdr/__init__.py
+      - ../../src/cdr/cli.py
+      - ../../src/cdr/common
+      - ../../src/cdr/learn/__init__.py
+      - ../../src/cdr/learn/tracking.py
+      - ../../src/cdr/outputs
+      - ../../src/cdr/sim/__init__.py
+      - ../../src/cdr/sim/geometry.py
+      - ../../src/cdr/sim/scenarios.py
+      - ../../src/cdr/study/__init__.py
+      - ../../src/cdr/study/readings.py
+      - ../../src/cdr/study/report/__init__.py
+      - ../../src/cdr/study/report/claims.py
+      - ../../src/cdr/study/report/readings.py
+      - ../../src/cdr/study/report/render.py
+      - ../../src/cdr/study/report/stability.py
+      - ../../src/cdr/study/report/text.py
+    outs:
+      - ../../reports/readings/README.md:
+          cache: false

@@ -10,6 +10,7 @@ says "Not run". The package is split as the work is:
 | :mod:`cdr.outputs.results`     | loading: runs, training curves, test metrics, tuning, figures|
 | :mod:`cdr.study.report.claims` | deciding: aggregation over seeds, comparisons, verdicts      |
 | :mod:`cdr.study.report.render` | rendering: one markdown section per function                 |
+| :mod:`cdr.study.report.stability` | each verdict with any one seed left out (fragile or not)  |
 | :mod:`cdr.study.report.text`   | number and table formatting                                  |
 
 The report is deterministic: rows are sorted, floats have fixed formats and nothing depends on
@@ -23,6 +24,7 @@ from pathlib import Path
 from cdr.common.atomic import write_text
 from cdr.common.config import Params
 from cdr.outputs import results
+from cdr.study.report import stability
 from cdr.study.report.claims import (
     Claim,
     Claims,
@@ -38,6 +40,7 @@ from cdr.study.report.claims import (
     seed_mean_curve,
 )
 from cdr.study.report.render import (
+    baseline_comparisons,
     baseline_verdicts,
     claims_section,
     figures_section,
@@ -59,6 +62,7 @@ __all__ = [
     "Claims",
     "Comparison",
     "Verdict",
+    "baseline_comparisons",
     "baseline_verdicts",
     "build_report",
     "claims_section",
@@ -137,13 +141,39 @@ def build_report(
     tests = results.load_test_metrics(metrics_dir)
     tuned = results.load_tuned(tuned_path)
     tuning = results.load_tuning_summaries(tune_dir)
+    decided = paper_claims(curves, tests, window, claims)
+    seeds = stability.seeds_of(curves, tests)
+    ids = [spec["id"] for spec in claims.claims]
+
+    def claims_without(seed: int) -> dict[str, str]:
+        c, t = stability.without_seed(curves, tests, seed)
+        return {i: d.verdict for i, d in zip(ids, paper_claims(c, t, window, claims), strict=True)}
+
+    claim_flips = stability.flips(
+        {i: d.verdict for i, d in zip(ids, decided, strict=True)}, claims_without, seeds
+    )
+    baselines = claims.reference_baselines
+
+    def baselines_without(seed: int) -> dict[tuple[str, int, str, str], str]:
+        return baseline_comparisons(stability.without_seed(curves, tests, seed)[1], baselines)
+
+    baseline_flips = stability.flips(
+        baseline_comparisons(tests, baselines), baselines_without, seeds
+    )
+    rule = stability.rule_text(seeds)
     sections = [
         header_section(params, summaries, profile, provenance(out.parent)),
         results_section(tests),
-        verdicts_section(tests, claims.reference_baselines),
+        verdicts_section(tests, baselines, baseline_flips, rule),
         generalization_section(tests),
         hyperparameters_section(params, tuned, tuning),
-        claims_section(paper_claims(curves, tests, window, claims), params, claims),
+        claims_section(
+            decided,
+            params,
+            claims,
+            [stability.stability_text(i, claim_flips, seeds) for i in ids],
+            rule,
+        ),
         figures_section(results.list_figures(figures_dir), figures_dir, out.parent),
         footer_section(
             {

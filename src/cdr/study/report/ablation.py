@@ -17,6 +17,7 @@ from cdr.common.atomic import write_text
 from cdr.common.config import Params
 from cdr.common.names import MODELS, run_label
 from cdr.study import ablation as ab
+from cdr.study.report import stability
 from cdr.study.report.text import fmt, fmt_ci, markdown_table
 
 _COLUMNS = (
@@ -221,14 +222,72 @@ def failures_table(ablation: ab.AblationConfig, best_model: str) -> str:
     )
 
 
+def improvements(
+    ablation: ab.AblationConfig, results: dict[str, list[dict[str, Any]]], tie_break: float
+) -> dict[str, bool]:
+    """Return, per departure, whether it beats its model's base: the selection's test
+    (:func:`cdr.study.ablation.select_best`: seed-mean success + ``tie_break`` x CRR)."""
+    out = {}
+    for name, dep in ablation.configs.items():
+        base_name = ablation.bases[dep.model]
+        if name == base_name or not results.get(name) or not results.get(base_name):
+            continue
+        out[name] = ab.score(results[name][0], tie_break) > ab.score(
+            results[base_name][0], tie_break
+        )
+    return out
+
+
+def verdicts_of(
+    ablation: ab.AblationConfig, results: dict[str, list[dict[str, Any]]], tie_break: float
+) -> dict[tuple[str, str], Any]:
+    """Return the report's verdicts by key: each target's ``met`` and each departure's
+    improvement, for :mod:`cdr.study.report.stability`."""
+    out: dict[tuple[str, str], Any] = {
+        ("target", t["target"]): t["met"]
+        for t in targets(results, ablation.targets, ablation.best.intruders)
+    }
+    out.update({("improves", n): v for n, v in improvements(ablation, results, tie_break).items()})
+    return out
+
+
+def fragile_verdicts(
+    ablation: ab.AblationConfig, window: int, tie_break: float
+) -> dict[tuple[str, str], dict[int, Any]]:
+    """Return the verdicts that leaving out one of the ablation's seeds changes."""
+    full = verdicts_of(ablation, ab.collect(ablation, window, with_best=True), tie_break)
+
+    def without(seed: int) -> dict[tuple[str, str], Any]:
+        fewer = ablation.model_copy(update={"seeds": [s for s in ablation.seeds if s != seed]})
+        return verdicts_of(fewer, ab.collect(fewer, window, with_best=True), tie_break)
+
+    if not stability.assessed(ablation.seeds):
+        return {}
+    return stability.flips(full, without, ablation.seeds)
+
+
+def _improvement_text(
+    ablation: ab.AblationConfig, fragile: dict[tuple[str, str], dict[int, Any]]
+) -> str:
+    if not stability.assessed(ablation.seeds):
+        return "not assessed"
+    names = [n for (kind, n) in fragile if kind == "improves"]
+    if not names:
+        return "every one holds without any one seed"
+    return "**fragile** for " + ", ".join(
+        f"`{n}` ({stability.changes_text(fragile[('improves', n)])})" for n in sorted(names)
+    )
+
+
 def render(
     ablation: ab.AblationConfig,
     base: Params,
     results: dict[str, list[dict[str, Any]]],
     best: ab.Departure | None,
     figure: str | None,
+    fragile: dict[tuple[str, str], dict[int, Any]] | None = None,
 ) -> str:
-    """Return the README's markdown."""
+    """Return the README's markdown; ``fragile`` is :func:`fragile_verdicts`."""
     budget = ", ".join(f"{m} {base.train.budget(m):,} steps" for m in MODELS)
     n_test = ablation.test_scenarios or base.generate.splits["test"].count
     parts = [
@@ -277,18 +336,24 @@ def render(
             "",
         ]
         verdicts = targets(results, ablation.targets, ablation.best.intruders)
+        fragile = fragile or {}
         parts += [
             markdown_table(
-                ["target", "met", "measured"],
+                ["target", "met", "measured", "without any one seed"],
                 [
                     [
                         t["target"],
                         "not run" if t["met"] is None else ("yes" if t["met"] else "no"),
                         t["why"],
+                        stability.stability_text(("target", t["target"]), fragile, ablation.seeds),
                     ]
                     for t in verdicts
                 ],
             ),
+            "",
+            stability.rule_text(ablation.seeds)
+            + " Here: the targets above, and whether each departure beats its model's base "
+            "(the selection's test: " + _improvement_text(ablation, fragile) + ").",
             "",
             "## How the best runs' test episodes failed",
             "",
@@ -324,6 +389,8 @@ def write_report(base: Params, ablation: ab.AblationConfig) -> list[Path]:
     if fig is not None:
         written.append(fig)
     readme = out / "README.md"
-    write_text(readme, render(ablation, base, results, best, fig.name if fig else None) + "\n")
+    fragile = fragile_verdicts(ablation, base.train.rolling_window, base.tune.tie_break_weight)
+    text = render(ablation, base, results, best, fig.name if fig else None, fragile)
+    write_text(readme, text + "\n")
     written.append(readme)
     return written

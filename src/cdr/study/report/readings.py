@@ -1,10 +1,514 @@
-"""``reports/readings/README.md``: each reading's verdict on each of the paper's claims."""
+"""``reports/readings/README.md``: each reading's verdict on each of the paper's claims.
+
+Everything is read from the plan (``studies/readings/plan.yaml``: the points, the readings, the
+rules, the runs; :mod:`cdr.study.readings`), the readings' runs (``studies/readings/runs/
+<reading>/``) and test metrics (``<report folder>/metrics/<reading>/``), and the reference
+row's runs (the study's tuned agent, ``studies/paper``). Each reading is judged by the same
+rules and code as ``reports/paper/`` (:func:`cdr.study.report.claims.paper_claims`), then:
+
+* a claim whose rule needs intruder counts or a model that the reading did not run is
+  ``not tested`` (:func:`tested`): the timing claims their count, the ordering two counts or
+  more, the comparisons their counts with both models; claim 1's rule ("every count trained")
+  runs on what there is, and a verdict on fewer counts than the paper's is shown with them;
+* every verdict is recomputed with each seed left out (:mod:`cdr.study.report.stability`);
+* the plan's rules decide which readings move a claim, which go to the confirm, which comes
+  closest to the paper's curves, and whether any reproduces them (:func:`assess`).
+
+Like the other reports it is deterministic: the same files give the same bytes.
+"""
 
 from __future__ import annotations
 
+import subprocess
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from cdr.common.atomic import write_text
+from cdr.outputs import results
+from cdr.outputs.aggregates import own_test_results
+from cdr.study.readings import Plan, departure, load_plan, reading_params
+from cdr.study.report import stability
+from cdr.study.report.claims import (
+    Claims,
+    compare_intervals,
+    convergence_episode,
+    final_training_success,
+    interval,
+    load_claims,
+    lookup,
+    paper_claims,
+    seed_mean_curve,
+)
+from cdr.study.report.text import fmt, fmt_ci, markdown_table
+
+#: The claims that say how the paper's curves look with one intruder: a reading reproduces the
+#: curves when it reproduces both (the plan's rule ``reproduces_the_curves``).
+CURVE_CLAIMS = ("success_converges", "success_speed")
+#: The model whose curves the paper draws.
+PAPER_MODEL = "cnn"
+#: The plan's rule ``confirm``: a reading whose CNN reaches this 1-intruder test success (mean
+#: over seeds) goes to the confirm even if it moves no claim.
+CONFIRM_SUCCESS = 0.9
+
+
+@dataclass
+class Row:
+    """One row of the report: a reading (or the reference) and what its runs gave."""
+
+    name: str
+    title: str
+    curves: pd.DataFrame
+    tests: pd.DataFrame
+    verdicts: dict[str, str] = field(default_factory=dict)
+    """Claim id -> verdict, after :func:`tested`."""
+    notes: dict[str, str] = field(default_factory=dict)
+    """Claim id -> a note shown with the verdict (the counts a partial verdict rests on)."""
+    flips: dict[str, dict[int, Any]] = field(default_factory=dict)
+    seeds: list[int] = field(default_factory=list)
+    planned: int = 0
+    finished: int = 0
+
+    @property
+    def ran(self) -> bool:
+        return not self.tests.empty or not self.curves.empty
+
+
+def _counts(curves: pd.DataFrame, tests: pd.DataFrame, model: str) -> set[int]:
+    """Return the intruder counts ``model`` has both curves and own-set test metrics for."""
+    trained = set(curves.loc[curves["model"] == model, "n_intruders"].astype(int))
+    own = tests[(tests["policy"] == model) & (tests["train_intruders"] == tests["n_intruders"])]
+    return trained & set(own["n_intruders"].astype(int))
+
+
+def tested(spec: Mapping[str, Any], curves: pd.DataFrame, tests: pd.DataFrame) -> bool:
+    """Return whether the runs can judge the claim ``spec`` (see the module docstring)."""
+    rule = spec["rule"]
+    if rule == "comparison":
+        a, b = spec["models"]
+        both = _counts(curves, tests, a) & _counts(curves, tests, b)
+        return set(spec["expected"]) <= both
+    counts = _counts(curves, tests, spec["model"])
+    if rule == "timing":
+        return spec["intruders"] in counts
+    if rule == "ordering":
+        return len(counts) >= 2
+    return bool(counts)  # final_rate: every count trained
+
+
+def judge(
+    curves: pd.DataFrame, tests: pd.DataFrame, window: int, claims: Claims
+) -> tuple[dict[str, str], dict[str, str]]:
+    """Return (verdicts, notes) by claim id: :func:`paper_claims`, then :func:`tested`."""
+    decided = paper_claims(curves, tests, window, claims)
+    verdicts, notes = {}, {}
+    for spec, claim in zip(claims.claims, decided, strict=True):
+        ok = tested(spec, curves, tests)
+        verdicts[spec["id"]] = claim.verdict if ok else "not tested"
+        if ok and spec["rule"] == "final_rate":
+            counts = sorted(_counts(curves, tests, spec["model"]))
+            if set(counts) != set(claims.intruders):
+                noun = "intruder" if counts == [1] else "intruders"
+                notes[spec["id"]] = f"{', '.join(map(str, counts))} {noun} only"
+    return verdicts, notes
+
+
+def load_row(
+    name: str, title: str, runs_dir: Path, metrics_dir: Path, window: int, claims: Claims
+) -> Row:
+    """Return the row of one reading: its curves and tests, verdicts and their stability."""
+    curves = results.load_training_curves(runs_dir, window)
+    tests = results.load_test_metrics(metrics_dir)
+    row = Row(name, title, curves, tests)
+    if not row.ran:
+        return row
+    row.verdicts, row.notes = judge(curves, tests, window, claims)
+    row.seeds = stability.seeds_of(curves, tests)
+
+    def without(seed: int) -> dict[str, str]:
+        c, t = stability.without_seed(curves, tests, seed)
+        return judge(c, t, window, claims)[0]
+
+    if stability.assessed(row.seeds):
+        row.flips = stability.flips(row.verdicts, without, row.seeds)
+    return row
+
+
+# --------------------------------------------------------------------------------------------
+# Numbers and the plan's rules
+# --------------------------------------------------------------------------------------------
+
+
+def key_numbers(row: Row, model: str, k: int, window: int, claims: Claims) -> dict[str, Any]:
+    """Return ``model``'s numbers with ``k`` intruders in ``row``: final training success
+    (seed mean), test success and CRR (seed mean and interval), and the episodes at which the
+    seed-mean rolling success and CRR first stay at or above the converged threshold."""
+    out: dict[str, Any] = {"n_seeds": 0}
+    final = final_training_success(row.curves, window)
+    final = final[(final["model"] == model) & (final["n_intruders"] == k)]
+    if not final.empty:
+        out["final_success"] = float(final["final_success"].mean())
+        out["episodes"] = int(final["episodes"].min())
+        out["n_seeds"] = len(final)
+    own = own_test_results(row.tests)
+    hit = lookup(own, model, k)
+    if hit is not None:
+        for stat in ("success_rate", "crr"):
+            out[stat] = float(hit[stat])
+            out[f"{stat}_ci"] = interval(hit, stat)
+    mean = seed_mean_curve(row.curves, model, k) if not final.empty else pd.DataFrame()
+    for stat in ("success_rate", "crr"):
+        out[f"{stat}_converged"] = (
+            None
+            if mean.empty
+            else convergence_episode(mean["episode"], mean[stat], claims.converged, claims.rounding)
+        )
+    return out
+
+
+@dataclass(frozen=True)
+class Assessment:
+    """What the plan's rules say about the screen's readings."""
+
+    moves: dict[str, list[str]]
+    """Reading -> why it moves a claim (empty: it does not)."""
+    confirm: list[str]
+    """The readings the confirm runs."""
+    reproduces: list[str]
+    """The readings that reproduce the paper's curves."""
+    closest: str | None
+    """The reading whose CNN has the highest final 1-intruder training success."""
+
+
+def assess(rows: Sequence[Row], base: str, numbers: Mapping[str, Mapping[str, Any]]) -> Assessment:
+    """Apply the plan's rules (``moves_a_claim``, ``confirm``, ``closest``,
+    ``reproduces_the_curves``) to the rows that ran; ``numbers`` are each reading's CNN
+    :func:`key_numbers` with one intruder."""
+    by_name = {r.name: r for r in rows if r.ran}
+    ref = by_name.get(base)
+    moves: dict[str, list[str]] = {}
+    for name, row in by_name.items():
+        if name == base or ref is None:
+            continue
+        why = [
+            f"claim {i} {ref.verdicts[c]} -> {v}"
+            for i, (c, v) in enumerate(row.verdicts.items(), 1)
+            if v != ref.verdicts.get(c) and "not tested" not in (v, ref.verdicts.get(c))
+        ]
+        ours, theirs = numbers[name], numbers[base]
+        if "success_rate_ci" in ours and "success_rate_ci" in theirs:
+            if compare_intervals(ours["success_rate_ci"], theirs["success_rate_ci"]) == "better":
+                why.append("CNN test success above the base's")
+        moves[name] = why
+    confirm = [
+        n
+        for n in by_name
+        if n != base and (moves.get(n) or numbers[n].get("success_rate", 0.0) >= CONFIRM_SUCCESS)
+    ]
+    reproduces = [
+        n
+        for n, r in by_name.items()
+        if all(r.verdicts.get(c) == "reproduced" for c in CURVE_CLAIMS)
+    ]
+    finals = {n: numbers[n]["final_success"] for n in by_name if "final_success" in numbers[n]}
+    closest = max(sorted(finals), key=lambda n: finals[n]) if finals else None
+    return Assessment(moves, confirm, reproduces, closest)
+
+
+# --------------------------------------------------------------------------------------------
+# Rendering
+# --------------------------------------------------------------------------------------------
+
+
+def _cell(row: Row, claim_id: str) -> str:
+    if not row.ran:
+        return "not run"
+    verdict = row.verdicts[claim_id]
+    text = f"**{verdict}**" if verdict != "not tested" else verdict
+    if claim_id in row.notes:
+        text += f" ({row.notes[claim_id]})"
+    if verdict != "not tested" and stability.assessed(row.seeds) and row.flips.get(claim_id):
+        text += f", fragile ({stability.changes_text(row.flips[claim_id])})"
+    return text
+
+
+def _episode(value: int | None) -> str:
+    return "never" if value is None else f"{value:,}"
+
+
+def _numbers_cells(n: Mapping[str, Any]) -> list[str]:
+    if not n.get("n_seeds") and "success_rate" not in n:
+        return ["not run"] * 5
+    test = fmt_ci(n["success_rate"], *n["success_rate_ci"]) if "success_rate" in n else "not run"
+    crr = fmt_ci(n["crr"], *n["crr_ci"]) if "crr" in n else "not run"
+    return [
+        fmt(n.get("final_success")),
+        test,
+        crr,
+        _episode(n.get("success_rate_converged")),
+        _episode(n.get("crr_converged")),
+    ]
+
+
+def _first_commit(path: Path) -> str:
+    """Return ``<short sha> (<date>)`` of the commit that added ``path``, or ``unknown``."""
+    try:
+        out = subprocess.run(
+            ["git", "log", "--diff-filter=A", "--format=%h %cs", "--", str(path)],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout.split("\n")
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+    lines = [line for line in out if line.strip()]
+    if not lines:
+        return "unknown"
+    sha, date = lines[-1].split()
+    return f"`{sha}` ({date})"
+
+
+def _answer(
+    plan: Plan, a: Assessment, numbers: Mapping[str, Mapping[str, Any]], claims: Claims
+) -> str:
+    if a.closest is None:
+        return "No reading has finished a run yet, so the question has no answer yet."
+    if a.reproduces:
+        first = ", ".join(f"`{n}`" for n in a.reproduces)
+        lead = f"Yes: {first} reproduce the paper's 1-intruder curves (claims 1 and 3)."
+    else:
+        lead = (
+            "No reading run so far reproduces the paper's curves: none has its CNN converge "
+            f"to 100% (>= {claims.converged:.2f}) with 1 intruder by about "
+            f"{claims.spec('success_speed')['episodes']:,} episodes."
+        )
+    n = numbers[a.closest]
+    gap = claims.converged - n["final_success"]
+    reach = n.get("success_rate_converged")
+    point = plan.points[plan.readings[a.closest].point].title.lower()
+    close = (
+        f" The closest is `{a.closest}` ({point}): "
+        f"final training success {fmt(n['final_success'])}, "
+        + (
+            f"{fmt(gap)} below the {claims.converged:.2f} that counts as converged"
+            if gap > 0
+            else f"at or above {claims.converged:.2f}"
+        )
+        + ", and its seed-mean rolling success "
+        + ("never stays at or above it" if reach is None else f"stays there from episode {reach:,}")
+        + f"; the base's final training success is {fmt(numbers[plan.base].get('final_success'))}."
+    )
+    return lead + close
+
+
+def render(
+    plan: Plan,
+    plan_path: Path,
+    rows: Sequence[Row],
+    reference: Row,
+    numbers: Mapping[str, Mapping[str, Any]],
+    reference_numbers: Mapping[str, Any],
+    claims: Claims,
+    window: int,
+) -> str:
+    """Return the report's markdown."""
+    a = assess(rows, plan.base, numbers)
+    ids = [spec["id"] for spec in claims.claims]
+    header = ["Reading", "Point", *(f"Claim {i}" for i in range(1, len(ids) + 1))]
+    table = [
+        [f"`{r.name}`", plan.points[plan.readings[r.name].point].title, *(_cell(r, c) for c in ids)]
+        for r in rows
+    ]
+    table.append(
+        [
+            "reference",
+            plan.reference.title,
+            *(_cell(reference, c) for c in ids),
+        ]
+    )
+    claim_list = [f"{i}. {spec['title'].format(**spec)}" for i, spec in enumerate(claims.claims, 1)]
+    base_params = reading_params(plan_path, plan.base)
+    lines = [
+        "# Is it the paper or our reading?",
+        "",
+        "Generated by `cdr readings report` (stage `report` of `studies/readings/dvc.yaml`); "
+        "do not edit. The paper's claims under every plausible reading of what the paper "
+        "leaves open (issue 23). **The base** is the paper's own agent, Table 1's "
+        "hyperparameters (the `paper` preset), on the study's environment; each reading "
+        "departs from it in one way. The study's tuned agent, whose runs the committed "
+        "verdicts use (reports/paper), is the reference row.",
+        "",
+        f"The readings, their sentences and the rules below were committed in "
+        f"`{plan_path.as_posix()}` at {_first_commit(plan_path)}, before any of this study's "
+        f"runs (the first run recorded: {_first_commit(plan_path.parent / 'runs')}).",
+        "",
+        f"Every run: {base_params.train.episodes:,} episodes"
+        if base_params.train.episodes
+        else "Every run: the base's step budget",
+    ]
+    lines[-1] += (
+        f" of the training set with {plan.screen.counts()[0]} intruder(s) at the screen "
+        f"(seeds {', '.join(map(str, plan.screen.seeds))}), tested greedily on all "
+        "scenarios of its own count's test set."
+    )
+    lines += [
+        "",
+        "## The verdicts, reading by claim",
+        "",
+        "The claims:",
+        "",
+        *claim_list,
+        "",
+        "Each cell is the verdict under the same rules and code as `reports/paper/`, "
+        '"not tested" where the reading\'s runs cannot judge the claim (claims 4-6 need '
+        'several intruder counts, or both models), and "not run" where its runs have not '
+        "finished. " + stability.rule_text(sorted({s for r in rows for s in r.seeds})),
+        "",
+        markdown_table(header, table),
+        "",
+        "## The answer",
+        "",
+        _answer(plan, a, numbers, claims),
+        "",
+        "## Key numbers (CNN-DQN, 1 intruder)",
+        "",
+        f"Final training success: successful episodes among each run's last {window}, mean "
+        "over seeds. Test success and CRR: mean over seeds with its 95% stratified bootstrap "
+        f"interval. Converges: the first episode from which the seed-mean rolling rate stays "
+        f">= {claims.converged:.2f}. The paper: 100% success by about "
+        f"{claims.spec('success_speed')['episodes']:,} episodes and CRR by about "
+        f"{claims.spec('crr_converges')['episodes']:,}.",
+        "",
+        markdown_table(
+            [
+                "Reading",
+                "seeds",
+                "final training success",
+                "test success",
+                "test CRR",
+                "success converges",
+                "CRR converges",
+            ],
+            [
+                [
+                    f"`{r.name}`",
+                    str(numbers[r.name].get("n_seeds", 0)),
+                    *_numbers_cells(numbers[r.name]),
+                ]
+                for r in rows
+            ]
+            + [
+                [
+                    "reference",
+                    str(reference_numbers.get("n_seeds", 0)),
+                    *_numbers_cells(reference_numbers),
+                ]
+            ],
+        ),
+        "",
+        "## What the plan's rules say",
+        "",
+    ]
+    for name in (r.name for r in rows if r.ran and r.name != plan.base):
+        why = a.moves.get(name) or []
+        lines.append(
+            f"- `{name}`: "
+            + ("moves a claim (" + "; ".join(why) + ")" if why else "moves no claim")
+            + ("; goes to the confirm." if name in a.confirm else ".")
+        )
+    not_run = [r.name for r in rows if r.finished < r.planned]
+    lines += [
+        "",
+        "The confirm (the readings above that go to it, with seeds "
+        + ", ".join(map(str, plan.confirm.seeds))
+        + " and "
+        + ", ".join(map(str, plan.confirm.counts()))
+        + " "
+        "intruders) and any combination of readings are run in a later part; the plan's run "
+        "list says which runs exist."
+        if a.confirm
+        else "No reading run so far goes to the confirm.",
+        "",
+        "## The points and their readings",
+        "",
+    ]
+    for point in plan.points.values():
+        lines += [
+            f"### {point.title}",
+            "",
+            f"- The paper: {point.paper}",
+            f"- The study: {point.study}",
+        ]
+        for name, what in point.readings.items():
+            changed = departure(plan_path, name, plan.base)
+            sets = (
+                "; ".join(f"`{k}`: {old!r} -> {new!r}" for k, (old, new) in changed.items())
+                or "nothing (the base)"
+            )
+            lines.append(f"- `{name}`: {what}. Sets {sets}.")
+        lines.append("")
+    lines += [
+        "## The rules (fixed before the runs)",
+        "",
+        *(
+            f"- **{name}**{' (added after the data)' if name in plan.added_after_data else ''}: "
+            f"{text}"
+            for name, text in plan.rules.items()
+        ),
+        "",
+        "## What was run",
+        "",
+        markdown_table(
+            ["Reading", "runs planned", "runs finished (trained and tested)"],
+            [[f"`{r.name}`", str(r.planned), str(r.finished)] for r in rows],
+        ),
+        "",
+        (
+            "Not finished yet: " + ", ".join(f"`{n}`" for n in not_run) + ". `cdr repro "
+            "studies/readings/dvc.yaml` (or `python tools/run_in_parts.py`) runs what is left."
+        )
+        if not_run
+        else "Every planned run finished.",
+    ]
+    return "\n".join(lines)
+
+
+def _finished(plan: Plan, name: str, runs_dir: Path, metrics_dir: Path) -> int:
+    done = 0
+    for run in plan.runs_of(name):
+        summary = runs_dir / name / run.label() / "summary.json"
+        test = metrics_dir / name / run.label() / f"test_{run.intruders}.json"
+        done += summary.is_file() and test.is_file()
+    return done
 
 
 def write_report(plan_path: str | Path, out: str | Path) -> list[Path]:
-    """Write the readings report; return the paths written."""
-    raise NotImplementedError("the readings report is not written yet")
+    """Write the readings report to ``out`` from the plan at ``plan_path``; return ``[out]``.
+
+    The readings' runs are read from ``<plan folder>/runs/<reading>``, their test metrics
+    from ``<out folder>/metrics/<reading>``.
+    """
+    plan_path, out = Path(plan_path), Path(out)
+    plan = load_plan(plan_path)
+    claims = load_claims()
+    window = reading_params(plan_path, plan.base).train.rolling_window
+    runs_dir, metrics_dir = plan_path.parent / "runs", out.parent / "metrics"
+    rows = []
+    for name in plan.readings:
+        title = plan.points[plan.readings[name].point].title
+        row = load_row(name, title, runs_dir / name, metrics_dir / name, window, claims)
+        row.planned = len(plan.runs_of(name))
+        row.finished = _finished(plan, name, runs_dir, metrics_dir)
+        rows.append(row)
+    ref = plan.reference
+    reference = load_row(
+        "reference", ref.title, Path(ref.runs_dir), Path(ref.metrics_dir), window, claims
+    )
+    k = plan.screen.counts()[0]
+    numbers = {r.name: key_numbers(r, PAPER_MODEL, k, window, claims) for r in rows}
+    reference_numbers = key_numbers(reference, PAPER_MODEL, k, window, claims)
+    text = render(plan, plan_path, rows, reference, numbers, reference_numbers, claims, window)
+    return [write_text(out, text + "\n")]

@@ -22,6 +22,7 @@ from cdr.study.report.claims import (
     lookup,
     own_test_results,
 )
+from cdr.study.report.stability import changes_text
 from cdr.study.report.text import (
     NOT_RUN,
     fmt,
@@ -292,13 +293,43 @@ def _compared(verdict: Comparison) -> str:
     return f"**{phrase}**"
 
 
-def baseline_verdicts(tests: pd.DataFrame, baselines: Sequence[str]) -> list[str]:
-    """Return one sentence per (learned agent, intruders, baseline): success rate and CRR verdicts.
+#: The statistics an agent is judged on against a baseline, with their names in the report.
+BASELINE_STATISTICS = (("success_rate", "success rate"), ("crr", "CRR"))
+
+
+def baseline_comparisons(
+    tests: pd.DataFrame, baselines: Sequence[str]
+) -> dict[tuple[str, int, str, str], Comparison]:
+    """Return ``{(agent, intruders, baseline, statistic): verdict}`` for every learned agent on
+    its own test set against every baseline tested there, on :data:`BASELINE_STATISTICS`.
 
     Judged by :func:`compare_intervals` on the agent's 95% stratified bootstrap interval of the
     mean over seeds and the baseline's episode-bootstrap interval.
     """
     own = own_test_results(tests)
+    out: dict[tuple[str, int, str, str], Comparison] = {}
+    for _, agent in own[own["policy"].isin(MODELS)].iterrows():
+        for baseline in baselines:
+            ref = lookup(own, baseline, agent["k"])
+            if ref is None:
+                continue
+            for stat, _ in BASELINE_STATISTICS:
+                key = (str(agent["policy"]), int(agent["k"]), baseline, stat)
+                out[key] = compare_intervals(interval(agent, stat), interval(ref, stat))
+    return out
+
+
+def baseline_verdicts(
+    tests: pd.DataFrame,
+    baselines: Sequence[str],
+    fragile: Mapping[tuple[str, int, str, str], Mapping[int, Any]] | None = None,
+) -> list[str]:
+    """Return one sentence per (learned agent, intruders, baseline): success rate and CRR verdicts
+    (:func:`baseline_comparisons`), each marked where ``fragile`` (:mod:`.stability`) says
+    leaving out one seed changes it."""
+    own = own_test_results(tests)
+    verdicts = baseline_comparisons(tests, baselines)
+    fragile = fragile or {}
     sentences = []
     for _, agent in own[own["policy"].isin(MODELS)].iterrows():
         for baseline in baselines:
@@ -306,11 +337,14 @@ def baseline_verdicts(tests: pd.DataFrame, baselines: Sequence[str]) -> list[str
             if ref is None:
                 continue
             parts = []
-            for stat, name in (("success_rate", "success rate"), ("crr", "CRR")):
-                verdict = compare_intervals(interval(agent, stat), interval(ref, stat))
+            for stat, name in BASELINE_STATISTICS:
+                key = (str(agent["policy"]), int(agent["k"]), baseline, stat)
+                mark = ""
+                if fragile.get(key):
+                    mark = f" (**fragile**: {changes_text(fragile[key])})"
                 parts.append(
-                    f"{_compared(verdict)} `{baseline}` on {name} "
-                    f"({row_text(agent, stat)} vs {row_text(ref, stat)})"
+                    f"{_compared(verdicts[key])} `{baseline}` on {name} "
+                    f"({row_text(agent, stat)} vs {row_text(ref, stat)}){mark}"
                 )
             sentences.append(
                 f"With {intruders(agent['k'])}, `{agent['policy']}` is " + " and ".join(parts) + "."
@@ -318,27 +352,30 @@ def baseline_verdicts(tests: pd.DataFrame, baselines: Sequence[str]) -> list[str
     return sentences
 
 
-def verdicts_section(tests: pd.DataFrame, baselines: Sequence[str]) -> str:
-    """Return the "Learned agents against the MVP baselines" section."""
-    sentences = baseline_verdicts(tests, baselines)
+def verdicts_section(
+    tests: pd.DataFrame,
+    baselines: Sequence[str],
+    fragile: Mapping[tuple[str, int, str, str], Mapping[int, Any]] | None = None,
+    stability_rule: str = "",
+) -> str:
+    """Return the "Learned agents against the MVP baselines" section; ``fragile`` and
+    ``stability_rule`` come from :mod:`cdr.study.report.stability`."""
+    sentences = baseline_verdicts(tests, baselines, fragile)
     names = " or ".join(f"`{b}`" for b in baselines)
     body = (
         "\n".join(f"- {s}" for s in sentences)
         if sentences
         else not_run(f"needs test metrics of a learned agent and of {names}")
     )
-    return "\n".join(
-        [
-            "## Learned agents against the MVP baselines",
-            "",
-            "Rule: **better** when the learned agent's 95% stratified bootstrap interval of the "
-            "mean over seeds (rliable 1.2.0; Agarwal et al. 2021) lies entirely above the "
-            "baseline's 95% bootstrap interval over test episodes, **worse** when entirely "
-            "below, **not distinguishable** when they overlap.",
-            "",
-            body,
-        ]
+    rule = (
+        "Rule: **better** when the learned agent's 95% stratified bootstrap interval of the "
+        "mean over seeds (rliable 1.2.0; Agarwal et al. 2021) lies entirely above the "
+        "baseline's 95% bootstrap interval over test episodes, **worse** when entirely "
+        "below, **not distinguishable** when they overlap."
     )
+    if stability_rule and sentences:
+        rule += " " + stability_rule
+    return "\n".join(["## Learned agents against the MVP baselines", "", rule, "", body])
 
 
 def generalization_table(tests: pd.DataFrame, model: str) -> str:
@@ -504,19 +541,32 @@ def hyperparameters_section(
 # --------------------------------------------------------------------------------------------
 
 
-def claims_section(decided: Sequence[Claim], params: Params, claims: Claims) -> str:
-    """Return the "The paper's claims" section: a summary table, then each claim in full."""
+def claims_section(
+    decided: Sequence[Claim],
+    params: Params,
+    claims: Claims,
+    stability: Sequence[str] | None = None,
+    stability_rule: str = "",
+) -> str:
+    """Return the "The paper's claims" section: a summary table, then each claim in full.
+
+    ``stability`` (one cell per claim, :func:`cdr.study.report.stability.stability_text`) adds
+    a column saying whether each verdict holds with any one seed left out.
+    """
+    header = ["#", "Claim", "Verdict"]
+    rows = [[str(i), c.statement, f"**{c.verdict}**"] for i, c in enumerate(decided, 1)]
+    if stability is not None:
+        header.append("Without any one seed")
+        rows = [[*row, cell] for row, cell in zip(rows, stability, strict=True)]
     lines = [
         "## The paper's claims",
         "",
         f"The paper's training curves run to about {claims.training_episodes:,} episodes; this "
         f"study's budget is {_budget_text(params.train)} (see What was run). A rate "
-        f"counts as converged to 100% at >= {claims.converged:.2f}.",
+        f"counts as converged to 100% at >= {claims.converged:.2f}."
+        + (f" {stability_rule}" if stability is not None and stability_rule else ""),
         "",
-        markdown_table(
-            ["#", "Claim", "Verdict"],
-            [[str(i), c.statement, f"**{c.verdict}**"] for i, c in enumerate(decided, 1)],
-        ),
+        markdown_table(header, rows),
     ]
     for i, c in enumerate(decided, 1):
         lines += [
@@ -527,6 +577,8 @@ def claims_section(decided: Sequence[Claim], params: Params, claims: Claims) -> 
             f"- Measured: {c.measured}",
             f"- Rule: {c.rule}",
         ]
+        if stability is not None:
+            lines.append(f"- Without any one seed: {stability[i - 1]}")
     return "\n".join(lines)
 
 
