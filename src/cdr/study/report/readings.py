@@ -448,7 +448,8 @@ def render(
                 "; ".join(f"`{k}`: {old!r} -> {new!r}" for k, (old, new) in changed.items())
                 or "nothing (the base)"
             )
-            lines.append(f"- `{name}`: {what}. Sets {sets}.")
+            # A heading of its own, so that the README's deviations link to it (#<name>).
+            lines += ["", f"#### `{name}`", "", f"{what[0].upper()}{what[1:]}. Sets {sets}."]
         lines.append("")
     lines += [
         "## The rules (fixed before the runs)",
