@@ -28,6 +28,7 @@ from typing import Any
 import pandas as pd
 
 from cdr.common.atomic import write_text
+from cdr.common.names import MODELS
 from cdr.outputs import results
 from cdr.outputs.aggregates import own_test_results
 from cdr.study.readings import Plan, departure, load_plan, reading_params
@@ -50,6 +51,8 @@ from cdr.study.report.text import fmt, fmt_ci, markdown_table
 CURVE_CLAIMS = ("success_converges", "success_speed")
 #: The model whose curves the paper draws.
 PAPER_MODEL = "cnn"
+#: The models' names in the report's headings.
+MODEL_NAMES = {"cnn": "CNN-DQN (images)", "mlp": "MLP-DQN (positions)"}
 #: The plan's rule ``confirm``: a reading whose CNN reaches this 1-intruder test success (mean
 #: over seeds) goes to the confirm even if it moves no claim.
 CONFIRM_SUCCESS = 0.9
@@ -304,17 +307,39 @@ def _answer(
     return lead + close
 
 
+def _numbers_table(
+    rows: Sequence[Row], numbers: Mapping[str, Mapping[str, Any]], reference: Mapping[str, Any]
+) -> str:
+    header = [
+        "Reading",
+        "seeds",
+        "final training success",
+        "test success",
+        "test CRR",
+        "success converges",
+        "CRR converges",
+    ]
+    body = [
+        [f"`{r.name}`", str(numbers[r.name].get("n_seeds", 0)), *_numbers_cells(numbers[r.name])]
+        for r in rows
+        if r.name in numbers
+    ]
+    body.append(["reference", str(reference.get("n_seeds", 0)), *_numbers_cells(reference)])
+    return markdown_table(header, body)
+
+
 def render(
     plan: Plan,
     plan_path: Path,
     rows: Sequence[Row],
     reference: Row,
-    numbers: Mapping[str, Mapping[str, Any]],
-    reference_numbers: Mapping[str, Any],
+    tables: Mapping[str, tuple[Mapping[str, Mapping[str, Any]], Mapping[str, Any]]],
     claims: Claims,
     window: int,
 ) -> str:
-    """Return the report's markdown."""
+    """Return the report's markdown. ``tables``: per model, each reading's and the reference's
+    :func:`key_numbers`; the paper's model (:data:`PAPER_MODEL`) first, which the rules use."""
+    numbers = tables[PAPER_MODEL][0]
     a = assess(rows, plan.base, numbers)
     ids = [spec["id"] for spec in claims.claims]
     header = ["Reading", "Point", *(f"Claim {i}" for i in range(1, len(ids) + 1))]
@@ -373,7 +398,7 @@ def render(
         "",
         _answer(plan, a, numbers, claims),
         "",
-        "## Key numbers (CNN-DQN, 1 intruder)",
+        "## Key numbers (1 intruder)",
         "",
         f"Final training success: successful episodes among each run's last {window}, mean "
         "over seeds. Test success and CRR: mean over seeds with its 95% stratified bootstrap "
@@ -382,33 +407,15 @@ def render(
         f"{claims.spec('success_speed')['episodes']:,} episodes and CRR by about "
         f"{claims.spec('crr_converges')['episodes']:,}.",
         "",
-        markdown_table(
-            [
-                "Reading",
-                "seeds",
-                "final training success",
-                "test success",
-                "test CRR",
-                "success converges",
-                "CRR converges",
-            ],
-            [
-                [
-                    f"`{r.name}`",
-                    str(numbers[r.name].get("n_seeds", 0)),
-                    *_numbers_cells(numbers[r.name]),
-                ]
-                for r in rows
-            ]
-            + [
-                [
-                    "reference",
-                    str(reference_numbers.get("n_seeds", 0)),
-                    *_numbers_cells(reference_numbers),
-                ]
-            ],
-        ),
-        "",
+    ]
+    for model, (by_reading, ref_numbers) in tables.items():
+        lines += [
+            f"### {MODEL_NAMES.get(model, model)}",
+            "",
+            _numbers_table(rows, by_reading, ref_numbers),
+            "",
+        ]
+    lines += [
         "## What the plan's rules say",
         "",
     ]
@@ -509,7 +516,17 @@ def write_report(plan_path: str | Path, out: str | Path) -> list[Path]:
         "reference", ref.title, Path(ref.runs_dir), Path(ref.metrics_dir), window, claims
     )
     k = plan.screen.counts()[0]
-    numbers = {r.name: key_numbers(r, PAPER_MODEL, k, window, claims) for r in rows}
-    reference_numbers = key_numbers(reference, PAPER_MODEL, k, window, claims)
-    text = render(plan, plan_path, rows, reference, numbers, reference_numbers, claims, window)
+    models = [PAPER_MODEL, *(m for m in MODELS if m != PAPER_MODEL)]
+    tables = {
+        m: (
+            {
+                r.name: key_numbers(r, m, k, window, claims)
+                for r in rows
+                if m in plan.readings[r.name].models
+            },
+            key_numbers(reference, m, k, window, claims),
+        )
+        for m in models
+    }
+    text = render(plan, plan_path, rows, reference, tables, claims, window)
     return [write_text(out, text + "\n")]
