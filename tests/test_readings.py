@@ -134,6 +134,10 @@ def synthetic(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
             _test(metrics / "base", label, 1, 0.2)
             _run(runs / "lr_atari", label, first)
             _test(metrics / "lr_atari", label, 1, 0.99 if model == "cnn" else 0.97)
+            # eps0_text: trained, but only one run tested; another still training.
+            _run(runs / "eps0_text", label, first)
+    _test(metrics / "eps0_text", "cnn_1_s0", 1, 0.99)
+    (runs / "eps0_text" / "mlp_1_s1" / "summary.json").unlink()
     monkeypatch.chdir(tmp_path)  # the plan's reference paths are relative to the root
     return tmp_path
 
@@ -152,13 +156,16 @@ def test_the_report_judges_each_reading_and_answers_the_question(synthetic: Path
     # Claim 1 on one intruder only, claims 2 and 3 in time; 4-6 need more counts.
     assert "**reproduced** (1 intruder only)" in ours
     assert ours.count("**reproduced**") == 3 and ours.count("not tested") == 3
-    assert rows["eps0_text"].count("not run") == 6
-    assert "Yes: `lr_atari` reproduce the paper's 1-intruder curves" in text
+    # One finished run of four: its verdicts are shown as partial, and no rule judges it.
+    assert rows["eps0_text"].count("(partial: 1 of 4 runs)") == 6
+    assert "- `eps0_text`: 1 of 4 runs finished; judged by the rules once all have." in text
+    assert rows["reward_paper_terms"].count("not run") == 6
+    assert "Yes: `lr_atari` reproduces the paper's 1-intruder curves" in text
     assert "The closest is `lr_atari` (the learning rate): final training success 1.000" in text
     assert "- `lr_atari`: moves a claim (claim 1 not reproduced -> reproduced" in text
     assert "goes to the confirm." in text
     assert "`agent.learning_rate`: 0.025 -> 0.00025" in text
-    assert "Not finished yet: `eps_linear_episode`" in text
+    assert "Not finished yet: `eps_linear_episode`" in text and "`eps0_text`" in text
     # The same files give the same bytes.
     again = write_report("studies/readings/plan.yaml", "reports/readings/README.md")[0]
     assert again.read_text() == text

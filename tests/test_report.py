@@ -677,7 +677,13 @@ def test_a_verdict_that_one_seed_decides_is_marked_fragile(tmp_path):
     params = _params().model_copy(deep=True)
     params.train.seeds = [0, 1, 2]
     out = build_report(
-        params, runs, metrics, tmp_path / "f", tmp_path / "t.yaml", tmp_path / "t", tmp_path / "R.md"
+        params,
+        runs,
+        metrics,
+        tmp_path / "f",
+        tmp_path / "t.yaml",
+        tmp_path / "t",
+        tmp_path / "R.md",
     ).read_text()
     sentence = next(s for s in out.splitlines() if s.startswith("- With 1 intruder, `cnn`"))
     assert "**not distinguishable from** `mvp` on success rate" in sentence

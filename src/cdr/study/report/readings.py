@@ -19,6 +19,7 @@ Like the other reports it is deterministic: the same files give the same bytes.
 
 from __future__ import annotations
 
+import math
 import subprocess
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -28,9 +29,10 @@ from typing import Any
 import pandas as pd
 
 from cdr.common.atomic import write_text
-from cdr.common.names import MODELS
+from cdr.common.names import MODELS, SUMMARY, run_label
 from cdr.outputs import results
 from cdr.outputs.aggregates import own_test_results
+from cdr.outputs.results import RunId
 from cdr.study.readings import Plan, departure, load_plan, reading_params
 from cdr.study.report import stability
 from cdr.study.report.claims import (
@@ -71,13 +73,21 @@ class Row:
     notes: dict[str, str] = field(default_factory=dict)
     """Claim id -> a note shown with the verdict (the counts a partial verdict rests on)."""
     flips: dict[str, dict[int, Any]] = field(default_factory=dict)
+    one_intruder: dict[str, str] = field(default_factory=dict)
+    """Claim id -> verdict on the 1-intruder runs alone (the rule ``reproduces_the_curves``)."""
     seeds: list[int] = field(default_factory=list)
     planned: int = 0
     finished: int = 0
 
     @property
     def ran(self) -> bool:
-        return not self.tests.empty or not self.curves.empty
+        """Whether any of its runs finished (trained and tested)."""
+        return self.finished > 0
+
+    @property
+    def complete(self) -> bool:
+        """Whether every planned run finished (the reference: always, when it ran)."""
+        return self.ran and self.finished >= self.planned
 
 
 def _counts(curves: pd.DataFrame, tests: pd.DataFrame, model: str) -> set[int]:
@@ -112,23 +122,55 @@ def judge(
         ok = tested(spec, curves, tests)
         verdicts[spec["id"]] = claim.verdict if ok else "not tested"
         if ok and spec["rule"] == "final_rate":
-            counts = sorted(_counts(curves, tests, spec["model"]))
+            model = spec["model"]
+            trained = curves.loc[curves["model"] == model, "n_intruders"].astype(int)
+            own = tests[
+                (tests["policy"] == model) & (tests["train_intruders"] == tests["n_intruders"])
+            ]
+            counts = sorted({*trained, *own["n_intruders"].astype(int)})
             if set(counts) != set(claims.intruders):
                 noun = "intruder" if counts == [1] else "intruders"
                 notes[spec["id"]] = f"{', '.join(map(str, counts))} {noun} only"
     return verdicts, notes
 
 
+def finished_labels(runs_dir: Path, metrics_dir: Path) -> set[str]:
+    """Return the runs (``<model>_<n>_s<seed>``) that finished: trained (``summary.json``)
+    and tested on their own count's set. A run still training, or trained and not yet
+    tested, is left out of every verdict."""
+    done = set()
+    for summary in sorted(runs_dir.glob(f"*/{SUMMARY}")) if runs_dir.is_dir() else []:
+        run = RunId.try_parse(summary.parent.name)
+        own = metrics_dir / summary.parent.name / f"test_{run.n_intruders}.json" if run else None
+        if own is not None and own.is_file():
+            done.add(summary.parent.name)
+    return done
+
+
 def load_row(
     name: str, title: str, runs_dir: Path, metrics_dir: Path, window: int, claims: Claims
 ) -> Row:
-    """Return the row of one reading: its curves and tests, verdicts and their stability."""
+    """Return the row of one reading: its finished runs' curves and tests (:func:`
+    finished_labels`), verdicts and their stability."""
+    done = finished_labels(runs_dir, metrics_dir)
     curves = results.load_training_curves(runs_dir, window)
     tests = results.load_test_metrics(metrics_dir)
+    if not curves.empty:
+        labels = [
+            run_label(m, int(k), int(s))
+            for m, k, s in zip(curves["model"], curves["n_intruders"], curves["seed"], strict=True)
+        ]
+        curves = curves[[label in done for label in labels]]
+    learned = tests["policy"].isin(MODELS) if not tests.empty else None
+    if learned is not None:
+        tests = tests[~learned | tests["label"].isin(done)]
     row = Row(name, title, curves, tests)
+    row.finished = len(done)
     if not row.ran:
         return row
     row.verdicts, row.notes = judge(curves, tests, window, claims)
+    one = curves[curves["n_intruders"] == 1], tests[tests["n_intruders"] == 1]
+    row.one_intruder = judge(*one, window, claims)[0]
     row.seeds = stability.seeds_of(curves, tests)
 
     def without(seed: int) -> dict[str, str]:
@@ -188,9 +230,10 @@ class Assessment:
 
 def assess(rows: Sequence[Row], base: str, numbers: Mapping[str, Mapping[str, Any]]) -> Assessment:
     """Apply the plan's rules (``moves_a_claim``, ``confirm``, ``closest``,
-    ``reproduces_the_curves``) to the rows that ran; ``numbers`` are each reading's CNN
-    :func:`key_numbers` with one intruder."""
-    by_name = {r.name: r for r in rows if r.ran}
+    ``reproduces_the_curves``) to the readings whose planned runs all finished; ``numbers`` are
+    each reading's CNN :func:`key_numbers` with one intruder. A reading is compared with the
+    base only once the base is complete too (``moves`` then has an entry for it)."""
+    by_name = {r.name: r for r in rows if r.complete}
     ref = by_name.get(base)
     moves: dict[str, list[str]] = {}
     for name, row in by_name.items():
@@ -214,9 +257,13 @@ def assess(rows: Sequence[Row], base: str, numbers: Mapping[str, Mapping[str, An
     reproduces = [
         n
         for n, r in by_name.items()
-        if all(r.verdicts.get(c) == "reproduced" for c in CURVE_CLAIMS)
+        if all(r.one_intruder.get(c) == "reproduced" for c in CURVE_CLAIMS)
     ]
-    finals = {n: numbers[n]["final_success"] for n in by_name if "final_success" in numbers[n]}
+    finals = {
+        n: numbers[n]["final_success"]
+        for n in by_name
+        if not math.isnan(numbers[n].get("final_success", math.nan))
+    }
     closest = max(sorted(finals), key=lambda n: finals[n]) if finals else None
     return Assessment(moves, confirm, reproduces, closest)
 
@@ -231,6 +278,8 @@ def _cell(row: Row, claim_id: str) -> str:
         return "not run"
     verdict = row.verdicts[claim_id]
     text = f"**{verdict}**" if verdict != "not tested" else verdict
+    if not row.complete:
+        text += f" (partial: {row.finished} of {row.planned} runs)"
     if claim_id in row.notes:
         text += f" ({row.notes[claim_id]})"
     if verdict != "not tested" and stability.assessed(row.seeds) and row.flips.get(claim_id):
@@ -278,10 +327,11 @@ def _answer(
     plan: Plan, a: Assessment, numbers: Mapping[str, Mapping[str, Any]], claims: Claims
 ) -> str:
     if a.closest is None:
-        return "No reading has finished a run yet, so the question has no answer yet."
+        return "No reading has finished all its runs yet, so the question has no answer yet."
     if a.reproduces:
         first = ", ".join(f"`{n}`" for n in a.reproduces)
-        lead = f"Yes: {first} reproduce the paper's 1-intruder curves (claims 1 and 3)."
+        verb = "reproduces" if len(a.reproduces) == 1 else "reproduce"
+        lead = f"Yes: {first} {verb} the paper's 1-intruder curves (claims 1 and 3)."
     else:
         lead = (
             "No reading run so far reproduces the paper's curves: none has its CNN converge "
@@ -390,7 +440,13 @@ def render(
         "Each cell is the verdict under the same rules and code as `reports/paper/`, "
         '"not tested" where the reading\'s runs cannot judge the claim (claims 4-6 need '
         'several intruder counts, or both models), and "not run" where its runs have not '
-        "finished. " + stability.rule_text(sorted({s for r in rows for s in r.seeds})),
+        "finished. "
+        + stability.rule_text(sorted({s for r in rows for s in r.seeds}))
+        + (
+            f" The reference row's over its own seeds ({', '.join(map(str, reference.seeds))})."
+            if reference.seeds
+            else ""
+        ),
         "",
         markdown_table(header, table),
         "",
@@ -419,12 +475,24 @@ def render(
         "## What the plan's rules say",
         "",
     ]
-    for name in (r.name for r in rows if r.ran and r.name != plan.base):
-        why = a.moves.get(name) or []
+    base_row = next((r for r in rows if r.name == plan.base), None)
+    for r in rows:
+        if not r.ran or r.name == plan.base:
+            continue
+        if not r.complete:
+            lines.append(
+                f"- `{r.name}`: {r.finished} of {r.planned} runs finished; judged by the rules "
+                "once all have."
+            )
+            continue
+        if base_row is None or not base_row.complete:
+            lines.append(f"- `{r.name}`: cannot be compared yet: the base has not finished.")
+            continue
+        why = a.moves.get(r.name) or []
         lines.append(
-            f"- `{name}`: "
+            f"- `{r.name}`: "
             + ("moves a claim (" + "; ".join(why) + ")" if why else "moves no claim")
-            + ("; goes to the confirm." if name in a.confirm else ".")
+            + ("; goes to the confirm." if r.name in a.confirm else ".")
         )
     not_run = [r.name for r in rows if r.finished < r.planned]
     lines += [
@@ -484,15 +552,6 @@ def render(
     return "\n".join(lines)
 
 
-def _finished(plan: Plan, name: str, runs_dir: Path, metrics_dir: Path) -> int:
-    done = 0
-    for run in plan.runs_of(name):
-        summary = runs_dir / name / run.label() / "summary.json"
-        test = metrics_dir / name / run.label() / f"test_{run.intruders}.json"
-        done += summary.is_file() and test.is_file()
-    return done
-
-
 def write_report(plan_path: str | Path, out: str | Path) -> list[Path]:
     """Write the readings report to ``out`` from the plan at ``plan_path``; return ``[out]``.
 
@@ -509,12 +568,12 @@ def write_report(plan_path: str | Path, out: str | Path) -> list[Path]:
         title = plan.points[plan.readings[name].point].title
         row = load_row(name, title, runs_dir / name, metrics_dir / name, window, claims)
         row.planned = len(plan.runs_of(name))
-        row.finished = _finished(plan, name, runs_dir, metrics_dir)
         rows.append(row)
     ref = plan.reference
     reference = load_row(
         "reference", ref.title, Path(ref.runs_dir), Path(ref.metrics_dir), window, claims
     )
+    reference.planned = reference.finished  # made elsewhere: complete when it ran
     k = plan.screen.counts()[0]
     models = [PAPER_MODEL, *(m for m in MODELS if m != PAPER_MODEL)]
     tables = {
