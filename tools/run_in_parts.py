@@ -17,8 +17,9 @@ part and a dash), run with ``-s`` (``--single-item``): the upstream stages of ot
 (the scenario data, the tuning) are not rerun from here, even while a code change that the
 golden protocol is proving leaves them stale (``--with-upstream`` runs them).
 ``--stop-after HH:MM`` (UTC) starts no part after that time, so that a sitting ends at a part
-boundary. Commits name only the paths given (``git commit -- PATHS``),
-so that whatever else is staged stays out of them.
+boundary. ``--cpus N`` passes ``cdr repro --cpus N`` on, to leave cores to other work.
+Commits name only the paths given (``git commit -- PATHS``), so that whatever else is staged
+stays out of them.
 """
 
 from __future__ import annotations
@@ -71,6 +72,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--commit", nargs="+", required=True, help="Paths each commit takes.")
     parser.add_argument("--stop-after", help="UTC HH:MM after which no part starts.")
     parser.add_argument("--with-upstream", action="store_true", help="Also run stale upstream.")
+    parser.add_argument(
+        "--cpus",
+        type=int,
+        help="CPUs cdr repro may use (its --cpus): fewer leaves cores to other work.",
+    )
     parser.add_argument("--cdr", default=str(ROOT / ".venv" / "bin" / "cdr"))
     args = parser.parse_args(argv)
     failed = []
