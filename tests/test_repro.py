@@ -301,8 +301,10 @@ def test_a_train_stage_lost_with_its_node_resumes_on_another_with_the_same_outpu
     from ray.cluster_utils import Cluster
 
     params = yaml.safe_load((subset / "params.yaml").read_text())
-    # Long enough to be caught between checkpoints: 4 checkpoints of a CNN run.
-    params["train"]["timesteps"] = {"cnn": 4000, "mlp": 300}
+    # Long enough to be caught between checkpoints: 8 checkpoints of a CNN run. With 4 (about
+    # 20 s of training) a loaded machine once finished the run while the test was still adding
+    # the node that the stage moves to, so the node was removed after the stage was done.
+    params["train"]["timesteps"] = {"cnn": 8000, "mlp": 300}
     params["train"]["checkpoint_every_steps"] = 1000
     params["train"]["checkpoint_replay_buffer"] = True  # what makes a resume exact
     params["train"]["eval_every_steps"] = 2000
