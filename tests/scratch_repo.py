@@ -28,6 +28,10 @@ GENERATED = (
     "reports/paper_best",
     "studies/paper/dvc.lock",
     "studies/paper/runs",
+    # The readings study's: a golden build once compared them as outputs that only HEAD had.
+    "studies/readings/dvc.lock",
+    "studies/readings/runs",
+    "reports/readings",
     "models",
     "data",
     "mlflow.db",
