@@ -163,9 +163,58 @@ def test_the_report_judges_each_reading_and_answers_the_question(synthetic: Path
     assert "Yes: `lr_atari` reproduces the paper's 1-intruder curves" in text
     assert "The closest is `lr_atari` (the learning rate): final training success 1.000" in text
     assert "- `lr_atari`: moves a claim (claim 1 not reproduced -> reproduced" in text
-    assert "goes to the confirm." in text
+    assert "goes to the confirm (not planned yet)." in text
     assert "`agent.learning_rate`: 0.025 -> 0.00025" in text
     assert "Not finished yet: `eps_linear_episode`" in text and "`eps0_text`" in text
     # The same files give the same bytes.
     again = write_report("studies/readings/plan.yaml", "reports/readings/README.md")[0]
     assert again.read_text() == text
+
+
+def _plan_the_confirm(root: Path, reading: str) -> list[Run]:
+    """Add ``reading``'s confirm to the synthetic plan's runs; return the runs it adds."""
+    path = root / "studies/readings/plan.yaml"
+    data = yaml.safe_load(path.read_text())
+    added = [
+        Run(reading=reading, model=m, intruders=k, seed=s)
+        for m in data["readings"][reading]["models"]
+        for k in data["confirm"]["intruders"]
+        for s in data["confirm"]["seeds"]
+        if f"{reading}-{m}-{k}-s{s}" not in data["runs"]
+    ]
+    data["runs"].update({run.key(): run.model_dump() for run in added})
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return added
+
+
+def test_planning_a_confirm_adds_a_row_and_leaves_the_screen_as_it_was(synthetic: Path):
+    from cdr.study.report.readings import write_report
+
+    def rows_of(text: str) -> dict[str, str]:  # the first table's rows: the verdicts
+        rows: dict[str, str] = {}
+        for line in text.splitlines():
+            if line.startswith("| `"):
+                rows.setdefault(line.split(" | ")[0].strip("| "), line)
+        return rows
+
+    plan_path, out = "studies/readings/plan.yaml", "reports/readings/README.md"
+    before = rows_of(write_report(plan_path, out)[0].read_text())
+    added = _plan_the_confirm(synthetic, "lr_atari")
+    assert len(added) == 2 * 4 * 5 - 4  # the screen's four runs are the confirm's too
+    runs = synthetic / "studies/readings/runs/lr_atari"
+    metrics = synthetic / "reports/readings/metrics/lr_atari"
+    for run in added[:3]:  # three of the 36 finish
+        _run(runs, run.label(), 250)
+        _test(metrics, run.label(), run.intruders, 0.9)
+    text = write_report(plan_path, out)[0].read_text()
+    after = rows_of(text)
+    assert after["`lr_atari`"] == before["`lr_atari`"]
+    assert "(partial: 7 of 40 runs)" in after["`lr_atari`, confirm"]
+    assert "goes to the confirm (7 of 40 runs finished)." in text
+    assert "## The confirm" in text and "### `lr_atari`, confirm: CNN-DQN (images)" in text
+    for run in added[3:]:  # every run finishes: more intruders, less success
+        _run(runs, run.label(), 250 * run.intruders)
+        _test(metrics, run.label(), run.intruders, 1.0 - 0.05 * run.intruders)
+    confirm = rows_of(write_report(plan_path, out)[0].read_text())["`lr_atari`, confirm"]
+    assert "not tested" not in confirm and "partial" not in confirm
+    assert "1 intruder only" not in confirm  # claim 1 now rests on every count

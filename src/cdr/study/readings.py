@@ -117,24 +117,52 @@ class Plan(StrictModel):
                 raise ValueError(f"run {key!r} must be keyed {run.key()!r}")
             if run.reading not in self.readings:
                 raise ValueError(f"run {key!r}: unknown reading {run.reading!r}")
+        beyond = sorted(set(self.runs) - self.screen_runs() - self.confirm_grid())
+        if beyond:
+            raise ValueError(
+                f"runs {beyond} are in neither the screen's nor the confirm's seeds and counts"
+            )
         unknown = sorted(set(self.added_after_data) - set(self.rules))
         if unknown:
             raise ValueError(f"added_after_data names rules that do not exist: {unknown}")
         return self
 
-    def screen_runs(self) -> set[str]:
-        """Return the keys of the screen's runs: readings x their models x the screen's seeds."""
+    def _grid(self, phase: Phase) -> set[str]:
         return {
             Run(reading=name, model=model, intruders=k, seed=seed).key()
             for name, reading in self.readings.items()
             for model in reading.models
-            for k in self.screen.counts()
-            for seed in self.screen.seeds
+            for k in phase.counts()
+            for seed in phase.seeds
         }
+
+    def screen_runs(self) -> set[str]:
+        """Return the keys of the screen's runs: readings x their models x the screen's seeds."""
+        return self._grid(self.screen)
+
+    def confirm_grid(self) -> set[str]:
+        """Return the keys a confirm may plan: readings x their models x the confirm's counts
+        and seeds (the screen's runs are among them where the phases overlap)."""
+        return self._grid(self.confirm)
 
     def runs_of(self, reading: str) -> list[Run]:
         """Return the planned runs of ``reading``, in the plan's order."""
         return [run for run in self.runs.values() if run.reading == reading]
+
+    def screen_runs_of(self, reading: str) -> list[Run]:
+        """Return the planned screen runs of ``reading``, in the plan's order."""
+        screen = self.screen_runs()
+        return [run for run in self.runs_of(reading) if run.key() in screen]
+
+    def confirmed(self) -> list[str]:
+        """Return the readings whose confirm is planned (a run beyond the screen's), in the
+        plan's order. Their confirm judges every planned run of theirs, the screen's too."""
+        screen = self.screen_runs()
+        return [
+            name
+            for name in self.readings
+            if any(run.key() not in screen for run in self.runs_of(name))
+        ]
 
 
 def load_plan(path: str | Path) -> Plan:

@@ -11,6 +11,9 @@ rules and code as ``reports/paper/`` (:func:`cdr.study.report.claims.paper_claim
   more, the comparisons their counts with both models; claim 1's rule ("every count trained")
   runs on what there is, and a verdict on fewer counts than the paper's is shown with them;
 * every verdict is recomputed with each seed left out (:mod:`cdr.study.report.stability`);
+* each reading is judged on its screen's runs (one row), and a reading whose confirm is
+  planned once more on all its runs (a second row, marked confirm), so that planning the
+  confirm leaves the screen's verdicts as they were;
 * the plan's rules decide which readings move a claim, which go to the confirm, which comes
   closest to the paper's curves, and whether any reproduces them (:func:`assess`).
 
@@ -33,7 +36,7 @@ from cdr.common.names import MODELS, SUMMARY, run_label
 from cdr.outputs import results
 from cdr.outputs.aggregates import own_test_results
 from cdr.outputs.results import RunId
-from cdr.study.readings import Plan, departure, load_plan, reading_params
+from cdr.study.readings import Plan, Run, departure, load_plan, reading_params
 from cdr.study.report import stability
 from cdr.study.report.claims import (
     Claims,
@@ -78,6 +81,16 @@ class Row:
     seeds: list[int] = field(default_factory=list)
     planned: int = 0
     finished: int = 0
+    phase: str = "screen"
+    """``screen`` (the screen's runs of the reading), ``confirm`` (all its planned runs) or
+    ``reference``."""
+
+    @property
+    def heading(self) -> str:
+        """Return the row's name as the tables show it."""
+        if self.phase == "reference":
+            return "reference"
+        return f"`{self.name}`" + (", confirm" if self.phase == "confirm" else "")
 
     @property
     def ran(self) -> bool:
@@ -148,11 +161,20 @@ def finished_labels(runs_dir: Path, metrics_dir: Path) -> set[str]:
 
 
 def load_row(
-    name: str, title: str, runs_dir: Path, metrics_dir: Path, window: int, claims: Claims
+    name: str,
+    title: str,
+    runs_dir: Path,
+    metrics_dir: Path,
+    window: int,
+    claims: Claims,
+    labels: set[str] | None = None,
 ) -> Row:
     """Return the row of one reading: its finished runs' curves and tests (:func:`
-    finished_labels`), verdicts and their stability."""
+    finished_labels`; only those among ``labels``, the runs of one phase, where given),
+    verdicts and their stability."""
     done = finished_labels(runs_dir, metrics_dir)
+    if labels is not None:
+        done &= labels
     curves = results.load_training_curves(runs_dir, window)
     tests = results.load_test_metrics(metrics_dir)
     if not curves.empty:
@@ -378,32 +400,72 @@ def _numbers_table(
     return markdown_table(header, body)
 
 
+def _confirm_section(plan: Plan, confirms: Sequence[Row], window: int, claims: Claims) -> list[str]:
+    """Return the confirm's key numbers: each confirmed reading, model by intruder count."""
+    if not confirms:
+        return []
+    header = [
+        "Intruders",
+        "seeds",
+        "final training success",
+        "test success",
+        "test CRR",
+        "success converges",
+        "CRR converges",
+    ]
+    lines = [
+        "## The confirm",
+        "",
+        "The readings that the rules send to the confirm, with every planned run of theirs "
+        "(the screen's too): their verdicts are the rows marked confirm in the first table. "
+        "The numbers as in the key numbers above, for each intruder count.",
+        "",
+    ]
+    for row in confirms:
+        for model in plan.readings[row.name].models:
+            body = []
+            for k in plan.confirm.counts():
+                n = key_numbers(row, model, k, window, claims)
+                body.append([str(k), str(n.get("n_seeds", 0)), *_numbers_cells(n)])
+            lines += [
+                f"### {row.heading}: {MODEL_NAMES.get(model, model)}",
+                "",
+                markdown_table(header, body),
+                "",
+            ]
+    return lines
+
+
 def render(
     plan: Plan,
     plan_path: Path,
     rows: Sequence[Row],
+    confirms: Sequence[Row],
     reference: Row,
     tables: Mapping[str, tuple[Mapping[str, Mapping[str, Any]], Mapping[str, Any]]],
     claims: Claims,
     window: int,
 ) -> str:
-    """Return the report's markdown. ``tables``: per model, each reading's and the reference's
-    :func:`key_numbers`; the paper's model (:data:`PAPER_MODEL`) first, which the rules use."""
+    """Return the report's markdown. ``rows``: each reading's screen; ``confirms``: the
+    confirm of each reading that has one planned (:meth:`Plan.confirmed`). ``tables``: per
+    model, each reading's and the reference's 1-intruder :func:`key_numbers` at the screen;
+    the paper's model (:data:`PAPER_MODEL`) first, which the rules use."""
     numbers = tables[PAPER_MODEL][0]
     a = assess(rows, plan.base, numbers)
     ids = [spec["id"] for spec in claims.claims]
     header = ["Reading", "Point", *(f"Claim {i}" for i in range(1, len(ids) + 1))]
     table = [
-        [f"`{r.name}`", plan.points[plan.readings[r.name].point].title, *(_cell(r, c) for c in ids)]
-        for r in rows
+        [r.heading, plan.points[plan.readings[r.name].point].title, *(_cell(r, c) for c in ids)]
+        for r in [*rows, *confirms]
     ]
     table.append(
         [
-            "reference",
+            reference.heading,
             plan.reference.title,
             *(_cell(reference, c) for c in ids),
         ]
     )
+    confirm_of = {r.name: r for r in confirms}
     claim_list = [f"{i}. {spec['title'].format(**spec)}" for i, spec in enumerate(claims.claims, 1)]
     base_params = reading_params(plan_path, plan.base)
     lines = [
@@ -489,24 +551,31 @@ def render(
             lines.append(f"- `{r.name}`: cannot be compared yet: the base has not finished.")
             continue
         why = a.moves.get(r.name) or []
+        going = ""
+        if r.name in a.confirm:
+            c = confirm_of.get(r.name)
+            going = "; goes to the confirm" + (
+                f" ({c.finished} of {c.planned} runs finished)." if c else " (not planned yet)."
+            )
         lines.append(
             f"- `{r.name}`: "
             + ("moves a claim (" + "; ".join(why) + ")" if why else "moves no claim")
-            + ("; goes to the confirm." if r.name in a.confirm else ".")
+            + (going or ".")
         )
-    not_run = [r.name for r in rows if r.finished < r.planned]
+    everything = [*rows, *confirms]
+    not_run = [r.heading for r in everything if r.finished < r.planned]
     lines += [
         "",
-        "The confirm (the readings above that go to it, with seeds "
+        "The confirm runs the readings that go to it with seeds "
         + ", ".join(map(str, plan.confirm.seeds))
         + " and "
         + ", ".join(map(str, plan.confirm.counts()))
-        + " "
-        "intruders) and any combination of readings are run in a later part; the plan's run "
-        "list says which runs exist."
+        + " intruders; combinations of readings only where the rules call for them. The "
+        "plan's run list says which runs exist."
         if a.confirm
         else "No reading run so far goes to the confirm.",
         "",
+        *_confirm_section(plan, confirms, window, claims),
         "## The points and their readings",
         "",
     ]
@@ -539,11 +608,11 @@ def render(
         "",
         markdown_table(
             ["Reading", "runs planned", "runs finished (trained and tested)"],
-            [[f"`{r.name}`", str(r.planned), str(r.finished)] for r in rows],
+            [[r.heading, str(r.planned), str(r.finished)] for r in everything],
         ),
         "",
         (
-            "Not finished yet: " + ", ".join(f"`{n}`" for n in not_run) + ". `cdr repro "
+            "Not finished yet: " + ", ".join(not_run) + ". `cdr repro "
             "studies/readings/dvc.yaml` (or `python tools/run_in_parts.py`) runs what is left."
         )
         if not_run
@@ -563,17 +632,22 @@ def write_report(plan_path: str | Path, out: str | Path) -> list[Path]:
     claims = load_claims()
     window = reading_params(plan_path, plan.base).train.rolling_window
     runs_dir, metrics_dir = plan_path.parent / "runs", out.parent / "metrics"
-    rows = []
-    for name in plan.readings:
+
+    def phase(name: str, runs: Sequence[Run], phase: str) -> Row:
         title = plan.points[plan.readings[name].point].title
-        row = load_row(name, title, runs_dir / name, metrics_dir / name, window, claims)
-        row.planned = len(plan.runs_of(name))
-        rows.append(row)
+        labels = {run.label() for run in runs}
+        row = load_row(name, title, runs_dir / name, metrics_dir / name, window, claims, labels)
+        row.planned, row.phase = len(runs), phase
+        return row
+
+    rows = [phase(name, plan.screen_runs_of(name), "screen") for name in plan.readings]
+    confirms = [phase(name, plan.runs_of(name), "confirm") for name in plan.confirmed()]
     ref = plan.reference
     reference = load_row(
         "reference", ref.title, Path(ref.runs_dir), Path(ref.metrics_dir), window, claims
     )
     reference.planned = reference.finished  # made elsewhere: complete when it ran
+    reference.phase = "reference"
     k = plan.screen.counts()[0]
     models = [PAPER_MODEL, *(m for m in MODELS if m != PAPER_MODEL)]
     tables = {
@@ -587,5 +661,5 @@ def write_report(plan_path: str | Path, out: str | Path) -> list[Path]:
         )
         for m in models
     }
-    text = render(plan, plan_path, rows, reference, tables, claims, window)
+    text = render(plan, plan_path, rows, confirms, reference, tables, claims, window)
     return [write_text(out, text + "\n")]
