@@ -233,3 +233,43 @@ runs:
   decision_1-cnn-1-s1: {reading: decision_1, model: cnn, intruders: 1, seed: 1}
   decision_1-mlp-1-s0: {reading: decision_1, model: mlp, intruders: 1, seed: 0}
   decision_1-mlp-1-s1: {reading: decision_1, model: mlp, intruders: 1, seed: 1}
+
+  # The confirm (the rule `confirm`): `lr_atari` moves a claim at the screen (its CNN's test
+  # success lies above the base's), so it runs with the confirm's seeds and counts; its
+  # screen runs above are among them.
+  lr_atari-cnn-1-s2: {reading: lr_atari, model: cnn, intruders: 1, seed: 2}
+  lr_atari-cnn-1-s3: {reading: lr_atari, model: cnn, intruders: 1, seed: 3}
+  lr_atari-cnn-1-s4: {reading: lr_atari, model: cnn, intruders: 1, seed: 4}
+  lr_atari-mlp-1-s2: {reading: lr_atari, model: mlp, intruders: 1, seed: 2}
+  lr_atari-mlp-1-s3: {reading: lr_atari, model: mlp, intruders: 1, seed: 3}
+  lr_atari-mlp-1-s4: {reading: lr_atari, model: mlp, intruders: 1, seed: 4}
+  lr_atari-cnn-2-s0: {reading: lr_atari, model: cnn, intruders: 2, seed: 0}
+  lr_atari-cnn-2-s1: {reading: lr_atari, model: cnn, intruders: 2, seed: 1}
+  lr_atari-cnn-2-s2: {reading: lr_atari, model: cnn, intruders: 2, seed: 2}
+  lr_atari-cnn-2-s3: {reading: lr_atari, model: cnn, intruders: 2, seed: 3}
+  lr_atari-cnn-2-s4: {reading: lr_atari, model: cnn, intruders: 2, seed: 4}
+  lr_atari-mlp-2-s0: {reading: lr_atari, model: mlp, intruders: 2, seed: 0}
+  lr_atari-mlp-2-s1: {reading: lr_atari, model: mlp, intruders: 2, seed: 1}
+  lr_atari-mlp-2-s2: {reading: lr_atari, model: mlp, intruders: 2, seed: 2}
+  lr_atari-mlp-2-s3: {reading: lr_atari, model: mlp, intruders: 2, seed: 3}
+  lr_atari-mlp-2-s4: {reading: lr_atari, model: mlp, intruders: 2, seed: 4}
+  lr_atari-cnn-3-s0: {reading: lr_atari, model: cnn, intruders: 3, seed: 0}
+  lr_atari-cnn-3-s1: {reading: lr_atari, model: cnn, intruders: 3, seed: 1}
+  lr_atari-cnn-3-s2: {reading: lr_atari, model: cnn, intruders: 3, seed: 2}
+  lr_atari-cnn-3-s3: {reading: lr_atari, model: cnn, intruders: 3, seed: 3}
+  lr_atari-cnn-3-s4: {reading: lr_atari, model: cnn, intruders: 3, seed: 4}
+  lr_atari-mlp-3-s0: {reading: lr_atari, model: mlp, intruders: 3, seed: 0}
+  lr_atari-mlp-3-s1: {reading: lr_atari, model: mlp, intruders: 3, seed: 1}
+  lr_atari-mlp-3-s2: {reading: lr_atari, model: mlp, intruders: 3, seed: 2}
+  lr_atari-mlp-3-s3: {reading: lr_atari, model: mlp, intruders: 3, seed: 3}
+  lr_atari-mlp-3-s4: {reading: lr_atari, model: mlp, intruders: 3, seed: 4}
+  lr_atari-cnn-4-s0: {reading: lr_atari, model: cnn, intruders: 4, seed: 0}
+  lr_atari-cnn-4-s1: {reading: lr_atari, model: cnn, intruders: 4, seed: 1}
+  lr_atari-cnn-4-s2: {reading: lr_atari, model: cnn, intruders: 4, seed: 2}
+  lr_atari-cnn-4-s3: {reading: lr_atari, model: cnn, intruders: 4, seed: 3}
+  lr_atari-cnn-4-s4: {reading: lr_atari, model: cnn, intruders: 4, seed: 4}
+  lr_atari-mlp-4-s0: {reading: lr_atari, model: mlp, intruders: 4, seed: 0}
+  lr_atari-mlp-4-s1: {reading: lr_atari, model: mlp, intruders: 4, seed: 1}
+  lr_atari-mlp-4-s2: {reading: lr_atari, model: mlp, intruders: 4, seed: 2}
+  lr_atari-mlp-4-s3: {reading: lr_atari, model: mlp, intruders: 4, seed: 3}
+  lr_atari-mlp-4-s4: {reading: lr_atari, model: mlp, intruders: 4, seed: 4}
