@@ -432,3 +432,53 @@ def test_a_stage_whose_deps_moved_while_it_ran_is_refused_and_not_recorded(tmp_p
     assert again.returncode == 0, again.stdout[-2000:]
     assert (repo / "out.txt").read_text() == "after"
     assert clean(repo) == "Data and pipelines are up to date."
+
+
+#: A stage whose command, like `cd ../.. && cdr train ...`, runs under the shell (not in its
+#: place): the process that does the work is the Ray worker's grandchild.
+LONG_STAGE = """\
+stages:
+  long:
+    cmd: cd . && python work.py
+    deps:
+      - work.py
+    outs:
+      - out.txt
+"""
+WORK = "import os, time\nopen('pid', 'w').write(str(os.getpid()))\ntime.sleep(120)\n"
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    with contextlib.suppress(OSError):  # a zombie has exited: it only waits for its parent
+        return Path(f"/proc/{pid}/stat").read_text().split(") ")[1][0] != "Z"
+    return False
+
+
+def test_ctrl_c_stops_the_stages_whole_command_with_the_driver(tmp_path: Path):
+    repo = tmp_path / "repo"
+    repo.mkdir()
+    git(repo, "init", "-q")
+    assert dvc(repo, "init", "-q").returncode == 0
+    (repo / "dvc.yaml").write_text(LONG_STAGE)
+    (repo / "work.py").write_text(WORK)
+    proc = start_cdr(repo, "repro", "--cpus", "1")
+    deadline = time.monotonic() + 300
+    while not (repo / "pid").is_file() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.2)
+    time.sleep(0.5)  # the pid is written
+    pid = int((repo / "pid").read_text())
+    proc.send_signal(signal.SIGINT)
+    output, _ = proc.communicate(timeout=300)
+    assert proc.returncode == 130, output[-3000:]
+    deadline = time.monotonic() + 30
+    while _alive(pid) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    alive = _alive(pid)
+    if alive:
+        os.kill(pid, signal.SIGKILL)
+    assert not alive, "the stage's command outlived `cdr repro`"
+    assert not (repo / "dvc.lock").exists()

@@ -19,7 +19,6 @@ record). Its output goes to a log file; the last lines come back with a failure.
 
 from __future__ import annotations
 
-import ctypes
 import fcntl
 import os
 import shutil
@@ -37,24 +36,28 @@ from typing import Any
 
 #: Lines of a failed stage's log shown with the failure.
 LOG_TAIL_LINES = 30
-#: Linux's prctl option that sends a child a signal when its parent dies. A stage's command
-#: runs in a process group of its own, beside a small reaper that gets SIGTERM when the Ray
-#: worker dies (a cancelled task, a lost node) and then kills the whole group: the command's
-#: shell and every process under it, never left running unrecorded.
-_PR_SET_PDEATHSIG = 1
+#: A stage's command runs in a process group of its own, watched by a small reaper that kills
+#: the whole group (the command's shell and every process under it) when the command's shell
+#: or the Ray worker ends: a Ctrl-C of ``cdr repro``, a cancelled task, a lost node. Ray kills
+#: a dead worker's children, SIGKILL, so the shell dies and the ``cdr train`` under it would
+#: go on, unrecorded; a reaper among those children died with them before it could act. So
+#: the reaper forks away from the worker first and, as its grandchild, waits on pidfds (Linux
+#: 5.3; a pidfd cannot be fooled by a reused pid) for the worker or the shell to end. After a
+#: command that ended by itself the group is empty and the kill finds nothing.
 _REAPER = """
-import os, signal, sys, time
-group = int(sys.argv[1])
-def reap(*_):
-    try:
-        os.killpg(group, signal.SIGKILL)
-    finally:
-        os._exit(0)
-signal.signal(signal.SIGTERM, reap)
-if os.getppid() != int(sys.argv[2]):  # the worker died before the signal was armed
-    reap()
-while True:
-    time.sleep(3600)
+import os, select, signal, sys
+group, worker = int(sys.argv[1]), int(sys.argv[2])
+if os.fork():
+    os._exit(0)
+os.setsid()
+try:
+    select.select([os.pidfd_open(group), os.pidfd_open(worker)], [], [])
+except ProcessLookupError:  # one has ended already
+    pass
+try:
+    os.killpg(group, signal.SIGKILL)
+except ProcessLookupError:
+    pass
 """
 #: How often an interrupted ``dvc push`` is retried before the stage fails; DVC sends only
 #: what the remote lacks, so each try resumes where the last stopped.
@@ -135,10 +138,6 @@ class Outcome:
     resumed: bool = False
 
 
-def _term_with_parent() -> None:
-    ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
-
-
 def _tail(path: Path, lines: int = LOG_TAIL_LINES) -> str:
     try:
         text = path.read_text(errors="replace")
@@ -180,14 +179,11 @@ def execute(
             start_new_session=True,
             pass_fds=keep_fds,
         )
-        # In a session of its own too: Ray stops its workers by killing their process group,
-        # and a reaper in the worker's group would die with it before it could act (a Ctrl-C
-        # of `cdr repro` once left a training run going that way).
-        reaper = subprocess.Popen(
+        # The reaper's first process exits at once, leaving its fork to watch (_REAPER).
+        subprocess.run(
             [sys.executable, "-c", _REAPER, str(proc.pid), str(os.getpid())],
-            preexec_fn=_term_with_parent,
             stdin=subprocess.DEVNULL,
-            start_new_session=True,
+            check=True,
         )
         try:
             _, status, usage = os.wait4(proc.pid, 0)
@@ -195,9 +191,6 @@ def execute(
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
             raise
-        finally:
-            reaper.kill()  # SIGKILL: the reaper's handler does not run
-            reaper.wait()
         proc.returncode = os.waitstatus_to_exitcode(status)
     # ru_maxrss is in KiB on Linux; for a waited-for child it covers its own children too.
     return proc.returncode, time.perf_counter() - started, int(usage.ru_maxrss) * 1024
