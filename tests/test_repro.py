@@ -327,7 +327,7 @@ def test_a_train_stage_lost_with_its_node_resumes_on_another_with_the_same_outpu
         lines = []
         for line in proc.stdout:
             lines.append(line)
-            if f"] run {stage}" in line:
+            if f"] queue {stage}" in line:
                 break
         doomed = cluster.add_node(num_cpus=1)
         state = subset / "runs" / "cnn_1_s0" / "checkpoint" / "state.json"
@@ -482,3 +482,35 @@ def test_ctrl_c_stops_the_stages_whole_command_with_the_driver(tmp_path: Path):
         os.kill(pid, signal.SIGKILL)
     assert not alive, "the stage's command outlived `cdr repro`"
     assert not (repo / "dvc.lock").exists()
+
+
+TWO_STAGES = """\
+stages:
+  first:
+    cmd: python -c "import time; time.sleep(4); open('a.txt', 'w').write('a')"
+    outs:
+      - a.txt
+  second:
+    cmd: python -c "import time; time.sleep(4); open('b.txt', 'w').write('b')"
+    outs:
+      - b.txt
+"""
+
+
+def test_a_stage_waiting_for_a_cpu_is_shown_queued_until_it_starts(tmp_path: Path):
+    repo = tmp_path / "repo"
+    repo.mkdir()
+    git(repo, "init", "-q")
+    assert dvc(repo, "init", "-q").returncode == 0
+    (repo / "dvc.yaml").write_text(TWO_STAGES)
+    done = cdr(repo, "repro", "--cpus", "1")
+    assert done.returncode == 0, done.stdout[-3000:]
+    lines = done.stdout.splitlines()
+    # Both are handed to Ray at once (one dispatch round); one CPU runs one at a time.
+    queued = [ln for ln in lines if "] queue " in ln]
+    started = [ln for ln in lines if "] run " in ln]
+    assert len(queued) == 2 and len(started) == 2, done.stdout
+    after_both_queued = lines[lines.index(queued[1]) + 1]
+    assert "0/2 done, 0 running, 2 queued" in after_both_queued, after_both_queued
+    after_first_start = lines[lines.index(started[0]) + 1]
+    assert "1 running, 1 queued" in after_first_start, after_first_start

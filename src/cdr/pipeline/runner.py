@@ -61,7 +61,7 @@ class Record:
     """One stage's fate in this call."""
 
     info: StageInfo
-    state: str = "pending"  # pending running done up to date pulled failed skipped refused
+    state: str = "pending"  # pending queued running done up to date pulled failed skipped refused
     node: str = ""
     seconds: float = 0.0
     attempts: int = 0
@@ -212,6 +212,12 @@ class Runner:
 
         _init_ray(self.options, self.root)
         self.remote_task = ray.remote(run_stage)
+        from ray.util.queue import Queue
+        from ray.util.scheduling_strategies import NodeAffinitySchedulingStrategy
+
+        # On the driver's node, which lives as long as the call does.
+        here = NodeAffinitySchedulingStrategy(ray.get_runtime_context().get_node_id(), soft=False)
+        self.started = Queue(actor_options={"num_cpus": 0, "scheduling_strategy": here})
         previous = signal.signal(signal.SIGINT, self._on_interrupt)
         try:
             self._loop()
@@ -243,8 +249,18 @@ class Runner:
             if not self.running:
                 break
             done, _ = ray.wait(list(self.running), num_returns=1, timeout=1.0)
+            self._note_started()
             for ref in done:
                 self._finish(ref, self.running.pop(ref))
+
+    def _note_started(self) -> None:
+        """Mark the stages whose tasks have started since the last look as running."""
+        size = self.started.qsize()
+        for address in self.started.get_nowait_batch(size) if size else []:
+            record = self.records[address]
+            if record.state == "queued":
+                record.state, record.started = "running", time.monotonic()
+                self._progress(f"run {address}")
 
     def _upstream_states(self, record: Record) -> set[str]:
         return {self.records[u].state for u in record.info.upstream}
@@ -321,6 +337,7 @@ class Runner:
             name=info.name,
             lock=str(self.root / LOCK_DIR / f"{_safe(info.address)}.lock"),
             resume_state=str(resumable or ""),
+            started=self.started,
         )
         if self.options.transfer == "remote":
             job = replace(job, **self._remote_payload(info))
@@ -328,9 +345,11 @@ class Runner:
             num_cpus=need.cpus, memory=need.memory, max_retries=0, name=info.address
         ).remote(job)
         self.running[ref] = info.address
-        record.state, record.started = "running", time.monotonic()
+        # Queued until its task starts (_note_started): Ray holds a task until a node has the
+        # CPUs and memory it reserves.
+        record.state, record.started = "queued", time.monotonic()
         record.attempts += 1
-        what = "retry" if retry else "run"
+        what = "retry" if retry else "queue"
         self._progress(
             f"{what} {info.address} ({need.cpus:g} CPU, {need.memory / 1024**3:.1f} GiB"
             f"{' measured' if need.measured else ''})"
@@ -429,7 +448,7 @@ class Runner:
     def _eta(self) -> str:
         """Return the estimate of the time left: the list schedule of what is left, on this
         cluster's CPUs, with each stage's recorded time (a running one: what is left of it)."""
-        left = [r for r in self.records.values() if r.state in {"pending", "running"}]
+        left = [r for r in self.records.values() if r.state in {"pending", "queued", "running"}]
         known = [r for r in left if self._expected(r.info.address) is not None]
         if not left:
             return ""
@@ -476,7 +495,7 @@ class Runner:
         line = (
             f"[{_clock(time.monotonic() - self.t0)}] {event}\n"
             f"    {finished}/{len(self.records)} done, {counts.get('running', 0)} running, "
-            f"{counts.get('pending', 0)} left"
+            f"{counts.get('queued', 0)} queued, {counts.get('pending', 0)} left"
             + (f", {counts['failed']} failed" if counts.get("failed") else "")
             + self._eta()
         )

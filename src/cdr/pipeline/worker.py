@@ -97,6 +97,9 @@ class Job:
     dvcfile: str = "dvc.yaml"
     name: str = ""
     node_env: bool = False
+    #: A Ray queue (``ray.util.queue.Queue``) that the task tells its address when it starts,
+    #: so that the driver can tell the stages that run from those Ray still queues.
+    started: Any = None
     #: Shared mode: a lock file that one attempt of the stage holds while its command runs
     #: (the command inherits it), so that a retry waits for an attempt on a lost node that is
     #: still running; and a train stage's checkpoint state file: where it exists once the lock
@@ -199,6 +202,11 @@ def execute(
 def run_stage(job: Job) -> Outcome:
     """Run ``job``'s stage; return its outcome (a failed command is an outcome, not an
     exception: the driver reports it and skips the stage's dependents)."""
+    if job.started is not None:
+        try:
+            job.started.put(job.address, timeout=10)
+        except Exception:  # the progress line only: the stage runs all the same
+            pass
     if job.transfer == "remote":
         return _run_remote(job)
     root = Path(job.root)
