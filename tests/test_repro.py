@@ -514,3 +514,6 @@ def test_a_stage_waiting_for_a_cpu_is_shown_queued_until_it_starts(tmp_path: Pat
     assert "0/2 done, 0 running, 2 queued" in after_both_queued, after_both_queued
     after_first_start = lines[lines.index(started[0]) + 1]
     assert "1 running, 1 queued" in after_first_start, after_first_start
+    # Never both at once on one CPU (a task that waited on Ray once lent its CPU to the next).
+    assert not any("2 running" in ln for ln in lines), done.stdout
+    assert lines.index(started[1]) > next(i for i, ln in enumerate(lines) if "] done " in ln)

@@ -34,7 +34,7 @@ from typing import Any
 
 from cdr.pipeline import resources, schedule
 from cdr.pipeline.stages import Project, StageError, StageInfo
-from cdr.pipeline.worker import Job, Outcome, read_files, run_stage
+from cdr.pipeline.worker import Job, Outcome, StartLog, read_files, run_stage
 
 #: Ray's object store, capped: the tasks pass small things (a lock entry, a few files), and
 #: the memory is the stages' (a CNN run holds a replay buffer of several GB).
@@ -212,12 +212,11 @@ class Runner:
 
         _init_ray(self.options, self.root)
         self.remote_task = ray.remote(run_stage)
-        from ray.util.queue import Queue
         from ray.util.scheduling_strategies import NodeAffinitySchedulingStrategy
 
         # On the driver's node, which lives as long as the call does.
         here = NodeAffinitySchedulingStrategy(ray.get_runtime_context().get_node_id(), soft=False)
-        self.started = Queue(actor_options={"num_cpus": 0, "scheduling_strategy": here})
+        self.started = ray.remote(StartLog).options(num_cpus=0, scheduling_strategy=here).remote()
         previous = signal.signal(signal.SIGINT, self._on_interrupt)
         try:
             self._loop()
@@ -255,8 +254,9 @@ class Runner:
 
     def _note_started(self) -> None:
         """Mark the stages whose tasks have started since the last look as running."""
-        size = self.started.qsize()
-        for address in self.started.get_nowait_batch(size) if size else []:
+        import ray
+
+        for address in ray.get(self.started.drain.remote()):
             record = self.records[address]
             if record.state == "queued":
                 record.state, record.started = "running", time.monotonic()

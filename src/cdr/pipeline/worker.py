@@ -67,6 +67,23 @@ PUSH_TRIES = 3
 LOCK_WAIT_S = 600.0
 
 
+class StartLog:
+    """The addresses of the stages whose tasks have started, in order (a Ray actor on the
+    driver's node; :meth:`drain` gives those since the last call)."""
+
+    def __init__(self) -> None:
+        self.started: list[str] = []
+
+    def note(self, address: str) -> None:
+        """Record that ``address``'s task has started."""
+        self.started.append(address)
+
+    def drain(self) -> list[str]:
+        """Return the addresses noted since the last call."""
+        out, self.started = self.started, []
+        return out
+
+
 @dataclass(frozen=True)
 class Job:
     """One stage to run, as the driver dispatches it."""
@@ -97,8 +114,8 @@ class Job:
     dvcfile: str = "dvc.yaml"
     name: str = ""
     node_env: bool = False
-    #: A Ray queue (``ray.util.queue.Queue``) that the task tells its address when it starts,
-    #: so that the driver can tell the stages that run from those Ray still queues.
+    #: A :class:`StartLog` actor that the task tells its address when it starts, so that the
+    #: driver can tell the stages that run from those Ray still queues.
     started: Any = None
     #: Shared mode: a lock file that one attempt of the stage holds while its command runs
     #: (the command inherits it), so that a retry waits for an attempt on a lost node that is
@@ -203,10 +220,9 @@ def run_stage(job: Job) -> Outcome:
     """Run ``job``'s stage; return its outcome (a failed command is an outcome, not an
     exception: the driver reports it and skips the stage's dependents)."""
     if job.started is not None:
-        try:
-            job.started.put(job.address, timeout=10)
-        except Exception:  # the progress line only: the stage runs all the same
-            pass
+        # Not waited for: a task blocked in ray.get lends its CPUs to the next task, and Ray
+        # then runs more stages at once than the node has cores.
+        job.started.note.remote(job.address)
     if job.transfer == "remote":
         return _run_remote(job)
     root = Path(job.root)
