@@ -93,6 +93,31 @@ def test_functions_broadcast_over_scenarios_and_intruders():
     assert t.tolist() == [[0.0, 10.0, 40.0], [5.0, 0.0, 0.0]]
 
 
+def test_mvp_follows_a_descending_intruder_to_slow_the_crossing():
+    # 2,000 above, descending 100 per step: the band is crossed in |dz / dvz| = 20 steps; the
+    # intrusion, 1,000, over 20 steps: the ownship descends at 50 per step.
+    change = vertical.mvp_vertical_change(2000.0, -100.0, 1000.0, 10.0, 120.0, margin_factor=1.0)
+    assert change == -50.0
+    # With a look-ahead shorter than those 20 steps, the intrusion is solved by the loss (t = 8).
+    change = vertical.mvp_vertical_change(2000.0, -100.0, 1000.0, 8.0, 10.0, margin_factor=1.0)
+    assert change == -125.0
+
+
+@pytest.mark.parametrize(("dz", "expected"), [(400.0, -20.0), (-400.0, 20.0), (0.0, 1000 / 30)])
+def test_mvp_moves_away_from_a_level_intruder(dz, expected):
+    # Intrusion 1,000 - |dz| solved by the loss of separation, 30 steps ahead.
+    change = vertical.mvp_vertical_change(dz, 0.0, 1000.0, 30.0, 120.0, margin_factor=1.0)
+    assert change == pytest.approx(expected)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(-1049.0, 1049.0), st.floats(1.0, 120.0))
+def test_mvp_leaves_a_level_pair_at_the_margin_when_the_loss_was_due(dz, t_los):
+    change = vertical.mvp_vertical_change(dz, 0.0, 1000.0, t_los, 120.0)
+    # The ownship climbs at `change`, so the difference moves at -change per step.
+    assert abs(dz - change * t_los) == pytest.approx(1050.0)
+
+
 # --------------------------------------------------------------------------------------------
 # BlueSky's state-based formula (constant vertical speeds)
 # --------------------------------------------------------------------------------------------

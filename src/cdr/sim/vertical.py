@@ -233,6 +233,49 @@ def first_loss_on_interval(
     return best
 
 
+def mvp_vertical_change(
+    dz: ArrayLike,
+    dvz: ArrayLike,
+    vertical_separation: ArrayLike,
+    t_los: ArrayLike,
+    lookahead: ArrayLike,
+    margin_factor: float = 1.05,
+    min_time_steps: float = 1.0,
+) -> FloatArray:
+    """Return the ownship's MVP vertical-speed change for each conflict (height units/step).
+
+    The vertical part of BlueSky's ``MVP.MVP`` (``bluesky/traffic/asas/mvp.py``), with
+    ``h_m = margin_factor * vertical_separation``, ``dz`` and ``dvz`` the intruder's relative
+    altitude and vertical speed, and ``t_los`` the time to the loss of separation:
+
+    * the intrusion is ``h_m`` for a pair that moves vertically, ``h_m - |dz|`` for level flight;
+    * the time to solve it is ``|dz / dvz|``, or ``t_los`` for level flight and wherever
+      ``|dz / dvz|`` exceeds the look-ahead (the intrusion is then ``h_m``);
+    * the ownship's change is the intrusion over that time, in the sign of ``dvz``: it follows
+      the intruder's vertical motion, which slows the pair's closing; BlueSky's
+      "the aircraft with the higher climb or descent rate reduces it".
+
+    Two choices of this study, where BlueSky's cooperative setting does not carry over:
+    BlueSky halves the vertical change because both aircraft resolve; here the intruders do
+    not, so the ownship takes all of it. And for level flight BlueSky's change is always
+    downward, even toward an intruder below; here it moves away from the intruder (up from one
+    below or at the same level, down from one above). The time to solve is at least
+    ``min_time_steps`` (the 2-D MVP's floor on ``|tcpa|``), so that a pair crossing levels
+    now gets a finite change.
+    """
+    dz, dvz, h, t_los, lookahead = (
+        np.asarray(a, dtype=np.float64) for a in (dz, dvz, vertical_separation, t_los, lookahead)
+    )
+    h_m = margin_factor * h
+    moving = np.abs(dvz) > _EPS_RATE
+    t_cross = np.abs(dz / np.where(moving, dvz, 1.0))
+    in_time = moving & (t_cross <= lookahead)
+    t_solve = np.maximum(np.where(in_time, t_cross, t_los), min_time_steps)
+    intrusion = np.where(moving | (t_los > lookahead), h_m, np.maximum(h_m - np.abs(dz), 0.0))
+    away = np.where(dz > 0.0, -1.0, 1.0)
+    return intrusion / t_solve * np.where(moving, np.sign(dvz), away)
+
+
 __all__ = [
     "VerticalTrack",
     "band_crossing",
@@ -241,4 +284,5 @@ __all__ = [
     "in_conflict",
     "level_off_time",
     "loss_of_separation",
+    "mvp_vertical_change",
 ]
