@@ -49,7 +49,7 @@ from cdr.study.report.claims import (
     paper_claims,
     seed_mean_curve,
 )
-from cdr.study.report.text import fmt, fmt_ci, markdown_table
+from cdr.study.report.text import fmt, fmt_ci, fmt_duration, markdown_table
 
 #: The claims that say how the paper's curves look with one intruder: a reading reproduces the
 #: curves when it reproduces both (the plan's rule ``reproduces_the_curves``).
@@ -81,6 +81,8 @@ class Row:
     seeds: list[int] = field(default_factory=list)
     planned: int = 0
     finished: int = 0
+    train_seconds: float = 0.0
+    """The finished runs' training time, summed (each run's ``summary.json``)."""
     phase: str = "screen"
     """``screen`` (the screen's runs of the reading), ``confirm`` (all its planned runs) or
     ``reference``."""
@@ -188,6 +190,9 @@ def load_row(
         tests = tests[~learned | tests["label"].isin(done)]
     row = Row(name, title, curves, tests)
     row.finished = len(done)
+    summaries = results.load_run_summaries(runs_dir) if runs_dir.is_dir() else pd.DataFrame()
+    if not summaries.empty:
+        row.train_seconds = float(summaries.loc[summaries["run"].isin(done), "train_seconds"].sum())
     if not row.ran:
         return row
     row.verdicts, row.notes = judge(curves, tests, window, claims)
@@ -607,9 +612,21 @@ def render(
         "## What was run",
         "",
         markdown_table(
-            ["Reading", "runs planned", "runs finished (trained and tested)"],
-            [[r.heading, str(r.planned), str(r.finished)] for r in everything],
+            ["Reading", "runs planned", "runs finished (trained and tested)", "training time"],
+            [
+                [
+                    r.heading,
+                    str(r.planned),
+                    str(r.finished),
+                    fmt_duration(r.train_seconds) if r.finished else "-",
+                ]
+                for r in everything
+            ],
         ),
+        "",
+        "Training time: the finished runs' own, summed (a confirm row's includes its screen "
+        "runs'); on the machine that ran them, two runs side by side on its two cores, so the "
+        "wall time is about half of it. The tests of the runs are not in it.",
         "",
         (
             "Not finished yet: " + ", ".join(not_run) + ". `cdr repro "
