@@ -124,8 +124,12 @@ def synthetic(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
         (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy(ROOT / rel, tmp_path / rel)
     shutil.copytree(STUDY / "params", tmp_path / "studies/readings/params")
-    for rel in ("params.yaml", "plan.yaml"):
-        shutil.copy(STUDY / rel, tmp_path / "studies/readings" / rel)
+    shutil.copy(STUDY / "params.yaml", tmp_path / "studies/readings/params.yaml")
+    # The screen's runs only: the tests plan a confirm themselves, whatever the real plan has.
+    data = yaml.safe_load(PLAN.read_text())
+    screen = load_plan(PLAN).screen_runs()
+    data["runs"] = {key: run for key, run in data["runs"].items() if key in screen}
+    (tmp_path / "studies/readings/plan.yaml").write_text(yaml.safe_dump(data, sort_keys=False))
     runs, metrics = tmp_path / "studies/readings/runs", tmp_path / "reports/readings/metrics"
     for model in ("cnn", "mlp"):
         for seed, first in ((0, 200), (1, 300)):
