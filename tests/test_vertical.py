@@ -78,6 +78,22 @@ def test_both_aircraft_level_off_and_the_difference_is_linear_on_three_pieces():
     assert vertical.first_loss_on_interval(0, 0, 0, 0, track, 50, 1000, 0, 100) == 8.0
 
 
+def test_touching_a_minimum_is_not_a_loss():
+    # Horizontally together throughout; the intruder descends to level off exactly 1,000 above
+    # (the next flight level), or the ownship climbs to 1,000 below a level intruder.
+    together = (0.0, 0.0, 0.0, 0.0)
+    for track in (
+        VerticalTrack.of(0.0, 0.0, NAN, 2000.0, -100.0, 1000.0),
+        VerticalTrack.of(0.0, 50.0, 1000.0, 2000.0, 0.0, NAN),
+    ):
+        assert math.isinf(vertical.first_loss_on_interval(*together, track, 50, 1000, 0, 100))
+    # A window that ends as the zone is entered (t = 25) holds no loss; one step longer does.
+    level = VerticalTrack.of(0.0, 0.0, NAN, 0.0, 0.0, NAN)
+    head_on = (400.0, 0.0, -10.0, 0.0)
+    assert math.isinf(vertical.first_loss_on_interval(*head_on, level, 150, 1000, 0, 25))
+    assert vertical.first_loss_on_interval(*head_on, level, 150, 1000, 0, 26) == 25.0
+
+
 def test_a_vertical_speed_away_from_the_level_is_refused_by_name():
     with pytest.raises(ValueError, match=r"altitude 0 with vertical speed -50 .* level 1000"):
         vertical.level_off_time([0.0, 0.0], [50.0, -50.0], [1000.0, 1000.0])
@@ -94,7 +110,7 @@ def test_functions_broadcast_over_scenarios_and_intruders():
 
 
 def test_mvp_follows_a_descending_intruder_to_slow_the_crossing():
-    # 2,000 above, descending 100 per step: the band is crossed in |dz / dvz| = 20 steps; the
+    # 2,000 above, descending 100 per step: at the same altitude in |dz / dvz| = 20 steps; the
     # intrusion, 1,000, over 20 steps: the ownship descends at 50 per step.
     change = vertical.mvp_vertical_change(2000.0, -100.0, 1000.0, 10.0, 120.0, margin_factor=1.0)
     assert change == -50.0
@@ -108,6 +124,14 @@ def test_mvp_moves_away_from_a_level_intruder(dz, expected):
     # Intrusion 1,000 - |dz| solved by the loss of separation, 30 steps ahead.
     change = vertical.mvp_vertical_change(dz, 0.0, 1000.0, 30.0, 120.0, margin_factor=1.0)
     assert change == pytest.approx(expected)
+
+
+def test_mvp_does_not_follow_an_intruder_that_already_moves_away():
+    # 500 above, climbing away at 10 per step, a loss in progress (t_los = 0): following it
+    # would climb toward it. The ownship descends by what is left to the margin, 550, over the
+    # floor of one step.
+    change = vertical.mvp_vertical_change(500.0, 10.0, 1000.0, 0.0, 120.0)
+    assert change == pytest.approx(-550.0)
 
 
 @settings(max_examples=200, deadline=None)
@@ -230,6 +254,10 @@ def test_first_loss_with_level_offs_matches_a_grid_search(
         return
     assert t0 <= found <= t1
     assert not deep[t < found].any(), "in a loss of separation before the reported one"
+    # And the loss is real: both minima are broken just after the reported time.
+    after = min(found + 1e-6 * max(length, 1.0), t1)
+    assert math.hypot(dx + dvx * after, dy + dvy * after) < radius + tol_h
+    assert abs(float(int_z(after) - own_z(after))) < half_height + tol_v
     # The loss begins where one of the minima starts to be broken, or at the window's start.
     h_at = math.hypot(dx + dvx * found, dy + dvy * found)
     v_at = abs(float(int_z(found) - own_z(found)))

@@ -34,7 +34,8 @@ from numpy.typing import ArrayLike, NDArray
 from cdr.sim.geometry import FloatArray, zone_crossing
 
 #: Relative vertical speeds below this (height units per step) count as zero: the pair keeps
-#: its altitude difference. BlueSky clamps the same way (at 1e-6 m/s).
+#: its altitude difference. (BlueSky instead replaces speeds below 1e-6 m/s by 1e-6 m/s, which
+#: gives crossing times so far off that they act as never.)
 _EPS_RATE = 1e-9
 
 
@@ -132,9 +133,9 @@ class VerticalTrack:
     """The altitude difference of a pair, linear on three pieces of time.
 
     Piece ``k`` holds for ``starts[k] <= t <= ends[k]`` (the first begins at ``-inf``, the
-    last ends at ``+inf``; a piece may be empty, of zero length, where the two level-offs
-    coincide or lie in the past), on which ``dz(t) = intercepts[k] + rates[k] t``. The last
-    axis of each array is the piece.
+    last ends at ``+inf``; a piece is of zero length where the two level-offs coincide or one is
+    at ``t = 0``, and empty where a level-off never comes, at ``+inf``), on which
+    ``dz(t) = intercepts[k] + rates[k] t``. The last axis of each array is the piece.
     """
 
     starts: FloatArray
@@ -225,10 +226,13 @@ def first_loss_on_interval(
     best: FloatArray = np.asarray(np.inf)
     for k in range(track.starts.shape[-1]):
         v_in, v_out = band_crossing(track.intercepts[..., k], track.rates[..., k], h)
-        start = np.maximum(np.maximum(h_in, v_in), np.maximum(track.starts[..., k], t0))
-        open_end = np.minimum(h_out, v_out)
-        closed_end = np.minimum(track.ends[..., k], t1)
-        hit = (start < open_end) & (start <= closed_end) & (t1 >= t0)
+        # The loss is the open interval (lo, hi) of both minima broken, on the closed piece
+        # [a, b] of the window: empty unless max(lo, a) < hi, lo < b and a <= b. A pair that
+        # only touches a minimum (a level-off exactly at it) is never in a loss.
+        lo, hi = np.maximum(h_in, v_in), np.minimum(h_out, v_out)
+        a, b = np.maximum(track.starts[..., k], t0), np.minimum(track.ends[..., k], t1)
+        start = np.maximum(lo, a)
+        hit = (start < hi) & (lo < b) & (a <= b)
         best = np.minimum(best, np.where(hit, start, np.inf))
     return best
 
@@ -248,18 +252,26 @@ def mvp_vertical_change(
     ``h_m = margin_factor * vertical_separation``, ``dz`` and ``dvz`` the intruder's relative
     altitude and vertical speed, and ``t_los`` the time to the loss of separation:
 
-    * the intrusion is ``h_m`` for a pair that moves vertically, ``h_m - |dz|`` for level flight;
-    * the time to solve it is ``|dz / dvz|``, or ``t_los`` for level flight and wherever
-      ``|dz / dvz|`` exceeds the look-ahead (the intrusion is then ``h_m``);
+    * the intrusion is ``h_m`` for a pair that closes vertically, ``h_m - |dz|`` for level flight;
+    * the time to solve it is ``|dz / dvz|`` (to the same altitude), or ``t_los`` for level
+      flight and wherever ``|dz / dvz|`` exceeds the look-ahead (the intrusion is then ``h_m``);
     * the ownship's change is the intrusion over that time, in the sign of ``dvz``: it follows
       the intruder's vertical motion, which slows the pair's closing; BlueSky's
       "the aircraft with the higher climb or descent rate reduces it".
 
-    Two choices of this study, where BlueSky's cooperative setting does not carry over:
-    BlueSky halves the vertical change because both aircraft resolve; here the intruders do
-    not, so the ownship takes all of it. And for level flight BlueSky's change is always
-    downward, even toward an intruder below; here it moves away from the intruder (up from one
-    below or at the same level, down from one above). The time to solve is at least
+    Three choices of this study, where BlueSky's setting does not carry over:
+
+    * BlueSky halves the vertical change because both aircraft resolve; here the intruders do
+      not, so the ownship takes all of it.
+    * For level flight BlueSky's change is always downward, even toward an intruder below;
+      here it moves away from the intruder (up from one below or at the same level, down from
+      one above).
+    * A pair that already diverges vertically (a loss of separation in progress, or a
+      horizontal conflict with the pair drifting apart in altitude) would, followed, be pushed
+      together again; here the ownship moves away from the intruder, by what is left to the
+      margin, ``h_m - |dz|``, over ``t_los``.
+
+    The time to solve is at least
     ``min_time_steps`` (the 2-D MVP's floor on ``|tcpa|``), so that a pair crossing levels
     now gets a finite change.
     """
@@ -268,12 +280,14 @@ def mvp_vertical_change(
     )
     h_m = margin_factor * h
     moving = np.abs(dvz) > _EPS_RATE
-    t_cross = np.abs(dz / np.where(moving, dvz, 1.0))
-    in_time = moving & (t_cross <= lookahead)
-    t_solve = np.maximum(np.where(in_time, t_cross, t_los), min_time_steps)
-    intrusion = np.where(moving | (t_los > lookahead), h_m, np.maximum(h_m - np.abs(dz), 0.0))
+    closing = moving & (dz * dvz <= 0.0)
+    t_level = np.abs(dz / np.where(moving, dvz, 1.0))  # to the same altitude
+    in_time = closing & (t_level <= lookahead)
+    t_solve = np.maximum(np.where(in_time, t_level, t_los), min_time_steps)
+    rest = np.maximum(h_m - np.abs(dz), 0.0)
+    intrusion = np.where(closing | ~moving & (t_los > lookahead), h_m, rest)
     away = np.where(dz > 0.0, -1.0, 1.0)
-    return intrusion / t_solve * np.where(moving, np.sign(dvz), away)
+    return intrusion / t_solve * np.where(closing, np.sign(dvz), away)
 
 
 __all__ = [
