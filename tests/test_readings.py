@@ -207,16 +207,20 @@ def test_planning_a_confirm_adds_a_row_and_leaves_the_screen_as_it_was(synthetic
     assert len(added) == 2 * 4 * 5 - 4  # the screen's four runs are the confirm's too
     runs = synthetic / "studies/readings/runs/lr_atari"
     metrics = synthetic / "reports/readings/metrics/lr_atari"
-    for run in added[:3]:  # three of the 36 finish
+    # Four of the 36 finish: three at 1 intruder and the CNN's seed 0 at 2, which lets the
+    # ordering claim be judged on seed 0 alone (without it: not tested).
+    first = [*added[:3], next(r for r in added if (r.model, r.intruders, r.seed) == ("cnn", 2, 0))]
+    for run in first:
         _run(runs, run.label(), 250)
         _test(metrics, run.label(), run.intruders, 0.9)
     text = write_report(plan_path, out)[0].read_text()
     after = rows_of(text)
     assert after["`lr_atari`"] == before["`lr_atari`"]
-    assert "(partial: 7 of 40 runs)" in after["`lr_atari`, confirm"]
-    assert "goes to the confirm (7 of 40 runs finished)." in text
+    assert "(partial: 8 of 40 runs)" in after["`lr_atari`, confirm"]
+    assert "fragile" not in after["`lr_atari`, confirm"]  # partial: not judged for stability
+    assert "goes to the confirm (8 of 40 runs finished)." in text
     assert "## The confirm" in text and "### `lr_atari`, confirm: CNN-DQN (images)" in text
-    for run in added[3:]:  # every run finishes: more intruders, less success
+    for run in (r for r in added if r not in first):  # all finish: more intruders, less success
         _run(runs, run.label(), 250 * run.intruders)
         _test(metrics, run.label(), run.intruders, 1.0 - 0.05 * run.intruders)
     confirm = rows_of(write_report(plan_path, out)[0].read_text())["`lr_atari`, confirm"]

@@ -180,11 +180,11 @@ def load_row(
     curves = results.load_training_curves(runs_dir, window)
     tests = results.load_test_metrics(metrics_dir)
     if not curves.empty:
-        labels = [
+        of_curves = [
             run_label(m, int(k), int(s))
             for m, k, s in zip(curves["model"], curves["n_intruders"], curves["seed"], strict=True)
         ]
-        curves = curves[[label in done for label in labels]]
+        curves = curves[[label in done for label in of_curves]]
     learned = tests["policy"].isin(MODELS) if not tests.empty else None
     if learned is not None:
         tests = tests[~learned | tests["label"].isin(done)]
@@ -309,7 +309,9 @@ def _cell(row: Row, claim_id: str) -> str:
         text += f" (partial: {row.finished} of {row.planned} runs)"
     if claim_id in row.notes:
         text += f" ({row.notes[claim_id]})"
-    if verdict != "not tested" and stability.assessed(row.seeds) and row.flips.get(claim_id):
+    # A partial row's verdicts move as its runs finish; "fragile" would only say which have.
+    stable_so_far = row.complete and stability.assessed(row.seeds)
+    if verdict != "not tested" and stable_so_far and row.flips.get(claim_id):
         text += f", fragile ({stability.changes_text(row.flips[claim_id])})"
     return text
 
@@ -509,6 +511,13 @@ def render(
         'several intruder counts, or both models), and "not run" where its runs have not '
         "finished. "
         + stability.rule_text(sorted({s for r in rows for s in r.seeds}))
+        + "".join(
+            f" The {c.heading} row's over its own seeds ({', '.join(map(str, c.seeds))})."
+            for c in confirms
+            if c.seeds
+        )
+        + " A row whose planned runs have not all finished is marked partial and not judged "
+        "for stability: its verdicts still move as runs finish."
         + (
             f" The reference row's over its own seeds ({', '.join(map(str, reference.seeds))})."
             if reference.seeds
