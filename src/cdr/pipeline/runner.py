@@ -216,7 +216,8 @@ class Runner:
 
         # On the driver's node, which lives as long as the call does.
         here = NodeAffinitySchedulingStrategy(ray.get_runtime_context().get_node_id(), soft=False)
-        self.started = ray.remote(StartLog).options(num_cpus=0, scheduling_strategy=here).remote()
+        log = ray.remote(StartLog).options(num_cpus=0, scheduling_strategy=here, max_restarts=-1)
+        self.started = log.remote()
         previous = signal.signal(signal.SIGINT, self._on_interrupt)
         try:
             self._loop()
@@ -247,20 +248,32 @@ class Runner:
             self._dispatch_ready()
             if not self.running:
                 break
-            done, _ = ray.wait(list(self.running), num_returns=1, timeout=1.0)
-            self._note_started()
-            for ref in done:
+            ray.wait(list(self.running), num_returns=1, timeout=1.0)
+            # The starts first, then every result ready by then: a task starts only once an
+            # earlier one has given its CPUs back, so its stage is done before this one runs.
+            started = self._started_since()
+            refs = list(self.running)
+            ready, _ = ray.wait(refs, num_returns=len(refs), timeout=0)
+            for ref in ready:
                 self._finish(ref, self.running.pop(ref))
+            for address, attempt in started:
+                record = self.records[address]
+                if record.state == "queued" and record.attempts == attempt:
+                    self._mark_running(record)
 
-    def _note_started(self) -> None:
-        """Mark the stages whose tasks have started since the last look as running."""
+    def _started_since(self) -> list[tuple[str, int]]:
+        """Return the ``(address, attempt)`` of the tasks started since the last call; none
+        where the start log does not answer (it only feeds the progress lines)."""
         import ray
 
-        for address in ray.get(self.started.drain.remote()):
-            record = self.records[address]
-            if record.state == "queued":
-                record.state, record.started = "running", time.monotonic()
-                self._progress(f"run {address}")
+        try:
+            return list(ray.get(self.started.drain.remote(), timeout=10))
+        except Exception:
+            return []
+
+    def _mark_running(self, record: Record) -> None:
+        record.state, record.started = "running", time.monotonic()
+        self._progress(f"run {record.info.address}")
 
     def _upstream_states(self, record: Record) -> set[str]:
         return {self.records[u].state for u in record.info.upstream}
@@ -338,6 +351,7 @@ class Runner:
             lock=str(self.root / LOCK_DIR / f"{_safe(info.address)}.lock"),
             resume_state=str(resumable or ""),
             started=self.started,
+            attempt=record.attempts + 1,
         )
         if self.options.transfer == "remote":
             job = replace(job, **self._remote_payload(info))
@@ -382,6 +396,8 @@ class Runner:
         import ray
 
         record = self.records[address]
+        if record.state == "queued":  # done before its start was seen
+            self._mark_running(record)
         record.seconds = time.monotonic() - record.started
         try:
             outcome: Outcome = ray.get(ref)

@@ -19,7 +19,9 @@ record). Its output goes to a log file; the last lines come back with a failure.
 
 from __future__ import annotations
 
+import contextlib
 import fcntl
+import json
 import os
 import shutil
 import signal
@@ -36,28 +38,40 @@ from typing import Any
 
 #: Lines of a failed stage's log shown with the failure.
 LOG_TAIL_LINES = 30
-#: A stage's command runs in a process group of its own, watched by a small reaper that kills
-#: the whole group (the command's shell and every process under it) when the command's shell
-#: or the Ray worker ends: a Ctrl-C of ``cdr repro``, a cancelled task, a lost node. Ray kills
-#: a dead worker's children, SIGKILL, so the shell dies and the ``cdr train`` under it would
-#: go on, unrecorded; a reaper among those children died with them before it could act. So
-#: the reaper forks away from the worker first and, as its grandchild, waits on pidfds (Linux
-#: 5.3; a pidfd cannot be fooled by a reused pid) for the worker or the shell to end. After a
-#: command that ended by itself the group is empty and the kill finds nothing.
-_REAPER = """
-import os, select, signal, sys
-group, worker = int(sys.argv[1]), int(sys.argv[2])
+#: A stage's command is started by a small executor that has left the Ray worker's process
+#: tree, and that kills the command's whole process group (its shell and every process under
+#: it) when the worker ends first: a Ctrl-C of ``cdr repro``, a cancelled task, a lost node.
+#: Ray SIGKILLs a dead worker's children, so a command or a watcher among them would be
+#: killed while the ``cdr train`` under the shell went on, unrecorded. The executor's first
+#: process opens a pidfd on the worker (its parent, alive: it waits for it) and forks; the
+#: fork starts the command and waits on both pidfds (Linux 5.3), so that the command never
+#: runs unwatched. It sends the command's pid, then its exit status and peak memory, back
+#: through its stdout, and kills what the command left running in its group once it ends.
+_EXECUTOR = """
+import json, os, select, signal, subprocess, sys
+spec = json.loads(sys.stdin.read())
+if os.getppid() != spec["worker"]:  # the worker is gone already: run nothing
+    sys.exit(1)
+worker = os.pidfd_open(spec["worker"])
 if os.fork():
     os._exit(0)
 os.setsid()
+with open(spec["log"], "ab") as out:
+    proc = subprocess.Popen(
+        spec["cmd"], shell=True, cwd=spec["cwd"], env=spec["env"], stdout=out,
+        stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, start_new_session=True,
+        pass_fds=spec["keep_fds"],
+    )
+print(proc.pid, flush=True)
+ready, _, _ = select.select([os.pidfd_open(proc.pid), worker], [], [])
+if worker in ready:
+    os.killpg(proc.pid, signal.SIGKILL)
+_, status, usage = os.wait4(proc.pid, 0)
 try:
-    select.select([os.pidfd_open(group), os.pidfd_open(worker)], [], [])
-except ProcessLookupError:  # one has ended already
-    pass
-try:
-    os.killpg(group, signal.SIGKILL)
+    os.killpg(proc.pid, signal.SIGKILL)
 except ProcessLookupError:
     pass
+print(json.dumps([os.waitstatus_to_exitcode(status), usage.ru_maxrss]), flush=True)
 """
 #: How often an interrupted ``dvc push`` is retried before the stage fails; DVC sends only
 #: what the remote lacks, so each try resumes where the last stopped.
@@ -72,14 +86,14 @@ class StartLog:
     driver's node; :meth:`drain` gives those since the last call)."""
 
     def __init__(self) -> None:
-        self.started: list[str] = []
+        self.started: list[tuple[str, int]] = []
 
-    def note(self, address: str) -> None:
-        """Record that ``address``'s task has started."""
-        self.started.append(address)
+    def note(self, address: str, attempt: int) -> None:
+        """Record that ``address``'s task, its ``attempt``-th, has started."""
+        self.started.append((address, attempt))
 
-    def drain(self) -> list[str]:
-        """Return the addresses noted since the last call."""
+    def drain(self) -> list[tuple[str, int]]:
+        """Return the ``(address, attempt)`` pairs noted since the last call."""
         out, self.started = self.started, []
         return out
 
@@ -117,6 +131,8 @@ class Job:
     #: A :class:`StartLog` actor that the task tells its address when it starts, so that the
     #: driver can tell the stages that run from those Ray still queues.
     started: Any = None
+    #: Which attempt at the stage this is (1, then each retry), told with the start.
+    attempt: int = 1
     #: Shared mode: a lock file that one attempt of the stage holds while its command runs
     #: (the command inherits it), so that a retry waits for an attempt on a lost node that is
     #: still running; and a train stage's checkpoint state file: where it exists once the lock
@@ -187,33 +203,41 @@ def execute(
     started = time.perf_counter()
     with log.open("ab") as out:
         out.write(f"$ {cmd}\n".encode())
-        out.flush()
-        proc = subprocess.Popen(
-            cmd,
-            shell=True,
-            cwd=cwd,
-            env=env,
-            stdout=out,
-            stderr=subprocess.STDOUT,
-            stdin=subprocess.DEVNULL,
-            start_new_session=True,
-            pass_fds=keep_fds,
-        )
-        # The reaper's first process exits at once, leaving its fork to watch (_REAPER).
-        subprocess.run(
-            [sys.executable, "-c", _REAPER, str(proc.pid), str(os.getpid())],
-            stdin=subprocess.DEVNULL,
-            check=True,
-        )
-        try:
-            _, status, usage = os.wait4(proc.pid, 0)
-        except BaseException:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
-            raise
-        proc.returncode = os.waitstatus_to_exitcode(status)
+    spec = {
+        "cmd": cmd,
+        "cwd": str(cwd),
+        "env": env,
+        "log": str(log),
+        "keep_fds": list(keep_fds),
+        "worker": os.getpid(),
+    }
+    executor = subprocess.Popen(
+        [sys.executable, "-c", _EXECUTOR],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        pass_fds=keep_fds,
+    )
+    assert executor.stdin is not None and executor.stdout is not None
+    group = None
+    try:
+        executor.stdin.write(json.dumps(spec).encode())
+        executor.stdin.close()
+        executor.wait()  # its first process leaves at once; its fork runs the command
+        first = executor.stdout.readline()
+        group = int(first) if first.strip() else None
+        last = executor.stdout.readline()
+    except BaseException:
+        if group is not None:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(group, signal.SIGKILL)
+        raise
+    finally:
+        executor.stdout.close()
+    if group is None or not last.strip():
+        raise RuntimeError(f"the executor of {cmd!r} ended without the command's exit status")
+    code, max_rss_kib = json.loads(last)
     # ru_maxrss is in KiB on Linux; for a waited-for child it covers its own children too.
-    return proc.returncode, time.perf_counter() - started, int(usage.ru_maxrss) * 1024
+    return int(code), time.perf_counter() - started, int(max_rss_kib) * 1024
 
 
 def run_stage(job: Job) -> Outcome:
@@ -222,7 +246,7 @@ def run_stage(job: Job) -> Outcome:
     if job.started is not None:
         # Not waited for: a task blocked in ray.get lends its CPUs to the next task, and Ray
         # then runs more stages at once than the node has cores.
-        job.started.note.remote(job.address)
+        job.started.note.remote(job.address, job.attempt)
     if job.transfer == "remote":
         return _run_remote(job)
     root = Path(job.root)
