@@ -314,8 +314,8 @@ def test_a_train_stage_lost_with_its_node_resumes_on_another_with_the_same_outpu
     assert first.returncode == 0, first.stdout[-3000:]
     reference = {k: v for k, v in outputs(subset).items() if "cnn_1_s0" in k}
     assert len(reference) >= 5
-    last_tensors = _parameters(subset / "models" / "cnn_1_s0" / "model_last.zip")
-    last_parameters = last_tensors.keys()
+    models = ("models/cnn_1_s0/model_last.zip", "models/cnn_1_s0/model_best.zip")
+    tensors = {name: _parameters(subset / name) for name in models}
 
     # The head has no CPUs: the driver attaches to its raylet (loopback nodes share one IP, and
     # a driver attached to the doomed node's raylet would die with it), and the stage waits
@@ -353,13 +353,15 @@ def test_a_train_stage_lost_with_its_node_resumes_on_another_with_the_same_outpu
     assert f"{stage}: lost" in output and f"retry {stage}" in output, events[-4000:]
     assert "done (resumed) after 2 attempts" in output
     again = {k: v for k, v in outputs(subset).items() if "cnn_1_s0" in k}
-    # Equal as cdr train --resume promises (tests/test_training.py): every file, and the last
-    # model's parameters (its zip also keeps SB3's bookkeeping of the interrupted process).
-    last = "models/cnn_1_s0/model_last.zip"
-    assert differences(reference, again) in ([], [last])
-    assert last_parameters == _parameters(subset / last).keys() and all(
-        torch.equal(last_tensors[k], _parameters(subset / last)[k]) for k in last_tensors
-    )
+    # Equal as cdr train --resume promises (tests/test_training.py): every file, and the
+    # models' parameters. A model saved after the resume also keeps SB3's bookkeeping of the
+    # resumed process in its zip: the last always, the best where an evaluation after the
+    # resume improved on it (a node lost before the second checkpoint).
+    assert set(differences(reference, again)) <= set(models)
+    for name in models:
+        after = _parameters(subset / name)
+        assert tensors[name].keys() == after.keys(), name
+        assert all(torch.equal(tensors[name][k], after[k]) for k in after), name
     assert clean(subset, stage) == "Data and pipelines are up to date."
 
 
