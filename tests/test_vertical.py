@@ -186,6 +186,33 @@ def test_in_conflict_agrees_with_bluesky_statebased(dx, dy, dvx, dvy, dz, dvz):
 
 
 # --------------------------------------------------------------------------------------------
+# Level flight at one altitude is the 2-D world
+# --------------------------------------------------------------------------------------------
+
+
+@settings(max_examples=300, deadline=None)
+@given(position, position, velocity, velocity, st.floats(0.0, 50.0), st.floats(0.0, 100.0))
+def test_a_pair_at_one_level_is_detected_as_in_two_dimensions(dx, dy, dvx, dvy, t0, length):
+    from cdr.sim import geometry
+
+    radius, t1 = 40.0, t0 + length
+    level = VerticalTrack.of(0.0, 0.0, NAN, 0.0, 0.0, NAN)
+    assert vertical.conflict_window(dx, dy, dvx, dvy, 0.0, 0.0, radius, 1000.0) == tuple(
+        geometry.zone_crossing(dx, dy, dvx, dvy, radius)
+    )
+    assert bool(vertical.in_conflict(dx, dy, dvx, dvy, 0, 0, radius, 1000, 60)) == bool(
+        geometry.in_conflict(dx, dy, dvx, dvy, radius, 60)
+    )
+    found = vertical.first_loss_on_interval(dx, dy, dvx, dvy, level, radius, 1000.0, t0, t1)
+    flat = geometry.first_entry_on_interval(dx, dy, dvx, dvy, radius, t0, t1)
+    # The 2-D function counts a window that ends exactly at the zone's entry as a hit (a
+    # touch, not a loss); off that edge the two agree.
+    t_in, _ = geometry.zone_crossing(dx, dy, dvx, dvy, radius)
+    assume(abs(float(t_in) - t1) > 1e-9)
+    assert found == flat
+
+
+# --------------------------------------------------------------------------------------------
 # Level-offs against a brute-force sampler
 # --------------------------------------------------------------------------------------------
 
