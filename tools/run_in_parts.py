@@ -17,7 +17,10 @@ part and a dash), run with ``-s`` (``--single-item``): the upstream stages of ot
 (the scenario data, the tuning) are not rerun from here, even while a code change that the
 golden protocol is proving leaves them stale (``--with-upstream`` runs them).
 ``--stop-after HH:MM`` (UTC) starts no part after that time, so that a sitting ends at a part
-boundary. ``--cpus N`` passes ``cdr repro --cpus N`` on, to leave cores to other work.
+boundary; so does ``kill -TERM <pid of this driver>`` at any time: the running part finishes
+and is committed, and no other starts (Ctrl-C stops the running part at once, recording none
+of what it had not finished). ``--cpus N`` passes ``cdr repro --cpus N`` on, to leave cores to
+other work.
 Commits name only the paths given (``git commit -- PATHS``), so that whatever else is staged
 stays out of them.
 """
@@ -26,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import datetime as dt
+import signal
 import subprocess
 import sys
 import time
@@ -79,8 +83,18 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--cdr", default=str(ROOT / ".venv" / "bin" / "cdr"))
     args = parser.parse_args(argv)
+    stopping: list[int] = []
+
+    def stop_after_this_part(signum: int, frame: object) -> None:
+        stopping.append(signum)
+        print(f"[parts {_now()}] asked to stop: the running part finishes first", flush=True)
+
+    signal.signal(signal.SIGTERM, stop_after_this_part)
     failed = []
     for part in args.parts:
+        if stopping:
+            print(f"[parts {_now()}] stopped: not starting {part}", flush=True)
+            break
         if _past(args.stop_after):
             print(f"[parts {_now()}] past {args.stop_after}: not starting {part}", flush=True)
             break
@@ -92,7 +106,8 @@ def main(argv: list[str] | None = None) -> int:
             return 130
         if code.returncode != 0:
             failed.append(part)
-        _commit(args.commit, f"{Path(args.pipeline).parent.name}: part {part} recorded")
+        study = Path(args.pipeline).parent.name or ROOT.name  # the root's dvc.yaml: the repo
+        _commit(args.commit, f"{study}: part {part} recorded")
         print(f"[parts {_now()}] {part}: exit {code.returncode}", flush=True)
     if failed:
         print(f"[parts {_now()}] failed parts: {' '.join(failed)}", flush=True)

@@ -1,0 +1,76 @@
+"""tools/run_in_parts.py: a long study run part by part, each part committed as it finishes."""
+
+from __future__ import annotations
+
+import shutil
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import yaml
+from scratch_repo import ROOT
+
+CDR = Path(sys.executable).parent / "cdr"
+
+#: Two parts of one stage each; the first runs long enough to be asked to stop while it runs.
+PIPELINE = {
+    "stages": {
+        "work": {
+            "foreach": {"first-1": {"seconds": 6}, "second-1": {"seconds": 0}},
+            "do": {
+                "cmd": (
+                    'python -c "import time; time.sleep(${item.seconds}); '
+                    "open('${key}.txt', 'w').write('${key}')\""
+                ),
+                "outs": [{"${key}.txt": {"cache": False}}],
+            },
+        }
+    }
+}
+
+
+def _git(repo: Path, *args: str) -> str:
+    done = subprocess.run(["git", *args], cwd=repo, capture_output=True, text=True, check=True)
+    return done.stdout
+
+
+def test_sigterm_lets_the_running_part_finish_and_be_committed_and_starts_no_other(
+    tmp_path: Path,
+):
+    repo = tmp_path / "repo"
+    (repo / "tools").mkdir(parents=True)
+    shutil.copy(ROOT / "tools" / "run_in_parts.py", repo / "tools")
+    _git(repo, "init", "-q")
+    _git(repo, "config", "user.email", "test@example.com")
+    _git(repo, "config", "user.name", "test")
+    subprocess.run([sys.executable, "-m", "dvc", "init", "-q"], cwd=repo, check=True)
+    (repo / "dvc.yaml").write_text(yaml.safe_dump(PIPELINE, sort_keys=False))
+    _git(repo, "add", "-A")
+    _git(repo, "commit", "-q", "-m", "the pipeline")
+    command = [sys.executable, "tools/run_in_parts.py", "--pipeline", "dvc.yaml"]
+    command += ["--cdr", str(CDR), "--parts", "first", "second"]
+    command += ["--commit", "dvc.lock", "first-1.txt", "second-1.txt"]
+    driver = subprocess.Popen(
+        command,
+        cwd=repo,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    assert driver.stdout is not None
+    lines = []
+    for line in driver.stdout:
+        lines.append(line)
+        if "] run work@first-1" in line:  # the first part's command is running
+            driver.send_signal(signal.SIGTERM)
+            break
+    rest, _ = driver.communicate(timeout=300)
+    output = "".join(lines) + rest
+    assert driver.returncode == 0, output
+    assert "asked to stop" in output and "stopped: not starting second" in output, output
+    assert "repo: part first recorded" in _git(repo, "log", "--format=%s")
+    lock = yaml.safe_load(_git(repo, "show", "HEAD:dvc.lock"))["stages"]
+    assert "work@first-1" in lock and "work@second-1" not in lock
+    assert _git(repo, "show", "HEAD:first-1.txt") == "first-1"
+    assert not (repo / "second-1.txt").exists()
