@@ -20,6 +20,7 @@ from cdr.study.readings import (
     reading_params_path,
     stated_keys,
 )
+from cdr.study.report.readings import Row, assess
 
 STUDY = ROOT / "studies" / "readings"
 PLAN = STUDY / "plan.yaml"
@@ -168,6 +169,7 @@ def test_the_report_judges_each_reading_and_answers_the_question(synthetic: Path
     assert "The closest is `lr_atari` (the learning rate): final training success 1.000" in text
     assert "- `lr_atari`: moves a claim (claim 1 not reproduced -> reproduced" in text
     assert "goes to the confirm (not planned yet)." in text
+    assert "so the rule calls for no combination yet." in text  # one reading moves a claim
     assert "`agent.learning_rate`: 0.025 -> 0.00025" in text
     assert "Not finished yet: `eps_linear_episode`" in text and "`eps0_text`" in text
     # The same files give the same bytes.
@@ -226,3 +228,31 @@ def test_planning_a_confirm_adds_a_row_and_leaves_the_screen_as_it_was(synthetic
     confirm = rows_of(write_report(plan_path, out)[0].read_text())["`lr_atari`, confirm"]
     assert "not tested" not in confirm and "partial" not in confirm
     assert "1 intruder only" not in confirm  # claim 1 now rests on every count
+
+
+def _judged(name: str, verdicts: dict[str, str]) -> Row:
+    row = Row(name, name, pd.DataFrame(), pd.DataFrame(), verdicts=verdicts)
+    row.planned = row.finished = 4
+    return row
+
+
+def test_two_readings_that_move_a_claim_the_same_way_call_for_their_combination():
+    no = {"success_converges": "not reproduced", "crr_converges": "not reproduced"}
+    yes = {**no, "crr_converges": "reproduced"}
+    rows = [_judged("base", no), _judged("a", yes), _judged("b", yes), _judged("c", no)]
+
+    def cnn(success: float) -> dict[str, object]:
+        return {"success_rate": success, "success_rate_ci": (success - 0.01, success + 0.01)}
+
+    numbers = {"base": cnn(0.2), "a": cnn(0.5), "b": cnn(0.21), "c": cnn(0.6)}
+    a = assess(rows, "base", numbers)
+    assert a.moves["a"] == [
+        "claim 2 not reproduced -> reproduced",
+        "CNN test success above the base's",
+    ]
+    assert a.moves["b"] == ["claim 2 not reproduced -> reproduced"]  # 0.21: the intervals meet
+    assert a.combinations == {
+        "claim 2 not reproduced -> reproduced": ["a", "b"],
+        "CNN test success above the base's": ["a", "c"],
+    }
+    assert assess(rows[:2], "base", numbers).combinations == {}

@@ -253,6 +253,9 @@ class Assessment:
     """The readings that reproduce the paper's curves."""
     closest: str | None
     """The reading whose CNN has the highest final 1-intruder training success."""
+    combinations: dict[str, list[str]] = field(default_factory=dict)
+    """A way of moving a claim -> the readings that each move it that way, where two or more
+    do: the combinations the rule ``confirm`` calls for."""
 
 
 def assess(rows: Sequence[Row], base: str, numbers: Mapping[str, Mapping[str, Any]]) -> Assessment:
@@ -292,7 +295,12 @@ def assess(rows: Sequence[Row], base: str, numbers: Mapping[str, Mapping[str, An
         if not math.isnan(numbers[n].get("final_success", math.nan))
     }
     closest = max(sorted(finals), key=lambda n: finals[n]) if finals else None
-    return Assessment(moves, confirm, reproduces, closest)
+    ways: dict[str, list[str]] = {}
+    for name, why in moves.items():
+        for way in why:
+            ways.setdefault(way, []).append(name)
+    combinations = {way: names for way, names in ways.items() if len(names) >= 2}
+    return Assessment(moves, confirm, reproduces, closest, combinations)
 
 
 # --------------------------------------------------------------------------------------------
@@ -584,10 +592,22 @@ def render(
         + ", ".join(map(str, plan.confirm.seeds))
         + " and "
         + ", ".join(map(str, plan.confirm.counts()))
-        + " intruders; combinations of readings only where the rules call for them. The "
-        "plan's run list says which runs exist."
+        + " intruders. The plan's run list says which runs exist."
         if a.confirm
         else "No reading run so far goes to the confirm.",
+        "",
+        (
+            "The combinations the rule calls for, readings that each move a claim the same way: "
+            + "; ".join(
+                " + ".join(f"`{n}`" for n in names) + f" ({way})"
+                for way, names in a.combinations.items()
+            )
+            + ". Each is run as a reading of its own that makes both departures, once it is in "
+            "the plan."
+        )
+        if a.combinations
+        else "No two readings judged so far move a claim the same way, so the rule calls for "
+        "no combination yet.",
         "",
         *_confirm_section(plan, confirms, window, claims),
         "## The points and their readings",
