@@ -39,7 +39,7 @@ system-deps:
 	  DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq postgresql >/dev/null; }
 
 test: $(STAMP) $(UI_STAMP) system-deps
-	$(BIN)/pytest -n 2 --dist loadfile
+	$(BIN)/pytest -n 2 --dist loadfile --durations=15
 
 # The golden protocol (docs/refactoring.md): prove that the commits since BASE keep every
 # output (the tiny pipeline and one real stage of each kind, rerun here for both), then record
