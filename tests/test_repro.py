@@ -399,6 +399,16 @@ def test_stages_started_together_write_into_the_store_the_driver_prepared(
         assert len(client.get_metric_history(run.info.run_id, "loss")) == 40
 
 
+def _pipeline_repo(tmp_path: Path, pipeline: str) -> Path:
+    """Return a fresh git and DVC repository at ``tmp_path/repo`` holding ``pipeline``."""
+    repo = tmp_path / "repo"
+    repo.mkdir()
+    git(repo, "init", "-q")
+    assert dvc(repo, "init", "-q").returncode == 0
+    (repo / "dvc.yaml").write_text(pipeline)
+    return repo
+
+
 SLOW_STAGE = """\
 stages:
   copy:
@@ -411,11 +421,7 @@ stages:
 
 
 def test_a_stage_whose_deps_moved_while_it_ran_is_refused_and_not_recorded(tmp_path: Path):
-    repo = tmp_path / "repo"
-    repo.mkdir()
-    git(repo, "init", "-q")
-    assert dvc(repo, "init", "-q").returncode == 0
-    (repo / "dvc.yaml").write_text(SLOW_STAGE)
+    repo = _pipeline_repo(tmp_path, SLOW_STAGE)
     (repo / "in.txt").write_text("before")
     proc = start_cdr(repo, "repro", "--cpus", "1")
     lines = []
@@ -461,11 +467,7 @@ def _alive(pid: int) -> bool:
 
 
 def test_ctrl_c_stops_the_stages_whole_command_with_the_driver(tmp_path: Path):
-    repo = tmp_path / "repo"
-    repo.mkdir()
-    git(repo, "init", "-q")
-    assert dvc(repo, "init", "-q").returncode == 0
-    (repo / "dvc.yaml").write_text(LONG_STAGE)
+    repo = _pipeline_repo(tmp_path, LONG_STAGE)
     (repo / "work.py").write_text(WORK)
     proc = start_cdr(repo, "repro", "--cpus", "1")
     deadline = time.monotonic() + 300
@@ -500,11 +502,7 @@ stages:
 
 
 def test_a_stage_waiting_for_a_cpu_is_shown_queued_until_it_starts(tmp_path: Path):
-    repo = tmp_path / "repo"
-    repo.mkdir()
-    git(repo, "init", "-q")
-    assert dvc(repo, "init", "-q").returncode == 0
-    (repo / "dvc.yaml").write_text(TWO_STAGES)
+    repo = _pipeline_repo(tmp_path, TWO_STAGES)
     done = cdr(repo, "repro", "--cpus", "1")
     assert done.returncode == 0, done.stdout[-3000:]
     lines = done.stdout.splitlines()

@@ -359,8 +359,8 @@ class Runner:
             num_cpus=need.cpus, memory=need.memory, max_retries=0, name=info.address
         ).remote(job)
         self.running[ref] = info.address
-        # Queued until its task starts (_note_started): Ray holds a task until a node has the
-        # CPUs and memory it reserves.
+        # Queued until its task says it started (_loop, _mark_running): Ray holds a task until
+        # a node has the CPUs and memory it reserves.
         record.state, record.started = "queued", time.monotonic()
         record.attempts += 1
         what = "retry" if retry else "queue"

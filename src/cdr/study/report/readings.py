@@ -63,6 +63,17 @@ MODEL_NAMES = {"cnn": "CNN-DQN (images)", "mlp": "MLP-DQN (positions)"}
 CONFIRM_SUCCESS = 0.9
 
 
+#: The key-number tables' columns after the first (:func:`_numbers_cells` and the seeds).
+NUMBER_COLUMNS = (
+    "seeds",
+    "final training success",
+    "test success",
+    "test CRR",
+    "success converges",
+    "CRR converges",
+)
+
+
 @dataclass
 class Row:
     """One row of the report: a reading (or the reference) and what its runs gave."""
@@ -397,15 +408,7 @@ def _answer(
 def _numbers_table(
     rows: Sequence[Row], numbers: Mapping[str, Mapping[str, Any]], reference: Mapping[str, Any]
 ) -> str:
-    header = [
-        "Reading",
-        "seeds",
-        "final training success",
-        "test success",
-        "test CRR",
-        "success converges",
-        "CRR converges",
-    ]
+    header = ["Reading", *NUMBER_COLUMNS]
     body = [
         [f"`{r.name}`", str(numbers[r.name].get("n_seeds", 0)), *_numbers_cells(numbers[r.name])]
         for r in rows
@@ -419,15 +422,7 @@ def _confirm_section(plan: Plan, confirms: Sequence[Row], window: int, claims: C
     """Return the confirm's key numbers: each confirmed reading, model by intruder count."""
     if not confirms:
         return []
-    header = [
-        "Intruders",
-        "seeds",
-        "final training success",
-        "test success",
-        "test CRR",
-        "success converges",
-        "CRR converges",
-    ]
+    header = ["Intruders", *NUMBER_COLUMNS]
     lines = [
         "## The confirm",
         "",
