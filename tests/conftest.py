@@ -36,6 +36,7 @@ for _name, _value in {
 from pathlib import Path  # noqa: E402
 
 import pytest  # noqa: E402
+from scratch_repo import dvc, reproduced_once, scratch_copy  # noqa: E402
 
 from cdr.common.config import WorldConfig  # noqa: E402
 from cdr.sim.scenarios import ScenarioSet, generate_scenarios, write_scenarios  # noqa: E402
@@ -57,3 +58,22 @@ def small_set() -> ScenarioSet:
 def scenario_file(tmp_path: Path, small_set: ScenarioSet) -> Path:
     """Return a fresh Parquet file holding ``small_set``."""
     return write_scenarios(small_set, tmp_path / "scenarios.parquet", info={"seed": 7})
+
+
+def _repro_tiny(repo: Path) -> None:
+    """Make ``repo`` a scratch copy with the tiny profile and run a plain ``dvc repro``."""
+    scratch_copy(repo)
+    done = dvc(repo, "repro")
+    assert done.returncode == 0, done.stdout[-4000:] + done.stderr[-4000:]
+
+
+@pytest.fixture(scope="session")
+def tiny_reproduced(tmp_path_factory: pytest.TempPathFactory, worker_id: str) -> Path:
+    """Return a scratch copy of the repository with the tiny profile after a plain, sequential
+    ``dvc repro``, built once for the whole run and shared by every xdist worker (test_pipeline
+    and test_repro both need one; building it twice cost a few minutes of ``make test``).
+    Read it through ``scratch_repo.copy_of``: another worker may be copying it."""
+    base = tmp_path_factory.getbasetemp()
+    if worker_id != "master":  # under xdist: the run's folder, above each worker's own
+        base = base.parent
+    return reproduced_once(base / "tiny-reproduced", _repro_tiny)

@@ -98,3 +98,35 @@ def git(repo: Path, *args: str) -> None:
 def stages_run(output: str) -> set[str]:
     """Return the stages that a ``dvc repro`` output says it ran (or, with --dry, would)."""
     return set(re.findall(r"Running stage '([^']+)'", output))
+
+
+def reproduced_once(base: Path, build) -> Path:
+    """Return ``base/repo``, made by ``build(base/repo)`` once for the whole test run.
+
+    ``base`` is a folder that every pytest-xdist worker of one run shares: the first worker to
+    ask builds under a file lock while the others wait, and each later call returns the same
+    folder (pytest-xdist's recipe for a session fixture run once). A failed build is recorded,
+    so that a waiting worker fails with its message rather than building again.
+    """
+    from filelock import FileLock
+
+    repo, outcome = base / "repo", base / "outcome.txt"
+    base.mkdir(parents=True, exist_ok=True)
+    with FileLock(str(base / "build.lock")):
+        if not outcome.exists():
+            try:
+                build(repo)
+            except BaseException as error:
+                outcome.write_text(f"failed: {error}")
+                raise
+            outcome.write_text("built")
+    status = outcome.read_text()
+    assert status == "built", f"the shared tiny build at {repo} {status}"
+    return repo
+
+
+def copy_of(repo: Path, dest: Path) -> Path:
+    """Return ``dest``: a copy of the scratch repository ``repo`` (its DVC cache, lock file,
+    MLflow store and outputs), for a test module that changes what it reads."""
+    shutil.copytree(repo, dest, symlinks=True)
+    return dest

@@ -15,20 +15,14 @@ import pytest
 import yaml
 from mlflow.tracking import MlflowClient
 from nbclient import NotebookClient
-from scratch_repo import ROOT, dvc, env, git, scratch_copy, stages_run
+from scratch_repo import ROOT, copy_of, dvc, env, git, stages_run
 
 
 @pytest.fixture(scope="module")
-def study(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A scratch copy of the repository with the tiny profile, reproduced once."""
-    return scratch_copy(tmp_path_factory.mktemp("study") / "repo")
-
-
-@pytest.fixture(scope="module")
-def reproduced(study: Path) -> Path:
-    first = dvc(study, "repro")
-    assert first.returncode == 0, first.stdout[-4000:] + first.stderr[-4000:]
-    return study
+def reproduced(tiny_reproduced: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A scratch copy of the repository with the tiny profile, reproduced once (a copy of the
+    run's shared build: these tests commit in it and edit its params)."""
+    return copy_of(tiny_reproduced, tmp_path_factory.mktemp("study") / "repo")
 
 
 def test_repro_writes_every_output(reproduced: Path):

@@ -25,7 +25,7 @@ from pathlib import Path
 import pytest
 import torch
 import yaml
-from scratch_repo import dvc, env, git, scratch_copy
+from scratch_repo import copy_of, dvc, env, git, scratch_copy
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tools"))
@@ -128,12 +128,10 @@ def clean(repo: Path, *targets: str) -> str:
 
 
 @pytest.fixture(scope="module")
-def sequential(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """The tiny profile through a plain, sequential ``dvc repro``: the reference."""
-    repo = scratch_copy(tmp_path_factory.mktemp("sequential"))
-    done = dvc(repo, "repro")
-    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
-    return repo
+def sequential(tiny_reproduced: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The tiny profile through a plain, sequential ``dvc repro``: the reference (a copy of the
+    run's shared build, which test_pipeline reads too)."""
+    return copy_of(tiny_reproduced, tmp_path_factory.mktemp("sequential") / "repo")
 
 
 @pytest.fixture(scope="module")
@@ -162,7 +160,9 @@ def on_cluster(tmp_path_factory: pytest.TempPathFactory, cluster) -> tuple[Path,
     return repo, remote, done.stdout
 
 
-def test_the_cluster_run_equals_a_sequential_dvc_repro(sequential: Path, on_cluster):
+# `on_cluster` first: pytest sets fixtures up in the order they are named, and the cluster run
+# takes longer than the shared sequential build that another worker may be making meanwhile.
+def test_the_cluster_run_equals_a_sequential_dvc_repro(on_cluster, sequential: Path):
     repo, _, _ = on_cluster
     assert differences(outputs(sequential), outputs(repo)) == []
     # Recorded by DVC: nothing stale, and a plain dvc repro runs nothing.
