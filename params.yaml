@@ -47,6 +47,7 @@ env:
     edge_intensity: 40          # ego_image: grey level outside the canvas
     ssd_size_px: 36             # ssd: rows and columns of the solution space diagram
     max_speed_px_per_step: 5.0  # ssd: velocity plane spans +-this; ego_positions velocity scale /2
+  vertical: null              # the 2-D world; a 3-D one sets its scale here (docs/vertical.md)
 
 scenarios:                    # the synthetic traffic generator (paper sections 3.2.1 and 4)
   own_speed_min: 2.5          # px/step
@@ -65,6 +66,14 @@ scenarios:                    # the synthetic traffic generator (paper sections 
   spawn_max_steps: 90         # latest spawn step (the paper's "time of action")
   min_warning_steps: 48       # aimed intruders appear >= 8 decisions before their conflict
   min_start_separation_px: 120
+
+scenarios_3d:                 # 3-D sets only (docs/vertical.md): the vertical fields
+  cruise_level_min_ft: 30000  # the ownship's cruise level: a flight level in FL300-FL380
+  cruise_level_max_ft: 38000
+  level_offsets: [-2, -1, 0, 1, 2]  # intruder levels, in flight levels from the cruise level
+  p_vertical: 0.3             # share of intruders climbing or descending through it
+  rate_min_fpm: 1500          # their vertical rates (BlueSky-like)
+  rate_max_fpm: 2500
 
 generate:                     # the datasets: one Parquet file per split and intruder count
   intruders: [1, 2, 3, 4]

@@ -45,6 +45,7 @@ env:
     edge_intensity: 40
     ssd_size_px: 36
     max_speed_px_per_step: 5.0
+  vertical: null
 scenarios:
   own_speed_min: 2.5
   own_speed_max: 2.5
@@ -62,6 +63,13 @@ scenarios:
   spawn_max_steps: 90
   min_warning_steps: 48
   min_start_separation_px: 120
+scenarios_3d:
+  cruise_level_min_ft: 30000
+  cruise_level_max_ft: 38000
+  level_offsets: [-2, -1, 0, 1, 2]
+  p_vertical: 0.3
+  rate_min_fpm: 1500
+  rate_max_fpm: 2500
 generate:
   intruders:
   - 1

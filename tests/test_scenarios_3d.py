@@ -17,7 +17,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from test_scenarios import FIELDS, assert_sets_equal, one_scenario_set
 
-from cdr.common.config import WorldConfig
+from cdr.common.config import VerticalConfig, VerticalScenarioConfig, WorldConfig
 from cdr.sim.scenarios import (
     ScenarioFileError,
     generate_scenarios,
@@ -27,8 +27,6 @@ from cdr.sim.scenarios import (
 )
 from cdr.sim.scenarios_3d import (
     ScenarioSet3D,
-    VerticalScenarioConfig,
-    VerticalWorldConfig,
     generate_scenarios_3d,
     load_scenarios_3d,
     nominal_conflicts_3d,
@@ -36,7 +34,7 @@ from cdr.sim.scenarios_3d import (
     write_scenarios_3d,
 )
 
-VWORLD = VerticalWorldConfig()
+VWORLD = VerticalConfig()
 CRUISE = 30000.0
 #: 2,000 ft/min at 2.5 s per step.
 FT_PER_STEP = 2000.0 * 2.5 / 60.0
@@ -225,7 +223,7 @@ def test_an_impossible_vertical_draw_is_refused(kwargs, message):
 )
 def test_an_inconsistent_vertical_world_is_refused(kwargs, message):
     with pytest.raises(pydantic.ValidationError, match=message):
-        VerticalWorldConfig(**kwargs)
+        VerticalConfig(**kwargs)
 
 
 def test_a_cruise_range_without_a_flight_level_is_refused():

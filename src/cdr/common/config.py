@@ -220,18 +220,154 @@ class SpeedConfig(StrictModel):
         return self
 
 
+_SECONDS_PER_MINUTE = 60.0
+
+
+class VerticalConfig(StrictModel):
+    """The world's third dimension: its scale and minima (docs/vertical.md, "The rules").
+
+    ``env.vertical``; absent (None), the world is the paper's 2-D one.
+    """
+
+    seconds_per_step: float = Field(
+        2.5,
+        gt=0,
+        description=(
+            "Seconds per simulation step: the 120-step look-ahead as BlueSky's 300 s default "
+            "(dtlookahead)."
+        ),
+    )
+    vertical_separation_ft: float = Field(
+        1000.0, gt=0, description="Vertical separation minimum (BlueSky's hpz; ICAO RVSM)."
+    )
+    vertical_collision_ft: float = Field(
+        300.0,
+        gt=0,
+        description=(
+            "Vertical collision minimum: the horizontal collision radius's share of its "
+            "minimum (12 of 40 px = 0.3) of the vertical minimum."
+        ),
+    )
+    level_spacing_ft: float = Field(
+        1000.0, gt=0, description="Flight levels every this many feet (the vertical minimum)."
+    )
+    climb_rate_fpm: float = Field(
+        2000.0, gt=0, description="The ownship's climb and descent rate (BlueSky-like)."
+    )
+    altitude_band_ft: float = Field(
+        2000.0,
+        ge=0,
+        description="The ownship's altitude bounds: its cruise level plus or minus this.",
+    )
+    cruise_tolerance_ft: float = Field(
+        100.0,
+        gt=0,
+        description="At the cruise level: within this of it, and neither climbing nor descending.",
+    )
+
+    @model_validator(mode="after")
+    def _consistent(self) -> VerticalConfig:
+        if self.vertical_collision_ft >= self.vertical_separation_ft:
+            raise ValueError(
+                f"vertical_collision_ft ({self.vertical_collision_ft}) must be smaller than "
+                f"vertical_separation_ft ({self.vertical_separation_ft})"
+            )
+        levels = self.altitude_band_ft / self.level_spacing_ft
+        if abs(levels - round(levels)) > 1e-9:
+            raise ValueError(
+                f"altitude_band_ft ({self.altitude_band_ft}) must be a whole number of "
+                f"level_spacing_ft ({self.level_spacing_ft})"
+            )
+        return self
+
+    def per_step(self, rate_fpm: Any) -> Any:
+        """Return a vertical speed (ft/min; a float or an array) in feet per simulation step."""
+        return rate_fpm * self.seconds_per_step / _SECONDS_PER_MINUTE
+
+
+class VerticalScenarioConfig(StrictModel):
+    """How the generator draws the vertical fields (docs/vertical.md, "The world")."""
+
+    cruise_level_min_ft: float = Field(
+        30000.0, gt=0, description="Lowest cruise level of the ownship (FL300)."
+    )
+    cruise_level_max_ft: float = Field(
+        38000.0, gt=0, description="Highest cruise level of the ownship (FL380)."
+    )
+    level_offsets: list[int] = Field(
+        [-2, -1, 0, 1, 2],
+        min_length=1,
+        description=(
+            "Intruder levels, in flight levels from the ownship's cruise level: within its "
+            "altitude bounds of +-2,000 ft."
+        ),
+    )
+    p_vertical: float = Field(
+        0.3,
+        ge=0,
+        le=1,
+        description="Share of intruders that climb or descend through the ownship's level.",
+    )
+    rate_min_fpm: float = Field(
+        1500.0, gt=0, description="Intruders' vertical rate range (BlueSky-like 1,500-2,500)."
+    )
+    rate_max_fpm: float = Field(
+        2500.0, gt=0, description="Intruders' vertical rate range (BlueSky-like 1,500-2,500)."
+    )
+
+    @model_validator(mode="after")
+    def _ranges(self) -> VerticalScenarioConfig:
+        for low, high in (
+            ("cruise_level_min_ft", "cruise_level_max_ft"),
+            ("rate_min_fpm", "rate_max_fpm"),
+        ):
+            if getattr(self, low) > getattr(self, high):
+                raise ValueError(
+                    f"{low} ({getattr(self, low)}) exceeds {high} ({getattr(self, high)})"
+                )
+        if self.p_vertical > 0 and not (
+            any(k > 0 for k in self.level_offsets) and any(k < 0 for k in self.level_offsets)
+        ):
+            raise ValueError(
+                f"p_vertical ({self.p_vertical}) > 0 needs level_offsets above and below the "
+                f"cruise level to level off at, got {self.level_offsets}"
+            )
+        return self
+
+
+ActionSet = Literal["heading", "heading_speed", "heading_altitude", "heading_speed_altitude"]
+#: The action sets that climb and descend: only in a world with ``env.vertical``.
+ALTITUDE_ACTION_SETS: tuple[ActionSet, ...] = ("heading_altitude", "heading_speed_altitude")
+
+
 class EnvConfig(StrictModel):
     """Everything :class:`cdr.sim.env.ConflictEnv` needs besides the scenario."""
 
     world: WorldConfig = Field(default_factory=WorldConfig)
     reward: RewardConfig = Field(default_factory=RewardConfig)
     observation: ObservationConfig = Field(default_factory=ObservationConfig)
-    actions: Literal["heading", "heading_speed"] = Field(
+    actions: ActionSet = Field(
         "heading",
         description="The action set: the paper's four heading actions (heading), or those and "
-        "slow down / speed up within `speed` (heading_speed).",
+        "slow down / speed up within `speed` (heading_speed); in a 3-D world (`vertical`) "
+        "either with climb / descend one flight level (heading_altitude, "
+        "heading_speed_altitude).",
     )
     speed: SpeedConfig = Field(default_factory=SpeedConfig)
+    vertical: VerticalConfig | None = Field(
+        None,
+        description="The third dimension (issue 24, docs/vertical.md); None: the paper's 2-D "
+        "world, as every committed study is.",
+    )
+
+    @model_validator(mode="after")
+    def _altitude_actions_need_altitude(self) -> EnvConfig:
+        if self.actions in ALTITUDE_ACTION_SETS and self.vertical is None:
+            raise ValueError(
+                f"actions {self.actions!r} climb and descend, but the world has no vertical "
+                "dimension: set env.vertical (docs/vertical.md), or use heading / heading_speed"
+            )
+        return self
 
 
 class ScenarioConfig(StrictModel):
@@ -960,6 +1096,10 @@ class Params(StrictModel):
     )
     env: EnvConfig = Field(default_factory=EnvConfig)
     scenarios: ScenarioConfig = Field(default_factory=ScenarioConfig)
+    scenarios_3d: VerticalScenarioConfig = Field(
+        default_factory=VerticalScenarioConfig,
+        description="The vertical fields of the 3-D traffic (issue 24; read only by 3-D sets).",
+    )
     generate: GenerateConfig = Field(default_factory=GenerateConfig)
     agent: AgentConfig = Field(default_factory=AgentConfig)
     train: TrainConfig = Field(default_factory=TrainConfig)

@@ -46,10 +46,14 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 from numpy.typing import NDArray
-from pydantic import Field, model_validator
 
 from cdr.common.atomic import atomic_path
-from cdr.common.config import ScenarioConfig, StrictModel, WorldConfig
+from cdr.common.config import (
+    ScenarioConfig,
+    VerticalConfig,
+    VerticalScenarioConfig,
+    WorldConfig,
+)
 from cdr.sim import geometry, vertical
 from cdr.sim.scenarios import (
     Scenario,
@@ -67,116 +71,6 @@ _META_VERTICAL = b"cdr.vertical_schema_version"
 #: Mixed into a set's seed for the vertical stream, so that the horizontal draw is the 2-D one.
 _VERTICAL_STREAM = 3
 _DECIMALS = 6
-_SECONDS_PER_MINUTE = 60.0
-
-
-class VerticalWorldConfig(StrictModel):
-    """The vertical scale and minima of the 3-D world (docs/vertical.md, "The rules")."""
-
-    seconds_per_step: float = Field(
-        2.5,
-        gt=0,
-        description=(
-            "Seconds per simulation step: the 120-step look-ahead as BlueSky's 300 s default "
-            "(dtlookahead)."
-        ),
-    )
-    vertical_separation_ft: float = Field(
-        1000.0, gt=0, description="Vertical separation minimum (BlueSky's hpz; ICAO RVSM)."
-    )
-    vertical_collision_ft: float = Field(
-        300.0,
-        gt=0,
-        description=(
-            "Vertical collision minimum: the horizontal collision radius's share of its "
-            "minimum (12 of 40 px = 0.3) of the vertical minimum."
-        ),
-    )
-    level_spacing_ft: float = Field(
-        1000.0, gt=0, description="Flight levels every this many feet (the vertical minimum)."
-    )
-    climb_rate_fpm: float = Field(
-        2000.0, gt=0, description="The ownship's climb and descent rate (BlueSky-like)."
-    )
-    altitude_band_ft: float = Field(
-        2000.0,
-        ge=0,
-        description="The ownship's altitude bounds: its cruise level plus or minus this.",
-    )
-    cruise_tolerance_ft: float = Field(
-        100.0,
-        gt=0,
-        description="At the cruise level: within this of it, and neither climbing nor descending.",
-    )
-
-    @model_validator(mode="after")
-    def _consistent(self) -> VerticalWorldConfig:
-        if self.vertical_collision_ft >= self.vertical_separation_ft:
-            raise ValueError(
-                f"vertical_collision_ft ({self.vertical_collision_ft}) must be smaller than "
-                f"vertical_separation_ft ({self.vertical_separation_ft})"
-            )
-        levels = self.altitude_band_ft / self.level_spacing_ft
-        if abs(levels - round(levels)) > 1e-9:
-            raise ValueError(
-                f"altitude_band_ft ({self.altitude_band_ft}) must be a whole number of "
-                f"level_spacing_ft ({self.level_spacing_ft})"
-            )
-        return self
-
-    def per_step(self, rate_fpm: NDArray[np.float64] | float) -> NDArray[np.float64]:
-        """Return a vertical speed in feet per simulation step."""
-        return np.asarray(rate_fpm, dtype=np.float64) * self.seconds_per_step / _SECONDS_PER_MINUTE
-
-
-class VerticalScenarioConfig(StrictModel):
-    """How the generator draws the vertical fields (docs/vertical.md, "The world")."""
-
-    cruise_level_min_ft: float = Field(
-        30000.0, gt=0, description="Lowest cruise level of the ownship (FL300)."
-    )
-    cruise_level_max_ft: float = Field(
-        38000.0, gt=0, description="Highest cruise level of the ownship (FL380)."
-    )
-    level_offsets: list[int] = Field(
-        [-2, -1, 0, 1, 2],
-        min_length=1,
-        description=(
-            "Intruder levels, in flight levels from the ownship's cruise level: within its "
-            "altitude bounds of +-2,000 ft."
-        ),
-    )
-    p_vertical: float = Field(
-        0.3,
-        ge=0,
-        le=1,
-        description="Share of intruders that climb or descend through the ownship's level.",
-    )
-    rate_min_fpm: float = Field(
-        1500.0, gt=0, description="Intruders' vertical rate range (BlueSky-like 1,500-2,500)."
-    )
-    rate_max_fpm: float = Field(
-        2500.0, gt=0, description="Intruders' vertical rate range (BlueSky-like 1,500-2,500)."
-    )
-
-    @model_validator(mode="after")
-    def _ranges(self) -> VerticalScenarioConfig:
-        for low, high in (
-            ("cruise_level_min_ft", "cruise_level_max_ft"),
-            ("rate_min_fpm", "rate_max_fpm"),
-        ):
-            if getattr(self, low) > getattr(self, high):
-                raise ValueError(
-                    f"{low} ({getattr(self, low)}) exceeds {high} ({getattr(self, high)})"
-                )
-        if self.p_vertical > 0 and not (
-            any(k > 0 for k in self.level_offsets) and any(k < 0 for k in self.level_offsets)
-        ):
-            raise ValueError(
-                f"p_vertical ({self.p_vertical}) > 0 needs level_offsets above and below the "
-                f"cruise level to level off at, got {self.level_offsets}"
-            )
-        return self
 
 
 @dataclass(frozen=True)
@@ -248,10 +142,10 @@ def _relative_motion(s: ScenarioSet, world: WorldConfig) -> tuple[np.ndarray, ..
     return dx, dy, ivx - ovx, ivy - ovy, spawn, end
 
 
-def vertical_track(s: ScenarioSet3D, vworld: VerticalWorldConfig) -> vertical.VerticalTrack:
+def vertical_track(s: ScenarioSet3D, vworld: VerticalConfig) -> vertical.VerticalTrack:
     """Return each intruder's altitude relative to the level ownship, referred to ``t = 0``
     (an intruder's climb or descent extended back before its spawn step), with level-offs."""
-    vz = vworld.per_step(s.intruder_vz_fpm)
+    vz = vworld.per_step(np.asarray(s.intruder_vz_fpm, dtype=np.float64))
     z0 = s.intruder_altitude_ft - vz * s.horizontal.intruder_spawn
     own = s.own_altitude_ft[:, None]
     level = np.where(vz == 0.0, np.nan, s.intruder_level_ft)
@@ -259,7 +153,7 @@ def vertical_track(s: ScenarioSet3D, vworld: VerticalWorldConfig) -> vertical.Ve
 
 
 def nominal_conflicts_3d(
-    s: ScenarioSet3D, world: WorldConfig, vworld: VerticalWorldConfig
+    s: ScenarioSet3D, world: WorldConfig, vworld: VerticalConfig
 ) -> NDArray[np.float64]:
     """Return the step of each intruder's first 3-D loss of separation with the ownship on
     its nominal route at its cruise level (``inf`` if none), ``N x M``."""
@@ -300,7 +194,7 @@ def generate_scenarios_3d(
     config: ScenarioConfig | None = None,
     vertical_config: VerticalScenarioConfig | None = None,
     world: WorldConfig | None = None,
-    vertical_world: VerticalWorldConfig | None = None,
+    vertical_world: VerticalConfig | None = None,
 ) -> ScenarioSet3D:
     """Return ``n_scenarios`` 3-D scenarios drawn reproducibly from ``seed``.
 
@@ -310,7 +204,7 @@ def generate_scenarios_3d(
     """
     world = world or WorldConfig()
     vcfg = vertical_config or VerticalScenarioConfig()
-    vworld = vertical_world or VerticalWorldConfig()
+    vworld = vertical_world or VerticalConfig()
     horizontal = generate_scenarios(n_scenarios, n_intruders, seed, config=config, world=world)
     rng = np.random.default_rng(np.random.SeedSequence([seed, _VERTICAL_STREAM]))
     n, m = n_scenarios, n_intruders
@@ -458,7 +352,7 @@ def generate_set_3d(
     config: ScenarioConfig,
     vertical_config: VerticalScenarioConfig,
     world: WorldConfig,
-    vertical_world: VerticalWorldConfig,
+    vertical_world: VerticalConfig,
 ) -> tuple[Path, ScenarioSet3D]:
     """Generate one 3-D set, write it atomically to ``out``; return the path and the set."""
     s = generate_scenarios_3d(
@@ -478,8 +372,6 @@ def generate_set_3d(
 __all__ = [
     "Scenario3D",
     "ScenarioSet3D",
-    "VerticalScenarioConfig",
-    "VerticalWorldConfig",
     "generate_scenarios_3d",
     "generate_set_3d",
     "load_scenarios_3d",
