@@ -294,3 +294,65 @@ def test_first_loss_with_level_offs_matches_a_grid_search(
         or h_at == pytest.approx(radius, abs=tol_h)
         or v_at == pytest.approx(half_height, abs=tol_v)
     )
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    near,
+    near,
+    velocity,
+    velocity,
+    near_altitude,
+    vertical_speed,
+    level_after,
+    near_altitude,
+    vertical_speed,
+    level_after,
+    st.floats(0.0, 50.0),
+    st.floats(0.0, 100.0),
+)
+def test_the_distance_inside_the_band_matches_a_grid_search(
+    dx, dy, dvx, dvy, z_own, vz_own, own_after, z_int, vz_int, int_after, t0, length
+):
+    half_height, t1 = 1000.0, t0 + length
+    track = VerticalTrack.of(
+        z_own,
+        vz_own,
+        _level(z_own, vz_own, own_after),
+        z_int,
+        vz_int,
+        _level(z_int, vz_int, int_after),
+    )
+    found = float(vertical.min_distance_in_band(dx, dy, dvx, dvy, track, half_height, t0, t1))
+    t = np.linspace(t0, t1, GRID_POINTS)
+    horizontal = np.hypot(dx + dvx * t, dy + dvy * t)
+    dz = track.dz(t)
+    deep = np.abs(dz) < half_height - 1e-6 * half_height
+    if math.isinf(found):
+        assert not deep.any(), "inside the band at a grid point, but no distance was found"
+        return
+    # Never more than the grid's in-band minimum, never less than the distance at the grid
+    # points next to the band, each up to one grid step of motion.
+    dt = length / (GRID_POINTS - 1)
+    step = dt * math.hypot(dvx, dvy)
+    if deep.any():
+        assert found <= horizontal[deep].min() + step + 1e-9
+    climb = dt * (abs(vz_own) + abs(vz_int))
+    near_band = np.abs(dz) <= half_height * (1 + 1e-6) + climb
+    assert near_band.any()
+    assert found >= horizontal[near_band].min() - step - 1e-9
+
+
+def test_the_distance_inside_the_band_by_hand():
+    # Head-on from 600 px at 5 px/step; the intruder climbs from 3,000 ft below at 100 ft/step
+    # with no level-off: in the band for 20 < t < 40, when the gap is 500-400 px.
+    track = VerticalTrack.of(0.0, 0.0, NAN, -3000.0, 100.0, NAN)
+    d = vertical.min_distance_in_band(600.0, 0.0, -5.0, 0.0, track, 1000.0, 0.0, 100.0)
+    assert float(d) == pytest.approx(400.0)
+    # Levelled off 1,000 ft below at t = 20: it touches the band's edge and stays out of it.
+    touch = VerticalTrack.of(0.0, 0.0, NAN, -3000.0, 100.0, -1000.0)
+    assert math.isinf(vertical.min_distance_in_band(600.0, 0.0, -5.0, 0.0, touch, 1000.0, 0, 100))
+    # Co-altitude: the 2-D minimum (the gap closes to 0 at t = 120; the window ends at 100).
+    level = VerticalTrack.of(0.0, 0.0, NAN, 0.0, 0.0, NAN)
+    d = vertical.min_distance_in_band(600.0, 0.0, -5.0, 0.0, level, 1000.0, 0.0, 100.0)
+    assert float(d) == pytest.approx(100.0)

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from cdr.sim.geometry import FloatArray, zone_crossing
+from cdr.sim.geometry import FloatArray, min_distance_on_interval, zone_crossing
 
 #: Relative vertical speeds below this (height units per step) count as zero: the pair keeps
 #: its altitude difference. (BlueSky instead replaces speeds below 1e-6 m/s by 1e-6 m/s, which
@@ -237,6 +237,41 @@ def first_loss_on_interval(
     return best
 
 
+def min_distance_in_band(
+    dx: ArrayLike,
+    dy: ArrayLike,
+    dvx: ArrayLike,
+    dvy: ArrayLike,
+    track: VerticalTrack,
+    half_height: ArrayLike,
+    t0: ArrayLike,
+    t1: ArrayLike,
+) -> FloatArray:
+    """Return the smallest horizontal distance over the times in ``[t0, t1]`` at which the
+    pair is inside the vertical band (``|dz| < half_height``); ``+inf`` where it never is.
+
+    The 3-D form of :func:`cdr.sim.geometry.min_distance_on_interval`: the separation that
+    the proximity penalty and the loss-of-separation count see, since a pair outside the band
+    is separated however close it is horizontally. A pair that only touches the band's edge is
+    never inside it. The smallest distance is taken over the closure of each time in the band
+    (its infimum).
+    """
+    t0, t1 = (np.asarray(a, dtype=np.float64) for a in (t0, t1))
+    h = np.asarray(half_height, dtype=np.float64)
+    best: FloatArray = np.asarray(np.inf)
+    for k in range(track.starts.shape[-1]):
+        v_in, v_out = band_crossing(track.intercepts[..., k], track.rates[..., k], h)
+        lo = np.maximum(np.maximum(v_in, track.starts[..., k]), t0)
+        hi = np.minimum(np.minimum(v_out, track.ends[..., k]), t1)
+        # Open band interval on a closed piece and window: inside it for a time of its own.
+        inside = (lo < hi) | ((lo == hi) & (v_in < lo) & (lo < v_out))
+        _, d = min_distance_on_interval(
+            dx, dy, dvx, dvy, np.where(inside, lo, 0.0), np.where(inside, hi, 0.0)
+        )
+        best = np.minimum(best, np.where(inside, d, np.inf))
+    return best
+
+
 def mvp_vertical_change(
     dz: ArrayLike,
     dvz: ArrayLike,
@@ -298,5 +333,6 @@ __all__ = [
     "in_conflict",
     "level_off_time",
     "loss_of_separation",
+    "min_distance_in_band",
     "mvp_vertical_change",
 ]
