@@ -16,6 +16,7 @@ from cdr.common.config import (
     EnvConfig,
     ObservationMode,
     ScenarioConfig,
+    VerticalScenarioConfig,
     WorldConfig,
     validate,
 )
@@ -29,6 +30,7 @@ from cdr.sim.env.observations import (
     SsdObservation,
 )
 from cdr.sim.env.rendering import render_frame
+from cdr.sim.env.vertical_motion import VerticalMotion
 from cdr.sim.scenarios import (
     Scenario,
     ScenarioSet,
@@ -36,6 +38,12 @@ from cdr.sim.scenarios import (
     intruder_exit_step,
     nominal_encounters,
     nominal_flight,
+)
+from cdr.sim.scenarios_3d import (
+    Scenario3D,
+    ScenarioSet3D,
+    generate_scenarios_3d,
+    nominal_conflicts_3d,
 )
 
 #: Heading change of the turn actions, degrees (the paper's +-30 degrees).
@@ -77,10 +85,24 @@ class Action(IntEnum):
     """Slow down by ``speed.step_px_per_step``, not below ``speed.min_px_per_step``."""
     FASTER = 5
     """Speed up by ``speed.step_px_per_step``, not above ``speed.max_px_per_step``."""
+    CLIMB = 6
+    """Climb to the next flight level above the commanded one (3-D world only)."""
+    DESCEND = 7
+    """Descend to the next flight level below the commanded one (3-D world only)."""
 
 
-#: Number of actions of each ``env.actions`` set: the first ``n`` of :class:`Action`.
-ACTION_SETS = {"heading": 4, "heading_speed": 6}
+_HEADING_ACTIONS = (Action.KEEP, Action.LEFT, Action.RIGHT, Action.DIRECT)
+#: The actions of each ``env.actions`` set, in the order of the action space's indices.
+ACTIONS_OF: dict[str, tuple[Action, ...]] = {
+    "heading": _HEADING_ACTIONS,
+    "heading_speed": (*_HEADING_ACTIONS, Action.SLOWER, Action.FASTER),
+    "heading_altitude": (*_HEADING_ACTIONS, Action.CLIMB, Action.DESCEND),
+    "heading_speed_altitude": tuple(Action),
+}
+#: Number of actions of each ``env.actions`` set.
+ACTION_SETS = {name: len(actions) for name, actions in ACTIONS_OF.items()}
+#: The observation modes built for the 3-D world so far (issue 24, part 2 builds the others).
+OBSERVATIONS_3D: tuple[ObservationMode, ...] = ("ego_positions",)
 #: Speed changes smaller than this (px/step) are not counted: a clipped action changes nothing.
 _SPEED_TOL = 1e-9
 
@@ -151,6 +173,19 @@ class EpisodeAccounting:
         return asdict(self)
 
 
+@dataclass
+class EpisodeAccounting3D(EpisodeAccounting):
+    """A 3-D episode's accounting: the 2-D one and what the vertical adds (docs/vertical.md).
+    ``success`` needs the target reached at the cruise level."""
+
+    vertical_changes: int
+    """CLIMB and DESCEND commands that changed the commanded flight level."""
+    altitude_deviation_ft: float
+    """The ownship's distance from its cruise level at the episode's end."""
+    reached_off_level: bool
+    """The target was reached away from the cruise level (or still climbing): not a success."""
+
+
 @dataclass(frozen=True)
 class Traffic:
     """The true traffic picture at the current decision, for geometric policies such as MVP."""
@@ -166,6 +201,13 @@ class Traffic:
     intruder_vx: np.ndarray
     intruder_vy: np.ndarray
     intruder_active: np.ndarray
+    own_altitude_ft: float | None = None
+    """3-D world only (None in 2-D), as the four fields below: feet, feet per step."""
+    own_vertical_speed: float | None = None
+    own_level_ft: float | None = None
+    """The commanded flight level."""
+    intruder_altitude_ft: np.ndarray | None = None
+    intruder_vertical_speed: np.ndarray | None = None
 
 
 class ConflictEnv(gym.Env):
@@ -333,8 +375,9 @@ class ConflictEnv(gym.Env):
         observation: ObservationMode = "image",
         config: EnvConfig | dict | None = None,
         generator: ScenarioConfig | dict | None = None,
-        scenarios: ScenarioSet | None = None,
+        scenarios: ScenarioSet | ScenarioSet3D | None = None,
         render_mode: str | None = None,
+        vertical_generator: VerticalScenarioConfig | dict | None = None,
     ) -> None:
         if isinstance(n_intruders, bool) or not isinstance(n_intruders, int | np.integer):
             raise TypeError(f"n_intruders must be an integer, got {n_intruders!r}")
@@ -360,6 +403,13 @@ class ConflictEnv(gym.Env):
                 f"scenarios hold {scenarios.n_intruders} intruders, the environment has "
                 f"n_intruders={n_intruders}"
             )
+        self.vertical_generator_cfg: VerticalScenarioConfig = (
+            vertical_generator
+            if isinstance(vertical_generator, VerticalScenarioConfig)
+            else validate(VerticalScenarioConfig, vertical_generator, "vertical_generator")
+        )
+        self._vertical = None if self.cfg.vertical is None else VerticalMotion(self.cfg.vertical)
+        self._check_dimensions(observation, scenarios)
         self.n_intruders = int(n_intruders)
         self.observation_mode = observation
         self.render_mode = render_mode
@@ -370,7 +420,9 @@ class ConflictEnv(gym.Env):
         self._d_crit, self._r_tgt = w.d_critical_px, w.target_radius_px
         self._W, self._H = w.width, w.height
         o = self.cfg.observation
-        if observation == "image":
+        if self._vertical is not None:
+            self._obs = EgoPositionObservation(o, w, self.n_intruders, self.cfg.vertical)
+        elif observation == "image":
             self._obs = ImageObservation(o, w)
         elif observation == "positions":
             self._obs = PositionObservation(o, w, self.n_intruders)
@@ -381,10 +433,33 @@ class ConflictEnv(gym.Env):
         else:
             self._obs = EgoPositionObservation(o, w, self.n_intruders)
         self.observation_space = self._obs.space
-        self.action_space = spaces.Discrete(ACTION_SETS[self.cfg.actions])
-        self._pool: ScenarioSet | None = None
+        self._actions = ACTIONS_OF[self.cfg.actions]
+        self.action_space = spaces.Discrete(len(self._actions))
+        self._pool: ScenarioSet | ScenarioSet3D | None = None
         self._pool_next = 0
-        self.scenario: Scenario | None = None
+        self.scenario: Scenario | Scenario3D | None = None
+
+    def _check_dimensions(
+        self, observation: ObservationMode, scenarios: ScenarioSet | ScenarioSet3D | None
+    ) -> None:
+        """Refuse a scenario set, or an observation, of the other world's dimensions."""
+        if self._vertical is None:
+            if isinstance(scenarios, ScenarioSet3D):
+                raise ValueError(
+                    "scenarios are a 3-D set (ScenarioSet3D), but the world is 2-D: set "
+                    "env.vertical, or pass the 2-D set (its .horizontal) knowingly"
+                )
+            return
+        if scenarios is not None and not isinstance(scenarios, ScenarioSet3D):
+            raise ValueError(
+                "the world is 3-D (env.vertical), but scenarios are a 2-D set: load a 3-D set "
+                "(cdr.sim.scenarios_3d.load_scenarios_3d, data/scenarios_3d/)"
+            )
+        if observation not in OBSERVATIONS_3D:
+            raise ValueError(
+                f"observation {observation!r} cannot show altitude yet; the 3-D world has "
+                f"{OBSERVATIONS_3D} (docs/vertical.md, Observations)"
+            )
 
     # ----------------------------------------------------------------------------------------
     # Episode start
@@ -394,13 +469,25 @@ class ConflictEnv(gym.Env):
         if self.scenarios is not None:
             return self.scenarios[int(self.np_random.integers(len(self.scenarios)))]
         if self._pool is None or self._pool_next >= len(self._pool):
-            self._pool = generate_scenarios(
-                _GENERATED_POOL,
-                self.n_intruders,
-                seed=int(self.np_random.integers(2**62)),
-                config=self.generator_cfg,
-                world=self.cfg.world,
-            )
+            seed = int(self.np_random.integers(2**62))
+            if self._vertical is None:
+                self._pool = generate_scenarios(
+                    _GENERATED_POOL,
+                    self.n_intruders,
+                    seed=seed,
+                    config=self.generator_cfg,
+                    world=self.cfg.world,
+                )
+            else:
+                self._pool = generate_scenarios_3d(
+                    _GENERATED_POOL,
+                    self.n_intruders,
+                    seed=seed,
+                    config=self.generator_cfg,
+                    vertical_config=self.vertical_generator_cfg,
+                    world=self.cfg.world,
+                    vertical_world=self.cfg.vertical,
+                )
             self._pool_next = 0
         self._pool_next += 1
         return self._pool[self._pool_next - 1]
@@ -412,19 +499,23 @@ class ConflictEnv(gym.Env):
         if seed is not None:
             # A new seed restarts the generated traffic too, so reset(seed=s) replays exactly.
             self._pool = None
-        s = (options or {}).get("scenario")
-        if s is None:
-            s = self._draw_scenario()
-        elif not isinstance(s, Scenario):
+        given = (options or {}).get("scenario")
+        kind = Scenario if self._vertical is None else Scenario3D
+        if given is None:
+            given = self._draw_scenario()
+        elif not isinstance(given, kind):
             raise TypeError(
-                f"options['scenario'] must be a cdr.sim.scenarios.Scenario, got {type(s)}"
+                f"options['scenario'] must be a {kind.__module__}.{kind.__name__}, got "
+                f"{type(given)}"
             )
-        elif s.n_intruders != self.n_intruders:
+        s = given if self._vertical is None else given.horizontal
+        if s.n_intruders != self.n_intruders:
             raise ValueError(
                 f"options['scenario'] has {s.n_intruders} intruders, the environment has "
                 f"n_intruders={self.n_intruders}"
             )
-        self.scenario = s
+        self.scenario = given
+        self._horizontal = s
         world = self.cfg.world
         self._x, self._y = float(s.own_x), float(s.own_y)
         self._heading = math.radians(float(s.own_heading_deg))
@@ -438,9 +529,14 @@ class ConflictEnv(gym.Env):
         self._ix0 = s.intruder_x - self._ivx * self._spawn
         self._iy0 = s.intruder_y - self._ivy * self._spawn
         self._exit = intruder_exit_step(s, world)
-        nominal = nominal_encounters(_as_set(s), world)
-        self._nominal_conflict = nominal.conflict[0]
-        self._nominal_t_los = nominal.t_los[0]
+        if self._vertical is None:
+            nominal = nominal_encounters(_as_set(s), world)
+            self._nominal_conflict = nominal.conflict[0]
+            self._nominal_t_los = nominal.t_los[0]
+        else:
+            self._vertical.reset(given, self._spawn)
+            t_los = nominal_conflicts_3d(_as_set_3d(given), world, self.cfg.vertical)[0]
+            self._nominal_conflict, self._nominal_t_los = np.isfinite(t_los), t_los
         self._nominal_path, self._nominal_time = nominal_flight(
             s.own_x, s.own_y, s.target_x, s.target_y, s.own_speed, world.target_radius_px
         )
@@ -472,11 +568,14 @@ class ConflictEnv(gym.Env):
         self._had_los = [False] * m
         self._los_events = 0
         self.trajectory: list[tuple[float, float, float]] = [(0.0, self._x, self._y)]
+        #: The ownship's altitude at each point of ``trajectory`` (3-D world only, feet).
+        self.altitudes: list[float] = [] if self._vertical is None else [self._vertical.z]
 
         ix, iy, active = self._intruders_at(0.0)
+        seen = active if self._vertical is None else self._vertical.in_band(0.0) & active
         self._min_sep = [
             math.hypot(xi - self._x, yi - self._y) if on else math.inf
-            for xi, yi, on in zip(ix, iy, active, strict=True)
+            for xi, yi, on in zip(ix, iy, seen, strict=True)
         ]
         obs = self._obs.reset((self._x, self._y), self._target, ix, iy, active, self._motion())
         return obs, {"nominal_conflicts": int(self._nominal_conflict.sum())}
@@ -488,9 +587,22 @@ class ConflictEnv(gym.Env):
             )
 
     def traffic(self) -> Traffic:
-        """Return the true state (positions in px, velocities in px/step) at this decision."""
+        """Return the true state (positions in px, velocities in px/step; in 3-D altitudes in
+        feet, vertical speeds in feet per step) at this decision."""
         self._require_reset("traffic")
         ix, iy, active = self._intruders_at(self._t)
+        v = self._vertical
+        vertical_state = (
+            {}
+            if v is None
+            else {
+                "own_altitude_ft": v.z,
+                "own_vertical_speed": v.vz,
+                "own_level_ft": v.level,
+                "intruder_altitude_ft": v.intruder_altitudes(self._t),
+                "intruder_vertical_speed": v.intruder_vertical_speeds(self._t),
+            }
+        )
         return Traffic(
             own_x=self._x,
             own_y=self._y,
@@ -503,11 +615,43 @@ class ConflictEnv(gym.Env):
             intruder_vx=self._ivx.copy(),
             intruder_vy=self._ivy.copy(),
             intruder_active=np.array(active, dtype=bool),
+            **vertical_state,
         )
 
+    def action_masks(self) -> np.ndarray:
+        """Return which actions change something now: a CLIMB or DESCEND beyond the altitude
+        bounds does not (it becomes KEEP). sb3-contrib's masking convention; in 2-D all True."""
+        v = self._vertical
+        return np.array(
+            [
+                v is None
+                or a not in (Action.CLIMB, Action.DESCEND)
+                or (self.scenario is not None and v.can_move(up=a == Action.CLIMB))
+                for a in self._actions
+            ],
+            dtype=bool,
+        )
+
+    def _at_level(self) -> bool:
+        """Return whether the ownship is at its cruise level (always, in the 2-D world)."""
+        return self._vertical is None or self._vertical.at_cruise()
+
     def _motion(self) -> Motion:
-        """Return the ownship's heading and speed and the intruders' velocities, for the obs."""
-        return Motion(self._heading, self._speed, self._ivx, self._ivy)
+        """Return the ownship's heading and speed and the intruders' velocities, for the obs;
+        in 3-D also the vertical state relative to the ownship."""
+        v = self._vertical
+        if v is None:
+            return Motion(self._heading, self._speed, self._ivx, self._ivy)
+        return Motion(
+            self._heading,
+            self._speed,
+            self._ivx,
+            self._ivy,
+            own_deviation_ft=v.z - v.cruise,
+            own_vertical_speed=v.vz,
+            intruder_dz_ft=v.intruder_altitudes(self._t) - v.z,
+            intruder_dvz=v.intruder_vertical_speeds(self._t) - v.vz,
+        )
 
     def _intruders_at(self, t: float) -> tuple[list[float], list[float], list[bool]]:
         """Return the intruders' positions at step ``t`` and whether each is on the canvas."""
@@ -545,16 +689,19 @@ class ConflictEnv(gym.Env):
 
     def _apply_action(self, action: int) -> tuple[float, float]:
         """Return the ownship's velocity (px/step) after ``action``; count the changes it made."""
-        a = int(action)
-        if not 0 <= a < self.action_space.n:
+        index = int(action)
+        if not 0 <= index < self.action_space.n:
             raise ValueError(
                 f"action must be 0, 1, 2 or 3, got {action!r}"
                 if self.action_space.n == 4
                 else f"action must be 0 to {self.action_space.n - 1} ({self.cfg.actions} "
                 f"actions), got {action!r}"
             )
+        a = self._actions[index]
         old = self._heading
-        if a >= Action.SLOWER:
+        if a >= Action.CLIMB:
+            self._vertical.command(up=a == Action.CLIMB)
+        elif a >= Action.SLOWER:
             sp = self.cfg.speed
             # Clamped towards the bounds, never across them the wrong way: an ownship that
             # starts outside them (a hand-built EnvConfig; Params refuses such scenarios)
@@ -600,6 +747,8 @@ class ConflictEnv(gym.Env):
             segments.append((dx, dy, dvx, dvy, lo, hi))
             t_collision = min(t_collision, _entry_time(dx, dy, dvx, dvy, self._r_col, lo, hi))
 
+        if self._vertical is not None:  # a collision needs both collision minima broken
+            t_collision = self._vertical.first_collision(t0, _segment_rows(segments), self._r_col)
         t_end = min(T, t_target, t_exit, t_collision)
         collided = t_collision <= t_end < math.inf
         reached = not collided and t_target <= t_end < math.inf
@@ -611,11 +760,19 @@ class ConflictEnv(gym.Env):
         the losses of separation that started in it; update the episode's minima and LoS."""
         d_flown = [math.inf] * self.n_intruders
         new_los = 0
+        in_band = None
+        if self._vertical is not None:  # only the time inside the vertical band counts
+            rows = _segment_rows(events.segments, events.t_end)
+            in_band = self._vertical.distance_in_band(self._t, rows).tolist()
         for i, seg in enumerate(events.segments):
             if seg is None or seg[4] > events.t_end:
                 continue
             dx, dy, dvx, dvy, lo, hi = seg
-            d = d_flown[i] = _min_distance(dx, dy, dvx, dvy, lo, min(hi, events.t_end))
+            d = d_flown[i] = (
+                _min_distance(dx, dy, dvx, dvy, lo, min(hi, events.t_end))
+                if in_band is None
+                else in_band[i]
+            )
             if d < self._min_sep[i]:
                 self._min_sep[i] = d
             if d < self._r_sep:
@@ -633,6 +790,9 @@ class ConflictEnv(gym.Env):
         self._path += self._speed * t_end
         self._decisions += 1
         self.trajectory.append((self._t, self._x, self._y))
+        if self._vertical is not None:
+            self._vertical.advance(t_end)
+            self.altitudes.append(self._vertical.z)
 
     def _reward_terms(
         self,
@@ -650,8 +810,9 @@ class ConflictEnv(gym.Env):
         proximity = 0.0
         d_crit = self._d_crit
         use_min = rw.proximity_distance == "min"
+        seen = active if self._vertical is None else self._vertical.in_band(self._t) & active
         for i in range(self.n_intruders):
-            d_end = math.hypot(ix[i] - self._x, iy[i] - self._y) if active[i] else math.inf
+            d_end = math.hypot(ix[i] - self._x, iy[i] - self._y) if seen[i] else math.inf
             self._in_los[i] = d_end < self._r_sep
             d = d_flown[i] if use_min else d_end
             if d <= d_crit:
@@ -661,7 +822,7 @@ class ConflictEnv(gym.Env):
             proximity=rw.proximity_weight * proximity,
             collision=rw.collision if events.collided else 0.0,
             out_of_bounds=rw.out_of_bounds if events.left else 0.0,
-            target=rw.target if events.reached else 0.0,
+            target=rw.target if events.reached and self._at_level() else 0.0,
             time=-rw.time_penalty if self._decisions > self._nominal_decisions else 0.0,
             # Phi(s') - Phi(s) with Phi = -progress_weight * (distance to target) / (distance
             # flown per decision): shaping that sums, over an episode, to the net progress.
@@ -684,8 +845,9 @@ class ConflictEnv(gym.Env):
         flight_time, path = self._t, self._path
         nominal_time, nominal_path = float(self._nominal_time), float(self._nominal_path)
         min_sep = min(self._min_sep)
-        return EpisodeAccounting(
-            success=bool(reached and not collided),
+        at_level = self._at_level()
+        base = dict(
+            success=bool(reached and not collided and at_level),
             collision=bool(collided),
             out_of_bounds=bool(left),
             timeout=bool(truncated),
@@ -714,6 +876,15 @@ class ConflictEnv(gym.Env):
             reward_progress=self._term_sums["progress"],
             reward_los=self._term_sums["los"],
         )
+        v = self._vertical
+        if v is None:
+            return EpisodeAccounting(**base)
+        return EpisodeAccounting3D(
+            **base,
+            vertical_changes=int(v.changes),
+            altitude_deviation_ft=float(abs(v.z - v.cruise)),
+            reached_off_level=bool(reached and not collided and not at_level),
+        )
 
     # ----------------------------------------------------------------------------------------
     # Rendering
@@ -726,7 +897,7 @@ class ConflictEnv(gym.Env):
             return None
         self._require_reset("render")
         own = np.array(self.trajectory, dtype=np.float64)
-        ix, iy, active = intruder_tracks(self.scenario, self.cfg.world, own[:, 0])
+        ix, iy, active = intruder_tracks(self._horizontal, self.cfg.world, own[:, 0])
         return render_frame(
             self.cfg.world, self._target, own[:, 1:], np.stack([ix, iy], axis=-1), active
         )
@@ -794,8 +965,31 @@ def _exit_time(
     return t if t < horizon else math.inf
 
 
+_EMPTY_SEGMENT = (0.0, 0.0, 0.0, 0.0, math.inf, -math.inf)
+
+
+def _segment_rows(
+    segments: list[tuple[float, float, float, float, float, float] | None],
+    t_end: float = math.inf,
+) -> np.ndarray:
+    """Return a decision's segments as ``M x 6`` rows cut at ``t_end``; an empty window
+    (``lo > hi``) for an intruder off the canvas."""
+    rows = [_EMPTY_SEGMENT if seg is None else (*seg[:5], min(seg[5], t_end)) for seg in segments]
+    return np.array(rows, dtype=np.float64).reshape(len(segments), 6)
+
+
 def _pct_over(actual: float, nominal: float) -> float:
     return 100.0 * (actual / nominal - 1.0) if nominal > 0 else float("nan")
+
+
+def _as_set_3d(s: Scenario3D) -> ScenarioSet3D:
+    return ScenarioSet3D(
+        _as_set(s.horizontal),
+        np.array([s.own_altitude_ft]),
+        s.intruder_altitude_ft[None],
+        s.intruder_vz_fpm[None],
+        s.intruder_level_ft[None],
+    )
 
 
 def _as_set(s: Scenario) -> ScenarioSet:

@@ -19,6 +19,7 @@ from gymnasium import spaces
 from cdr.common.config import (
     IMAGE_OBSERVATIONS,
     ObservationConfig,
+    VerticalConfig,
     WorldConfig,
     is_image_observation,
 )
@@ -37,6 +38,15 @@ class Motion(NamedTuple):
     intruder_vx: np.ndarray
     """Intruder velocities, px/step, world frame."""
     intruder_vy: np.ndarray
+    own_deviation_ft: float = 0.0
+    """3-D world only (zero in 2-D), as the three below: the ownship's altitude minus its
+    cruise level, feet."""
+    own_vertical_speed: float = 0.0
+    """Ownship vertical speed, feet per step."""
+    intruder_dz_ft: np.ndarray | None = None
+    """Intruder altitudes relative to the ownship, feet."""
+    intruder_dvz: np.ndarray | None = None
+    """Intruder vertical speeds relative to the ownship, feet per step."""
 
 
 class ImageObservation:
@@ -348,6 +358,10 @@ EGO_INTRUDER_FEATURES = (
 )
 #: Features of the target in ``ego_positions`` (they come first).
 EGO_TARGET_FEATURES = ("distance", "cos_bearing", "sin_bearing")
+#: What the 3-D world adds (docs/vertical.md): after the target's, the ownship's ...
+EGO_OWN_VERTICAL_FEATURES = ("deviation_from_cruise", "vertical_speed")
+#: ... and after each intruder's, its relative altitude and vertical speed.
+EGO_INTRUDER_VERTICAL_FEATURES = ("relative_altitude", "relative_vertical_speed")
 
 
 class EgoPositionObservation:
@@ -360,20 +374,36 @@ class EgoPositionObservation:
     nearest first; the other slots are zero. Lengths are divided by the canvas diagonal,
     velocities by ``2 * max_speed_px_per_step``, and everything is clipped to [-1, 1]. The
     relative velocities say where the traffic goes, so no frames are stacked.
+
+    In a 3-D world (``vertical``, as bluesky-gym's vertical environment has) the target's
+    features are followed by :data:`EGO_OWN_VERTICAL_FEATURES` and each intruder's by
+    :data:`EGO_INTRUDER_VERTICAL_FEATURES`: heights divided by twice the vertical separation
+    minimum (2,000 ft: the altitude bounds), vertical speeds by twice the ownship's climb rate.
     """
 
-    def __init__(self, obs: ObservationConfig, world: WorldConfig, n_intruders: int) -> None:
+    def __init__(
+        self,
+        obs: ObservationConfig,
+        world: WorldConfig,
+        n_intruders: int,
+        vertical: VerticalConfig | None = None,
+    ) -> None:
         if n_intruders > obs.max_intruders:
             raise ValueError(
                 f"n_intruders ({n_intruders}) exceeds observation.max_intruders "
                 f"({obs.max_intruders}) of the ego_positions observation"
             )
-        k = len(EGO_INTRUDER_FEATURES)
-        n = len(EGO_TARGET_FEATURES) + k * obs.max_intruders
+        self.vertical = vertical is not None
+        own = len(EGO_TARGET_FEATURES) + self.vertical * len(EGO_OWN_VERTICAL_FEATURES)
+        k = len(EGO_INTRUDER_FEATURES) + self.vertical * len(EGO_INTRUDER_VERTICAL_FEATURES)
+        n = own + k * obs.max_intruders
         self.length_scale = 1.0 / math.hypot(world.width, world.height)
         self.speed_scale = 1.0 / (2.0 * obs.max_speed_px_per_step)
+        if vertical is not None:
+            self.height_scale = 1.0 / (2.0 * vertical.vertical_separation_ft)
+            self.climb_scale = 1.0 / (2.0 * vertical.per_step(vertical.climb_rate_fpm))
         self.buf = np.zeros(n, dtype=np.float32)
-        self.slots = self.buf[len(EGO_TARGET_FEATURES) :].reshape(obs.max_intruders, k)
+        self.slots = self.buf[own:].reshape(obs.max_intruders, k)
         self.space = spaces.Box(-1.0, 1.0, shape=(n,), dtype=np.float32)
 
     def _fill(self, own, target, ix, iy, active, motion: Motion) -> np.ndarray:
@@ -384,13 +414,32 @@ class EgoPositionObservation:
         fwd, left = dx * c + dy * s, dy * c - dx * s
         d = math.hypot(fwd, left)
         self.buf[:3] = (d * L, fwd / d, left / d) if d > 0.0 else (0.0, 1.0, 0.0)
+        if self.vertical:
+            self.buf[3:5] = (
+                motion.own_deviation_ft * self.height_scale,
+                motion.own_vertical_speed * self.climb_scale,
+            )
+            vertical = [
+                (dz * self.height_scale, dvz * self.climb_scale)
+                for dz, dvz in zip(
+                    motion.intruder_dz_ft.tolist(), motion.intruder_dvz.tolist(), strict=True
+                )
+            ]
+        else:
+            vertical = [()] * len(ix)
         # With 1-8 intruders plain floats cost less than numpy's per-call overhead.
         own_vx, own_vy = motion.speed * c, motion.speed * s
         rows = []
         tracks = zip(
-            ix, iy, motion.intruder_vx.tolist(), motion.intruder_vy.tolist(), active, strict=True
+            ix,
+            iy,
+            motion.intruder_vx.tolist(),
+            motion.intruder_vy.tolist(),
+            active,
+            vertical,
+            strict=True,
         )
-        for x, y, vx, vy, on in tracks:
+        for x, y, vx, vy, on, up in tracks:
             if not on:
                 continue
             dx, dy = x - ox, y - oy
@@ -399,7 +448,7 @@ class EgoPositionObservation:
             dvx, dvy = vx - own_vx, vy - own_vy
             cos_b, sin_b = (fwd / d, left / d) if d > 0.0 else (1.0, 0.0)
             dv_fwd, dv_left = (dvx * c + dvy * s) * V, (dvy * c - dvx * s) * V
-            rows.append((d, 1.0, fwd * L, left * L, d * L, cos_b, sin_b, dv_fwd, dv_left))
+            rows.append((d, 1.0, fwd * L, left * L, d * L, cos_b, sin_b, dv_fwd, dv_left, *up))
         rows.sort(key=lambda r: r[0])
         self.slots.fill(0.0)
         if rows:
