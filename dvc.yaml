@@ -43,6 +43,8 @@ stages:
         - src/cdr/sim/env
         - src/cdr/sim/geometry.py
         - src/cdr/sim/scenarios.py
+        - src/cdr/sim/scenarios_3d.py
+        - src/cdr/sim/vertical.py
       params:
         - env
         - agent
@@ -107,6 +109,8 @@ stages:
       - src/cdr/sim/env
       - src/cdr/sim/geometry.py
       - src/cdr/sim/scenarios.py
+      - src/cdr/sim/scenarios_3d.py
+      - src/cdr/sim/vertical.py
     params:
       - env
       - agent
@@ -186,6 +190,8 @@ stages:
       - src/cdr/sim/env
       - src/cdr/sim/geometry.py
       - src/cdr/sim/scenarios.py
+      - src/cdr/sim/scenarios_3d.py
+      - src/cdr/sim/vertical.py
     params:
       - env
       - evaluate
@@ -232,6 +238,8 @@ stages:
         - src/cdr/sim/env
         - src/cdr/sim/geometry.py
         - src/cdr/sim/scenarios.py
+        - src/cdr/sim/scenarios_3d.py
+        - src/cdr/sim/vertical.py
       params:
         - env
         - evaluate
@@ -260,6 +268,8 @@ stages:
       - src/cdr/sim/env
       - src/cdr/sim/geometry.py
       - src/cdr/sim/scenarios.py
+      - src/cdr/sim/scenarios_3d.py
+      - src/cdr/sim/vertical.py
       - src/cdr/study/__init__.py
       - src/cdr/study/plots.py
     params:

@@ -32,6 +32,8 @@ stages:
         - ../src/cdr/sim/env
         - ../src/cdr/sim/geometry.py
         - ../src/cdr/sim/scenarios.py
+        - ../src/cdr/sim/scenarios_3d.py
+        - ../src/cdr/sim/vertical.py
         - ../src/cdr/study/__init__.py
         - ../src/cdr/study/ablation.py
       params:
@@ -75,6 +77,8 @@ stages:
         - ../src/cdr/sim/env
         - ../src/cdr/sim/geometry.py
         - ../src/cdr/sim/scenarios.py
+        - ../src/cdr/sim/scenarios_3d.py
+        - ../src/cdr/sim/vertical.py
         - ../src/cdr/study/__init__.py
         - ../src/cdr/study/ablation.py
       params:
@@ -111,6 +115,8 @@ stages:
       - ../src/cdr/sim/env
       - ../src/cdr/sim/geometry.py
       - ../src/cdr/sim/scenarios.py
+      - ../src/cdr/sim/scenarios_3d.py
+      - ../src/cdr/sim/vertical.py
       - ../src/cdr/study/__init__.py
       - ../src/cdr/study/ablation.py
     params:
@@ -148,6 +154,8 @@ stages:
       - ../src/cdr/sim/env
       - ../src/cdr/sim/geometry.py
       - ../src/cdr/sim/scenarios.py
+      - ../src/cdr/sim/scenarios_3d.py
+      - ../src/cdr/sim/vertical.py
       - ../src/cdr/study/__init__.py
       - ../src/cdr/study/ablation.py
     params:
@@ -183,6 +191,8 @@ stages:
       - ../src/cdr/sim/env
       - ../src/cdr/sim/geometry.py
       - ../src/cdr/sim/scenarios.py
+      - ../src/cdr/sim/scenarios_3d.py
+      - ../src/cdr/sim/vertical.py
       - ../src/cdr/study/__init__.py
       - ../src/cdr/study/ablation.py
     params:
@@ -224,6 +234,8 @@ stages:
       - ../src/cdr/sim/env
       - ../src/cdr/sim/geometry.py
       - ../src/cdr/sim/scenarios.py
+      - ../src/cdr/sim/scenarios_3d.py
+      - ../src/cdr/sim/vertical.py
       - ../src/cdr/study/__init__.py
       - ../src/cdr/study/ablation.py
     params:
@@ -265,6 +277,8 @@ stages:
       - ../src/cdr/sim/env
       - ../src/cdr/sim/geometry.py
       - ../src/cdr/sim/scenarios.py
+      - ../src/cdr/sim/scenarios_3d.py
+      - ../src/cdr/sim/vertical.py
       - ../src/cdr/study/__init__.py
       - ../src/cdr/study/ablation.py
       - ../src/cdr/study/plots.py

@@ -159,7 +159,7 @@ def test_registered_environment(mode):
     env.close()
 
 
-def test_the_actions_are_the_paper_s_four_then_the_speed_ones():
+def test_the_actions_are_the_paper_s_four_then_the_speed_then_the_altitude_ones():
     assert [(a.name, a.value) for a in Action] == [
         ("KEEP", 0),
         ("LEFT", 1),
@@ -167,6 +167,8 @@ def test_the_actions_are_the_paper_s_four_then_the_speed_ones():
         ("DIRECT", 3),
         ("SLOWER", 4),
         ("FASTER", 5),
+        ("CLIMB", 6),
+        ("DESCEND", 7),
     ]
     assert ConflictEnv(1).action_space == gym.spaces.Discrete(4)
     speed = EnvConfig(actions="heading_speed")

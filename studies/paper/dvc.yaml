@@ -53,6 +53,8 @@ stages:
       - ../../src/cdr/sim/env
       - ../../src/cdr/sim/geometry.py
       - ../../src/cdr/sim/scenarios.py
+      - ../../src/cdr/sim/scenarios_3d.py
+      - ../../src/cdr/sim/vertical.py
     params:
       - ../../params.yaml:
           - env
@@ -132,6 +134,8 @@ stages:
       - ../../src/cdr/sim/env
       - ../../src/cdr/sim/geometry.py
       - ../../src/cdr/sim/scenarios.py
+      - ../../src/cdr/sim/scenarios_3d.py
+      - ../../src/cdr/sim/vertical.py
     params:
       - ../../params.yaml:
           - env
@@ -178,6 +182,8 @@ stages:
       - ../../src/cdr/sim/env
       - ../../src/cdr/sim/geometry.py
       - ../../src/cdr/sim/scenarios.py
+      - ../../src/cdr/sim/scenarios_3d.py
+      - ../../src/cdr/sim/vertical.py
     params:
       - ../../params.yaml:
           - env
@@ -259,6 +265,8 @@ stages:
       - ../../src/cdr/sim/env
       - ../../src/cdr/sim/geometry.py
       - ../../src/cdr/sim/scenarios.py
+      - ../../src/cdr/sim/scenarios_3d.py
+      - ../../src/cdr/sim/vertical.py
     params:
       - ../../params.yaml:
           - env
@@ -305,6 +313,8 @@ stages:
       - ../../src/cdr/sim/env
       - ../../src/cdr/sim/geometry.py
       - ../../src/cdr/sim/scenarios.py
+      - ../../src/cdr/sim/scenarios_3d.py
+      - ../../src/cdr/sim/vertical.py
     params:
       - ../../params.yaml:
           - env
@@ -386,6 +396,8 @@ stages:
       - ../../src/cdr/sim/env
       - ../../src/cdr/sim/geometry.py
       - ../../src/cdr/sim/scenarios.py
+      - ../../src/cdr/sim/scenarios_3d.py
+      - ../../src/cdr/sim/vertical.py
     params:
       - ../../params.yaml:
           - env
@@ -440,6 +452,8 @@ stages:
       - ../../src/cdr/sim/env
       - ../../src/cdr/sim/geometry.py
       - ../../src/cdr/sim/scenarios.py
+      - ../../src/cdr/sim/scenarios_3d.py
+      - ../../src/cdr/sim/vertical.py
     params:
       - ../../params.yaml:
           - env
@@ -476,6 +490,8 @@ stages:
         - ../../src/cdr/sim/env
         - ../../src/cdr/sim/geometry.py
         - ../../src/cdr/sim/scenarios.py
+        - ../../src/cdr/sim/scenarios_3d.py
+        - ../../src/cdr/sim/vertical.py
         - ../../src/cdr/study/__init__.py
         - ../../src/cdr/study/plots.py
       params:

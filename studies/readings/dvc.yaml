@@ -41,6 +41,8 @@ stages:
         - ../../src/cdr/sim/env
         - ../../src/cdr/sim/geometry.py
         - ../../src/cdr/sim/scenarios.py
+        - ../../src/cdr/sim/scenarios_3d.py
+        - ../../src/cdr/sim/vertical.py
       params:
         - ../../params.yaml:
             - env
@@ -122,6 +124,8 @@ stages:
         - ../../src/cdr/sim/env
         - ../../src/cdr/sim/geometry.py
         - ../../src/cdr/sim/scenarios.py
+        - ../../src/cdr/sim/scenarios_3d.py
+        - ../../src/cdr/sim/vertical.py
       params:
         - ../../params.yaml:
             - env
