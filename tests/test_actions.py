@@ -89,7 +89,10 @@ def test_the_paper_s_action_set_refuses_the_speed_actions():
 @pytest.mark.parametrize(
     ("data", "message"),
     [
-        ({"actions": "speed"}, r"actions: Input should be 'heading', 'heading_speed', 'heading_altitude' or"),
+        (
+            {"actions": "speed"},
+            r"actions: Input should be 'heading', 'heading_speed', 'heading_altitude' or",
+        ),
         ({"speed": {"step_px_per_step": 0}}, r"speed.step_px_per_step: Input should be greater"),
         ({"speed": {"min_px_per_step": 0}}, r"speed.min_px_per_step: Input should be greater"),
         (

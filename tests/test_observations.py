@@ -17,6 +17,8 @@ import math
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 from test_env import scenario
 
@@ -24,7 +26,12 @@ from cdr.common.config import ConfigError, EnvConfig, ObservationConfig, WorldCo
 from cdr.sim import geometry
 from cdr.sim.env import Action, ConflictEnv
 from cdr.sim.env.observations import EGO_INTRUDER_FEATURES, is_image_observation
-from cdr.sim.env.ssd import quadratic_basis, velocity_grid, velocity_obstacles
+from cdr.sim.env.ssd import (
+    quadratic_basis,
+    velocity_grid,
+    velocity_obstacles,
+    velocity_obstacles_between,
+)
 from cdr.sim.scenarios import Scenario, generate_scenarios
 
 NEW_MODES = ("ego_image", "ssd", "ego_positions")
@@ -264,6 +271,45 @@ def test_velocity_obstacle_of_a_head_on_intruder_by_hand():
     # Already within R: every velocity is inside.
     assert velocity_obstacles(basis, [30.0], [0.0], wx, wy, 40.0, 120.0).all()
     assert not velocity_obstacles(basis, [], [], [], [], 40.0, 120.0).any()
+
+
+def test_velocity_obstacle_in_a_window_by_hand():
+    # The head-on intruder above, counted only for 40 <= t <= 60 (inside the vertical band).
+    # Flying on at 2.5 px/step: the gap is 200 - 5t, already below 40 px from t = 32, so
+    # inside. Standing still: 200 - 2.5 t is 100-50 px over the window: outside. Flying back:
+    # the gap stays 200.
+    px, py, wx, wy = [200.0], [0.0], [-2.5], [0.0]
+    v = np.array([[2.5, 0.0], [0.0, 0.0], [-2.5, 0.0]])
+    basis = quadratic_basis(v[:, 0], v[:, 1])
+    inside = velocity_obstacles_between(basis, px, py, wx, wy, 40.0, [40.0], [60.0])
+    assert inside.tolist() == [True, False, False]
+    # Over [60, 70]: standing still, the gap 200 - 2.5 t reaches 40 px at t = 64, inside;
+    # flying on, the intruder passed at t = 40 and is 100-150 px behind, outside.
+    later = velocity_obstacles_between(basis, px, py, wx, wy, 40.0, [60.0], [70.0])
+    assert later.tolist() == [False, True, False]
+    assert not velocity_obstacles_between(basis, [], [], [], [], 40.0, [], []).any()
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.floats(-300.0, 300.0),
+    st.floats(-300.0, 300.0),
+    st.floats(-4.0, 4.0),
+    st.floats(-4.0, 4.0),
+    st.floats(0.0, 120.0),
+    st.floats(0.0, 120.0),
+)
+def test_velocity_obstacle_in_a_window_matches_the_exact_geometry(x, y, u, w, ta, length):
+    v_fwd, v_left = velocity_grid(36, 5.0)
+    basis = quadratic_basis(v_fwd, v_left)
+    tb = ta + length
+    inside = velocity_obstacles_between(basis, [x], [y], [u], [w], 40.0, [ta], [tb])
+    _, d = geometry.min_distance_on_interval(x, y, u - v_fwd.ravel(), w - v_left.ravel(), ta, tb)
+    clear = np.abs(d - 40.0) > 0.05  # away from the boundary (float32 basis)
+    assert (inside[clear] == (d[clear] < 40.0)).all()
+    if ta == 0.0:
+        whole = velocity_obstacles(basis, [x], [y], [u], [w], 40.0, tb)
+        assert (whole[clear] == inside[clear]).all()
 
 
 def test_velocity_grid_puts_forward_up_and_left_on_the_left():

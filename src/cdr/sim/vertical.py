@@ -237,6 +237,25 @@ def first_loss_on_interval(
     return best
 
 
+def band_windows(
+    track: VerticalTrack, half_height: ArrayLike, t0: ArrayLike, t1: ArrayLike
+) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]]:
+    """Return ``(lo, hi, inside)``: the windows ``[lo, hi]`` of ``[t0, t1]`` in which the pair
+    is inside the vertical band (``|dz| < half_height``), one per piece of ``track`` (last
+    axis), and whether each holds a time inside it.
+
+    The band is open, so a pair that only touches its edge is never inside it; a window of
+    zero length counts where its one instant is strictly inside (a window ``[t0, t0]``). The
+    union of the windows marked ``inside`` is where the pair is inside the band.
+    """
+    t0, t1 = (np.asarray(a, dtype=np.float64)[..., None] for a in (t0, t1))
+    v_in, v_out = band_crossing(track.intercepts, track.rates, np.asarray(half_height)[..., None])
+    lo = np.maximum(np.maximum(v_in, track.starts), t0)
+    hi = np.minimum(np.minimum(v_out, track.ends), t1)
+    inside = (lo < hi) | ((lo == hi) & (v_in < lo) & (lo < v_out))
+    return lo, hi, inside
+
+
 def min_distance_in_band(
     dx: ArrayLike,
     dy: ArrayLike,
@@ -252,24 +271,15 @@ def min_distance_in_band(
 
     The 3-D form of :func:`cdr.sim.geometry.min_distance_on_interval`: the separation that
     the proximity penalty and the loss-of-separation count see, since a pair outside the band
-    is separated however close it is horizontally. A pair that only touches the band's edge is
-    never inside it. The smallest distance is taken over the closure of each time in the band
-    (its infimum).
+    is separated however close it is horizontally. The smallest distance is taken over the
+    closure of each window of :func:`band_windows` (its infimum).
     """
-    t0, t1 = (np.asarray(a, dtype=np.float64) for a in (t0, t1))
-    h = np.asarray(half_height, dtype=np.float64)
-    best: FloatArray = np.asarray(np.inf)
-    for k in range(track.starts.shape[-1]):
-        v_in, v_out = band_crossing(track.intercepts[..., k], track.rates[..., k], h)
-        lo = np.maximum(np.maximum(v_in, track.starts[..., k]), t0)
-        hi = np.minimum(np.minimum(v_out, track.ends[..., k]), t1)
-        # Open band interval on a closed piece and window: inside it for a time of its own.
-        inside = (lo < hi) | ((lo == hi) & (v_in < lo) & (lo < v_out))
-        _, d = min_distance_on_interval(
-            dx, dy, dvx, dvy, np.where(inside, lo, 0.0), np.where(inside, hi, 0.0)
-        )
-        best = np.minimum(best, np.where(inside, d, np.inf))
-    return best
+    lo, hi, inside = band_windows(track, half_height, t0, t1)
+    horizontal = (np.asarray(a, dtype=np.float64)[..., None] for a in (dx, dy, dvx, dvy))
+    _, d = min_distance_on_interval(
+        *horizontal, np.where(inside, lo, 0.0), np.where(inside, hi, 0.0)
+    )
+    return np.where(inside, d, np.inf).min(axis=-1)
 
 
 def mvp_vertical_change(
@@ -328,6 +338,7 @@ def mvp_vertical_change(
 __all__ = [
     "VerticalTrack",
     "band_crossing",
+    "band_windows",
     "conflict_window",
     "first_loss_on_interval",
     "in_conflict",

@@ -93,6 +93,54 @@ def velocity_obstacles(
     return ends_inside.max(axis=0) > 0.0
 
 
+def velocity_obstacles_between(
+    basis: NDArray[np.floating],
+    px: Sequence[float],
+    py: Sequence[float],
+    wx: Sequence[float],
+    wy: Sequence[float],
+    separation: float,
+    t_from: Sequence[float],
+    t_to: Sequence[float],
+) -> NDArray[np.bool_]:
+    """Return whether each velocity of ``basis`` comes closer than ``separation`` to some
+    intruder at a time in that intruder's window ``[t_from, t_to]``.
+
+    The 3-D SSD's obstacle (docs/vertical.md): an intruder counts only while it is inside the
+    vertical band, so each row is one window of one intruder (an intruder may have several).
+    :func:`velocity_obstacles` is the window ``[0, T]``. With ``t_a = t_from`` and
+    ``t_b = t_to``, ``v`` is inside when ``f(t_a) < 0``, ``f(t_b) < 0``, or ``a t_a < b < a t_b``
+    and ``b^2 - a c > 0``: each again a polynomial of degree two in ``v``.
+    """
+    R2 = float(separation) ** 2
+    f_from, f_to, after_from, before_to, dips = [], [], [], [], []
+    for x, y, u, v, ta, tb in zip(px, py, wx, wy, t_from, t_to, strict=True):
+        pw, w2 = x * u + y * v, u * u + v * v
+        c = x * x + y * y - R2
+        for t, rows in ((ta, f_from), (tb, f_to)):
+            rows.append(
+                (t * t, 0.0, t * t, -2.0 * t * (t * u + x), -2.0 * t * (t * v + y),
+                 t * t * w2 + 2.0 * t * pw + c)
+            )  # fmt: skip
+        after_from.append((-ta, 0.0, -ta, 2.0 * ta * u + x, 2.0 * ta * v + y, -pw - ta * w2))
+        before_to.append((tb, 0.0, tb, -2.0 * tb * u - x, -2.0 * tb * v - y, tb * w2 + pw))
+        dips.append(
+            (x * x - c, 2.0 * x * y, y * y - c, 2.0 * (c * u - x * pw), 2.0 * (c * v - y * pw),
+             pw * pw - c * w2)
+        )  # fmt: skip
+    m = len(dips)
+    if m == 0:
+        return np.zeros(basis.shape[1], dtype=bool)
+    coef = np.array(f_from + f_to + after_from + before_to + dips, dtype=basis.dtype)
+    coef[: 2 * m] *= -1.0  # f negated: every test reads "> 0"
+    start_in, end_in, after, before, dip = (coef @ basis).reshape(5, m, -1)
+    np.minimum(after, before, out=after)
+    np.minimum(after, dip, out=after)
+    np.maximum(start_in, end_in, out=start_in)
+    np.maximum(start_in, after, out=start_in)
+    return start_in.max(axis=0) > 0.0
+
+
 def quadratic_basis(vx: NDArray[np.float64], vy: NDArray[np.float64]) -> NDArray[np.float32]:
     """Return ``[vx^2, vx vy, vy^2, vx, vy, 1]`` of flattened velocities, ``(6, N)`` float32."""
     vx, vy = np.ravel(vx), np.ravel(vy)
