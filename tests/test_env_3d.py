@@ -3,14 +3,25 @@ separation and collisions, success at the cruise level only, and refusals by nam
 
 from __future__ import annotations
 
+import dataclasses
+import math
+
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 from test_scenarios_3d import CRUISE, one_3d
 
-from cdr.common.config import EnvConfig, VerticalConfig, VerticalScenarioConfig
+from cdr.common.config import (
+    EnvConfig,
+    ObservationConfig,
+    VerticalConfig,
+    VerticalScenarioConfig,
+    WorldConfig,
+)
+from cdr.sim import vertical
 from cdr.sim.env import Action, ConflictEnv
+from cdr.sim.env.ssd import velocity_grid
 from cdr.sim.scenarios import generate_scenarios
 from cdr.sim.scenarios_3d import generate_scenarios_3d
 
@@ -175,8 +186,9 @@ def test_the_world_and_the_scenarios_must_agree_in_dimensions():
 
 
 def test_an_observation_that_cannot_show_altitude_is_refused():
-    with pytest.raises(ValueError, match="observation 'image' cannot show altitude yet"):
-        ConflictEnv(1, "image", config=VERTICAL)
+    for mode in ("positions", "ego_image"):
+        with pytest.raises(ValueError, match=f"observation '{mode}' cannot show altitude yet"):
+            ConflictEnv(1, mode, config=VERTICAL)
 
 
 def test_altitude_actions_need_a_vertical_dimension():
@@ -201,3 +213,98 @@ def test_generated_3d_traffic_replays_with_its_seed():
     again, _ = b.reset(seed=9)
     np.testing.assert_array_equal(first, again)
     np.testing.assert_array_equal(a.scenario.intruder_altitude_ft, b.scenario.intruder_altitude_ft)
+
+
+# --------------------------------------------------------------------------------------------
+# The image and SSD modes in 3-D
+# --------------------------------------------------------------------------------------------
+
+
+def test_the_image_has_an_altitude_channel_per_frame():
+    env = ConflictEnv(1, "image", config=VERTICAL)
+    # An intruder 500 ft above, spawned at (300, 300): 128 + round(127 * 500 / 2000) = 160.
+    s = one_3d(CRUISE + 500.0)
+    s = dataclasses.replace(
+        s, horizontal=dataclasses.replace(s.horizontal, intruder_x=np.array([[300.0]]))
+    )
+    obs, _ = env.reset(seed=0, options={"scenario": s[0]})
+    assert obs.shape == (8, 84, 84)
+    identity, altitude = obs[-2], obs[-1]
+    intruder = identity == 170
+    assert intruder.any()
+    assert set(altitude[intruder].tolist()) == {160}
+    assert set(altitude[identity == 255].tolist()) == {128}  # the ownship: its own altitude
+    assert set(altitude[identity == 85].tolist()) == {128}  # the target: the cruise level
+    assert set(altitude[identity == 0].tolist()) == {0}
+    obs, *_ = env.step(CLIMB)
+    # 666.7 ft above the cruise level: the target (the cruise level) reads 128 - 42 = 86, the
+    # intruder, now 166.7 ft below, 128 - 11 = 117.
+    identity, altitude = obs[-2], obs[-1]
+    assert set(altitude[identity == 85].tolist()) == {86}
+    assert set(altitude[identity == 170].tolist()) == {117}
+
+
+PIECE_FIELDS = ("starts", "ends", "intercepts", "rates")
+
+
+def _ssd_after_reset(scenario) -> np.ndarray:
+    env = ConflictEnv(1, "ssd", config=VERTICAL)
+    obs, _ = env.reset(seed=0, options={"scenario": scenario})
+    return obs[-3:]  # the last frame's DESCEND, KEEP and CLIMB diagrams
+
+
+def test_the_ssd_has_a_diagram_per_vertical_command():
+    # Head-on 200 px ahead, 1,000 ft above, level. KEEP: never inside the band, no obstacle.
+    # CLIMB: the ownship climbs to the intruder's level, so the head-on obstacle appears.
+    # DESCEND: away from it, no obstacle.
+    s = one_3d(CRUISE + 1000.0)
+    s = dataclasses.replace(
+        s, horizontal=dataclasses.replace(s.horizontal, intruder_x=np.array([[300.0]]))
+    )
+    descend, keep, climb = _ssd_after_reset(s[0])
+    assert (keep == 170).sum() == 0 and (descend == 170).sum() == 0
+    assert (climb == 170).sum() > 50
+    # At the same level, KEEP's diagram is the 2-D SSD's.
+    flat = dataclasses.replace(s, intruder_altitude_ft=np.array([[CRUISE]]),
+                               intruder_level_ft=np.array([[CRUISE]]))  # fmt: skip
+    _, keep_flat, _ = _ssd_after_reset(flat[0])
+    two_d = ConflictEnv(1, "ssd").reset(seed=0, options={"scenario": s.horizontal[0]})[0][-1]
+    assert (keep_flat == two_d).mean() > 0.995  # float32 boundaries may differ by a pixel
+
+
+def test_ssd_obstacles_in_3d_are_the_velocities_that_lose_3d_separation():
+    """Fly every pixel's velocity with each vertical command in cdr.sim.vertical."""
+    world, obs_cfg = WorldConfig(), ObservationConfig()
+    v_fwd, v_left = velocity_grid(obs_cfg.ssd_size_px, obs_cfg.max_speed_px_per_step)
+    s3 = generate_scenarios_3d(12, 4, seed=8)
+    env = ConflictEnv(4, "ssd", config=VERTICAL, scenarios=s3)
+    seen = {True: 0, False: 0}
+    for i in range(len(s3)):
+        env.reset(options={"scenario": s3[i]})
+        for _ in range(3 + i % 4):
+            frames = env.step(DIRECT)[0]
+        t = env.traffic()
+        h = math.radians(t.own_heading_deg)
+        vx = v_fwd * math.cos(h) - v_left * math.sin(h)
+        vy = v_fwd * math.sin(h) + v_left * math.cos(h)
+        on = t.intruder_active
+        tracks = env._vertical.option_tracks(env._t)
+        dx = (t.intruder_x - t.own_x)[on][:, None, None]
+        dy = (t.intruder_y - t.own_y)[on][:, None, None]
+        dvx = t.intruder_vx[on][:, None, None] - vx
+        dvy = t.intruder_vy[on][:, None, None] - vy
+        for k in range(3):
+            # The on-canvas intruders' tracks, broadcast over the diagram's pixels.
+            pieces = (getattr(tracks[k], f)[on][:, None, None, :] for f in PIECE_FIELDS)
+            grid_track = vertical.VerticalTrack(*pieces)
+            d = vertical.min_distance_in_band(
+                dx, dy, dvx, dvy, grid_track, 1000.0, 0.0, world.lookahead_steps
+            )
+            d_min = d.min(axis=0) if on.any() else np.full(v_fwd.shape, np.inf)
+            frame = frames[-3 + k]
+            clear = (np.abs(d_min - world.separation_px) > 0.01) & np.isin(frame, (0, 170))
+            drawn = frame == 170
+            assert (drawn[clear] == (d_min[clear] < world.separation_px)).all(), (i, k)
+            seen[True] += int((clear & drawn).sum())
+            seen[False] += int((clear & ~drawn).sum())
+    assert seen[True] > 200 and seen[False] > 200

@@ -14,8 +14,10 @@ from gymnasium import spaces
 from cdr.common.config import (
     OBSERVATION_MODES,
     EnvConfig,
+    ObservationConfig,
     ObservationMode,
     ScenarioConfig,
+    VerticalConfig,
     VerticalScenarioConfig,
     WorldConfig,
     validate,
@@ -25,9 +27,11 @@ from cdr.sim.env.observations import (
     EgoImageObservation,
     EgoPositionObservation,
     ImageObservation,
+    ImageObservation3D,
     Motion,
     PositionObservation,
     SsdObservation,
+    SsdObservation3D,
 )
 from cdr.sim.env.rendering import render_frame
 from cdr.sim.env.vertical_motion import VerticalMotion
@@ -102,7 +106,7 @@ ACTIONS_OF: dict[str, tuple[Action, ...]] = {
 #: Number of actions of each ``env.actions`` set.
 ACTION_SETS = {name: len(actions) for name, actions in ACTIONS_OF.items()}
 #: The observation modes built for the 3-D world so far (issue 24, part 2 builds the others).
-OBSERVATIONS_3D: tuple[ObservationMode, ...] = ("ego_positions",)
+OBSERVATIONS_3D: tuple[ObservationMode, ...] = ("image", "ssd", "ego_positions")
 #: Speed changes smaller than this (px/step) are not counted: a clipped action changes nothing.
 _SPEED_TOL = 1e-9
 
@@ -421,7 +425,7 @@ class ConflictEnv(gym.Env):
         self._W, self._H = w.width, w.height
         o = self.cfg.observation
         if self._vertical is not None:
-            self._obs = EgoPositionObservation(o, w, self.n_intruders, self.cfg.vertical)
+            self._obs = _observation_3d(observation, o, w, self.n_intruders, self.cfg.vertical)
         elif observation == "image":
             self._obs = ImageObservation(o, w)
         elif observation == "positions":
@@ -651,6 +655,7 @@ class ConflictEnv(gym.Env):
             own_vertical_speed=v.vz,
             intruder_dz_ft=v.intruder_altitudes(self._t) - v.z,
             intruder_dvz=v.intruder_vertical_speeds(self._t) - v.vz,
+            vertical_options=v.option_tracks(self._t) if self.observation_mode == "ssd" else None,
         )
 
     def _intruders_at(self, t: float) -> tuple[list[float], list[float], list[bool]]:
@@ -966,6 +971,21 @@ def _exit_time(
 
 
 _EMPTY_SEGMENT = (0.0, 0.0, 0.0, 0.0, math.inf, -math.inf)
+
+
+def _observation_3d(
+    mode: ObservationMode,
+    obs: ObservationConfig,
+    world: WorldConfig,
+    n_intruders: int,
+    vertical: VerticalConfig,
+) -> ImageObservation3D | SsdObservation3D | EgoPositionObservation:
+    """Return the builder of a 3-D world's observation (one of :data:`OBSERVATIONS_3D`)."""
+    if mode == "image":
+        return ImageObservation3D(obs, world, vertical)
+    if mode == "ssd":
+        return SsdObservation3D(obs, world, vertical)
+    return EgoPositionObservation(obs, world, n_intruders, vertical)
 
 
 def _segment_rows(

@@ -23,7 +23,13 @@ from cdr.common.config import (
     WorldConfig,
     is_image_observation,
 )
-from cdr.sim.env.ssd import quadratic_basis, velocity_grid, velocity_obstacles
+from cdr.sim.env.ssd import (
+    quadratic_basis,
+    velocity_grid,
+    velocity_obstacles,
+    velocity_obstacles_between,
+)
+from cdr.sim.vertical import VerticalTrack, band_windows
 
 __all__ = ["IMAGE_OBSERVATIONS", "is_image_observation"]
 
@@ -47,6 +53,8 @@ class Motion(NamedTuple):
     """Intruder altitudes relative to the ownship, feet."""
     intruder_dvz: np.ndarray | None = None
     """Intruder vertical speeds relative to the ownship, feet per step."""
+    vertical_options: tuple[VerticalTrack, ...] | None = None
+    """The intruders' relative altitude tracks after DESCEND, KEEP and CLIMB (the 3-D SSD)."""
 
 
 class ImageObservation:
@@ -171,10 +179,13 @@ def _to_ego(dx, dy, heading: float):
 class _EgoFrames:
     """A stack of ``n_frames`` ``uint8`` frames drawn by :meth:`_draw` from the ownship's view."""
 
-    def __init__(self, n: int, h: int, w: int) -> None:
+    def __init__(self, n: int, h: int, w: int, channels: int = 1) -> None:
         self.n, self.h, self.w = n, h, w
-        self.frames = np.zeros((n, h, w), dtype=np.uint8)
-        self.space = spaces.Box(0, 255, shape=(n, h, w), dtype=np.uint8)
+        # A frame of several channels (the 3-D world's) is one (channels, h, w) block of the
+        # stack; the observation lists the frames' channels in order, (n * channels, h, w).
+        shape = (n, h, w) if channels == 1 else (n, channels, h, w)
+        self.frames = np.zeros(shape, dtype=np.uint8)
+        self.space = spaces.Box(0, 255, shape=(n * channels, h, w), dtype=np.uint8)
 
     def _draw(self, frame, own, target, ix, iy, active, motion: Motion) -> None:
         raise NotImplementedError
@@ -188,13 +199,13 @@ class _EgoFrames:
         """Return the first observation: the initial frame repeated ``n`` times."""
         self._draw(self.frames[-1], own, target, ix, iy, active, motion)
         self.frames[:-1] = self.frames[-1]
-        return self.frames.copy()
+        return self.frames.reshape(self.space.shape).copy()
 
     def step(self, own, target, ix, iy, active, motion: Motion) -> np.ndarray:
         """Return the observation after pushing a new frame onto the stack."""
         self.frames[:-1] = self.frames[1:]
         self._draw(self.frames[-1], own, target, ix, iy, active, motion)
-        return self.frames.copy()
+        return self.frames.reshape(self.space.shape).copy()
 
 
 class EgoImageObservation(_EgoFrames):
@@ -317,26 +328,37 @@ class SsdObservation(_EgoFrames):
     def _pixel(self, v_fwd: float, v_left: float) -> tuple[float, float]:
         return (self.v_max - v_fwd) * self.px_per_speed, (self.v_max - v_left) * self.px_per_speed
 
-    def obstacles(self, own, ix, iy, active, motion: Motion) -> np.ndarray:
-        """Return the ``(S, S)`` mask of velocities inside some intruder's velocity obstacle."""
+    def _ego_traffic(self, own, ix, iy, active, motion: Motion):
+        """Return the on-canvas intruders' positions and velocities in the ownship's frame,
+        ``(px, py, wx, wy)``, and their indices."""
         c, s = math.cos(motion.heading), math.sin(motion.heading)
         ox, oy = own
-        px, py, wx, wy = [], [], [], []
+        px, py, wx, wy, seen = [], [], [], [], []
         tracks = zip(
             ix, iy, motion.intruder_vx.tolist(), motion.intruder_vy.tolist(), active, strict=True
         )
-        for x, y, vx, vy, on in tracks:
+        for i, (x, y, vx, vy, on) in enumerate(tracks):
             if on:
                 px.append((x - ox) * c + (y - oy) * s)
                 py.append((y - oy) * c - (x - ox) * s)
                 wx.append(vx * c + vy * s)
                 wy.append(vy * c - vx * s)
+                seen.append(i)
+        return (px, py, wx, wy), seen
+
+    def obstacles(self, own, ix, iy, active, motion: Motion) -> np.ndarray:
+        """Return the ``(S, S)`` mask of velocities inside some intruder's velocity obstacle."""
+        (px, py, wx, wy), _ = self._ego_traffic(own, ix, iy, active, motion)
         mask = velocity_obstacles(self.basis, px, py, wx, wy, self.separation, self.lookahead)
         return mask.reshape(self.h, self.w)
 
     def _draw(self, frame, own, target, ix, iy, active, motion: Motion) -> None:
+        self._draw_diagram(frame, self.obstacles(own, ix, iy, active, motion), own, target, motion)
+
+    def _draw_diagram(self, frame, mask: np.ndarray, own, target, motion: Motion) -> None:
+        """Draw one diagram: the obstacles of ``mask``, the target's and the current velocity."""
         frame.fill(0)
-        np.copyto(frame, self.obstacle_level, where=self.obstacles(own, ix, iy, active, motion))
+        np.copyto(frame, self.obstacle_level, where=mask)
         fwd, left = _to_ego(target[0] - own[0], target[1] - own[1], motion.heading)
         d = math.hypot(fwd, left)
         if d > 0.0:
@@ -377,8 +399,9 @@ class EgoPositionObservation:
 
     In a 3-D world (``vertical``, as bluesky-gym's vertical environment has) the target's
     features are followed by :data:`EGO_OWN_VERTICAL_FEATURES` and each intruder's by
-    :data:`EGO_INTRUDER_VERTICAL_FEATURES`: heights divided by twice the vertical separation
-    minimum (2,000 ft: the altitude bounds), vertical speeds by twice the ownship's climb rate.
+    :data:`EGO_INTRUDER_VERTICAL_FEATURES`: heights divided by the altitude bounds'
+    half-width (``altitude_band_ft``, 2,000 ft), vertical speeds by twice the ownship's climb
+    rate.
     """
 
     def __init__(
@@ -400,7 +423,7 @@ class EgoPositionObservation:
         self.length_scale = 1.0 / math.hypot(world.width, world.height)
         self.speed_scale = 1.0 / (2.0 * obs.max_speed_px_per_step)
         if vertical is not None:
-            self.height_scale = 1.0 / (2.0 * vertical.vertical_separation_ft)
+            self.height_scale = 1.0 / vertical.altitude_band_ft
             self.climb_scale = 1.0 / (2.0 * vertical.per_step(vertical.climb_rate_fpm))
         self.buf = np.zeros(n, dtype=np.float32)
         self.slots = self.buf[own:].reshape(obs.max_intruders, k)
@@ -463,3 +486,95 @@ class EgoPositionObservation:
     def step(self, own, target, ix, iy, active, motion: Motion) -> np.ndarray:
         """Return the observation after a decision."""
         return self._fill(own, target, ix, iy, active, motion)
+
+
+# --------------------------------------------------------------------------------------------
+# The 3-D world's image modes (docs/vertical.md, "Observations")
+# --------------------------------------------------------------------------------------------
+
+#: Grey level of "at the ownship's altitude" in an altitude channel (0 is "nothing here").
+LEVEL_INTENSITY = 128
+#: Grey levels above and below :data:`LEVEL_INTENSITY` that span the altitude scale.
+_ALTITUDE_SPAN = 127
+
+
+def altitude_intensity(dz_ft: float, scale_ft: float) -> int:
+    """Return an altitude channel's grey level for an element ``dz_ft`` above the ownship:
+    ``128 + 127 clip(dz / scale, -1, 1)``, 1 to 255 (0 stays "nothing here")."""
+    return LEVEL_INTENSITY + round(_ALTITUDE_SPAN * min(max(dz_ft / scale_ft, -1.0), 1.0))
+
+
+class ImageObservation3D(ImageObservation):
+    """The paper's frames in a 3-D world: each frame has two channels, ``(2 n, H, W)``.
+
+    Channel 0 is the paper's frame (identity by grey level). Channel 1 draws the same
+    markers with each element's altitude relative to the ownship
+    (:func:`altitude_intensity` over ``altitude_band_ft``, 2,000 ft): an intruder's, the
+    target's (the cruise level's: it tells the ownship how far off its level it is) and the
+    ownship's own (128), 0 elsewhere. A top view alone would make vertical resolution
+    invisible; frame differences show the climbs.
+    """
+
+    def __init__(self, obs: ObservationConfig, world: WorldConfig, vertical: VerticalConfig):
+        super().__init__(obs, world)
+        self.scale = vertical.altitude_band_ft
+        self.frames = np.zeros((self.n, 2, self.h, self.w), dtype=np.uint8)
+        self.space = spaces.Box(0, 255, shape=(2 * self.n, self.h, self.w), dtype=np.uint8)
+
+    def _draw_3d(self, frame, own, target, ix, iy, active, motion: Motion) -> None:
+        self._draw(frame[0], own, target, ix, iy, active)
+        altitude = frame[1]
+        altitude.fill(0)
+        own_dz = -motion.own_deviation_ft  # the cruise level, relative to the ownship
+        self._mark(altitude, target[0], target[1], altitude_intensity(own_dz, self.scale))
+        dz = motion.intruder_dz_ft.tolist()
+        for x, y, on, up in zip(ix, iy, active, dz, strict=True):
+            if on:
+                self._mark(altitude, x, y, altitude_intensity(up, self.scale))
+        self._mark(altitude, own[0], own[1], LEVEL_INTENSITY)
+
+    def reset(self, own, target, ix, iy, active, motion: Motion | None = None) -> np.ndarray:
+        """Return the first observation: the initial frame repeated ``n`` times."""
+        self._draw_3d(self.frames[-1], own, target, ix, iy, active, motion)
+        self.frames[:-1] = self.frames[-1]
+        return self.frames.reshape(self.space.shape).copy()
+
+    def step(self, own, target, ix, iy, active, motion: Motion | None = None) -> np.ndarray:
+        """Return the observation after pushing a new frame onto the stack."""
+        self.frames[:-1] = self.frames[1:]
+        self._draw_3d(self.frames[-1], own, target, ix, iy, active, motion)
+        return self.frames.reshape(self.space.shape).copy()
+
+
+class SsdObservation3D(SsdObservation):
+    """The solution space diagram in a 3-D world: three diagrams per frame, ``(3 n, S, S)``.
+
+    The diagrams are the ownship's velocity plane after DESCEND, KEEP and CLIMB (one flight
+    level, at the climb rate, levelling off there; a command beyond the altitude bounds is
+    KEEP's diagram). In each, an intruder is an obstacle only over the windows of the
+    look-ahead in which it would be inside the vertical band
+    (:func:`cdr.sim.vertical.band_windows` of that vertical profile,
+    :func:`cdr.sim.env.ssd.velocity_obstacles_between`): a velocity is marked when flying it,
+    with that vertical command, loses 3-D separation within the look-ahead. So the agent sees
+    what a climb or a descent would change.
+    """
+
+    def __init__(self, obs: ObservationConfig, world: WorldConfig, vertical: VerticalConfig):
+        super().__init__(obs, world)
+        _EgoFrames.__init__(self, obs.n_frames, obs.ssd_size_px, obs.ssd_size_px, channels=3)
+        self.half_height = vertical.vertical_separation_ft
+
+    def _draw(self, frame, own, target, ix, iy, active, motion: Motion) -> None:
+        (px, py, wx, wy), seen = self._ego_traffic(own, ix, iy, active, motion)
+        for k, track in enumerate(motion.vertical_options):
+            lo, hi, inside = band_windows(track, self.half_height, 0.0, self.lookahead)
+            rows = [
+                (px[j], py[j], wx[j], wy[j], lo[i, piece], hi[i, piece])
+                for j, i in enumerate(seen)
+                for piece in range(lo.shape[-1])
+                if inside[i, piece]
+            ]
+            columns = list(zip(*rows, strict=True)) if rows else [[]] * 6
+            mask = velocity_obstacles_between(self.basis, *columns[:4], self.separation,
+                                              *columns[4:])  # fmt: skip
+            self._draw_diagram(frame[k], mask.reshape(self.h, self.w), own, target, motion)

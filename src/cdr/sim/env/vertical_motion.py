@@ -95,12 +95,27 @@ class VerticalMotion:
     def track(self, t: float) -> vertical.VerticalTrack:
         """Return each intruder's altitude relative to the ownship over the decision that
         starts at step ``t`` (time measured from its start), with both level-offs."""
-        own_level = self.level if self.vz != 0.0 else np.nan
+        return self._track(t, self.level)
+
+    def option_tracks(self, t: float) -> tuple[vertical.VerticalTrack, ...]:
+        """Return :meth:`track` as it would be after DESCEND, KEEP and CLIMB (in that order;
+        a command beyond the altitude bounds is the KEEP it becomes): the 3-D SSD's three
+        diagrams."""
+        spacing = self.cfg.level_spacing_ft
+        levels = [
+            self.level + step * spacing if step and self.can_move(up=step > 0) else self.level
+            for step in (-1, 0, 1)
+        ]
+        return tuple(self._track(t, level) for level in levels)
+
+    def _track(self, t: float, own_level: float) -> vertical.VerticalTrack:
+        gap = own_level - self.z
+        own_vz = 0.0 if abs(gap) <= _LEVEL_TOL_FT else math.copysign(self._rate, gap)
         ivz = self.intruder_vertical_speeds(t)
         return vertical.VerticalTrack.of(
             self.z,
-            self.vz,
-            own_level,
+            own_vz,
+            own_level if own_vz != 0.0 else np.nan,
             self.intruder_altitudes(t),
             ivz,
             np.where(ivz != 0.0, self._ilevel, np.nan),
