@@ -29,11 +29,19 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from cdr.common.config import WorldConfig
-from cdr.sim import geometry
+from cdr.common.config import VerticalConfig, WorldConfig
+from cdr.sim import geometry, vertical
 from cdr.sim.env import TURN_DEG, Action, Traffic
 
 BASELINES = ("direct", "mvp", "mvp_turn", "planner")
+#: The 3-D world's MVP variants (docs/vertical.md, Baselines): vertical resolution only, and
+#: the horizontal and vertical resolution together; ``mvp`` resolves horizontally there.
+BASELINES_3D = ("mvp_vertical", "mvp_both")
+#: How MVP resolves: with heading actions, with climb and descend, or with both.
+MVP_RESOLUTIONS = ("horizontal", "vertical", "both")
+#: Vertical MVP climbs or descends when the vertical-speed change it wants exceeds this share
+#: of the climb rate; a smaller change is too small for a level change to follow it.
+VERTICAL_SNAP_FRACTION = 1.0 / 3.0
 
 #: BlueSky treats a conflict as head-on when the distance at CPA is at most 10 m, against its
 #: default protected zone of 5 NM (9260 m); the same fraction of this world's separation minimum.
@@ -138,13 +146,24 @@ class MVPPolicy:
     """
 
     def __init__(
-        self, world: WorldConfig, margin_factor: float = 1.05, turn_in_conflict: bool = False
+        self,
+        world: WorldConfig,
+        margin_factor: float = 1.05,
+        turn_in_conflict: bool = False,
+        vertical_world: VerticalConfig | None = None,
+        resolve: str = "horizontal",
     ) -> None:
         if margin_factor < 1.0:
             raise ValueError(f"margin_factor must be >= 1, got {margin_factor}")
+        if resolve not in MVP_RESOLUTIONS:
+            raise ValueError(f"resolve must be one of {MVP_RESOLUTIONS}, got {resolve!r}")
+        if resolve != "horizontal" and vertical_world is None:
+            raise ValueError(f"resolve={resolve!r} needs a 3-D world (vertical_world)")
         self.world = world
         self.margin_factor = float(margin_factor)
         self.turn_in_conflict = bool(turn_in_conflict)
+        self.vertical_world = vertical_world
+        self.resolve = resolve
 
     def _relative(
         self, traffic: Traffic, heading_deg: ArrayLike
@@ -189,6 +208,8 @@ class MVPPolicy:
 
     def act(self, traffic: Traffic) -> Action:
         """Return the action nearest to the MVP resolution, or the resume action."""
+        if traffic.own_altitude_ft is not None:
+            return self._act_3d(traffic)
         heading = traffic.own_heading_deg
         bearing = float(
             np.degrees(
@@ -209,6 +230,111 @@ class MVPPolicy:
             actions = (Action.KEEP, Action.LEFT, Action.RIGHT, Action.DIRECT)
             options = np.array([heading, heading + TURN_DEG, heading - TURN_DEG, bearing])
         return actions[int(np.argmin(_angle_between_deg(options, wanted)))]
+
+    def _first_losses(
+        self, traffic: Traffic, rel: tuple[np.ndarray, ...], own_vz: float, own_level: float
+    ) -> np.ndarray:
+        """Return when each active intruder would first be in a 3-D loss of separation within
+        the look-ahead (``inf``: never), the ownship flying ``own_vz`` to ``own_level`` and
+        levelling off there (it knows its own clearance); the intruders keep their vertical
+        speeds, as BlueSky's state-based detection assumes."""
+        w, vw = self.world, self.vertical_world
+        on = traffic.intruder_active
+        level = own_level if own_vz != 0.0 else np.nan
+        track = vertical.VerticalTrack.of(
+            traffic.own_altitude_ft,
+            own_vz,
+            level,
+            traffic.intruder_altitude_ft[on],
+            traffic.intruder_vertical_speed[on],
+            np.nan,
+        )
+        return vertical.first_loss_on_interval(
+            *rel, track, w.separation_px, vw.vertical_separation_ft, 0.0, w.lookahead_steps
+        )
+
+    def _act_3d(self, traffic: Traffic) -> Action:
+        """MVP in a 3-D world: detect in 3-D, resolve as :attr:`resolve` says, then resume
+        (the cruise level first, then the route)."""
+        w, vw = self.world, self.vertical_world
+        if vw is None:
+            raise ValueError(
+                "MVP was given a 3-D traffic picture but no vertical_world: make it with "
+                "make_baseline(name, world, env.vertical)"
+            )
+        heading = traffic.own_heading_deg
+        bearing = float(
+            np.degrees(
+                np.arctan2(traffic.target_y - traffic.own_y, traffic.target_x - traffic.own_x)
+            )
+        )
+        h_sep = vw.vertical_separation_ft
+        rel = self._relative(traffic, [heading, bearing])
+        vz, level = traffic.own_vertical_speed, traffic.own_level_ft
+        t_los = self._first_losses(traffic, rel, vz, level)  # one row per heading
+        conflict = np.isfinite(t_los)
+        row = tuple(a[0] for a in rel)
+        if not conflict[0].any():
+            back = self._resume_level(traffic, row)
+            if back is not None:
+                return back
+            return Action.KEEP if conflict[1].any() else Action.DIRECT
+        if self.resolve == "horizontal":
+            wanted = self._resolution(traffic, row, conflict[0])
+            actions = (Action.KEEP, Action.LEFT, Action.RIGHT, Action.DIRECT)
+            options = np.array([heading, heading + TURN_DEG, heading - TURN_DEG, bearing])
+            if self.turn_in_conflict:
+                actions, options = actions[1:3], options[1:3]
+            return actions[int(np.argmin(_angle_between_deg(options, wanted)))]
+        rate = float(vw.per_step(vw.climb_rate_fpm))
+        on = traffic.intruder_active
+        c = conflict[0]
+        dz = (traffic.intruder_altitude_ft[on] - traffic.own_altitude_ft)[c]
+        dvz = (traffic.intruder_vertical_speed[on] - vz)[c]
+        dvz_own = vertical.mvp_vertical_change(
+            dz, dvz, h_sep, t_los[0][c], w.lookahead_steps, self.margin_factor
+        ).sum()
+        if self.resolve == "vertical":
+            if dvz_own > VERTICAL_SNAP_FRACTION * rate:
+                return Action.CLIMB
+            if dvz_own < -VERTICAL_SNAP_FRACTION * rate:
+                return Action.DESCEND
+            return Action.KEEP
+        # Both: the action whose velocity is nearest to MVP's, each part over its own minimum.
+        own_dvx, own_dvy = mvp_velocity_change(
+            *(a[c] for a in row), w.separation_px, self.margin_factor
+        )
+        hx, hy = geometry.heading_vector(heading)
+        want = np.array(
+            [
+                traffic.own_speed * hx + own_dvx.sum(),
+                traffic.own_speed * hy + own_dvy.sum(),
+                vz + dvz_own,
+            ]
+        )
+        actions = (Action.KEEP, Action.LEFT, Action.RIGHT, Action.DIRECT, Action.CLIMB,
+                   Action.DESCEND)  # fmt: skip
+        headings = np.array([heading, heading + TURN_DEG, heading - TURN_DEG, bearing,
+                             heading, heading])  # fmt: skip
+        ux, uy = geometry.heading_vector(headings)
+        speeds = np.array([vz] * 4 + [rate, -rate])
+        scale = np.array([w.separation_px, w.separation_px, h_sep])
+        got = np.stack([traffic.own_speed * ux, traffic.own_speed * uy, speeds], axis=1)
+        return actions[int(np.argmin((((got - want) / scale) ** 2).sum(axis=1)))]
+
+    def _resume_level(self, traffic: Traffic, row: tuple[np.ndarray, ...]) -> Action | None:
+        """Return the command back toward the cruise level when the ownship is off it and the
+        way back (levelling off at the cruise level) is conflict-free; None otherwise, or when
+        MVP resolves horizontally only."""
+        if self.resolve == "horizontal" or traffic.own_level_ft == traffic.own_cruise_ft:
+            return None
+        vw = self.vertical_world
+        up = traffic.own_cruise_ft > traffic.own_level_ft
+        rate = float(vw.per_step(vw.climb_rate_fpm))
+        back = self._first_losses(traffic, row, rate if up else -rate, traffic.own_cruise_ft)
+        if np.isfinite(back).any():
+            return None
+        return Action.CLIMB if up else Action.DESCEND
 
 
 # --------------------------------------------------------------------------------------------
@@ -342,6 +468,11 @@ class PlannerPolicy:
 
     def plan(self, traffic: Traffic) -> PlanChoice:
         """Return the chosen plan for the current decision and its prediction."""
+        if traffic.own_altitude_ft is not None:
+            raise ValueError(
+                "the planner does not search the 3-D world yet (issue 24, part 3): its "
+                "straight-line prediction ignores altitude"
+            )
         w = self.world
         speed, step = traffic.own_speed, float(w.steps_per_action)
         ox, oy, tx, ty = traffic.own_x, traffic.own_y, traffic.target_x, traffic.target_y
@@ -404,20 +535,31 @@ class PlannerPolicy:
         return self.plan(traffic).action
 
 
-def make_baseline(name: str, world: WorldConfig) -> DirectPolicy | MVPPolicy | PlannerPolicy:
-    """Return the baseline called ``name`` (one of :data:`BASELINES`) for ``world``.
+def make_baseline(
+    name: str, world: WorldConfig, vertical_world: VerticalConfig | None = None
+) -> DirectPolicy | MVPPolicy | PlannerPolicy:
+    """Return the baseline called ``name`` (one of :data:`BASELINES`, or in a 3-D world
+    :data:`BASELINES_3D`) for ``world`` (and its ``vertical_world``).
 
     ``mvp`` is BlueSky's MVP snapped to the nearest of the four actions, as the study specifies;
     ``mvp_turn`` answers every detected conflict with the +-30 degree turn nearest to MVP's
     heading (snapping often rounds MVP's small heading change to "keep heading"); ``planner``
     is the receding-horizon search of :class:`PlannerPolicy`, from the same traffic picture.
+    In 3-D, ``mvp`` and ``mvp_turn`` detect in 3-D and resolve horizontally, ``mvp_vertical``
+    vertically and ``mvp_both`` both ways (:meth:`MVPPolicy._act_3d`).
     """
     if name == "direct":
         return DirectPolicy()
     if name == "mvp":
-        return MVPPolicy(world)
+        return MVPPolicy(world, vertical_world=vertical_world)
     if name == "mvp_turn":
-        return MVPPolicy(world, turn_in_conflict=True)
+        return MVPPolicy(world, turn_in_conflict=True, vertical_world=vertical_world)
+    if name in BASELINES_3D:
+        if vertical_world is None:
+            raise ValueError(f"baseline {name!r} climbs and descends: it needs a 3-D world")
+        return MVPPolicy(world, vertical_world=vertical_world, resolve=name.removeprefix("mvp_"))
     if name == "planner":
         return PlannerPolicy(world)
-    raise ValueError(f"unknown baseline {name!r}; expected one of {BASELINES}")
+    raise ValueError(
+        f"unknown baseline {name!r}; expected one of {BASELINES} (3-D: {BASELINES_3D})"
+    )

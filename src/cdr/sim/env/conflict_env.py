@@ -105,6 +105,17 @@ ACTIONS_OF: dict[str, tuple[Action, ...]] = {
 }
 #: Number of actions of each ``env.actions`` set.
 ACTION_SETS = {name: len(actions) for name, actions in ACTIONS_OF.items()}
+
+
+def action_index(action_set: str, action: Action) -> int:
+    """Return the action space's index of ``action`` in ``action_set`` (a geometric policy
+    answers with an :class:`Action`; in the heading sets the index is its value)."""
+    try:
+        return ACTIONS_OF[action_set].index(action)
+    except ValueError:
+        raise ValueError(f"action {action.name} is not in the {action_set!r} action set") from None
+
+
 #: The observation modes built for the 3-D world so far (issue 24, part 2 builds the others).
 OBSERVATIONS_3D: tuple[ObservationMode, ...] = ("image", "ssd", "ego_positions")
 #: Speed changes smaller than this (px/step) are not counted: a clipped action changes nothing.
@@ -210,8 +221,13 @@ class Traffic:
     own_vertical_speed: float | None = None
     own_level_ft: float | None = None
     """The commanded flight level."""
+    own_cruise_ft: float | None = None
+    """The cruise level, where the target is."""
     intruder_altitude_ft: np.ndarray | None = None
     intruder_vertical_speed: np.ndarray | None = None
+    intruder_level_ft: np.ndarray | None = None
+    """The level each intruder is cleared to (its altitude when level): what a ground system
+    knows; the state-based MVP ignores it, the planner predicts the level-offs with it."""
 
 
 class ConflictEnv(gym.Env):
@@ -603,8 +619,10 @@ class ConflictEnv(gym.Env):
                 "own_altitude_ft": v.z,
                 "own_vertical_speed": v.vz,
                 "own_level_ft": v.level,
+                "own_cruise_ft": v.cruise,
                 "intruder_altitude_ft": v.intruder_altitudes(self._t),
                 "intruder_vertical_speed": v.intruder_vertical_speeds(self._t),
+                "intruder_level_ft": v.intruder_levels(self._t),
             }
         )
         return Traffic(

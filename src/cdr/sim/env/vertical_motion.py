@@ -88,6 +88,10 @@ class VerticalMotion:
         """Return each intruder's altitude at step ``t`` (feet)."""
         return self._iz0 + self._ivz * np.minimum(t, self._ioff)
 
+    def intruder_levels(self, t: float) -> np.ndarray:
+        """Return the level each intruder flies to (its altitude once level), feet."""
+        return np.where(t < self._ioff, self._ilevel, self.intruder_altitudes(t))
+
     def intruder_vertical_speeds(self, t: float) -> np.ndarray:
         """Return each intruder's vertical speed at step ``t`` (feet per step)."""
         return np.where(t < self._ioff, self._ivz, 0.0)
