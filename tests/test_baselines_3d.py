@@ -8,7 +8,7 @@ import pytest
 from test_env_3d import VERTICAL
 from test_scenarios_3d import CRUISE, one_3d
 
-from cdr.common.config import VerticalConfig, WorldConfig
+from cdr.common.config import EnvConfig, VerticalConfig, WorldConfig
 from cdr.sim.baselines import MVPPolicy, PlannerPolicy, make_baseline
 from cdr.sim.env import Action, ConflictEnv, action_index
 
@@ -16,7 +16,7 @@ from cdr.sim.env import Action, ConflictEnv, action_index
 def _episode(name: str, scenario) -> dict:
     """Fly ``name`` on ``scenario`` in the heading_altitude world; return its metrics."""
     env = ConflictEnv(1, "ego_positions", config=VERTICAL)
-    policy = make_baseline(name, WorldConfig(), VERTICAL.vertical)
+    policy = make_baseline(name, WorldConfig(), VERTICAL.vertical, VERTICAL.actions)
     env.reset(seed=0, options={"scenario": scenario})
     while True:
         a = action_index(VERTICAL.actions, policy.act(env.traffic()))
@@ -28,13 +28,15 @@ def _episode(name: str, scenario) -> dict:
 def _first_action(name: str, scenario) -> Action:
     env = ConflictEnv(1, "ego_positions", config=VERTICAL)
     env.reset(seed=0, options={"scenario": scenario})
-    return make_baseline(name, WorldConfig(), VERTICAL.vertical).act(env.traffic())
+    return make_baseline(name, WorldConfig(), VERTICAL.vertical, VERTICAL.actions).act(
+        env.traffic()
+    )
 
 
 def _first_manoeuvre(name: str, scenario) -> tuple[int, Action]:
     """Return the first decision at which ``name`` does something other than KEEP, and what."""
     env = ConflictEnv(1, "ego_positions", config=VERTICAL)
-    policy = make_baseline(name, WorldConfig(), VERTICAL.vertical)
+    policy = make_baseline(name, WorldConfig(), VERTICAL.vertical, VERTICAL.actions)
     env.reset(seed=0, options={"scenario": scenario})
     for k in range(100):
         a = policy.act(env.traffic())
@@ -79,8 +81,10 @@ def test_horizontal_mvp_in_3d_ignores_an_intruder_outside_the_band():
 
 
 def test_a_vertical_baseline_needs_a_3d_world():
-    with pytest.raises(ValueError, match="needs a 3-D world"):
+    with pytest.raises(ValueError, match="needs a 3-D world and an altitude action set"):
         make_baseline("mvp_vertical", WorldConfig())
+    with pytest.raises(ValueError, match=r"got env\.actions 'heading'"):
+        make_baseline("mvp_both", WorldConfig(), VerticalConfig(), "heading")
     with pytest.raises(ValueError, match="needs a 3-D world"):
         MVPPolicy(WorldConfig(), resolve="both")
     with pytest.raises(ValueError, match="resolve must be one of"):
@@ -94,11 +98,31 @@ def test_mvp_without_its_vertical_world_refuses_3d_traffic():
         MVPPolicy(WorldConfig()).act(env.traffic())
 
 
-def test_the_planner_refuses_the_3d_world_until_it_searches_it():
+def test_the_planner_without_its_vertical_world_refuses_3d_traffic():
     env = ConflictEnv(1, "ego_positions", config=VERTICAL)
     env.reset(seed=0, options={"scenario": one_3d(CRUISE)[0]})
-    with pytest.raises(ValueError, match="does not search the 3-D world yet"):
+    with pytest.raises(ValueError, match="3-D traffic picture but no vertical_world"):
         PlannerPolicy(WorldConfig()).act(env.traffic())
+    with pytest.raises(ValueError, match="need a 3-D world"):
+        PlannerPolicy(WorldConfig(), vertical_actions=True)
+
+
+def test_the_planner_climbs_over_a_head_on_conflict_and_returns():
+    # Heading plans would turn (extra path); a level up, held, and back keeps the route: the
+    # planner reaches the target as soon as the nominal flight, at t = 154, at the cruise level.
+    m = _episode("planner", one_3d(CRUISE)[0])
+    assert m["success"] and m["los_events"] == 0 and m["heading_changes"] == 0
+    assert m["vertical_changes"] == 2 and m["flight_time"] == pytest.approx(154.0)
+
+
+def test_the_planner_with_the_2d_actions_in_3d_ignores_an_intruder_outside_the_band():
+    env = ConflictEnv(1, "ego_positions", config=EnvConfig(vertical=VerticalConfig()))
+    planner = make_baseline("planner", WorldConfig(), VerticalConfig(), "heading")
+    env.reset(seed=0, options={"scenario": one_3d(CRUISE + 1000.0)[0]})
+    assert planner.plan(env.traffic()).plan == ()  # straight on: it is one level up
+    env.reset(seed=0, options={"scenario": one_3d(CRUISE)[0]})
+    chosen = planner.plan(env.traffic()).plan  # at the same level: a turn, not a climb
+    assert {Action.LEFT, Action.RIGHT} & set(chosen) and Action.CLIMB not in chosen
 
 
 def test_an_action_outside_the_set_is_refused_by_name():

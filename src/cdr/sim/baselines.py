@@ -29,7 +29,7 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from cdr.common.config import VerticalConfig, WorldConfig
+from cdr.common.config import ALTITUDE_ACTION_SETS, VerticalConfig, WorldConfig
 from cdr.sim import geometry, vertical
 from cdr.sim.env import TURN_DEG, Action, Traffic
 
@@ -374,6 +374,34 @@ def candidate_plans(
             yield plan
 
 
+#: The 3-D planner's level changes: up to this many decisions of KEEP before one (8 decisions
+#: are 64 steps) ...
+VERTICAL_LEAD_DECISIONS = 8
+#: Arrival times closer than this (steps) tie in the 3-D planner's choice.
+_TIE_STEPS = 1e-6
+#: ... and a hold of up to this many at the other level before the way back (12 decisions, 96
+#: steps): a lead and a hold that together span a conflict anywhere in the 120-step look-ahead,
+#: with its loss-of-separation window (up to about 30 steps) and a level change (12) to spare.
+VERTICAL_HOLD_DECISIONS = 12
+
+
+def vertical_plans(
+    max_lead: int = VERTICAL_LEAD_DECISIONS, max_hold: int = VERTICAL_HOLD_DECISIONS
+) -> Iterator[tuple[Action, ...]]:
+    """Yield the 3-D planner's vertical prefixes, heading kept, earliest and shortest first:
+    0 to ``max_lead`` decisions of KEEP, a level up or down, held for 0 to ``max_hold``
+    decisions, then back; and, from another level, 0 to ``max_hold`` decisions of KEEP, then a
+    level up or down (the way back, where it leads to the cruise level). A plan that does not
+    end levelled off at the cruise level is never clear (:meth:`PlannerPolicy.plan`)."""
+    for lead in range(max_lead + 1):
+        for hold in range(max_hold + 1):
+            for first, back in ((Action.CLIMB, Action.DESCEND), (Action.DESCEND, Action.CLIMB)):
+                yield (Action.KEEP,) * lead + (first,) + (Action.KEEP,) * hold + (back,)
+    for hold in range(max_hold + 1):
+        for move in (Action.CLIMB, Action.DESCEND):
+            yield (Action.KEEP,) * hold + (move,)
+
+
 @dataclass(frozen=True)
 class PlanChoice:
     """The plan :meth:`PlannerPolicy.plan` chose and what it predicted for it."""
@@ -436,6 +464,10 @@ class PlannerPolicy:
         max_turns: int = 5,
         max_hold: int = 4,
         margin_factor: float = MARGIN_FACTOR,
+        vertical_world: VerticalConfig | None = None,
+        vertical_actions: bool = False,
+        max_level_lead: int = VERTICAL_LEAD_DECISIONS,
+        max_level_hold: int = VERTICAL_HOLD_DECISIONS,
     ) -> None:
         if margin_factor < 1.0:
             raise ValueError(f"margin_factor must be >= 1, got {margin_factor}")
@@ -446,7 +478,13 @@ class PlannerPolicy:
             raise ValueError(f"max_hold must be >= 0, got {max_hold}")
         self.world = world
         self.margin_factor = float(margin_factor)
+        self.vertical_world = vertical_world
         self.plans = list(candidate_plans(max_start, max_turns, max_hold))
+        self._climbs = bool(vertical_actions)
+        if vertical_actions:
+            if vertical_world is None:
+                raise ValueError("vertical_actions (CLIMB, DESCEND) need a 3-D world")
+            self.plans += list(vertical_plans(max_level_lead, max_level_hold))
         n, k = len(self.plans), max(len(p) for p in self.plans)
         # Each prefix decision flies base + offset degrees: the base is the current heading, or
         # (DIRECT leads) the bearing to the target from where the decision starts, which stays
@@ -454,9 +492,12 @@ class PlannerPolicy:
         self._from_bearing = np.zeros((n, k), dtype=bool)
         self._offset_deg = np.zeros((n, k))
         self._flown = np.zeros((n, k), dtype=bool)
+        #: Flight levels each prefix decision commands, up (+1) or down (-1).
+        self._level_step = np.zeros((n, k))
         for i, plan in enumerate(self.plans):
             from_bearing, offset = False, 0.0
             for j, a in enumerate(plan):
+                # CLIMB, DESCEND and a return to the cruise level keep the heading (KEEP's).
                 if a == Action.DIRECT:
                     from_bearing, offset = True, 0.0
                 elif a == Action.LEFT:
@@ -464,15 +505,12 @@ class PlannerPolicy:
                 elif a == Action.RIGHT:
                     offset -= TURN_DEG
                 self._from_bearing[i, j], self._offset_deg[i, j] = from_bearing, offset
+                self._level_step[i, j] = (a == Action.CLIMB) - (a == Action.DESCEND)
             self._flown[i, : len(plan)] = True
 
-    def plan(self, traffic: Traffic) -> PlanChoice:
-        """Return the chosen plan for the current decision and its prediction."""
-        if traffic.own_altitude_ft is not None:
-            raise ValueError(
-                "the planner does not search the 3-D world yet (issue 24, part 3): its "
-                "straight-line prediction ignores altitude"
-            )
+    def _polylines(self, traffic: Traffic) -> dict[str, np.ndarray]:
+        """Return every plan's flight as straight segments (plans x segments): start points,
+        velocities, start times and durations, and the time to the target."""
         w = self.world
         speed, step = traffic.own_speed, float(w.steps_per_action)
         ox, oy, tx, ty = traffic.own_x, traffic.own_y, traffic.target_x, traffic.target_y
@@ -491,38 +529,71 @@ class PlannerPolicy:
         gap = np.hypot(tx - ex, ty - ey)
         final = np.maximum(gap - w.target_radius_px, 0.0) / speed
         ux, uy = (tx - ex) / np.maximum(gap, 1e-12), (ty - ey) / np.maximum(gap, 1e-12)
-        seg_x = np.column_stack([x0, ex])
-        seg_y = np.column_stack([y0, ey])
-        seg_vx = np.column_stack([speed * hx, speed * ux])
-        seg_vy = np.column_stack([speed * hy, speed * uy])
-        seg_t = np.column_stack([t0, te])
-        seg_dur = np.column_stack([dur, final])
-        time_to_target = te + final
-        on_canvas = ((seg_x >= 0) & (seg_x <= w.width) & (seg_y >= 0) & (seg_y <= w.height)).all(1)
+        return {
+            "x": np.column_stack([x0, ex]),
+            "y": np.column_stack([y0, ey]),
+            "vx": np.column_stack([speed * hx, speed * ux]),
+            "vy": np.column_stack([speed * hy, speed * uy]),
+            "t": np.column_stack([t0, te]),
+            "dur": np.column_stack([dur, final]),
+            "time_to_target": te + final,
+        }
 
+    def _relative_tracks(self, traffic: Traffic, seg: dict[str, np.ndarray]):
+        """Return each active intruder's relative track per plan x segment x intruder, from
+        each segment's start, and the window it is on the canvas: ``(dx, dy, dvx, dvy, end)``."""
+        w = self.world
         on = traffic.intruder_active
         ix, iy = traffic.intruder_x[on], traffic.intruder_y[on]
         ivx, ivy = traffic.intruder_vx[on], traffic.intruder_vy[on]
-        if ix.size:
-            gone = geometry.time_to_exit_box(ix, iy, ivx, ivy, w.width, w.height)
-            # Relative track per plan x segment x intruder, from each segment's start.
-            t = seg_t[..., None]
-            dx = ix + ivx * t - seg_x[..., None]
-            dy = iy + ivy * t - seg_y[..., None]
-            dvx = ivx - seg_vx[..., None]
-            dvy = ivy - seg_vy[..., None]
-            end = np.minimum(seg_dur[..., None], gone - t)
-            _, d = geometry.min_distance_on_interval(dx, dy, dvx, dvy, 0.0, end)
+        gone = geometry.time_to_exit_box(ix, iy, ivx, ivy, w.width, w.height)
+        t = seg["t"][..., None]
+        dx = ix + ivx * t - seg["x"][..., None]
+        dy = iy + ivy * t - seg["y"][..., None]
+        dvx = ivx - seg["vx"][..., None]
+        dvy = ivy - seg["vy"][..., None]
+        end = np.minimum(seg["dur"][..., None], gone - t)
+        return dx, dy, dvx, dvy, end
+
+    def plan(self, traffic: Traffic) -> PlanChoice:
+        """Return the chosen plan for the current decision and its prediction."""
+        if traffic.own_altitude_ft is not None and self.vertical_world is None:
+            raise ValueError(
+                "the planner was given a 3-D traffic picture but no vertical_world: make it "
+                "with make_baseline('planner', world, env.vertical, env.actions)"
+            )
+        w = self.world
+        seg = self._polylines(traffic)
+        time_to_target = seg["time_to_target"]
+        seg_x, seg_y = seg["x"], seg["y"]
+        on_canvas = ((seg_x >= 0) & (seg_x <= w.width) & (seg_y >= 0) & (seg_y <= w.height)).all(1)
+        arrives = np.ones(len(self.plans), dtype=bool)
+        if traffic.intruder_active.any():
+            dx, dy, dvx, dvy, end = self._relative_tracks(traffic, seg)
+            if traffic.own_altitude_ft is None:
+                _, d = geometry.min_distance_on_interval(dx, dy, dvx, dvy, 0.0, end)
+            else:
+                track, arrives = self._vertical_tracks(traffic, seg)
+                d = vertical.min_distance_in_band(
+                    dx, dy, dvx, dvy, track, self.vertical_world.vertical_separation_ft, 0.0, end
+                )
             min_sep = d.min(axis=(1, 2))
         else:
             min_sep = np.full(len(self.plans), np.inf)
-        clear = on_canvas & (min_sep >= self.margin_factor * w.separation_px)
-        if clear.any():
+            if traffic.own_altitude_ft is not None:
+                _, arrives = self._vertical_tracks(traffic, seg)
+        clear = on_canvas & arrives & (min_sep >= self.margin_factor * w.separation_px)
+        if clear.any() and self._climbs:
+            # A level change kept on the route ties with flying it level, up to the rounding
+            # of its segments: the first plan listed within a rounding of the soonest, so
+            # that the planner climbs only when flying level is not clear.
+            soonest = np.where(clear, time_to_target, np.inf)
+            best = int(np.argmax(soonest <= soonest.min() + _TIE_STEPS))
+        elif clear.any():
             best = int(np.argmin(np.where(clear, time_to_target, np.inf)))
         else:
-            best = int(
-                np.argmax(np.where(on_canvas, min_sep, -1.0) if on_canvas.any() else min_sep)
-            )
+            fallback = on_canvas & arrives if (on_canvas & arrives).any() else on_canvas
+            best = int(np.argmax(np.where(fallback, min_sep, -1.0) if fallback.any() else min_sep))
         return PlanChoice(
             plan=self.plans[best],
             clear=bool(clear[best]),
@@ -530,13 +601,63 @@ class PlannerPolicy:
             time_to_target=float(time_to_target[best]),
         )
 
+    def _vertical_tracks(self, traffic: Traffic, seg: dict[str, np.ndarray]):
+        """Return each plan's vertical track per segment and intruder (the ownship's commanded
+        levels flown at the climb rate with level-offs; the intruders' with theirs, at their
+        cleared levels), and whether the plan reaches the target at the cruise level."""
+        vw = self.vertical_world
+        rate = float(vw.per_step(vw.climb_rate_fpm))
+        spacing, band = vw.level_spacing_ft, vw.altitude_band_ft
+        cruise = traffic.own_cruise_ft
+        n, k = self._offset_deg.shape
+        # The commanded level during each prefix decision, and after the prefix.
+        level = np.empty((n, k + 1))
+        current = np.full(n, traffic.own_level_ft)
+        for j in range(k):
+            wanted = current + self._level_step[:, j] * spacing
+            inside = np.abs(wanted - cruise) <= band + 1e-6  # beyond the bounds: KEEP
+            current = np.where(inside, wanted, current)
+            level[:, j] = current
+        level[:, k] = current
+        # The ownship's altitude at each segment's start, flying toward its level.
+        z = np.empty((n, k + 1))
+        z_now = np.full(n, traffic.own_altitude_ft)
+        for j in range(k + 1):
+            z[:, j] = z_now
+            gap = level[:, j] - z_now
+            move = np.minimum(np.abs(gap), rate * seg["dur"][:, j])
+            z_now = z_now + np.sign(gap) * move
+        own_vz = np.where(np.abs(level - z) > 1e-6, np.sign(level - z) * rate, 0.0)
+        own_level = np.where(own_vz != 0.0, level, np.nan)
+        # Levelled off at the cruise level on arrival: the environment's success needs it.
+        arrives = (np.abs(z_now - cruise) <= 1e-6) & (level[:, k] == cruise)
+        on = traffic.intruder_active
+        iz, ivz = traffic.intruder_altitude_ft[on], traffic.intruder_vertical_speed[on]
+        ilevel = traffic.intruder_level_ft[on]
+        t_off = vertical.level_off_time(iz, ivz, np.where(ivz != 0.0, ilevel, np.nan))
+        t = seg["t"][..., None]
+        iz_t = iz + ivz * np.minimum(t, t_off)
+        ivz_t = np.where(t < t_off, ivz, 0.0)
+        track = vertical.VerticalTrack.of(
+            z[..., None],
+            own_vz[..., None],
+            own_level[..., None],
+            iz_t,
+            ivz_t,
+            np.where(ivz_t != 0.0, ilevel, np.nan),
+        )
+        return track, arrives
+
     def act(self, traffic: Traffic) -> Action:
         """Return the first action of the best plan from the current traffic picture."""
         return self.plan(traffic).action
 
 
 def make_baseline(
-    name: str, world: WorldConfig, vertical_world: VerticalConfig | None = None
+    name: str,
+    world: WorldConfig,
+    vertical_world: VerticalConfig | None = None,
+    actions: str = "heading",
 ) -> DirectPolicy | MVPPolicy | PlannerPolicy:
     """Return the baseline called ``name`` (one of :data:`BASELINES`, or in a 3-D world
     :data:`BASELINES_3D`) for ``world`` (and its ``vertical_world``).
@@ -546,8 +667,10 @@ def make_baseline(
     heading (snapping often rounds MVP's small heading change to "keep heading"); ``planner``
     is the receding-horizon search of :class:`PlannerPolicy`, from the same traffic picture.
     In 3-D, ``mvp`` and ``mvp_turn`` detect in 3-D and resolve horizontally, ``mvp_vertical``
-    vertically and ``mvp_both`` both ways (:meth:`MVPPolicy._act_3d`).
+    vertically and ``mvp_both`` both ways (:meth:`MVPPolicy._act_3d`); the planner predicts in
+    3-D and, with an altitude action set (``actions``), also searches level changes.
     """
+    climbs = actions in ALTITUDE_ACTION_SETS
     if name == "direct":
         return DirectPolicy()
     if name == "mvp":
@@ -555,11 +678,14 @@ def make_baseline(
     if name == "mvp_turn":
         return MVPPolicy(world, turn_in_conflict=True, vertical_world=vertical_world)
     if name in BASELINES_3D:
-        if vertical_world is None:
-            raise ValueError(f"baseline {name!r} climbs and descends: it needs a 3-D world")
+        if vertical_world is None or not climbs:
+            raise ValueError(
+                f"baseline {name!r} climbs and descends: it needs a 3-D world and an altitude "
+                f"action set, got env.actions {actions!r}"
+            )
         return MVPPolicy(world, vertical_world=vertical_world, resolve=name.removeprefix("mvp_"))
     if name == "planner":
-        return PlannerPolicy(world)
+        return PlannerPolicy(world, vertical_world=vertical_world, vertical_actions=climbs)
     raise ValueError(
         f"unknown baseline {name!r}; expected one of {BASELINES} (3-D: {BASELINES_3D})"
     )

@@ -90,7 +90,8 @@ class VerticalMotion:
 
     def intruder_levels(self, t: float) -> np.ndarray:
         """Return the level each intruder flies to (its altitude once level), feet."""
-        return np.where(t < self._ioff, self._ilevel, self.intruder_altitudes(t))
+        moving = (t < self._ioff) & ~np.isnan(self._ilevel)
+        return np.where(moving, self._ilevel, self.intruder_altitudes(t))
 
     def intruder_vertical_speeds(self, t: float) -> np.ndarray:
         """Return each intruder's vertical speed at step ``t`` (feet per step)."""
