@@ -57,8 +57,12 @@ def generate(
         typer.Option(help="Write one set here. Without it, write every set of params' generate."),
     ] = None,
 ) -> None:
-    """Generate scenario datasets as Parquet: one set (--out), or all train/val/test sets."""
+    """Generate scenario datasets as Parquet: one set (--out), or all train/val/test sets; in a
+    3-D world (params' env.vertical) 3-D sets (docs/vertical.md)."""
+    import numpy as np
+
     from cdr.sim.scenarios import dataset_path, generate_set, nominal_encounters, split_seed
+    from cdr.sim.scenarios_3d import generate_set_3d, nominal_conflicts_3d
 
     p = _params(params)
     world, gen = p.env.world, p.scenarios
@@ -79,15 +83,23 @@ def generate(
             )
             for split, n in p.generate.datasets()
         ]
+    vertical = p.env.vertical
     for path, k, n, s in jobs:
         try:
-            written, scenarios = generate_set(k, n, s, path, gen, world)
+            if vertical is None:
+                written, scenarios = generate_set(k, n, s, path, gen, world)
+                conflicts = nominal_encounters(scenarios, world).conflict
+            else:
+                written, scenarios = generate_set_3d(
+                    k, n, s, path, gen, p.scenarios_3d, world, vertical
+                )
+                conflicts = np.isfinite(nominal_conflicts_3d(scenarios, world, vertical))
         except ValueError as err:
             _fail(str(err))
-        enc = nominal_encounters(scenarios, world)
         typer.echo(
             f"{written}: {k} scenarios, {n} intruder(s), seed {s}, "
-            f"{enc.conflict.sum(axis=1).mean():.2f} nominal conflicts per scenario"
+            f"{conflicts.sum(axis=1).mean():.2f} nominal conflicts per scenario"
+            + ("" if vertical is None else " (3-D)")
         )
 
 
@@ -390,6 +402,8 @@ def solvable(
     from cdr.sim.scenarios import load_scenarios
 
     p = _params(params)
+    if p.env.vertical is not None:
+        _fail("cdr feasible searches the 2-D world's manoeuvres only; params set env.vertical")
     try:
         s = load_scenarios(scenarios, p.env.world)
     except (OSError, ValueError) as err:

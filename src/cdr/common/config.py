@@ -1090,9 +1090,12 @@ class Params(StrictModel):
     profile: str = Field(
         "default", min_length=1, description="Name of this parameter set (shown in the report)."
     )
-    baselines: list[Literal["direct", "mvp", "mvp_turn", "planner"]] = Field(
-        ["direct", "mvp", "mvp_turn", "planner"],
-        description="Geometric baselines evaluated on the test sets.",
+    baselines: list[Literal["direct", "mvp", "mvp_turn", "planner", "mvp_vertical", "mvp_both"]] = (
+        Field(
+            ["direct", "mvp", "mvp_turn", "planner"],
+            description="Geometric baselines evaluated on the test sets (mvp_vertical and mvp_both "
+            "climb and descend: a 3-D world's, with an altitude action set).",
+        )
     )
     env: EnvConfig = Field(default_factory=EnvConfig)
     scenarios: ScenarioConfig = Field(default_factory=ScenarioConfig)
@@ -1105,6 +1108,16 @@ class Params(StrictModel):
     train: TrainConfig = Field(default_factory=TrainConfig)
     evaluate: EvaluateConfig = Field(default_factory=EvaluateConfig)
     tune: TuneConfig = Field(default_factory=TuneConfig)
+
+    @model_validator(mode="after")
+    def _a_3d_world_has_its_own_sets(self) -> Params:
+        default_2d = GenerateConfig.model_fields["out_dir"].default
+        if self.env.vertical is not None and self.generate.out_dir == default_2d:
+            raise ValueError(
+                f"env.vertical makes the world 3-D, but generate.out_dir is {default_2d!r}, the "
+                "2-D sets' folder: give the 3-D sets a folder of their own (data/scenarios_3d)"
+            )
+        return self
 
     @model_validator(mode="after")
     def _augmentation_needs_images(self) -> Params:

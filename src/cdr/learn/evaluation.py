@@ -69,11 +69,13 @@ from cdr.common.config import PAPER_OBSERVATIONS, EnvConfig, ObservationMode, Pa
 from cdr.common.names import MODELS, STATISTICS
 from cdr.outputs.records import RecordedEpisode, RunInfo, write_json, write_recorded_episode
 from cdr.sim.baselines import Baseline
-from cdr.sim.env import ConflictEnv, EpisodeAccounting
+from cdr.sim.env import ConflictEnv, EpisodeAccounting, EpisodeAccounting3D, action_index
 from cdr.sim.scenarios import ScenarioSet, nominal_encounters
 
 #: The columns of :func:`run_episodes`' table, in order.
 EPISODE_COLUMNS = ("scenario_id", *(f.name for f in fields(EpisodeAccounting)))
+#: The 3-D world's: the same, then what the vertical adds (:class:`EpisodeAccounting3D`).
+EPISODE_COLUMNS_3D = ("scenario_id", *(f.name for f in fields(EpisodeAccounting3D)))
 #: Bootstrap resamples are drawn in blocks of about this many episode indices, which bounds the
 #: memory of the resample matrix for large evaluations.
 _BOOTSTRAP_BLOCK = 4_000_000
@@ -250,7 +252,12 @@ def run_episodes(
         obs = vec_env.reset()
         while len(rows) < n:
             if uses_traffic:
-                actions = np.array([policy.act(t) for t in vec_env.env_method("traffic")])
+                actions = np.array(
+                    [
+                        action_index(env_config.actions, policy.act(t))
+                        for t in vec_env.env_method("traffic")
+                    ]
+                )
             else:
                 actions, _ = policy.predict(obs, deterministic=True)
             obs, _, dones, infos = vec_env.step(actions)
@@ -263,7 +270,8 @@ def run_episodes(
                     trajectories[sid] = infos[i]["trajectory"]
     finally:
         vec_env.close()
-    episodes = pd.DataFrame([rows[i] for i in range(n)], columns=list(EPISODE_COLUMNS))
+    columns = EPISODE_COLUMNS if env_config.vertical is None else EPISODE_COLUMNS_3D
+    episodes = pd.DataFrame([rows[i] for i in range(n)], columns=list(columns))
     if record_trajectories:
         return EvaluationResult(episodes, dict(sorted(trajectories.items())))
     return episodes
@@ -487,17 +495,20 @@ def evaluate_policy(
     """
     from cdr.agents import load_model
     from cdr.learn import tracking
-    from cdr.sim.baselines import BASELINES, make_baseline
-    from cdr.sim.scenarios import load_scenarios
+    from cdr.sim.baselines import BASELINES, BASELINES_3D, make_baseline
+    from cdr.sim.scenarios_3d import load_scenario_set
 
-    if policy not in MODELS + BASELINES:
-        raise ValueError(f"unknown policy {policy!r}: expected one of {MODELS + BASELINES}")
+    if policy not in MODELS + BASELINES + BASELINES_3D:
+        raise ValueError(
+            f"unknown policy {policy!r}: expected one of {MODELS + BASELINES} (3-D world: also "
+            f"{BASELINES_3D})"
+        )
     if policy in MODELS and model_path is None:
         raise ValueError(f"policy {policy!r} needs --model PATH (a trained model zip)")
-    if policy in BASELINES and model_path is not None:
+    if policy not in MODELS and model_path is not None:
         raise ValueError(f"policy {policy!r} is a baseline and takes no --model")
     cfg = params.evaluate
-    scenarios = load_scenarios(scenarios_path, params.env.world)
+    scenarios = load_scenario_set(scenarios_path, params.env)
     if limit is not None and limit < len(scenarios):
         scenarios = scenarios.head(limit)
     if policy in MODELS:
@@ -513,8 +524,10 @@ def evaluate_policy(
                 "trained with"
             )
     else:
-        agent = make_baseline(policy, params.env.world)
-        observation = "positions"
+        agent = make_baseline(policy, params.env.world, params.env.vertical, params.env.actions)
+        # A baseline reads the traffic picture, not the observation: the cheapest mode the
+        # world has (the 3-D world shows altitude only in its own modes).
+        observation = "positions" if params.env.vertical is None else "ego_positions"
         trained = None
     info = {
         "policy": policy,

@@ -66,7 +66,8 @@ from cdr.learn import tracking
 from cdr.learn.evaluation import run_episodes, summarize
 from cdr.outputs.records import RunInfo
 from cdr.sim.env import ConflictEnv
-from cdr.sim.scenarios import ScenarioSet, dataset_path, load_scenarios
+from cdr.sim.scenarios import ScenarioSet, dataset_path
+from cdr.sim.scenarios_3d import ScenarioSet3D, load_scenario_set
 
 EXPERIMENT = "train"
 #: Episode columns also logged to MLflow, one point per episode: the learning curves (rolling
@@ -147,10 +148,11 @@ def seed_everything(seed: int, torch_threads: int) -> None:
 
 def load_split(
     params: Params, split: str, n_intruders: int, limit: int | None = None
-) -> ScenarioSet:
-    """Return the stored ``split`` scenarios for ``n_intruders`` (first ``limit`` of them)."""
+) -> ScenarioSet | ScenarioSet3D:
+    """Return the stored ``split`` scenarios for ``n_intruders`` (first ``limit`` of them), 2-D
+    or, in a 3-D world (``env.vertical``), 3-D."""
     path = dataset_path(params.generate.out_dir, split, n_intruders)
-    s = load_scenarios(path, params.env.world)
+    s = load_scenario_set(path, params.env)
     return s.head(limit) if limit is not None and limit < len(s) else s
 
 

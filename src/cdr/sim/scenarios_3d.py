@@ -49,6 +49,7 @@ from numpy.typing import NDArray
 
 from cdr.common.atomic import atomic_path
 from cdr.common.config import (
+    EnvConfig,
     ScenarioConfig,
     VerticalConfig,
     VerticalScenarioConfig,
@@ -369,11 +370,28 @@ def generate_set_3d(
     return write_scenarios_3d(s, out, info=info), s
 
 
+def load_scenario_set(path: str | Path, env: EnvConfig) -> ScenarioSet | ScenarioSet3D:
+    """Return the stored set at ``path`` for the world of ``env``: a 2-D set in the 2-D world,
+    a 3-D one (:func:`load_scenarios_3d`) where ``env.vertical`` is set. Either refuses a file
+    of the other dimensions by name."""
+    if env.vertical is None:
+        s = load_scenarios(path, env.world)
+        meta = pq.read_schema(path).metadata or {}
+        if _META_VERTICAL in meta:
+            raise ScenarioFileError(
+                f"{path}: a 3-D scenario file, but the world is 2-D: set env.vertical "
+                "(docs/vertical.md), or read the 2-D sets (data/scenarios/)"
+            )
+        return s
+    return load_scenarios_3d(path, env.world)
+
+
 __all__ = [
     "Scenario3D",
     "ScenarioSet3D",
     "generate_scenarios_3d",
     "generate_set_3d",
+    "load_scenario_set",
     "load_scenarios_3d",
     "nominal_conflicts_3d",
     "vertical_track",
