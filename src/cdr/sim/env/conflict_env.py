@@ -377,6 +377,34 @@ class ConflictEnv(gym.Env):
     ``target_radius_px``); truncated after ``max_episode_factor`` times the nominal number of
     decisions. At the end, ``info["episode_metrics"]`` holds the :class:`EpisodeAccounting`.
 
+    ## The third dimension (issue 24; docs/vertical.md)
+
+    With ``config.vertical`` (:class:`cdr.common.config.VerticalConfig`) every aircraft has an
+    altitude (feet; 2.5 s per step) and the scenarios are 3-D
+    (:class:`cdr.sim.scenarios_3d.Scenario3D`): the ownship starts level at its cruise level,
+    intruders fly level or climb and descend through it to a flight level.
+
+    | What               | In 3-D                                                        |
+    |--------------------|---------------------------------------------------------------|
+    | loss of separation | both minima broken: d < R and ``|dz| < vertical_separation_ft``|
+    |                    | (1,000 ft), exact over each decision with the level-offs      |
+    | collision          | d < collision radius and ``|dz| < vertical_collision_ft`` (300)|
+    | `proximity`, `los` | count an intruder only while it is inside the vertical band   |
+    | target             | reached horizontally; a **success** only at the cruise level  |
+    |                    | (levelled off within ``cruise_tolerance_ft``); elsewhere the  |
+    |                    | episode ends "reached off level", without the target reward   |
+    | actions            | ``heading_altitude`` adds ``CLIMB`` and ``DESCEND`` (indices 4|
+    |                    | and 5; ``heading_speed_altitude`` all eight): the next flight |
+    |                    | level at ``climb_rate_fpm``, levelling off there; beyond      |
+    |                    | ``altitude_band_ft`` of the cruise level the KEEP it becomes  |
+    |                    | (:meth:`action_masks` says so). The 2-D sets fly too           |
+    | observations       | ``image``: a second channel per frame, each marker's altitude |
+    |                    | relative to the ownship; ``ssd``: three diagrams per frame,   |
+    |                    | after DESCEND, KEEP and CLIMB; ``ego_positions``: the vertical|
+    |                    | state; ``positions`` and ``ego_image`` are refused            |
+    | accounting         | :class:`EpisodeAccounting3D`: vertical changes, the altitude  |
+    |                    | deviation at the end, "reached off level"                     |
+
     ## Arguments
 
     ``n_intruders`` (1 to any; the positions modes up to ``observation.max_intruders``),
@@ -384,7 +412,10 @@ class ConflictEnv(gym.Env):
     ``"ego_image"``, ``"ssd"``, ``"ego_positions"``), ``config``
     (:class:`cdr.common.config.EnvConfig`
     or a dict of its sections), ``generator`` (:class:`cdr.common.config.ScenarioConfig` or dict),
-    ``scenarios`` (a :class:`cdr.sim.scenarios.ScenarioSet`), ``render_mode`` (``"rgb_array"``).
+    ``scenarios`` (a :class:`cdr.sim.scenarios.ScenarioSet`; in 3-D a
+    :class:`cdr.sim.scenarios_3d.ScenarioSet3D`), ``render_mode`` (``"rgb_array"``),
+    ``vertical_generator`` (the 3-D generator's :class:`cdr.common.config.VerticalScenarioConfig`
+    or dict, for generated 3-D traffic).
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 10}
