@@ -64,6 +64,11 @@ def test_evaluate_flies_the_3d_baselines_with_the_vertical_metrics(tiny_3d, poli
     episodes = pd.read_csv(csv)
     assert len(episodes) == summary["n_scenarios"]
     assert {"vertical_changes", "altitude_deviation_ft", "reached_off_level"} <= set(episodes)
+    # The summary's 3-D statistics are the episodes' means.
+    assert summary["vertical_changes_per_episode"] == pytest.approx(
+        episodes["vertical_changes"].mean()
+    )
+    assert summary["off_level_rate"] == pytest.approx(episodes["reached_off_level"].mean())
     if policy == "direct":
         assert (episodes["vertical_changes"] == 0).all()
 
@@ -103,3 +108,12 @@ def test_a_3d_baseline_in_the_2d_world_is_refused(tiny_3d):
     refused = cdr("evaluate", "--policy", "mvp_vertical", "--scenarios", two_d, "--out",
                   root / "z.json", "--params", flat)  # fmt: skip
     assert refused.exit_code != 0 and "needs a 3-D world" in refused.output
+
+
+def test_recording_a_3d_episode_for_the_figures_is_refused_until_built(tiny_3d):
+    root, params, _ = tiny_3d
+    test = dataset_path(load_params(params).generate.out_dir, "test", 1)
+    refused = cdr("evaluate", "--policy", "direct", "--scenarios", test, "--out",
+                  root / "t.json", "--trajectory", root / "t_traj.json", "--params", params)  # fmt: skip
+    assert refused.exit_code != 0 and "not built yet" in refused.output
+    assert not (root / "t.json").exists()

@@ -46,6 +46,10 @@ STATISTICS = (
     "heading_changes_per_episode",
     "speed_changes_per_episode",
 )
+#: What a 3-D world's evaluation adds to :data:`STATISTICS` (docs/vertical.md): level changes
+#: per episode, the altitude deviation at the end (feet), and the share of episodes that reach
+#: the target away from the cruise level.
+STATISTICS_3D = ("vertical_changes_per_episode", "altitude_deviation_ft", "off_level_rate")
 
 #: Files of a training run: in its run folder (git) ...
 EPISODES = "episodes.csv"

@@ -66,7 +66,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 from cdr.common.atomic import atomic_path
 from cdr.common.config import PAPER_OBSERVATIONS, EnvConfig, ObservationMode, Params, WorldConfig
-from cdr.common.names import MODELS, STATISTICS
+from cdr.common.names import MODELS, STATISTICS, STATISTICS_3D
 from cdr.outputs.records import RecordedEpisode, RunInfo, write_json, write_recorded_episode
 from cdr.sim.baselines import Baseline
 from cdr.sim.env import ConflictEnv, EpisodeAccounting, EpisodeAccounting3D, action_index
@@ -282,8 +282,16 @@ def run_episodes(
 # --------------------------------------------------------------------------------------------
 
 
+def _statistics_of(episodes: pd.DataFrame) -> tuple[str, ...]:
+    """Return the statistics an episode table gives: :data:`STATISTICS`, and in a 3-D world's
+    table (its vertical columns) :data:`STATISTICS_3D` after them."""
+    vertical = EPISODE_COLUMNS_3D[len(EPISODE_COLUMNS) :]
+    return STATISTICS + (STATISTICS_3D if set(vertical) <= set(episodes.columns) else ())
+
+
 def _ratio_terms(episodes: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
-    """Return ``(num, den)``, ``N x len(STATISTICS)``: each statistic is ``sum(num) / sum(den)``."""
+    """Return ``(num, den)``, ``N x k``: each statistic of :func:`_statistics_of` is
+    ``sum(num) / sum(den)``."""
     missing = [c for c in EPISODE_COLUMNS[1:] if c not in episodes.columns]
     if missing:
         raise ValueError(f"episodes lack the columns {missing}; expected those of run_episodes")
@@ -313,8 +321,15 @@ def _ratio_terms(episodes: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
         "heading_changes_per_episode": (col("heading_changes"), ones),
         "speed_changes_per_episode": (col("speed_changes"), ones),
     }
-    num = np.column_stack([terms[s][0] for s in STATISTICS]).reshape(n, len(STATISTICS))
-    den = np.column_stack([terms[s][1] for s in STATISTICS]).reshape(n, len(STATISTICS))
+    names = _statistics_of(episodes)
+    if len(names) > len(STATISTICS):
+        terms |= {
+            "vertical_changes_per_episode": (col("vertical_changes"), ones),
+            "altitude_deviation_ft": (col("altitude_deviation_ft"), ones),
+            "off_level_rate": (col("reached_off_level"), ones),
+        }
+    num = np.column_stack([terms[s][0] for s in names]).reshape(n, len(names))
+    den = np.column_stack([terms[s][1] for s in names]).reshape(n, len(names))
     return num, den
 
 
@@ -343,7 +358,8 @@ def _bootstrap(
 def summarize(
     episodes: pd.DataFrame, n_boot: int = 1000, seed: int = 0, confidence: float = 0.95
 ) -> dict[str, float]:
-    """Return the statistics of :data:`STATISTICS` with bootstrap intervals, and the counts.
+    """Return the statistics of :data:`STATISTICS` (in 3-D also :data:`STATISTICS_3D`) with
+    bootstrap intervals, and the counts.
 
     Definitions in the module docstring. The interval is the percentile bootstrap at level
     ``confidence`` over ``n_boot`` resamples of the episodes, drawn from ``seed``.
@@ -363,9 +379,9 @@ def summarize(
             warnings.simplefilter("ignore", RuntimeWarning)
             low, high = np.nanpercentile(boot, [alpha, 100.0 - alpha], axis=0)
     else:
-        low = high = np.full(len(STATISTICS), np.nan)
+        low = high = np.full(num.shape[1], np.nan)
     summary: dict[str, float] = {}
-    for k, name in enumerate(STATISTICS):
+    for k, name in enumerate(_statistics_of(episodes)):
         summary[name] = float(point[k])
         summary[f"{name}_ci_low"] = float(low[k])
         summary[f"{name}_ci_high"] = float(high[k])
@@ -508,6 +524,11 @@ def evaluate_policy(
     if policy not in MODELS and model_path is not None:
         raise ValueError(f"policy {policy!r} is a baseline and takes no --model")
     cfg = params.evaluate
+    if params.env.vertical is not None and trajectory_out is not None:
+        raise ValueError(
+            "--trajectory records an episode for the 2-D figures; the 3-D world's figures (a "
+            "side view beside the top view) are not built yet (issue 24, part 4)"
+        )
     scenarios = load_scenario_set(scenarios_path, params.env)
     if limit is not None and limit < len(scenarios):
         scenarios = scenarios.head(limit)
