@@ -113,7 +113,8 @@ def test_a_3d_baseline_in_the_2d_world_is_refused(tiny_3d):
 def test_recording_a_3d_episode_for_the_figures_is_refused_until_built(tiny_3d):
     root, params, _ = tiny_3d
     test = dataset_path(load_params(params).generate.out_dir, "test", 1)
-    refused = cdr("evaluate", "--policy", "direct", "--scenarios", test, "--out",
-                  root / "t.json", "--trajectory", root / "t_traj.json", "--params", params)  # fmt: skip
+    out, recorded = root / "t.json", root / "t_traj.json"
+    refused = cdr("evaluate", "--policy", "direct", "--scenarios", test, "--out", out,
+                  "--trajectory", recorded, "--params", params)  # fmt: skip
     assert refused.exit_code != 0 and "not built yet" in refused.output
     assert not (root / "t.json").exists()
