@@ -18,6 +18,8 @@ stages:
       - src/cdr/sim/__init__.py
       - src/cdr/sim/geometry.py
       - src/cdr/sim/scenarios.py
+      - src/cdr/sim/scenarios_3d.py
+      - src/cdr/sim/vertical.py
     params:
       - env.world  # the scenario files record the whole world they were drawn for
       - scenarios
