@@ -18,6 +18,8 @@ stages:
       - src/cdr/sim/__init__.py
       - src/cdr/sim/geometry.py
       - src/cdr/sim/scenarios.py
+      - src/cdr/sim/scenarios_3d.py
+      - src/cdr/sim/vertical.py
     params:
       - env.world  # the scenario files record the whole world they were drawn for
       - scenarios
@@ -43,6 +45,8 @@ stages:
         - src/cdr/sim/env
         - src/cdr/sim/geometry.py
         - src/cdr/sim/scenarios.py
+        - src/cdr/sim/scenarios_3d.py
+        - src/cdr/sim/vertical.py
       params:
         - env
         - agent
@@ -107,6 +111,8 @@ stages:
       - src/cdr/sim/env
       - src/cdr/sim/geometry.py
       - src/cdr/sim/scenarios.py
+      - src/cdr/sim/scenarios_3d.py
+      - src/cdr/sim/vertical.py
     params:
       - env
       - agent
@@ -186,6 +192,8 @@ stages:
       - src/cdr/sim/env
       - src/cdr/sim/geometry.py
       - src/cdr/sim/scenarios.py
+      - src/cdr/sim/scenarios_3d.py
+      - src/cdr/sim/vertical.py
     params:
       - env
       - evaluate
@@ -232,6 +240,8 @@ stages:
         - src/cdr/sim/env
         - src/cdr/sim/geometry.py
         - src/cdr/sim/scenarios.py
+        - src/cdr/sim/scenarios_3d.py
+        - src/cdr/sim/vertical.py
       params:
         - env
         - evaluate
@@ -260,6 +270,8 @@ stages:
       - src/cdr/sim/env
       - src/cdr/sim/geometry.py
       - src/cdr/sim/scenarios.py
+      - src/cdr/sim/scenarios_3d.py
+      - src/cdr/sim/vertical.py
       - src/cdr/study/__init__.py
       - src/cdr/study/plots.py
     params:

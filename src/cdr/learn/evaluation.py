@@ -66,14 +66,16 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 from cdr.common.atomic import atomic_path
 from cdr.common.config import PAPER_OBSERVATIONS, EnvConfig, ObservationMode, Params, WorldConfig
-from cdr.common.names import MODELS, STATISTICS
+from cdr.common.names import MODELS, STATISTICS, STATISTICS_3D
 from cdr.outputs.records import RecordedEpisode, RunInfo, write_json, write_recorded_episode
 from cdr.sim.baselines import Baseline
-from cdr.sim.env import ConflictEnv, EpisodeAccounting
+from cdr.sim.env import ConflictEnv, EpisodeAccounting, EpisodeAccounting3D, action_index
 from cdr.sim.scenarios import ScenarioSet, nominal_encounters
 
 #: The columns of :func:`run_episodes`' table, in order.
 EPISODE_COLUMNS = ("scenario_id", *(f.name for f in fields(EpisodeAccounting)))
+#: The 3-D world's: the same, then what the vertical adds (:class:`EpisodeAccounting3D`).
+EPISODE_COLUMNS_3D = ("scenario_id", *(f.name for f in fields(EpisodeAccounting3D)))
 #: Bootstrap resamples are drawn in blocks of about this many episode indices, which bounds the
 #: memory of the resample matrix for large evaluations.
 _BOOTSTRAP_BLOCK = 4_000_000
@@ -250,7 +252,12 @@ def run_episodes(
         obs = vec_env.reset()
         while len(rows) < n:
             if uses_traffic:
-                actions = np.array([policy.act(t) for t in vec_env.env_method("traffic")])
+                actions = np.array(
+                    [
+                        action_index(env_config.actions, policy.act(t))
+                        for t in vec_env.env_method("traffic")
+                    ]
+                )
             else:
                 actions, _ = policy.predict(obs, deterministic=True)
             obs, _, dones, infos = vec_env.step(actions)
@@ -263,7 +270,8 @@ def run_episodes(
                     trajectories[sid] = infos[i]["trajectory"]
     finally:
         vec_env.close()
-    episodes = pd.DataFrame([rows[i] for i in range(n)], columns=list(EPISODE_COLUMNS))
+    columns = EPISODE_COLUMNS if env_config.vertical is None else EPISODE_COLUMNS_3D
+    episodes = pd.DataFrame([rows[i] for i in range(n)], columns=list(columns))
     if record_trajectories:
         return EvaluationResult(episodes, dict(sorted(trajectories.items())))
     return episodes
@@ -274,8 +282,16 @@ def run_episodes(
 # --------------------------------------------------------------------------------------------
 
 
+def _statistics_of(episodes: pd.DataFrame) -> tuple[str, ...]:
+    """Return the statistics an episode table gives: :data:`STATISTICS`, and in a 3-D world's
+    table (its vertical columns) :data:`STATISTICS_3D` after them."""
+    vertical = EPISODE_COLUMNS_3D[len(EPISODE_COLUMNS) :]
+    return STATISTICS + (STATISTICS_3D if set(vertical) <= set(episodes.columns) else ())
+
+
 def _ratio_terms(episodes: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
-    """Return ``(num, den)``, ``N x len(STATISTICS)``: each statistic is ``sum(num) / sum(den)``."""
+    """Return ``(num, den)``, ``N x k``: each statistic of :func:`_statistics_of` is
+    ``sum(num) / sum(den)``."""
     missing = [c for c in EPISODE_COLUMNS[1:] if c not in episodes.columns]
     if missing:
         raise ValueError(f"episodes lack the columns {missing}; expected those of run_episodes")
@@ -305,8 +321,15 @@ def _ratio_terms(episodes: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
         "heading_changes_per_episode": (col("heading_changes"), ones),
         "speed_changes_per_episode": (col("speed_changes"), ones),
     }
-    num = np.column_stack([terms[s][0] for s in STATISTICS]).reshape(n, len(STATISTICS))
-    den = np.column_stack([terms[s][1] for s in STATISTICS]).reshape(n, len(STATISTICS))
+    names = _statistics_of(episodes)
+    if len(names) > len(STATISTICS):
+        terms |= {
+            "vertical_changes_per_episode": (col("vertical_changes"), ones),
+            "altitude_deviation_ft": (col("altitude_deviation_ft"), ones),
+            "off_level_rate": (col("reached_off_level"), ones),
+        }
+    num = np.column_stack([terms[s][0] for s in names]).reshape(n, len(names))
+    den = np.column_stack([terms[s][1] for s in names]).reshape(n, len(names))
     return num, den
 
 
@@ -335,7 +358,8 @@ def _bootstrap(
 def summarize(
     episodes: pd.DataFrame, n_boot: int = 1000, seed: int = 0, confidence: float = 0.95
 ) -> dict[str, float]:
-    """Return the statistics of :data:`STATISTICS` with bootstrap intervals, and the counts.
+    """Return the statistics of :data:`STATISTICS` (in 3-D also :data:`STATISTICS_3D`) with
+    bootstrap intervals, and the counts.
 
     Definitions in the module docstring. The interval is the percentile bootstrap at level
     ``confidence`` over ``n_boot`` resamples of the episodes, drawn from ``seed``.
@@ -355,9 +379,9 @@ def summarize(
             warnings.simplefilter("ignore", RuntimeWarning)
             low, high = np.nanpercentile(boot, [alpha, 100.0 - alpha], axis=0)
     else:
-        low = high = np.full(len(STATISTICS), np.nan)
+        low = high = np.full(num.shape[1], np.nan)
     summary: dict[str, float] = {}
-    for k, name in enumerate(STATISTICS):
+    for k, name in enumerate(_statistics_of(episodes)):
         summary[name] = float(point[k])
         summary[f"{name}_ci_low"] = float(low[k])
         summary[f"{name}_ci_high"] = float(high[k])
@@ -487,17 +511,25 @@ def evaluate_policy(
     """
     from cdr.agents import load_model
     from cdr.learn import tracking
-    from cdr.sim.baselines import BASELINES, make_baseline
-    from cdr.sim.scenarios import load_scenarios
+    from cdr.sim.baselines import BASELINES, BASELINES_3D, make_baseline
+    from cdr.sim.scenarios_3d import load_scenario_set
 
-    if policy not in MODELS + BASELINES:
-        raise ValueError(f"unknown policy {policy!r}: expected one of {MODELS + BASELINES}")
+    if policy not in MODELS + BASELINES + BASELINES_3D:
+        raise ValueError(
+            f"unknown policy {policy!r}: expected one of {MODELS + BASELINES} (3-D world: also "
+            f"{BASELINES_3D})"
+        )
     if policy in MODELS and model_path is None:
         raise ValueError(f"policy {policy!r} needs --model PATH (a trained model zip)")
-    if policy in BASELINES and model_path is not None:
+    if policy not in MODELS and model_path is not None:
         raise ValueError(f"policy {policy!r} is a baseline and takes no --model")
     cfg = params.evaluate
-    scenarios = load_scenarios(scenarios_path, params.env.world)
+    if params.env.vertical is not None and trajectory_out is not None:
+        raise ValueError(
+            "--trajectory records an episode for the 2-D figures; the 3-D world's figures (a "
+            "side view beside the top view) are not built yet (issue 24, part 4)"
+        )
+    scenarios = load_scenario_set(scenarios_path, params.env)
     if limit is not None and limit < len(scenarios):
         scenarios = scenarios.head(limit)
     if policy in MODELS:
@@ -513,8 +545,10 @@ def evaluate_policy(
                 "trained with"
             )
     else:
-        agent = make_baseline(policy, params.env.world)
-        observation = "positions"
+        agent = make_baseline(policy, params.env.world, params.env.vertical, params.env.actions)
+        # A baseline reads the traffic picture, not the observation: the cheapest mode the
+        # world has (the 3-D world shows altitude only in its own modes).
+        observation = "positions" if params.env.vertical is None else "ego_positions"
         trained = None
     info = {
         "policy": policy,

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from cdr.sim.geometry import FloatArray, zone_crossing
+from cdr.sim.geometry import FloatArray, min_distance_on_interval, zone_crossing
 
 #: Relative vertical speeds below this (height units per step) count as zero: the pair keeps
 #: its altitude difference. (BlueSky instead replaces speeds below 1e-6 m/s by 1e-6 m/s, which
@@ -237,6 +237,51 @@ def first_loss_on_interval(
     return best
 
 
+def band_windows(
+    track: VerticalTrack, half_height: ArrayLike, t0: ArrayLike, t1: ArrayLike
+) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]]:
+    """Return ``(lo, hi, inside)``: the windows ``[lo, hi]`` of ``[t0, t1]`` in which the pair
+    is inside the vertical band (``|dz| < half_height``), one per piece of ``track`` (last
+    axis), and whether each holds a time inside it.
+
+    The band is open, so a pair that only touches its edge is never inside it; a window of
+    zero length counts where its one instant is strictly inside (a window ``[t0, t0]``). The
+    union of the windows marked ``inside`` is where the pair is inside the band.
+    """
+    t0, t1 = (np.asarray(a, dtype=np.float64)[..., None] for a in (t0, t1))
+    v_in, v_out = band_crossing(track.intercepts, track.rates, np.asarray(half_height)[..., None])
+    lo = np.maximum(np.maximum(v_in, track.starts), t0)
+    hi = np.minimum(np.minimum(v_out, track.ends), t1)
+    inside = (lo < hi) | ((lo == hi) & (v_in < lo) & (lo < v_out))
+    return lo, hi, inside
+
+
+def min_distance_in_band(
+    dx: ArrayLike,
+    dy: ArrayLike,
+    dvx: ArrayLike,
+    dvy: ArrayLike,
+    track: VerticalTrack,
+    half_height: ArrayLike,
+    t0: ArrayLike,
+    t1: ArrayLike,
+) -> FloatArray:
+    """Return the smallest horizontal distance over the times in ``[t0, t1]`` at which the
+    pair is inside the vertical band (``|dz| < half_height``); ``+inf`` where it never is.
+
+    The 3-D form of :func:`cdr.sim.geometry.min_distance_on_interval`: the separation that
+    the proximity penalty and the loss-of-separation count see, since a pair outside the band
+    is separated however close it is horizontally. The smallest distance is taken over the
+    closure of each window of :func:`band_windows` (its infimum).
+    """
+    lo, hi, inside = band_windows(track, half_height, t0, t1)
+    horizontal = (np.asarray(a, dtype=np.float64)[..., None] for a in (dx, dy, dvx, dvy))
+    _, d = min_distance_on_interval(
+        *horizontal, np.where(inside, lo, 0.0), np.where(inside, hi, 0.0)
+    )
+    return np.where(inside, d, np.inf).min(axis=-1)
+
+
 def mvp_vertical_change(
     dz: ArrayLike,
     dvz: ArrayLike,
@@ -293,10 +338,12 @@ def mvp_vertical_change(
 __all__ = [
     "VerticalTrack",
     "band_crossing",
+    "band_windows",
     "conflict_window",
     "first_loss_on_interval",
     "in_conflict",
     "level_off_time",
     "loss_of_separation",
+    "min_distance_in_band",
     "mvp_vertical_change",
 ]
