@@ -13,11 +13,12 @@ from scratch_repo import ROOT
 
 CDR = Path(sys.executable).parent / "cdr"
 
-#: Two parts of one stage each; the first runs long enough to be asked to stop while it runs.
+#: Two parts of one stage each; the first runs long enough to be asked to stop while it runs. The
+#: first is named by a prefix of its item, the second by its whole item name.
 PIPELINE = {
     "stages": {
         "work": {
-            "foreach": {"first-1": {"seconds": 6}, "second-1": {"seconds": 0}},
+            "foreach": {"first-1": {"seconds": 6}, "second": {"seconds": 0}},
             "do": {
                 "cmd": (
                     'python -c "import time; time.sleep(${item.seconds}); '
@@ -35,9 +36,7 @@ def _git(repo: Path, *args: str) -> str:
     return done.stdout
 
 
-def test_sigterm_lets_the_running_part_finish_and_be_committed_and_starts_no_other(
-    tmp_path: Path,
-):
+def _scratch(tmp_path: Path) -> Path:
     repo = tmp_path / "repo"
     (repo / "tools").mkdir(parents=True)
     shutil.copy(ROOT / "tools" / "run_in_parts.py", repo / "tools")
@@ -48,11 +47,30 @@ def test_sigterm_lets_the_running_part_finish_and_be_committed_and_starts_no_oth
     (repo / "dvc.yaml").write_text(yaml.safe_dump(PIPELINE, sort_keys=False))
     _git(repo, "add", "-A")
     _git(repo, "commit", "-q", "-m", "the pipeline")
+    return repo
+
+
+def _driver(*parts: str) -> list[str]:
     command = [sys.executable, "tools/run_in_parts.py", "--pipeline", "dvc.yaml"]
-    command += ["--cdr", str(CDR), "--parts", "first", "second"]
-    command += ["--commit", "dvc.lock", "first-1.txt", "second-1.txt"]
+    command += ["--cdr", str(CDR), "--parts", *parts]
+    return command + ["--commit", "dvc.lock", "first-1.txt", "second.txt"]
+
+
+def test_a_part_named_by_its_whole_item_runs_that_item_alone(tmp_path: Path):
+    repo = _scratch(tmp_path)
+    done = subprocess.run(_driver("second"), cwd=repo, capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stdout + done.stderr
+    lock = yaml.safe_load(_git(repo, "show", "HEAD:dvc.lock"))["stages"]
+    assert set(lock) == {"work@second"}
+    assert _git(repo, "show", "HEAD:second.txt") == "second"
+
+
+def test_sigterm_lets_the_running_part_finish_and_be_committed_and_starts_no_other(
+    tmp_path: Path,
+):
+    repo = _scratch(tmp_path)
     driver = subprocess.Popen(
-        command,
+        _driver("first", "second"),
         cwd=repo,
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
@@ -71,6 +89,6 @@ def test_sigterm_lets_the_running_part_finish_and_be_committed_and_starts_no_oth
     assert "asked to stop" in output and "stopped: not starting second" in output, output
     assert "repo: part first recorded" in _git(repo, "log", "--format=%s")
     lock = yaml.safe_load(_git(repo, "show", "HEAD:dvc.lock"))["stages"]
-    assert "work@first-1" in lock and "work@second-1" not in lock
+    assert "work@first-1" in lock and "work@second" not in lock
     assert _git(repo, "show", "HEAD:first-1.txt") == "first-1"
-    assert not (repo / "second-1.txt").exists()
+    assert not (repo / "second.txt").exists()

@@ -12,8 +12,9 @@ first (the order of ``studies/readings/plan.yaml``'s readings)::
         --commit studies/readings/dvc.lock studies/readings/runs reports/readings \\
         --parts base lr_atari eps_linear_episode ...
 
-Each part is ``<pipeline>:*@<part>-*`` (every stage whose name after the ``@`` starts with the
-part and a dash), run with ``-s`` (``--single-item``): the upstream stages of other pipelines
+Each part is ``<pipeline>:*@<part>`` and ``<pipeline>:*@<part>-*`` (every stage whose name after
+the ``@`` is the part, or starts with the part and a dash: ``lr_atari`` is a whole reading,
+``lr_atari-cnn-2-s1`` one run's train and evaluate), run with ``-s`` (``--single-item``): the upstream stages of other pipelines
 (the scenario data, the tuning) are not rerun from here, even while a code change that the
 golden protocol is proving leaves them stale (``--with-upstream`` runs them).
 ``--stop-after HH:MM`` (UTC) starts no part after that time, so that a sitting ends at a part
@@ -98,10 +99,11 @@ def main(argv: list[str] | None = None) -> int:
         if _past(args.stop_after):
             print(f"[parts {_now()}] past {args.stop_after}: not starting {part}", flush=True)
             break
-        target = f"{args.pipeline}:*@{part}-*"
-        print(f"[parts {_now()}] {part}: cdr repro --glob {target}", flush=True)
+        targets = [f"{args.pipeline}:*@{part}", f"{args.pipeline}:*@{part}-*"]
+        print(f"[parts {_now()}] {part}: cdr repro --glob {' '.join(targets)}", flush=True)
         single = [] if args.with_upstream else ["-s"]
-        code = subprocess.run([args.cdr, "repro", *single, "--glob", target], cwd=ROOT, check=False)
+        command = [args.cdr, "repro", *single, "--glob", *targets]
+        code = subprocess.run(command, cwd=ROOT, check=False)
         if code.returncode == 130:
             return 130
         if code.returncode != 0:
