@@ -9,9 +9,10 @@ in throwaway copies under ``.golden/`` (ignored by git), on this machine:
 
 * the tiny profile's whole default pipeline (``profiles/tiny.yaml`` as params.yaml, a plain
   ``dvc repro`` of every stage: generate, tune, train, evaluate, baselines, figures, report);
-* one real stage of each kind of every pipeline, with the committed params: ``generate``, the
-  cheapest ``train`` (an MLP run) and its ``evaluate``, one ``baselines``, the ``figures`` and
-  the ``report`` (``select`` too in the ablation).
+* one real stage of each kind of every pipeline (the default, the ablation, the paper study
+  and the readings study), with the committed params: ``generate``, the cheapest ``train`` (an
+  MLP run) and its ``evaluate``, one ``baselines``, the ``figures`` and the ``report``
+  (``select`` too in the ablation).
 
 and compares the two revisions' outputs byte for byte, after removing only the fields that
 record wall time, a memory address or a run id (``VOLATILE_KEYS``; in a model zip, the members'
@@ -95,6 +96,7 @@ REAL_STAGES = {
         "figures@tuned",
         "report@tuned",
     ],
+    "studies/readings/dvc.yaml": ["train@base-mlp-1-s0", "evaluate@base-mlp-1-s0", "report"],
 }
 #: Kinds of stage that read only git-tracked files and take minutes: where only their outputs
 #: differ (a report's wording), ``record`` reruns them instead of refusing.
@@ -108,6 +110,7 @@ INPUTS = (
     "ablation/dvc.yaml",
     "ablation/params.yaml",
     "studies/paper",
+    "studies/readings",
     ".dvc/config",
 )
 #: The files that say how a build is made: part of its key (:func:`build_key`).
@@ -444,8 +447,32 @@ def _needs_record(changes: list[Any]) -> bool:
     return False
 
 
+def stale(status: dict[str, list[Any]], locked: set[str]) -> list[str]:
+    """Return the stages of a pipeline's ``dvc status`` that a record renews.
+
+    Those whose status shows more than what this checkout lacks (:func:`_needs_record`) and
+    that have a lock entry (``locked``: the lock file's names, without the pipeline file): a
+    stage never run (a study's run not yet made) has nothing to record, and committing it
+    would record outputs that do not exist.
+    """
+    return [
+        name
+        for name, changes in status.items()
+        if name.rsplit(":", 1)[-1] in locked and _needs_record(changes)
+    ]
+
+
+def _locked(pipeline: str) -> set[str]:
+    """Return the names of the stages that ``pipeline``'s lock file records."""
+    import yaml
+
+    lock = (ROOT / pipeline).with_name("dvc.lock")
+    return set(yaml.safe_load(lock.read_text())["stages"]) if lock.exists() else set()
+
+
 def record(diffs: list[tuple[str, str]]) -> tuple[list[str], list[str]]:
-    """Record the stale stages of the three pipelines; return (committed, rerun).
+    """Record the stale stages of the pipelines of :data:`REAL_STAGES`; return (committed,
+    rerun).
 
     A stale stage whose kind had no differing output is recorded with ``dvc commit``:
     ``allow_missing`` keeps the recorded hash of an output this checkout's cache lacks (a model
@@ -464,9 +491,9 @@ def record(diffs: list[tuple[str, str]]) -> tuple[list[str], list[str]]:
     committed, rerun = [], []
     with Repo(str(ROOT)) as repo:
         for pipeline in REAL_STAGES:
-            stale = [n for n, c in repo.status(targets=[pipeline]).items() if _needs_record(c)]
-            rerun += [n for n in stale if kind(n) in changed]
-            names = [n for n in stale if kind(n) not in changed]
+            renewed = stale(repo.status(targets=[pipeline]), _locked(pipeline))
+            rerun += [n for n in renewed if kind(n) in changed]
+            names = [n for n in renewed if kind(n) not in changed]
             if names:
                 log(f"dvc commit of {len(names)} stages of {pipeline}")
                 _commit(repo, names)
