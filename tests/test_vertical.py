@@ -356,3 +356,25 @@ def test_the_distance_inside_the_band_by_hand():
     level = VerticalTrack.of(0.0, 0.0, NAN, 0.0, 0.0, NAN)
     d = vertical.min_distance_in_band(600.0, 0.0, -5.0, 0.0, level, 1000.0, 0.0, 100.0)
     assert float(d) == pytest.approx(100.0)
+
+
+@given(
+    st.lists(st.sampled_from([-2000.0, -1000.0, 0.0, 1000.0, 2000.0]), min_size=1, max_size=3),
+    st.floats(-900.0, 900.0),
+    st.lists(st.tuples(st.floats(-3000.0, 3000.0), st.sampled_from([-30.0, 0.0, 25.0])),
+             min_size=1, max_size=4),
+)  # fmt: skip
+def test_a_batch_of_tracks_is_the_tracks_made_one_at_a_time(offsets, z, intruders):
+    """The environment makes the three option tracks of a decision in one batch
+    (``VerticalMotion.option_tracks``): each is bit for bit the track made alone."""
+    zi = np.array([a for a, _ in intruders])
+    vzi = np.array([v for _, v in intruders])
+    li = np.where(vzi > 0, 3000.0, np.where(vzi < 0, -3000.0, np.nan))
+    levels = np.array(offsets)
+    vz = np.where(np.abs(levels - z) <= 1e-6, 0.0, np.copysign(20.0, levels - z))
+    own_levels = np.where(vz != 0.0, levels, np.nan)
+    batch = VerticalTrack.of(z, vz[:, None], own_levels[:, None], zi, vzi, li)
+    for k in range(len(levels)):
+        alone = VerticalTrack.of(z, vz[k], own_levels[k], zi, vzi, li)
+        for name in ("starts", "ends", "intercepts", "rates"):
+            assert np.array_equal(getattr(batch[k], name), getattr(alone, name), equal_nan=True)

@@ -7,9 +7,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cdr.common.config import EnvConfig, ScenarioConfig
-from cdr.sim.env import ConflictEnv
+from cdr.common.config import EnvConfig, ScenarioConfig, VerticalConfig, VerticalScenarioConfig
+from cdr.sim.env import ACTIONS_OF, Action, ConflictEnv, action_index
+from cdr.sim.env.conflict_env import OBSERVATIONS_3D
 from cdr.sim.scenarios import generate_scenarios
+from cdr.sim.scenarios_3d import generate_scenarios_3d
 
 #: Decisions per episode of the trivial environment (about a nominal flight).
 _TRIVIAL_EPISODE = 20
@@ -20,6 +22,8 @@ _BENCH_SCENARIOS = 256
 #: Observation modes ``cdr bench env`` measures: the paper's two, then the ego-centric ones
 #: (issue 11), each to stay within twice the cost of ``image``.
 BENCH_OBSERVATIONS = ("positions", "image", "ego_image", "ssd", "ego_positions")
+#: The action set of ``cdr bench env --vertical``'s 3-D world (its 2-D world keeps params').
+BENCH_ACTIONS_3D = "heading_altitude"
 
 
 @dataclass(frozen=True)
@@ -31,6 +35,8 @@ class EnvBenchResult:
     steps: int
     episodes: int
     seconds: float
+    #: ``"2-D"`` or ``"3-D"``: the world it ran in.
+    world: str = "2-D"
 
     @property
     def steps_per_second(self) -> float:
@@ -45,18 +51,29 @@ def bench_env(
     seed: int = 0,
     env_config: EnvConfig | None = None,
     generator: ScenarioConfig | None = None,
+    vertical_generator: VerticalScenarioConfig | None = None,
 ) -> EnvBenchResult:
     """Return the single-process throughput of ``ConflictEnv`` under random actions.
 
-    Actions are drawn up front (mostly action 3, as a trained agent flies, with random turns),
-    so the loop measures the environment, resets included, not the random number generator.
+    Actions are drawn up front (mostly DIRECT, as a trained agent flies, else any other action
+    of the set: a turn, and in 3-D a climb or a descent), so the loop measures the
+    environment, resets included, not the random number generator. In a 3-D world
+    (``env_config.vertical``) the scenarios are 3-D ones (``vertical_generator``'s draw).
     """
     cfg = env_config or EnvConfig()
     gen = generator or ScenarioConfig()
-    scenarios = generate_scenarios(_BENCH_SCENARIOS, n_intruders, seed, gen, cfg.world)
+    if cfg.vertical is None:
+        scenarios = generate_scenarios(_BENCH_SCENARIOS, n_intruders, seed, gen, cfg.world)
+    else:
+        scenarios = generate_scenarios_3d(
+            _BENCH_SCENARIOS, n_intruders, seed, gen, vertical_generator, cfg.world, cfg.vertical
+        )
     env = ConflictEnv(n_intruders, observation, config=cfg, generator=gen, scenarios=scenarios)
     rng = np.random.default_rng(seed)
-    actions = np.where(rng.random(steps) < 0.7, 3, rng.integers(0, 3, steps)).tolist()
+    direct = action_index(cfg.actions, Action.DIRECT)
+    others = np.array([i for i in range(len(ACTIONS_OF[cfg.actions])) if i != direct])
+    draws = others[rng.integers(0, len(others), steps)]
+    actions = np.where(rng.random(steps) < 0.7, direct, draws).tolist()
     env.reset(seed=seed)
     episodes = 0
     start = time.perf_counter()
@@ -66,7 +83,36 @@ def bench_env(
             episodes += 1
             env.reset()
     seconds = time.perf_counter() - start
-    return EnvBenchResult(observation, n_intruders, steps, episodes, seconds)
+    world = "2-D" if cfg.vertical is None else "3-D"
+    return EnvBenchResult(observation, n_intruders, steps, episodes, seconds, world)
+
+
+def bench_env_worlds(
+    observation: str,
+    n_intruders: int,
+    steps: int,
+    env_config: EnvConfig,
+    generator: ScenarioConfig,
+    vertical_generator: VerticalScenarioConfig,
+    seed: int = 0,
+) -> tuple[EnvBenchResult, EnvBenchResult]:
+    """Return one mode's throughput in the 2-D world and in the 3-D one, measured in turn.
+
+    The 2-D world is ``env_config`` without its vertical part; the 3-D one has it (params'
+    ``env.vertical``, or the default :class:`VerticalConfig` where params are 2-D) and the
+    :data:`BENCH_ACTIONS_3D` action set. Both fly the same horizontal traffic (a 3-D set's
+    horizontal part is the 2-D set of its seed), so their ratio is the cost of the third
+    dimension alone. Only the modes of :data:`OBSERVATIONS_3D` have a 3-D form.
+    """
+    if observation not in OBSERVATIONS_3D:
+        raise ValueError(f"{observation!r} has no 3-D form: one of {OBSERVATIONS_3D}")
+    flat = env_config.model_copy(update={"vertical": None})
+    deep = env_config.model_copy(
+        update={"vertical": env_config.vertical or VerticalConfig(), "actions": BENCH_ACTIONS_3D}
+    )
+    two = bench_env(observation, n_intruders, steps, seed, flat, generator)
+    three = bench_env(observation, n_intruders, steps, seed, deep, generator, vertical_generator)
+    return two, three
 
 
 def _trivial_env(observation_space, episode_length: int):

@@ -27,6 +27,7 @@ is not a loss.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -175,21 +176,23 @@ class VerticalTrack:
             intruder = z_i + vz_i * np.minimum(t, t_i)
             return intruder - own
 
-        rates = np.stack([dz_rate(np.full_like(first, -np.inf)), dz_rate(first), dz_rate(second)])
+        rates = [dz_rate(np.full_like(first, -np.inf)), dz_rate(first), dz_rate(second)]
         # A piece that never begins (its level-off is at +inf) is empty: any line will do.
         finite_first = np.where(np.isfinite(first), first, 0.0)
         finite_second = np.where(np.isfinite(second), second, 0.0)
-        intercepts = np.stack(
-            [
-                z_i - z_o,
-                dz_at(finite_first) - rates[1] * finite_first,
-                dz_at(finite_second) - rates[2] * finite_second,
-            ]
-        )
-        starts = np.stack([np.full_like(first, -np.inf), first, second])
-        ends = np.stack([first, second, np.full_like(first, np.inf)])
-        pieces_last = (np.moveaxis(a, 0, -1) for a in (starts, ends, intercepts, rates))
-        return cls(*pieces_last)
+        intercepts = [
+            z_i - z_o,
+            dz_at(finite_first) - rates[1] * finite_first,
+            dz_at(finite_second) - rates[2] * finite_second,
+        ]
+        starts = np.stack([np.full_like(first, -np.inf), first, second], axis=-1)
+        ends = np.stack([first, second, np.full_like(first, np.inf)], axis=-1)
+        return cls(starts, ends, np.stack(intercepts, axis=-1), np.stack(rates, axis=-1))
+
+    def __getitem__(self, index: Any) -> VerticalTrack:
+        """Return the tracks at ``index`` of the leading axes (a batch of tracks, sliced)."""
+        return VerticalTrack(*(a[index] for a in (self.starts, self.ends, self.intercepts,
+                                                   self.rates)))  # fmt: skip
 
     def dz(self, t: ArrayLike) -> FloatArray:
         """Return the altitude difference at times ``t`` (one per track, broadcast)."""

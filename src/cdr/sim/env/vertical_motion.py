@@ -12,6 +12,7 @@ speeds feet per step.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -42,6 +43,8 @@ class VerticalMotion:
         moving = vz != 0.0
         self._ilevel = np.where(moving, s.intruder_level_ft, np.nan)
         self._ioff = vertical.level_off_time(self._iz0, vz, self._ilevel)
+        self._tracks: dict[float, vertical.VerticalTrack] = {}
+        self._tracks_at: tuple[float, float] | None = None
 
     # ----------------------------------------------------------------------------------------
     # The ownship's commands
@@ -62,9 +65,14 @@ class VerticalMotion:
         self.changes += 1
         self._aim()
 
+    def _speed_toward(self, levels: np.ndarray) -> np.ndarray:
+        """Return the ownship's vertical speed toward each of ``levels``: the climb rate, 0
+        once there."""
+        gap = levels - self.z
+        return np.where(np.abs(gap) <= _LEVEL_TOL_FT, 0.0, np.copysign(self._rate, gap))
+
     def _aim(self) -> None:
-        gap = self.level - self.z
-        self.vz = 0.0 if abs(gap) <= _LEVEL_TOL_FT else math.copysign(self._rate, gap)
+        self.vz = float(self._speed_toward(np.asarray(self.level)))
 
     def advance(self, dt: float) -> None:
         """Fly ``dt`` steps: climb or descend toward the commanded level, level off there."""
@@ -100,7 +108,7 @@ class VerticalMotion:
     def track(self, t: float) -> vertical.VerticalTrack:
         """Return each intruder's altitude relative to the ownship over the decision that
         starts at step ``t`` (time measured from its start), with both level-offs."""
-        return self._track(t, self.level)
+        return self._tracks_toward(t, (self.level,))[0]
 
     def option_tracks(self, t: float) -> tuple[vertical.VerticalTrack, ...]:
         """Return :meth:`track` as it would be after DESCEND, KEEP and CLIMB (in that order;
@@ -111,20 +119,34 @@ class VerticalMotion:
             self.level + step * spacing if step and self.can_move(up=step > 0) else self.level
             for step in (-1, 0, 1)
         ]
-        return tuple(self._track(t, level) for level in levels)
+        return self._tracks_toward(t, levels)
 
-    def _track(self, t: float, own_level: float) -> vertical.VerticalTrack:
-        gap = own_level - self.z
-        own_vz = 0.0 if abs(gap) <= _LEVEL_TOL_FT else math.copysign(self._rate, gap)
-        ivz = self.intruder_vertical_speeds(t)
-        return vertical.VerticalTrack.of(
-            self.z,
-            own_vz,
-            own_level if own_vz != 0.0 else np.nan,
-            self.intruder_altitudes(t),
-            ivz,
-            np.where(ivz != 0.0, self._ilevel, np.nan),
-        )
+    def _tracks_toward(
+        self, t: float, levels: Sequence[float]
+    ) -> tuple[vertical.VerticalTrack, ...]:
+        """Return :meth:`track` with the ownship commanded to each of ``levels``.
+
+        A decision asks for the same tracks several times (its collision and its distance in
+        the band, and the observation after it for the diagrams): each is made once per step
+        and ownship altitude, all the missing levels in one batch.
+        """
+        if self._tracks_at != (t, self.z):
+            self._tracks, self._tracks_at = {}, (t, self.z)
+        missing = [level for level in dict.fromkeys(levels) if level not in self._tracks]
+        if missing:
+            own_level = np.asarray(missing)[:, None]
+            own_vz = self._speed_toward(own_level)
+            ivz = self.intruder_vertical_speeds(t)
+            batch = vertical.VerticalTrack.of(
+                self.z,
+                own_vz,
+                np.where(own_vz != 0.0, own_level, np.nan),
+                self.intruder_altitudes(t),
+                ivz,
+                np.where(ivz != 0.0, self._ilevel, np.nan),
+            )
+            self._tracks.update((level, batch[k]) for k, level in enumerate(missing))
+        return tuple(self._tracks[level] for level in levels)
 
     def first_collision(self, t: float, segments: np.ndarray, radius: float) -> float:
         """Return the first time in the decision (from its start) at which a pair breaks
