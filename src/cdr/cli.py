@@ -26,6 +26,10 @@ readings_app = typer.Typer(
     "what it leaves open."
 )
 app.add_typer(readings_app, name="readings")
+vertical_app = typer.Typer(
+    help="The vertical study of studies/vertical: what altitude-corrective actions add."
+)
+app.add_typer(vertical_app, name="vertical")
 
 ParamsOption = Annotated[
     Path, typer.Option("--params", help="The study's parameter file (validated before use).")
@@ -802,6 +806,25 @@ def readings_report(
 ) -> None:
     """Write the readings report: each reading's verdict on each of the paper's claims."""
     from cdr.study.report.readings import write_report
+
+    try:
+        for path in write_report(plan, out):
+            typer.echo(f"wrote {path}")
+    except (ConfigError, ValueError, FileNotFoundError) as err:
+        _fail(str(err))
+
+
+@vertical_app.command("report")
+def vertical_report(
+    plan: Annotated[
+        Path, typer.Option(help="The vertical study's plan: agents, action sets, rules, runs.")
+    ] = Path("studies/vertical/plan.yaml"),
+    out: Annotated[Path, typer.Option(help="The report (markdown).")] = Path(
+        "reports/vertical/README.md"
+    ),
+) -> None:
+    """Write the vertical study's report: what the altitude actions change, per agent and count."""
+    from cdr.study.report.vertical import write_report
 
     try:
         for path in write_report(plan, out):

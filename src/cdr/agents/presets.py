@@ -11,7 +11,7 @@ behave is a finding, not a bug to fix here.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 import torch
 from gymnasium import spaces
@@ -39,10 +39,7 @@ from cdr.common.config import (
     read_yaml,
     validate,
 )
-
-PresetName = Literal["paper", "tuned", "best"]
-#: ``best``: the ablation's winning combination (cdr.study.ablation), on top of ``tuned``.
-PRESETS: tuple[PresetName, ...] = ("paper", "tuned", "best")
+from cdr.common.names import PRESETS, PresetName
 
 
 def _read_tuned(model: Model, tuned_path: Path) -> dict[str, Any]:

@@ -27,6 +27,11 @@ EXPLORATION_KINDS: tuple[ExplorationKind, ...] = (
 CnnArchitecture = Literal["nature", "kernels_20_12_7"]
 CNN_ARCHITECTURES: tuple[CnnArchitecture, ...] = ("nature", "kernels_20_12_7")
 
+#: The agent presets (:mod:`cdr.agents.presets`): Table 1's, the tune stage's, and ``best``, the
+#: ablation's winning combination (cdr.study.ablation) on top of ``tuned``.
+PresetName = Literal["paper", "tuned", "best"]
+PRESETS: tuple[PresetName, ...] = ("paper", "tuned", "best")
+
 #: The geometric baselines over the same actions (:mod:`cdr.sim.baselines`), in order.
 BASELINES = ("direct", "mvp", "mvp_turn", "planner")
 

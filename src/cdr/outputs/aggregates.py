@@ -144,7 +144,12 @@ def _bootstrap(scores: tuple[float, ...], reps: int, seed: int) -> SeedAggregate
 # --------------------------------------------------------------------------------------------
 
 
-def own_test_results(tests: pd.DataFrame, n_boot: int = N_BOOT, seed: int = 0) -> pd.DataFrame:
+def own_test_results(
+    tests: pd.DataFrame,
+    n_boot: int = N_BOOT,
+    seed: int = 0,
+    statistics: Sequence[str] = STATISTICS,
+) -> pd.DataFrame:
     """Return one row per (policy, k) on its own test set, aggregated over seeds.
 
     ``tests`` is :func:`cdr.outputs.results.load_test_metrics`. Learned agents count only on the
@@ -157,10 +162,11 @@ def own_test_results(tests: pd.DataFrame, n_boot: int = N_BOOT, seed: int = 0) -
     seed). With one seed the interval is that run's own. A baseline (one evaluation, no seeds)
     keeps its own episode-bootstrap interval, and its ``s_iqm`` is ``s``. Also ``n_seeds`` and
     ``n_episodes`` (test episodes per seed). Sorted by policy (learned agents, then baselines)
-    and ``k``.
+    and ``k``. ``statistics``: the columns of ``tests`` to aggregate (as
+    :func:`~cdr.outputs.results.load_test_metrics`'s).
     """
     columns = ["policy", "k", "n_seeds", "n_episodes"]
-    for s in STATISTICS:
+    for s in statistics:
         columns += [s, f"{s}_iqm", f"{s}_std", f"{s}_ci_low", f"{s}_ci_high"]
     if tests.empty:
         return pd.DataFrame(columns=columns)
@@ -174,7 +180,7 @@ def own_test_results(tests: pd.DataFrame, n_boot: int = N_BOOT, seed: int = 0) -
             "n_seeds": len(group),
             "n_episodes": group["n_episodes"].mean(),
         }
-        for s in STATISTICS:
+        for s in statistics:
             row[f"{s}_std"] = group[s].std(ddof=1) if len(group) > 1 else math.nan
             first = group.iloc[0]
             own_interval = (first[f"{s}_ci_low"], first[f"{s}_ci_high"])

@@ -379,15 +379,19 @@ def read_test_summary(path: str | Path) -> dict[str, Any]:
     return data
 
 
-def load_test_metrics(metrics_dir: str | Path) -> pd.DataFrame:
+def load_test_metrics(
+    metrics_dir: str | Path, statistics: Sequence[str] = STATISTICS
+) -> pd.DataFrame:
     """Return one row per ``<metrics_dir>/<label>/test_<k>.json``, sorted by label and ``k``.
 
     Columns ``label, policy, n_intruders`` (of the test set), ``train_intruders, train_seed``
-    (NaN for baselines; from the file, else the label's :class:`RunId`) and every statistic of
-    :data:`cdr.common.names.STATISTICS` with its ``_ci_low`` / ``_ci_high`` (JSON null -> NaN). A
-    missing folder gives an empty table; an unreadable file raises ValueError naming it.
+    (NaN for baselines; from the file, else the label's :class:`RunId`) and every one of
+    ``statistics`` (:data:`cdr.common.names.STATISTICS`; a 3-D study adds
+    :data:`~cdr.common.names.STATISTICS_3D`) with its ``_ci_low`` / ``_ci_high`` (JSON null or
+    absent -> NaN). A missing folder gives an empty table; an unreadable file raises ValueError
+    naming it.
     """
-    stat_columns = [f"{s}{suffix}" for s in STATISTICS for suffix in ("", "_ci_low", "_ci_high")]
+    stat_columns = [f"{s}{suffix}" for s in statistics for suffix in ("", "_ci_low", "_ci_high")]
     columns = [*TEST_KEY_COLUMNS, *stat_columns]
     root = Path(metrics_dir)
     rows = []

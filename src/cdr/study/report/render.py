@@ -286,7 +286,8 @@ def results_section(tests: pd.DataFrame) -> str:
     )
 
 
-def _compared(verdict: Comparison) -> str:
+def compared(verdict: Comparison) -> str:
+    """Return a verdict as the report's phrase: **better than**, **not distinguishable from**."""
     phrase = {"better": "better than", "worse": "worse than"}.get(
         verdict, "not distinguishable from"
     )
@@ -343,7 +344,7 @@ def baseline_verdicts(
                 if fragile.get(key):
                     mark = f" (**fragile**: {changes_text(fragile[key])})"
                 parts.append(
-                    f"{_compared(verdicts[key])} `{baseline}` on {name} "
+                    f"{compared(verdicts[key])} `{baseline}` on {name} "
                     f"({row_text(agent, stat)} vs {row_text(ref, stat)}){mark}"
                 )
             sentences.append(
