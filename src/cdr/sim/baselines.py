@@ -104,6 +104,13 @@ def mvp_velocity_change(
     return -scale * ux, -scale * uy
 
 
+def _bearing_deg(traffic: Traffic) -> float:
+    """Return the bearing from the ownship to its target, degrees (DIRECT's heading)."""
+    return float(
+        np.degrees(np.arctan2(traffic.target_y - traffic.own_y, traffic.target_x - traffic.own_x))
+    )
+
+
 def _angle_between_deg(a: NDArray[np.float64], b: float) -> NDArray[np.float64]:
     """Return the absolute angle between headings ``a`` and ``b`` in degrees (0 to 180)."""
     return np.abs((np.asarray(a) - b + 180.0) % 360.0 - 180.0)
@@ -210,19 +217,19 @@ class MVPPolicy:
         """Return the action nearest to the MVP resolution, or the resume action."""
         if traffic.own_altitude_ft is not None:
             return self._act_3d(traffic)
-        heading = traffic.own_heading_deg
-        bearing = float(
-            np.degrees(
-                np.arctan2(traffic.target_y - traffic.own_y, traffic.target_x - traffic.own_x)
-            )
-        )
+        heading, bearing = traffic.own_heading_deg, _bearing_deg(traffic)
         # One detection for both headings: row 0 the current one, row 1 the one to the target.
         rel = self._relative(traffic, [heading, bearing])
         conflict = geometry.in_conflict(*rel, self.world.separation_px, self.world.lookahead_steps)
         if not conflict[0].any():
             return Action.KEEP if conflict[1].any() else Action.DIRECT
         wanted = self._resolution(traffic, tuple(a[0] for a in rel), conflict[0])
-        # Each action's heading, in the order of `actions`; ties go to the first.
+        return self._nearest_heading_action(heading, bearing, wanted)
+
+    def _nearest_heading_action(self, heading: float, bearing: float, wanted: float) -> Action:
+        """Return the heading action nearest to the ``wanted`` heading (degrees): a turn only
+        where :attr:`turn_in_conflict` says so. Ties go to the first, in the order KEEP, LEFT,
+        RIGHT, DIRECT."""
         if self.turn_in_conflict:
             actions = (Action.LEFT, Action.RIGHT)
             options = np.array([heading + TURN_DEG, heading - TURN_DEG])
@@ -262,12 +269,7 @@ class MVPPolicy:
                 "MVP was given a 3-D traffic picture but no vertical_world: make it with "
                 "make_baseline(name, world, env.vertical)"
             )
-        heading = traffic.own_heading_deg
-        bearing = float(
-            np.degrees(
-                np.arctan2(traffic.target_y - traffic.own_y, traffic.target_x - traffic.own_x)
-            )
-        )
+        heading, bearing = traffic.own_heading_deg, _bearing_deg(traffic)
         h_sep = vw.vertical_separation_ft
         rel = self._relative(traffic, [heading, bearing])
         vz, level = traffic.own_vertical_speed, traffic.own_level_ft
@@ -281,11 +283,7 @@ class MVPPolicy:
             return Action.KEEP if conflict[1].any() else Action.DIRECT
         if self.resolve == "horizontal":
             wanted = self._resolution(traffic, row, conflict[0])
-            actions = (Action.KEEP, Action.LEFT, Action.RIGHT, Action.DIRECT)
-            options = np.array([heading, heading + TURN_DEG, heading - TURN_DEG, bearing])
-            if self.turn_in_conflict:
-                actions, options = actions[1:3], options[1:3]
-            return actions[int(np.argmin(_angle_between_deg(options, wanted)))]
+            return self._nearest_heading_action(heading, bearing, wanted)
         rate = float(vw.per_step(vw.climb_rate_fpm))
         on = traffic.intruder_active
         c = conflict[0]

@@ -149,9 +149,11 @@ def intruder_exit_step(s: ScenarioSet | Scenario, world: WorldConfig) -> np.ndar
     return s.intruder_spawn + transit
 
 
-def nominal_encounters(s: ScenarioSet, world: WorldConfig) -> NominalEncounters:
-    """Return the exact encounter geometry of every intruder against the nominal route."""
-    ox, oy = s.own_x[:, None], s.own_y[:, None]
+def nominal_relative_motion(s: ScenarioSet, world: WorldConfig) -> tuple[np.ndarray, ...]:
+    """Return ``(dx, dy, dvx, dvy, t0, t1, t_nom)``: each intruder's position and velocity
+    relative to the ownship on its nominal route, referred to ``t = 0``, the window
+    ``[t0, t1]`` in which both fly (steps: its spawn, and the first of the ownship's arrival and
+    its exit), and the nominal flight time of each scenario."""
     ovx, ovy = geometry.heading_vector(s.own_heading_deg)
     ovx, ovy = (ovx * s.own_speed)[:, None], (ovy * s.own_speed)[:, None]
     _, t_nom = nominal_flight(
@@ -161,11 +163,15 @@ def nominal_encounters(s: ScenarioSet, world: WorldConfig) -> NominalEncounters:
     ivx, ivy = ivx * s.intruder_speed, ivy * s.intruder_speed
     spawn = s.intruder_spawn.astype(np.float64)
     # Intruder position at time t is p_i + v_i (t - spawn): refer it to t = 0.
-    dx = s.intruder_x - ivx * spawn - ox
-    dy = s.intruder_y - ivy * spawn - oy
-    dvx, dvy = ivx - ovx, ivy - ovy
-    t0 = spawn
+    dx = s.intruder_x - ivx * spawn - s.own_x[:, None]
+    dy = s.intruder_y - ivy * spawn - s.own_y[:, None]
     t1 = np.minimum(t_nom[:, None], intruder_exit_step(s, world))
+    return dx, dy, ivx - ovx, ivy - ovy, spawn, t1, t_nom
+
+
+def nominal_encounters(s: ScenarioSet, world: WorldConfig) -> NominalEncounters:
+    """Return the exact encounter geometry of every intruder against the nominal route."""
+    dx, dy, dvx, dvy, t0, t1, t_nom = nominal_relative_motion(s, world)
     _, d_min = geometry.min_distance_on_interval(dx, dy, dvx, dvy, t0, t1)
     t_los = geometry.first_entry_on_interval(dx, dy, dvx, dvy, world.separation_px, t0, t1)
     return NominalEncounters(

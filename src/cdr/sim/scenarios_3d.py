@@ -61,9 +61,8 @@ from cdr.sim.scenarios import (
     ScenarioFileError,
     ScenarioSet,
     generate_scenarios,
-    intruder_exit_step,
     load_scenarios,
-    nominal_flight,
+    nominal_relative_motion,
     write_scenarios,
 )
 
@@ -126,23 +125,6 @@ _LIST_COLUMNS = _VERTICAL_FIELDS[1:]
 # --------------------------------------------------------------------------------------------
 
 
-def _relative_motion(s: ScenarioSet, world: WorldConfig) -> tuple[np.ndarray, ...]:
-    """Return each intruder's position and velocity relative to the ownship on its nominal
-    route, referred to ``t = 0``, and the window ``[spawn, end]`` in which both fly (steps)."""
-    ovx, ovy = geometry.heading_vector(s.own_heading_deg)
-    ovx, ovy = (ovx * s.own_speed)[:, None], (ovy * s.own_speed)[:, None]
-    ivx, ivy = geometry.heading_vector(s.intruder_heading_deg)
-    ivx, ivy = ivx * s.intruder_speed, ivy * s.intruder_speed
-    spawn = s.intruder_spawn.astype(np.float64)
-    dx = s.intruder_x - ivx * spawn - s.own_x[:, None]
-    dy = s.intruder_y - ivy * spawn - s.own_y[:, None]
-    _, t_nom = nominal_flight(
-        s.own_x, s.own_y, s.target_x, s.target_y, s.own_speed, world.target_radius_px
-    )
-    end = np.minimum(t_nom[:, None], intruder_exit_step(s, world))
-    return dx, dy, ivx - ovx, ivy - ovy, spawn, end
-
-
 def vertical_track(s: ScenarioSet3D, vworld: VerticalConfig) -> vertical.VerticalTrack:
     """Return each intruder's altitude relative to the level ownship, referred to ``t = 0``
     (an intruder's climb or descent extended back before its spawn step), with level-offs."""
@@ -158,7 +140,7 @@ def nominal_conflicts_3d(
 ) -> NDArray[np.float64]:
     """Return the step of each intruder's first 3-D loss of separation with the ownship on
     its nominal route at its cruise level (``inf`` if none), ``N x M``."""
-    dx, dy, dvx, dvy, spawn, end = _relative_motion(s.horizontal, world)
+    dx, dy, dvx, dvy, spawn, end, _ = nominal_relative_motion(s.horizontal, world)
     track = vertical_track(s, vworld)
     return vertical.first_loss_on_interval(
         dx, dy, dvx, dvy, track, world.separation_px, vworld.vertical_separation_ft, spawn, end
@@ -176,7 +158,7 @@ def _crossing_steps(
     """Return when each intruder would cross the ownship's level if it climbed or descended:
     an aimed one at the middle of its horizontal conflict with the nominal route, a free one
     at a time drawn uniformly in its stay on the canvas."""
-    dx, dy, dvx, dvy, spawn, end = _relative_motion(s, world)
+    dx, dy, dvx, dvy, spawn, end, _ = nominal_relative_motion(s, world)
     h_in, h_out = geometry.zone_crossing(dx, dy, dvx, dvy, world.separation_px)
     start, stop = np.maximum(h_in, spawn), np.minimum(h_out, end)
     aimed_ok = s.intruder_aimed & (start < stop)

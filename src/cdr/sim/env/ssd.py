@@ -41,6 +41,25 @@ def velocity_grid(size: int, max_speed: float) -> tuple[NDArray[np.float64], NDA
     return v_fwd, v_left
 
 
+# The rows of coefficients over [vx^2, vx vy, vy^2, vx, vy, 1] that both obstacles test, for an
+# intruder at (x, y) relative to the ownship with velocity (u, v), pw = p . w, w2 = |w|^2 and
+# c = |p|^2 - R^2: f(t) = a t^2 - 2 b t + c, with a = |v - w|^2 and b = p . (v - w) ...
+def _f_row(t: float, x: float, y: float, u: float, v: float, pw: float, w2: float, c: float):
+    return (t * t, 0.0, t * t, -2.0 * t * (t * u + x), -2.0 * t * (t * v + y),
+            t * t * w2 + 2.0 * t * pw + c)  # fmt: skip
+
+
+# ... a t - b (the closest approach, at b / a, comes before t) ...
+def _before_row(t: float, x: float, y: float, u: float, v: float, pw: float, w2: float):
+    return (t, 0.0, t, -2.0 * t * u - x, -2.0 * t * v - y, t * w2 + pw)
+
+
+# ... and b^2 - a c (the closest approach is closer than R).
+def _dip_row(x: float, y: float, u: float, v: float, pw: float, w2: float, c: float):
+    return (x * x - c, 2.0 * x * y, y * y - c, 2.0 * (c * u - x * pw), 2.0 * (c * v - y * pw),
+            pw * pw - c * w2)  # fmt: skip
+
+
 def velocity_obstacles(
     basis: NDArray[np.floating],
     px: Sequence[float],
@@ -69,16 +88,10 @@ def velocity_obstacles(
             # Already closer than R: every velocity starts inside the zone (f(0) = c < 0).
             f_end.append((0.0, 0.0, 0.0, 0.0, 0.0, -1.0))
         else:
-            f_end.append(
-                (T * T, 0.0, T * T, -2.0 * T * (T * u + x), -2.0 * T * (T * v + y),
-                 T * T * w2 + 2.0 * T * pw + c)
-            )  # fmt: skip
+            f_end.append(_f_row(T, x, y, u, v, pw, w2, c))
         b_rows.append((0.0, 0.0, 0.0, x, y, -pw))
-        before_T.append((T, 0.0, T, -2.0 * T * u - x, -2.0 * T * v - y, T * w2 + pw))
-        dips.append(
-            (x * x - c, 2.0 * x * y, y * y - c, 2.0 * (c * u - x * pw), 2.0 * (c * v - y * pw),
-             pw * pw - c * w2)
-        )  # fmt: skip
+        before_T.append(_before_row(T, x, y, u, v, pw, w2))
+        dips.append(_dip_row(x, y, u, v, pw, w2, c))
     m = len(f_end)
     if m == 0:
         return np.zeros(basis.shape[1], dtype=bool)
@@ -117,17 +130,11 @@ def velocity_obstacles_between(
     for x, y, u, v, ta, tb in zip(px, py, wx, wy, t_from, t_to, strict=True):
         pw, w2 = x * u + y * v, u * u + v * v
         c = x * x + y * y - R2
-        for t, rows in ((ta, f_from), (tb, f_to)):
-            rows.append(
-                (t * t, 0.0, t * t, -2.0 * t * (t * u + x), -2.0 * t * (t * v + y),
-                 t * t * w2 + 2.0 * t * pw + c)
-            )  # fmt: skip
+        f_from.append(_f_row(ta, x, y, u, v, pw, w2, c))
+        f_to.append(_f_row(tb, x, y, u, v, pw, w2, c))
         after_from.append((-ta, 0.0, -ta, 2.0 * ta * u + x, 2.0 * ta * v + y, -pw - ta * w2))
-        before_to.append((tb, 0.0, tb, -2.0 * tb * u - x, -2.0 * tb * v - y, tb * w2 + pw))
-        dips.append(
-            (x * x - c, 2.0 * x * y, y * y - c, 2.0 * (c * u - x * pw), 2.0 * (c * v - y * pw),
-             pw * pw - c * w2)
-        )  # fmt: skip
+        before_to.append(_before_row(tb, x, y, u, v, pw, w2))
+        dips.append(_dip_row(x, y, u, v, pw, w2, c))
     m = len(dips)
     if m == 0:
         return np.zeros(basis.shape[1], dtype=bool)
