@@ -191,6 +191,7 @@ def test_the_report_is_written_deterministically_with_its_rules_and_numbers(synt
     ok(cdr("vertical", "report", "--plan", plan_path, "--out", out))
     text = out.read_text()
     assert "Runs finished: 47 of 48" in text
+    assert "tested on the 1,000 3-D scenarios" in text  # the synthetic tests' size
     assert "- `cnn` with `heading_altitude`: altitude-corrective actions **not consistent**." in (
         text
     )

@@ -831,3 +831,25 @@ def vertical_report(
             typer.echo(f"wrote {path}")
     except (ConfigError, ValueError, FileNotFoundError) as err:
         _fail(str(err))
+
+
+@vertical_app.command("figures")
+def vertical_figures(
+    plan: Annotated[
+        Path, typer.Option(help="The vertical study's plan: agents, action sets, rules, runs.")
+    ] = Path("studies/vertical/plan.yaml"),
+    trajectories: Annotated[
+        Path, typer.Option(help="The recorded test episodes (cdr evaluate --trajectory).")
+    ] = Path("reports/vertical/trajectories"),
+    out: Annotated[Path, typer.Option(help="The figures' folder.")] = Path(
+        "reports/vertical/figures"
+    ),
+) -> None:
+    """Draw the vertical study's trajectories with a side view, and its agents' GIFs."""
+    from cdr.study.vertical_figures import write_figures
+
+    try:
+        for path in write_figures(plan, trajectories, out):
+            typer.echo(f"wrote {path}")
+    except (ConfigError, ValueError, FileNotFoundError) as err:
+        _fail(str(err))

@@ -164,6 +164,8 @@ stages:
       - ../../src/cdr/sim/__init__.py
       - ../../src/cdr/sim/geometry.py
       - ../../src/cdr/sim/scenarios.py
+      - ../../src/cdr/sim/scenarios_3d.py
+      - ../../src/cdr/sim/vertical.py
       - ../../src/cdr/study/__init__.py
       - ../../src/cdr/study/readings.py
       - ../../src/cdr/study/report/__init__.py

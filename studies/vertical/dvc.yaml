@@ -98,6 +98,7 @@ stages:
         --model studies/vertical/models/${item.agent}/${item.actions}/cnn_${item.intruders}_s${item.seed}/model_best.zip
         --scenarios data/scenarios_3d/test_${item.intruders}.parquet
         --out reports/vertical/metrics/${item.agent}/${item.actions}/cnn_${item.intruders}_s${item.seed}/test_${item.intruders}.json
+        --trajectory reports/vertical/trajectories/${item.agent}/${item.actions}/cnn_${item.intruders}_s${item.seed}/test_${item.intruders}.json
         --params studies/vertical/params/${item.actions}.yaml
       deps:
         - ../../data/scenarios_3d/test_${item.intruders}.parquet
@@ -134,6 +135,9 @@ stages:
             - evaluate
         - params.yaml:
         - params/${item.actions}.yaml:
+      outs:
+        - ../../reports/vertical/trajectories/${item.agent}/${item.actions}/cnn_${item.intruders}_s${item.seed}:
+            cache: false
       metrics:
         - ../../reports/vertical/metrics/${item.agent}/${item.actions}/cnn_${item.intruders}_s${item.seed}:
             cache: false
@@ -144,6 +148,7 @@ stages:
       cmd: >-
         cd ../.. && cdr evaluate --policy ${item.policy}
         --all-tests reports/vertical/metrics/baselines/${item.actions}/${item.policy}
+        --trajectories-dir reports/vertical/trajectories/baselines/${item.actions}/${item.policy}
         --params studies/vertical/params/${item.actions}.yaml
       deps:
         - ../../data/scenarios_3d
@@ -178,9 +183,40 @@ stages:
             - evaluate
         - params.yaml:
         - params/${item.actions}.yaml:
+      outs:
+        - ../../reports/vertical/trajectories/baselines/${item.actions}/${item.policy}:
+            cache: false
       metrics:
         - ../../reports/vertical/metrics/baselines/${item.actions}/${item.policy}:
             cache: false
+
+  # The trajectories with a side view, and the agents' GIFs, from the recorded test episodes.
+  figures:
+    cmd: >-
+      cd ../.. && cdr vertical figures --plan studies/vertical/plan.yaml
+      --trajectories reports/vertical/trajectories --out reports/vertical/figures
+    deps:
+      - plan.yaml
+      - params.yaml
+      - ../../reports/vertical/trajectories
+      - ../../src/cdr/__init__.py
+      - ../../src/cdr/cli.py
+      - ../../src/cdr/common
+      - ../../src/cdr/outputs
+      - ../../src/cdr/sim/__init__.py
+      - ../../src/cdr/sim/baselines.py
+      - ../../src/cdr/sim/env
+      - ../../src/cdr/sim/geometry.py
+      - ../../src/cdr/sim/scenarios.py
+      - ../../src/cdr/sim/scenarios_3d.py
+      - ../../src/cdr/sim/vertical.py
+      - ../../src/cdr/study/__init__.py
+      - ../../src/cdr/study/plots.py
+      - ../../src/cdr/study/vertical.py
+      - ../../src/cdr/study/vertical_figures.py
+    outs:
+      - ../../reports/vertical/figures:
+          cache: false
 
   # The report: the plan's rules applied to whatever runs have finished (a run not finished
   # shows as "not run").
@@ -194,6 +230,7 @@ stages:
       - params.yaml
       - runs
       - ../../reports/vertical/metrics
+      - ../../reports/vertical/figures
       - ../../src/cdr/__init__.py
       - ../../src/cdr/cli.py
       - ../../src/cdr/common

@@ -65,12 +65,20 @@ from gymnasium import spaces
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from cdr.common.atomic import atomic_path
-from cdr.common.config import PAPER_OBSERVATIONS, EnvConfig, ObservationMode, Params, WorldConfig
+from cdr.common.config import (
+    PAPER_OBSERVATIONS,
+    EnvConfig,
+    ObservationMode,
+    Params,
+    VerticalConfig,
+    WorldConfig,
+)
 from cdr.common.names import MODELS, STATISTICS, STATISTICS_3D
 from cdr.outputs.records import RecordedEpisode, RunInfo, write_json, write_recorded_episode
 from cdr.sim.baselines import Baseline
 from cdr.sim.env import ConflictEnv, EpisodeAccounting, EpisodeAccounting3D, action_index
 from cdr.sim.scenarios import ScenarioSet, nominal_encounters
+from cdr.sim.scenarios_3d import Scenario3D, ScenarioSet3D, nominal_conflicts_3d
 
 #: The columns of :func:`run_episodes`' table, in order.
 EPISODE_COLUMNS = ("scenario_id", *(f.name for f in fields(EpisodeAccounting)))
@@ -151,7 +159,11 @@ class ScenarioReplay(gym.Wrapper):
         if terminated or truncated:
             info["scenario_id"] = self.scenario_id
             if self.record_trajectory:
-                info["trajectory"] = np.array(self.env.unwrapped.trajectory, dtype=np.float64)
+                env = self.env.unwrapped
+                trajectory = np.array(env.trajectory, dtype=np.float64)
+                if env.altitudes:  # a 3-D world: the altitude at each point, a fourth column
+                    trajectory = np.column_stack([trajectory, env.altitudes])
+                info["trajectory"] = trajectory
         return obs, reward, terminated, truncated, info
 
 
@@ -420,16 +432,25 @@ SHOWCASE_MIN_CONFLICTS = 2
 
 
 def showcase_scenario(
-    scenarios: ScenarioSet, world: WorldConfig, min_conflicts: int = SHOWCASE_MIN_CONFLICTS
+    scenarios: ScenarioSet | ScenarioSet3D,
+    world: WorldConfig,
+    min_conflicts: int = SHOWCASE_MIN_CONFLICTS,
+    vertical_world: VerticalConfig | None = None,
 ) -> int:
     """Return the index of the first scenario with at least ``min_conflicts`` nominal conflicts.
 
     Where none has that many, the first of those with the most nominal conflicts. The rule reads
-    the scenarios only, so every policy evaluated on a set records the same scenario.
+    the scenarios only, so every policy evaluated on a set records the same scenario. A 3-D set
+    counts its 3-D conflicts (:func:`~cdr.sim.scenarios_3d.nominal_conflicts_3d`, in
+    ``vertical_world``: the default scale where None).
     """
     if len(scenarios) == 0:
         raise ValueError("scenarios is empty: no scenario to pick")
-    counts = nominal_encounters(scenarios, world).conflict.sum(axis=1)
+    if isinstance(scenarios, ScenarioSet3D):
+        t_los = nominal_conflicts_3d(scenarios, world, vertical_world or VerticalConfig())
+        counts = np.isfinite(t_los).sum(axis=1)
+    else:
+        counts = nominal_encounters(scenarios, world).conflict.sum(axis=1)
     enough = np.flatnonzero(counts >= min_conflicts)
     return int(enough[0]) if enough.size else int(np.argmax(counts))
 
@@ -524,11 +545,6 @@ def evaluate_policy(
     if policy not in MODELS and model_path is not None:
         raise ValueError(f"policy {policy!r} is a baseline and takes no --model")
     cfg = params.evaluate
-    if params.env.vertical is not None and trajectory_out is not None:
-        raise ValueError(
-            "--trajectory records an episode for the 2-D figures; the 3-D world's figures (a "
-            "side view beside the top view) are not built yet (issue 24, part 4)"
-        )
     scenarios = load_scenario_set(scenarios_path, params.env)
     if limit is not None and limit < len(scenarios):
         scenarios = scenarios.head(limit)
@@ -580,16 +596,21 @@ def evaluate_policy(
                 record_trajectories=True,
             )
             episodes = flown.episodes
-            index = showcase_scenario(scenarios, params.env.world)
+            index = showcase_scenario(
+                scenarios, params.env.world, vertical_world=params.env.vertical
+            )
+            scenario = scenarios[index]
+            deep = isinstance(scenario, Scenario3D)
             recorded = RecordedEpisode(
                 policy=policy,
                 scenarios=str(scenarios_path),
                 scenario_index=index,
-                scenario=scenarios[index],
+                scenario=scenario.horizontal if deep else scenario,
                 trajectory=flown.trajectories[index],
                 episode=episodes.iloc[index].to_dict(),
                 train_intruders=info["train_intruders"],
                 train_seed=info["train_seed"],
+                vertical=scenario if deep else None,
             )
         summary = summarize(episodes, n_boot=cfg.n_boot, seed=cfg.seed)
         summary.update({k: v for k, v in info.items() if v is not None})

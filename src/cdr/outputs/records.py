@@ -8,9 +8,9 @@
 * :func:`write_json`: the JSON form of both and of the evaluation summaries (sorted keys, NaN
   as null, atomic).
 
-Low in the package (it imports only :mod:`cdr.common.atomic`, :mod:`cdr.common.names` and
-:mod:`cdr.sim.scenarios`), so that the figures and the report read these records without importing
-the evaluation, the agents or the environment.
+Low in the package (it imports only :mod:`cdr.common.atomic`, :mod:`cdr.common.names`,
+:mod:`cdr.sim.scenarios` and :mod:`cdr.sim.scenarios_3d`), so that the figures and the report
+read these records without importing the evaluation, the agents or the environment.
 """
 
 from __future__ import annotations
@@ -28,6 +28,7 @@ import pandas as pd
 from cdr.common.atomic import write_text
 from cdr.common.names import RUN_INFO
 from cdr.sim.scenarios import Scenario
+from cdr.sim.scenarios_3d import Scenario3D
 
 # --------------------------------------------------------------------------------------------
 # JSON
@@ -65,6 +66,10 @@ def write_json(data: Any, path: str | Path) -> Path:
 
 #: Fields of :class:`cdr.sim.scenarios.Scenario` stored as arrays of one value per intruder.
 _INTRUDER_FIELDS = tuple(f.name for f in fields(Scenario) if f.name.startswith("intruder_"))
+#: A recorded trajectory's columns: time (steps), position (px) and, in 3-D, altitude (feet).
+_TRAJECTORY_COLUMNS = ("t", "x", "y", "z")
+#: A 3-D record's vertical fields: the ownship's cruise level and the intruders' profiles.
+_VERTICAL_FIELDS = tuple(f.name for f in fields(Scenario3D) if f.name != "horizontal")
 
 
 @dataclass(frozen=True)
@@ -84,13 +89,17 @@ class RecordedEpisode:
     scenario: Scenario
     """The scenario's initial conditions: with :mod:`cdr.sim.geometry`, every intruder's track."""
     trajectory: np.ndarray
-    """``(n_points, 3)`` ownship ``(t, x, y)`` (steps, px), one point per decision boundary."""
+    """``(n_points, 3)`` ownship ``(t, x, y)`` (steps, px), one point per decision boundary; in
+    a 3-D world ``(n_points, 4)``, its altitude ``z`` (feet) the fourth column."""
     episode: dict[str, Any]
     """The episode's row of :func:`run_episodes` (NaN stored as None)."""
     train_intruders: int | None = None
     """Intruder count the learned policy was trained on (None for a baseline)."""
     train_seed: int | None = None
     """Seed of the learned policy's training run (None for a baseline)."""
+    vertical: Scenario3D | None = None
+    """In a 3-D world, the scenario with its vertical fields (its ``horizontal`` is
+    :attr:`scenario`): the side view draws the intruders' altitudes from it. None in 2-D."""
 
     @property
     def n_intruders(self) -> int:
@@ -100,19 +109,20 @@ class RecordedEpisode:
     def to_json(self) -> dict[str, Any]:
         """Return the record as plain JSON types (the trajectory as columns ``t``, ``x``, ``y``)."""
         traj = np.asarray(self.trajectory, dtype=np.float64)
-        return jsonable(
-            {
-                "policy": self.policy,
-                "n_intruders": self.n_intruders,
-                "scenarios": self.scenarios,
-                "scenario_index": self.scenario_index,
-                "train_intruders": self.train_intruders,
-                "train_seed": self.train_seed,
-                "scenario": {f.name: getattr(self.scenario, f.name) for f in fields(Scenario)},
-                "episode": self.episode,
-                "trajectory": {"t": traj[:, 0], "x": traj[:, 1], "y": traj[:, 2]},
-            }
-        )
+        data = {
+            "policy": self.policy,
+            "n_intruders": self.n_intruders,
+            "scenarios": self.scenarios,
+            "scenario_index": self.scenario_index,
+            "train_intruders": self.train_intruders,
+            "train_seed": self.train_seed,
+            "scenario": {f.name: getattr(self.scenario, f.name) for f in fields(Scenario)},
+            "episode": self.episode,
+            "trajectory": dict(zip(_TRAJECTORY_COLUMNS, traj.T, strict=False)),
+        }
+        if self.vertical is not None:  # a 2-D record keeps its bytes
+            data["vertical"] = {name: getattr(self.vertical, name) for name in _VERTICAL_FIELDS}
+        return jsonable(data)
 
     @classmethod
     def from_json(cls, data: Mapping[str, Any]) -> RecordedEpisode:
@@ -129,7 +139,13 @@ class RecordedEpisode:
             }
         )
         t = data["trajectory"]
-        trajectory = np.column_stack([np.asarray(t[c], dtype=np.float64) for c in "txy"])
+        columns = _TRAJECTORY_COLUMNS if "z" in t else _TRAJECTORY_COLUMNS[:3]
+        trajectory = np.column_stack([np.asarray(t[c], dtype=np.float64) for c in columns])
+        vertical = None
+        if "vertical" in data:
+            v = data["vertical"]
+            profiles = (np.asarray(v[k], dtype=float) for k in _VERTICAL_FIELDS[1:])
+            vertical = Scenario3D(scenario, float(v["own_altitude_ft"]), *profiles)
         if trajectory.shape[0] < 1:
             raise ValueError("trajectory is empty: expected at least the starting point")
         if int(data["n_intruders"]) != scenario.n_intruders:
@@ -146,6 +162,7 @@ class RecordedEpisode:
             episode=dict(data["episode"]),
             train_intruders=data.get("train_intruders"),
             train_seed=data.get("train_seed"),
+            vertical=vertical,
         )
 
 

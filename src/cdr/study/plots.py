@@ -58,10 +58,10 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle
-from PIL import Image
+from PIL import Image, ImageDraw
 
 from cdr.common.atomic import atomic_path
-from cdr.common.config import Params, TrainConfig, WorldConfig
+from cdr.common.config import Params, TrainConfig, VerticalConfig, WorldConfig
 from cdr.common.names import BASELINES, MODELS
 from cdr.outputs.aggregates import CONFIDENCE, own_test_results, seed_mean_curve
 from cdr.outputs.records import RecordedEpisode
@@ -73,6 +73,7 @@ from cdr.outputs.results import (
 )
 from cdr.sim import geometry
 from cdr.sim.env import intruder_tracks, rendering
+from cdr.sim.env.vertical_motion import VerticalMotion
 from cdr.sim.scenarios import intruder_exit_step
 
 logger = logging.getLogger(__name__)
@@ -520,7 +521,7 @@ def _draw_episode(ax: Axes, recorded: RecordedEpisode, world: WorldConfig) -> No
             mew=1.5,
             ms=5,
         )
-    cpa = geometry.closest_approach_on_path(trajectory, x0, y0, vx, vy, spawn, gone)
+    cpa = geometry.closest_approach_on_path(trajectory[:, :3], x0, y0, vx, vy, spawn, gone)
     for i in range(scenario.n_intruders):
         if np.isfinite(cpa.t[i]):
             cx, cy = cpa.other_xy[i]
@@ -791,7 +792,7 @@ def episode_frames(recorded: RecordedEpisode, world: WorldConfig) -> list[np.nda
     target = (float(recorded.scenario.target_x), float(recorded.scenario.target_y))
     return [
         rendering.render_frame(
-            world, target, trajectory[: i + 1, 1:], intruders[: i + 1], active[: i + 1]
+            world, target, trajectory[: i + 1, 1:3], intruders[: i + 1], active[: i + 1]
         )
         for i in range(len(trajectory))
     ]
@@ -822,10 +823,12 @@ def episode_gif(
     fps: float = 10,
     size: tuple[int, int] = GIF_SIZE,
     hold_last_s: float = 1.0,
+    frames: Sequence[np.ndarray] | None = None,
 ) -> Path:
     """Return the path of an animated GIF of a recorded episode, one frame a decision.
 
-    Frames are :func:`episode_frames` scaled to ``size`` (width, height) and mapped without
+    Frames are :func:`episode_frames` (or ``frames``: a 3-D episode's,
+    :func:`vertical_episode_frames`) scaled to ``size`` (width, height) and mapped without
     dithering onto one fixed palette, so the bytes depend on the episode only; the last frame
     is held for ``hold_last_s`` seconds before the loop starts again.
     """
@@ -836,7 +839,7 @@ def episode_gif(
         Image.fromarray(f)
         .resize(size, Image.Resampling.LANCZOS)
         .quantize(palette=palette, dither=Image.Dither.NONE)
-        for f in episode_frames(recorded, world)
+        for f in (episode_frames(recorded, world) if frames is None else frames)
     ]
     frame_ms = round(1000 / fps)
     durations = [frame_ms] * (len(images) - 1) + [max(frame_ms, round(1000 * hold_last_s))]
@@ -852,6 +855,166 @@ def episode_gif(
             optimize=False,
         )
     return out_path
+
+
+# --------------------------------------------------------------------------------------------
+# The 3-D world's trajectories (issue 24): the top view beside a side view, and the GIF
+# --------------------------------------------------------------------------------------------
+# The top view is figure 6's (:func:`_draw_episode`); the side view draws altitude over time:
+# the ownship's flown altitude (the fourth column of a 3-D record's trajectory), the band of the
+# vertical minimum around it (inside it, and inside the horizontal zone, is a loss of
+# separation), its cruise level, and each intruder's altitude while it is on the canvas (its
+# climb or descent and level-off: VerticalMotion's profile).
+
+#: Points per step of the side view's intruder curves (their level-offs fall between steps).
+_SIDE_SAMPLES_PER_STEP = 4
+#: Height of the GIF's side strip, pixels (below the top view, at the GIF's width).
+GIF_STRIP_PX = 90
+
+
+def _require_3d(recorded: RecordedEpisode) -> None:
+    if recorded.vertical is None or recorded.trajectory.shape[1] < 4:
+        raise ValueError(
+            f"the {recorded.policy} episode of {recorded.scenarios} was recorded in a 2-D world: "
+            "a side view needs a 3-D record (cdr evaluate --trajectory with env.vertical)"
+        )
+
+
+def intruder_altitudes(
+    recorded: RecordedEpisode, world: WorldConfig, vertical: VerticalConfig, times: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Return each intruder's altitude (feet) at each of ``times`` and whether it is on the
+    canvas then: two ``(len(times), n_intruders)`` arrays, as the episode flew them."""
+    _require_3d(recorded)
+    motion = VerticalMotion(vertical)
+    motion.reset(recorded.vertical, recorded.scenario.intruder_spawn.astype(np.float64))
+    altitudes = np.stack([motion.intruder_altitudes(float(t)) for t in times])
+    _, _, active = intruder_tracks(recorded.scenario, world, times)
+    return altitudes, active
+
+
+def _draw_side_view(
+    ax: Axes, recorded: RecordedEpisode, world: WorldConfig, vertical: VerticalConfig
+) -> None:
+    """Draw altitude over time: the ownship, its vertical band, its cruise level, the intruders."""
+    t, z = recorded.trajectory[:, 0], recorded.trajectory[:, 3]
+    cruise = float(recorded.vertical.own_altitude_ft)
+    band = vertical.vertical_separation_ft
+    ax.fill_between(t, z - band, z + band, color=ZONE_COLOR, alpha=0.15, lw=0)
+    ax.axhline(cruise, color=TARGET_COLOR, lw=1.0, ls="--")
+    dense = np.linspace(0.0, float(t[-1]), max(2, int(t[-1] * _SIDE_SAMPLES_PER_STEP) + 1))
+    altitudes, active = intruder_altitudes(recorded, world, vertical, dense)
+    for i in range(recorded.n_intruders):
+        ax.plot(dense, np.where(active[:, i], altitudes[:, i], np.nan), "-",
+                color=INTRUDER_COLOR, lw=1.8)  # fmt: skip
+    ax.plot(t, z, "-", color=OWNSHIP_COLOR, lw=2.2)
+    ax.plot(t[0], z[0], "s", color=OWNSHIP_COLOR, ms=6)
+    span = vertical.altitude_band_ft + 2 * vertical.level_spacing_ft
+    ax.set_ylim(cruise - span, cruise + span)
+    ax.set_xlim(0.0, max(float(t[-1]), 1.0))
+    ax.set_xlabel("time (steps)")
+    ax.set_ylabel("altitude (ft)")
+
+
+def figure_vertical_trajectories(
+    episodes: Sequence[RecordedEpisode],
+    world: WorldConfig,
+    vertical: VerticalConfig,
+    *,
+    out_path: Path,
+    labels: Sequence[str] | None = None,
+    title: str = "",
+) -> Path:
+    """Return the path of a figure with one row per recorded 3-D episode: its top view (figure
+    6's) beside its side view (altitude over time, with the band of the vertical minimum
+    around the ownship and its cruise level dashed). ``labels`` name the rows (default: each
+    episode's policy)."""
+    if not episodes:
+        raise ValueError("no recorded episodes to draw")
+    for recorded in episodes:
+        _require_3d(recorded)
+    labels = list(labels) if labels is not None else [display_name(e.policy) for e in episodes]
+    if len(labels) != len(episodes):
+        raise ValueError(f"{len(labels)} labels for {len(episodes)} episodes")
+    with _styled():
+        fig = Figure(figsize=(11.0, 4.6 * len(episodes)), layout="constrained")
+        axes = fig.subplots(len(episodes), 2, squeeze=False, width_ratios=[1.0, 1.4])
+        for row, recorded, head in zip(axes, episodes, labels, strict=True):
+            _draw_episode(row[0], recorded, world)
+            _draw_side_view(row[1], recorded, world, vertical)
+            row[0].set_title(f"{head}: top view\n{_outcome(recorded.episode)}", fontsize="medium")
+            changes = recorded.episode.get("vertical_changes")
+            said = "" if changes is None else f"\n{int(changes)} level changes"
+            row[1].set_title(f"{head}: side view{said}", fontsize="medium")
+        if title:
+            fig.suptitle(title)
+        return _save(fig, out_path)
+
+
+def side_strip(
+    recorded: RecordedEpisode,
+    world: WorldConfig,
+    vertical: VerticalConfig,
+    upto: int,
+    size: tuple[int, int] = (GIF_SIZE[0], GIF_STRIP_PX),
+) -> np.ndarray:
+    """Return the ``(H, W, 3)`` side view of a recorded 3-D episode up to decision ``upto``:
+    time across the whole episode, altitude up, in the rendering's colours (the ownship, its
+    vertical band, the intruders on the canvas, the cruise level)."""
+    _require_3d(recorded)
+    width, height = size
+    t, z = recorded.trajectory[:, 0], recorded.trajectory[:, 3]
+    cruise = float(recorded.vertical.own_altitude_ft)
+    span = vertical.altitude_band_ft + 2 * vertical.level_spacing_ft
+    t_end = max(float(t[-1]), 1.0)
+
+    def px(ts: np.ndarray, zs: np.ndarray) -> list[tuple[float, float]]:
+        xs = ts / t_end * (width - 1)
+        ys = (0.5 - (zs - cruise) / (2 * span)) * (height - 1)
+        return list(zip(xs.tolist(), ys.tolist(), strict=True))
+
+    image = Image.new("RGB", (width, height), tuple(rendering.BACKGROUND))
+    draw = ImageDraw.Draw(image)
+    now = float(t[upto])
+    band = vertical.vertical_separation_ft
+    for dz in (-band, band):
+        draw.line(px(t[: upto + 1], z[: upto + 1] + dz), fill=tuple(rendering.ZONE), width=1)
+    draw.line(px(np.array([0.0, t_end]), np.array([cruise, cruise])),
+              fill=tuple(rendering.TARGET), width=1)  # fmt: skip
+    dense = np.linspace(0.0, now, max(2, int(now * _SIDE_SAMPLES_PER_STEP) + 1))
+    altitudes, active = intruder_altitudes(recorded, world, vertical, dense)
+    for i in range(recorded.n_intruders):
+        on = active[:, i]
+        if on.sum() >= 2:
+            draw.line(px(dense[on], altitudes[on, i]), fill=tuple(rendering.INTRUDER), width=2)
+    if upto >= 1:
+        draw.line(px(t[: upto + 1], z[: upto + 1]), fill=tuple(rendering.OWNSHIP), width=2)
+    draw.line([(0, 0), (width - 1, 0)], fill=tuple(rendering.TARGET), width=1)  # the border
+    return np.asarray(image)
+
+
+def vertical_episode_frames(
+    recorded: RecordedEpisode, world: WorldConfig, vertical: VerticalConfig
+) -> list[np.ndarray]:
+    """Return the frames of a 3-D episode's GIF: each of :func:`cdr.study.plots.episode_frames`
+    (the top view, as the environment rendered it) scaled to the GIF's width, above the side
+    strip up to the same decision."""
+    frames = []
+    for i, top in enumerate(episode_frames(recorded, world)):
+        view = Image.fromarray(top).resize(GIF_SIZE, Image.Resampling.LANCZOS)
+        strip = side_strip(recorded, world, vertical, i, (GIF_SIZE[0], GIF_STRIP_PX))
+        frames.append(np.concatenate([np.asarray(view), strip], axis=0))
+    return frames
+
+
+def vertical_episode_gif(
+    recorded: RecordedEpisode, world: WorldConfig, vertical: VerticalConfig, *, out_path: Path
+) -> Path:
+    """Return the path of the animated GIF of a 3-D episode: the top view above the side strip,
+    one frame a decision (:func:`cdr.study.plots.episode_gif`'s palette and timing)."""
+    frames = vertical_episode_frames(recorded, world, vertical)
+    size = (frames[0].shape[1], frames[0].shape[0])
+    return episode_gif(recorded, world, out_path=out_path, size=size, frames=frames)
 
 
 # --------------------------------------------------------------------------------------------

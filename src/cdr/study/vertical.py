@@ -102,6 +102,10 @@ class Plan(StrictModel):
     def _consistent(self) -> Plan:
         if BASELINES_GROUP in self.agents:
             raise ValueError(f"agents: {BASELINES_GROUP!r} names the baselines' metrics folder")
+        for name in self.agents:
+            if not name.isalnum() or not name.islower():
+                raise ValueError(f"agents: {name!r} must be lower-case letters and digits (it "
+                                 "names stages, folders and figures)")  # fmt: skip
         unknown = set(self.action_sets) - set(ACTIONS_OF)
         if unknown:
             raise ValueError(f"action_sets: unknown {sorted(unknown)}; known: {list(ACTIONS_OF)}")
@@ -173,6 +177,18 @@ def metrics_dir(metrics: Path, agent: str, actions: str) -> Path:
     ``metrics`` folder (``reports/vertical/metrics``): one folder per run, as dvc.yaml
     writes them (``cnn_<k>_s<seed>/test_<k>.json``)."""
     return metrics / agent / actions
+
+
+def trajectory_path(trajectories: Path, run: Run) -> Path:
+    """Return where a run's test records its showcase episode under the report's
+    ``trajectories`` folder (``reports/vertical/trajectories``), as dvc.yaml writes it."""
+    label = f"cnn_{run.intruders}_s{run.seed}"
+    return trajectories / run.agent / run.actions / label / f"test_{run.intruders}.json"
+
+
+def baseline_trajectory_path(trajectories: Path, baseline: BaselineRun, k: int) -> Path:
+    """Return where a baseline's test of ``k`` intruders records its showcase episode."""
+    return trajectories / BASELINES_GROUP / baseline.actions / baseline.policy / f"test_{k}.json"
 
 
 def baseline_metrics_dir(metrics: Path, actions: str) -> Path:

@@ -16,6 +16,7 @@ the same bytes.
 from __future__ import annotations
 
 import json
+import os
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -24,7 +25,7 @@ import pandas as pd
 from cdr.common.atomic import write_text
 from cdr.common.names import STATISTICS, STATISTICS_3D, SUMMARY
 from cdr.outputs.aggregates import own_test_results
-from cdr.outputs.results import load_test_metrics
+from cdr.outputs.results import list_figures, load_test_metrics
 from cdr.study.report.claims import Comparison, compare_intervals, interval
 from cdr.study.report.render import compared
 from cdr.study.report.text import fmt_duration, intruders, markdown_table, not_run, row_text
@@ -137,12 +138,14 @@ def _policies(plan: Plan) -> list[tuple[str, str]]:
 
 def results_section(plan: Plan, table: pd.DataFrame) -> str:
     """Return one table per intruder count: every policy with each of its action sets."""
+    sizes = sorted({int(n) for n in table.get("n_episodes", pd.Series(dtype=float)).dropna()})
+    tested = " or ".join(f"{n:,}" for n in sizes) if sizes else "all the"
     parts = [
         "## Results",
         "",
         "Each agent: the mean over its seeds with the 95% stratified bootstrap interval (rliable)"
         "; each baseline: its rate with the 95% bootstrap interval over the test episodes. "
-        "Every run is tested on the 1,000 3-D scenarios of its own intruder count.",
+        f"Every run is tested on the {tested} 3-D scenarios of its own intruder count's test set.",
     ]
     for k in plan.intruders:
         rows = []
@@ -244,6 +247,31 @@ def use_section(plan: Plan, table: pd.DataFrame) -> str:
     return "\n".join(parts)
 
 
+def figures_section(figures: Path, report_dir: Path) -> str:
+    """Return the "Figures" section: the figures of ``cdr vertical figures`` in ``figures``,
+    linked from the report, each with its caption."""
+    lines = ["## Figures", ""]
+    names = list_figures(figures)
+    if not names:
+        lines.append(not_run(f"no figures in `{figures.as_posix()}` (cdr vertical figures)"))
+    for name in names:
+        stem = Path(name).stem
+        parts = stem.split("_")
+        if stem.startswith("trajectories_"):
+            caption = (
+                f"the showcase scenario of the {intruders(int(parts[-1]))} test set as each agent"
+                " flew it with each action set and as the rivals flew it with altitude: the top "
+                "view beside the side view (altitude over time, the band of the vertical minimum"
+                " around the ownship shaded, its cruise level dashed)"
+            )
+        else:
+            caption = f"`{parts[1]}` with `{'_'.join(parts[2:-1])}`, {intruders(int(parts[-1]))}"
+            caption += ": the top view above the side view, one frame a decision"
+        link = Path(os.path.relpath(figures / name, report_dir)).as_posix()
+        lines += [f"![{stem}]({link})", "", f"_`{name}`: {caption}._", ""]
+    return "\n".join(lines).rstrip()
+
+
 def training_seconds(plan: Plan, runs: Path) -> tuple[int, float]:
     """Return (finished runs, their training time summed, seconds) from the runs' summaries."""
     done, seconds = 0, 0.0
@@ -255,8 +283,8 @@ def training_seconds(plan: Plan, runs: Path) -> tuple[int, float]:
     return done, seconds
 
 
-def render(plan: Plan, table: pd.DataFrame, runs: Path) -> str:
-    """Return the report's markdown."""
+def render(plan: Plan, table: pd.DataFrame, runs: Path, figures: str = "") -> str:
+    """Return the report's markdown; ``figures`` its figures section (:func:`figures_section`)."""
     verdicts = adds(plan, table)
     done, seconds = training_seconds(plan, runs)
     flown = table[~table["learned"].astype(bool)] if not table.empty else table
@@ -290,6 +318,7 @@ def render(plan: Plan, table: pd.DataFrame, runs: Path) -> str:
         against_rules_section(plan, table),
         use_section(plan, table),
         results_section(plan, table),
+        *([figures] if figures else []),
     ]
     return "\n\n".join(sections) + "\n"
 
@@ -297,9 +326,10 @@ def render(plan: Plan, table: pd.DataFrame, runs: Path) -> str:
 def write_report(plan_path: str | Path, out: str | Path) -> list[Path]:
     """Write the vertical study's report to ``out`` from the plan at ``plan_path``; return
     ``[out]``. The runs are read from ``<plan folder>/runs``, the test metrics from ``<out
-    folder>/metrics``."""
+    folder>/metrics``, the figures from ``<out folder>/figures``."""
     plan_path, out = Path(plan_path), Path(out)
     plan = load_plan(plan_path)
     table = results(plan, out.parent / "metrics")
-    write_text(out, render(plan, table, plan_path.parent / "runs"))
+    figures = figures_section(out.parent / "figures", out.parent)
+    write_text(out, render(plan, table, plan_path.parent / "runs", figures))
     return [out]
