@@ -53,7 +53,7 @@ def _scratch(tmp_path: Path) -> Path:
 def _driver(*parts: str) -> list[str]:
     command = [sys.executable, "tools/run_in_parts.py", "--pipeline", "dvc.yaml"]
     command += ["--cdr", str(CDR), "--parts", *parts]
-    return command + ["--commit", "dvc.lock", "first-1.txt", "second.txt"]
+    return [*command, "--commit", "dvc.lock", "first-1.txt", "second.txt"]
 
 
 def test_a_part_named_by_its_whole_item_runs_that_item_alone(tmp_path: Path):

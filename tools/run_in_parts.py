@@ -14,7 +14,8 @@ first (the order of ``studies/readings/plan.yaml``'s readings)::
 
 Each part is ``<pipeline>:*@<part>`` and ``<pipeline>:*@<part>-*`` (every stage whose name after
 the ``@`` is the part, or starts with the part and a dash: ``lr_atari`` is a whole reading,
-``lr_atari-cnn-2-s1`` one run's train and evaluate), run with ``-s`` (``--single-item``): the upstream stages of other pipelines
+``lr_atari-cnn-2-s1`` one run's train and evaluate), run with ``-s`` (``--single-item``): the
+upstream stages of other pipelines
 (the scenario data, the tuning) are not rerun from here, even while a code change that the
 golden protocol is proving leaves them stale (``--with-upstream`` runs them).
 ``--stop-after HH:MM`` (UTC) starts no part after that time, so that a sitting ends at a part
