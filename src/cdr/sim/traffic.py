@@ -1,0 +1,620 @@
+"""Traffic that does not fly straight, and traffic seen with noise (issue 25, part 1).
+
+Today's traffic (the default, ``straight``) flies straight at constant speed and is seen
+exactly, so a straight-line predictor such as the receding-horizon planner is exact. This module
+defines the traffic kinds that break that, each frozen into its own test sets:
+
+============  =================================================================================
+kind          what differs from ``straight``
+============  =================================================================================
+manoeuvring   a share of the intruders turns or changes speed once, at a bounded rate
+adsb          every intruder is seen with ADS-B-like noise on position, track and speed
+radar         every intruder is seen with radar-like noise (a few px, a few degrees)
+============  =================================================================================
+
+The scale is docs/vertical.md's: **8 px per NM** (the 40 px separation minimum as BlueSky's
+5 NM zone) and **2.5 s per simulation step** (the 120-step look-ahead as BlueSky's 300 s), so
+the default 2.5 px/step is 450 kt.
+
+Manoeuvres (:class:`ManoeuvreConfig`)
+-------------------------------------
+A share ``share`` (0.3) of the intruders manoeuvres once, at a step drawn uniformly in the part
+of its stay on the canvas that overlaps the ownship's nominal flight (so that the manoeuvre can
+matter). With probability ``p_turn`` (0.5) it turns by 20-90 degrees to either side at the
+standard rate of 3 deg/s (ICAO's rate-one turn: 7.5 degrees per step); otherwise it changes its
+speed by 10-30%, faster or slower, at BlueSky's default horizontal acceleration of 1 kt/s
+(``bluesky/traffic/traffic.py``: ``ax = kts``), which is 0.0139 px/step per step here.
+
+A manoeuvre of ``n`` steps (``ceil(change / rate per step)``) is flown as ``n`` straight legs of
+one step each, every leg at the heading and speed halfway through its step (the chord of the
+arc of a constant-rate turn; for a constant acceleration the exact distance of the step), so
+that every track is piecewise straight with its bends at whole steps. The environment's exact
+geometry (closest approach over a straight segment) then holds on every leg, and the events of a
+decision are found on the legs it spans (:meth:`TrafficTracks.segments`).
+
+Observation noise (:class:`NoiseConfig`)
+----------------------------------------
+What the ownship sees of an intruder (its agent's observation and every baseline's traffic
+picture) is the true state plus independent Gaussian errors, drawn anew at each decision:
+position (per axis, ``position_sigma_px``), track (``track_sigma_deg``) and ground speed
+(relative, ``speed_sigma_frac``). The events (losses of separation, collisions) stay exact on
+the true states. The draw for decision ``k`` of a scenario comes from
+``numpy.random.default_rng([noise_seed, k])``, ``noise_seed`` stored with the scenario, so an
+episode's noise depends only on its scenario and the decision, not on how many environments run
+or in which order.
+
+============  ==========================  ===========  ==========  ===============================
+level         position sigma              track sigma  speed sigma  source of the order of magnitude
+============  ==========================  ===========  ==========  ===============================
+adsb          0.2 px (0.025 NM, 46 m)     1 deg        1%          DO-260B NACp 8 (95% within 0.05
+                                                                    NM) and NACv 1 (95% within 10
+                                                                    m/s, 1.2 deg at 450 kt)
+radar         2 px (0.25 NM, 463 m)       5 deg        5%          this study's choice of "a few
+                                                                    px and a few degrees" (issue
+                                                                    25), the order of an en-route
+                                                                    secondary radar's tracker
+============  ==========================  ===========  ==========  ===============================
+
+Sets
+----
+A traffic set is a 2-D set drawn by the paper's generator from the same seed, byte for byte
+(:func:`cdr.sim.scenarios.generate_scenarios`), with the kind's fields beside it from a stream
+of their own: per intruder ``intruder_manoeuvre_step``, ``intruder_turn_deg`` (0: no turn) and
+``intruder_speed_factor`` (1: no speed change), and per scenario ``noise_seed``. The kind and its
+parameters are stored in the file (``cdr.traffic`` metadata) and read back with it, so a test set
+stays frozen when params.yaml changes. Sets go to a folder of their own
+(``data/scenarios_traffic/<kind>/``); a file of the straight 2-D sets asked for as a traffic set
+is refused by name (:func:`load_traffic_set`).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+from numpy.typing import NDArray
+from pydantic import Field, model_validator
+
+from cdr.common.atomic import atomic_path
+from cdr.common.config import ScenarioConfig, StrictModel, WorldConfig
+from cdr.sim import geometry
+from cdr.sim.scenarios import (
+    Scenario,
+    ScenarioFileError,
+    ScenarioSet,
+    generate_scenarios,
+    intruder_exit_step,
+    load_scenarios,
+    nominal_flight,
+    write_scenarios,
+)
+
+SECONDS_PER_STEP = 2.5
+"""docs/vertical.md's time scale (the 120-step look-ahead as BlueSky's 300 s)."""
+PX_PER_NM = 8.0
+"""docs/vertical.md's length scale (the 40 px separation minimum as BlueSky's 5 NM)."""
+_NM_PER_KT_S = 1.0 / 3600.0
+
+TrafficKind = Literal["straight", "manoeuvring", "adsb", "radar"]
+TRAFFIC_KINDS: tuple[TrafficKind, ...] = ("straight", "manoeuvring", "adsb", "radar")
+TRAFFIC_SCHEMA_VERSION = 1
+_META_TRAFFIC = b"cdr.traffic"
+#: Mixed into a set's seed for the kind's fields, so that the 2-D draw is the straight set's.
+_TRAFFIC_STREAM = 5
+_DECIMALS = 6
+
+
+class ManoeuvreConfig(StrictModel):
+    """How intruders manoeuvre (the module docstring, "Manoeuvres")."""
+
+    share: float = Field(0.3, ge=0, le=1, description="Share of the intruders that manoeuvre.")
+    p_turn: float = Field(
+        0.5,
+        ge=0,
+        le=1,
+        description="A manoeuvre is a turn with this probability, else a speed change.",
+    )
+    turn_min_deg: float = Field(20.0, gt=0, description="Smallest turn (either side).")
+    turn_max_deg: float = Field(90.0, gt=0, le=180, description="Largest turn (either side).")
+    turn_rate_deg_per_s: float = Field(
+        3.0, gt=0, description="Turn rate: ICAO's standard rate (rate one), 3 deg/s."
+    )
+    speed_change_min_frac: float = Field(0.1, gt=0, description="Smallest speed change, relative.")
+    speed_change_max_frac: float = Field(
+        0.3, gt=0, lt=1, description="Largest speed change, relative (faster or slower)."
+    )
+    acceleration_kt_per_s: float = Field(
+        1.0, gt=0, description="Acceleration: BlueSky's default horizontal one (ax = 1 kt/s)."
+    )
+
+    @model_validator(mode="after")
+    def _ranges_ordered(self) -> ManoeuvreConfig:
+        for lo, hi in (
+            ("turn_min_deg", "turn_max_deg"),
+            ("speed_change_min_frac", "speed_change_max_frac"),
+        ):
+            if getattr(self, lo) > getattr(self, hi):
+                raise ValueError(
+                    f"{lo} ({getattr(self, lo)}) must not exceed {hi} ({getattr(self, hi)})"
+                )
+        return self
+
+    @property
+    def turn_deg_per_step(self) -> float:
+        """Return the turn rate in degrees per simulation step."""
+        return self.turn_rate_deg_per_s * SECONDS_PER_STEP
+
+    @property
+    def acceleration_px_per_step2(self) -> float:
+        """Return the acceleration in px/step per step."""
+        px_per_step_per_s = self.acceleration_kt_per_s * _NM_PER_KT_S * PX_PER_NM
+        return px_per_step_per_s * SECONDS_PER_STEP * SECONDS_PER_STEP
+
+
+class NoiseConfig(StrictModel):
+    """What the ownship's picture of an intruder is off by (the module docstring's table)."""
+
+    position_sigma_px: float = Field(ge=0, description="Position error per axis, px (1 sigma).")
+    track_sigma_deg: float = Field(ge=0, description="Track error, degrees (1 sigma).")
+    speed_sigma_frac: float = Field(ge=0, description="Ground speed error, relative (1 sigma).")
+
+
+NOISE_LEVELS: dict[str, NoiseConfig] = {
+    "adsb": NoiseConfig(position_sigma_px=0.2, track_sigma_deg=1.0, speed_sigma_frac=0.01),
+    "radar": NoiseConfig(position_sigma_px=2.0, track_sigma_deg=5.0, speed_sigma_frac=0.05),
+}
+
+
+class TrafficConfig(StrictModel):
+    """A traffic kind and its parameters, as a traffic set stores them."""
+
+    kind: TrafficKind = Field("straight", description="One of TRAFFIC_KINDS.")
+    manoeuvres: ManoeuvreConfig = Field(default_factory=ManoeuvreConfig)
+    noise: NoiseConfig | None = Field(
+        None, description="The kind's noise: NOISE_LEVELS[kind] for adsb and radar, else none."
+    )
+
+    @model_validator(mode="after")
+    def _noise_of_kind(self) -> TrafficConfig:
+        if self.noise is None and self.kind in NOISE_LEVELS:
+            self.noise = NOISE_LEVELS[self.kind]
+        elif self.noise is not None and self.kind not in NOISE_LEVELS:
+            raise ValueError(f"traffic kind {self.kind!r} is seen exactly: it takes no noise")
+        return self
+
+
+# --------------------------------------------------------------------------------------------
+# Piecewise-straight tracks
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Leg:
+    """One straight piece of a track: position ``(x0 + vx t, y0 + vy t)`` from step ``start``
+    until the next leg's start (``x0, y0`` referred to ``t = 0``)."""
+
+    start: float
+    x0: float
+    y0: float
+    vx: float
+    vy: float
+
+
+def manoeuvre_legs(
+    x: float,
+    y: float,
+    heading_deg: float,
+    speed: float,
+    spawn: float,
+    manoeuvre_step: float,
+    turn_deg: float,
+    speed_factor: float,
+    config: ManoeuvreConfig,
+) -> list[Leg]:
+    """Return the legs of one intruder seen at ``(x, y)`` at its ``spawn`` step: straight until
+    ``manoeuvre_step``, then one leg per step of the manoeuvre, then straight on its new heading
+    and speed. No manoeuvre (``turn_deg == 0`` and ``speed_factor == 1``): one leg."""
+    x0, y0, vx, vy = (float(v) for v in geometry.straight_track(x, y, heading_deg, speed, spawn))
+    legs = [Leg(-math.inf, x0, y0, vx, vy)]
+    dv = speed * (speed_factor - 1.0)
+    if turn_deg != 0.0:
+        n = math.ceil(abs(turn_deg) / config.turn_deg_per_step - 1e-9)
+    elif dv != 0.0:
+        n = math.ceil(abs(dv) / config.acceleration_px_per_step2 - 1e-9)
+    else:
+        return legs
+    if manoeuvre_step < spawn:
+        raise ValueError(f"manoeuvre step {manoeuvre_step} precedes the spawn step {spawn}")
+    px, py = x0 + vx * manoeuvre_step, y0 + vy * manoeuvre_step
+    for k in range(n + 1):
+        frac = 1.0 if k == n else (k + 0.5) / n
+        lvx, lvy = geometry.heading_vector(heading_deg + turn_deg * frac)
+        v = speed + dv * frac
+        lvx, lvy = float(lvx) * v, float(lvy) * v
+        t = manoeuvre_step + k
+        legs.append(Leg(t, px - lvx * t, py - lvy * t, lvx, lvy))
+        px, py = px + lvx, py + lvy
+    return legs
+
+
+@dataclass(frozen=True)
+class TrafficTracks:
+    """Every intruder's piecewise-straight track in one scenario, with its canvas window."""
+
+    legs: tuple[tuple[Leg, ...], ...]
+    spawn: NDArray[np.float64]
+    exit: NDArray[np.float64]
+    """The step at which each intruder leaves the canvas (it is gone afterwards)."""
+
+    @property
+    def n_intruders(self) -> int:
+        """Return the number of intruders."""
+        return len(self.legs)
+
+    def _leg_at(self, i: int, t: float) -> Leg:
+        legs = self.legs[i]
+        k = len(legs) - 1
+        while legs[k].start > t:
+            k -= 1
+        return legs[k]
+
+    def positions(self, t: float) -> tuple[list[float], list[float], list[bool]]:
+        """Return the intruders' positions at step ``t`` and whether each is on the canvas."""
+        xs, ys = [], []
+        for i in range(self.n_intruders):
+            leg = self._leg_at(i, t)
+            xs.append(leg.x0 + leg.vx * t)
+            ys.append(leg.y0 + leg.vy * t)
+        active = [bool(s <= t <= g) for s, g in zip(self.spawn, self.exit, strict=True)]
+        return xs, ys, active
+
+    def velocities(self, t: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Return the intruders' velocities (px/step) at step ``t`` (the leg that starts at a
+        bend counts from it)."""
+        legs = [self._leg_at(i, t) for i in range(self.n_intruders)]
+        return np.array([leg.vx for leg in legs]), np.array([leg.vy for leg in legs])
+
+    def segments(
+        self, i: int, t0: float, x: float, y: float, vx: float, vy: float, horizon: float
+    ) -> list[tuple[float, float, float, float, float, float]]:
+        """Return intruder ``i``'s motion relative to an ownship at ``(x, y)`` at step ``t0``
+        flying ``(vx, vy)`` for ``horizon`` steps: one ``(dx, dy, dvx, dvy, lo, hi)`` per leg
+        it flies then, the separation being ``(dx, dy) + (dvx, dvy) tau`` for ``tau`` in
+        ``[lo, hi]`` (steps since ``t0``), empty when it is off the canvas all that time."""
+        lo_all = max(float(self.spawn[i]) - t0, 0.0)
+        hi_all = min(float(self.exit[i]) - t0, horizon)
+        out = []
+        legs = self.legs[i]
+        for k, leg in enumerate(legs):
+            end = legs[k + 1].start if k + 1 < len(legs) else math.inf
+            lo, hi = max(leg.start - t0, lo_all), min(end - t0, hi_all)
+            if hi < lo or (hi == lo and out):
+                continue
+            out.append(
+                (
+                    leg.x0 + leg.vx * t0 - x,
+                    leg.y0 + leg.vy * t0 - y,
+                    leg.vx - vx,
+                    leg.vy - vy,
+                    lo,
+                    hi,
+                )
+            )
+        return out
+
+
+def _exit_step(legs: list[Leg], spawn: float, world: WorldConfig) -> float:
+    """Return the first step after ``spawn`` at which a piecewise track leaves the canvas."""
+    for k, leg in enumerate(legs):
+        start = max(leg.start, spawn)
+        end = legs[k + 1].start if k + 1 < len(legs) else math.inf
+        if end < start:
+            continue
+        x, y = leg.x0 + leg.vx * start, leg.y0 + leg.vy * start
+        transit = float(geometry.time_to_exit_box(x, y, leg.vx, leg.vy, world.width, world.height))
+        if start + transit <= end:
+            return start + transit
+    return math.inf
+
+
+def traffic_tracks(
+    s: Scenario, fields: TrafficFields | None, config: TrafficConfig, world: WorldConfig
+) -> TrafficTracks:
+    """Return the tracks of scenario ``s`` under its kind's ``fields`` (None: straight).
+
+    A straight intruder's window is :func:`cdr.sim.scenarios.intruder_exit_step`'s, bit for bit.
+    """
+    straight_exit = intruder_exit_step(s, world).astype(np.float64)
+    spawn = s.intruder_spawn.astype(np.float64)
+    legs, exits = [], []
+    for j in range(s.n_intruders):
+        turn = 0.0 if fields is None else float(fields.turn_deg[j])
+        factor = 1.0 if fields is None else float(fields.speed_factor[j])
+        step = 0.0 if fields is None else float(fields.manoeuvre_step[j])
+        track = manoeuvre_legs(
+            float(s.intruder_x[j]),
+            float(s.intruder_y[j]),
+            float(s.intruder_heading_deg[j]),
+            float(s.intruder_speed[j]),
+            float(spawn[j]),
+            step,
+            turn,
+            factor,
+            config.manoeuvres,
+        )
+        legs.append(tuple(track))
+        exits.append(straight_exit[j] if len(track) == 1 else _exit_step(track, spawn[j], world))
+    return TrafficTracks(tuple(legs), spawn, np.array(exits, dtype=np.float64))
+
+
+def nominal_first_los(
+    s: Scenario, tracks: TrafficTracks, world: WorldConfig
+) -> NDArray[np.float64]:
+    """Return the step of each intruder's first loss of separation with the ownship flying its
+    nominal route (straight to the target at its speed), ``inf`` if none: the exact first entry
+    over every leg, within the time both fly."""
+    own = geometry.heading_vector(s.own_heading_deg)
+    ovx, ovy = float(own[0]) * s.own_speed, float(own[1]) * s.own_speed
+    _, t_nom = nominal_flight(
+        s.own_x, s.own_y, s.target_x, s.target_y, s.own_speed, world.target_radius_px
+    )
+    out = np.full(tracks.n_intruders, np.inf)
+    for i in range(tracks.n_intruders):
+        for dx, dy, dvx, dvy, lo, hi in tracks.segments(
+            i, 0.0, s.own_x, s.own_y, ovx, ovy, float(t_nom)
+        ):
+            t = geometry.first_entry_on_interval(dx, dy, dvx, dvy, world.separation_px, lo, hi)
+            if np.isfinite(t):
+                out[i] = float(t)
+                break
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# Observation noise
+# --------------------------------------------------------------------------------------------
+
+
+def observe(
+    noise: NoiseConfig | None,
+    noise_seed: int,
+    decision: int,
+    x: NDArray[np.float64],
+    y: NDArray[np.float64],
+    vx: NDArray[np.float64],
+    vy: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], ...]:
+    """Return the intruders' positions and velocities ``(x, y, vx, vy)`` as the ownship sees
+    them at ``decision`` of the scenario with ``noise_seed`` (the true ones without noise).
+
+    The draw is ``default_rng([noise_seed, decision])``: five normals per intruder (x, y, track,
+    speed, in that order), whatever their values, so the stream does not depend on the state.
+    """
+    x, y, vx, vy = (np.asarray(a, dtype=np.float64) for a in (x, y, vx, vy))
+    if noise is None:
+        return x, y, vx, vy
+    z = np.random.default_rng([noise_seed, decision]).standard_normal((x.shape[0], 4))
+    speed = np.hypot(vx, vy) * np.maximum(1.0 + noise.speed_sigma_frac * z[:, 3], 0.0)
+    track = np.arctan2(vy, vx) + math.radians(noise.track_sigma_deg) * z[:, 2]
+    return (
+        x + noise.position_sigma_px * z[:, 0],
+        y + noise.position_sigma_px * z[:, 1],
+        speed * np.cos(track),
+        speed * np.sin(track),
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# Sets: generator and Parquet storage
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class TrafficFields:
+    """One scenario's fields of its traffic kind (per intruder, and its noise seed)."""
+
+    manoeuvre_step: NDArray[np.float64]
+    turn_deg: NDArray[np.float64]
+    speed_factor: NDArray[np.float64]
+    noise_seed: int
+
+
+@dataclass(frozen=True)
+class TrafficSet:
+    """A batch of scenarios of one traffic kind: a 2-D set, its kind's fields (``N x M``, the
+    noise seeds ``N``) and the kind's parameters."""
+
+    horizontal: ScenarioSet
+    config: TrafficConfig
+    intruder_manoeuvre_step: NDArray[np.float64]
+    intruder_turn_deg: NDArray[np.float64]
+    intruder_speed_factor: NDArray[np.float64]
+    noise_seed: NDArray[np.int64]
+
+    def __len__(self) -> int:
+        return len(self.horizontal)
+
+    @property
+    def n_intruders(self) -> int:
+        """Return the number of intruders per scenario."""
+        return self.horizontal.n_intruders
+
+    def __getitem__(self, i: int) -> tuple[Scenario, TrafficFields]:
+        fields = TrafficFields(
+            self.intruder_manoeuvre_step[i].copy(),
+            self.intruder_turn_deg[i].copy(),
+            self.intruder_speed_factor[i].copy(),
+            int(self.noise_seed[i]),
+        )
+        return self.horizontal[i], fields
+
+
+_LIST_COLUMNS = ("intruder_manoeuvre_step", "intruder_turn_deg", "intruder_speed_factor")
+
+
+def _manoeuvre_windows(s: ScenarioSet, world: WorldConfig) -> tuple[NDArray, NDArray]:
+    """Return each intruder's window for a manoeuvre: from its spawn step to the first of its
+    straight exit and the ownship's nominal arrival (its spawn step when that is empty)."""
+    spawn = s.intruder_spawn.astype(np.float64)
+    _, t_nom = nominal_flight(
+        s.own_x, s.own_y, s.target_x, s.target_y, s.own_speed, world.target_radius_px
+    )
+    end = np.minimum(intruder_exit_step(s, world), t_nom[:, None])
+    return spawn, np.maximum(end, spawn)
+
+
+def generate_traffic(
+    n_scenarios: int,
+    n_intruders: int,
+    seed: int,
+    traffic: TrafficConfig,
+    config: ScenarioConfig | None = None,
+    world: WorldConfig | None = None,
+) -> TrafficSet:
+    """Return ``n_scenarios`` scenarios of ``traffic.kind`` drawn reproducibly from ``seed``.
+
+    The 2-D part is :func:`~cdr.sim.scenarios.generate_scenarios` of the same arguments, byte
+    for byte; the kind's fields come from a stream of their own (the module docstring). Only
+    ``manoeuvring`` draws manoeuvres; every kind draws its noise seeds.
+    """
+    world = world or WorldConfig()
+    horizontal = generate_scenarios(n_scenarios, n_intruders, seed, config=config, world=world)
+    rng = np.random.default_rng(np.random.SeedSequence([seed, _TRAFFIC_STREAM]))
+    n, m = n_scenarios, n_intruders
+    mc = traffic.manoeuvres
+    manoeuvres = rng.random((n, m)) < mc.share
+    turns = rng.random((n, m)) < mc.p_turn
+    side = np.where(rng.random((n, m)) < 0.5, -1.0, 1.0)
+    turn = side * rng.uniform(mc.turn_min_deg, mc.turn_max_deg, (n, m))
+    change = side * rng.uniform(mc.speed_change_min_frac, mc.speed_change_max_frac, (n, m))
+    lo, hi = _manoeuvre_windows(horizontal, world)
+    step = np.floor(lo + rng.random((n, m)) * (hi - lo))
+    noise_seed = rng.integers(0, 2**62, n, dtype=np.int64)
+    if traffic.kind != "manoeuvring":
+        manoeuvres = np.zeros((n, m), dtype=bool)
+    return TrafficSet(
+        horizontal=horizontal,
+        config=traffic,
+        intruder_manoeuvre_step=np.where(manoeuvres, step, 0.0),
+        intruder_turn_deg=np.round(np.where(manoeuvres & turns, turn, 0.0), _DECIMALS),
+        intruder_speed_factor=np.round(np.where(manoeuvres & ~turns, 1.0 + change, 1.0), _DECIMALS),
+        noise_seed=noise_seed,
+    )
+
+
+def write_traffic_set(s: TrafficSet, path: str | Path, info: dict | None = None) -> Path:
+    """Write ``s`` to a Parquet file atomically: the 2-D columns as
+    :func:`~cdr.sim.scenarios.write_scenarios` writes them, the kind's beside them."""
+    path = Path(path)
+    m = s.n_intruders
+    with atomic_path(path) as tmp:
+        write_scenarios(s.horizontal, tmp, info={**(info or {}), "traffic": s.config.kind})
+        table = pq.read_table(tmp)
+        table = table.append_column(
+            pa.field("noise_seed", pa.int64(), nullable=False),
+            pa.array(s.noise_seed, type=pa.int64()),
+        )
+        for name in _LIST_COLUMNS:
+            flat = pa.array(np.ascontiguousarray(getattr(s, name)).reshape(-1), pa.float64())
+            column = pa.FixedSizeListArray.from_arrays(flat, m).cast(pa.list_(pa.float64()))
+            table = table.append_column(
+                pa.field(name, pa.list_(pa.float64()), nullable=False), column
+            )
+        meta = dict(table.schema.metadata or {})
+        meta[_META_TRAFFIC] = json.dumps(
+            {"version": TRAFFIC_SCHEMA_VERSION, "config": s.config.model_dump(mode="json")},
+            sort_keys=True,
+        ).encode()
+        pq.write_table(table.replace_schema_metadata(meta), tmp, compression="zstd")
+    return path
+
+
+def load_traffic_set(path: str | Path, world: WorldConfig | None = None) -> TrafficSet:
+    """Return the validated traffic set stored at ``path``, with the kind it was drawn for.
+
+    The 2-D part is validated as :func:`~cdr.sim.scenarios.load_scenarios` does. Refused, with
+    :class:`~cdr.sim.scenarios.ScenarioFileError` naming the file and the problem: a file of
+    the straight 2-D sets (no traffic metadata), another schema version, a kind's parameters
+    this cdr cannot read, a missing, mistyped or ragged column, a value that is not finite, a
+    speed factor that is not positive and a manoeuvre before its intruder's spawn step.
+    """
+    path = Path(path)
+    horizontal = load_scenarios(path, world)
+    table = pq.read_table(path)
+    meta = table.schema.metadata or {}
+    if _META_TRAFFIC not in meta:
+        raise ScenarioFileError(
+            f"{path}: a scenario file without a traffic kind (no {_META_TRAFFIC.decode()} "
+            "metadata): the traffic kinds' sets are written by cdr.sim.traffic, in "
+            "data/scenarios_traffic/<kind>/"
+        )
+    stored = json.loads(meta[_META_TRAFFIC])
+    if stored.get("version") != TRAFFIC_SCHEMA_VERSION:
+        raise ScenarioFileError(
+            f"{path}: traffic schema version {stored.get('version')}, this cdr reads version "
+            f"{TRAFFIC_SCHEMA_VERSION}"
+        )
+    try:
+        config = TrafficConfig.model_validate(stored.get("config"))
+    except ValueError as err:
+        raise ScenarioFileError(f"{path}: unreadable traffic parameters ({err})") from None
+    n, m = len(horizontal), horizontal.n_intruders
+    arrays: dict[str, np.ndarray] = {}
+    for name in ("noise_seed", *_LIST_COLUMNS):
+        if name not in table.column_names:
+            raise ScenarioFileError(f"{path}: missing column {name!r}")
+        column = table.column(name).combine_chunks()
+        want = pa.int64() if name == "noise_seed" else pa.list_(pa.float64())
+        if column.type != want:
+            raise ScenarioFileError(
+                f"{path}: column {name!r} has type {column.type}, expected {want}"
+            )
+        if name == "noise_seed":
+            arrays[name] = column.to_numpy(zero_copy_only=False)
+            continue
+        if (column.value_lengths().to_numpy(zero_copy_only=False) != m).any():
+            raise ScenarioFileError(f"{path}: column {name!r} must hold {m} intruders per row")
+        values = column.flatten().to_numpy(zero_copy_only=False).reshape(n, m)
+        if not np.isfinite(values).all():
+            row = int(np.argwhere(~np.isfinite(values))[0][0])
+            raise ScenarioFileError(f"{path}: {name} is not finite in scenario {row}")
+        arrays[name] = values
+    if (arrays["intruder_speed_factor"] <= 0).any():
+        row = int(np.argwhere(arrays["intruder_speed_factor"] <= 0)[0][0])
+        raise ScenarioFileError(f"{path}: intruder_speed_factor is not positive in scenario {row}")
+    moves = (arrays["intruder_turn_deg"] != 0) | (arrays["intruder_speed_factor"] != 1)
+    early = moves & (arrays["intruder_manoeuvre_step"] < horizontal.intruder_spawn)
+    if early.any():
+        row, j = (int(v) for v in np.argwhere(early)[0])
+        raise ScenarioFileError(
+            f"{path}: intruder {j} of scenario {row} manoeuvres at step "
+            f"{arrays['intruder_manoeuvre_step'][row, j]:g}, before its spawn step "
+            f"{horizontal.intruder_spawn[row, j]}"
+        )
+    return TrafficSet(horizontal, config, **arrays)
+
+
+__all__ = [
+    "NOISE_LEVELS",
+    "TRAFFIC_KINDS",
+    "Leg",
+    "ManoeuvreConfig",
+    "NoiseConfig",
+    "TrafficConfig",
+    "TrafficFields",
+    "TrafficSet",
+    "TrafficTracks",
+    "generate_traffic",
+    "load_traffic_set",
+    "manoeuvre_legs",
+    "nominal_first_los",
+    "observe",
+    "traffic_tracks",
+    "write_traffic_set",
+]
