@@ -274,6 +274,15 @@ class TrafficTracks:
         active = [bool(s <= t <= g) for s, g in zip(self.spawn, self.exit, strict=True)]
         return xs, ys, active
 
+    def positions_at(self, times: NDArray[np.float64]) -> tuple[NDArray, NDArray, NDArray]:
+        """Return each intruder's ``(x, y)`` at each of ``times`` and whether it is on the
+        canvas: three ``(len(times), n_intruders)`` arrays, as
+        :func:`cdr.sim.env.intruder_tracks` gives for straight traffic."""
+        rows = [self.positions(float(t)) for t in np.asarray(times, dtype=np.float64)]
+        x, y, active = (np.array([r[k] for r in rows]) for k in range(3))
+        shape = (len(rows), self.n_intruders)
+        return x.reshape(shape), y.reshape(shape), active.reshape(shape).astype(bool)
+
     def velocities(self, t: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Return the intruders' velocities (px/step) at step ``t`` (the leg that starts at a
         bend counts from it)."""
@@ -445,14 +454,49 @@ class TrafficSet:
         """Return the number of intruders per scenario."""
         return self.horizontal.n_intruders
 
-    def __getitem__(self, i: int) -> tuple[Scenario, TrafficFields]:
+    def head(self, n: int) -> TrafficSet:
+        """Return the first ``n`` scenarios as a new set."""
+        return TrafficSet(
+            self.horizontal.head(n), self.config, *(getattr(self, k)[:n] for k in _FIELD_ARRAYS)
+        )
+
+    def __getitem__(self, i: int) -> TrafficScenario:
         fields = TrafficFields(
             self.intruder_manoeuvre_step[i].copy(),
             self.intruder_turn_deg[i].copy(),
             self.intruder_speed_factor[i].copy(),
             int(self.noise_seed[i]),
         )
-        return self.horizontal[i], fields
+        return TrafficScenario(self.horizontal[i], fields, self.config)
+
+
+@dataclass(frozen=True)
+class TrafficScenario:
+    """One episode's initial conditions in a traffic kind: the 2-D scenario, its kind's fields
+    and the kind's parameters (as the set stores them)."""
+
+    horizontal: Scenario
+    fields: TrafficFields
+    config: TrafficConfig
+
+    @property
+    def n_intruders(self) -> int:
+        """Return the number of intruders."""
+        return self.horizontal.n_intruders
+
+    @property
+    def manoeuvres(self) -> bool:
+        """Return whether any intruder manoeuvres (else every track is straight)."""
+        f = self.fields
+        return bool((f.turn_deg != 0).any() or (f.speed_factor != 1).any())
+
+
+_FIELD_ARRAYS = (
+    "intruder_manoeuvre_step",
+    "intruder_turn_deg",
+    "intruder_speed_factor",
+    "noise_seed",
+)
 
 
 _LIST_COLUMNS = ("intruder_manoeuvre_step", "intruder_turn_deg", "intruder_speed_factor")
@@ -608,6 +652,7 @@ __all__ = [
     "NoiseConfig",
     "TrafficConfig",
     "TrafficFields",
+    "TrafficScenario",
     "TrafficSet",
     "TrafficTracks",
     "generate_traffic",

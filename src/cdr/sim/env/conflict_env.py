@@ -49,6 +49,7 @@ from cdr.sim.scenarios_3d import (
     generate_scenarios_3d,
     nominal_conflicts_3d,
 )
+from cdr.sim.traffic import TrafficScenario, TrafficSet, nominal_first_los, observe, traffic_tracks
 
 #: Heading change of the turn actions, degrees (the paper's +-30 degrees).
 TURN_DEG = 30.0
@@ -122,6 +123,9 @@ OBSERVATIONS_3D: tuple[ObservationMode, ...] = ("image", "ssd", "ego_positions")
 _SPEED_TOL = 1e-9
 
 
+_Segment = tuple[float, float, float, float, float, float]
+
+
 @dataclass(frozen=True)
 class _DecisionEvents:
     """What happens during one decision: when it ends and why, and each intruder's window."""
@@ -131,9 +135,10 @@ class _DecisionEvents:
     collided: bool
     reached: bool
     left: bool
-    segments: list[tuple[float, float, float, float, float, float] | None]
-    """Per intruder ``(dx, dy, dvx, dvy, lo, hi)``: its relative track over the part
-    ``[lo, hi]`` of the decision when it is on the canvas; None when it is not."""
+    segments: list[list[_Segment]]
+    """Per intruder its pieces ``(dx, dy, dvx, dvy, lo, hi)``: its relative track over the
+    part ``[lo, hi]`` of the decision when it is on the canvas, one piece per straight leg it
+    flies (one for straight traffic); none when it is off the canvas."""
 
 
 class RewardTerms(dict):
@@ -203,7 +208,8 @@ class EpisodeAccounting3D(EpisodeAccounting):
 
 @dataclass(frozen=True)
 class Traffic:
-    """The true traffic picture at the current decision, for geometric policies such as MVP."""
+    """The traffic picture at the current decision, for geometric policies such as MVP: the
+    true one, or in a noisy traffic kind (:mod:`cdr.sim.traffic`) what the ownship sees."""
 
     own_x: float
     own_y: float
@@ -426,7 +432,7 @@ class ConflictEnv(gym.Env):
         observation: ObservationMode = "image",
         config: EnvConfig | dict | None = None,
         generator: ScenarioConfig | dict | None = None,
-        scenarios: ScenarioSet | ScenarioSet3D | None = None,
+        scenarios: ScenarioSet | ScenarioSet3D | TrafficSet | None = None,
         render_mode: str | None = None,
         vertical_generator: VerticalScenarioConfig | dict | None = None,
     ) -> None:
@@ -488,10 +494,13 @@ class ConflictEnv(gym.Env):
         self.action_space = spaces.Discrete(len(self._actions))
         self._pool: ScenarioSet | ScenarioSet3D | None = None
         self._pool_next = 0
-        self.scenario: Scenario | Scenario3D | None = None
+        self.scenario: Scenario | Scenario3D | TrafficScenario | None = None
+        self._legs = None
 
     def _check_dimensions(
-        self, observation: ObservationMode, scenarios: ScenarioSet | ScenarioSet3D | None
+        self,
+        observation: ObservationMode,
+        scenarios: ScenarioSet | ScenarioSet3D | TrafficSet | None,
     ) -> None:
         """Refuse a scenario set, or an observation, of the other world's dimensions."""
         if self._vertical is None:
@@ -516,7 +525,7 @@ class ConflictEnv(gym.Env):
     # Episode start
     # ----------------------------------------------------------------------------------------
 
-    def _draw_scenario(self) -> Scenario:
+    def _draw_scenario(self) -> Scenario | Scenario3D | TrafficScenario:
         if self.scenarios is not None:
             return self.scenarios[int(self.np_random.integers(len(self.scenarios)))]
         if self._pool is None or self._pool_next >= len(self._pool):
@@ -551,15 +560,13 @@ class ConflictEnv(gym.Env):
             # A new seed restarts the generated traffic too, so reset(seed=s) replays exactly.
             self._pool = None
         given = (options or {}).get("scenario")
-        kind = Scenario if self._vertical is None else Scenario3D
+        kinds = (Scenario, TrafficScenario) if self._vertical is None else (Scenario3D,)
         if given is None:
             given = self._draw_scenario()
-        elif not isinstance(given, kind):
-            raise TypeError(
-                f"options['scenario'] must be a {kind.__module__}.{kind.__name__}, got "
-                f"{type(given)}"
-            )
-        s = given if self._vertical is None else given.horizontal
+        elif not isinstance(given, kinds):
+            names = " or ".join(f"{k.__module__}.{k.__name__}" for k in kinds)
+            raise TypeError(f"options['scenario'] must be a {names}, got {type(given)}")
+        s = given if isinstance(given, Scenario) else given.horizontal
         if s.n_intruders != self.n_intruders:
             raise ValueError(
                 f"options['scenario'] has {s.n_intruders} intruders, the environment has "
@@ -580,7 +587,18 @@ class ConflictEnv(gym.Env):
         self._ix0 = s.intruder_x - self._ivx * self._spawn
         self._iy0 = s.intruder_y - self._ivy * self._spawn
         self._exit = intruder_exit_step(s, world)
-        if self._vertical is None:
+        # A traffic kind (cdr.sim.traffic): the tracks when an intruder manoeuvres (else the
+        # straight ones below), and what the ownship sees of the intruders.
+        kind = given if isinstance(given, TrafficScenario) else None
+        self._legs = None
+        self._noise = None if kind is None else kind.config.noise
+        self._noise_seed = 0 if kind is None else kind.fields.noise_seed
+        if kind is not None and kind.manoeuvres:
+            self._legs = traffic_tracks(s, kind.fields, kind.config, world)
+            self._exit = self._legs.exit
+            t_los = nominal_first_los(s, self._legs, world)
+            self._nominal_conflict, self._nominal_t_los = np.isfinite(t_los), t_los
+        elif self._vertical is None:
             nominal = nominal_encounters(_as_set(s), world)
             self._nominal_conflict = nominal.conflict[0]
             self._nominal_t_los = nominal.t_los[0]
@@ -628,7 +646,9 @@ class ConflictEnv(gym.Env):
             math.hypot(xi - self._x, yi - self._y) if on else math.inf
             for xi, yi, on in zip(ix, iy, seen, strict=True)
         ]
-        obs = self._obs.reset((self._x, self._y), self._target, ix, iy, active, self._motion())
+        self._seen = self._observed(ix, iy)
+        sx, sy = self._seen[:2]
+        obs = self._obs.reset((self._x, self._y), self._target, sx, sy, active, self._motion())
         return obs, {"nominal_conflicts": int(self._nominal_conflict.sum())}
 
     def _require_reset(self, method: str) -> None:
@@ -638,10 +658,13 @@ class ConflictEnv(gym.Env):
             )
 
     def traffic(self) -> Traffic:
-        """Return the true state (positions in px, velocities in px/step; in 3-D altitudes in
-        feet, vertical speeds in feet per step) at this decision."""
+        """Return the traffic picture at this decision (positions in px, velocities in px/step;
+        in 3-D altitudes in feet, vertical speeds in feet per step): the true state, or in a
+        noisy traffic kind what the ownship sees of the intruders
+        (:func:`cdr.sim.traffic.observe`)."""
         self._require_reset("traffic")
-        ix, iy, active = self._intruders_at(self._t)
+        _, _, active = self._intruders_at(self._t)
+        ix, iy, ivx, ivy = self._seen
         v = self._vertical
         vertical_state = (
             {}
@@ -665,8 +688,8 @@ class ConflictEnv(gym.Env):
             target_y=self._target[1],
             intruder_x=np.array(ix),
             intruder_y=np.array(iy),
-            intruder_vx=self._ivx.copy(),
-            intruder_vy=self._ivy.copy(),
+            intruder_vx=np.array(ivx),
+            intruder_vy=np.array(ivy),
             intruder_active=np.array(active, dtype=bool),
             **vertical_state,
         )
@@ -694,7 +717,7 @@ class ConflictEnv(gym.Env):
         in 3-D also the vertical state relative to the ownship."""
         v = self._vertical
         if v is None:
-            return Motion(self._heading, self._speed, self._ivx, self._ivy)
+            return Motion(self._heading, self._speed, self._seen[2], self._seen[3])
         return Motion(
             self._heading,
             self._speed,
@@ -709,10 +732,21 @@ class ConflictEnv(gym.Env):
 
     def _intruders_at(self, t: float) -> tuple[list[float], list[float], list[bool]]:
         """Return the intruders' positions at step ``t`` and whether each is on the canvas."""
+        if self._legs is not None:
+            return self._legs.positions(t)
         ix = [x0 + vx * t for x0, _, vx, _, _, _ in self._tracks]
         iy = [y0 + vy * t for _, y0, _, vy, _, _ in self._tracks]
         active = [spawn <= t <= gone for _, _, _, _, spawn, gone in self._tracks]
         return ix, iy, active
+
+    def _observed(self, ix: list[float], iy: list[float]) -> tuple[Any, Any, Any, Any]:
+        """Return the intruders' positions and velocities as the ownship sees them now: the
+        true ones (the same objects, in the straight and exactly seen world), or with the
+        traffic kind's noise for this decision."""
+        ivx, ivy = (self._ivx, self._ivy) if self._legs is None else self._legs.velocities(self._t)
+        if self._noise is None:
+            return ix, iy, ivx, ivy
+        return observe(self._noise, self._noise_seed, self._decisions, ix, iy, ivx, ivy)
 
     # ----------------------------------------------------------------------------------------
     # Dynamics
@@ -727,13 +761,15 @@ class ConflictEnv(gym.Env):
         self._advance(vx, vy, events.t_end)
         ix, iy, active = self._intruders_at(self._t)
         terms = self._reward_terms(events, d_flown, new_los, (x, y), ix, iy, active)
+        self._seen = self._observed(ix, iy)
         reward = sum(terms.values())
         self._return += reward
         for k, v in terms.items():
             self._term_sums[k] += v
         terminated = events.collided or events.reached or events.left
         truncated = not terminated and self._decisions >= self._max_decisions
-        obs = self._obs.step((self._x, self._y), self._target, ix, iy, active, self._motion())
+        sx, sy = self._seen[:2]
+        obs = self._obs.step((self._x, self._y), self._target, sx, sy, active, self._motion())
         info: dict[str, Any] = {"reward_terms": terms}
         if terminated or truncated:
             metrics = self.accounting(events.reached, events.collided, events.left, truncated)
@@ -787,18 +823,25 @@ class ConflictEnv(gym.Env):
         t_exit = _exit_time(x, y, vx, vy, self._W, self._H, T)
 
         # Intruders: separation d(tau) = (p_i(t0) - p_own(t0)) + (v_i - v_own) tau over the
-        # part [lo, hi] of the decision during which the intruder is on the canvas.
-        segments: list[tuple[float, float, float, float, float, float] | None] = []
+        # part [lo, hi] of the decision during which the intruder is on the canvas; one such
+        # piece per straight leg a manoeuvring intruder flies in the decision.
+        segments: list[list[_Segment]] = []
         t_collision = math.inf
-        for x0, y0, ivx, ivy, spawn, gone in self._tracks:
+        if self._legs is not None:
+            for i in range(self.n_intruders):
+                pieces = self._legs.segments(i, t0, x, y, vx, vy, T)
+                segments.append(pieces)
+                for piece in pieces:
+                    t_collision = min(t_collision, _entry_time(*piece[:4], self._r_col, *piece[4:]))
+        for x0, y0, ivx, ivy, spawn, gone in self._tracks if self._legs is None else ():
             lo = max(spawn - t0, 0.0)
             hi = min(gone - t0, T)
             if hi < lo:
-                segments.append(None)
+                segments.append([])
                 continue
             dx, dy = x0 + ivx * t0 - x, y0 + ivy * t0 - y
             dvx, dvy = ivx - vx, ivy - vy
-            segments.append((dx, dy, dvx, dvy, lo, hi))
+            segments.append([(dx, dy, dvx, dvy, lo, hi)])
             t_collision = min(t_collision, _entry_time(dx, dy, dvx, dvy, self._r_col, lo, hi))
 
         if self._vertical is not None:  # a collision needs both collision minima broken
@@ -818,12 +861,13 @@ class ConflictEnv(gym.Env):
         if self._vertical is not None:  # only the time inside the vertical band counts
             rows = _segment_rows(events.segments, events.t_end)
             in_band = self._vertical.distance_in_band(self._t, rows).tolist()
-        for i, seg in enumerate(events.segments):
-            if seg is None or seg[4] > events.t_end:
+        t_end = events.t_end
+        for i, pieces in enumerate(events.segments):
+            flown = [p for p in pieces if p[4] <= t_end]
+            if not flown:
                 continue
-            dx, dy, dvx, dvy, lo, hi = seg
             d = d_flown[i] = (
-                _min_distance(dx, dy, dvx, dvy, lo, min(hi, events.t_end))
+                min(_min_distance(*p[:5], min(p[5], t_end)) for p in flown)
                 if in_band is None
                 else in_band[i]
             )
@@ -951,7 +995,11 @@ class ConflictEnv(gym.Env):
             return None
         self._require_reset("render")
         own = np.array(self.trajectory, dtype=np.float64)
-        ix, iy, active = intruder_tracks(self._horizontal, self.cfg.world, own[:, 0])
+        ix, iy, active = (
+            intruder_tracks(self._horizontal, self.cfg.world, own[:, 0])
+            if self._legs is None
+            else self._legs.positions_at(own[:, 0])
+        )
         return render_frame(
             self.cfg.world, self._target, own[:, 1:], np.stack([ix, iy], axis=-1), active
         )
@@ -1037,13 +1085,11 @@ def _observation_3d(
     return EgoPositionObservation(obs, world, n_intruders, vertical)
 
 
-def _segment_rows(
-    segments: list[tuple[float, float, float, float, float, float] | None],
-    t_end: float = math.inf,
-) -> np.ndarray:
-    """Return a decision's segments as ``M x 6`` rows cut at ``t_end``; an empty window
-    (``lo > hi``) for an intruder off the canvas."""
-    rows = [_EMPTY_SEGMENT if seg is None else (*seg[:5], min(seg[5], t_end)) for seg in segments]
+def _segment_rows(segments: list[list[_Segment]], t_end: float = math.inf) -> np.ndarray:
+    """Return a decision's segments (one straight piece per intruder: the 3-D world's traffic
+    does not manoeuvre) as ``M x 6`` rows cut at ``t_end``; an empty window (``lo > hi``) for
+    an intruder off the canvas."""
+    rows = [(*seg[0][:5], min(seg[0][5], t_end)) if seg else _EMPTY_SEGMENT for seg in segments]
     return np.array(rows, dtype=np.float64).reshape(len(segments), 6)
 
 
