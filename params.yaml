@@ -84,6 +84,24 @@ generate:                     # the datasets: one Parquet file per split and int
     val: {count: 200, seed: 2000}
     test: {count: 1000, seed: 3000}
 
+traffic:                      # traffic that does not fly straight (issue 25; cdr.sim.traffic's
+                              # docstring has the sources): test sets of the test split's traffic
+  out_dir: data/scenarios_traffic
+  kinds: [manoeuvring, adsb, radar]
+  intruders: [1, 4, 8]
+  manoeuvres:                 # 8 px per NM and 2.5 s per step (docs/vertical.md)
+    share: 0.3                # of the intruders manoeuvre once, within the ownship's flight
+    p_turn: 0.5               # a turn, else a speed change
+    turn_min_deg: 20.0
+    turn_max_deg: 90.0
+    turn_rate_deg_per_s: 3.0  # ICAO's standard rate (rate one)
+    speed_change_min_frac: 0.1
+    speed_change_max_frac: 0.3
+    acceleration_kt_per_s: 1.0  # BlueSky's default horizontal acceleration
+  noise:                      # on what the ownship sees (agents and baselines), 1 sigma
+    adsb: {position_sigma_px: 0.2, track_sigma_deg: 1.0, speed_sigma_frac: 0.01}
+    radar: {position_sigma_px: 2.0, track_sigma_deg: 5.0, speed_sigma_frac: 0.05}
+
 agent:                        # DQN hyperparameters: the `paper` preset (Table 1 where it has them)
   learning_rate: 0.025        # Table 1
   gamma: 0.95                 # Table 1

@@ -33,6 +33,7 @@ stages:
         - ../src/cdr/sim/geometry.py
         - ../src/cdr/sim/scenarios.py
         - ../src/cdr/sim/scenarios_3d.py
+        - ../src/cdr/sim/traffic.py
         - ../src/cdr/sim/vertical.py
         - ../src/cdr/study/__init__.py
         - ../src/cdr/study/ablation.py
@@ -78,6 +79,7 @@ stages:
         - ../src/cdr/sim/geometry.py
         - ../src/cdr/sim/scenarios.py
         - ../src/cdr/sim/scenarios_3d.py
+        - ../src/cdr/sim/traffic.py
         - ../src/cdr/sim/vertical.py
         - ../src/cdr/study/__init__.py
         - ../src/cdr/study/ablation.py
@@ -116,6 +118,7 @@ stages:
       - ../src/cdr/sim/geometry.py
       - ../src/cdr/sim/scenarios.py
       - ../src/cdr/sim/scenarios_3d.py
+      - ../src/cdr/sim/traffic.py
       - ../src/cdr/sim/vertical.py
       - ../src/cdr/study/__init__.py
       - ../src/cdr/study/ablation.py
@@ -155,6 +158,7 @@ stages:
       - ../src/cdr/sim/geometry.py
       - ../src/cdr/sim/scenarios.py
       - ../src/cdr/sim/scenarios_3d.py
+      - ../src/cdr/sim/traffic.py
       - ../src/cdr/sim/vertical.py
       - ../src/cdr/study/__init__.py
       - ../src/cdr/study/ablation.py
@@ -192,6 +196,7 @@ stages:
       - ../src/cdr/sim/geometry.py
       - ../src/cdr/sim/scenarios.py
       - ../src/cdr/sim/scenarios_3d.py
+      - ../src/cdr/sim/traffic.py
       - ../src/cdr/sim/vertical.py
       - ../src/cdr/study/__init__.py
       - ../src/cdr/study/ablation.py
@@ -235,6 +240,7 @@ stages:
       - ../src/cdr/sim/geometry.py
       - ../src/cdr/sim/scenarios.py
       - ../src/cdr/sim/scenarios_3d.py
+      - ../src/cdr/sim/traffic.py
       - ../src/cdr/sim/vertical.py
       - ../src/cdr/study/__init__.py
       - ../src/cdr/study/ablation.py
@@ -278,6 +284,7 @@ stages:
       - ../src/cdr/sim/geometry.py
       - ../src/cdr/sim/scenarios.py
       - ../src/cdr/sim/scenarios_3d.py
+      - ../src/cdr/sim/traffic.py
       - ../src/cdr/sim/vertical.py
       - ../src/cdr/study/__init__.py
       - ../src/cdr/study/ablation.py

@@ -3,6 +3,7 @@ exactly, and noise on what the ownship sees but not on what happens (issue 25, p
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -11,15 +12,9 @@ from gymnasium.utils.env_checker import check_env
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from cdr.common.config import WorldConfig
+from cdr.common.config import ManoeuvreConfig, TrafficConfig, TrafficSetsConfig, WorldConfig
 from cdr.sim.env.conflict_env import ConflictEnv
-from cdr.sim.traffic import (
-    ManoeuvreConfig,
-    TrafficConfig,
-    TrafficScenario,
-    generate_traffic,
-    traffic_tracks,
-)
+from cdr.sim.traffic import TrafficScenario, generate_traffic, traffic_tracks
 
 WORLD = WorldConfig()
 ALL_MANOEUVRE = TrafficConfig(kind="manoeuvring", manoeuvres=ManoeuvreConfig(share=1.0))
@@ -88,7 +83,7 @@ def _brute_min_separation(env, tracks, n=20):
     """Return the smallest separation over the flown episode, sampled n times per decision."""
     own = np.array(env.trajectory)
     best = math.inf
-    for (t0, x0, y0), (t1, x1, y1) in zip(own[:-1], own[1:], strict=True):
+    for (t0, x0, y0), (t1, x1, y1) in itertools.pairwise(own):
         for u in np.linspace(0.0, 1.0, n + 1):
             t = t0 + u * (t1 - t0)
             ix, iy, active = tracks.positions(t)
@@ -121,7 +116,7 @@ def test_separation_over_manoeuvres_is_exact_against_a_sampler(seed, policy):
 
 def test_noise_changes_what_is_seen_and_not_what_happens():
     straight = generate_traffic(8, 2, 8, TrafficConfig(kind="straight"))
-    radar = generate_traffic(8, 2, 8, TrafficConfig(kind="radar"))
+    radar = generate_traffic(8, 2, 8, TrafficSetsConfig().of_kind("radar"))
     env = ConflictEnv(n_intruders=2, observation="ego_positions")
     errors = []
     for i in range(8):
@@ -132,10 +127,10 @@ def test_noise_changes_what_is_seen_and_not_what_happens():
         assert any(not np.array_equal(oa, ob) for (oa, _), (ob, _) in zip(a, b, strict=True))
         for p, q in zip(pa, pb, strict=True):
             errors.extend((q.intruder_x - p.intruder_x)[p.intruder_active].tolist())
-        again, _, pc = _fly(env, radar[i], actions)  # frozen: a replay sees the same noise
+        again, _, _pc = _fly(env, radar[i], actions)  # frozen: a replay sees the same noise
         for (oa, _), (oc, _) in zip(b, again, strict=True):
             np.testing.assert_array_equal(oa, oc)
-    sigma = TrafficConfig(kind="radar").noise.position_sigma_px
+    sigma = TrafficSetsConfig().of_kind("radar").noise.position_sigma_px
     assert np.std(errors) == pytest.approx(sigma, rel=0.25)
 
 
@@ -145,14 +140,14 @@ def test_a_3d_world_refuses_a_traffic_kind():
     assert isinstance(scenario, TrafficScenario)
     env.reset(options={"scenario": scenario})
     env3 = ConflictEnv(n_intruders=1, observation="ego_positions", config={"vertical": {}})
-    with pytest.raises(TypeError, match="must be a cdr.sim.scenarios_3d.Scenario3D"):
+    with pytest.raises(TypeError, match=r"must be a cdr\.sim\.scenarios_3d\.Scenario3D"):
         env3.reset(options={"scenario": scenario})
 
 
 @pytest.mark.parametrize("kind", ["manoeuvring", "radar"])
 @pytest.mark.parametrize("observation", ["image", "ssd", "ego_positions"])
 def test_the_gymnasium_checker_passes_in_every_kind(kind, observation):
-    config = ALL_MANOEUVRE if kind == "manoeuvring" else TrafficConfig(kind=kind)
+    config = ALL_MANOEUVRE if kind == "manoeuvring" else TrafficSetsConfig().of_kind(kind)
     env = ConflictEnv(
         n_intruders=4, observation=observation, scenarios=generate_traffic(6, 4, 2, config)
     )

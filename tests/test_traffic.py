@@ -15,7 +15,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from test_scenarios import assert_sets_equal
 
-from cdr.common.config import WorldConfig
+from cdr.common.config import (
+    ManoeuvreConfig,
+    TrafficConfig,
+    TrafficSetsConfig,
+    WorldConfig,
+)
 from cdr.sim import geometry
 from cdr.sim.env.conflict_env import intruder_tracks
 from cdr.sim.scenarios import (
@@ -26,9 +31,6 @@ from cdr.sim.scenarios import (
     write_scenarios,
 )
 from cdr.sim.traffic import (
-    NOISE_LEVELS,
-    ManoeuvreConfig,
-    TrafficConfig,
     TrafficFields,
     generate_traffic,
     load_traffic_set,
@@ -41,6 +43,7 @@ from cdr.sim.traffic import (
 
 WORLD = WorldConfig()
 MC = ManoeuvreConfig()
+SETS = TrafficSetsConfig()
 
 
 def test_the_rates_at_the_documented_scale():
@@ -132,9 +135,8 @@ def _sampled(tracks, i, t0, x, y, vx, vy, horizon, n=4001):
 )
 def test_segments_give_the_exact_minimum_of_a_sampled_decision(seed, t0, heading):
     traffic = TrafficConfig(kind="manoeuvring", manoeuvres=ManoeuvreConfig(share=1.0))
-    ts = generate_traffic(1, 2, seed, traffic)
-    s, fields = ts[0]
-    tracks = traffic_tracks(s, fields, traffic, WORLD)
+    scenario = generate_traffic(1, 2, seed, traffic)[0]
+    tracks = traffic_tracks(scenario.horizontal, scenario.fields, traffic, WORLD)
     vx, vy = (float(v) * 2.5 for v in geometry.heading_vector(heading))
     x, y, horizon = 400.0, 300.0, 8.0
     for i in range(2):
@@ -166,7 +168,7 @@ def test_noise_is_frozen_per_scenario_and_decision_and_has_its_sigma():
     x = np.full(20000, 100.0)
     y = np.full(20000, 50.0)
     vx, vy = np.full(20000, 2.5), np.zeros(20000)
-    radar = NOISE_LEVELS["radar"]
+    radar = SETS.noise.radar
     a = observe(radar, 42, 3, x, y, vx, vy)
     b = observe(radar, 42, 3, x, y, vx, vy)
     c = observe(radar, 42, 4, x, y, vx, vy)
@@ -184,11 +186,14 @@ def test_noise_is_frozen_per_scenario_and_decision_and_has_its_sigma():
 
 
 def test_the_noise_levels_are_ordered_and_adsb_is_under_a_pixel():
-    adsb, radar = NOISE_LEVELS["adsb"], NOISE_LEVELS["radar"]
+    adsb, radar = SETS.noise.adsb, SETS.noise.radar
     assert adsb.position_sigma_px < 1.0 < radar.position_sigma_px
-    assert TrafficConfig(kind="adsb").noise == adsb
+    assert SETS.of_kind("adsb").noise == adsb
+    assert SETS.of_kind("manoeuvring").noise is None
     with pytest.raises(ValueError, match="'manoeuvring' is seen exactly"):
         TrafficConfig(kind="manoeuvring", noise=radar)
+    with pytest.raises(ValueError, match="'radar' is seen with noise: give its noise"):
+        TrafficConfig(kind="radar")
 
 
 def test_the_generator_keeps_the_2d_draw_and_draws_manoeuvres_in_their_window():
@@ -205,7 +210,7 @@ def test_the_generator_keeps_the_2d_draw_and_draws_manoeuvres_in_their_window():
     assert (ts.intruder_manoeuvre_step[moves] >= ts.horizontal.intruder_spawn[moves]).all()
     again = generate_traffic(2000, 2, 99, traffic)
     np.testing.assert_array_equal(again.intruder_turn_deg, ts.intruder_turn_deg)
-    noisy = generate_traffic(50, 2, 99, TrafficConfig(kind="radar"))
+    noisy = generate_traffic(50, 2, 99, SETS.of_kind("radar"))
     assert (noisy.intruder_turn_deg == 0).all() and (noisy.intruder_speed_factor == 1).all()
     assert len(set(noisy.noise_seed.tolist())) == 50
 

@@ -60,9 +60,17 @@ def generate(
         Path | None,
         typer.Option(help="Write one set here. Without it, write every set of params' generate."),
     ] = None,
+    traffic: Annotated[
+        bool,
+        typer.Option(
+            "--traffic",
+            help="Write the test sets of params' traffic kinds instead (cdr.sim.traffic).",
+        ),
+    ] = False,
 ) -> None:
     """Generate scenario datasets as Parquet: one set (--out), or all train/val/test sets; in a
-    3-D world (params' env.vertical) 3-D sets (docs/vertical.md)."""
+    3-D world (params' env.vertical) 3-D sets (docs/vertical.md); with --traffic the traffic
+    kinds' test sets (issue 25)."""
     import numpy as np
 
     from cdr.sim.scenarios import dataset_path, generate_set, nominal_encounters, split_seed
@@ -70,6 +78,11 @@ def generate(
 
     p = _params(params)
     world, gen = p.env.world, p.scenarios
+    if traffic:
+        if any(v is not None for v in (intruders, count, seed, out)):
+            _fail("--traffic writes every set of params' traffic: it takes no --out/--intruders")
+        _generate_traffic(p)
+        return
     if out is not None:
         if intruders is None or count is None or seed is None:
             _fail("--out needs --intruders, --count and --seed")
@@ -199,6 +212,29 @@ def train(
     )
 
 
+def _generate_traffic(p) -> None:
+    """Write every traffic kind's test sets (params' traffic), each from the test split's seed."""
+    from cdr.sim.scenarios import split_seed
+    from cdr.sim.traffic import generate_traffic_set, traffic_set_path
+
+    test = p.generate.splits["test"]
+    for kind in p.traffic.kinds:
+        for n in p.traffic.intruders:
+            path = traffic_set_path(p.traffic.out_dir, kind, n)
+            seed = split_seed(test.seed, n)
+            try:
+                written, s = generate_traffic_set(
+                    test.count, n, seed, path, p.traffic.of_kind(kind), p.scenarios, p.env.world
+                )
+            except ValueError as err:
+                _fail(str(err))
+            moved = ((s.intruder_turn_deg != 0) | (s.intruder_speed_factor != 1)).mean()
+            typer.echo(
+                f"{written}: {test.count} scenarios, {n} intruder(s), seed {seed}, {kind}: "
+                f"{moved:.1%} of the intruders manoeuvre"
+            )
+
+
 @app.command()
 def evaluate(
     policy: Annotated[
@@ -232,6 +268,13 @@ def evaluate(
         Path | None,
         typer.Option(help="With --all-tests: also write each set's showcase to DIR/test_<k>.json."),
     ] = None,
+    traffic: Annotated[
+        str | None,
+        typer.Option(
+            help="With --all-tests: the test sets of this traffic kind of params' traffic "
+            "(manoeuvring, adsb, radar) instead of the straight ones."
+        ),
+    ] = None,
     params: ParamsOption = Path("params.yaml"),
 ) -> None:
     """Fly a policy deterministically over the scenarios of a set; write its metrics.
@@ -245,7 +288,15 @@ def evaluate(
     p = _params(params)
     try:
         jobs = evaluation_jobs(
-            p, scenarios, out, episodes_csv, trajectory, all_tests, episodes_dir, trajectories_dir
+            p,
+            scenarios,
+            out,
+            episodes_csv,
+            trajectory,
+            all_tests,
+            episodes_dir,
+            trajectories_dir,
+            traffic,
         )
     except ValueError as err:
         _fail(str(err))

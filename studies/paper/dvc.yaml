@@ -54,6 +54,7 @@ stages:
       - ../../src/cdr/sim/geometry.py
       - ../../src/cdr/sim/scenarios.py
       - ../../src/cdr/sim/scenarios_3d.py
+      - ../../src/cdr/sim/traffic.py
       - ../../src/cdr/sim/vertical.py
     params:
       - ../../params.yaml:
@@ -135,6 +136,7 @@ stages:
       - ../../src/cdr/sim/geometry.py
       - ../../src/cdr/sim/scenarios.py
       - ../../src/cdr/sim/scenarios_3d.py
+      - ../../src/cdr/sim/traffic.py
       - ../../src/cdr/sim/vertical.py
     params:
       - ../../params.yaml:
@@ -183,6 +185,7 @@ stages:
       - ../../src/cdr/sim/geometry.py
       - ../../src/cdr/sim/scenarios.py
       - ../../src/cdr/sim/scenarios_3d.py
+      - ../../src/cdr/sim/traffic.py
       - ../../src/cdr/sim/vertical.py
     params:
       - ../../params.yaml:
@@ -266,6 +269,7 @@ stages:
       - ../../src/cdr/sim/geometry.py
       - ../../src/cdr/sim/scenarios.py
       - ../../src/cdr/sim/scenarios_3d.py
+      - ../../src/cdr/sim/traffic.py
       - ../../src/cdr/sim/vertical.py
     params:
       - ../../params.yaml:
@@ -314,6 +318,7 @@ stages:
       - ../../src/cdr/sim/geometry.py
       - ../../src/cdr/sim/scenarios.py
       - ../../src/cdr/sim/scenarios_3d.py
+      - ../../src/cdr/sim/traffic.py
       - ../../src/cdr/sim/vertical.py
     params:
       - ../../params.yaml:
@@ -397,6 +402,7 @@ stages:
       - ../../src/cdr/sim/geometry.py
       - ../../src/cdr/sim/scenarios.py
       - ../../src/cdr/sim/scenarios_3d.py
+      - ../../src/cdr/sim/traffic.py
       - ../../src/cdr/sim/vertical.py
     params:
       - ../../params.yaml:
@@ -453,6 +459,7 @@ stages:
       - ../../src/cdr/sim/geometry.py
       - ../../src/cdr/sim/scenarios.py
       - ../../src/cdr/sim/scenarios_3d.py
+      - ../../src/cdr/sim/traffic.py
       - ../../src/cdr/sim/vertical.py
     params:
       - ../../params.yaml:
@@ -491,6 +498,7 @@ stages:
         - ../../src/cdr/sim/geometry.py
         - ../../src/cdr/sim/scenarios.py
         - ../../src/cdr/sim/scenarios_3d.py
+        - ../../src/cdr/sim/traffic.py
         - ../../src/cdr/sim/vertical.py
         - ../../src/cdr/study/__init__.py
         - ../../src/cdr/study/plots.py
@@ -530,6 +538,7 @@ stages:
         - ../../src/cdr/sim/geometry.py
         - ../../src/cdr/sim/scenarios.py
         - ../../src/cdr/sim/scenarios_3d.py
+        - ../../src/cdr/sim/traffic.py
         - ../../src/cdr/sim/vertical.py
         - ../../src/cdr/study/__init__.py
         - ../../src/cdr/study/report/__init__.py

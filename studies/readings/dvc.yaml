@@ -42,6 +42,7 @@ stages:
         - ../../src/cdr/sim/geometry.py
         - ../../src/cdr/sim/scenarios.py
         - ../../src/cdr/sim/scenarios_3d.py
+        - ../../src/cdr/sim/traffic.py
         - ../../src/cdr/sim/vertical.py
       params:
         - ../../params.yaml:
@@ -125,6 +126,7 @@ stages:
         - ../../src/cdr/sim/geometry.py
         - ../../src/cdr/sim/scenarios.py
         - ../../src/cdr/sim/scenarios_3d.py
+        - ../../src/cdr/sim/traffic.py
         - ../../src/cdr/sim/vertical.py
       params:
         - ../../params.yaml:
@@ -165,6 +167,7 @@ stages:
       - ../../src/cdr/sim/geometry.py
       - ../../src/cdr/sim/scenarios.py
       - ../../src/cdr/sim/scenarios_3d.py
+      - ../../src/cdr/sim/traffic.py
       - ../../src/cdr/sim/vertical.py
       - ../../src/cdr/study/__init__.py
       - ../../src/cdr/study/readings.py

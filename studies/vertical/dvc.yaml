@@ -26,6 +26,7 @@ stages:
       - ../../src/cdr/sim/geometry.py
       - ../../src/cdr/sim/scenarios.py
       - ../../src/cdr/sim/scenarios_3d.py
+      - ../../src/cdr/sim/traffic.py
       - ../../src/cdr/sim/vertical.py
     params:
       - ../../params.yaml:
@@ -67,6 +68,7 @@ stages:
         - ../../src/cdr/sim/geometry.py
         - ../../src/cdr/sim/scenarios.py
         - ../../src/cdr/sim/scenarios_3d.py
+        - ../../src/cdr/sim/traffic.py
         - ../../src/cdr/sim/vertical.py
       params:
         - ../../params.yaml:
@@ -128,6 +130,7 @@ stages:
         - ../../src/cdr/sim/geometry.py
         - ../../src/cdr/sim/scenarios.py
         - ../../src/cdr/sim/scenarios_3d.py
+        - ../../src/cdr/sim/traffic.py
         - ../../src/cdr/sim/vertical.py
       params:
         - ../../params.yaml:
@@ -176,6 +179,7 @@ stages:
         - ../../src/cdr/sim/geometry.py
         - ../../src/cdr/sim/scenarios.py
         - ../../src/cdr/sim/scenarios_3d.py
+        - ../../src/cdr/sim/traffic.py
         - ../../src/cdr/sim/vertical.py
       params:
         - ../../params.yaml:
@@ -209,6 +213,7 @@ stages:
       - ../../src/cdr/sim/geometry.py
       - ../../src/cdr/sim/scenarios.py
       - ../../src/cdr/sim/scenarios_3d.py
+      - ../../src/cdr/sim/traffic.py
       - ../../src/cdr/sim/vertical.py
       - ../../src/cdr/study/__init__.py
       - ../../src/cdr/study/plots.py
@@ -243,6 +248,7 @@ stages:
       - ../../src/cdr/sim/geometry.py
       - ../../src/cdr/sim/scenarios.py
       - ../../src/cdr/sim/scenarios_3d.py
+      - ../../src/cdr/sim/traffic.py
       - ../../src/cdr/sim/vertical.py
       - ../../src/cdr/study/__init__.py
       - ../../src/cdr/study/report/__init__.py

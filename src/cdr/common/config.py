@@ -32,6 +32,12 @@ from cdr.common.names import MODELS, CnnArchitecture, ExplorationKind, Model
 #: The paper's CNN (figure 2: 8x8/4, 4x4/2, 3x3/1) needs at least this many pixels per side.
 MIN_IMAGE_SIZE = 36
 
+#: docs/vertical.md's scale, where a quantity has a physical unit: the 120-step look-ahead as
+#: BlueSky's 300 s, the 40 px separation minimum as BlueSky's 5 NM zone.
+SECONDS_PER_STEP = 2.5
+PX_PER_NM = 8.0
+_NM_PER_KT_S = 1.0 / 3600.0
+
 
 class StrictModel(BaseModel):
     """Base of every config section: unknown keys are errors, assignments are validated."""
@@ -230,7 +236,7 @@ class VerticalConfig(StrictModel):
     """
 
     seconds_per_step: float = Field(
-        2.5,
+        SECONDS_PER_STEP,
         gt=0,
         description=(
             "Seconds per simulation step: the 120-step look-ahead as BlueSky's 300 s default "
@@ -488,6 +494,129 @@ class GenerateConfig(StrictModel):
             for split in self.splits
             for n in (self.test_intruders if split == "test" else self.intruders)
         ]
+
+
+TrafficKind = Literal["straight", "manoeuvring", "adsb", "radar"]
+#: Traffic that does not fly straight, or is not seen exactly (issue 25; cdr.sim.traffic).
+TRAFFIC_KINDS: tuple[TrafficKind, ...] = ("straight", "manoeuvring", "adsb", "radar")
+NOISY_TRAFFIC_KINDS: tuple[TrafficKind, ...] = ("adsb", "radar")
+
+
+class ManoeuvreConfig(StrictModel):
+    """How intruders manoeuvre (the module docstring, "Manoeuvres")."""
+
+    share: float = Field(0.3, ge=0, le=1, description="Share of the intruders that manoeuvre.")
+    p_turn: float = Field(
+        0.5,
+        ge=0,
+        le=1,
+        description="A manoeuvre is a turn with this probability, else a speed change.",
+    )
+    turn_min_deg: float = Field(20.0, gt=0, description="Smallest turn (either side).")
+    turn_max_deg: float = Field(90.0, gt=0, le=180, description="Largest turn (either side).")
+    turn_rate_deg_per_s: float = Field(
+        3.0, gt=0, description="Turn rate: ICAO's standard rate (rate one), 3 deg/s."
+    )
+    speed_change_min_frac: float = Field(0.1, gt=0, description="Smallest speed change, relative.")
+    speed_change_max_frac: float = Field(
+        0.3, gt=0, lt=1, description="Largest speed change, relative (faster or slower)."
+    )
+    acceleration_kt_per_s: float = Field(
+        1.0, gt=0, description="Acceleration: BlueSky's default horizontal one (ax = 1 kt/s)."
+    )
+
+    @model_validator(mode="after")
+    def _ranges_ordered(self) -> ManoeuvreConfig:
+        for lo, hi in (
+            ("turn_min_deg", "turn_max_deg"),
+            ("speed_change_min_frac", "speed_change_max_frac"),
+        ):
+            if getattr(self, lo) > getattr(self, hi):
+                raise ValueError(
+                    f"{lo} ({getattr(self, lo)}) must not exceed {hi} ({getattr(self, hi)})"
+                )
+        return self
+
+    @property
+    def turn_deg_per_step(self) -> float:
+        """Return the turn rate in degrees per simulation step."""
+        return self.turn_rate_deg_per_s * SECONDS_PER_STEP
+
+    @property
+    def acceleration_px_per_step2(self) -> float:
+        """Return the acceleration in px/step per step."""
+        px_per_step_per_s = self.acceleration_kt_per_s * _NM_PER_KT_S * PX_PER_NM
+        return px_per_step_per_s * SECONDS_PER_STEP * SECONDS_PER_STEP
+
+
+class NoiseConfig(StrictModel):
+    """What the ownship's picture of an intruder is off by (the module docstring's table)."""
+
+    position_sigma_px: float = Field(ge=0, description="Position error per axis, px (1 sigma).")
+    track_sigma_deg: float = Field(ge=0, description="Track error, degrees (1 sigma).")
+    speed_sigma_frac: float = Field(ge=0, description="Ground speed error, relative (1 sigma).")
+
+
+class NoiseLevels(StrictModel):
+    """The two noise levels of cdr.sim.traffic (its docstring gives their sources)."""
+
+    adsb: NoiseConfig = Field(
+        default_factory=lambda: NoiseConfig(
+            position_sigma_px=0.2, track_sigma_deg=1.0, speed_sigma_frac=0.01
+        ),
+        description="ADS-B-like: 0.2 px (0.025 NM), 1 deg, 1% (DO-260B NACp 8, NACv 1).",
+    )
+    radar: NoiseConfig = Field(
+        default_factory=lambda: NoiseConfig(
+            position_sigma_px=2.0, track_sigma_deg=5.0, speed_sigma_frac=0.05
+        ),
+        description="Radar-like: 2 px (0.25 NM), 5 deg, 5% (this study's 'a few px and degrees').",
+    )
+
+
+class TrafficConfig(StrictModel):
+    """One traffic kind and its parameters, as a traffic set stores them."""
+
+    kind: TrafficKind = Field("straight", description="One of TRAFFIC_KINDS.")
+    manoeuvres: ManoeuvreConfig = Field(default_factory=ManoeuvreConfig)
+    noise: NoiseConfig | None = Field(
+        None, description="What the ownship's picture is off by: the noisy kinds' only."
+    )
+
+    @model_validator(mode="after")
+    def _noise_of_kind(self) -> TrafficConfig:
+        noisy = self.kind in NOISY_TRAFFIC_KINDS
+        if noisy and self.noise is None:
+            raise ValueError(f"traffic kind {self.kind!r} is seen with noise: give its noise")
+        if not noisy and self.noise is not None:
+            raise ValueError(f"traffic kind {self.kind!r} is seen exactly: it takes no noise")
+        return self
+
+
+class TrafficSetsConfig(StrictModel):
+    """The ``traffic`` section: the test sets of the traffic kinds (issue 25, cdr.sim.traffic).
+
+    Each kind's sets fly the test split's traffic (``generate.splits.test``: the same seeds and
+    counts, so the same 2-D scenarios, byte for byte) with the kind's fields drawn beside it:
+    a kind differs from the straight test set only in what the kind changes.
+    """
+
+    out_dir: str = Field(
+        "data/scenarios_traffic", description="Where the sets go: <out_dir>/<kind>/test_<n>."
+    )
+    kinds: list[Literal["manoeuvring", "adsb", "radar"]] = Field(
+        ["manoeuvring", "adsb", "radar"], min_length=1, description="The kinds with test sets."
+    )
+    intruders: list[PositiveInt] = Field(
+        [1, 4, 8], min_length=1, description="Intruder counts of the kinds' test sets."
+    )
+    manoeuvres: ManoeuvreConfig = Field(default_factory=ManoeuvreConfig)
+    noise: NoiseLevels = Field(default_factory=NoiseLevels)
+
+    def of_kind(self, kind: TrafficKind) -> TrafficConfig:
+        """Return the parameters of ``kind`` as its sets store them."""
+        noise = getattr(self.noise, kind) if kind in NOISY_TRAFFIC_KINDS else None
+        return TrafficConfig(kind=kind, manoeuvres=self.manoeuvres, noise=noise)
 
 
 class AgentConfig(StrictModel):
@@ -1104,6 +1233,7 @@ class Params(StrictModel):
         description="The vertical fields of the 3-D traffic (issue 24; read only by 3-D sets).",
     )
     generate: GenerateConfig = Field(default_factory=GenerateConfig)
+    traffic: TrafficSetsConfig = Field(default_factory=TrafficSetsConfig)
     agent: AgentConfig = Field(default_factory=AgentConfig)
     train: TrainConfig = Field(default_factory=TrainConfig)
     evaluate: EvaluateConfig = Field(default_factory=EvaluateConfig)

@@ -79,6 +79,7 @@ from cdr.sim.baselines import Baseline
 from cdr.sim.env import ConflictEnv, EpisodeAccounting, EpisodeAccounting3D, action_index
 from cdr.sim.scenarios import ScenarioSet, nominal_encounters
 from cdr.sim.scenarios_3d import Scenario3D, ScenarioSet3D, nominal_conflicts_3d
+from cdr.sim.traffic import TrafficSet
 
 #: The columns of :func:`run_episodes`' table, in order.
 EPISODE_COLUMNS = ("scenario_id", *(f.name for f in fields(EpisodeAccounting)))
@@ -481,29 +482,49 @@ def evaluation_jobs(
     all_tests: Path | None = None,
     episodes_dir: Path | None = None,
     trajectories_dir: Path | None = None,
+    traffic: str | None = None,
 ) -> list[EvaluationJob]:
     """Return the sets ``cdr evaluate`` flies: one (``scenarios`` to ``out``), or every test set.
 
     With ``all_tests`` (a folder), every test set of ``generate.test_intruders``: ``test_<k>``
     to ``all_tests/test_<k>.json``, its episodes to ``episodes_dir/test_<k>.csv`` and its
-    showcase to ``trajectories_dir/test_<k>.json`` where those are given. ValueError for a
-    combination that mixes the two forms or lacks a path.
+    showcase to ``trajectories_dir/test_<k>.json`` where those are given; with ``traffic`` (a
+    kind of ``params.traffic.kinds``) that kind's test sets of ``traffic.intruders`` instead.
+    ValueError for a combination that mixes the two forms or lacks a path, and for a kind
+    params do not have.
     """
     from cdr.sim.scenarios import dataset_path
+    from cdr.sim.traffic import traffic_set_path
 
+    if traffic is not None:
+        if all_tests is None:
+            raise ValueError("--traffic KIND goes with --all-tests DIR")
+        if traffic not in params.traffic.kinds:
+            raise ValueError(
+                f"unknown traffic kind {traffic!r}: params' traffic.kinds are "
+                f"{params.traffic.kinds}"
+            )
+        if trajectories_dir is not None:
+            raise ValueError(
+                "--trajectories-dir is not drawn for a traffic kind yet (the figures draw "
+                "straight tracks)"
+            )
     if all_tests is not None:
         if any(v is not None for v in (scenarios, out, episodes_csv, trajectory)):
             raise ValueError(
                 "--all-tests DIR replaces --scenarios, --out, --episodes-csv and --trajectory"
             )
+        counts = params.generate.test_intruders if traffic is None else params.traffic.intruders
         return [
             EvaluationJob(
-                dataset_path(params.generate.out_dir, "test", k),
+                dataset_path(params.generate.out_dir, "test", k)
+                if traffic is None
+                else traffic_set_path(params.traffic.out_dir, traffic, k),
                 all_tests / f"test_{k}.json",
                 episodes_dir / f"test_{k}.csv" if episodes_dir else None,
                 trajectories_dir / f"test_{k}.json" if trajectories_dir else None,
             )
-            for k in params.generate.test_intruders
+            for k in counts
         ]
     if scenarios is None or out is None:
         raise ValueError("give --scenarios FILE and --out FILE.json, or --all-tests DIR")
@@ -546,6 +567,12 @@ def evaluate_policy(
         raise ValueError(f"policy {policy!r} is a baseline and takes no --model")
     cfg = params.evaluate
     scenarios = load_scenario_set(scenarios_path, params.env)
+    kind = scenarios.config.kind if isinstance(scenarios, TrafficSet) else None
+    if kind is not None and trajectory_out is not None:
+        raise ValueError(
+            f"{scenarios_path}: a {kind} traffic set; its showcase is not recorded yet (the "
+            "figures draw straight tracks): evaluate it without --trajectory"
+        )
     if limit is not None and limit < len(scenarios):
         scenarios = scenarios.head(limit)
     if policy in MODELS:
@@ -574,6 +601,7 @@ def evaluate_policy(
         "model": str(model_path) if model_path else None,
         "train_intruders": trained.n_intruders if trained else None,
         "train_seed": trained.seed if trained else None,
+        **({} if kind is None else {"traffic": kind}),
     }
     tags = {k: str(v) for k, v in info.items() if v is not None and k != "scenarios"}
     with tracking.tracked_run(

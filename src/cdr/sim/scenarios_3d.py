@@ -55,7 +55,7 @@ from cdr.common.config import (
     VerticalScenarioConfig,
     WorldConfig,
 )
-from cdr.sim import geometry, vertical
+from cdr.sim import geometry, traffic, vertical
 from cdr.sim.scenarios import (
     Scenario,
     ScenarioFileError,
@@ -352,10 +352,13 @@ def generate_set_3d(
     return write_scenarios_3d(s, out, info=info), s
 
 
-def load_scenario_set(path: str | Path, env: EnvConfig) -> ScenarioSet | ScenarioSet3D:
-    """Return the stored set at ``path`` for the world of ``env``: a 2-D set in the 2-D world,
-    a 3-D one (:func:`load_scenarios_3d`) where ``env.vertical`` is set. Either refuses a file
-    of the other dimensions by name."""
+def load_scenario_set(
+    path: str | Path, env: EnvConfig
+) -> ScenarioSet | ScenarioSet3D | traffic.TrafficSet:
+    """Return the stored set at ``path`` for the world of ``env``: a 2-D set in the 2-D world
+    (a traffic kind's, :func:`cdr.sim.traffic.load_traffic_set`, where the file is one), a 3-D
+    one (:func:`load_scenarios_3d`) where ``env.vertical`` is set. Either refuses a file of the
+    other dimensions by name (a traffic kind's set is a 2-D file)."""
     if env.vertical is None:
         s = load_scenarios(path, env.world)
         meta = pq.read_schema(path).metadata or {}
@@ -364,7 +367,7 @@ def load_scenario_set(path: str | Path, env: EnvConfig) -> ScenarioSet | Scenari
                 f"{path}: a 3-D scenario file, but the world is 2-D: set env.vertical "
                 "(docs/vertical.md), or read the 2-D sets (data/scenarios/)"
             )
-        return s
+        return traffic.load_traffic_set(path, env.world) if traffic.has_traffic_kind(meta) else s
     return load_scenarios_3d(path, env.world)
 
 

@@ -16,8 +16,8 @@ The scale is docs/vertical.md's: **8 px per NM** (the 40 px separation minimum a
 5 NM zone) and **2.5 s per simulation step** (the 120-step look-ahead as BlueSky's 300 s), so
 the default 2.5 px/step is 450 kt.
 
-Manoeuvres (:class:`ManoeuvreConfig`)
--------------------------------------
+Manoeuvres (:class:`cdr.common.config.ManoeuvreConfig`)
+-------------------------------------------------------
 A share ``share`` (0.3) of the intruders manoeuvres once, at a step drawn uniformly in the part
 of its stay on the canvas that overlaps the ownship's nominal flight (so that the manoeuvre can
 matter). With probability ``p_turn`` (0.5) it turns by 20-90 degrees to either side at the
@@ -32,8 +32,8 @@ that every track is piecewise straight with its bends at whole steps. The enviro
 geometry (closest approach over a straight segment) then holds on every leg, and the events of a
 decision are found on the legs it spans (:meth:`TrafficTracks.segments`).
 
-Observation noise (:class:`NoiseConfig`)
-----------------------------------------
+Observation noise (:class:`cdr.common.config.NoiseConfig`)
+---------------------------------------------------------
 What the ownship sees of an intruder (its agent's observation and every baseline's traffic
 picture) is the true state plus independent Gaussian errors, drawn anew at each decision:
 position (per axis, ``position_sigma_px``), track (``track_sigma_deg``) and ground speed
@@ -64,7 +64,10 @@ of their own: per intruder ``intruder_manoeuvre_step``, ``intruder_turn_deg`` (0
 parameters are stored in the file (``cdr.traffic`` metadata) and read back with it, so a test set
 stays frozen when params.yaml changes. Sets go to a folder of their own
 (``data/scenarios_traffic/<kind>/``); a file of the straight 2-D sets asked for as a traffic set
-is refused by name (:func:`load_traffic_set`).
+is refused by name (:func:`load_traffic_set`). params.yaml's ``traffic`` section
+(:class:`cdr.common.config.TrafficSetsConfig`) holds every parameter above; its sets fly the
+test split's traffic (its seeds), so that a kind and the straight test set differ only in what
+the kind changes.
 """
 
 from __future__ import annotations
@@ -73,16 +76,20 @@ import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
 
 import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 from numpy.typing import NDArray
-from pydantic import Field, model_validator
 
 from cdr.common.atomic import atomic_path
-from cdr.common.config import ScenarioConfig, StrictModel, WorldConfig
+from cdr.common.config import (
+    ManoeuvreConfig,
+    NoiseConfig,
+    ScenarioConfig,
+    TrafficConfig,
+    WorldConfig,
+)
 from cdr.sim import geometry
 from cdr.sim.scenarios import (
     Scenario,
@@ -95,98 +102,11 @@ from cdr.sim.scenarios import (
     write_scenarios,
 )
 
-SECONDS_PER_STEP = 2.5
-"""docs/vertical.md's time scale (the 120-step look-ahead as BlueSky's 300 s)."""
-PX_PER_NM = 8.0
-"""docs/vertical.md's length scale (the 40 px separation minimum as BlueSky's 5 NM)."""
-_NM_PER_KT_S = 1.0 / 3600.0
-
-TrafficKind = Literal["straight", "manoeuvring", "adsb", "radar"]
-TRAFFIC_KINDS: tuple[TrafficKind, ...] = ("straight", "manoeuvring", "adsb", "radar")
 TRAFFIC_SCHEMA_VERSION = 1
 _META_TRAFFIC = b"cdr.traffic"
 #: Mixed into a set's seed for the kind's fields, so that the 2-D draw is the straight set's.
 _TRAFFIC_STREAM = 5
 _DECIMALS = 6
-
-
-class ManoeuvreConfig(StrictModel):
-    """How intruders manoeuvre (the module docstring, "Manoeuvres")."""
-
-    share: float = Field(0.3, ge=0, le=1, description="Share of the intruders that manoeuvre.")
-    p_turn: float = Field(
-        0.5,
-        ge=0,
-        le=1,
-        description="A manoeuvre is a turn with this probability, else a speed change.",
-    )
-    turn_min_deg: float = Field(20.0, gt=0, description="Smallest turn (either side).")
-    turn_max_deg: float = Field(90.0, gt=0, le=180, description="Largest turn (either side).")
-    turn_rate_deg_per_s: float = Field(
-        3.0, gt=0, description="Turn rate: ICAO's standard rate (rate one), 3 deg/s."
-    )
-    speed_change_min_frac: float = Field(0.1, gt=0, description="Smallest speed change, relative.")
-    speed_change_max_frac: float = Field(
-        0.3, gt=0, lt=1, description="Largest speed change, relative (faster or slower)."
-    )
-    acceleration_kt_per_s: float = Field(
-        1.0, gt=0, description="Acceleration: BlueSky's default horizontal one (ax = 1 kt/s)."
-    )
-
-    @model_validator(mode="after")
-    def _ranges_ordered(self) -> ManoeuvreConfig:
-        for lo, hi in (
-            ("turn_min_deg", "turn_max_deg"),
-            ("speed_change_min_frac", "speed_change_max_frac"),
-        ):
-            if getattr(self, lo) > getattr(self, hi):
-                raise ValueError(
-                    f"{lo} ({getattr(self, lo)}) must not exceed {hi} ({getattr(self, hi)})"
-                )
-        return self
-
-    @property
-    def turn_deg_per_step(self) -> float:
-        """Return the turn rate in degrees per simulation step."""
-        return self.turn_rate_deg_per_s * SECONDS_PER_STEP
-
-    @property
-    def acceleration_px_per_step2(self) -> float:
-        """Return the acceleration in px/step per step."""
-        px_per_step_per_s = self.acceleration_kt_per_s * _NM_PER_KT_S * PX_PER_NM
-        return px_per_step_per_s * SECONDS_PER_STEP * SECONDS_PER_STEP
-
-
-class NoiseConfig(StrictModel):
-    """What the ownship's picture of an intruder is off by (the module docstring's table)."""
-
-    position_sigma_px: float = Field(ge=0, description="Position error per axis, px (1 sigma).")
-    track_sigma_deg: float = Field(ge=0, description="Track error, degrees (1 sigma).")
-    speed_sigma_frac: float = Field(ge=0, description="Ground speed error, relative (1 sigma).")
-
-
-NOISE_LEVELS: dict[str, NoiseConfig] = {
-    "adsb": NoiseConfig(position_sigma_px=0.2, track_sigma_deg=1.0, speed_sigma_frac=0.01),
-    "radar": NoiseConfig(position_sigma_px=2.0, track_sigma_deg=5.0, speed_sigma_frac=0.05),
-}
-
-
-class TrafficConfig(StrictModel):
-    """A traffic kind and its parameters, as a traffic set stores them."""
-
-    kind: TrafficKind = Field("straight", description="One of TRAFFIC_KINDS.")
-    manoeuvres: ManoeuvreConfig = Field(default_factory=ManoeuvreConfig)
-    noise: NoiseConfig | None = Field(
-        None, description="The kind's noise: NOISE_LEVELS[kind] for adsb and radar, else none."
-    )
-
-    @model_validator(mode="after")
-    def _noise_of_kind(self) -> TrafficConfig:
-        if self.noise is None and self.kind in NOISE_LEVELS:
-            self.noise = NOISE_LEVELS[self.kind]
-        elif self.noise is not None and self.kind not in NOISE_LEVELS:
-            raise ValueError(f"traffic kind {self.kind!r} is seen exactly: it takes no noise")
-        return self
 
 
 # --------------------------------------------------------------------------------------------
@@ -513,6 +433,12 @@ def _manoeuvre_windows(s: ScenarioSet, world: WorldConfig) -> tuple[NDArray, NDA
     return spawn, np.maximum(end, spawn)
 
 
+def traffic_set_path(out_dir: str | Path, kind: str, n_intruders: int) -> Path:
+    """Return the path of ``kind``'s test set for ``n_intruders``:
+    ``<out>/<kind>/test_<n>.parquet``."""
+    return Path(out_dir) / kind / f"test_{n_intruders}.parquet"
+
+
 def generate_traffic(
     n_scenarios: int,
     n_intruders: int,
@@ -577,6 +503,31 @@ def write_traffic_set(s: TrafficSet, path: str | Path, info: dict | None = None)
         ).encode()
         pq.write_table(table.replace_schema_metadata(meta), tmp, compression="zstd")
     return path
+
+
+def generate_traffic_set(
+    n_scenarios: int,
+    n_intruders: int,
+    seed: int,
+    out: str | Path,
+    traffic: TrafficConfig,
+    config: ScenarioConfig,
+    world: WorldConfig,
+) -> tuple[Path, TrafficSet]:
+    """Generate one traffic set, write it atomically to ``out``; return the path and the set."""
+    s = generate_traffic(n_scenarios, n_intruders, seed, traffic, config, world)
+    info = {
+        "seed": seed,
+        "count": n_scenarios,
+        "generator": config.model_dump(mode="json"),
+        "world": world.model_dump(mode="json"),
+    }
+    return write_traffic_set(s, out, info=info), s
+
+
+def has_traffic_kind(metadata: dict[bytes, bytes]) -> bool:
+    """Return whether a Parquet schema's ``metadata`` is a traffic kind's set's."""
+    return _META_TRAFFIC in metadata
 
 
 def load_traffic_set(path: str | Path, world: WorldConfig | None = None) -> TrafficSet:
@@ -645,21 +596,19 @@ def load_traffic_set(path: str | Path, world: WorldConfig | None = None) -> Traf
 
 
 __all__ = [
-    "NOISE_LEVELS",
-    "TRAFFIC_KINDS",
     "Leg",
-    "ManoeuvreConfig",
-    "NoiseConfig",
-    "TrafficConfig",
     "TrafficFields",
     "TrafficScenario",
     "TrafficSet",
     "TrafficTracks",
     "generate_traffic",
+    "generate_traffic_set",
+    "has_traffic_kind",
     "load_traffic_set",
     "manoeuvre_legs",
     "nominal_first_los",
     "observe",
+    "traffic_set_path",
     "traffic_tracks",
     "write_traffic_set",
 ]
