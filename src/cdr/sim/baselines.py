@@ -75,6 +75,7 @@ def mvp_velocity_change(
     dvy: NDArray[np.float64],
     separation: float,
     margin_factor: float = 1.05,
+    erratum: bool = False,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Return the ownship's MVP velocity change ``(dvx_own, dvy_own)`` for each intruder (px/step).
 
@@ -90,6 +91,27 @@ def mvp_velocity_change(
     head-on geometry (``|d_cpa| <= HEAD_ON_FRACTION * separation``) the direction of ``d_cpa`` is
     undefined and, as in BlueSky, the line of sight rotated 90 degrees clockwise takes its place:
     the ownship then turns counter-clockwise (left).
+
+    ``erratum`` (off by default: the study's MVP, which the committed results were flown with)
+    applies the correction of BlueSky's ``MVP.MVP`` in ``bluesky/traffic/asas/mvp.py`` (its form
+    since October 2019; TUDelft-CNS-ATM/bluesky commits b0b409f and 856ffb9). Pushing the CPA
+    to ``R_m`` at the old tcpa does not keep the intruder out of the margin zone: the new
+    relative track runs from the current position through that point, so it cuts into the
+    circle of radius ``R_m`` (in the hand case of ``tests/test_baselines.py`` the new miss
+    distance is 77.6 px against ``R_m`` = 80). The relative track has to turn by the angle
+    between the old track and the tangent to the circle, both seen from the intruder's current
+    distance ``D = |d|``, and the CPA point is pushed to ``R_m / e`` instead::
+
+        e = cos(arcsin(R_m / D) - arcsin(|d_cpa| / D))
+        dv_mvp = (R_m / e - |d_cpa|) d_cpa / (|tcpa| |d_cpa|)
+
+    which makes the new relative track tangent to the margin circle (its miss distance is
+    ``R_m``). As in BlueSky it applies only where ``R_m < D`` and ``|d_cpa| < D`` (an intruder
+    outside the margin zone, whose arcsines exist); elsewhere the plain change stands. In a
+    head-on geometry BlueSky has by then replaced ``|d_cpa|`` by its head-on floor (10 m, here
+    ``HEAD_ON_FRACTION * separation``), and so does this function, in ``e`` and in the
+    intrusion. ``e`` tends to 0 as the turn it needs nears 90 degrees (a near head-on intruder
+    just outside ``R_m``): the change then grows without bound, as in BlueSky.
     """
     tcpa, dcpa = geometry.cpa(dx, dy, dvx, dvy)
     cx, cy = dx + dvx * tcpa, dy + dvy * tcpa
@@ -100,8 +122,30 @@ def mvp_velocity_change(
     ux = np.where(head_on, dy / safe_dist, cx / safe_dcpa)
     uy = np.where(head_on, -dx / safe_dist, cy / safe_dcpa)
     intrusion = margin_factor * separation - dcpa
+    if erratum:
+        intrusion = _erratum_intrusion(intrusion, dcpa, dist, head_on, separation, margin_factor)
     scale = intrusion / np.maximum(np.abs(tcpa), MIN_TCPA_STEPS)
     return -scale * ux, -scale * uy
+
+
+def _erratum_intrusion(
+    intrusion: NDArray[np.float64],
+    dcpa: NDArray[np.float64],
+    dist: NDArray[np.float64],
+    head_on: NDArray[np.bool_],
+    separation: float,
+    margin_factor: float,
+) -> NDArray[np.float64]:
+    """Return MVP's intrusion with BlueSky's erratum, ``R_m / e - |d_cpa|`` where it applies and
+    the plain ``intrusion`` elsewhere (:func:`mvp_velocity_change`)."""
+    r_m = margin_factor * separation
+    # BlueSky's head-on guard has already floored |d_cpa| when the erratum reads it.
+    d_h = np.where(head_on, HEAD_ON_FRACTION * separation, dcpa)
+    outside = (r_m < dist) & (d_h < dist)
+    safe_dist = np.where(outside, dist, 1.0)
+    tangent = np.arcsin(np.where(outside, r_m / safe_dist, 0.0))
+    track = np.arcsin(np.where(outside, d_h / safe_dist, 0.0))
+    return np.where(outside, r_m / np.cos(tangent - track) - d_h, intrusion)
 
 
 def _bearing_deg(traffic: Traffic) -> float:
@@ -139,17 +183,23 @@ class MVPPolicy:
     back into the conflict it has just left.
 
     Deviations from BlueSky: the speed is fixed, so only the heading of the resolution velocity
-    is used; BlueSky's later "erratum" factor, which enlarges the change for an intruder still
-    outside the zone (a distance of ``R_m`` at the old tcpa does not keep the new relative track
-    out of the zone everywhere), is not applied, since the 30-degree action steps are far
-    coarser than that refinement; |tcpa| is floored at :data:`MIN_TCPA_STEPS`.
+    is used; |tcpa| is floored at :data:`MIN_TCPA_STEPS`; and by default BlueSky's "erratum"
+    factor, which enlarges the change for an intruder still outside the margin zone so that the
+    new relative track is tangent to it (:func:`mvp_velocity_change`), is not applied: the
+    study's MVP, which its committed results were flown with. ``erratum=True`` applies it, as
+    BlueSky does (``make_baseline``'s ``mvp_erratum`` and ``mvp_turn_erratum``). It lengthens
+    the change without turning it, so with one intruder it can only make a turn of a heading
+    that nearest snapping kept: it does so in about 1% of random single-intruder conflicts,
+    more the closer the conflict (``tests/test_baselines.py``).
 
     ``margin_factor`` is BlueSky's ``resofach`` (its default is 1.05): the CPA is pushed to
     ``margin_factor * R``. ``turn_in_conflict`` (off by default, this study's variant) answers
     every detected conflict with a turn, the one of ``LEFT`` and ``RIGHT`` nearest to the resolution
     heading: heading-only MVP's resolution heading lies within 15 degrees of the current heading
     whenever the change it wants is mostly a change of speed, and nearest snapping then keeps
-    the heading until the conflict is too close to resolve.
+    the heading until the conflict is too close to resolve. ``erratum`` is passed to
+    :func:`mvp_velocity_change` wherever MVP resolves horizontally, in 2-D and in 3-D
+    (``resolve`` ``"horizontal"`` and ``"both"``).
     """
 
     def __init__(
@@ -159,6 +209,7 @@ class MVPPolicy:
         turn_in_conflict: bool = False,
         vertical_world: VerticalConfig | None = None,
         resolve: str = "horizontal",
+        erratum: bool = False,
     ) -> None:
         if margin_factor < 1.0:
             raise ValueError(f"margin_factor must be >= 1, got {margin_factor}")
@@ -171,6 +222,7 @@ class MVPPolicy:
         self.turn_in_conflict = bool(turn_in_conflict)
         self.vertical_world = vertical_world
         self.resolve = resolve
+        self.erratum = bool(erratum)
 
     def _relative(
         self, traffic: Traffic, heading_deg: ArrayLike
@@ -200,7 +252,7 @@ class MVPPolicy:
         """Return the MVP resolution heading (degrees) for the conflicts on the current heading."""
         dx, dy, dvx, dvy = (a[conflict] for a in rel)
         own_dvx, own_dvy = mvp_velocity_change(
-            dx, dy, dvx, dvy, self.world.separation_px, self.margin_factor
+            dx, dy, dvx, dvy, self.world.separation_px, self.margin_factor, self.erratum
         )
         hx, hy = geometry.heading_vector(traffic.own_heading_deg)
         vx = traffic.own_speed * hx + own_dvx.sum()
@@ -300,7 +352,7 @@ class MVPPolicy:
             return Action.KEEP
         # Both: the action whose velocity is nearest to MVP's, each part over its own minimum.
         own_dvx, own_dvy = mvp_velocity_change(
-            *(a[c] for a in row), w.separation_px, self.margin_factor
+            *(a[c] for a in row), w.separation_px, self.margin_factor, self.erratum
         )
         hx, hy = geometry.heading_vector(heading)
         want = np.array(
