@@ -11,6 +11,7 @@ from cdr.common.config import VerticalConfig, WorldConfig
 from cdr.sim import geometry
 from cdr.sim.baselines import (
     BASELINES,
+    BASELINES_ERRATUM,
     HEAD_ON_FRACTION,
     DirectPolicy,
     MVPPolicy,
@@ -405,3 +406,20 @@ def test_erratum_changes_a_share_of_snapped_actions_from_keep_to_a_turn():
     turn = MVPPolicy(WORLD, turn_in_conflict=True)
     turn_fixed = MVPPolicy(WORLD, turn_in_conflict=True, erratum=True)
     assert all(turn.act(t) is turn_fixed.act(t) for t in pictures[:2000])
+
+
+def test_make_baseline_builds_the_erratum_versions_of_mvp_and_mvp_turn():
+    assert BASELINES_ERRATUM == ("mvp_erratum", "mvp_turn_erratum")
+    for name, turns in (("mvp_erratum", False), ("mvp_turn_erratum", True)):
+        policy = make_baseline(name, WORLD)
+        assert isinstance(policy, MVPPolicy) and policy.world is WORLD
+        assert policy.erratum and policy.turn_in_conflict is turns
+    assert not make_baseline("mvp", WORLD).erratum
+    assert not make_baseline("mvp_turn", WORLD).erratum
+    t = traffic([OBSTACLE], speed=2.5)
+    assert make_baseline("mvp_erratum", WORLD).act(t) is Action.RIGHT
+    assert make_baseline("mvp", WORLD).act(t) is Action.KEEP
+    # Only the two MVP baselines have an erratum version; an unknown name is refused by name.
+    for name in ("direct_erratum", "planner_erratum", "mvp_erratum_turn"):
+        with pytest.raises(ValueError, match=rf"'{name}'.*\('mvp_erratum', 'mvp_turn_erratum'\)"):
+            make_baseline(name, WORLD)

@@ -34,6 +34,11 @@ PRESETS: tuple[PresetName, ...] = ("paper", "tuned", "best")
 
 #: The geometric baselines over the same actions (:mod:`cdr.sim.baselines`), in order.
 BASELINES = ("direct", "mvp", "mvp_turn", "planner")
+#: ``mvp`` and ``mvp_turn`` with BlueSky's erratum factor
+#: (:func:`cdr.sim.baselines.mvp_velocity_change`), flown where a params list names them. Kept
+#: out of :data:`BASELINES`, which sets the order and the colours of the committed tables and
+#: figures, so that those stay as they are.
+BASELINES_ERRATUM = ("mvp_erratum", "mvp_turn_erratum")
 
 #: Statistics of an evaluation that come with a bootstrap interval, in order
 #: (:func:`cdr.learn.evaluation.summarize`).

@@ -30,10 +30,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from cdr.common.config import ALTITUDE_ACTION_SETS, VerticalConfig, WorldConfig
+from cdr.common.names import BASELINES, BASELINES_ERRATUM
 from cdr.sim import geometry, vertical
 from cdr.sim.env import TURN_DEG, Action, Traffic
 
-BASELINES = ("direct", "mvp", "mvp_turn", "planner")
 #: The 3-D world's MVP variants (docs/vertical.md, Baselines): vertical resolution only, and
 #: the horizontal and vertical resolution together; ``mvp`` resolves horizontally there.
 BASELINES_3D = ("mvp_vertical", "mvp_both")
@@ -709,24 +709,33 @@ def make_baseline(
     vertical_world: VerticalConfig | None = None,
     actions: str = "heading",
 ) -> DirectPolicy | MVPPolicy | PlannerPolicy:
-    """Return the baseline called ``name`` (one of :data:`BASELINES`, or in a 3-D world
-    :data:`BASELINES_3D`) for ``world`` (and its ``vertical_world``).
+    """Return the baseline called ``name`` (one of :data:`BASELINES` and
+    :data:`BASELINES_ERRATUM`, or in a 3-D world :data:`BASELINES_3D`) for ``world`` (and its
+    ``vertical_world``).
 
     ``mvp`` is BlueSky's MVP snapped to the nearest of the four actions, as the study specifies;
     ``mvp_turn`` answers every detected conflict with the +-30 degree turn nearest to MVP's
     heading (snapping often rounds MVP's small heading change to "keep heading"); ``planner``
     is the receding-horizon search of :class:`PlannerPolicy`, from the same traffic picture.
-    In 3-D, ``mvp`` and ``mvp_turn`` detect in 3-D and resolve horizontally, ``mvp_vertical``
-    vertically and ``mvp_both`` both ways (:meth:`MVPPolicy._act_3d`); the planner predicts in
-    3-D and, with an altitude action set (``actions``), also searches level changes.
+    ``mvp_erratum`` and ``mvp_turn_erratum`` are ``mvp`` and ``mvp_turn`` with BlueSky's erratum
+    factor (``MVPPolicy(erratum=True)``, :func:`mvp_velocity_change`): MVP as BlueSky computes
+    it since 2019, which the default ``mvp`` leaves out.
+    In 3-D, ``mvp`` and ``mvp_turn`` (with or without the erratum) detect in 3-D and resolve
+    horizontally, ``mvp_vertical`` vertically and ``mvp_both`` both ways
+    (:meth:`MVPPolicy._act_3d`); the planner predicts in 3-D and, with an altitude action set
+    (``actions``), also searches level changes.
     """
     climbs = actions in ALTITUDE_ACTION_SETS
+    erratum = name in BASELINES_ERRATUM
+    plain = name.removesuffix("_erratum") if erratum else name
     if name == "direct":
         return DirectPolicy()
-    if name == "mvp":
-        return MVPPolicy(world, vertical_world=vertical_world)
-    if name == "mvp_turn":
-        return MVPPolicy(world, turn_in_conflict=True, vertical_world=vertical_world)
+    if plain == "mvp":
+        return MVPPolicy(world, vertical_world=vertical_world, erratum=erratum)
+    if plain == "mvp_turn":
+        return MVPPolicy(
+            world, turn_in_conflict=True, vertical_world=vertical_world, erratum=erratum
+        )
     if name in BASELINES_3D:
         if vertical_world is None or not climbs:
             raise ValueError(
@@ -737,5 +746,6 @@ def make_baseline(
     if name == "planner":
         return PlannerPolicy(world, vertical_world=vertical_world, vertical_actions=climbs)
     raise ValueError(
-        f"unknown baseline {name!r}; expected one of {BASELINES} (3-D: {BASELINES_3D})"
+        f"unknown baseline {name!r}; expected one of {BASELINES}, with BlueSky's erratum "
+        f"{BASELINES_ERRATUM} (3-D: {BASELINES_3D})"
     )
