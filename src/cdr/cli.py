@@ -202,7 +202,11 @@ def train(
 @app.command()
 def evaluate(
     policy: Annotated[
-        str, typer.Option(help="cnn, mlp (need --model), direct, mvp, mvp_turn, planner.")
+        str,
+        typer.Option(
+            help="cnn, mlp (need --model), direct, mvp, mvp_turn, planner, mvp_erratum, "
+            "mvp_turn_erratum."
+        ),
     ],
     scenarios: Annotated[
         Path | None, typer.Option(help="A stored scenario set (Parquet); or use --all-tests.")

@@ -1090,12 +1090,22 @@ class Params(StrictModel):
     profile: str = Field(
         "default", min_length=1, description="Name of this parameter set (shown in the report)."
     )
-    baselines: list[Literal["direct", "mvp", "mvp_turn", "planner", "mvp_vertical", "mvp_both"]] = (
-        Field(
-            ["direct", "mvp", "mvp_turn", "planner"],
-            description="Geometric baselines evaluated on the test sets (mvp_vertical and mvp_both "
-            "climb and descend: a 3-D world's, with an altitude action set).",
-        )
+    baselines: list[
+        Literal[
+            "direct",
+            "mvp",
+            "mvp_turn",
+            "planner",
+            "mvp_erratum",
+            "mvp_turn_erratum",
+            "mvp_vertical",
+            "mvp_both",
+        ]
+    ] = Field(
+        ["direct", "mvp", "mvp_turn", "planner"],
+        description="Geometric baselines evaluated on the test sets (mvp_erratum and "
+        "mvp_turn_erratum: mvp and mvp_turn with BlueSky's erratum factor; mvp_vertical and "
+        "mvp_both climb and descend: a 3-D world's, with an altitude action set).",
     )
     env: EnvConfig = Field(default_factory=EnvConfig)
     scenarios: ScenarioConfig = Field(default_factory=ScenarioConfig)

@@ -532,13 +532,13 @@ def evaluate_policy(
     """
     from cdr.agents import load_model
     from cdr.learn import tracking
-    from cdr.sim.baselines import BASELINES, BASELINES_3D, make_baseline
+    from cdr.sim.baselines import BASELINES, BASELINES_3D, BASELINES_ERRATUM, make_baseline
     from cdr.sim.scenarios_3d import load_scenario_set
 
-    if policy not in MODELS + BASELINES + BASELINES_3D:
+    if policy not in MODELS + BASELINES + BASELINES_ERRATUM + BASELINES_3D:
         raise ValueError(
-            f"unknown policy {policy!r}: expected one of {MODELS + BASELINES} (3-D world: also "
-            f"{BASELINES_3D})"
+            f"unknown policy {policy!r}: expected one of {MODELS + BASELINES + BASELINES_ERRATUM} "
+            f"(3-D world: also {BASELINES_3D})"
         )
     if policy in MODELS and model_path is None:
         raise ValueError(f"policy {policy!r} needs --model PATH (a trained model zip)")

@@ -41,6 +41,7 @@ import yaml
 from cdr.common import rates
 from cdr.common.names import (
     BASELINES,
+    BASELINES_ERRATUM,
     EPISODES,
     EVALUATIONS,
     MODEL_BEST,
@@ -357,7 +358,7 @@ TEST_KEY_COLUMNS = ("label", "policy", "n_intruders", "train_intruders", "train_
 
 def policy_order(policy: str) -> tuple[int, str]:
     """Return a sort key: learned agents, then baselines, in their order, then any other."""
-    order = (*MODELS, *BASELINES)
+    order = (*MODELS, *BASELINES, *BASELINES_ERRATUM)
     return (order.index(policy), "") if policy in order else (len(order), policy)
 
 

@@ -81,9 +81,9 @@ class Targets(StrictModel):
     success_slack: float = Field(
         0.02, ge=0, le=1, description="2-4 intruders: success at most this below the reference."
     )
-    reference: Literal["direct", "mvp", "mvp_turn", "planner"] = Field(
-        "mvp_turn", description="The baseline the targets compare with (one of baselines)."
-    )
+    reference: Literal[
+        "direct", "mvp", "mvp_turn", "planner", "mvp_erratum", "mvp_turn_erratum"
+    ] = Field("mvp_turn", description="The baseline the targets compare with (one of baselines).")
 
 
 class AblationConfig(StrictModel):
@@ -101,9 +101,9 @@ class AblationConfig(StrictModel):
     runs_dir: str = "ablation/runs"
     models_dir: str = "ablation/models"
     reports_dir: str = "reports/ablation"
-    baselines: list[Literal["direct", "mvp", "mvp_turn", "planner"]] = Field(
-        ["mvp_turn", "planner"], description="Baselines tested on the same sets."
-    )
+    baselines: list[
+        Literal["direct", "mvp", "mvp_turn", "planner", "mvp_erratum", "mvp_turn_erratum"]
+    ] = Field(["mvp_turn", "planner"], description="Baselines tested on the same sets.")
     bases: dict[Model, str] = Field(
         default_factory=lambda: {m: m for m in MODELS},
         description="The configuration each model's departures are compared with.",

@@ -62,7 +62,7 @@ from PIL import Image, ImageDraw
 
 from cdr.common.atomic import atomic_path
 from cdr.common.config import Params, TrainConfig, VerticalConfig, WorldConfig
-from cdr.common.names import BASELINES, MODELS
+from cdr.common.names import BASELINES, BASELINES_ERRATUM, MODELS
 from cdr.outputs.aggregates import CONFIDENCE, own_test_results, seed_mean_curve
 from cdr.outputs.records import RecordedEpisode
 from cdr.outputs.results import (
@@ -130,11 +130,16 @@ DISPLAY_NAMES = {
     "mvp": "MVP",
     "mvp_turn": "MVP (±30° turns)",
     "planner": "Planner",
+    "mvp_erratum": "MVP + erratum",
+    "mvp_turn_erratum": "MVP (±30° turns) + erratum",
 }
 #: Policies in the order of legends and bar groups, each with a fixed colour.
 POLICY_ORDER = (*MODELS, *BASELINES)
 _PALETTE = sns.color_palette("colorblind", 10)
 POLICY_COLORS = {name: _PALETTE[i] for i, name in enumerate(POLICY_ORDER)}
+# The erratum baselines take the next colours without entering POLICY_ORDER, whose length
+# places the colours of other policies (_bars): the committed figures keep theirs.
+POLICY_COLORS |= {n: _PALETTE[len(POLICY_ORDER) + i] for i, n in enumerate(BASELINES_ERRATUM)}
 
 _PANEL_LETTERS = "abcdefghijklmnopqrstuvwxyz"
 

@@ -18,7 +18,7 @@ from pathlib import Path
 from pydantic import Field, NonNegativeInt, PositiveInt, model_validator
 
 from cdr.common.config import StrictModel, read_yaml, validate
-from cdr.common.names import BASELINES, STATISTICS, STATISTICS_3D, PresetName
+from cdr.common.names import BASELINES, BASELINES_ERRATUM, STATISTICS, STATISTICS_3D, PresetName
 from cdr.sim.baselines import BASELINES_3D
 from cdr.sim.env import ACTIONS_OF
 
@@ -111,7 +111,7 @@ class Plan(StrictModel):
             raise ValueError(f"action_sets: unknown {sorted(unknown)}; known: {list(ACTIONS_OF)}")
         if self.reference not in self.action_sets:
             raise ValueError(f"reference {self.reference!r} is not one of the action_sets")
-        policies = set(BASELINES) | set(BASELINES_3D)
+        policies = set(BASELINES) | set(BASELINES_ERRATUM) | set(BASELINES_3D)
         for name, spec in self.baselines.items():
             if name not in policies:
                 raise ValueError(f"baselines: unknown {name!r}; known: {sorted(policies)}")

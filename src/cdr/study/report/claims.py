@@ -45,7 +45,7 @@ import yaml
 from pydantic import Field, NonNegativeInt, PositiveInt, model_validator
 
 from cdr.common.config import ConfigError, StrictModel, validate
-from cdr.common.names import BASELINES, STATISTICS, Model
+from cdr.common.names import BASELINES, BASELINES_ERRATUM, STATISTICS, Model
 from cdr.common.rates import episodes_to_threshold, last_success_rate
 from cdr.outputs import aggregates
 from cdr.outputs.aggregates import own_test_results
@@ -167,7 +167,9 @@ class ClaimsFile(StrictModel):
 
     paper: _Paper
     thresholds: _Thresholds
-    reference_baselines: list[Literal[BASELINES]] = Field(min_length=1)  # type: ignore[valid-type]
+    reference_baselines: list[Literal[BASELINES + BASELINES_ERRATUM]] = Field(  # type: ignore[valid-type]
+        min_length=1
+    )
     claims: list[
         Annotated[
             FinalRateSpec | TimingSpec | OrderingSpec | ComparisonSpec, Field(discriminator="rule")
