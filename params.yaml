@@ -89,6 +89,7 @@ traffic:                      # traffic that does not fly straight (issue 25; cd
   out_dir: data/scenarios_traffic
   kinds: [manoeuvring, adsb, radar]
   intruders: [1, 4, 8]
+  baselines: [direct, mvp, mvp_turn, planner, mvp_erratum, mvp_turn_erratum]  # MVP both ways
   manoeuvres:                 # 8 px per NM and 2.5 s per step (docs/vertical.md)
     share: 0.3                # of the intruders manoeuvre once, within the ownship's flight
     p_turn: 0.5               # a turn, else a speed change

@@ -86,6 +86,32 @@ generate:
     test:
       count: 16
       seed: 3000
+traffic:
+  out_dir: data/scenarios_traffic
+  kinds:
+  - manoeuvring
+  intruders:
+  - 2
+  baselines:
+  - mvp_erratum
+  manoeuvres:
+    share: 0.3
+    p_turn: 0.5
+    turn_min_deg: 20.0
+    turn_max_deg: 90.0
+    turn_rate_deg_per_s: 3.0
+    speed_change_min_frac: 0.1
+    speed_change_max_frac: 0.3
+    acceleration_kt_per_s: 1.0
+  noise:
+    adsb:
+      position_sigma_px: 0.2
+      track_sigma_deg: 1.0
+      speed_sigma_frac: 0.01
+    radar:
+      position_sigma_px: 2.0
+      track_sigma_deg: 5.0
+      speed_sigma_frac: 0.05
 agent:
   learning_rate: 0.025
   gamma: 0.95

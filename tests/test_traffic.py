@@ -258,3 +258,63 @@ def test_bad_traffic_files_are_refused_by_name(tmp_path):
         pq.write_table(bad.replace_schema_metadata(meta), tmp_path / "bad.parquet")
         with pytest.raises(ScenarioFileError, match=re.escape(message)):
             load_traffic_set(tmp_path / "bad.parquet")
+
+
+# --------------------------------------------------------------------------------------------
+# The pipeline's commands: cdr generate --traffic, cdr evaluate --traffic
+# --------------------------------------------------------------------------------------------
+
+
+def test_the_baseline_names_are_one_list():
+    from typing import get_args
+
+    from cdr.common import names
+
+    assert get_args(names.Baseline2D) == names.BASELINES + names.BASELINES_ERRATUM
+    assert set(SETS.baselines) == set(get_args(names.Baseline2D))
+
+
+def test_cdr_generates_every_kind_on_the_test_traffic_and_flies_a_baseline_on_it(tmp_path):
+    from tiny_profile import SPLITS, cdr, isolated_mlflow, ok, write_params
+
+    from cdr.common.config import load_params
+    from cdr.sim.scenarios import dataset_path, load_scenarios, split_seed
+    from cdr.sim.scenarios_3d import load_scenario_set
+
+    params = write_params(
+        tmp_path,
+        traffic={"out_dir": str(tmp_path / "traffic"), "kinds": ["manoeuvring", "radar"],
+                 "intruders": [2]},
+    )  # fmt: skip
+    ok(cdr("generate", "--params", params))
+    out = ok(cdr("generate", "--traffic", "--params", params)).output
+    count, seed = SPLITS["test"]
+    for kind in ("manoeuvring", "radar"):
+        path = tmp_path / "traffic" / kind / "test_2.parquet"
+        assert f"{path}: {count} scenarios, 2 intruder(s), seed {split_seed(seed, 2)}" in out
+        s = load_scenario_set(path, load_params(params).env)
+        assert s.config.kind == kind
+        # the kind flies the straight test set's traffic, byte for byte
+        assert_sets_equal(s.horizontal, load_scenarios(dataset_path(tmp_path / "data", "test", 2)))
+    bad = cdr("generate", "--traffic", "--out", tmp_path / "x.parquet", "--params", params)
+    assert bad.exit_code == 2 and "--traffic writes every set" in bad.output
+
+    with isolated_mlflow(tmp_path):
+        flown = ok(cdr("evaluate", "--policy", "mvp_erratum", "--traffic", "radar",
+                       "--all-tests", tmp_path / "m", "--params", params)).output  # fmt: skip
+        unknown = cdr("evaluate", "--policy", "mvp", "--traffic", "storm",
+                      "--all-tests", tmp_path / "m", "--params", params)  # fmt: skip
+        alone = cdr("evaluate", "--policy", "mvp", "--traffic", "radar",
+                    "--scenarios", tmp_path / "traffic" / "radar" / "test_2.parquet",
+                    "--out", tmp_path / "one.json", "--params", params)  # fmt: skip
+    assert f"mvp_erratum on {tmp_path / 'traffic' / 'radar' / 'test_2.parquet'}" in flown
+    import json
+
+    summary = json.loads((tmp_path / "m" / "test_2.json").read_text())
+    assert (summary["traffic"], summary["policy"], summary["n_episodes"]) == (
+        "radar",
+        "mvp_erratum",
+        count,
+    )
+    assert unknown.exit_code == 2 and "unknown traffic kind 'storm'" in unknown.output
+    assert alone.exit_code == 2 and "--traffic KIND goes with --all-tests DIR" in alone.output

@@ -27,7 +27,7 @@ from typing import Any, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, PositiveInt, ValidationError, model_validator
 
-from cdr.common.names import MODELS, CnnArchitecture, ExplorationKind, Model
+from cdr.common.names import MODELS, Baseline2D, CnnArchitecture, ExplorationKind, Model
 
 #: The paper's CNN (figure 2: 8x8/4, 4x4/2, 3x3/1) needs at least this many pixels per side.
 MIN_IMAGE_SIZE = 36
@@ -609,6 +609,12 @@ class TrafficSetsConfig(StrictModel):
     )
     intruders: list[PositiveInt] = Field(
         [1, 4, 8], min_length=1, description="Intruder counts of the kinds' test sets."
+    )
+    baselines: list[Baseline2D] = Field(
+        ["direct", "mvp", "mvp_turn", "planner", "mvp_erratum", "mvp_turn_erratum"],
+        min_length=1,
+        description="The baselines flown on every kind's test sets: MVP with and without "
+        "BlueSky's erratum factor, so that the learned resolvers meet the stronger.",
     )
     manoeuvres: ManoeuvreConfig = Field(default_factory=ManoeuvreConfig)
     noise: NoiseLevels = Field(default_factory=NoiseLevels)

@@ -39,6 +39,8 @@ BASELINES = ("direct", "mvp", "mvp_turn", "planner")
 #: out of :data:`BASELINES`, which sets the order and the colours of the committed tables and
 #: figures, so that those stay as they are.
 BASELINES_ERRATUM = ("mvp_erratum", "mvp_turn_erratum")
+#: A 2-D world's baseline: one of :data:`BASELINES` and :data:`BASELINES_ERRATUM`.
+Baseline2D = Literal["direct", "mvp", "mvp_turn", "planner", "mvp_erratum", "mvp_turn_erratum"]
 
 #: Statistics of an evaluation that come with a bootstrap interval, in order
 #: (:func:`cdr.learn.evaluation.summarize`).
