@@ -24,6 +24,9 @@ PIPELINE = {
                     'python -c "import time; time.sleep(${item.seconds}); '
                     "open('${key}.txt', 'w').write('${key}')\""
                 ),
+                # A dep, as every real stage has: DVC's allow-missing counts a stage with no
+                # deps and no lock entry as up to date.
+                "deps": ["input.txt"],
                 "outs": [{"${key}.txt": {"cache": False}}],
             },
         }
@@ -45,6 +48,7 @@ def _scratch(tmp_path: Path) -> Path:
     _git(repo, "config", "user.name", "test")
     subprocess.run([sys.executable, "-m", "dvc", "init", "-q"], cwd=repo, check=True)
     (repo / "dvc.yaml").write_text(yaml.safe_dump(PIPELINE, sort_keys=False))
+    (repo / "input.txt").write_text("input\n")
     _git(repo, "add", "-A")
     _git(repo, "commit", "-q", "-m", "the pipeline")
     return repo
@@ -92,3 +96,28 @@ def test_sigterm_lets_the_running_part_finish_and_be_committed_and_starts_no_oth
     assert "work@first-1" in lock and "work@second" not in lock
     assert _git(repo, "show", "HEAD:first-1.txt") == "first-1"
     assert not (repo / "second.txt").exists()
+
+
+def test_a_finished_stage_whose_outputs_another_machine_holds_is_not_run_again(tmp_path: Path):
+    # A fresh clone has the lock entry but not the cached output (a model trained elsewhere):
+    # the part counts it as done and runs only what was never run.
+    repo = _scratch(tmp_path)
+    pipeline = yaml.safe_load((repo / "dvc.yaml").read_text())
+    work = pipeline["stages"]["work"]["do"]
+    work["cmd"] = work["cmd"].replace("time.sleep(${item.seconds}); ", "") + " && echo x >> ran.log"
+    work["outs"] = ["${key}.txt"]
+    (repo / "dvc.yaml").write_text(yaml.safe_dump(pipeline, sort_keys=False))
+    (repo / ".gitignore").write_text("ran.log\n")
+    _git(repo, "add", "-A")
+    _git(repo, "commit", "-q", "-m", "cached outputs")
+    driver = _driver("first")
+    driver = [*driver[: driver.index("--commit")], "--commit", "dvc.lock"]  # outs: DVC's
+    done = subprocess.run(driver, cwd=repo, capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert (repo / "ran.log").read_text().count("x") == 1
+    (repo / "first-1.txt").unlink()
+    shutil.rmtree(repo / ".dvc" / "cache")
+    again = subprocess.run(driver, cwd=repo, capture_output=True, text=True, check=False)
+    assert again.returncode == 0, again.stdout + again.stderr
+    assert (repo / "ran.log").read_text().count("x") == 1  # not trained again
+    assert not (repo / "first-1.txt").exists()

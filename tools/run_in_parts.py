@@ -4,8 +4,10 @@
 it once per *part* (one ``--glob`` target each, in the order given), and after each part
 commits what that part recorded: the pipeline's lock file and its git-tracked outputs. A
 session that ends in the middle keeps every finished part, and a later sitting (or another
-machine, with ``--allow-missing``) continues with the parts that are left: a part whose stages
-are up to date runs nothing. Example, the readings screen, cheapest and nearest the paper
+machine) continues with the parts that are left: a part whose stages are up to date runs
+nothing. ``cdr repro`` is called with ``--allow-missing``, so that a finished stage whose
+outputs this machine's DVC cache lacks (a model trained on another machine) counts as done.
+Example, the readings screen, cheapest and nearest the paper
 first (the order of ``studies/readings/plan.yaml``'s readings)::
 
     python tools/run_in_parts.py --pipeline studies/readings/dvc.yaml \\
@@ -103,7 +105,9 @@ def main(argv: list[str] | None = None) -> int:
         targets = [f"{args.pipeline}:*@{part}", f"{args.pipeline}:*@{part}-*"]
         print(f"[parts {_now()}] {part}: cdr repro --glob {' '.join(targets)}", flush=True)
         single = [] if args.with_upstream else ["-s"]
-        command = [args.cdr, "repro", *single, "--glob", *targets]
+        # --allow-missing: a finished stage whose outputs are in another machine's DVC cache
+        # (a fresh clone's models) is done, not stale; without it a part would train it again.
+        command = [args.cdr, "repro", *single, "--allow-missing", "--glob", *targets]
         code = subprocess.run(command, cwd=ROOT, check=False)
         if code.returncode == 130:
             return 130
