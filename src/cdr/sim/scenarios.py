@@ -435,6 +435,62 @@ def write_scenarios(s: ScenarioSet, path: str | Path, info: dict | None = None) 
     return path
 
 
+def append_columns(
+    table: pa.Table,
+    per_scenario: dict[str, tuple[np.ndarray, pa.DataType]],
+    per_intruder: dict[str, np.ndarray],
+    n_intruders: int,
+) -> pa.Table:
+    """Return ``table`` with the columns of an extended set appended (the 3-D sets' and the
+    traffic kinds'): one value per scenario (``name: (values, type)``), then one float64 list
+    of ``n_intruders`` per scenario."""
+    for name, (values, typ) in per_scenario.items():
+        table = table.append_column(pa.field(name, typ, nullable=False), pa.array(values, type=typ))
+    for name, values in per_intruder.items():
+        flat = pa.array(np.ascontiguousarray(values).reshape(-1), pa.float64())
+        column = pa.FixedSizeListArray.from_arrays(flat, n_intruders).cast(pa.list_(pa.float64()))
+        table = table.append_column(pa.field(name, pa.list_(pa.float64()), nullable=False), column)
+    return table
+
+
+def read_columns(
+    table: pa.Table,
+    path: Path,
+    per_scenario: dict[str, pa.DataType],
+    per_intruder: tuple[str, ...],
+    n_intruders: int,
+) -> dict[str, np.ndarray]:
+    """Return the columns of an extended set (:func:`append_columns`) as arrays (``N`` or
+    ``N x M``); :class:`ScenarioFileError` names a column that is missing, mistyped, ragged or
+    not finite, with the file and the first bad scenario."""
+    n = table.num_rows
+    arrays: dict[str, np.ndarray] = {}
+    wanted = {**per_scenario, **dict.fromkeys(per_intruder, pa.list_(pa.float64()))}
+    for name, want in wanted.items():
+        if name not in table.column_names:
+            raise ScenarioFileError(f"{path}: missing column {name!r}")
+        column = table.column(name).combine_chunks()
+        if column.type != want:
+            raise ScenarioFileError(
+                f"{path}: column {name!r} has type {column.type}, expected {want}"
+            )
+        if name in per_scenario:
+            values = column.to_numpy(zero_copy_only=False)
+        else:
+            lengths = column.value_lengths().to_numpy(zero_copy_only=False)
+            if (lengths != n_intruders).any():
+                raise ScenarioFileError(
+                    f"{path}: column {name!r} must hold {n_intruders} intruders per row"
+                )
+            values = column.flatten().to_numpy(zero_copy_only=False).reshape(n, n_intruders)
+        bad = ~np.isfinite(values.astype(np.float64))
+        if bad.any():
+            row = int(np.argwhere(bad)[0][0])
+            raise ScenarioFileError(f"{path}: {name} is not finite in scenario {row}")
+        arrays[name] = values
+    return arrays
+
+
 def read_info(path: str | Path) -> dict:
     """Return the generator information stored in a scenario file's metadata."""
     meta = _read_table(Path(path)).schema.metadata or {}
@@ -579,10 +635,14 @@ def generate_set(
 ) -> tuple[Path, ScenarioSet]:
     """Generate one set, write it atomically to ``out``; return the path and the set."""
     s = generate_scenarios(n_scenarios, n_intruders, seed, config=config, world=world)
-    info = {
+    return write_scenarios(s, out, info=set_info(seed, n_scenarios, config, world)), s
+
+
+def set_info(seed: int, count: int, config: ScenarioConfig, world: WorldConfig) -> dict:
+    """Return what a generated set's file records of its draw (its ``cdr.info`` metadata)."""
+    return {
         "seed": seed,
-        "count": n_scenarios,
+        "count": count,
         "generator": config.model_dump(mode="json"),
         "world": world.model_dump(mode="json"),
     }
-    return write_scenarios(s, out, info=info), s

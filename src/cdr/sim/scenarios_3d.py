@@ -60,9 +60,12 @@ from cdr.sim.scenarios import (
     Scenario,
     ScenarioFileError,
     ScenarioSet,
+    append_columns,
     generate_scenarios,
     load_scenarios,
     nominal_relative_motion,
+    read_columns,
+    set_info,
     write_scenarios,
 )
 
@@ -248,17 +251,12 @@ def write_scenarios_3d(s: ScenarioSet3D, path: str | Path, info: dict | None = N
     m = s.n_intruders
     with atomic_path(path) as tmp:
         write_scenarios(s.horizontal, tmp, info={**(info or {}), "dimensions": 3})
-        table = pq.read_table(tmp)
-        table = table.append_column(
-            pa.field("own_altitude_ft", pa.float64(), nullable=False),
-            pa.array(s.own_altitude_ft, type=pa.float64()),
+        table = append_columns(
+            pq.read_table(tmp),
+            {"own_altitude_ft": (s.own_altitude_ft, pa.float64())},
+            {name: getattr(s, name) for name in _LIST_COLUMNS},
+            m,
         )
-        for name in _LIST_COLUMNS:
-            flat = pa.array(np.ascontiguousarray(getattr(s, name)).reshape(-1), pa.float64())
-            column = pa.FixedSizeListArray.from_arrays(flat, m).cast(pa.list_(pa.float64()))
-            table = table.append_column(
-                pa.field(name, pa.list_(pa.float64()), nullable=False), column
-            )
         meta = dict(table.schema.metadata or {})
         meta[_META_VERTICAL] = str(VERTICAL_SCHEMA_VERSION).encode()
         pq.write_table(table.replace_schema_metadata(meta), tmp, compression="zstd")
@@ -290,28 +288,9 @@ def load_scenarios_3d(path: str | Path, world: WorldConfig | None = None) -> Sce
             f"{path}: vertical schema version {version}, this cdr reads version "
             f"{VERTICAL_SCHEMA_VERSION}"
         )
-    n, m = len(horizontal), horizontal.n_intruders
-    arrays: dict[str, np.ndarray] = {}
-    for name in _VERTICAL_FIELDS:
-        if name not in table.column_names:
-            raise ScenarioFileError(f"{path}: missing column {name!r}")
-        column = table.column(name).combine_chunks()
-        want = pa.float64() if name == "own_altitude_ft" else pa.list_(pa.float64())
-        if column.type != want:
-            raise ScenarioFileError(
-                f"{path}: column {name!r} has type {column.type}, expected {want}"
-            )
-        if name == "own_altitude_ft":
-            values = column.to_numpy(zero_copy_only=False)
-        else:
-            if (column.value_lengths().to_numpy(zero_copy_only=False) != m).any():
-                raise ScenarioFileError(f"{path}: column {name!r} must hold {m} intruders per row")
-            values = column.flatten().to_numpy(zero_copy_only=False).reshape(n, m)
-        bad = ~np.isfinite(values.astype(np.float64))
-        if bad.any():
-            row = int(np.argwhere(bad)[0][0])
-            raise ScenarioFileError(f"{path}: {name} is not finite in scenario {row}")
-        arrays[name] = values
+    arrays = read_columns(
+        table, path, {"own_altitude_ft": pa.float64()}, _LIST_COLUMNS, horizontal.n_intruders
+    )
     s = ScenarioSet3D(horizontal, **arrays)
     moving = s.intruder_vz_fpm != 0.0
     toward = np.sign(s.intruder_level_ft - s.intruder_altitude_ft) == np.sign(s.intruder_vz_fpm)
@@ -342,11 +321,8 @@ def generate_set_3d(
         n_scenarios, n_intruders, seed, config, vertical_config, world, vertical_world
     )
     info = {
-        "seed": seed,
-        "count": n_scenarios,
-        "generator": config.model_dump(mode="json"),
+        **set_info(seed, n_scenarios, config, world),
         "vertical_generator": vertical_config.model_dump(mode="json"),
-        "world": world.model_dump(mode="json"),
         "vertical_world": vertical_world.model_dump(mode="json"),
     }
     return write_scenarios_3d(s, out, info=info), s

@@ -95,10 +95,13 @@ from cdr.sim.scenarios import (
     Scenario,
     ScenarioFileError,
     ScenarioSet,
+    append_columns,
     generate_scenarios,
     intruder_exit_step,
     load_scenarios,
     nominal_flight,
+    read_columns,
+    set_info,
     write_scenarios,
 )
 
@@ -485,17 +488,12 @@ def write_traffic_set(s: TrafficSet, path: str | Path, info: dict | None = None)
     m = s.n_intruders
     with atomic_path(path) as tmp:
         write_scenarios(s.horizontal, tmp, info={**(info or {}), "traffic": s.config.kind})
-        table = pq.read_table(tmp)
-        table = table.append_column(
-            pa.field("noise_seed", pa.int64(), nullable=False),
-            pa.array(s.noise_seed, type=pa.int64()),
+        table = append_columns(
+            pq.read_table(tmp),
+            {"noise_seed": (s.noise_seed, pa.int64())},
+            {name: getattr(s, name) for name in _LIST_COLUMNS},
+            m,
         )
-        for name in _LIST_COLUMNS:
-            flat = pa.array(np.ascontiguousarray(getattr(s, name)).reshape(-1), pa.float64())
-            column = pa.FixedSizeListArray.from_arrays(flat, m).cast(pa.list_(pa.float64()))
-            table = table.append_column(
-                pa.field(name, pa.list_(pa.float64()), nullable=False), column
-            )
         meta = dict(table.schema.metadata or {})
         meta[_META_TRAFFIC] = json.dumps(
             {"version": TRAFFIC_SCHEMA_VERSION, "config": s.config.model_dump(mode="json")},
@@ -516,13 +514,7 @@ def generate_traffic_set(
 ) -> tuple[Path, TrafficSet]:
     """Generate one traffic set, write it atomically to ``out``; return the path and the set."""
     s = generate_traffic(n_scenarios, n_intruders, seed, traffic, config, world)
-    info = {
-        "seed": seed,
-        "count": n_scenarios,
-        "generator": config.model_dump(mode="json"),
-        "world": world.model_dump(mode="json"),
-    }
-    return write_traffic_set(s, out, info=info), s
+    return write_traffic_set(s, out, info=set_info(seed, n_scenarios, config, world)), s
 
 
 def has_traffic_kind(metadata: dict[bytes, bytes]) -> bool:
@@ -559,27 +551,9 @@ def load_traffic_set(path: str | Path, world: WorldConfig | None = None) -> Traf
         config = TrafficConfig.model_validate(stored.get("config"))
     except ValueError as err:
         raise ScenarioFileError(f"{path}: unreadable traffic parameters ({err})") from None
-    n, m = len(horizontal), horizontal.n_intruders
-    arrays: dict[str, np.ndarray] = {}
-    for name in ("noise_seed", *_LIST_COLUMNS):
-        if name not in table.column_names:
-            raise ScenarioFileError(f"{path}: missing column {name!r}")
-        column = table.column(name).combine_chunks()
-        want = pa.int64() if name == "noise_seed" else pa.list_(pa.float64())
-        if column.type != want:
-            raise ScenarioFileError(
-                f"{path}: column {name!r} has type {column.type}, expected {want}"
-            )
-        if name == "noise_seed":
-            arrays[name] = column.to_numpy(zero_copy_only=False)
-            continue
-        if (column.value_lengths().to_numpy(zero_copy_only=False) != m).any():
-            raise ScenarioFileError(f"{path}: column {name!r} must hold {m} intruders per row")
-        values = column.flatten().to_numpy(zero_copy_only=False).reshape(n, m)
-        if not np.isfinite(values).all():
-            row = int(np.argwhere(~np.isfinite(values))[0][0])
-            raise ScenarioFileError(f"{path}: {name} is not finite in scenario {row}")
-        arrays[name] = values
+    arrays = read_columns(
+        table, path, {"noise_seed": pa.int64()}, _LIST_COLUMNS, horizontal.n_intruders
+    )
     if (arrays["intruder_speed_factor"] <= 0).any():
         row = int(np.argwhere(arrays["intruder_speed_factor"] <= 0)[0][0])
         raise ScenarioFileError(f"{path}: intruder_speed_factor is not positive in scenario {row}")
