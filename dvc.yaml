@@ -19,6 +19,7 @@ stages:
       - src/cdr/sim/geometry.py
       - src/cdr/sim/scenarios.py
       - src/cdr/sim/scenarios_3d.py
+      - src/cdr/sim/traffic.py
       - src/cdr/sim/vertical.py
     params:
       - env.world  # the scenario files record the whole world they were drawn for
@@ -46,6 +47,7 @@ stages:
         - src/cdr/sim/geometry.py
         - src/cdr/sim/scenarios.py
         - src/cdr/sim/scenarios_3d.py
+        - src/cdr/sim/traffic.py
         - src/cdr/sim/vertical.py
       params:
         - env
@@ -112,6 +114,7 @@ stages:
       - src/cdr/sim/geometry.py
       - src/cdr/sim/scenarios.py
       - src/cdr/sim/scenarios_3d.py
+      - src/cdr/sim/traffic.py
       - src/cdr/sim/vertical.py
     params:
       - env
@@ -193,6 +196,7 @@ stages:
       - src/cdr/sim/geometry.py
       - src/cdr/sim/scenarios.py
       - src/cdr/sim/scenarios_3d.py
+      - src/cdr/sim/traffic.py
       - src/cdr/sim/vertical.py
     params:
       - env
@@ -241,6 +245,7 @@ stages:
         - src/cdr/sim/geometry.py
         - src/cdr/sim/scenarios.py
         - src/cdr/sim/scenarios_3d.py
+        - src/cdr/sim/traffic.py
         - src/cdr/sim/vertical.py
       params:
         - env
@@ -271,6 +276,7 @@ stages:
       - src/cdr/sim/geometry.py
       - src/cdr/sim/scenarios.py
       - src/cdr/sim/scenarios_3d.py
+      - src/cdr/sim/traffic.py
       - src/cdr/sim/vertical.py
       - src/cdr/study/__init__.py
       - src/cdr/study/plots.py
@@ -302,6 +308,7 @@ stages:
       - src/cdr/sim/geometry.py
       - src/cdr/sim/scenarios.py
       - src/cdr/sim/scenarios_3d.py
+      - src/cdr/sim/traffic.py
       - src/cdr/sim/vertical.py
       - src/cdr/study/__init__.py
       - src/cdr/study/report/__init__.py
