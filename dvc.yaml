@@ -261,6 +261,80 @@ stages:
         - reports/metrics/${item}:
             cache: false
 
+  # Traffic that does not fly straight (issue 25; cdr.sim.traffic): the test split's traffic
+  # with manoeuvring intruders, or seen with ADS-B- or radar-like noise, in its own folder, and
+  # every baseline flown on each kind (the planner keeps predicting straight lines from what it
+  # sees: that is the point).
+  generate_traffic:
+    cmd: cdr generate --traffic --params params.yaml
+    deps:
+      - src/cdr/__init__.py
+      - src/cdr/cli.py
+      - src/cdr/common/__init__.py
+      - src/cdr/common/atomic.py
+      - src/cdr/common/config.py
+      - src/cdr/common/names.py
+      - src/cdr/sim/__init__.py
+      - src/cdr/sim/geometry.py
+      - src/cdr/sim/scenarios.py
+      - src/cdr/sim/scenarios_3d.py
+      - src/cdr/sim/traffic.py
+      - src/cdr/sim/vertical.py
+    params:
+      - env.world
+      - scenarios
+      - generate.splits
+      - traffic
+    outs:
+      - data/scenarios_traffic
+
+  baselines_traffic:
+    matrix:
+      kind: ${traffic.kinds}
+      policy: ${traffic.baselines}
+    cmd: >-
+      cdr evaluate --policy ${item.policy} --traffic ${item.kind}
+      --all-tests reports/traffic/metrics/${item.kind}/${item.policy}
+      --episodes-dir data/episodes_traffic/${item.kind}/${item.policy} --params params.yaml
+    deps:
+      - data/scenarios_traffic
+      - src/cdr/__init__.py
+      - src/cdr/agents/__init__.py
+      - src/cdr/agents/dqn.py
+      - src/cdr/agents/exploration.py
+      - src/cdr/agents/modules.py
+      - src/cdr/agents/networks.py
+      - src/cdr/agents/presets.py
+      - src/cdr/agents/replay.py
+      - src/cdr/cli.py
+      - src/cdr/common/__init__.py
+      - src/cdr/common/atomic.py
+      - src/cdr/common/config.py
+      - src/cdr/common/names.py
+      - src/cdr/learn/__init__.py
+      - src/cdr/learn/evaluation.py
+      - src/cdr/learn/tracking.py
+      - src/cdr/outputs/__init__.py
+      - src/cdr/outputs/records.py
+      - src/cdr/sim/__init__.py
+      - src/cdr/sim/baselines.py
+      - src/cdr/sim/env
+      - src/cdr/sim/geometry.py
+      - src/cdr/sim/scenarios.py
+      - src/cdr/sim/scenarios_3d.py
+      - src/cdr/sim/traffic.py
+      - src/cdr/sim/vertical.py
+    params:
+      - env
+      - evaluate
+      - traffic.out_dir
+      - traffic.intruders
+    outs:
+      - data/episodes_traffic/${item.kind}/${item.policy}
+    metrics:
+      - reports/traffic/metrics/${item.kind}/${item.policy}:
+          cache: false
+
   figures:
     cmd: cdr figures --params params.yaml
     deps:

@@ -101,7 +101,7 @@ def _stage_commands() -> list[tuple[str, list[str]]]:
     """Return every dvc.yaml stage's command, its ``${...}`` filled with a first matrix value."""
     pipeline = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
     params = yaml.safe_load((ROOT / "params.yaml").read_text())
-    item = {"model": "cnn", "intruders": "1", "seed": "0"}
+    item = {"model": "cnn", "intruders": "1", "seed": "0", "kind": "radar", "policy": "mvp"}
 
     def fill(match: re.Match[str]) -> str:
         key = match.group(1)

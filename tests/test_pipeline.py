@@ -50,6 +50,15 @@ def test_repro_writes_every_output(reproduced: Path):
                 assert sum(metrics[o] for o in outcomes) == pytest.approx(1.0)
     for baseline in ("direct", "mvp", "mvp_turn"):
         assert (repo / "reports/metrics" / baseline / "test_2.json").exists()
+    # The tiny profile's one traffic kind, flown by its one baseline on the test traffic.
+    kind = json.loads(
+        (repo / "reports/traffic/metrics/manoeuvring/mvp_erratum/test_2.json").read_text()
+    )
+    assert (kind["traffic"], kind["policy"], kind["n_episodes"]) == (
+        "manoeuvring",
+        "mvp_erratum",
+        16,
+    )
     figures = {p.name for p in (repo / "reports" / "figures").iterdir()}
     assert {
         "figure3_success_rate.png",
