@@ -78,12 +78,16 @@ def test_the_cluster_run_equals_a_sequential_dvc_repro(on_cluster, sequential: P
 
 
 def test_the_cluster_run_used_both_nodes_and_reported_each_stage(on_cluster):
-    _, _, output = on_cluster
+    repo, _, output = on_cluster
     table = output[output.index("\nstage ") :]
     rows = [line.split() for line in table.splitlines()[2:] if line.strip() and "(" not in line]
-    assert len(rows) == 17 and all(r[-1] == "done" for r in rows), table
+    # Every stage of the tiny pipeline, as its lock records them (19: the default pipeline's 17
+    # and the traffic kind's two).
+    n = len(yaml.safe_load((repo / "dvc.lock").read_text())["stages"])
+    assert n == 19
+    assert len(rows) == n and all(r[-1] == "done" for r in rows), table
     assert len({r[1] for r in rows}) == 2, table  # stage, node, wall, result
-    assert "17/17 done" in output
+    assert f"{n}/{n} done" in output
 
 
 def test_every_worker_logged_into_one_mlflow_store(on_cluster):
