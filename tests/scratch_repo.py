@@ -10,34 +10,37 @@ import re
 import shutil
 import subprocess
 import sys
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 
+import yaml
+
 ROOT = Path(__file__).resolve().parents[1]
-#: Results of the committed study runs; a scratch copy starts without them.
-GENERATED = (
-    "dvc.lock",
-    "runs",
-    "reports/metrics",
-    "reports/figures",
-    "reports/tuned",
-    "reports/trajectories",
-    "reports/README.md",
-    "reports/paper",
-    "reports/paper_table1",
-    "reports/paper_best",
-    "studies/paper/dvc.lock",
-    "studies/paper/runs",
-    # The readings study's: a golden build once compared them as outputs that only HEAD had.
-    "studies/readings/dvc.lock",
-    "studies/readings/runs",
-    "reports/readings",
-    "models",
-    "data",
-    "mlflow.db",
-    "mlartifacts",
-    "optuna.db",
-)
+#: What the pipelines' locks do not list but a run leaves in the repository: MLflow's and
+#: Optuna's stores.
+STORES = ("mlflow.db", "mlartifacts", "optuna.db")
+#: Where a pipeline's lock can be: the default pipeline's, the ablation's, each study's.
+LOCKS = ("dvc.lock", "*/dvc.lock", "*/*/dvc.lock")
+
+
+def recorded(locks: Mapping[str, str]) -> list[str]:
+    """Return the results of the committed study runs, given each pipeline's lock (its text by
+    its path): the stores, each lock, and every output its stages recorded there (read from the
+    locks, so that a new pipeline or stage needs no list kept by hand)."""
+    found: list[str] = list(STORES)
+    for lock, text in locks.items():
+        found.append(lock)
+        base = Path(lock).parent
+        for entry in (yaml.safe_load(text) or {}).get("stages", {}).values():
+            found += [os.path.normpath(base / out["path"]) for out in entry.get("outs", [])]
+    return found
+
+
+def generated(root: Path = ROOT) -> list[str]:
+    """Return the results of the committed study runs in the tree at ``root``, which a scratch
+    copy starts without (:func:`recorded`)."""
+    locks = {str(p.relative_to(root)): p.read_text() for g in LOCKS for p in root.glob(g)}
+    return recorded(locks)
 
 
 def tracked_files() -> list[str]:
@@ -57,7 +60,7 @@ def scratch_copy(repo: Path, extra: Iterable[str] = ()) -> Path:
             dest = repo / name
             dest.parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(src, dest)
-    for name in GENERATED:
+    for name in generated():
         target = repo / name
         if target.is_dir():
             shutil.rmtree(target)

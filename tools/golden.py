@@ -57,8 +57,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 
 # The committed results that a tiny-profile copy starts without, so that its `dvc repro` runs
-# every stage from scratch: the end-to-end tests' list.
-from scratch_repo import GENERATED  # noqa: E402
+# every stage from scratch: the end-to-end tests' rule (what the locks record).
+from scratch_repo import generated, recorded  # noqa: E402
 
 #: Where each revision's golden outputs are kept (ignored by git), one folder per build key.
 CACHE = ROOT / ".golden"
@@ -195,16 +195,18 @@ def build_key(sha: str) -> str:
     (the code, the params and pipeline files, the profiles), so that a commit that changes only
     docs or tests reuses the build of the commit before it.
 
-    Recorded results among them (a lock file, ``studies/paper/runs``: :data:`GENERATED`) are
-    left out: a build deletes them before it runs, so a commit that only records stages
-    reuses the build of the code it records. The procedure in use (:data:`PROCEDURE`) is part
-    of the key."""
+    Recorded results among them (a lock file, ``studies/paper/runs``: what ``sha``'s locks
+    record, :func:`scratch_repo.recorded`) are left out: a build deletes them before it runs,
+    so a commit that only records stages reuses the build of the code it records. The
+    procedure in use (:data:`PROCEDURE`) is part of the key."""
     lines = git("ls-tree", "-r", sha, "--", *INPUTS).splitlines()
+    paths = [line.split("\t", 1)[1] for line in lines]
+    results = recorded({p: git("show", f"{sha}:{p}") for p in paths if Path(p).name == "dvc.lock"})
     kept = [
         line
         for line in lines
         if not any(
-            (path := line.split("\t", 1)[1]) == g or path.startswith(g + "/") for g in GENERATED
+            (path := line.split("\t", 1)[1]) == g or path.startswith(g + "/") for g in results
         )
     ]
     # And the procedure that builds it (this file, the scratch copy's rules): a build made by
@@ -228,7 +230,7 @@ def build(rev: str) -> Path:
     # The tiny profile's whole default pipeline, from scratch.
     tiny = folder / "tiny"
     export(sha, tiny)
-    for name in GENERATED:
+    for name in generated(tiny):
         path = tiny / name
         shutil.rmtree(path) if path.is_dir() else path.unlink(missing_ok=True)
     shutil.copy2(tiny / "profiles" / "tiny.yaml", tiny / "params.yaml")
