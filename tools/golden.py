@@ -97,6 +97,14 @@ REAL_STAGES = {
         "report@tuned",
     ],
     "studies/readings/dvc.yaml": ["train@base-mlp-1-s0", "evaluate@base-mlp-1-s0", "report"],
+    # The 3-D world's code paths, which the tiny profile's 2-D pipeline does not run. Its
+    # figures and report join once the study's results are committed (they read them).
+    "studies/vertical/dvc.yaml": [
+        "generate",
+        "train@best-heading_altitude-1-s0",
+        "evaluate@best-heading_altitude-1-s0",
+        "baselines@mvp_both-heading_altitude",
+    ],
 }
 #: Kinds of stage that read only git-tracked files and take minutes: where only their outputs
 #: differ (a report's wording), ``record`` reruns them instead of refusing.
@@ -111,6 +119,7 @@ INPUTS = (
     "ablation/params.yaml",
     "studies/paper",
     "studies/readings",
+    "studies/vertical",
     ".dvc/config",
 )
 #: The files that say how a build is made: part of its key (:func:`build_key`).
