@@ -1,0 +1,116 @@
+# The ceiling ablation (issue 25, parts 2 and 3; docs/traffic.md, "The ceiling ablation"): a
+# learned resolver as safe as the planner in dense traffic, and safer than it where traffic does
+# not fly straight. This file was committed, with the targets and rules below, before any of
+# the ablation's runs and before its options were built (git log studies/ceiling/plan.yaml), so
+# that the rules are fixed before the data they judge. A rule added or changed later is marked
+# `added_after_data: true` and the report labels it so; an option's params key may be renamed
+# when it is built (the rename is said in the commit that builds it), its meaning may not.
+#
+# Read by nothing yet: the pipeline that runs it (studies/ceiling/dvc.yaml) and its report
+# (`cdr ceiling report`) come with the options.
+
+# What every option departs from: the ablation's `best` (reports/ablation/best.yaml), the CNN-DQN
+# on the solution space diagram, trained and tested as the ablation trained and tested it.
+base:
+  preset: best
+  train: one run per intruder count in 1-4, on that count's training set
+  test: each run on its own count's test set; the 4-intruder runs on the 6 and 8 sets too
+
+seeds: [0, 1, 2]
+# Every run of every option gets the base's budget: the default profile's train.timesteps.cnn
+# decisions. An option that reorders the training (a curriculum) spends the same budget; one
+# that adds demonstrations pays the planner's cost once, at data generation, outside it.
+# `long` is the budget's own departure: whether any gain is only more training.
+budget: params.yaml train.timesteps.cnn, the same for the base and every option
+
+# Every policy (each option's runs, the base's, and the baselines direct, mvp_turn, mvp_turn_erratum
+# and planner) is tested greedily on all 1,000 scenarios of each test set: the straight sets
+# at 1, 2, 3, 4, 6 and 8 intruders, and each traffic kind's (manoeuvring, adsb, radar) at 1, 4
+# and 8 (the default pipeline's traffic stages fly the first 300 only).
+test:
+  straight: [1, 2, 3, 4, 6, 8]
+  kinds: [manoeuvring, adsb, radar]
+  kind_intruders: [1, 4, 8]
+  scenarios: 1000
+
+# The options, each a params key, off by default; one departure at a time from the base.
+options:
+  long:
+    about: four times the base's budget (the control for every other option)
+    trains_on: each count in 1-4, as the base
+  dense:
+    about: training denser than testing, on 8 intruders
+    trains_on: one run per seed on the 8-intruder training set, tested on every count
+  curriculum:
+    about: >-
+      a curriculum over intruder counts: 1, 2, 3, 4, 6, 8 in six equal parts of the budget,
+      moving on at each part's end
+    trains_on: one run per seed, tested on every count
+  attention:
+    about: >-
+      a network over a variable set of intruders: a small transformer encoder (2 layers, 4
+      heads, masked) over ego-centric intruder features beside the SSD image's CNN, one flat
+      Box observation so that n-step returns stay
+    trains_on: each count in 1-4, as the base
+  demonstrations:
+    about: >-
+      learning from the planner: its episodes on the training split in the replay buffer with
+      DQfD's large-margin loss (margin 0.8, weight 1.0) on them
+    trains_on: each count in 1-4, as the base
+  pretrain:
+    about: behaviour-cloning pre-training on the planner's episodes, then DQN
+    trains_on: each count in 1-4, as the base
+  manoeuvring:
+    about: training on the manoeuvring kind's traffic (drawn on the training split)
+    trains_on: each count in 1-4, as the base
+  radar:
+    about: training on the radar-noise kind's traffic (drawn on the training split)
+    trains_on: each count in 1-4, as the base
+
+rules:
+  improves:
+    text: >-
+      An option improves on the base when its seed-mean test score (success rate +
+      tune.tie_break_weight x CRR, the ablation's and the tune stage's objective) beats the
+      base's on the straight test sets, averaged over 1-4 intruders, the counts both train for.
+  next_best:
+    text: >-
+      The improving options are combined into the next `best` by the ablation's selection
+      (cdr.study.ablation.select_best: the larger gain first, one left out that sets a key a
+      larger gain set or that the params refuse), trained and tested as the base. It replaces
+      `best` only if it meets more of the targets' cells below than `best` does; otherwise
+      the report says that no option did, with the measurements.
+  straight_target:
+    text: >-
+      Straight, exactly seen traffic, per test count: met when the seed mean of the success
+      rate and of CRR are both at least 0.99 at 1, 2, 3 and 4 intruders, and at least 0.95 at
+      6 and 8; and the seed mean of the extra path (%) is at most 1.5 times the planner's on
+      the same test set. Each count's safety and each count's path is a cell: 12 cells.
+  traffic_target:
+    text: >-
+      Manoeuvring and noisy traffic, per kind and count (4 and 8 intruders): met when the 95%
+      stratified bootstrap interval of the policy's seed mean (rliable; the main report's
+      intervals) lies entirely above the planner's 95% bootstrap interval over its test
+      episodes, on success rate and on CRR both (the main report's rule). Six cells.
+  decision_time:
+    text: >-
+      Measured in one run on one machine (`cdr bench`, the CPU model beside it): the median
+      wall time of one greedy decision (batch 1, one torch thread) of the policy and of the
+      planner, on the same episodes at 1, 4 and 8 intruders. Met when the policy's median at
+      8 intruders is at most 1.5 times its median at 1 and below the planner's at 8. One cell.
+  failures:
+    text: >-
+      For every policy and test set: the ablation report's failures table (collision, loss of
+      separation, timeout, out of bounds, each a rate with its interval), and the failure rate
+      by encounter class (cdr.sim.encounters: head-on, crossing from the left, crossing from
+      the right, converging, overtaking). An episode's class is its scenario's: the class of
+      the intruder of its first nominal conflict, taken at that conflict's first detection
+      (the first decision at which the straight-line detector, env.lookahead_steps ahead,
+      predicts it from what the ownship sees), so that every policy is classed on the same
+      episodes; scenarios without a nominal conflict are a row of their own. A policy is
+      marked one-sided when its failure rates crossing from the left and from the right have
+      disjoint 95% Wilson intervals. Described, no cell.
+  stability:
+    text: >-
+      Every cell is recomputed with each seed left out in turn; a cell that any one left-out
+      seed changes is marked fragile.
