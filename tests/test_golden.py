@@ -3,9 +3,15 @@ own run: docs/refactoring.md)."""
 
 from __future__ import annotations
 
+import hashlib
+import json
+import shutil
 import sys
+from pathlib import Path
 
-from scratch_repo import ROOT
+import yaml
+from repro_runs import pipeline_repo
+from scratch_repo import ROOT, dvc
 
 sys.path.insert(0, str(ROOT / "tools"))
 
@@ -38,3 +44,46 @@ def test_stages_of_the_root_pipeline_are_named_without_a_file():
 def test_every_pipeline_of_the_real_stages_is_an_input_of_the_build_key():
     for pipeline in golden.REAL_STAGES:
         assert any(pipeline == i or pipeline.startswith(i + "/") for i in golden.INPUTS), pipeline
+
+
+PIPELINE_OF_TWO = """\
+stages:
+  make:
+    foreach: [a, b]
+    do:
+      cmd: python -c "open('out_${item}.txt', 'w').write('${item}')"
+      deps:
+        - code.txt
+      outs:
+        - out_${item}.txt
+"""
+
+
+def test_a_record_renews_the_named_stages_only_and_keeps_an_output_this_checkout_lacks(
+    tmp_path: Path,
+):
+    from dvc.repo import Repo
+
+    repo = pipeline_repo(tmp_path, PIPELINE_OF_TWO)
+    (repo / "code.txt").write_text("v1\n")
+    assert dvc(repo, "repro").returncode == 0
+    recorded = yaml.safe_load((repo / "dvc.lock").read_text())["stages"]["make@a"]
+    # A change that leaves the outputs alone, and an output another machine's cache holds.
+    (repo / "code.txt").write_text("v1\n# a comment\n")
+    (repo / "out_a.txt").unlink()
+    shutil.rmtree(repo / ".dvc" / "cache")
+    with Repo(str(repo)) as r:
+        golden._commit(r, "dvc.yaml", ["make@a"])
+    lock = yaml.safe_load((repo / "dvc.lock").read_text())["stages"]
+    assert lock["make@a"]["deps"][0]["md5"] == hashlib.md5(b"v1\n# a comment\n").hexdigest()
+    assert lock["make@a"]["outs"] == recorded["outs"]
+    # make@b was not named: still recorded against the old code.
+    assert lock["make@b"]["deps"][0]["md5"] == hashlib.md5(b"v1\n").hexdigest()
+    status = json.loads(dvc(repo, "status", "--json").stdout)
+    assert "make@b" in status
+    assert all(
+        v in ("deleted", "not in cache")
+        for change in status.get("make@a", [])
+        for v in change.get("changed outs", {}).values()
+    )
+    assert not any("changed deps" in c for c in status.get("make@a", []))

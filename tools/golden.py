@@ -416,25 +416,31 @@ def check(base: str, head: str) -> list[tuple[str, str]]:
     return diffs
 
 
-def _commit(repo: Any, targets: list[str]) -> None:
-    """``dvc commit --force`` of ``targets`` that keeps what this checkout lacks.
+def _commit(repo: Any, pipeline: str, names: list[str]) -> None:
+    """``dvc commit --force`` of the stages ``names`` of ``pipeline`` that keeps what this
+    checkout lacks.
 
     ``Repo.commit(force=True, allow_missing=True)`` is DVC's own form, but it also writes the
     stage to the run cache, which hashes every output and fails on one this checkout lacks (a
     model in another machine's cache). So the same steps without the run cache: save each
     stage (missing deps and outs keep their recorded hashes), commit it, and dump the lock
-    entries, once per pipeline file.
+    entries. The pipeline file is read once: collecting one stage at a time re-reads (and
+    re-templates) the whole file for each, about 4-11 s a stage on this machine against 0.15 s
+    to save one.
     """
+    wanted = {name.rsplit(":", 1)[-1] for name in names}
     with repo.lock:
-        by_file: dict[Any, list[Any]] = {}
-        for target in targets:
-            for info in repo.stage.collect_granular(target):
-                stage = info.stage
-                stage.save(allow_missing=True, run_cache=False)
-                stage.commit(allow_missing=True)
-                by_file.setdefault(stage.dvcfile, []).append(stage)
-        for dvcfile, stages in by_file.items():
-            dvcfile.dump_stages(stages, update_pipeline=False)
+        path = Path(repo.root_dir) / pipeline
+        stages = [s for s in repo.stage.collect(str(path)) if s.name in wanted]
+        missing = wanted - {s.name for s in stages}
+        if missing:
+            raise SystemExit(f"golden: {pipeline} has no stages {sorted(missing)}")
+        if not stages:
+            return
+        for stage in stages:
+            stage.save(allow_missing=True, run_cache=False)
+            stage.commit(allow_missing=True)
+        stages[0].dvcfile.dump_stages(stages, update_pipeline=False)
 
 
 def _needs_record(changes: list[Any]) -> bool:
@@ -507,7 +513,7 @@ def record(diffs: list[tuple[str, str]]) -> tuple[list[str], list[str]]:
             names = [n for n in renewed if kind(n) not in changed]
             if names:
                 log(f"dvc commit of {len(names)} stages of {pipeline}")
-                _commit(repo, names)
+                _commit(repo, pipeline, names)
                 committed += names
     for name in rerun:
         log(f"dvc repro --single-item {name} (its kind's outputs changed)")
