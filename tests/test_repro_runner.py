@@ -317,3 +317,66 @@ def test_a_stage_waiting_for_a_cpu_is_shown_queued_until_it_starts(tmp_path: Pat
     # Never both at once on one CPU (a task that waited on Ray once lent its CPU to the next).
     assert not any("2 running" in ln for ln in lines), done.stdout
     assert lines.index(started[1]) > next(i for i, ln in enumerate(lines) if "] done " in ln)
+
+
+class _Starts:
+    """``ray.init`` that fails with ``errors`` in turn, then starts."""
+
+    def __init__(self, *errors: Exception):
+        self.errors, self.calls, self.shutdowns = list(errors), [], 0
+
+    def init(self, **kwargs):
+        self.calls.append(kwargs)
+        if self.errors:
+            raise self.errors.pop(0)
+        return "started"
+
+    def shutdown(self):
+        self.shutdowns += 1
+
+
+TIMEOUT = Exception(
+    "The current node timed out during startup. This could happen because some of the raylet "
+    "failed to startup or the GCS has become overloaded."
+)
+
+
+def _patched(monkeypatch: pytest.MonkeyPatch, starts: _Starts) -> None:
+    import ray
+
+    monkeypatch.delenv("RAY_ADDRESS", raising=False)
+    monkeypatch.setattr(ray, "init", starts.init)
+    monkeypatch.setattr(ray, "shutdown", starts.shutdown)
+
+
+def test_an_embedded_start_that_misses_ray_s_timeout_is_started_again(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+):
+    from cdr.pipeline import runner
+
+    starts, said = _Starts(TIMEOUT), []
+    _patched(monkeypatch, starts)
+    assert runner._init_ray(runner.Options(), tmp_path, said.append) == "started"
+    assert len(starts.calls) == 2 and starts.shutdowns == 1
+    assert starts.calls[0] == starts.calls[1] and starts.calls[0]["address"] == "local"
+    assert said == [
+        "Ray's local node did not start within Ray's 30 s (start 1 of 3; is the machine "
+        "loaded?): starting it again"
+    ]
+
+
+def test_embedded_starts_are_bounded_and_other_errors_are_not_retried(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+):
+    from cdr.pipeline import runner
+
+    starts = _Starts(*[TIMEOUT] * runner.EMBEDDED_STARTS)
+    _patched(monkeypatch, starts)
+    with pytest.raises(Exception, match="timed out during startup"):
+        runner._init_ray(runner.Options(), tmp_path, lambda _: None)
+    assert len(starts.calls) == runner.EMBEDDED_STARTS == 3
+    other = _Starts(ValueError("object_store_memory is too large"))
+    _patched(monkeypatch, other)
+    with pytest.raises(ValueError, match="object_store_memory"):
+        runner._init_ray(runner.Options(), tmp_path, lambda _: None)
+    assert len(other.calls) == 1 and other.shutdowns == 0

@@ -139,7 +139,16 @@ def prepare_tracking(root: Path) -> None:
         tracking.setup_experiment(name, root)
 
 
-def _init_ray(options: Options, root: Path) -> Any:
+#: How often an embedded Ray instance is started before its startup timeout is an error. Ray
+#: waits a fixed 30 s for the node to register with its GCS (``ray._private.node``); on a
+#: loaded 2-core machine (a training run beside it, or the processes of a call just
+#: interrupted still exiting) the first start can miss it.
+EMBEDDED_STARTS = 3
+#: Ray's message for that timeout.
+STARTUP_TIMEOUT = "timed out during startup"
+
+
+def _init_ray(options: Options, root: Path, echo: Callable[[str], None] = print) -> Any:
     import ray
 
     runtime_env: dict[str, Any] = {}
@@ -157,16 +166,28 @@ def _init_ray(options: Options, root: Path) -> Any:
 
     cpus = options.num_cpus or os.cpu_count() or 1
     memory = max(psutil.virtual_memory().total - OBJECT_STORE_BYTES - DRIVER_RESERVE_BYTES, 1024**3)
-    return ray.init(
-        address="local",  # a new instance of our own, never a cluster found on the machine
-        num_cpus=cpus,
-        object_store_memory=OBJECT_STORE_BYTES,
-        _memory=memory,
-        include_dashboard=False,
-        log_to_driver=False,
-        logging_level="WARNING",
-        runtime_env=runtime_env or None,
-    )
+    embedded = {
+        "address": "local",  # a new instance of our own, never a cluster found on the machine
+        "num_cpus": cpus,
+        "object_store_memory": OBJECT_STORE_BYTES,
+        "_memory": memory,
+        "include_dashboard": False,
+        "log_to_driver": False,
+        "logging_level": "WARNING",
+        "runtime_env": runtime_env or None,
+    }
+    for start in range(1, EMBEDDED_STARTS):
+        try:
+            return ray.init(**embedded)
+        except Exception as error:  # Ray raises a bare Exception for its startup timeout
+            if STARTUP_TIMEOUT not in str(error):
+                raise
+            ray.shutdown()
+            echo(
+                f"Ray's local node did not start within Ray's 30 s (start {start} of "
+                f"{EMBEDDED_STARTS}; is the machine loaded?): starting it again"
+            )
+    return ray.init(**embedded)
 
 
 class Runner:
@@ -210,7 +231,7 @@ class Runner:
             prepare_tracking(self.root)
         import ray
 
-        _init_ray(self.options, self.root)
+        _init_ray(self.options, self.root, self.echo)
         self.remote_task = ray.remote(run_stage)
         from ray.util.scheduling_strategies import NodeAffinitySchedulingStrategy
 
