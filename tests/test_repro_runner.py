@@ -1,8 +1,8 @@
 """``cdr repro``'s runner, on the tiny profile and on small pipelines of its own: embedded Ray
 with no configuration, a failing stage that skips its dependents only, Ctrl-C that records
 nothing half-way, a train stage lost with its node that resumes on another, deps that moved
-while a stage ran, and the queue as the progress lines show it. (The two-node cluster run
-is test_repro's.)
+while a stage ran, the queue as the progress lines show it, and an embedded start that misses
+Ray's startup wait. (The two-node cluster run is test_repro's.)
 """
 
 from __future__ import annotations
