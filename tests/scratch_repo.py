@@ -21,6 +21,9 @@ ROOT = Path(__file__).resolve().parents[1]
 STORES = ("mlflow.db", "mlartifacts", "optuna.db")
 #: Where a pipeline's lock can be: the default pipeline's, the ablation's, each study's.
 LOCKS = ("dvc.lock", "*/dvc.lock", "*/*/dvc.lock")
+#: libyaml's safe loader where PyYAML has it: the locks are megabytes, which the pure-Python
+#: loader takes about 10 s to read on every scratch copy (libyaml: under 2 s).
+LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 
 def recorded(locks: Mapping[str, str]) -> list[str]:
@@ -31,7 +34,7 @@ def recorded(locks: Mapping[str, str]) -> list[str]:
     for lock, text in locks.items():
         found.append(lock)
         base = Path(lock).parent
-        for entry in (yaml.safe_load(text) or {}).get("stages", {}).values():
+        for entry in (yaml.load(text, Loader=LOADER) or {}).get("stages", {}).values():
             found += [os.path.normpath(base / out["path"]) for out in entry.get("outs", [])]
     return found
 

@@ -213,10 +213,8 @@ def build_key(sha: str) -> str:
     results = recorded({p: git("show", f"{sha}:{p}") for p in paths if Path(p).name == "dvc.lock"})
     kept = [
         line
-        for line in lines
-        if not any(
-            (path := line.split("\t", 1)[1]) == g or path.startswith(g + "/") for g in results
-        )
+        for line, path in zip(lines, paths, strict=True)
+        if not any(path == g or path.startswith(g + "/") for g in results)
     ]
     # And the procedure that builds it (this file, the scratch copy's rules): a build made by
     # another procedure (one that ran other pipelines) is not comparable.

@@ -148,7 +148,7 @@ EMBEDDED_STARTS = 3
 STARTUP_TIMEOUT = "timed out during startup"
 
 
-def _init_ray(options: Options, root: Path, echo: Callable[[str], None] = print) -> Any:
+def _init_ray(options: Options, root: Path, echo: Callable[[str], None]) -> Any:
     import ray
 
     runtime_env: dict[str, Any] = {}
