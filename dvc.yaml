@@ -10,7 +10,11 @@ stages:
     cmd: cdr generate --params params.yaml
     deps:
       - src/cdr/__init__.py
-      - src/cdr/cli.py
+      - src/cdr/cli/__init__.py
+      - src/cdr/cli/app.py
+      - src/cdr/cli/commands/__init__.py
+      - src/cdr/cli/commands/generate.py
+      - src/cdr/cli/common.py
       - src/cdr/common/__init__.py
       - src/cdr/common/atomic.py
       - src/cdr/common/config.py
@@ -36,7 +40,11 @@ stages:
         - data/scenarios
         - src/cdr/__init__.py
         - src/cdr/agents
-        - src/cdr/cli.py
+        - src/cdr/cli/__init__.py
+        - src/cdr/cli/app.py
+        - src/cdr/cli/commands/__init__.py
+        - src/cdr/cli/commands/tune.py
+        - src/cdr/cli/common.py
         - src/cdr/common
         - src/cdr/learn
         - src/cdr/outputs/__init__.py
@@ -100,7 +108,11 @@ stages:
       - reports/tuned/${item.model}.yaml
       - src/cdr/__init__.py
       - src/cdr/agents
-      - src/cdr/cli.py
+      - src/cdr/cli/__init__.py
+      - src/cdr/cli/app.py
+      - src/cdr/cli/commands/__init__.py
+      - src/cdr/cli/commands/train.py
+      - src/cdr/cli/common.py
       - src/cdr/common
       - src/cdr/learn/__init__.py
       - src/cdr/learn/evaluation.py
@@ -180,7 +192,11 @@ stages:
       - src/cdr/agents/networks.py
       - src/cdr/agents/presets.py
       - src/cdr/agents/replay.py
-      - src/cdr/cli.py
+      - src/cdr/cli/__init__.py
+      - src/cdr/cli/app.py
+      - src/cdr/cli/commands/__init__.py
+      - src/cdr/cli/commands/evaluate.py
+      - src/cdr/cli/common.py
       - src/cdr/common/__init__.py
       - src/cdr/common/atomic.py
       - src/cdr/common/config.py
@@ -229,7 +245,11 @@ stages:
         - src/cdr/agents/networks.py
         - src/cdr/agents/presets.py
         - src/cdr/agents/replay.py
-        - src/cdr/cli.py
+        - src/cdr/cli/__init__.py
+        - src/cdr/cli/app.py
+        - src/cdr/cli/commands/__init__.py
+        - src/cdr/cli/commands/evaluate.py
+        - src/cdr/cli/common.py
         - src/cdr/common/__init__.py
         - src/cdr/common/atomic.py
         - src/cdr/common/config.py
@@ -269,7 +289,11 @@ stages:
     cmd: cdr generate --traffic --params params.yaml
     deps:
       - src/cdr/__init__.py
-      - src/cdr/cli.py
+      - src/cdr/cli/__init__.py
+      - src/cdr/cli/app.py
+      - src/cdr/cli/commands/__init__.py
+      - src/cdr/cli/commands/generate.py
+      - src/cdr/cli/common.py
       - src/cdr/common/__init__.py
       - src/cdr/common/atomic.py
       - src/cdr/common/config.py
@@ -306,7 +330,11 @@ stages:
       - src/cdr/agents/networks.py
       - src/cdr/agents/presets.py
       - src/cdr/agents/replay.py
-      - src/cdr/cli.py
+      - src/cdr/cli/__init__.py
+      - src/cdr/cli/app.py
+      - src/cdr/cli/commands/__init__.py
+      - src/cdr/cli/commands/evaluate.py
+      - src/cdr/cli/common.py
       - src/cdr/common/__init__.py
       - src/cdr/common/atomic.py
       - src/cdr/common/config.py
@@ -342,7 +370,11 @@ stages:
       - reports/metrics
       - reports/trajectories
       - src/cdr/__init__.py
-      - src/cdr/cli.py
+      - src/cdr/cli/__init__.py
+      - src/cdr/cli/app.py
+      - src/cdr/cli/commands/__init__.py
+      - src/cdr/cli/commands/figures.py
+      - src/cdr/cli/common.py
       - src/cdr/common
       - src/cdr/outputs
       - src/cdr/sim/__init__.py
@@ -373,7 +405,11 @@ stages:
       - reports/tuned
       - src/cdr/claims.yaml
       - src/cdr/__init__.py
-      - src/cdr/cli.py
+      - src/cdr/cli/__init__.py
+      - src/cdr/cli/app.py
+      - src/cdr/cli/commands/__init__.py
+      - src/cdr/cli/commands/report.py
+      - src/cdr/cli/common.py
       - src/cdr/common
       - src/cdr/learn/__init__.py
       - src/cdr/learn/tracking.py

@@ -20,7 +20,12 @@ stages:
         - ../reports/tuned/${item.model}.yaml
         - ../src/cdr/__init__.py
         - ../src/cdr/agents
-        - ../src/cdr/cli.py
+        - ../src/cdr/cli/__init__.py
+        - ../src/cdr/cli/app.py
+        - ../src/cdr/cli/commands/__init__.py
+        - ../src/cdr/cli/commands/ablation/__init__.py
+        - ../src/cdr/cli/commands/ablation/train.py
+        - ../src/cdr/cli/common.py
         - ../src/cdr/common
         - ../src/cdr/learn/__init__.py
         - ../src/cdr/learn/evaluation.py
@@ -66,7 +71,12 @@ stages:
         - models/configs/${key}
         - ../src/cdr/__init__.py
         - ../src/cdr/agents
-        - ../src/cdr/cli.py
+        - ../src/cdr/cli/__init__.py
+        - ../src/cdr/cli/app.py
+        - ../src/cdr/cli/commands/__init__.py
+        - ../src/cdr/cli/commands/ablation/__init__.py
+        - ../src/cdr/cli/commands/ablation/evaluate.py
+        - ../src/cdr/cli/common.py
         - ../src/cdr/common
         - ../src/cdr/learn/__init__.py
         - ../src/cdr/learn/evaluation.py
@@ -105,7 +115,12 @@ stages:
       - ../data/scenarios
       - ../src/cdr/__init__.py
       - ../src/cdr/agents
-      - ../src/cdr/cli.py
+      - ../src/cdr/cli/__init__.py
+      - ../src/cdr/cli/app.py
+      - ../src/cdr/cli/commands/__init__.py
+      - ../src/cdr/cli/commands/ablation/__init__.py
+      - ../src/cdr/cli/commands/ablation/baselines.py
+      - ../src/cdr/cli/common.py
       - ../src/cdr/common
       - ../src/cdr/learn/__init__.py
       - ../src/cdr/learn/evaluation.py
@@ -145,7 +160,12 @@ stages:
       - ../reports/ablation/metrics/configs
       - ../src/cdr/__init__.py
       - ../src/cdr/agents
-      - ../src/cdr/cli.py
+      - ../src/cdr/cli/__init__.py
+      - ../src/cdr/cli/app.py
+      - ../src/cdr/cli/commands/__init__.py
+      - ../src/cdr/cli/commands/ablation/__init__.py
+      - ../src/cdr/cli/commands/ablation/select.py
+      - ../src/cdr/cli/common.py
       - ../src/cdr/common
       - ../src/cdr/learn/__init__.py
       - ../src/cdr/learn/evaluation.py
@@ -183,7 +203,12 @@ stages:
       - ../reports/ablation/best.yaml
       - ../src/cdr/__init__.py
       - ../src/cdr/agents
-      - ../src/cdr/cli.py
+      - ../src/cdr/cli/__init__.py
+      - ../src/cdr/cli/app.py
+      - ../src/cdr/cli/commands/__init__.py
+      - ../src/cdr/cli/commands/ablation/__init__.py
+      - ../src/cdr/cli/commands/ablation/train.py
+      - ../src/cdr/cli/common.py
       - ../src/cdr/common
       - ../src/cdr/learn/__init__.py
       - ../src/cdr/learn/evaluation.py
@@ -227,7 +252,12 @@ stages:
       - models/best
       - ../src/cdr/__init__.py
       - ../src/cdr/agents
-      - ../src/cdr/cli.py
+      - ../src/cdr/cli/__init__.py
+      - ../src/cdr/cli/app.py
+      - ../src/cdr/cli/commands/__init__.py
+      - ../src/cdr/cli/commands/ablation/__init__.py
+      - ../src/cdr/cli/commands/ablation/evaluate.py
+      - ../src/cdr/cli/common.py
       - ../src/cdr/common
       - ../src/cdr/learn/__init__.py
       - ../src/cdr/learn/evaluation.py
@@ -271,7 +301,12 @@ stages:
       - ../reports/ablation/best.yaml
       - ../src/cdr/__init__.py
       - ../src/cdr/agents
-      - ../src/cdr/cli.py
+      - ../src/cdr/cli/__init__.py
+      - ../src/cdr/cli/app.py
+      - ../src/cdr/cli/commands/__init__.py
+      - ../src/cdr/cli/commands/ablation/__init__.py
+      - ../src/cdr/cli/commands/ablation/report.py
+      - ../src/cdr/cli/common.py
       - ../src/cdr/common
       - ../src/cdr/learn/__init__.py
       - ../src/cdr/learn/evaluation.py

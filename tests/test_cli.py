@@ -3,10 +3,13 @@ bench env. Training commands are tested in test_training.py."""
 
 from __future__ import annotations
 
+import ast
 import json
 import re
 import shlex
 import shutil
+import subprocess
+import sys
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -124,7 +127,7 @@ def _stage_commands() -> list[tuple[str, list[str]]]:
 def test_every_dvc_stage_command_parses(stage: str, argv: list[str]) -> None:
     # Each stage's cmd names a real subcommand and only options it has, with values of the
     # right type: click parses it exactly as `cdr` would, without running it. A renamed option
-    # in cli.py breaks the pipeline here, not an hour into `dvc repro`.
+    # in cdr.cli.commands breaks the pipeline here, not an hour into `dvc repro`.
     assert argv[0] == "cdr", stage
     command = CLI.commands[argv[1]]
     ctx = command.make_context(argv[1], argv[2:], resilient_parsing=False)
@@ -135,6 +138,65 @@ def test_a_stage_command_with_an_unknown_option_is_refused() -> None:
     # typer vendors its own click: match the message, not click's class.
     with pytest.raises(Exception, match="No such option: --intruder"):
         CLI.commands["train"].make_context("train", ["--model", "mlp", "--intruder", "1"])
+
+
+COMMANDS = ROOT / "src" / "cdr" / "cli" / "commands"
+#: What a command module's module level may import: declarations only (see cdr.cli.app).
+DECLARING = {"__future__", "pathlib", "typing", "typer", "cdr.cli.common"}
+
+
+def _command_modules() -> list[Path]:
+    return sorted(p for p in COMMANDS.rglob("*.py") if not p.name.startswith("_"))
+
+
+def test_each_command_module_is_the_command_of_its_path() -> None:
+    # The discovery rule: commands/<name>.py is `cdr <name>`, commands/<group>/<name>.py is
+    # `cdr <group> <name>`, each run by the module's function of that name.
+    found = set()
+    for path in _command_modules():
+        *group, name = path.relative_to(COMMANDS).with_suffix("").parts
+        command = CLI
+        for part in group:
+            command = command.commands[part.replace("_", "-")]
+        registered = command.commands[name.replace("_", "-")]
+        assert registered.callback.__module__.endswith(f"commands.{'.'.join([*group, name])}")
+        found.add(" ".join([*group, name]))
+    assert {"generate", "train", "evaluate", "ablation train", "vertical report"} <= found
+    # And nothing else is registered: every command of `cdr --help` has its module.
+    listed = {
+        f"{g} {c}" if hasattr(cmd, "commands") else g
+        for g, cmd in CLI.commands.items()
+        for c in (getattr(cmd, "commands", None) or [None])
+    }
+    assert listed == found
+
+
+@pytest.mark.parametrize("path", _command_modules(), ids=lambda p: p.stem)
+def test_a_command_module_only_declares_at_module_level(path: Path) -> None:
+    # The app imports every command module when `cdr` starts, but a DVC stage depends only on
+    # its own command's (tests/test_dvc_stages.py): sound only while the others' module level
+    # imports nothing that computes, and runs no code but definitions.
+    tree = ast.parse(path.read_text())
+    for node in tree.body:
+        if isinstance(node, ast.Import | ast.ImportFrom):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else [node.module]
+            allowed = DECLARING | {"cdr.cli.commands." + path.parent.name}
+            assert set(names) <= allowed, f"{path.name}: imports {names} at module level"
+        else:
+            assert isinstance(node, ast.FunctionDef | ast.Assign | ast.AnnAssign | ast.Expr), (
+                f"{path.name}: runs {type(node).__name__} at module level"
+            )
+            if isinstance(node, ast.Expr):  # the docstring only
+                assert isinstance(node.value, ast.Constant), f"{path.name}: a call at top level"
+
+
+def test_the_module_entry_point_runs_every_command() -> None:
+    # `python -m cdr.cli` is the same app as the `cdr` script (test_training runs it).
+    result = subprocess.run(
+        [sys.executable, "-m", "cdr.cli", "ablation", "--help"], capture_output=True, text=True
+    )
+    assert result.returncode == 0, result.stderr
+    assert "select" in result.stdout
 
 
 # --------------------------------------------------------------------------------------------

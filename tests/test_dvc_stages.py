@@ -3,14 +3,16 @@
 The pipelines are every ``dvc.yaml`` in the repository (the root's, ``ablation/``'s, ...); a
 stage's deps are paths relative to its ``dvc.yaml``'s folder. A stage's import closure is
 derived from the code, not written down: the ``cdr`` command in the stage's ``cmd`` (after any
-``cd ... &&``; ``cdr train`` or, for a Typer sub-app, ``cdr ablation train``) names a function
-of ``cdr.cli``; the closure is the ``cdr`` modules imported by that function, by the module-level
-functions of ``cli`` that it calls (its helpers, transitively) and by ``cli``'s module level,
-then, transitively, every ``cdr`` import found anywhere in those modules (module level or inside
-a function, since any function may run), plus the ``__init__.py`` of every package on the way
-(Python runs them on import). A file is covered when a stage lists it, or a folder above it, in
-its ``deps``. The transitive closure is grimp's import graph (the library under import-linter);
-only the reading of which ``cli`` function a command runs is this file's own.
+``cd ... &&``; ``cdr train`` or, for a command group, ``cdr ablation train``) is a module of
+its own (``cdr.cli.commands.train``, ``cdr.cli.commands.ablation.train``: the rule by which
+``cdr.cli.app`` finds them); the closure is that module and, transitively, every ``cdr`` import
+found anywhere in the modules it reaches (module level or inside a function, since any function
+may run), plus the ``__init__.py`` of every package on the way (Python runs them on import), so
+the ``cli`` package and its app too. The other commands' modules, which the app imports by
+``importlib`` when it starts, only declare (``tests/test_cli.py`` checks that their module level
+imports nothing that computes), so no stage depends on another stage's command. A file is
+covered when a stage lists it, or a folder above it, in its ``deps``. The transitive closure is
+grimp's import graph (the library under import-linter).
 
 And the other way: a stage lists no module it does not import, so that an edit to a training
 callback does not make the figures or the report stale (``tools/stage_deps.py`` writes the
@@ -19,7 +21,6 @@ deps from the same closure).
 
 from __future__ import annotations
 
-import ast
 import functools
 import os
 import re
@@ -32,7 +33,7 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 SRC = ROOT / "src"
 PACKAGE = "cdr"
-CLI = SRC / PACKAGE / "cli.py"
+COMMANDS = "cdr.cli.commands"
 
 
 def _module_file(module: str) -> Path | None:
@@ -43,27 +44,6 @@ def _module_file(module: str) -> Path | None:
     if base.with_suffix(".py").is_file():
         return base.with_suffix(".py")
     return None
-
-
-def _imported_modules(nodes: list[ast.AST], current: str) -> set[str]:
-    """Return the ``cdr`` modules imported anywhere inside ``nodes``."""
-    found: set[str] = set()
-    for tree in nodes:
-        for node in ast.walk(tree):
-            if isinstance(node, ast.Import):
-                names = [a.name for a in node.names]
-            elif isinstance(node, ast.ImportFrom):
-                if node.level:  # relative import: resolve against the current package
-                    parts = current.split(".")[: -node.level]
-                    base = ".".join([*parts, node.module] if node.module else parts)
-                else:
-                    base = node.module or ""
-                # `from cdr.sim.env import rendering` imports a submodule; `import x` of a name not.
-                names = [base, *(f"{base}.{a.name}" for a in node.names)]
-            else:
-                continue
-            found |= {n for n in names if n.split(".")[0] == PACKAGE and _module_file(n)}
-    return found
 
 
 def _with_parents(module: str) -> set[str]:
@@ -77,97 +57,55 @@ def _graph() -> grimp.ImportGraph:
     return grimp.build_graph(PACKAGE)
 
 
-def closure(seed_modules: set[str], done: frozenset[str] = frozenset()) -> set[Path]:
+def closure(seed_modules: set[str]) -> set[Path]:
     """Return the files of ``seed_modules`` and of everything they import, transitively.
 
     The transitive part is grimp's (``find_upstream_modules``: the modules a module depends
-    on, imports inside functions included). Modules in ``done`` count as included without
-    their imports being followed; every package on the way adds its ``__init__.py``.
+    on, imports inside functions included). Importing a module runs every package's
+    ``__init__.py`` on the way, so each package reached is followed too, until none is new.
     """
     graph = _graph()
-    modules = set(done)
-    for module in set().union(*(_with_parents(m) for m in seed_modules)) - set(done):
-        modules |= {module, *graph.find_upstream_modules(module)}
-    modules = set().union(*(_with_parents(m) for m in modules))
+    modules: set[str] = set()
+    todo = set().union(*(_with_parents(m) for m in seed_modules))
+    while todo:
+        module = todo.pop()
+        modules.add(module)
+        reached = {module, *graph.find_upstream_modules(module)}
+        todo |= set().union(*(_with_parents(m) for m in reached)) - modules
     return {_module_file(m) for m in modules}
 
 
-def _cli_apps(tree: ast.Module) -> dict[str, str | None]:
-    """Return cli's Typer apps, variable name -> command group (None for the root ``app``)."""
-    apps: dict[str, str | None] = {"app": None}
-    for node in ast.walk(tree):
-        if (
-            isinstance(node, ast.Call)
-            and isinstance(node.func, ast.Attribute)
-            and node.func.attr == "add_typer"
-            and node.args
-            and isinstance(node.args[0], ast.Name)
-        ):
-            name = next(k.value for k in node.keywords if k.arg == "name")
-            apps[node.args[0].id] = name.value
-    return apps
-
-
-def _command_name(decorator: ast.expr, function: str, apps: dict[str, str | None]) -> str | None:
-    """Return the command that an ``@<app>.command(...)`` decorator gives, e.g. ``ablation
-    train``, else None."""
-    if not (isinstance(decorator, ast.Call) and isinstance(decorator.func, ast.Attribute)):
-        return None
-    owner = getattr(decorator.func.value, "id", None)
-    if decorator.func.attr != "command" or owner not in apps:
-        return None
-    if decorator.args and isinstance(decorator.args[0], ast.Constant):
-        name = decorator.args[0].value
-    else:
-        name = function.replace("_", "-")
-    group = apps[owner]
-    return f"{group} {name}" if group else name
-
-
-def _called_helpers(function: ast.FunctionDef, helpers: dict[str, ast.FunctionDef]) -> list:
-    """Return the module-level functions of cli that ``function`` calls, transitively."""
-    found: dict[str, ast.FunctionDef] = {}
-    todo = [function]
-    while todo:
-        for node in ast.walk(todo.pop()):
-            if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
-                helper = helpers.get(node.func.id)
-                if helper is not None and helper.name not in found:
-                    found[helper.name] = helper
-                    todo.append(helper)
-    return list(found.values())
+def command_module(command: str) -> str:
+    """Return the module of ``cdr COMMAND`` (``ablation train`` -> ``cdr.cli.commands.ablation
+    .train``): the rule by which :mod:`cdr.cli.app` registers them."""
+    return ".".join([COMMANDS, *command.replace("-", "_").split()])
 
 
 def command_closure(command: str) -> set[Path]:
-    """Return the files that ``cdr COMMAND`` (e.g. ``train``, ``ablation train``) imports, cli
-    itself included."""
-    tree = ast.parse(CLI.read_text())
-    apps = _cli_apps(tree)
-    top = [n for n in tree.body if isinstance(n, ast.Import | ast.ImportFrom)]
-    defined = {n.name: n for n in tree.body if isinstance(n, ast.FunctionDef)}
-    functions = [
-        n
-        for n in defined.values()
-        if any(_command_name(d, n.name, apps) == command for d in n.decorator_list)
-    ]
-    assert len(functions) == 1, f"cdr {command}: expected one command function in cli.py"
-    helpers = _called_helpers(functions[0], defined)
-    # cli's other commands import what their own stages need: follow this command's only.
-    return closure(_imported_modules([*top, *functions, *helpers], "cdr.cli"), done={"cdr.cli"})
+    """Return the files that ``cdr COMMAND`` (e.g. ``train``, ``ablation train``) imports: its
+    module's, with the ``cli`` package and the app that finds it (``cdr.cli.app``)."""
+    module = command_module(command)
+    assert _module_file(module), f"cdr {command}: no command module {module}"
+    return closure({module})
+
+
+def _groups() -> set[str]:
+    """Return the command groups: the subpackages of ``cdr.cli.commands``."""
+    folder = SRC.joinpath(*COMMANDS.split("."))
+    return {d.name.replace("_", "-") for d in folder.iterdir() if (d / "__init__.py").is_file()}
 
 
 def cdr_command(cmd: str) -> str | None:
     """Return the ``cdr`` command that a stage's ``cmd`` runs (``ablation train``), else None.
 
     The command may follow a ``cd DIR &&`` (or ``;``); its second word counts only when the
-    first is a Typer sub-app of cli (``cdr ablation train``, not ``cdr report reports/``).
+    first is a command group (``cdr ablation train``, not ``cdr report reports/``).
     """
     match = re.search(r"(?:^|&&|;)\s*cdr\s+([a-z][a-z-]*)(?:\s+([a-z][a-z-]*))?", cmd)
     if not match:
         return None
     group, name = match.groups()
-    groups = set(_cli_apps(ast.parse(CLI.read_text())).values())
-    return f"{group} {name}" if group in groups and name else group
+    return f"{group} {name}" if group in _groups() and name else group
 
 
 def pipelines() -> list[Path]:
@@ -261,7 +199,10 @@ def test_closure_follows_imports_inside_functions():
     # `cdr train` imports cdr.learn.training inside its function; training imports the agents.
     files = {p.relative_to(SRC).as_posix() for p in command_closure("train")}
     assert {
-        "cdr/cli.py",
+        "cdr/cli/__init__.py",
+        "cdr/cli/app.py",
+        "cdr/cli/common.py",
+        "cdr/cli/commands/train.py",
         "cdr/__init__.py",
         "cdr/learn/training.py",
         "cdr/agents/__init__.py",
@@ -275,7 +216,18 @@ def test_closure_follows_imports_inside_functions():
 def test_a_sub_app_command_has_its_own_closure():
     train = {p.relative_to(SRC).as_posix() for p in command_closure("ablation train")}
     report = {p.relative_to(SRC).as_posix() for p in command_closure("ablation report")}
-    assert {"cdr/cli.py", "cdr/study/ablation.py", "cdr/learn/training.py"} <= train
+    assert {
+        "cdr/cli/commands/ablation/__init__.py",
+        "cdr/cli/commands/ablation/train.py",
+        "cdr/study/ablation.py",
+        "cdr/learn/training.py",
+    } <= train
+    # ... and no other command's module: a new command stales no stage.
+    assert {f for f in train if f.startswith("cdr/cli/commands/")} == {
+        "cdr/cli/commands/__init__.py",
+        "cdr/cli/commands/ablation/__init__.py",
+        "cdr/cli/commands/ablation/train.py",
+    }
     # Training an ablation configuration imports no report code; the ablation's report does.
     assert not {f for f in train if f.startswith("cdr/study/report/")}
     assert {

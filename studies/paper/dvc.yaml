@@ -40,7 +40,11 @@ stages:
       - ../../reports/tuned/${item.model}.yaml
       - ../../src/cdr/__init__.py
       - ../../src/cdr/agents
-      - ../../src/cdr/cli.py
+      - ../../src/cdr/cli/__init__.py
+      - ../../src/cdr/cli/app.py
+      - ../../src/cdr/cli/commands/__init__.py
+      - ../../src/cdr/cli/commands/train.py
+      - ../../src/cdr/cli/common.py
       - ../../src/cdr/common
       - ../../src/cdr/learn/__init__.py
       - ../../src/cdr/learn/evaluation.py
@@ -120,7 +124,11 @@ stages:
       - ../../src/cdr/agents/networks.py
       - ../../src/cdr/agents/presets.py
       - ../../src/cdr/agents/replay.py
-      - ../../src/cdr/cli.py
+      - ../../src/cdr/cli/__init__.py
+      - ../../src/cdr/cli/app.py
+      - ../../src/cdr/cli/commands/__init__.py
+      - ../../src/cdr/cli/commands/evaluate.py
+      - ../../src/cdr/cli/common.py
       - ../../src/cdr/common/__init__.py
       - ../../src/cdr/common/atomic.py
       - ../../src/cdr/common/config.py
@@ -171,7 +179,11 @@ stages:
       - ../../reports/tuned/${item.model}.yaml
       - ../../src/cdr/__init__.py
       - ../../src/cdr/agents
-      - ../../src/cdr/cli.py
+      - ../../src/cdr/cli/__init__.py
+      - ../../src/cdr/cli/app.py
+      - ../../src/cdr/cli/commands/__init__.py
+      - ../../src/cdr/cli/commands/train.py
+      - ../../src/cdr/cli/common.py
       - ../../src/cdr/common
       - ../../src/cdr/learn/__init__.py
       - ../../src/cdr/learn/evaluation.py
@@ -253,7 +265,11 @@ stages:
       - ../../src/cdr/agents/networks.py
       - ../../src/cdr/agents/presets.py
       - ../../src/cdr/agents/replay.py
-      - ../../src/cdr/cli.py
+      - ../../src/cdr/cli/__init__.py
+      - ../../src/cdr/cli/app.py
+      - ../../src/cdr/cli/commands/__init__.py
+      - ../../src/cdr/cli/commands/evaluate.py
+      - ../../src/cdr/cli/common.py
       - ../../src/cdr/common/__init__.py
       - ../../src/cdr/common/atomic.py
       - ../../src/cdr/common/config.py
@@ -304,7 +320,11 @@ stages:
       - ../../reports/ablation/best.yaml
       - ../../src/cdr/__init__.py
       - ../../src/cdr/agents
-      - ../../src/cdr/cli.py
+      - ../../src/cdr/cli/__init__.py
+      - ../../src/cdr/cli/app.py
+      - ../../src/cdr/cli/commands/__init__.py
+      - ../../src/cdr/cli/commands/train.py
+      - ../../src/cdr/cli/common.py
       - ../../src/cdr/common
       - ../../src/cdr/learn/__init__.py
       - ../../src/cdr/learn/evaluation.py
@@ -386,7 +406,11 @@ stages:
       - ../../src/cdr/agents/networks.py
       - ../../src/cdr/agents/presets.py
       - ../../src/cdr/agents/replay.py
-      - ../../src/cdr/cli.py
+      - ../../src/cdr/cli/__init__.py
+      - ../../src/cdr/cli/app.py
+      - ../../src/cdr/cli/commands/__init__.py
+      - ../../src/cdr/cli/commands/evaluate.py
+      - ../../src/cdr/cli/common.py
       - ../../src/cdr/common/__init__.py
       - ../../src/cdr/common/atomic.py
       - ../../src/cdr/common/config.py
@@ -443,7 +467,11 @@ stages:
       - ../../src/cdr/agents/networks.py
       - ../../src/cdr/agents/presets.py
       - ../../src/cdr/agents/replay.py
-      - ../../src/cdr/cli.py
+      - ../../src/cdr/cli/__init__.py
+      - ../../src/cdr/cli/app.py
+      - ../../src/cdr/cli/commands/__init__.py
+      - ../../src/cdr/cli/commands/evaluate.py
+      - ../../src/cdr/cli/common.py
       - ../../src/cdr/common/__init__.py
       - ../../src/cdr/common/atomic.py
       - ../../src/cdr/common/config.py
@@ -490,7 +518,11 @@ stages:
         - ../../${item.reports}/metrics
         - ../../${item.reports}/trajectories
         - ../../src/cdr/__init__.py
-        - ../../src/cdr/cli.py
+        - ../../src/cdr/cli/__init__.py
+        - ../../src/cdr/cli/app.py
+        - ../../src/cdr/cli/commands/__init__.py
+        - ../../src/cdr/cli/commands/figures.py
+        - ../../src/cdr/cli/common.py
         - ../../src/cdr/common
         - ../../src/cdr/outputs
         - ../../src/cdr/sim/__init__.py
@@ -529,7 +561,11 @@ stages:
         - ../../reports/tuned
         - ../../src/cdr/claims.yaml
         - ../../src/cdr/__init__.py
-        - ../../src/cdr/cli.py
+        - ../../src/cdr/cli/__init__.py
+        - ../../src/cdr/cli/app.py
+        - ../../src/cdr/cli/commands/__init__.py
+        - ../../src/cdr/cli/commands/report.py
+        - ../../src/cdr/cli/common.py
         - ../../src/cdr/common
         - ../../src/cdr/learn/__init__.py
         - ../../src/cdr/learn/tracking.py

@@ -28,7 +28,11 @@ stages:
         - ../../reports/tuned/${item.model}.yaml
         - ../../src/cdr/__init__.py
         - ../../src/cdr/agents
-        - ../../src/cdr/cli.py
+        - ../../src/cdr/cli/__init__.py
+        - ../../src/cdr/cli/app.py
+        - ../../src/cdr/cli/commands/__init__.py
+        - ../../src/cdr/cli/commands/train.py
+        - ../../src/cdr/cli/common.py
         - ../../src/cdr/common
         - ../../src/cdr/learn/__init__.py
         - ../../src/cdr/learn/evaluation.py
@@ -110,7 +114,11 @@ stages:
         - ../../src/cdr/agents/networks.py
         - ../../src/cdr/agents/presets.py
         - ../../src/cdr/agents/replay.py
-        - ../../src/cdr/cli.py
+        - ../../src/cdr/cli/__init__.py
+        - ../../src/cdr/cli/app.py
+        - ../../src/cdr/cli/commands/__init__.py
+        - ../../src/cdr/cli/commands/evaluate.py
+        - ../../src/cdr/cli/common.py
         - ../../src/cdr/common/__init__.py
         - ../../src/cdr/common/atomic.py
         - ../../src/cdr/common/config.py
@@ -158,7 +166,11 @@ stages:
       - ../../reports/paper/metrics
       - ../../src/cdr/claims.yaml
       - ../../src/cdr/__init__.py
-      - ../../src/cdr/cli.py
+      - ../../src/cdr/cli/__init__.py
+      - ../../src/cdr/cli/app.py
+      - ../../src/cdr/cli/commands/__init__.py
+      - ../../src/cdr/cli/commands/readings
+      - ../../src/cdr/cli/common.py
       - ../../src/cdr/common
       - ../../src/cdr/learn/__init__.py
       - ../../src/cdr/learn/tracking.py

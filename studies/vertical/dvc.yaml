@@ -17,7 +17,11 @@ stages:
     cmd: cd ../.. && cdr generate --params studies/vertical/params.yaml
     deps:
       - ../../src/cdr/__init__.py
-      - ../../src/cdr/cli.py
+      - ../../src/cdr/cli/__init__.py
+      - ../../src/cdr/cli/app.py
+      - ../../src/cdr/cli/commands/__init__.py
+      - ../../src/cdr/cli/commands/generate.py
+      - ../../src/cdr/cli/common.py
       - ../../src/cdr/common/__init__.py
       - ../../src/cdr/common/atomic.py
       - ../../src/cdr/common/config.py
@@ -54,7 +58,11 @@ stages:
         - ../../reports/ablation/best.yaml
         - ../../src/cdr/__init__.py
         - ../../src/cdr/agents
-        - ../../src/cdr/cli.py
+        - ../../src/cdr/cli/__init__.py
+        - ../../src/cdr/cli/app.py
+        - ../../src/cdr/cli/commands/__init__.py
+        - ../../src/cdr/cli/commands/train.py
+        - ../../src/cdr/cli/common.py
         - ../../src/cdr/common
         - ../../src/cdr/learn/__init__.py
         - ../../src/cdr/learn/evaluation.py
@@ -114,7 +122,11 @@ stages:
         - ../../src/cdr/agents/networks.py
         - ../../src/cdr/agents/presets.py
         - ../../src/cdr/agents/replay.py
-        - ../../src/cdr/cli.py
+        - ../../src/cdr/cli/__init__.py
+        - ../../src/cdr/cli/app.py
+        - ../../src/cdr/cli/commands/__init__.py
+        - ../../src/cdr/cli/commands/evaluate.py
+        - ../../src/cdr/cli/common.py
         - ../../src/cdr/common/__init__.py
         - ../../src/cdr/common/atomic.py
         - ../../src/cdr/common/config.py
@@ -163,7 +175,11 @@ stages:
         - ../../src/cdr/agents/networks.py
         - ../../src/cdr/agents/presets.py
         - ../../src/cdr/agents/replay.py
-        - ../../src/cdr/cli.py
+        - ../../src/cdr/cli/__init__.py
+        - ../../src/cdr/cli/app.py
+        - ../../src/cdr/cli/commands/__init__.py
+        - ../../src/cdr/cli/commands/evaluate.py
+        - ../../src/cdr/cli/common.py
         - ../../src/cdr/common/__init__.py
         - ../../src/cdr/common/atomic.py
         - ../../src/cdr/common/config.py
@@ -204,7 +220,12 @@ stages:
       - params.yaml
       - ../../reports/vertical/trajectories
       - ../../src/cdr/__init__.py
-      - ../../src/cdr/cli.py
+      - ../../src/cdr/cli/__init__.py
+      - ../../src/cdr/cli/app.py
+      - ../../src/cdr/cli/commands/__init__.py
+      - ../../src/cdr/cli/commands/vertical/__init__.py
+      - ../../src/cdr/cli/commands/vertical/figures.py
+      - ../../src/cdr/cli/common.py
       - ../../src/cdr/common
       - ../../src/cdr/outputs
       - ../../src/cdr/sim/__init__.py
@@ -237,7 +258,12 @@ stages:
       - ../../reports/vertical/metrics
       - ../../reports/vertical/figures
       - ../../src/cdr/__init__.py
-      - ../../src/cdr/cli.py
+      - ../../src/cdr/cli/__init__.py
+      - ../../src/cdr/cli/app.py
+      - ../../src/cdr/cli/commands/__init__.py
+      - ../../src/cdr/cli/commands/vertical/__init__.py
+      - ../../src/cdr/cli/commands/vertical/report.py
+      - ../../src/cdr/cli/common.py
       - ../../src/cdr/common
       - ../../src/cdr/learn/__init__.py
       - ../../src/cdr/learn/tracking.py

@@ -1,0 +1,5 @@
+"""``python -m cdr.cli``: the ``cdr`` command."""
+
+from cdr.cli import app
+
+app()

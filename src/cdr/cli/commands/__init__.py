@@ -1,0 +1,1 @@
+"""The ``cdr`` commands, one module each (the rule: :mod:`cdr.cli.app`)."""

@@ -1,0 +1,1 @@
+"""Speed benchmarks (numbers for the README; not tests)."""

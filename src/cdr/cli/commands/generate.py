@@ -1,0 +1,106 @@
+"""``cdr generate``: the scenario datasets."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from cdr.cli.common import ParamsOption, fail, load
+
+
+def generate(
+    params: ParamsOption = Path("params.yaml"),
+    intruders: Annotated[
+        int | None, typer.Option(help="Intruders per scenario (one set; needs --out).")
+    ] = None,
+    count: Annotated[int | None, typer.Option(help="Number of scenarios (one set).")] = None,
+    seed: Annotated[int | None, typer.Option(help="Seed of the set (one set).")] = None,
+    out: Annotated[
+        Path | None,
+        typer.Option(help="Write one set here. Without it, write every set of params' generate."),
+    ] = None,
+    traffic: Annotated[
+        bool,
+        typer.Option(
+            "--traffic",
+            help="Write the test sets of params' traffic kinds instead (cdr.sim.traffic).",
+        ),
+    ] = False,
+) -> None:
+    """Generate scenario datasets as Parquet: one set (--out), or all train/val/test sets.
+
+    In a 3-D world (params' env.vertical) the sets are 3-D (docs/vertical.md); with --traffic,
+    the traffic kinds' test sets are written instead (docs/traffic.md).
+    """
+    import numpy as np
+
+    from cdr.sim.scenarios import dataset_path, generate_set, nominal_encounters, split_seed
+    from cdr.sim.scenarios_3d import generate_set_3d, nominal_conflicts_3d
+
+    p = load(params)
+    world, gen = p.env.world, p.scenarios
+    if traffic:
+        if any(v is not None for v in (intruders, count, seed, out)):
+            fail("--traffic writes every set of params' traffic: it takes no --out/--intruders")
+        _generate_traffic(p)
+        return
+    if out is not None:
+        if intruders is None or count is None or seed is None:
+            fail("--out needs --intruders, --count and --seed")
+        jobs = [(out, count, intruders, seed)]
+    else:
+        if any(v is not None for v in (intruders, count, seed)):
+            fail("--intruders/--count/--seed describe one set: give --out too")
+        splits = p.generate.splits
+        jobs = [
+            (
+                dataset_path(p.generate.out_dir, split, n),
+                splits[split].count,
+                n,
+                split_seed(splits[split].seed, n),
+            )
+            for split, n in p.generate.datasets()
+        ]
+    vertical = p.env.vertical
+    for path, k, n, s in jobs:
+        try:
+            if vertical is None:
+                written, scenarios = generate_set(k, n, s, path, gen, world)
+                conflicts = nominal_encounters(scenarios, world).conflict
+            else:
+                written, scenarios = generate_set_3d(
+                    k, n, s, path, gen, p.scenarios_3d, world, vertical
+                )
+                conflicts = np.isfinite(nominal_conflicts_3d(scenarios, world, vertical))
+        except ValueError as err:
+            fail(str(err))
+        typer.echo(
+            f"{written}: {k} scenarios, {n} intruder(s), seed {s}, "
+            f"{conflicts.sum(axis=1).mean():.2f} nominal conflicts per scenario"
+            + ("" if vertical is None else " (3-D)")
+        )
+
+
+def _generate_traffic(p) -> None:
+    """Write every traffic kind's test sets (params' traffic), each from the test split's seed."""
+    from cdr.sim.scenarios import split_seed
+    from cdr.sim.traffic import generate_traffic_set, traffic_set_path
+
+    test = p.generate.splits["test"]
+    for kind in p.traffic.kinds:
+        for n in p.traffic.intruders:
+            path = traffic_set_path(p.traffic.out_dir, kind, n)
+            seed = split_seed(test.seed, n)
+            try:
+                written, s = generate_traffic_set(
+                    test.count, n, seed, path, p.traffic.of_kind(kind), p.scenarios, p.env.world
+                )
+            except ValueError as err:
+                fail(str(err))
+            moved = ((s.intruder_turn_deg != 0) | (s.intruder_speed_factor != 1)).mean()
+            typer.echo(
+                f"{written}: {test.count} scenarios, {n} intruder(s), seed {seed}, {kind}: "
+                f"{moved:.1%} of the intruders manoeuvre"
+            )

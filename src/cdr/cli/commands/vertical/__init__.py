@@ -1,0 +1,1 @@
+"""The vertical study of studies/vertical: what altitude-corrective actions add."""
