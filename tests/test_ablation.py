@@ -12,7 +12,14 @@ import yaml
 from tiny_profile import cdr, isolated_mlflow, ok, write_params
 
 from cdr.common import rates
-from cdr.common.config import ConfigError, Params, load_params, shift_conflict, validate
+from cdr.common.config import (
+    ConfigError,
+    Params,
+    flatten,
+    load_params,
+    shift_conflict,
+    validate,
+)
 from cdr.study import ablation as ab
 from cdr.study.report.ablation import targets
 
@@ -86,6 +93,13 @@ def test_merge_replaces_leaves_and_merges_mappings():
     got = ab.merge(base, {"a": {"c": {"d": 3}, "f": 4}, "e": [9]})
     assert got == {"a": {"b": 1, "c": {"d": 3}, "f": 4}, "e": [9]}
     assert base["a"]["c"]["d"] == 2  # a new dict
+
+
+def test_flatten_gives_the_leaves_that_merge_would_set():
+    overrides = {"agent": {"double_q": True, "n_steps": 3}, "env": {}, "seed": 0}
+    assert flatten(overrides) == {"agent.double_q": True, "agent.n_steps": 3, "seed": 0}
+    # An empty mapping sets nothing: merging it leaves the base as it was.
+    assert ab.merge({"env": {"a": 1}}, {"env": {}}) == {"env": {"a": 1}}
 
 
 def test_episodes_to_threshold_is_where_the_rate_stays_above_to_the_end():

@@ -1357,6 +1357,18 @@ def merge(base: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+def flatten(data: Any, prefix: str = "") -> dict[str, Any]:
+    """Return the leaves of nested mappings by dotted key (``{"agent.double_q": True}``).
+
+    An empty mapping has no leaves: it sets nothing, as :func:`merge` merges it."""
+    if not isinstance(data, dict):
+        return {prefix[:-1]: data}
+    out: dict[str, Any] = {}
+    for key, value in data.items():
+        out.update(flatten(value, f"{prefix}{key}."))
+    return out
+
+
 def read_yaml(
     path: str | Path, what: str = "params file", holds: str = "a mapping of sections"
 ) -> dict[str, Any]:

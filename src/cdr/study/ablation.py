@@ -42,6 +42,7 @@ from cdr.common.config import (
     ConfigError,
     Params,
     StrictModel,
+    flatten,
     read_yaml,
     shift_conflict,
     validate,
@@ -343,15 +344,6 @@ def score(row: dict[str, Any], tie_break_weight: float) -> float:
     return float(row["success_rate"]) + tie_break_weight * float(row["crr"])
 
 
-def _leaves(overrides: dict[str, Any], prefix: str = "") -> set[str]:
-    """Return the dotted keys that ``overrides`` sets (``agent.double_q``, ...)."""
-    out: set[str] = set()
-    for key, value in overrides.items():
-        path = f"{prefix}{key}"
-        out |= _leaves(value, f"{path}.") if isinstance(value, dict) and value else {path}
-    return out
-
-
 def select_best(
     base: Params, ablation: AblationConfig, results: dict[str, list[dict[str, Any]]]
 ) -> dict[str, Any]:
@@ -388,7 +380,7 @@ def select_best(
     skipped: dict[str, str] = {}
     for _, name in gains:
         overrides = ablation.configs[name].params
-        shared = sorted(_leaves(params) & _leaves(overrides))
+        shared = sorted(flatten(params).keys() & flatten(overrides).keys())
         if shared:
             skipped[name] = f"sets {', '.join(shared)}, as {', '.join(chosen)} did"
             continue

@@ -20,6 +20,7 @@ from cdr.common.config import (
     ConfigError,
     Params,
     StrictModel,
+    flatten,
     load_params,
     read_yaml,
     validate,
@@ -185,23 +186,14 @@ def reading_params(plan_path: str | Path, reading: str) -> Params:
     return load_params(path)
 
 
-def _flat(data: Any, prefix: str = "") -> dict[str, Any]:
-    if isinstance(data, dict):
-        out: dict[str, Any] = {}
-        for key, value in data.items():
-            out.update(_flat(value, f"{prefix}{key}."))
-        return out
-    return {prefix[:-1]: data}
-
-
 def departure(plan_path: str | Path, reading: str, base: str) -> dict[str, tuple[Any, Any]]:
     """Return what ``reading``'s parameters set differently from ``base``'s.
 
     ``{dotted key: (base value, reading value)}`` over the whole validated parameters, so
     that a reading that changes more than it says (or nothing) shows it.
     """
-    ours = _flat(reading_params(plan_path, reading).model_dump())
-    theirs = _flat(reading_params(plan_path, base).model_dump())
+    ours = flatten(reading_params(plan_path, reading).model_dump())
+    theirs = flatten(reading_params(plan_path, base).model_dump())
     return {
         key: (theirs.get(key), value)
         for key, value in sorted(ours.items())
@@ -214,7 +206,7 @@ def stated_keys(plan_path: str | Path, reading: str) -> set[str]:
     path = reading_params_path(plan_path, reading)
     data = dict(read_yaml(path, "reading parameters", "a mapping of parameter sections"))
     data.pop("extends", None)
-    return set(_flat(data))
+    return set(flatten(data))
 
 
 __all__ = [
