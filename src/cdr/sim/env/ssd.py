@@ -60,6 +60,21 @@ def _dip_row(x: float, y: float, u: float, v: float, pw: float, w2: float, c: fl
             pw * pw - c * w2)  # fmt: skip
 
 
+def _inside_any(
+    ends: NDArray[np.floating],
+    after: NDArray[np.floating],
+    before: NDArray[np.floating],
+    dip: NDArray[np.floating],
+) -> NDArray[np.bool_]:
+    """Return, per velocity, whether some intruder's row has ``max(ends, min(after, before,
+    dip)) > 0``: inside the zone at a window's end, or closest inside the window and closer
+    than R. Each argument is ``(m, N)`` (one row per intruder or window); all are overwritten."""
+    np.minimum(after, before, out=after)
+    np.minimum(after, dip, out=after)
+    np.maximum(ends, after, out=ends)
+    return ends.max(axis=0) > 0.0
+
+
 def velocity_obstacles(
     basis: NDArray[np.floating],
     px: Sequence[float],
@@ -99,11 +114,7 @@ def velocity_obstacles(
     # b^2 - a c)) > 0 for some intruder (the boundaries, where one is 0, have no area).
     coef = np.array(f_end + b_rows + before_T + dips, dtype=basis.dtype)
     coef[:m] *= -1.0
-    ends_inside, after_0, before_end, dips_below_R = (coef @ basis).reshape(4, m, -1)
-    np.minimum(after_0, before_end, out=after_0)
-    np.minimum(after_0, dips_below_R, out=after_0)
-    np.maximum(ends_inside, after_0, out=ends_inside)
-    return ends_inside.max(axis=0) > 0.0
+    return _inside_any(*(coef @ basis).reshape(4, m, -1))
 
 
 def velocity_obstacles_between(
@@ -141,11 +152,8 @@ def velocity_obstacles_between(
     coef = np.array(f_from + f_to + after_from + before_to + dips, dtype=basis.dtype)
     coef[: 2 * m] *= -1.0  # f negated: every test reads "> 0"
     start_in, end_in, after, before, dip = (coef @ basis).reshape(5, m, -1)
-    np.minimum(after, before, out=after)
-    np.minimum(after, dip, out=after)
     np.maximum(start_in, end_in, out=start_in)
-    np.maximum(start_in, after, out=start_in)
-    return start_in.max(axis=0) > 0.0
+    return _inside_any(start_in, after, before, dip)
 
 
 def quadratic_basis(vx: NDArray[np.float64], vy: NDArray[np.float64]) -> NDArray[np.float32]:
