@@ -72,6 +72,8 @@ the kind changes.
 
 from __future__ import annotations
 
+import bisect
+import functools
 import json
 import math
 from dataclasses import dataclass
@@ -180,12 +182,14 @@ class TrafficTracks:
         """Return the number of intruders."""
         return len(self.legs)
 
+    @functools.cached_property
+    def _starts(self) -> tuple[tuple[float, ...], ...]:
+        """Each intruder's leg start steps, increasing (the first is ``-inf``)."""
+        return tuple(tuple(leg.start for leg in legs) for legs in self.legs)
+
     def _leg_at(self, i: int, t: float) -> Leg:
-        legs = self.legs[i]
-        k = len(legs) - 1
-        while legs[k].start > t:
-            k -= 1
-        return legs[k]
+        """Return the leg intruder ``i`` flies at step ``t``: the last that starts by then."""
+        return self.legs[i][bisect.bisect_right(self._starts[i], t) - 1]
 
     def positions(self, t: float) -> tuple[list[float], list[float], list[bool]]:
         """Return the intruders' positions at step ``t`` and whether each is on the canvas."""
