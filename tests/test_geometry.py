@@ -143,6 +143,8 @@ def test_min_distance_on_an_empty_interval_is_infinite():
         (0.0, 30.0, 15.0),  # enters at t = 15
         (0.0, 16.0, 15.0),
         (0.0, 10.0, math.inf),  # the window ends before the zone is reached
+        (0.0, 15.0, math.inf),  # ... or exactly at the entry: the separation is 50, not below
+        (15.0, 15.0, math.inf),
         (18.0, 30.0, 18.0),  # already inside at the window's start
         (26.0, 30.0, math.inf),  # the zone was left at t = 25
         (20.0, 10.0, math.inf),  # empty window

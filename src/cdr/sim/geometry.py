@@ -108,13 +108,17 @@ def first_entry_on_interval(
 ) -> FloatArray:
     """Return the first time in ``[t0, t1]`` at which the separation is below ``radius``.
 
-    ``t0`` itself when already inside at ``t0``; ``+inf`` when never inside within the window.
+    ``t0`` itself when already inside at ``t0``; the zone entry (the infimum of the times
+    inside) when the window holds times after it; ``+inf`` when never inside within the window,
+    a window that ends exactly at the entry included (there the separation only reaches
+    ``radius``, it is not below it).
     """
     t_in, t_out = zone_crossing(dx, dy, dvx, dvy, radius)
     t0 = np.asarray(t0, dtype=np.float64)
     t1 = np.asarray(t1, dtype=np.float64)
     start = np.maximum(t_in, t0)
-    hit = (start <= np.minimum(t_out, t1)) & (start < t_out) & (t1 >= t0)
+    inside_at_t0 = t_in < t0
+    hit = (start < t_out) & (t1 >= t0) & ((start < t1) | inside_at_t0)
     return np.where(hit, start, np.inf)
 
 
