@@ -13,6 +13,7 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 from test_scenarios_3d import CRUISE, one_3d
 
 from cdr.common.config import (
+    OBSERVATION_MODES,
     EnvConfig,
     ObservationConfig,
     VerticalConfig,
@@ -137,10 +138,11 @@ def test_traffic_states_altitudes_in_3d_and_none_in_2d(env):
     assert flat.traffic().own_altitude_ft is None
 
 
+@pytest.mark.parametrize("mode", OBSERVATION_MODES)
 @pytest.mark.parametrize("n_intruders", [1, 4, 8])
-def test_the_3d_world_passes_the_gymnasium_and_sb3_checkers(n_intruders):
-    check_env(ConflictEnv(n_intruders, "ego_positions", config=VERTICAL), skip_render_check=True)
-    sb3_check_env(ConflictEnv(n_intruders, "ego_positions", config=VERTICAL))
+def test_the_3d_world_passes_the_gymnasium_and_sb3_checkers(mode, n_intruders):
+    check_env(ConflictEnv(n_intruders, mode, config=VERTICAL), skip_render_check=True)
+    sb3_check_env(ConflictEnv(n_intruders, mode, config=VERTICAL))
 
 
 def test_a_3d_world_on_one_level_flies_as_the_2d_world():
@@ -185,10 +187,48 @@ def test_the_world_and_the_scenarios_must_agree_in_dimensions():
         env.reset(options={"scenario": s3.horizontal[0]})
 
 
-def test_an_observation_that_cannot_show_altitude_is_refused():
-    for mode in ("positions", "ego_image"):
-        with pytest.raises(ValueError, match=f"observation '{mode}' cannot show altitude yet"):
-            ConflictEnv(1, mode, config=VERTICAL)
+def test_the_positions_end_each_frame_with_the_altitudes():
+    env = ConflictEnv(1, "positions", config=VERTICAL)
+    # 4 positions + (x, y, present) x 8 slots, then the ownship's deviation and 8 slots' dz.
+    per_frame = 4 + 3 * 8 + 1 + 8
+    s = one_3d(CRUISE + 500.0)
+    obs, _ = env.reset(seed=0, options={"scenario": s[0]})
+    assert obs.shape == (4 * per_frame,)
+    frame = obs[-per_frame:]
+    two_d, own_dz, dz = frame[:28], frame[28], frame[29:]
+    assert two_d[6] == 1.0  # the intruder is present ...
+    assert own_dz == 0.0
+    assert dz[0] == pytest.approx(500.0 / 2000.0)  # ... 500 ft above, over 2,000 ft
+    assert (dz[1:] == 0.0).all()  # absent slots
+    flat, _ = ConflictEnv(1, "positions").reset(seed=0, options={"scenario": s[0].horizontal})
+    np.testing.assert_array_equal(two_d, flat[-28:])  # the 2-D frame, unchanged
+    obs, *_ = env.step(CLIMB)
+    # 8 steps up at 83.3 ft/step: 666.7 ft above the cruise level; the intruder 166.7 below.
+    assert obs[-9] == pytest.approx(666.667 / 2000.0, abs=1e-4)
+    assert obs[-8] == pytest.approx(-166.667 / 2000.0, abs=1e-4)
+
+
+def test_the_ego_image_has_an_altitude_channel_per_frame():
+    env = ConflictEnv(1, "ego_image", config=VERTICAL)
+    # The head-on intruder 500 ft above, moved to 200 px ahead: inside the 400 px view.
+    s = one_3d(CRUISE + 500.0)
+    s = dataclasses.replace(
+        s, horizontal=dataclasses.replace(s.horizontal, intruder_x=np.array([[300.0]]))
+    )
+    obs, _ = env.reset(seed=0, options={"scenario": s[0]})
+    assert obs.shape == (8, 84, 84)
+    identity, altitude = obs[-2], obs[-1]
+    flat, _ = ConflictEnv(1, "ego_image").reset(seed=0, options={"scenario": s[0].horizontal})
+    np.testing.assert_array_equal(identity, flat[-1])  # channel 0: the 2-D ego frame
+    assert set(altitude[identity == 170].tolist()) == {160}  # 128 + round(127 * 500 / 2000)
+    assert set(altitude[identity == 255].tolist()) == {128}  # the ownship, at the centre
+    assert set(altitude[identity == 85].tolist()) == {128}  # the target: the cruise level
+    assert set(altitude[identity == 0].tolist()) == {0}
+    assert altitude[42, 42] == 128
+    obs, *_ = env.step(CLIMB)
+    identity, altitude = obs[-2], obs[-1]
+    assert set(altitude[identity == 85].tolist()) == {86}  # 666.7 ft above: 128 - 42
+    assert set(altitude[identity == 170].tolist()) == {117}  # 166.7 ft below: 128 - 11
 
 
 def test_altitude_actions_need_a_vertical_dimension():

@@ -9,7 +9,6 @@ import numpy as np
 
 from cdr.common.config import EnvConfig, ScenarioConfig, VerticalConfig, VerticalScenarioConfig
 from cdr.sim.env import ACTIONS_OF, Action, ConflictEnv, action_index
-from cdr.sim.env.conflict_env import OBSERVATIONS_3D
 from cdr.sim.scenarios import generate_scenarios
 from cdr.sim.scenarios_3d import generate_scenarios_3d
 
@@ -102,10 +101,8 @@ def bench_env_worlds(
     ``env.vertical``, or the default :class:`VerticalConfig` where params are 2-D) and the
     :data:`BENCH_ACTIONS_3D` action set. Both fly the same horizontal traffic (a 3-D set's
     horizontal part is the 2-D set of its seed), so their ratio is the cost of the third
-    dimension alone. Only the modes of :data:`OBSERVATIONS_3D` have a 3-D form.
+    dimension alone. Every mode has a 3-D form (:data:`OBSERVATIONS_3D`).
     """
-    if observation not in OBSERVATIONS_3D:
-        raise ValueError(f"{observation!r} has no 3-D form: one of {OBSERVATIONS_3D}")
     flat = env_config.model_copy(update={"vertical": None})
     deep = env_config.model_copy(
         update={"vertical": env_config.vertical or VerticalConfig(), "actions": BENCH_ACTIONS_3D}

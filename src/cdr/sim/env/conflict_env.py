@@ -25,11 +25,13 @@ from cdr.common.config import (
 from cdr.sim import geometry
 from cdr.sim.env.observations import (
     EgoImageObservation,
+    EgoImageObservation3D,
     EgoPositionObservation,
     ImageObservation,
     ImageObservation3D,
     Motion,
     PositionObservation,
+    PositionObservation3D,
     SsdObservation,
     SsdObservation3D,
 )
@@ -117,8 +119,8 @@ def action_index(action_set: str, action: Action) -> int:
         raise ValueError(f"action {action.name} is not in the {action_set!r} action set") from None
 
 
-#: The observation modes built for the 3-D world so far (issue 24, part 2 builds the others).
-OBSERVATIONS_3D: tuple[ObservationMode, ...] = ("image", "ssd", "ego_positions")
+#: The observation modes of the 3-D world: every mode, each with its altitude (docs/vertical.md).
+OBSERVATIONS_3D: tuple[ObservationMode, ...] = OBSERVATION_MODES
 #: Speed changes smaller than this (px/step) are not counted: a clipped action changes nothing.
 _SPEED_TOL = 1e-9
 
@@ -407,7 +409,9 @@ class ConflictEnv(gym.Env):
     | observations       | ``image``: a second channel per frame, each marker's altitude |
     |                    | relative to the ownship; ``ssd``: three diagrams per frame,   |
     |                    | after DESCEND, KEEP and CLIMB; ``ego_positions``: the vertical|
-    |                    | state; ``positions`` and ``ego_image`` are refused            |
+    |                    | state; ``positions``: each frame ends with the ownship's      |
+    |                    | deviation from cruise and each slot's relative altitude;      |
+    |                    | ``ego_image``: a second channel per frame, as ``image``'s     |
     | accounting         | :class:`EpisodeAccounting3D`: vertical changes, the altitude  |
     |                    | deviation at the end, "reached off level"                     |
 
@@ -514,11 +518,6 @@ class ConflictEnv(gym.Env):
             raise ValueError(
                 "the world is 3-D (env.vertical), but scenarios are a 2-D set: load a 3-D set "
                 "(cdr.sim.scenarios_3d.load_scenarios_3d, data/scenarios_3d/)"
-            )
-        if observation not in OBSERVATIONS_3D:
-            raise ValueError(
-                f"observation {observation!r} cannot show altitude yet; the 3-D world has "
-                f"{OBSERVATIONS_3D} (docs/vertical.md, Observations)"
             )
 
     # ----------------------------------------------------------------------------------------
@@ -1027,7 +1026,8 @@ def intruder_tracks(
 def _entry_time(
     dx: float, dy: float, dvx: float, dvy: float, radius: float, lo: float, hi: float
 ) -> float:
-    """Return the first time in ``[lo, hi]`` with ``|d + dv t| < radius``, else +inf.
+    """Return the first time in ``[lo, hi]`` with ``|d + dv t| < radius`` (the zone entry, an
+    infimum, when it comes after ``lo``), else +inf.
 
     The scalar form of :func:`cdr.sim.geometry.first_entry_on_interval`.
     """
@@ -1046,7 +1046,8 @@ def _entry_time(
     if gap <= 0.0:
         return math.inf
     t = lo + t_cpa - math.sqrt(gap / a)
-    return t if t <= hi else math.inf
+    # A window that ends at the entry holds no time inside (the separation only reaches radius).
+    return t if t < hi else math.inf
 
 
 def _min_distance(dx: float, dy: float, dvx: float, dvy: float, lo: float, hi: float) -> float:
@@ -1076,10 +1077,20 @@ def _observation_3d(
     world: WorldConfig,
     n_intruders: int,
     vertical: VerticalConfig,
-) -> ImageObservation3D | SsdObservation3D | EgoPositionObservation:
+) -> (
+    ImageObservation3D
+    | PositionObservation3D
+    | EgoImageObservation3D
+    | SsdObservation3D
+    | EgoPositionObservation
+):
     """Return the builder of a 3-D world's observation (one of :data:`OBSERVATIONS_3D`)."""
     if mode == "image":
         return ImageObservation3D(obs, world, vertical)
+    if mode == "positions":
+        return PositionObservation3D(obs, world, n_intruders, vertical)
+    if mode == "ego_image":
+        return EgoImageObservation3D(obs, world, vertical)
     if mode == "ssd":
         return SsdObservation3D(obs, world, vertical)
     return EgoPositionObservation(obs, world, n_intruders, vertical)

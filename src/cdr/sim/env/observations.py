@@ -283,17 +283,21 @@ class EgoImageObservation(_EgoFrames):
         step = -along / slope
         return (first - o) / slope + step * self.row_fwd, (last - o) / slope + step * self.row_fwd
 
+    def _target_pixel(self, own, target, heading: float) -> tuple[float, float]:
+        """Return the target's pixel: out of view, on the view's border in its direction."""
+        fwd, left = _to_ego(target[0] - own[0], target[1] - own[1], heading)
+        # Out of view: shrink the offset onto the view's border, keeping its direction.
+        reach = max(abs(fwd) * self.k / self.reach_px[0], abs(left) * self.k / self.reach_px[1])
+        if reach >= 1.0:
+            fwd, left = fwd / (reach * 1.0001), left / (reach * 1.0001)
+        return self._pixel(fwd, left)
+
     def _draw(self, frame, own, target, ix, iy, active, motion: Motion) -> None:
         ox, oy = own
         heading = motion.heading
         if not self._draw_edges(frame, ox, oy, heading):
             frame.fill(0)
-        fwd, left = _to_ego(target[0] - ox, target[1] - oy, heading)
-        # Out of view: shrink the offset onto the view's border, keeping its direction.
-        reach = max(abs(fwd) * self.k / self.reach_px[0], abs(left) * self.k / self.reach_px[1])
-        if reach >= 1.0:
-            fwd, left = fwd / (reach * 1.0001), left / (reach * 1.0001)
-        self._square(frame, *self._pixel(fwd, left), self.target_level)
+        self._square(frame, *self._target_pixel(own, target, heading), self.target_level)
         for x, y, on in zip(ix, iy, active, strict=True):
             if on:
                 fwd, left = _to_ego(x - ox, y - oy, heading)
@@ -544,6 +548,80 @@ class ImageObservation3D(ImageObservation):
         self.frames[:-1] = self.frames[1:]
         self._draw_3d(self.frames[-1], own, target, ix, iy, active, motion)
         return self.frames.reshape(self.space.shape).copy()
+
+
+class PositionObservation3D(PositionObservation):
+    """The paper's x-y positions in a 3-D world: each frame adds the altitudes at its end.
+
+    A frame is the 2-D one (:class:`PositionObservation`) followed by ``1 + max_intruders``
+    entries: the ownship's deviation from its cruise level, then each intruder slot's altitude
+    relative to the ownship, both over ``altitude_band_ft`` (2,000 ft) clipped to ``[-1, 1]``
+    (the ego features' height scale); an absent slot is 0, as its positions are. So the MLP
+    can tell a level intruder from one 2,000 ft above, and see its own climb.
+    """
+
+    def __init__(
+        self, obs: ObservationConfig, world: WorldConfig, n_intruders: int, vertical: VerticalConfig
+    ) -> None:
+        super().__init__(obs, world, n_intruders)
+        self.height_scale = 1.0 / vertical.altitude_band_ft
+        self._own_dz = self.per_frame
+        self._dz = slice(self.per_frame + 1, self.per_frame + 1 + n_intruders)
+        self.per_frame += 1 + obs.max_intruders
+        self.buf = np.zeros((self.n, self.per_frame), dtype=np.float32)
+        self.space = spaces.Box(-1.0, 1.0, shape=(self.n * self.per_frame,), dtype=np.float32)
+
+    def _fill_3d(self, row: np.ndarray, own, target, ix, iy, active, motion: Motion) -> None:
+        self._fill(row, own, target, ix, iy, active)
+        k = self.height_scale
+        row[self._own_dz] = min(max(motion.own_deviation_ft * k, -1.0), 1.0)
+        row[self._dz] = [
+            min(max(dz * k, -1.0), 1.0) if on else 0.0
+            for dz, on in zip(motion.intruder_dz_ft.tolist(), active, strict=True)
+        ]
+
+    def reset(self, own, target, ix, iy, active, motion: Motion | None = None) -> np.ndarray:
+        """Return the first observation: the initial positions repeated ``n`` times."""
+        self.buf.fill(0.0)
+        self._fill_3d(self.buf[-1], own, target, ix, iy, active, motion)
+        self.buf[:-1] = self.buf[-1]
+        return self.buf.reshape(-1).copy()
+
+    def step(self, own, target, ix, iy, active, motion: Motion | None = None) -> np.ndarray:
+        """Return the observation after pushing the new positions onto the stack."""
+        self.buf[:-1] = self.buf[1:]
+        self._fill_3d(self.buf[-1], own, target, ix, iy, active, motion)
+        return self.buf.reshape(-1).copy()
+
+
+class EgoImageObservation3D(EgoImageObservation):
+    """The ego-centric frames in a 3-D world: two channels per frame, ``(2 n, H, W)``.
+
+    Channel 0 is the 2-D ego frame (:class:`EgoImageObservation`); channel 1 draws the same
+    markers at the same pixels with each element's altitude relative to the ownship, as
+    :class:`ImageObservation3D`'s second channel does: the target's (the cruise level's), each
+    intruder's in view, and the ownship's own (128) at the centre; 0 elsewhere (the area off
+    the canvas too).
+    """
+
+    def __init__(self, obs: ObservationConfig, world: WorldConfig, vertical: VerticalConfig):
+        super().__init__(obs, world)
+        self.scale = vertical.altitude_band_ft
+        _EgoFrames.__init__(self, obs.n_frames, obs.image_height, obs.image_width, channels=2)
+
+    def _draw(self, frame, own, target, ix, iy, active, motion: Motion) -> None:
+        super()._draw(frame[0], own, target, ix, iy, active, motion)
+        altitude = frame[1]
+        altitude.fill(0)
+        heading = motion.heading
+        cruise = altitude_intensity(-motion.own_deviation_ft, self.scale)
+        self._square(altitude, *self._target_pixel(own, target, heading), cruise)
+        dz = motion.intruder_dz_ft.tolist()
+        for x, y, on, up in zip(ix, iy, active, dz, strict=True):
+            if on:
+                fwd, left = _to_ego(x - own[0], y - own[1], heading)
+                self._square(altitude, *self._pixel(fwd, left), altitude_intensity(up, self.scale))
+        self._square(altitude, self.row0, self.col0, LEVEL_INTENSITY)
 
 
 class SsdObservation3D(SsdObservation):
