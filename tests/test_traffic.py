@@ -32,6 +32,7 @@ from cdr.sim.scenarios import (
 )
 from cdr.sim.traffic import (
     TrafficFields,
+    draw_traffic,
     generate_traffic,
     load_traffic_set,
     manoeuvre_legs,
@@ -213,6 +214,18 @@ def test_the_generator_keeps_the_2d_draw_and_draws_manoeuvres_in_their_window():
     noisy = generate_traffic(50, 2, 99, SETS.of_kind("radar"))
     assert (noisy.intruder_turn_deg == 0).all() and (noisy.intruder_speed_factor == 1).all()
     assert len(set(noisy.noise_seed.tolist())) == 50
+
+
+def test_fields_drawn_on_a_stored_set_are_the_generators():
+    # A training split gets the fields that generate_traffic gives for its seed, its first
+    # scenarios the first rows: what a run in a traffic kind trains on (train.traffic).
+    traffic = TrafficConfig(kind="manoeuvring")
+    drawn = draw_traffic(generate_scenarios(300, 3, seed=7), 7, traffic, WORLD)
+    generated = generate_traffic(300, 3, 7, traffic)
+    for name in ("intruder_manoeuvre_step", "intruder_turn_deg", "intruder_speed_factor"):
+        np.testing.assert_array_equal(getattr(drawn, name), getattr(generated, name))
+    np.testing.assert_array_equal(drawn.noise_seed, generated.noise_seed)
+    assert drawn.head(10)[9].fields.turn_deg.tolist() == generated[9].fields.turn_deg.tolist()
 
 
 def test_a_traffic_set_round_trips_with_its_kind(tmp_path):

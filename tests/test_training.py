@@ -28,6 +28,7 @@ import torch
 import yaml
 from mlflow.tracking import MlflowClient
 from stable_baselines3.common.save_util import load_from_pkl
+from test_scenarios import assert_sets_equal
 from tiny_profile import (
     EPS0,
     EPS_DECAY,
@@ -46,6 +47,9 @@ from tiny_profile import (
 
 from cdr.agents import load_model, paper_epsilon
 from cdr.agents.callbacks import EPISODE_COLUMNS
+from cdr.common.config import ConfigError, Params, load_params, validate
+from cdr.learn.training import load_split
+from cdr.sim.traffic import TrafficSet
 
 #: The two runs trained once for the module: model -> intruders.
 RUNS = {"mlp": 1, "cnn": 2}
@@ -438,6 +442,38 @@ def test_bad_inputs_are_refused_and_write_nothing(
         assert message in result.output
     assert not out.exists()
     assert tmp_files(tiny.root / "refused") == []
+
+
+def test_a_run_in_a_traffic_kind_trains_and_validates_on_its_tracks(tiny: Tiny) -> None:
+    # train.traffic draws the kind's fields on the stored splits: the 2-D scenarios stay the
+    # stored ones, about 30% of the intruders manoeuvre, and a run trains on them.
+    data = yaml.safe_load(tiny.params.read_text())
+    data["train"]["traffic"] = "manoeuvring"
+    params_file = tiny.root / "traffic.yaml"
+    params_file.write_text(yaml.safe_dump(data))
+    params = load_params(params_file)
+    split = load_split(params, "train", 2)
+    stored = load_split(load_params(tiny.params), "train", 2)
+    assert_sets_equal(split.horizontal, stored)
+    moved = (split.intruder_turn_deg != 0) | (split.intruder_speed_factor != 1)
+    assert 0.15 < moved.mean() < 0.45
+    assert isinstance(load_split(params, "val", 2, 5), TrafficSet)
+    out = tiny.root / "runs" / "traffic"
+    argv = ["--model", "mlp", "--intruders", 2, "--out", out, "--timesteps", 300]
+    ok(cdr("train", *argv, "--params", params_file))
+    assert len(_episodes(out)) > 0
+
+
+def test_traffic_kinds_are_refused_in_a_3d_world() -> None:
+    with pytest.raises(ConfigError, match="the traffic kinds are 2-D"):
+        validate(
+            Params,
+            {
+                "env": {"vertical": {}},
+                "generate": {"out_dir": "data/scenarios_3d"},
+                "train": {"traffic": "radar"},
+            },
+        )
 
 
 def test_a_refused_run_leaves_the_previous_run_in_its_folder(

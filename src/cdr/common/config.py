@@ -857,6 +857,13 @@ class TrainConfig(StrictModel):
     )
     intruders: list[int] = Field([1, 2, 3, 4], min_length=1, description="Intruder counts.")
     seeds: list[int] = Field([0, 1, 2], min_length=1, description="Seeds per (model, count).")
+    traffic: TrafficKind = Field(
+        "straight",
+        description="The traffic a run trains and validates in: straight (the study's), or a "
+        "traffic kind of params' traffic (manoeuvring, adsb, radar), its fields drawn on the "
+        "stored training and validation splits from each split's seed "
+        "(cdr.sim.traffic.draw_traffic; the ceiling ablation's manoeuvring and radar options).",
+    )
     preset: Literal["paper", "tuned", "best"] = Field(
         "tuned",
         description="Agent preset: the tuning stage's ('tuned', default), Table 1's "
@@ -1262,6 +1269,15 @@ class Params(StrictModel):
             raise ValueError(
                 f"env.vertical makes the world 3-D, but generate.out_dir is {default_2d!r}, the "
                 "2-D sets' folder: give the 3-D sets a folder of their own (data/scenarios_3d)"
+            )
+        return self
+
+    @model_validator(mode="after")
+    def _traffic_kinds_are_2d(self) -> Params:
+        if self.train.traffic != "straight" and self.env.vertical is not None:
+            raise ValueError(
+                f"train.traffic is {self.train.traffic!r}, but the traffic kinds are 2-D and "
+                "env.vertical makes the world 3-D: train.traffic: straight there"
             )
         return self
 

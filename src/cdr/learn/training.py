@@ -66,8 +66,9 @@ from cdr.learn import tracking
 from cdr.learn.evaluation import run_episodes, summarize
 from cdr.outputs.records import RunInfo
 from cdr.sim.env import ConflictEnv
-from cdr.sim.scenarios import ScenarioSet, dataset_path
+from cdr.sim.scenarios import ScenarioSet, dataset_path, split_seed
 from cdr.sim.scenarios_3d import ScenarioSet3D, load_scenario_set
+from cdr.sim.traffic import TrafficSet, draw_traffic
 
 EXPERIMENT = "train"
 #: Episode columns also logged to MLflow, one point per episode: the learning curves (rolling
@@ -148,11 +149,16 @@ def seed_everything(seed: int, torch_threads: int) -> None:
 
 def load_split(
     params: Params, split: str, n_intruders: int, limit: int | None = None
-) -> ScenarioSet | ScenarioSet3D:
+) -> ScenarioSet | ScenarioSet3D | TrafficSet:
     """Return the stored ``split`` scenarios for ``n_intruders`` (first ``limit`` of them), 2-D
-    or, in a 3-D world (``env.vertical``), 3-D."""
+    or, in a 3-D world (``env.vertical``), 3-D; with a traffic kind (``train.traffic``) the
+    kind's fields drawn on them from the split's seed."""
     path = dataset_path(params.generate.out_dir, split, n_intruders)
     s = load_scenario_set(path, params.env)
+    kind = params.train.traffic
+    if kind != "straight":
+        seed = split_seed(params.generate.splits[split].seed, n_intruders)
+        s = draw_traffic(s, seed, params.traffic.of_kind(kind), params.env.world)
     return s.head(limit) if limit is not None and limit < len(s) else s
 
 

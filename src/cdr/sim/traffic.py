@@ -462,8 +462,17 @@ def generate_traffic(
     """
     world = world or WorldConfig()
     horizontal = generate_scenarios(n_scenarios, n_intruders, seed, config=config, world=world)
+    return draw_traffic(horizontal, seed, traffic, world)
+
+
+def draw_traffic(
+    horizontal: ScenarioSet, seed: int, traffic: TrafficConfig, world: WorldConfig
+) -> TrafficSet:
+    """Return ``horizontal`` (a 2-D set drawn from ``seed``) with ``traffic.kind``'s fields,
+    drawn from ``seed``'s stream of their own: what :func:`generate_traffic` gives for the
+    same set, so a stored split (a training set) gets the fields its test-set siblings would."""
     rng = np.random.default_rng(np.random.SeedSequence([seed, _TRAFFIC_STREAM]))
-    n, m = n_scenarios, n_intruders
+    n, m = len(horizontal), horizontal.n_intruders
     mc = traffic.manoeuvres
     manoeuvres = rng.random((n, m)) < mc.share
     turns = rng.random((n, m)) < mc.p_turn
@@ -579,6 +588,7 @@ __all__ = [
     "TrafficScenario",
     "TrafficSet",
     "TrafficTracks",
+    "draw_traffic",
     "generate_traffic",
     "generate_traffic_set",
     "has_traffic_kind",
