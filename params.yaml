@@ -146,6 +146,8 @@ train:                        # the run matrix and its budget
                               # image | ego_image | ssd, mlp: positions | ego_positions
   intruders: [1, 2, 3, 4]
   seeds: [0, 1, 2]
+  traffic: straight           # the traffic runs train in: straight, or a kind of `traffic`
+                              #   (manoeuvring | adsb | radar; docs/traffic.md)
   preset: tuned               # the tune stage's best values (reports/tuned/<model>.yaml)
   best_preset: reports/ablation/best.yaml  # `--preset best`: the ablation's combination
   timesteps:                  # environment steps (decisions) per run; the MLP's step costs

@@ -155,6 +155,7 @@ train:
   - 2
   seeds:
   - 0
+  traffic: straight
   preset: tuned
   best_preset: reports/ablation/best.yaml
   timesteps: 300
