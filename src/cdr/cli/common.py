@@ -45,8 +45,7 @@ def reported(*errors: type[Exception]) -> Iterator[None]:
 
 
 def echo_written(paths: Iterable[Path]) -> None:
-    """Print ``wrote PATH`` for each file a command writes, as it writes it; bad input fails
-    with its message (:func:`reported`)."""
-    with reported():
-        for path in paths:
-            typer.echo(f"wrote {path}")
+    """Print ``wrote PATH`` for each file a command writes, as it writes it (call it inside
+    :func:`reported`, with the call that computes ``paths``, so that its errors are caught)."""
+    for path in paths:
+        typer.echo(f"wrote {path}")

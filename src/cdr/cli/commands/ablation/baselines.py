@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from cdr.cli.commands.ablation import AblationOption, ParamsFileOption, configs
-from cdr.cli.common import echo_written
+from cdr.cli.common import echo_written, reported
 
 
 def baselines(
@@ -16,4 +16,5 @@ def baselines(
     from cdr.study.ablation import baselines_stage
 
     a, base = configs(ablation, params)
-    echo_written(baselines_stage(base, a))
+    with reported():
+        echo_written(baselines_stage(base, a))

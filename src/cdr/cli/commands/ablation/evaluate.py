@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 
 from cdr.cli.commands.ablation import AblationOption, ParamsFileOption, configs
-from cdr.cli.common import echo_written
+from cdr.cli.common import echo_written, reported
 
 
 def evaluate(
@@ -20,4 +20,5 @@ def evaluate(
     from cdr.study.ablation import evaluate_stage
 
     a, base = configs(ablation, params)
-    echo_written(evaluate_stage(base, a, config))
+    with reported():
+        echo_written(evaluate_stage(base, a, config))

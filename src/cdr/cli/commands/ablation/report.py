@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from cdr.cli.commands.ablation import AblationOption, ParamsFileOption, configs
-from cdr.cli.common import echo_written
+from cdr.cli.common import echo_written, reported
 
 
 def report(
@@ -16,4 +16,5 @@ def report(
     from cdr.study.report.ablation import write_report
 
     a, base = configs(ablation, params)
-    echo_written(write_report(base, a))
+    with reported():
+        echo_written(write_report(base, a))

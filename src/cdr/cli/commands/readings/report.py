@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from cdr.cli.common import echo_written
+from cdr.cli.common import echo_written, reported
 
 
 def report(
@@ -21,4 +21,5 @@ def report(
     """Write the readings report: each reading's verdict on each of the paper's claims."""
     from cdr.study.report.readings import write_report
 
-    echo_written(write_report(plan, out))
+    with reported():
+        echo_written(write_report(plan, out))

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from cdr.cli.common import echo_written
+from cdr.cli.common import echo_written, reported
 
 
 def figures(
@@ -24,4 +24,5 @@ def figures(
     """Draw the vertical study's trajectories with a side view, and its agents' GIFs."""
     from cdr.study.vertical_figures import write_figures
 
-    echo_written(write_figures(plan, trajectories, out))
+    with reported():
+        echo_written(write_figures(plan, trajectories, out))

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from cdr.cli.common import echo_written
+from cdr.cli.common import echo_written, reported
 
 
 def report(
@@ -21,4 +21,5 @@ def report(
     """Write the vertical study's report: what the altitude actions change, per agent and count."""
     from cdr.study.report.vertical import write_report
 
-    echo_written(write_report(plan, out))
+    with reported():
+        echo_written(write_report(plan, out))
