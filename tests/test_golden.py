@@ -12,6 +12,7 @@ from pathlib import Path
 import yaml
 from repro_runs import pipeline_repo
 from scratch_repo import ROOT, dvc
+from test_dvc_stages import pipelines
 
 sys.path.insert(0, str(ROOT / "tools"))
 
@@ -39,6 +40,13 @@ def test_a_stage_never_run_is_left_alone_whatever_its_status():
 
 def test_stages_of_the_root_pipeline_are_named_without_a_file():
     assert golden.stale({"report": CODE_CHANGED}, {"report"}) == ["report"]
+
+
+def test_every_pipeline_has_real_stages():
+    """A pipeline left out of REAL_STAGES would neither be checked nor have its stale stages
+    recorded by `record`: every dvc.yaml of the repository is there."""
+    found = {p.relative_to(ROOT).as_posix() for p in pipelines()}
+    assert found == set(golden.REAL_STAGES)
 
 
 def test_every_pipeline_of_the_real_stages_is_an_input_of_the_build_key():

@@ -105,6 +105,14 @@ REAL_STAGES = {
         "evaluate@best-heading_altitude-1-s0",
         "baselines@mvp_both-heading_altitude",
     ],
+    # The ceiling ablation's own stage kinds (its train and test call the same commands as
+    # the default pipeline's, with its params); its report reads the copy's tests.
+    "studies/ceiling/dvc.yaml": [
+        "train@base-1-s0",
+        "test@base-1-s0-straight-1",
+        "baselines@direct-straight",
+        "report",
+    ],
 }
 #: Kinds of stage that read only git-tracked files and take minutes: where only their outputs
 #: differ (a report's wording), ``record`` reruns them instead of refusing.
@@ -120,6 +128,7 @@ INPUTS = (
     "studies/paper",
     "studies/readings",
     "studies/vertical",
+    "studies/ceiling",
     ".dvc/config",
 )
 #: The files that say how a build is made: part of its key (:func:`build_key`).

@@ -6,8 +6,16 @@
 # `added_after_data: true` and the report labels it so; an option's params key may be renamed
 # when it is built (the rename is said in the commit that builds it), its meaning may not.
 #
-# Read by nothing yet: the pipeline that runs it (studies/ceiling/dvc.yaml) and its report
-# (`cdr ceiling report`) come with the options.
+# Read by cdr.study.ceiling and studies/ceiling/dvc.yaml. When the pipeline was built (before
+# its first run), each arm got the keys that the pipeline reads, which restate its text as data
+# and change no rule: `train_intruders` (its training counts; default 1-4), `tests_on` (`own`:
+# the base's rule in base.test; `every`: every set), `data` (its training sets' folder; default
+# data/scenarios) and `built` (an option whose code is not written yet has no stages); and the
+# list `baselines` (the four named in the test rule below). The matrices at the end are derived
+# from them (`python -m cdr.study.ceiling` prints them; the plan is refused when they differ).
+# The report (`cdr ceiling report`: reports/ceiling/README.md) applies improves, straight_target,
+# traffic_target and stability; decision_time, the encounter classes of failures and next_best's
+# combined run are not built yet, and it says so.
 
 # What every option departs from: the ablation's `best` (reports/ablation/best.yaml), the CNN-DQN
 # on the solution space diagram, trained and tested as the ablation trained and tested it.
@@ -15,6 +23,9 @@ base:
   preset: best
   train: one run per intruder count in 1-4, on that count's training set
   test: each run on its own count's test set; the 4-intruder runs on the 6 and 8 sets too
+  train_intruders: [1, 2, 3, 4]
+  tests_on: own
+  built: true
 
 seeds: [0, 1, 2]
 # Every run of every option gets the base's budget: the default profile's train.timesteps.cnn
@@ -32,20 +43,28 @@ test:
   kinds: [manoeuvring, adsb, radar]
   kind_intruders: [1, 4, 8]
   scenarios: 1000
+baselines: [direct, mvp_turn, mvp_turn_erratum, planner]
 
 # The options, each a params key, off by default; one departure at a time from the base.
 options:
   long:
     about: four times the base's budget (the control for every other option)
     trains_on: each count in 1-4, as the base
+    built: true
   dense:
     about: training denser than testing, on 8 intruders
     trains_on: one run per seed on the 8-intruder training set, tested on every count
+    train_intruders: [8]
+    tests_on: every
+    data: data/scenarios_dense
+    built: true
   curriculum:
     about: >-
       a curriculum over intruder counts: 1, 2, 3, 4, 6, 8 in six equal parts of the budget,
       moving on at each part's end
     trains_on: one run per seed, tested on every count
+    train_intruders: [8]   # the last part's count; it trains on all six in turn
+    tests_on: every
   attention:
     about: >-
       a network over a variable set of intruders: a small transformer encoder (2 layers, 4
@@ -63,9 +82,11 @@ options:
   manoeuvring:
     about: training on the manoeuvring kind's traffic (drawn on the training split)
     trains_on: each count in 1-4, as the base
+    built: true
   radar:
     about: training on the radar-noise kind's traffic (drawn on the training split)
     trains_on: each count in 1-4, as the base
+    built: true
 
 rules:
   improves:
@@ -114,3 +135,304 @@ rules:
     text: >-
       Every cell is recomputed with each seed left out in turn; a cell that any one left-out
       seed changes is marked fragile.
+
+# The matrices that studies/ceiling/dvc.yaml iterates over, derived from the arms above
+# (`python -m cdr.study.ceiling`; cdr.study.ceiling.Plan refuses any other): each built arm's
+# runs (arm x train_intruders x seeds), each run's tests (cdr.study.ceiling.sets_of), and each
+# baseline on the straight sets and on each kind's.
+runs:
+  base-1-s0: {option: base, intruders: 1, seed: 0, data: data/scenarios}
+  base-1-s1: {option: base, intruders: 1, seed: 1, data: data/scenarios}
+  base-1-s2: {option: base, intruders: 1, seed: 2, data: data/scenarios}
+  base-2-s0: {option: base, intruders: 2, seed: 0, data: data/scenarios}
+  base-2-s1: {option: base, intruders: 2, seed: 1, data: data/scenarios}
+  base-2-s2: {option: base, intruders: 2, seed: 2, data: data/scenarios}
+  base-3-s0: {option: base, intruders: 3, seed: 0, data: data/scenarios}
+  base-3-s1: {option: base, intruders: 3, seed: 1, data: data/scenarios}
+  base-3-s2: {option: base, intruders: 3, seed: 2, data: data/scenarios}
+  base-4-s0: {option: base, intruders: 4, seed: 0, data: data/scenarios}
+  base-4-s1: {option: base, intruders: 4, seed: 1, data: data/scenarios}
+  base-4-s2: {option: base, intruders: 4, seed: 2, data: data/scenarios}
+  long-1-s0: {option: long, intruders: 1, seed: 0, data: data/scenarios}
+  long-1-s1: {option: long, intruders: 1, seed: 1, data: data/scenarios}
+  long-1-s2: {option: long, intruders: 1, seed: 2, data: data/scenarios}
+  long-2-s0: {option: long, intruders: 2, seed: 0, data: data/scenarios}
+  long-2-s1: {option: long, intruders: 2, seed: 1, data: data/scenarios}
+  long-2-s2: {option: long, intruders: 2, seed: 2, data: data/scenarios}
+  long-3-s0: {option: long, intruders: 3, seed: 0, data: data/scenarios}
+  long-3-s1: {option: long, intruders: 3, seed: 1, data: data/scenarios}
+  long-3-s2: {option: long, intruders: 3, seed: 2, data: data/scenarios}
+  long-4-s0: {option: long, intruders: 4, seed: 0, data: data/scenarios}
+  long-4-s1: {option: long, intruders: 4, seed: 1, data: data/scenarios}
+  long-4-s2: {option: long, intruders: 4, seed: 2, data: data/scenarios}
+  dense-8-s0: {option: dense, intruders: 8, seed: 0, data: data/scenarios_dense}
+  dense-8-s1: {option: dense, intruders: 8, seed: 1, data: data/scenarios_dense}
+  dense-8-s2: {option: dense, intruders: 8, seed: 2, data: data/scenarios_dense}
+  manoeuvring-1-s0: {option: manoeuvring, intruders: 1, seed: 0, data: data/scenarios}
+  manoeuvring-1-s1: {option: manoeuvring, intruders: 1, seed: 1, data: data/scenarios}
+  manoeuvring-1-s2: {option: manoeuvring, intruders: 1, seed: 2, data: data/scenarios}
+  manoeuvring-2-s0: {option: manoeuvring, intruders: 2, seed: 0, data: data/scenarios}
+  manoeuvring-2-s1: {option: manoeuvring, intruders: 2, seed: 1, data: data/scenarios}
+  manoeuvring-2-s2: {option: manoeuvring, intruders: 2, seed: 2, data: data/scenarios}
+  manoeuvring-3-s0: {option: manoeuvring, intruders: 3, seed: 0, data: data/scenarios}
+  manoeuvring-3-s1: {option: manoeuvring, intruders: 3, seed: 1, data: data/scenarios}
+  manoeuvring-3-s2: {option: manoeuvring, intruders: 3, seed: 2, data: data/scenarios}
+  manoeuvring-4-s0: {option: manoeuvring, intruders: 4, seed: 0, data: data/scenarios}
+  manoeuvring-4-s1: {option: manoeuvring, intruders: 4, seed: 1, data: data/scenarios}
+  manoeuvring-4-s2: {option: manoeuvring, intruders: 4, seed: 2, data: data/scenarios}
+  radar-1-s0: {option: radar, intruders: 1, seed: 0, data: data/scenarios}
+  radar-1-s1: {option: radar, intruders: 1, seed: 1, data: data/scenarios}
+  radar-1-s2: {option: radar, intruders: 1, seed: 2, data: data/scenarios}
+  radar-2-s0: {option: radar, intruders: 2, seed: 0, data: data/scenarios}
+  radar-2-s1: {option: radar, intruders: 2, seed: 1, data: data/scenarios}
+  radar-2-s2: {option: radar, intruders: 2, seed: 2, data: data/scenarios}
+  radar-3-s0: {option: radar, intruders: 3, seed: 0, data: data/scenarios}
+  radar-3-s1: {option: radar, intruders: 3, seed: 1, data: data/scenarios}
+  radar-3-s2: {option: radar, intruders: 3, seed: 2, data: data/scenarios}
+  radar-4-s0: {option: radar, intruders: 4, seed: 0, data: data/scenarios}
+  radar-4-s1: {option: radar, intruders: 4, seed: 1, data: data/scenarios}
+  radar-4-s2: {option: radar, intruders: 4, seed: 2, data: data/scenarios}
+tests:
+  base-1-s0-straight-1: {option: base, intruders: 1, seed: 0, set: straight, n: 1, scenarios: data/scenarios/test_1.parquet}
+  base-1-s0-manoeuvring-1: {option: base, intruders: 1, seed: 0, set: manoeuvring, n: 1, scenarios: data/scenarios_traffic/manoeuvring/test_1.parquet}
+  base-1-s0-adsb-1: {option: base, intruders: 1, seed: 0, set: adsb, n: 1, scenarios: data/scenarios_traffic/adsb/test_1.parquet}
+  base-1-s0-radar-1: {option: base, intruders: 1, seed: 0, set: radar, n: 1, scenarios: data/scenarios_traffic/radar/test_1.parquet}
+  base-1-s1-straight-1: {option: base, intruders: 1, seed: 1, set: straight, n: 1, scenarios: data/scenarios/test_1.parquet}
+  base-1-s1-manoeuvring-1: {option: base, intruders: 1, seed: 1, set: manoeuvring, n: 1, scenarios: data/scenarios_traffic/manoeuvring/test_1.parquet}
+  base-1-s1-adsb-1: {option: base, intruders: 1, seed: 1, set: adsb, n: 1, scenarios: data/scenarios_traffic/adsb/test_1.parquet}
+  base-1-s1-radar-1: {option: base, intruders: 1, seed: 1, set: radar, n: 1, scenarios: data/scenarios_traffic/radar/test_1.parquet}
+  base-1-s2-straight-1: {option: base, intruders: 1, seed: 2, set: straight, n: 1, scenarios: data/scenarios/test_1.parquet}
+  base-1-s2-manoeuvring-1: {option: base, intruders: 1, seed: 2, set: manoeuvring, n: 1, scenarios: data/scenarios_traffic/manoeuvring/test_1.parquet}
+  base-1-s2-adsb-1: {option: base, intruders: 1, seed: 2, set: adsb, n: 1, scenarios: data/scenarios_traffic/adsb/test_1.parquet}
+  base-1-s2-radar-1: {option: base, intruders: 1, seed: 2, set: radar, n: 1, scenarios: data/scenarios_traffic/radar/test_1.parquet}
+  base-2-s0-straight-2: {option: base, intruders: 2, seed: 0, set: straight, n: 2, scenarios: data/scenarios/test_2.parquet}
+  base-2-s1-straight-2: {option: base, intruders: 2, seed: 1, set: straight, n: 2, scenarios: data/scenarios/test_2.parquet}
+  base-2-s2-straight-2: {option: base, intruders: 2, seed: 2, set: straight, n: 2, scenarios: data/scenarios/test_2.parquet}
+  base-3-s0-straight-3: {option: base, intruders: 3, seed: 0, set: straight, n: 3, scenarios: data/scenarios/test_3.parquet}
+  base-3-s1-straight-3: {option: base, intruders: 3, seed: 1, set: straight, n: 3, scenarios: data/scenarios/test_3.parquet}
+  base-3-s2-straight-3: {option: base, intruders: 3, seed: 2, set: straight, n: 3, scenarios: data/scenarios/test_3.parquet}
+  base-4-s0-straight-4: {option: base, intruders: 4, seed: 0, set: straight, n: 4, scenarios: data/scenarios/test_4.parquet}
+  base-4-s0-straight-6: {option: base, intruders: 4, seed: 0, set: straight, n: 6, scenarios: data/scenarios/test_6.parquet}
+  base-4-s0-straight-8: {option: base, intruders: 4, seed: 0, set: straight, n: 8, scenarios: data/scenarios/test_8.parquet}
+  base-4-s0-manoeuvring-4: {option: base, intruders: 4, seed: 0, set: manoeuvring, n: 4, scenarios: data/scenarios_traffic/manoeuvring/test_4.parquet}
+  base-4-s0-manoeuvring-8: {option: base, intruders: 4, seed: 0, set: manoeuvring, n: 8, scenarios: data/scenarios_traffic/manoeuvring/test_8.parquet}
+  base-4-s0-adsb-4: {option: base, intruders: 4, seed: 0, set: adsb, n: 4, scenarios: data/scenarios_traffic/adsb/test_4.parquet}
+  base-4-s0-adsb-8: {option: base, intruders: 4, seed: 0, set: adsb, n: 8, scenarios: data/scenarios_traffic/adsb/test_8.parquet}
+  base-4-s0-radar-4: {option: base, intruders: 4, seed: 0, set: radar, n: 4, scenarios: data/scenarios_traffic/radar/test_4.parquet}
+  base-4-s0-radar-8: {option: base, intruders: 4, seed: 0, set: radar, n: 8, scenarios: data/scenarios_traffic/radar/test_8.parquet}
+  base-4-s1-straight-4: {option: base, intruders: 4, seed: 1, set: straight, n: 4, scenarios: data/scenarios/test_4.parquet}
+  base-4-s1-straight-6: {option: base, intruders: 4, seed: 1, set: straight, n: 6, scenarios: data/scenarios/test_6.parquet}
+  base-4-s1-straight-8: {option: base, intruders: 4, seed: 1, set: straight, n: 8, scenarios: data/scenarios/test_8.parquet}
+  base-4-s1-manoeuvring-4: {option: base, intruders: 4, seed: 1, set: manoeuvring, n: 4, scenarios: data/scenarios_traffic/manoeuvring/test_4.parquet}
+  base-4-s1-manoeuvring-8: {option: base, intruders: 4, seed: 1, set: manoeuvring, n: 8, scenarios: data/scenarios_traffic/manoeuvring/test_8.parquet}
+  base-4-s1-adsb-4: {option: base, intruders: 4, seed: 1, set: adsb, n: 4, scenarios: data/scenarios_traffic/adsb/test_4.parquet}
+  base-4-s1-adsb-8: {option: base, intruders: 4, seed: 1, set: adsb, n: 8, scenarios: data/scenarios_traffic/adsb/test_8.parquet}
+  base-4-s1-radar-4: {option: base, intruders: 4, seed: 1, set: radar, n: 4, scenarios: data/scenarios_traffic/radar/test_4.parquet}
+  base-4-s1-radar-8: {option: base, intruders: 4, seed: 1, set: radar, n: 8, scenarios: data/scenarios_traffic/radar/test_8.parquet}
+  base-4-s2-straight-4: {option: base, intruders: 4, seed: 2, set: straight, n: 4, scenarios: data/scenarios/test_4.parquet}
+  base-4-s2-straight-6: {option: base, intruders: 4, seed: 2, set: straight, n: 6, scenarios: data/scenarios/test_6.parquet}
+  base-4-s2-straight-8: {option: base, intruders: 4, seed: 2, set: straight, n: 8, scenarios: data/scenarios/test_8.parquet}
+  base-4-s2-manoeuvring-4: {option: base, intruders: 4, seed: 2, set: manoeuvring, n: 4, scenarios: data/scenarios_traffic/manoeuvring/test_4.parquet}
+  base-4-s2-manoeuvring-8: {option: base, intruders: 4, seed: 2, set: manoeuvring, n: 8, scenarios: data/scenarios_traffic/manoeuvring/test_8.parquet}
+  base-4-s2-adsb-4: {option: base, intruders: 4, seed: 2, set: adsb, n: 4, scenarios: data/scenarios_traffic/adsb/test_4.parquet}
+  base-4-s2-adsb-8: {option: base, intruders: 4, seed: 2, set: adsb, n: 8, scenarios: data/scenarios_traffic/adsb/test_8.parquet}
+  base-4-s2-radar-4: {option: base, intruders: 4, seed: 2, set: radar, n: 4, scenarios: data/scenarios_traffic/radar/test_4.parquet}
+  base-4-s2-radar-8: {option: base, intruders: 4, seed: 2, set: radar, n: 8, scenarios: data/scenarios_traffic/radar/test_8.parquet}
+  long-1-s0-straight-1: {option: long, intruders: 1, seed: 0, set: straight, n: 1, scenarios: data/scenarios/test_1.parquet}
+  long-1-s0-manoeuvring-1: {option: long, intruders: 1, seed: 0, set: manoeuvring, n: 1, scenarios: data/scenarios_traffic/manoeuvring/test_1.parquet}
+  long-1-s0-adsb-1: {option: long, intruders: 1, seed: 0, set: adsb, n: 1, scenarios: data/scenarios_traffic/adsb/test_1.parquet}
+  long-1-s0-radar-1: {option: long, intruders: 1, seed: 0, set: radar, n: 1, scenarios: data/scenarios_traffic/radar/test_1.parquet}
+  long-1-s1-straight-1: {option: long, intruders: 1, seed: 1, set: straight, n: 1, scenarios: data/scenarios/test_1.parquet}
+  long-1-s1-manoeuvring-1: {option: long, intruders: 1, seed: 1, set: manoeuvring, n: 1, scenarios: data/scenarios_traffic/manoeuvring/test_1.parquet}
+  long-1-s1-adsb-1: {option: long, intruders: 1, seed: 1, set: adsb, n: 1, scenarios: data/scenarios_traffic/adsb/test_1.parquet}
+  long-1-s1-radar-1: {option: long, intruders: 1, seed: 1, set: radar, n: 1, scenarios: data/scenarios_traffic/radar/test_1.parquet}
+  long-1-s2-straight-1: {option: long, intruders: 1, seed: 2, set: straight, n: 1, scenarios: data/scenarios/test_1.parquet}
+  long-1-s2-manoeuvring-1: {option: long, intruders: 1, seed: 2, set: manoeuvring, n: 1, scenarios: data/scenarios_traffic/manoeuvring/test_1.parquet}
+  long-1-s2-adsb-1: {option: long, intruders: 1, seed: 2, set: adsb, n: 1, scenarios: data/scenarios_traffic/adsb/test_1.parquet}
+  long-1-s2-radar-1: {option: long, intruders: 1, seed: 2, set: radar, n: 1, scenarios: data/scenarios_traffic/radar/test_1.parquet}
+  long-2-s0-straight-2: {option: long, intruders: 2, seed: 0, set: straight, n: 2, scenarios: data/scenarios/test_2.parquet}
+  long-2-s1-straight-2: {option: long, intruders: 2, seed: 1, set: straight, n: 2, scenarios: data/scenarios/test_2.parquet}
+  long-2-s2-straight-2: {option: long, intruders: 2, seed: 2, set: straight, n: 2, scenarios: data/scenarios/test_2.parquet}
+  long-3-s0-straight-3: {option: long, intruders: 3, seed: 0, set: straight, n: 3, scenarios: data/scenarios/test_3.parquet}
+  long-3-s1-straight-3: {option: long, intruders: 3, seed: 1, set: straight, n: 3, scenarios: data/scenarios/test_3.parquet}
+  long-3-s2-straight-3: {option: long, intruders: 3, seed: 2, set: straight, n: 3, scenarios: data/scenarios/test_3.parquet}
+  long-4-s0-straight-4: {option: long, intruders: 4, seed: 0, set: straight, n: 4, scenarios: data/scenarios/test_4.parquet}
+  long-4-s0-straight-6: {option: long, intruders: 4, seed: 0, set: straight, n: 6, scenarios: data/scenarios/test_6.parquet}
+  long-4-s0-straight-8: {option: long, intruders: 4, seed: 0, set: straight, n: 8, scenarios: data/scenarios/test_8.parquet}
+  long-4-s0-manoeuvring-4: {option: long, intruders: 4, seed: 0, set: manoeuvring, n: 4, scenarios: data/scenarios_traffic/manoeuvring/test_4.parquet}
+  long-4-s0-manoeuvring-8: {option: long, intruders: 4, seed: 0, set: manoeuvring, n: 8, scenarios: data/scenarios_traffic/manoeuvring/test_8.parquet}
+  long-4-s0-adsb-4: {option: long, intruders: 4, seed: 0, set: adsb, n: 4, scenarios: data/scenarios_traffic/adsb/test_4.parquet}
+  long-4-s0-adsb-8: {option: long, intruders: 4, seed: 0, set: adsb, n: 8, scenarios: data/scenarios_traffic/adsb/test_8.parquet}
+  long-4-s0-radar-4: {option: long, intruders: 4, seed: 0, set: radar, n: 4, scenarios: data/scenarios_traffic/radar/test_4.parquet}
+  long-4-s0-radar-8: {option: long, intruders: 4, seed: 0, set: radar, n: 8, scenarios: data/scenarios_traffic/radar/test_8.parquet}
+  long-4-s1-straight-4: {option: long, intruders: 4, seed: 1, set: straight, n: 4, scenarios: data/scenarios/test_4.parquet}
+  long-4-s1-straight-6: {option: long, intruders: 4, seed: 1, set: straight, n: 6, scenarios: data/scenarios/test_6.parquet}
+  long-4-s1-straight-8: {option: long, intruders: 4, seed: 1, set: straight, n: 8, scenarios: data/scenarios/test_8.parquet}
+  long-4-s1-manoeuvring-4: {option: long, intruders: 4, seed: 1, set: manoeuvring, n: 4, scenarios: data/scenarios_traffic/manoeuvring/test_4.parquet}
+  long-4-s1-manoeuvring-8: {option: long, intruders: 4, seed: 1, set: manoeuvring, n: 8, scenarios: data/scenarios_traffic/manoeuvring/test_8.parquet}
+  long-4-s1-adsb-4: {option: long, intruders: 4, seed: 1, set: adsb, n: 4, scenarios: data/scenarios_traffic/adsb/test_4.parquet}
+  long-4-s1-adsb-8: {option: long, intruders: 4, seed: 1, set: adsb, n: 8, scenarios: data/scenarios_traffic/adsb/test_8.parquet}
+  long-4-s1-radar-4: {option: long, intruders: 4, seed: 1, set: radar, n: 4, scenarios: data/scenarios_traffic/radar/test_4.parquet}
+  long-4-s1-radar-8: {option: long, intruders: 4, seed: 1, set: radar, n: 8, scenarios: data/scenarios_traffic/radar/test_8.parquet}
+  long-4-s2-straight-4: {option: long, intruders: 4, seed: 2, set: straight, n: 4, scenarios: data/scenarios/test_4.parquet}
+  long-4-s2-straight-6: {option: long, intruders: 4, seed: 2, set: straight, n: 6, scenarios: data/scenarios/test_6.parquet}
+  long-4-s2-straight-8: {option: long, intruders: 4, seed: 2, set: straight, n: 8, scenarios: data/scenarios/test_8.parquet}
+  long-4-s2-manoeuvring-4: {option: long, intruders: 4, seed: 2, set: manoeuvring, n: 4, scenarios: data/scenarios_traffic/manoeuvring/test_4.parquet}
+  long-4-s2-manoeuvring-8: {option: long, intruders: 4, seed: 2, set: manoeuvring, n: 8, scenarios: data/scenarios_traffic/manoeuvring/test_8.parquet}
+  long-4-s2-adsb-4: {option: long, intruders: 4, seed: 2, set: adsb, n: 4, scenarios: data/scenarios_traffic/adsb/test_4.parquet}
+  long-4-s2-adsb-8: {option: long, intruders: 4, seed: 2, set: adsb, n: 8, scenarios: data/scenarios_traffic/adsb/test_8.parquet}
+  long-4-s2-radar-4: {option: long, intruders: 4, seed: 2, set: radar, n: 4, scenarios: data/scenarios_traffic/radar/test_4.parquet}
+  long-4-s2-radar-8: {option: long, intruders: 4, seed: 2, set: radar, n: 8, scenarios: data/scenarios_traffic/radar/test_8.parquet}
+  dense-8-s0-straight-1: {option: dense, intruders: 8, seed: 0, set: straight, n: 1, scenarios: data/scenarios/test_1.parquet}
+  dense-8-s0-straight-2: {option: dense, intruders: 8, seed: 0, set: straight, n: 2, scenarios: data/scenarios/test_2.parquet}
+  dense-8-s0-straight-3: {option: dense, intruders: 8, seed: 0, set: straight, n: 3, scenarios: data/scenarios/test_3.parquet}
+  dense-8-s0-straight-4: {option: dense, intruders: 8, seed: 0, set: straight, n: 4, scenarios: data/scenarios/test_4.parquet}
+  dense-8-s0-straight-6: {option: dense, intruders: 8, seed: 0, set: straight, n: 6, scenarios: data/scenarios/test_6.parquet}
+  dense-8-s0-straight-8: {option: dense, intruders: 8, seed: 0, set: straight, n: 8, scenarios: data/scenarios/test_8.parquet}
+  dense-8-s0-manoeuvring-1: {option: dense, intruders: 8, seed: 0, set: manoeuvring, n: 1, scenarios: data/scenarios_traffic/manoeuvring/test_1.parquet}
+  dense-8-s0-manoeuvring-4: {option: dense, intruders: 8, seed: 0, set: manoeuvring, n: 4, scenarios: data/scenarios_traffic/manoeuvring/test_4.parquet}
+  dense-8-s0-manoeuvring-8: {option: dense, intruders: 8, seed: 0, set: manoeuvring, n: 8, scenarios: data/scenarios_traffic/manoeuvring/test_8.parquet}
+  dense-8-s0-adsb-1: {option: dense, intruders: 8, seed: 0, set: adsb, n: 1, scenarios: data/scenarios_traffic/adsb/test_1.parquet}
+  dense-8-s0-adsb-4: {option: dense, intruders: 8, seed: 0, set: adsb, n: 4, scenarios: data/scenarios_traffic/adsb/test_4.parquet}
+  dense-8-s0-adsb-8: {option: dense, intruders: 8, seed: 0, set: adsb, n: 8, scenarios: data/scenarios_traffic/adsb/test_8.parquet}
+  dense-8-s0-radar-1: {option: dense, intruders: 8, seed: 0, set: radar, n: 1, scenarios: data/scenarios_traffic/radar/test_1.parquet}
+  dense-8-s0-radar-4: {option: dense, intruders: 8, seed: 0, set: radar, n: 4, scenarios: data/scenarios_traffic/radar/test_4.parquet}
+  dense-8-s0-radar-8: {option: dense, intruders: 8, seed: 0, set: radar, n: 8, scenarios: data/scenarios_traffic/radar/test_8.parquet}
+  dense-8-s1-straight-1: {option: dense, intruders: 8, seed: 1, set: straight, n: 1, scenarios: data/scenarios/test_1.parquet}
+  dense-8-s1-straight-2: {option: dense, intruders: 8, seed: 1, set: straight, n: 2, scenarios: data/scenarios/test_2.parquet}
+  dense-8-s1-straight-3: {option: dense, intruders: 8, seed: 1, set: straight, n: 3, scenarios: data/scenarios/test_3.parquet}
+  dense-8-s1-straight-4: {option: dense, intruders: 8, seed: 1, set: straight, n: 4, scenarios: data/scenarios/test_4.parquet}
+  dense-8-s1-straight-6: {option: dense, intruders: 8, seed: 1, set: straight, n: 6, scenarios: data/scenarios/test_6.parquet}
+  dense-8-s1-straight-8: {option: dense, intruders: 8, seed: 1, set: straight, n: 8, scenarios: data/scenarios/test_8.parquet}
+  dense-8-s1-manoeuvring-1: {option: dense, intruders: 8, seed: 1, set: manoeuvring, n: 1, scenarios: data/scenarios_traffic/manoeuvring/test_1.parquet}
+  dense-8-s1-manoeuvring-4: {option: dense, intruders: 8, seed: 1, set: manoeuvring, n: 4, scenarios: data/scenarios_traffic/manoeuvring/test_4.parquet}
+  dense-8-s1-manoeuvring-8: {option: dense, intruders: 8, seed: 1, set: manoeuvring, n: 8, scenarios: data/scenarios_traffic/manoeuvring/test_8.parquet}
+  dense-8-s1-adsb-1: {option: dense, intruders: 8, seed: 1, set: adsb, n: 1, scenarios: data/scenarios_traffic/adsb/test_1.parquet}
+  dense-8-s1-adsb-4: {option: dense, intruders: 8, seed: 1, set: adsb, n: 4, scenarios: data/scenarios_traffic/adsb/test_4.parquet}
+  dense-8-s1-adsb-8: {option: dense, intruders: 8, seed: 1, set: adsb, n: 8, scenarios: data/scenarios_traffic/adsb/test_8.parquet}
+  dense-8-s1-radar-1: {option: dense, intruders: 8, seed: 1, set: radar, n: 1, scenarios: data/scenarios_traffic/radar/test_1.parquet}
+  dense-8-s1-radar-4: {option: dense, intruders: 8, seed: 1, set: radar, n: 4, scenarios: data/scenarios_traffic/radar/test_4.parquet}
+  dense-8-s1-radar-8: {option: dense, intruders: 8, seed: 1, set: radar, n: 8, scenarios: data/scenarios_traffic/radar/test_8.parquet}
+  dense-8-s2-straight-1: {option: dense, intruders: 8, seed: 2, set: straight, n: 1, scenarios: data/scenarios/test_1.parquet}
+  dense-8-s2-straight-2: {option: dense, intruders: 8, seed: 2, set: straight, n: 2, scenarios: data/scenarios/test_2.parquet}
+  dense-8-s2-straight-3: {option: dense, intruders: 8, seed: 2, set: straight, n: 3, scenarios: data/scenarios/test_3.parquet}
+  dense-8-s2-straight-4: {option: dense, intruders: 8, seed: 2, set: straight, n: 4, scenarios: data/scenarios/test_4.parquet}
+  dense-8-s2-straight-6: {option: dense, intruders: 8, seed: 2, set: straight, n: 6, scenarios: data/scenarios/test_6.parquet}
+  dense-8-s2-straight-8: {option: dense, intruders: 8, seed: 2, set: straight, n: 8, scenarios: data/scenarios/test_8.parquet}
+  dense-8-s2-manoeuvring-1: {option: dense, intruders: 8, seed: 2, set: manoeuvring, n: 1, scenarios: data/scenarios_traffic/manoeuvring/test_1.parquet}
+  dense-8-s2-manoeuvring-4: {option: dense, intruders: 8, seed: 2, set: manoeuvring, n: 4, scenarios: data/scenarios_traffic/manoeuvring/test_4.parquet}
+  dense-8-s2-manoeuvring-8: {option: dense, intruders: 8, seed: 2, set: manoeuvring, n: 8, scenarios: data/scenarios_traffic/manoeuvring/test_8.parquet}
+  dense-8-s2-adsb-1: {option: dense, intruders: 8, seed: 2, set: adsb, n: 1, scenarios: data/scenarios_traffic/adsb/test_1.parquet}
+  dense-8-s2-adsb-4: {option: dense, intruders: 8, seed: 2, set: adsb, n: 4, scenarios: data/scenarios_traffic/adsb/test_4.parquet}
+  dense-8-s2-adsb-8: {option: dense, intruders: 8, seed: 2, set: adsb, n: 8, scenarios: data/scenarios_traffic/adsb/test_8.parquet}
+  dense-8-s2-radar-1: {option: dense, intruders: 8, seed: 2, set: radar, n: 1, scenarios: data/scenarios_traffic/radar/test_1.parquet}
+  dense-8-s2-radar-4: {option: dense, intruders: 8, seed: 2, set: radar, n: 4, scenarios: data/scenarios_traffic/radar/test_4.parquet}
+  dense-8-s2-radar-8: {option: dense, intruders: 8, seed: 2, set: radar, n: 8, scenarios: data/scenarios_traffic/radar/test_8.parquet}
+  manoeuvring-1-s0-straight-1: {option: manoeuvring, intruders: 1, seed: 0, set: straight, n: 1, scenarios: data/scenarios/test_1.parquet}
+  manoeuvring-1-s0-manoeuvring-1: {option: manoeuvring, intruders: 1, seed: 0, set: manoeuvring, n: 1, scenarios: data/scenarios_traffic/manoeuvring/test_1.parquet}
+  manoeuvring-1-s0-adsb-1: {option: manoeuvring, intruders: 1, seed: 0, set: adsb, n: 1, scenarios: data/scenarios_traffic/adsb/test_1.parquet}
+  manoeuvring-1-s0-radar-1: {option: manoeuvring, intruders: 1, seed: 0, set: radar, n: 1, scenarios: data/scenarios_traffic/radar/test_1.parquet}
+  manoeuvring-1-s1-straight-1: {option: manoeuvring, intruders: 1, seed: 1, set: straight, n: 1, scenarios: data/scenarios/test_1.parquet}
+  manoeuvring-1-s1-manoeuvring-1: {option: manoeuvring, intruders: 1, seed: 1, set: manoeuvring, n: 1, scenarios: data/scenarios_traffic/manoeuvring/test_1.parquet}
+  manoeuvring-1-s1-adsb-1: {option: manoeuvring, intruders: 1, seed: 1, set: adsb, n: 1, scenarios: data/scenarios_traffic/adsb/test_1.parquet}
+  manoeuvring-1-s1-radar-1: {option: manoeuvring, intruders: 1, seed: 1, set: radar, n: 1, scenarios: data/scenarios_traffic/radar/test_1.parquet}
+  manoeuvring-1-s2-straight-1: {option: manoeuvring, intruders: 1, seed: 2, set: straight, n: 1, scenarios: data/scenarios/test_1.parquet}
+  manoeuvring-1-s2-manoeuvring-1: {option: manoeuvring, intruders: 1, seed: 2, set: manoeuvring, n: 1, scenarios: data/scenarios_traffic/manoeuvring/test_1.parquet}
+  manoeuvring-1-s2-adsb-1: {option: manoeuvring, intruders: 1, seed: 2, set: adsb, n: 1, scenarios: data/scenarios_traffic/adsb/test_1.parquet}
+  manoeuvring-1-s2-radar-1: {option: manoeuvring, intruders: 1, seed: 2, set: radar, n: 1, scenarios: data/scenarios_traffic/radar/test_1.parquet}
+  manoeuvring-2-s0-straight-2: {option: manoeuvring, intruders: 2, seed: 0, set: straight, n: 2, scenarios: data/scenarios/test_2.parquet}
+  manoeuvring-2-s1-straight-2: {option: manoeuvring, intruders: 2, seed: 1, set: straight, n: 2, scenarios: data/scenarios/test_2.parquet}
+  manoeuvring-2-s2-straight-2: {option: manoeuvring, intruders: 2, seed: 2, set: straight, n: 2, scenarios: data/scenarios/test_2.parquet}
+  manoeuvring-3-s0-straight-3: {option: manoeuvring, intruders: 3, seed: 0, set: straight, n: 3, scenarios: data/scenarios/test_3.parquet}
+  manoeuvring-3-s1-straight-3: {option: manoeuvring, intruders: 3, seed: 1, set: straight, n: 3, scenarios: data/scenarios/test_3.parquet}
+  manoeuvring-3-s2-straight-3: {option: manoeuvring, intruders: 3, seed: 2, set: straight, n: 3, scenarios: data/scenarios/test_3.parquet}
+  manoeuvring-4-s0-straight-4: {option: manoeuvring, intruders: 4, seed: 0, set: straight, n: 4, scenarios: data/scenarios/test_4.parquet}
+  manoeuvring-4-s0-straight-6: {option: manoeuvring, intruders: 4, seed: 0, set: straight, n: 6, scenarios: data/scenarios/test_6.parquet}
+  manoeuvring-4-s0-straight-8: {option: manoeuvring, intruders: 4, seed: 0, set: straight, n: 8, scenarios: data/scenarios/test_8.parquet}
+  manoeuvring-4-s0-manoeuvring-4: {option: manoeuvring, intruders: 4, seed: 0, set: manoeuvring, n: 4, scenarios: data/scenarios_traffic/manoeuvring/test_4.parquet}
+  manoeuvring-4-s0-manoeuvring-8: {option: manoeuvring, intruders: 4, seed: 0, set: manoeuvring, n: 8, scenarios: data/scenarios_traffic/manoeuvring/test_8.parquet}
+  manoeuvring-4-s0-adsb-4: {option: manoeuvring, intruders: 4, seed: 0, set: adsb, n: 4, scenarios: data/scenarios_traffic/adsb/test_4.parquet}
+  manoeuvring-4-s0-adsb-8: {option: manoeuvring, intruders: 4, seed: 0, set: adsb, n: 8, scenarios: data/scenarios_traffic/adsb/test_8.parquet}
+  manoeuvring-4-s0-radar-4: {option: manoeuvring, intruders: 4, seed: 0, set: radar, n: 4, scenarios: data/scenarios_traffic/radar/test_4.parquet}
+  manoeuvring-4-s0-radar-8: {option: manoeuvring, intruders: 4, seed: 0, set: radar, n: 8, scenarios: data/scenarios_traffic/radar/test_8.parquet}
+  manoeuvring-4-s1-straight-4: {option: manoeuvring, intruders: 4, seed: 1, set: straight, n: 4, scenarios: data/scenarios/test_4.parquet}
+  manoeuvring-4-s1-straight-6: {option: manoeuvring, intruders: 4, seed: 1, set: straight, n: 6, scenarios: data/scenarios/test_6.parquet}
+  manoeuvring-4-s1-straight-8: {option: manoeuvring, intruders: 4, seed: 1, set: straight, n: 8, scenarios: data/scenarios/test_8.parquet}
+  manoeuvring-4-s1-manoeuvring-4: {option: manoeuvring, intruders: 4, seed: 1, set: manoeuvring, n: 4, scenarios: data/scenarios_traffic/manoeuvring/test_4.parquet}
+  manoeuvring-4-s1-manoeuvring-8: {option: manoeuvring, intruders: 4, seed: 1, set: manoeuvring, n: 8, scenarios: data/scenarios_traffic/manoeuvring/test_8.parquet}
+  manoeuvring-4-s1-adsb-4: {option: manoeuvring, intruders: 4, seed: 1, set: adsb, n: 4, scenarios: data/scenarios_traffic/adsb/test_4.parquet}
+  manoeuvring-4-s1-adsb-8: {option: manoeuvring, intruders: 4, seed: 1, set: adsb, n: 8, scenarios: data/scenarios_traffic/adsb/test_8.parquet}
+  manoeuvring-4-s1-radar-4: {option: manoeuvring, intruders: 4, seed: 1, set: radar, n: 4, scenarios: data/scenarios_traffic/radar/test_4.parquet}
+  manoeuvring-4-s1-radar-8: {option: manoeuvring, intruders: 4, seed: 1, set: radar, n: 8, scenarios: data/scenarios_traffic/radar/test_8.parquet}
+  manoeuvring-4-s2-straight-4: {option: manoeuvring, intruders: 4, seed: 2, set: straight, n: 4, scenarios: data/scenarios/test_4.parquet}
+  manoeuvring-4-s2-straight-6: {option: manoeuvring, intruders: 4, seed: 2, set: straight, n: 6, scenarios: data/scenarios/test_6.parquet}
+  manoeuvring-4-s2-straight-8: {option: manoeuvring, intruders: 4, seed: 2, set: straight, n: 8, scenarios: data/scenarios/test_8.parquet}
+  manoeuvring-4-s2-manoeuvring-4: {option: manoeuvring, intruders: 4, seed: 2, set: manoeuvring, n: 4, scenarios: data/scenarios_traffic/manoeuvring/test_4.parquet}
+  manoeuvring-4-s2-manoeuvring-8: {option: manoeuvring, intruders: 4, seed: 2, set: manoeuvring, n: 8, scenarios: data/scenarios_traffic/manoeuvring/test_8.parquet}
+  manoeuvring-4-s2-adsb-4: {option: manoeuvring, intruders: 4, seed: 2, set: adsb, n: 4, scenarios: data/scenarios_traffic/adsb/test_4.parquet}
+  manoeuvring-4-s2-adsb-8: {option: manoeuvring, intruders: 4, seed: 2, set: adsb, n: 8, scenarios: data/scenarios_traffic/adsb/test_8.parquet}
+  manoeuvring-4-s2-radar-4: {option: manoeuvring, intruders: 4, seed: 2, set: radar, n: 4, scenarios: data/scenarios_traffic/radar/test_4.parquet}
+  manoeuvring-4-s2-radar-8: {option: manoeuvring, intruders: 4, seed: 2, set: radar, n: 8, scenarios: data/scenarios_traffic/radar/test_8.parquet}
+  radar-1-s0-straight-1: {option: radar, intruders: 1, seed: 0, set: straight, n: 1, scenarios: data/scenarios/test_1.parquet}
+  radar-1-s0-manoeuvring-1: {option: radar, intruders: 1, seed: 0, set: manoeuvring, n: 1, scenarios: data/scenarios_traffic/manoeuvring/test_1.parquet}
+  radar-1-s0-adsb-1: {option: radar, intruders: 1, seed: 0, set: adsb, n: 1, scenarios: data/scenarios_traffic/adsb/test_1.parquet}
+  radar-1-s0-radar-1: {option: radar, intruders: 1, seed: 0, set: radar, n: 1, scenarios: data/scenarios_traffic/radar/test_1.parquet}
+  radar-1-s1-straight-1: {option: radar, intruders: 1, seed: 1, set: straight, n: 1, scenarios: data/scenarios/test_1.parquet}
+  radar-1-s1-manoeuvring-1: {option: radar, intruders: 1, seed: 1, set: manoeuvring, n: 1, scenarios: data/scenarios_traffic/manoeuvring/test_1.parquet}
+  radar-1-s1-adsb-1: {option: radar, intruders: 1, seed: 1, set: adsb, n: 1, scenarios: data/scenarios_traffic/adsb/test_1.parquet}
+  radar-1-s1-radar-1: {option: radar, intruders: 1, seed: 1, set: radar, n: 1, scenarios: data/scenarios_traffic/radar/test_1.parquet}
+  radar-1-s2-straight-1: {option: radar, intruders: 1, seed: 2, set: straight, n: 1, scenarios: data/scenarios/test_1.parquet}
+  radar-1-s2-manoeuvring-1: {option: radar, intruders: 1, seed: 2, set: manoeuvring, n: 1, scenarios: data/scenarios_traffic/manoeuvring/test_1.parquet}
+  radar-1-s2-adsb-1: {option: radar, intruders: 1, seed: 2, set: adsb, n: 1, scenarios: data/scenarios_traffic/adsb/test_1.parquet}
+  radar-1-s2-radar-1: {option: radar, intruders: 1, seed: 2, set: radar, n: 1, scenarios: data/scenarios_traffic/radar/test_1.parquet}
+  radar-2-s0-straight-2: {option: radar, intruders: 2, seed: 0, set: straight, n: 2, scenarios: data/scenarios/test_2.parquet}
+  radar-2-s1-straight-2: {option: radar, intruders: 2, seed: 1, set: straight, n: 2, scenarios: data/scenarios/test_2.parquet}
+  radar-2-s2-straight-2: {option: radar, intruders: 2, seed: 2, set: straight, n: 2, scenarios: data/scenarios/test_2.parquet}
+  radar-3-s0-straight-3: {option: radar, intruders: 3, seed: 0, set: straight, n: 3, scenarios: data/scenarios/test_3.parquet}
+  radar-3-s1-straight-3: {option: radar, intruders: 3, seed: 1, set: straight, n: 3, scenarios: data/scenarios/test_3.parquet}
+  radar-3-s2-straight-3: {option: radar, intruders: 3, seed: 2, set: straight, n: 3, scenarios: data/scenarios/test_3.parquet}
+  radar-4-s0-straight-4: {option: radar, intruders: 4, seed: 0, set: straight, n: 4, scenarios: data/scenarios/test_4.parquet}
+  radar-4-s0-straight-6: {option: radar, intruders: 4, seed: 0, set: straight, n: 6, scenarios: data/scenarios/test_6.parquet}
+  radar-4-s0-straight-8: {option: radar, intruders: 4, seed: 0, set: straight, n: 8, scenarios: data/scenarios/test_8.parquet}
+  radar-4-s0-manoeuvring-4: {option: radar, intruders: 4, seed: 0, set: manoeuvring, n: 4, scenarios: data/scenarios_traffic/manoeuvring/test_4.parquet}
+  radar-4-s0-manoeuvring-8: {option: radar, intruders: 4, seed: 0, set: manoeuvring, n: 8, scenarios: data/scenarios_traffic/manoeuvring/test_8.parquet}
+  radar-4-s0-adsb-4: {option: radar, intruders: 4, seed: 0, set: adsb, n: 4, scenarios: data/scenarios_traffic/adsb/test_4.parquet}
+  radar-4-s0-adsb-8: {option: radar, intruders: 4, seed: 0, set: adsb, n: 8, scenarios: data/scenarios_traffic/adsb/test_8.parquet}
+  radar-4-s0-radar-4: {option: radar, intruders: 4, seed: 0, set: radar, n: 4, scenarios: data/scenarios_traffic/radar/test_4.parquet}
+  radar-4-s0-radar-8: {option: radar, intruders: 4, seed: 0, set: radar, n: 8, scenarios: data/scenarios_traffic/radar/test_8.parquet}
+  radar-4-s1-straight-4: {option: radar, intruders: 4, seed: 1, set: straight, n: 4, scenarios: data/scenarios/test_4.parquet}
+  radar-4-s1-straight-6: {option: radar, intruders: 4, seed: 1, set: straight, n: 6, scenarios: data/scenarios/test_6.parquet}
+  radar-4-s1-straight-8: {option: radar, intruders: 4, seed: 1, set: straight, n: 8, scenarios: data/scenarios/test_8.parquet}
+  radar-4-s1-manoeuvring-4: {option: radar, intruders: 4, seed: 1, set: manoeuvring, n: 4, scenarios: data/scenarios_traffic/manoeuvring/test_4.parquet}
+  radar-4-s1-manoeuvring-8: {option: radar, intruders: 4, seed: 1, set: manoeuvring, n: 8, scenarios: data/scenarios_traffic/manoeuvring/test_8.parquet}
+  radar-4-s1-adsb-4: {option: radar, intruders: 4, seed: 1, set: adsb, n: 4, scenarios: data/scenarios_traffic/adsb/test_4.parquet}
+  radar-4-s1-adsb-8: {option: radar, intruders: 4, seed: 1, set: adsb, n: 8, scenarios: data/scenarios_traffic/adsb/test_8.parquet}
+  radar-4-s1-radar-4: {option: radar, intruders: 4, seed: 1, set: radar, n: 4, scenarios: data/scenarios_traffic/radar/test_4.parquet}
+  radar-4-s1-radar-8: {option: radar, intruders: 4, seed: 1, set: radar, n: 8, scenarios: data/scenarios_traffic/radar/test_8.parquet}
+  radar-4-s2-straight-4: {option: radar, intruders: 4, seed: 2, set: straight, n: 4, scenarios: data/scenarios/test_4.parquet}
+  radar-4-s2-straight-6: {option: radar, intruders: 4, seed: 2, set: straight, n: 6, scenarios: data/scenarios/test_6.parquet}
+  radar-4-s2-straight-8: {option: radar, intruders: 4, seed: 2, set: straight, n: 8, scenarios: data/scenarios/test_8.parquet}
+  radar-4-s2-manoeuvring-4: {option: radar, intruders: 4, seed: 2, set: manoeuvring, n: 4, scenarios: data/scenarios_traffic/manoeuvring/test_4.parquet}
+  radar-4-s2-manoeuvring-8: {option: radar, intruders: 4, seed: 2, set: manoeuvring, n: 8, scenarios: data/scenarios_traffic/manoeuvring/test_8.parquet}
+  radar-4-s2-adsb-4: {option: radar, intruders: 4, seed: 2, set: adsb, n: 4, scenarios: data/scenarios_traffic/adsb/test_4.parquet}
+  radar-4-s2-adsb-8: {option: radar, intruders: 4, seed: 2, set: adsb, n: 8, scenarios: data/scenarios_traffic/adsb/test_8.parquet}
+  radar-4-s2-radar-4: {option: radar, intruders: 4, seed: 2, set: radar, n: 4, scenarios: data/scenarios_traffic/radar/test_4.parquet}
+  radar-4-s2-radar-8: {option: radar, intruders: 4, seed: 2, set: radar, n: 8, scenarios: data/scenarios_traffic/radar/test_8.parquet}
+straight_baselines:
+  direct-straight: {policy: direct, set: straight}
+  mvp_turn-straight: {policy: mvp_turn, set: straight}
+  mvp_turn_erratum-straight: {policy: mvp_turn_erratum, set: straight}
+  planner-straight: {policy: planner, set: straight}
+traffic_baselines:
+  direct-manoeuvring: {policy: direct, set: manoeuvring}
+  mvp_turn-manoeuvring: {policy: mvp_turn, set: manoeuvring}
+  mvp_turn_erratum-manoeuvring: {policy: mvp_turn_erratum, set: manoeuvring}
+  planner-manoeuvring: {policy: planner, set: manoeuvring}
+  direct-adsb: {policy: direct, set: adsb}
+  mvp_turn-adsb: {policy: mvp_turn, set: adsb}
+  mvp_turn_erratum-adsb: {policy: mvp_turn_erratum, set: adsb}
+  planner-adsb: {policy: planner, set: adsb}
+  direct-radar: {policy: direct, set: radar}
+  mvp_turn-radar: {policy: mvp_turn, set: radar}
+  mvp_turn_erratum-radar: {policy: mvp_turn_erratum, set: radar}
+  planner-radar: {policy: planner, set: radar}

@@ -1,0 +1,4 @@
+"""The ceiling ablation (issue 25; studies/ceiling): its report.
+
+The pipeline runs with `cdr repro studies/ceiling/dvc.yaml`.
+"""

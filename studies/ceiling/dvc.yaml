@@ -1,0 +1,313 @@
+# The ceiling ablation (issue 25, parts 2 and 3; docs/traffic.md, "The ceiling ablation"):
+# `cdr repro studies/ceiling/dvc.yaml` (or `dvc repro`). plan.yaml holds the base, the options,
+# the rules (committed before the runs) and the matrices that the stages below iterate over
+# (derived from the plan's arms by cdr.study.ceiling, which refuses any other); params.yaml is
+# what every arm shares over the default profile, params/<arm>.yaml each arm's departure.
+#
+# Paths are relative to this folder; every command runs from the repository root (`cd ../..`).
+# Deps are every module a command imports (tests/test_dvc_stages.py; tools/stage_deps.py
+# writes them). The tests fly the default pipeline's test sets (data/scenarios and
+# data/scenarios_traffic, which its stages generate and this pipeline only reads), so that
+# every arm and baseline is judged on the same frozen episodes. Models and the per-episode
+# tables (for the failures by encounter class) go to DVC's cache; curves and summaries to git.
+vars:
+  - plan.yaml:runs,tests,straight_baselines,traffic_baselines
+
+stages:
+  # The `dense` option's 8-intruder training and validation sets (and a test set no stage reads).
+  generate_dense:
+    cmd: cd ../.. && cdr generate --params studies/ceiling/params/dense.yaml
+    deps:
+      - ../../src/cdr/__init__.py
+      - ../../src/cdr/cli/__init__.py
+      - ../../src/cdr/cli/app.py
+      - ../../src/cdr/cli/commands/__init__.py
+      - ../../src/cdr/cli/commands/generate.py
+      - ../../src/cdr/cli/common.py
+      - ../../src/cdr/common/__init__.py
+      - ../../src/cdr/common/atomic.py
+      - ../../src/cdr/common/config.py
+      - ../../src/cdr/common/names.py
+      - ../../src/cdr/sim/__init__.py
+      - ../../src/cdr/sim/geometry.py
+      - ../../src/cdr/sim/scenarios.py
+      - ../../src/cdr/sim/scenarios_3d.py
+      - ../../src/cdr/sim/traffic.py
+      - ../../src/cdr/sim/vertical.py
+    params:
+      - ../../params.yaml:
+          - env
+          - scenarios
+          - generate
+      - params.yaml:
+      - params/dense.yaml:
+    outs:
+      - ../../data/scenarios_dense
+
+  train:
+    foreach: ${runs}
+    do:
+      cmd: >-
+        cd ../.. && cdr train --model cnn --preset best --intruders ${item.intruders}
+        --seed ${item.seed}
+        --out studies/ceiling/runs/${item.option}/cnn_${item.intruders}_s${item.seed}
+        --models-out studies/ceiling/models/${item.option}/cnn_${item.intruders}_s${item.seed}
+        --params studies/ceiling/params/${item.option}.yaml
+      deps:
+        - ../../${item.data}/train_${item.intruders}.parquet
+        - ../../${item.data}/val_${item.intruders}.parquet
+        - ../../reports/tuned/cnn.yaml
+        - ../../reports/ablation/best.yaml
+        - ../../src/cdr/__init__.py
+        - ../../src/cdr/agents
+        - ../../src/cdr/cli/__init__.py
+        - ../../src/cdr/cli/app.py
+        - ../../src/cdr/cli/commands/__init__.py
+        - ../../src/cdr/cli/commands/train.py
+        - ../../src/cdr/cli/common.py
+        - ../../src/cdr/common
+        - ../../src/cdr/learn/__init__.py
+        - ../../src/cdr/learn/evaluation.py
+        - ../../src/cdr/learn/tracking.py
+        - ../../src/cdr/learn/training.py
+        - ../../src/cdr/outputs/__init__.py
+        - ../../src/cdr/outputs/records.py
+        - ../../src/cdr/sim/__init__.py
+        - ../../src/cdr/sim/baselines.py
+        - ../../src/cdr/sim/env
+        - ../../src/cdr/sim/geometry.py
+        - ../../src/cdr/sim/scenarios.py
+        - ../../src/cdr/sim/scenarios_3d.py
+        - ../../src/cdr/sim/traffic.py
+        - ../../src/cdr/sim/vertical.py
+      params:
+        - ../../params.yaml:
+            - env
+            - agent
+            - tune.best_params_dir
+            - train
+            - traffic
+        - params.yaml:
+        - params/${item.option}.yaml:
+      outs:
+        - models/${item.option}/cnn_${item.intruders}_s${item.seed}/model_best.zip
+        - models/${item.option}/cnn_${item.intruders}_s${item.seed}/model_last.zip
+        - models/${item.option}/cnn_${item.intruders}_s${item.seed}/run.json
+        - runs/${item.option}/cnn_${item.intruders}_s${item.seed}/evaluations.csv:
+            cache: false
+        - runs/${item.option}/cnn_${item.intruders}_s${item.seed}/run.json:
+            cache: false
+        - runs/${item.option}/cnn_${item.intruders}_s${item.seed}/episodes.csv:
+            cache: false
+      metrics:
+        - runs/${item.option}/cnn_${item.intruders}_s${item.seed}/summary.json:
+            cache: false
+
+  # Each run greedily on each of its test sets (cdr.study.ceiling.sets_of), all 1,000 scenarios.
+  test:
+    foreach: ${tests}
+    do:
+      cmd: >-
+        cd ../.. && cdr evaluate --policy cnn
+        --model studies/ceiling/models/${item.option}/cnn_${item.intruders}_s${item.seed}/model_best.zip
+        --scenarios ${item.scenarios}
+        --out reports/ceiling/metrics/${item.set}/${item.option}/cnn_${item.intruders}_s${item.seed}/test_${item.n}.json
+        --episodes-csv studies/ceiling/episodes/${item.set}/${item.option}/cnn_${item.intruders}_s${item.seed}/test_${item.n}.csv
+        --params studies/ceiling/params/${item.option}.yaml
+      deps:
+        - ../../${item.scenarios}
+        - models/${item.option}/cnn_${item.intruders}_s${item.seed}/model_best.zip
+        - models/${item.option}/cnn_${item.intruders}_s${item.seed}/run.json
+        - ../../src/cdr/__init__.py
+        - ../../src/cdr/agents/__init__.py
+        - ../../src/cdr/agents/dqn.py
+        - ../../src/cdr/agents/exploration.py
+        - ../../src/cdr/agents/modules.py
+        - ../../src/cdr/agents/networks.py
+        - ../../src/cdr/agents/presets.py
+        - ../../src/cdr/agents/replay.py
+        - ../../src/cdr/cli/__init__.py
+        - ../../src/cdr/cli/app.py
+        - ../../src/cdr/cli/commands/__init__.py
+        - ../../src/cdr/cli/commands/evaluate.py
+        - ../../src/cdr/cli/common.py
+        - ../../src/cdr/common/__init__.py
+        - ../../src/cdr/common/atomic.py
+        - ../../src/cdr/common/config.py
+        - ../../src/cdr/common/names.py
+        - ../../src/cdr/learn/__init__.py
+        - ../../src/cdr/learn/evaluation.py
+        - ../../src/cdr/learn/tracking.py
+        - ../../src/cdr/outputs/__init__.py
+        - ../../src/cdr/outputs/records.py
+        - ../../src/cdr/sim/__init__.py
+        - ../../src/cdr/sim/baselines.py
+        - ../../src/cdr/sim/env
+        - ../../src/cdr/sim/geometry.py
+        - ../../src/cdr/sim/scenarios.py
+        - ../../src/cdr/sim/scenarios_3d.py
+        - ../../src/cdr/sim/traffic.py
+        - ../../src/cdr/sim/vertical.py
+      params:
+        - ../../params.yaml:
+            - env
+            - evaluate
+        - params.yaml:
+        - params/${item.option}.yaml:
+      outs:
+        - episodes/${item.set}/${item.option}/cnn_${item.intruders}_s${item.seed}/test_${item.n}.csv
+      metrics:
+        - ../../reports/ceiling/metrics/${item.set}/${item.option}/cnn_${item.intruders}_s${item.seed}/test_${item.n}.json:
+            cache: false
+
+  # The baselines on every straight test set (1-8 intruders), all 1,000 scenarios each.
+  baselines:
+    foreach: ${straight_baselines}
+    do:
+      cmd: >-
+        cd ../.. && cdr evaluate --policy ${item.policy}
+        --all-tests reports/ceiling/metrics/straight/baselines/${item.policy}
+        --episodes-dir studies/ceiling/episodes/straight/baselines/${item.policy}
+        --params studies/ceiling/params.yaml
+      deps:
+        - ../../data/scenarios
+        - ../../src/cdr/__init__.py
+        - ../../src/cdr/agents/__init__.py
+        - ../../src/cdr/agents/dqn.py
+        - ../../src/cdr/agents/exploration.py
+        - ../../src/cdr/agents/modules.py
+        - ../../src/cdr/agents/networks.py
+        - ../../src/cdr/agents/presets.py
+        - ../../src/cdr/agents/replay.py
+        - ../../src/cdr/cli/__init__.py
+        - ../../src/cdr/cli/app.py
+        - ../../src/cdr/cli/commands/__init__.py
+        - ../../src/cdr/cli/commands/evaluate.py
+        - ../../src/cdr/cli/common.py
+        - ../../src/cdr/common/__init__.py
+        - ../../src/cdr/common/atomic.py
+        - ../../src/cdr/common/config.py
+        - ../../src/cdr/common/names.py
+        - ../../src/cdr/learn/__init__.py
+        - ../../src/cdr/learn/evaluation.py
+        - ../../src/cdr/learn/tracking.py
+        - ../../src/cdr/outputs/__init__.py
+        - ../../src/cdr/outputs/records.py
+        - ../../src/cdr/sim/__init__.py
+        - ../../src/cdr/sim/baselines.py
+        - ../../src/cdr/sim/env
+        - ../../src/cdr/sim/geometry.py
+        - ../../src/cdr/sim/scenarios.py
+        - ../../src/cdr/sim/scenarios_3d.py
+        - ../../src/cdr/sim/traffic.py
+        - ../../src/cdr/sim/vertical.py
+      params:
+        - ../../params.yaml:
+            - env
+            - evaluate
+            - generate.out_dir
+            - generate.intruders
+            - generate.test_only_intruders
+        - params.yaml:
+      outs:
+        - episodes/straight/baselines/${item.policy}
+      metrics:
+        - ../../reports/ceiling/metrics/straight/baselines/${item.policy}:
+            cache: false
+
+  # The baselines on each traffic kind's sets (1, 4 and 8 intruders), all 1,000 scenarios each.
+  baselines_traffic:
+    foreach: ${traffic_baselines}
+    do:
+      cmd: >-
+        cd ../.. && cdr evaluate --policy ${item.policy} --traffic ${item.set}
+        --all-tests reports/ceiling/metrics/${item.set}/baselines/${item.policy}
+        --episodes-dir studies/ceiling/episodes/${item.set}/baselines/${item.policy}
+        --params studies/ceiling/params.yaml
+      deps:
+        - ../../data/scenarios_traffic
+        - ../../src/cdr/__init__.py
+        - ../../src/cdr/agents/__init__.py
+        - ../../src/cdr/agents/dqn.py
+        - ../../src/cdr/agents/exploration.py
+        - ../../src/cdr/agents/modules.py
+        - ../../src/cdr/agents/networks.py
+        - ../../src/cdr/agents/presets.py
+        - ../../src/cdr/agents/replay.py
+        - ../../src/cdr/cli/__init__.py
+        - ../../src/cdr/cli/app.py
+        - ../../src/cdr/cli/commands/__init__.py
+        - ../../src/cdr/cli/commands/evaluate.py
+        - ../../src/cdr/cli/common.py
+        - ../../src/cdr/common/__init__.py
+        - ../../src/cdr/common/atomic.py
+        - ../../src/cdr/common/config.py
+        - ../../src/cdr/common/names.py
+        - ../../src/cdr/learn/__init__.py
+        - ../../src/cdr/learn/evaluation.py
+        - ../../src/cdr/learn/tracking.py
+        - ../../src/cdr/outputs/__init__.py
+        - ../../src/cdr/outputs/records.py
+        - ../../src/cdr/sim/__init__.py
+        - ../../src/cdr/sim/baselines.py
+        - ../../src/cdr/sim/env
+        - ../../src/cdr/sim/geometry.py
+        - ../../src/cdr/sim/scenarios.py
+        - ../../src/cdr/sim/scenarios_3d.py
+        - ../../src/cdr/sim/traffic.py
+        - ../../src/cdr/sim/vertical.py
+      params:
+        - ../../params.yaml:
+            - env
+            - evaluate
+            - traffic.out_dir
+            - traffic.intruders
+        - params.yaml:
+      outs:
+        - episodes/${item.set}/baselines/${item.policy}
+      metrics:
+        - ../../reports/ceiling/metrics/${item.set}/baselines/${item.policy}:
+            cache: false
+
+  # The report: the plan's rules applied to whatever tests have finished (a cell whose tests
+  # have not all finished shows as not run).
+  report:
+    cmd: >-
+      cd ../.. && cdr ceiling report --plan studies/ceiling/plan.yaml
+      --out reports/ceiling/README.md
+    deps:
+      - plan.yaml
+      - params
+      - params.yaml
+      - runs
+      - ../../reports/ceiling/metrics
+      - ../../src/cdr/__init__.py
+      - ../../src/cdr/cli/__init__.py
+      - ../../src/cdr/cli/app.py
+      - ../../src/cdr/cli/commands/__init__.py
+      - ../../src/cdr/cli/commands/ceiling
+      - ../../src/cdr/cli/common.py
+      - ../../src/cdr/common
+      - ../../src/cdr/learn/__init__.py
+      - ../../src/cdr/learn/tracking.py
+      - ../../src/cdr/outputs
+      - ../../src/cdr/sim/__init__.py
+      - ../../src/cdr/sim/geometry.py
+      - ../../src/cdr/sim/scenarios.py
+      - ../../src/cdr/sim/scenarios_3d.py
+      - ../../src/cdr/sim/traffic.py
+      - ../../src/cdr/sim/vertical.py
+      - ../../src/cdr/study/__init__.py
+      - ../../src/cdr/study/ceiling.py
+      - ../../src/cdr/study/report/__init__.py
+      - ../../src/cdr/study/report/ceiling.py
+      - ../../src/cdr/study/report/claims.py
+      - ../../src/cdr/study/report/render.py
+      - ../../src/cdr/study/report/stability.py
+      - ../../src/cdr/study/report/text.py
+    params:
+      - ../../params.yaml:
+          - tune.tie_break_weight
+    outs:
+      - ../../reports/ceiling/README.md:
+          cache: false

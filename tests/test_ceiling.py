@@ -1,0 +1,334 @@
+"""The ceiling ablation's pipeline (studies/ceiling, issue 25 parts 2 and 3): its plan's arms,
+the matrices derived from them, the test-set rule, and the parameter files of each arm."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+from scratch_repo import ROOT
+
+from cdr.common.config import ConfigError, load_params
+from cdr.common.names import STATISTICS
+from cdr.study import ceiling
+from cdr.study.ceiling import STRAIGHT, load_plan, sets_of
+from cdr.study.report import ceiling as report
+
+STUDY = ROOT / "studies" / "ceiling"
+PLAN = STUDY / "plan.yaml"
+
+
+def _pipeline() -> dict:
+    return yaml.safe_load((STUDY / "dvc.yaml").read_text())
+
+
+def _data() -> dict:
+    return yaml.safe_load(PLAN.read_text())
+
+
+# The plan's matrices --------------------------------------------------------------------------
+
+
+def test_the_plan_runs_every_built_arm_at_its_counts_and_seeds():
+    plan = load_plan(PLAN)
+    built = [name for name, arm in plan.arms().items() if arm.built]
+    assert built[0] == ceiling.BASE
+    expected = sum(len(plan.arms()[a].train_intruders) for a in built) * len(plan.seeds)
+    assert len(plan.runs) == expected
+    assert {r.option for r in plan.runs.values()} == set(built)
+    # An option whose code is not written has no stages.
+    assert not {r.option for r in plan.runs.values()} & {
+        n for n, a in plan.options.items() if not a.built
+    }
+    # The dense arm trains on its own 8-intruder sets; every other on the default ones.
+    assert {(r.intruders, r.data) for r in plan.runs.values() if r.option == "dense"} == {
+        (8, "data/scenarios_dense")
+    }
+
+
+def test_a_run_is_tested_on_its_own_count_and_the_largest_count_on_every_larger_set():
+    plan = load_plan(PLAN)
+    base = plan.base
+    assert sets_of(plan, base, 2) == [(STRAIGHT, 2)]
+    assert sets_of(plan, base, 1) == [
+        (STRAIGHT, 1),
+        ("manoeuvring", 1),
+        ("adsb", 1),
+        ("radar", 1),
+    ]
+    four = sets_of(plan, base, 4)
+    assert [n for s, n in four if s == STRAIGHT] == [4, 6, 8]
+    assert {(s, n) for s, n in four if s != STRAIGHT} == {
+        (kind, n) for kind in plan.test.kinds for n in (4, 8)
+    }
+    # `every`: each set, straight and every kind's.
+    dense = sets_of(plan, plan.options["dense"], 8)
+    assert len(dense) == len(plan.test.straight) + len(plan.test.kinds) * len(
+        plan.test.kind_intruders
+    )
+
+
+def test_every_set_of_every_count_is_flown_by_each_arm_and_baseline():
+    """Each straight set and each kind's set is tested by every built arm (some seed-0 run of
+    the arm) and flown by every baseline: the report compares them all on each set."""
+    plan = load_plan(PLAN)
+    sets = {(STRAIGHT, n) for n in plan.test.straight} | {
+        (k, n) for k in plan.test.kinds for n in plan.test.kind_intruders
+    }
+    for arm in {r.option for r in plan.runs.values()}:
+        tested = {(t.set, t.n) for t in plan.tests.values() if t.option == arm and t.seed == 0}
+        assert tested == sets, arm
+    flown = {(b.policy, b.set) for b in plan.straight_baselines.values()} | {
+        (b.policy, b.set) for b in plan.traffic_baselines.values()
+    }
+    assert flown == {(p, s) for p in plan.baselines for s in [STRAIGHT, *plan.test.kinds]}
+
+
+def test_the_tests_fly_the_default_pipelines_sets():
+    """The sets the tests and baselines read are ones that the default pipeline generates
+    (params.yaml's generate and traffic sections), and each baseline is flown there too."""
+    plan, params = load_plan(PLAN), load_params(ROOT / "params.yaml")
+    for test in plan.tests.values():
+        if test.set == STRAIGHT:
+            assert test.n in params.generate.test_intruders
+            assert test.scenarios == f"{params.generate.out_dir}/test_{test.n}.parquet"
+        else:
+            assert test.set in params.traffic.kinds and test.n in params.traffic.intruders
+            assert Path(test.scenarios).parent == Path(params.traffic.out_dir) / test.set
+    assert set(plan.test.straight) == set(params.generate.test_intruders)
+    assert set(plan.baselines) <= set(params.traffic.baselines)
+
+
+def test_the_stored_matrices_are_what_the_module_prints():
+    printed = subprocess.run(
+        [sys.executable, "-m", "cdr.study.ceiling", str(PLAN)],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
+    data = _data()
+    assert yaml.safe_load(printed) == {
+        k: data[k] for k in ("runs", "tests", "straight_baselines", "traffic_baselines")
+    }
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        (lambda d: d["runs"].pop("base-1-s0"), "runs: not what the plan makes"),
+        (lambda d: d["runs"]["long-2-s1"].update(seed=7), "runs: not what the plan makes"),
+        (lambda d: d["tests"].pop("base-4-s0-straight-8"), "tests: not what"),
+        (lambda d: d["options"]["long"].update(train_intruders=[5]), "tests_on own needs"),
+        (lambda d: d["options"]["curriculum"].update(built=True), "runs: not what"),
+        (lambda d: d["traffic_baselines"].pop("planner-radar"), "traffic_baselines"),
+        (lambda d: d["baselines"].append("mvp_sideways"), "baselines: unknown"),
+        (lambda d: d["rules"].pop("traffic_target"), "rules: missing"),
+        (lambda d: d["options"].update(base=d["options"]["long"]), "neither 'base'"),
+        (lambda d: d["base"].update(built=False), "must be built"),
+        (lambda d: d["options"]["long"].update(tests_on="some"), "tests_on"),
+    ],
+)
+def test_an_inconsistent_plan_is_refused_by_name(tmp_path: Path, change, message):
+    data = _data()
+    change(data)
+    path = tmp_path / "plan.yaml"
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(ConfigError, match=message):
+        load_plan(path)
+
+
+# The pipeline and the arms' parameters -------------------------------------------------------
+
+
+def test_the_pipeline_iterates_over_the_plans_matrices():
+    pipeline = _pipeline()
+    assert pipeline["vars"] == ["plan.yaml:runs,tests,straight_baselines,traffic_baselines"]
+    stages = pipeline["stages"]
+    assert stages["train"]["foreach"] == "${runs}"
+    assert stages["test"]["foreach"] == "${tests}"
+    assert stages["baselines"]["foreach"] == "${straight_baselines}"
+    assert stages["baselines_traffic"]["foreach"] == "${traffic_baselines}"
+    # Each test reads the model its run's train stage writes, and the set it names.
+    train, test = stages["train"]["do"], stages["test"]["do"]
+    model = "models/${item.option}/cnn_${item.intruders}_s${item.seed}/model_best.zip"
+    assert model in train["outs"] and model in test["deps"]
+    assert "--scenarios ${item.scenarios}" in test["cmd"]
+    assert "../../${item.scenarios}" in test["deps"]
+    # The dense arm's sets are the output of the stage that makes them.
+    dense = {r.data for r in load_plan(PLAN).runs.values() if r.option == "dense"}
+    assert [f"../../{d}" for d in dense] == stages["generate_dense"]["outs"]
+
+
+def test_each_built_arm_has_a_params_file_that_states_its_departure():
+    plan = load_plan(PLAN)
+    shared = load_params(STUDY / "params.yaml")
+    assert shared.evaluate.test_scenarios is None  # all 1,000 scenarios of each set
+    assert shared.train.seeds == plan.seeds
+    arms = {r.option for r in plan.runs.values()}
+    files = {p.stem for p in (STUDY / "params").glob("*.yaml")}
+    assert arms == files
+    p = {arm: load_params(STUDY / "params" / f"{arm}.yaml") for arm in arms}
+    base = p[ceiling.BASE]
+    assert base == shared  # the base departs from nothing
+    assert p["long"].train.timesteps["cnn"] == 4 * base.train.timesteps["cnn"]
+    assert p["dense"].generate.out_dir == plan.options["dense"].data
+    assert p["dense"].train.intruders == plan.options["dense"].train_intruders
+    assert (p["manoeuvring"].train.traffic, p["radar"].train.traffic) == ("manoeuvring", "radar")
+    # Everything else is the base's: each file changes only what its option names.
+    for arm, changed in {
+        "long": {"train"},
+        "dense": {"generate", "train"},
+        "manoeuvring": {"train"},
+        "radar": {"train"},
+    }.items():
+        same = set(type(base).model_fields) - changed
+        assert all(getattr(p[arm], f) == getattr(base, f) for f in same), arm
+
+
+def _resolve(template: str, item: dict) -> str:
+    for key, value in item.items():
+        template = template.replace(f"${{item.{key}}}", str(value))
+    return template
+
+
+def test_the_pipelines_paths_are_where_the_module_says():
+    """dvc.yaml writes each run's summary, each test's metrics and episodes, and each
+    baseline's, where :mod:`cdr.study.ceiling` says they are."""
+    plan, stages = load_plan(PLAN), _pipeline()["stages"]
+    metrics, episodes = Path("../../reports/ceiling/metrics"), Path("episodes")
+    run = plan.runs["long-4-s2"]
+    summary = _resolve(next(iter(stages["train"]["do"]["metrics"][0])), run.model_dump())
+    assert Path(summary) == ceiling.run_dir(Path("runs"), run) / "summary.json"
+    test = plan.tests["long-4-s2-radar-8"]
+    do = stages["test"]["do"]
+    out = Path(_resolve(next(iter(do["metrics"][0])), test.model_dump()))
+    assert out == ceiling.metrics_dir(metrics, "radar", "long") / run.label() / "test_8.json"
+    csv = Path(_resolve(do["outs"][0], test.model_dump()))
+    assert csv == ceiling.metrics_dir(episodes, "radar", "long") / run.label() / "test_8.csv"
+    for stage, item in (
+        ("baselines", plan.straight_baselines["planner-straight"]),
+        ("baselines_traffic", plan.traffic_baselines["planner-radar"]),
+    ):
+        do = stages[stage]["do"]
+        folder = Path(_resolve(next(iter(do["metrics"][0])), item.model_dump()))
+        assert folder == ceiling.baseline_metrics_dir(metrics, item.set) / "planner"
+        assert Path(_resolve(do["outs"][0], item.model_dump())) == (
+            ceiling.baseline_metrics_dir(episodes, item.set) / "planner"
+        )
+
+
+# The report's rules, on synthetic test metrics ----------------------------------------------
+
+
+def _summary(policy: str, n: int, values: dict, half: float = 0.005, **extra) -> dict:
+    """A test summary as `cdr evaluate` writes it: each statistic with an interval of +-half."""
+    data = {"policy": policy, "n_intruders": n, "n_episodes": 1000, **extra}
+    for stat in STATISTICS:
+        v = values.get(stat, 0.0)
+        data |= {stat: v, f"{stat}_ci_low": v - half, f"{stat}_ci_high": v + half}
+    return data
+
+
+def _study(tmp_path: Path, arm_values, planner_values=None) -> Path:
+    """Copy the plan and the study's params into tmp_path, and write every test of the plan
+    with ``arm_values(test)`` (None: not written) and every baseline's with
+    ``planner_values(set, n)`` (the planner's; the other baselines get zeros)."""
+    study = tmp_path / "studies" / "ceiling"
+    shutil.copytree(STUDY / "params", study / "params")
+    (study / "params.yaml").write_text(
+        (STUDY / "params.yaml").read_text().replace("../../params.yaml", str(ROOT / "params.yaml"))
+    )
+    shutil.copy(PLAN, study / "plan.yaml")
+    plan = load_plan(PLAN)
+    metrics = tmp_path / "reports" / "ceiling" / "metrics"
+    for test in plan.tests.values():
+        values = arm_values(test)
+        if values is None:
+            continue
+        path = ceiling.metrics_dir(metrics, test.set, test.option)
+        path = path / f"cnn_{test.intruders}_s{test.seed}" / f"test_{test.n}.json"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        summary = _summary("cnn", test.n, values, train_intruders=test.intruders,
+                           train_seed=test.seed)  # fmt: skip
+        path.write_text(json.dumps(summary))
+    for b in [*plan.straight_baselines.values(), *plan.traffic_baselines.values()]:
+        counts = plan.test.straight if b.set == STRAIGHT else plan.test.kind_intruders
+        for n in counts:
+            values = planner_values(b.set, n) if planner_values and b.policy == "planner" else {}
+            path = ceiling.baseline_metrics_dir(metrics, b.set) / b.policy / f"test_{n}.json"
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(json.dumps(_summary(b.policy, n, values, half=0.01)))
+    return study
+
+
+def _report(study: Path) -> str:
+    out = study.parents[1] / "reports" / "ceiling" / "README.md"
+    report.write_report(study / "plan.yaml", out)
+    return out.read_text()
+
+
+def _line(text: str, *cells: str) -> str:
+    """Return the one table line that holds every one of ``cells``."""
+    found = [line for line in text.splitlines() if all(c in line for c in cells)]
+    assert len(found) == 1, (cells, found)
+    return found[0]
+
+
+def _planner(test_set: str, n: int) -> dict:
+    return {"success_rate": 0.80, "crr": 0.80, "extra_path_pct": 10.0}
+
+
+def test_the_targets_cells_follow_the_plans_rules(tmp_path: Path):
+    def values(test):
+        safe = 0.995 if test.n <= 4 else 0.96
+        if test.option == "long":  # safe, but twice the planner's extra path: no path cell
+            return {"success_rate": safe, "crr": safe, "extra_path_pct": 20.0}
+        if test.option == "dense" and test.n == 8:  # below 0.95 at 8 only
+            return {"success_rate": 0.94, "crr": 0.99, "extra_path_pct": 12.0}
+        if test.option == "radar" and test.set != STRAIGHT:  # overlaps the planner's interval
+            return {"success_rate": 0.805, "crr": 0.99, "extra_path_pct": 12.0}
+        return {"success_rate": safe, "crr": safe, "extra_path_pct": 12.0}
+
+    text = _report(_study(tmp_path, values, _planner))
+    assert _line(text, "| `base` |", "12 of 12", "6 of 6")
+    assert _line(text, "| `long` |", "6 of 12")
+    assert _line(text, "| `dense` |", "11 of 12", "6 of 6")
+    assert _line(text, "| `radar` |", "12 of 12", "0 of 6")
+    assert "| `dense` | 8 | 0.940" in _line(text, "| `dense` | 8 |", "0.95 | not met")
+    assert _line(text, "| `radar` | `adsb` | 4 |", "| not met |")
+    # Every option scores against the base on the straight sets at 1-4 intruders.
+    assert _line(text, "| `long` |", "does not improve")
+    assert "Improving so far: none." in text
+
+
+def test_a_cell_that_one_seed_decides_is_fragile_and_a_missing_seed_is_not_run(tmp_path: Path):
+    def values(test):
+        if test.option == "base" and test.set == STRAIGHT and test.n == 1:
+            # seeds 0.999, 0.999, 0.97: mean 0.989 (not met); without seed 2, met.
+            return {"success_rate": 0.97 if test.seed == 2 else 0.999, "crr": 1.0}
+        if test.option == "long" and test.seed == 2:
+            return None  # long's seed 2 has not run
+        return {"success_rate": 0.999, "crr": 0.999}
+
+    text = _report(_study(tmp_path, values, _planner))
+    assert _line(text, "| `base` | 1 |", "| not met (fragile) |")
+    assert _line(text, "| `base` | 11 of 12 | 6 of 6 | 1 |")  # one cell, fragile
+    assert _line(text, "| `long` | not run | not run | 0 |")
+    assert _line(text, "| `long` | 2 |", "| not run |")
+    assert "| `long` | 2 | 0.999 " in text  # the results: two of its three seeds
+    # The base's seed 2 lowers its score: every option with all its seeds scores above it.
+    assert _line(text, "| `manoeuvring` |", "**improves**")
+    assert "Improving so far: `dense`, `manoeuvring`, `radar`." in text
+    # The report is deterministic: the same files give the same bytes.
+    assert _report(tmp_path / "studies" / "ceiling") == text
+
+
+def test_an_empty_study_reports_every_cell_not_run(tmp_path: Path):
+    text = _report(_study(tmp_path, lambda test: None))
+    assert "Runs finished: 0 of 51" in text and "tests: 0 of 225" in text
+    assert _line(text, "| `base` |", "not run | not run | 0 |")
