@@ -104,6 +104,19 @@ def test_the_tests_fly_the_default_pipelines_sets():
     assert set(plan.baselines) <= set(params.traffic.baselines)
 
 
+def test_the_rules_numbers_are_the_numbers_of_their_texts():
+    """The numbers that the report applies, added as data when the pipeline was built, are the
+    ones the rules' texts (committed before) state."""
+    rules = load_plan(PLAN).rules
+    text = rules.straight_target.text
+    for least in set(rules.straight_target.least.values()):
+        assert f"at least {least}" in text
+    assert f"at most {rules.straight_target.path_factor} times the planner's" in text
+    assert "(4 and 8 intruders)" in rules.traffic_target.text
+    assert rules.traffic_target.counts == [4, 8]
+    assert rules.improves.counts == [1, 2, 3, 4] and "over 1-4 intruders" in rules.improves.text
+
+
 def test_the_stored_matrices_are_what_the_module_prints():
     printed = subprocess.run(
         [sys.executable, "-m", "cdr.study.ceiling", str(PLAN)],
@@ -127,7 +140,9 @@ def test_the_stored_matrices_are_what_the_module_prints():
         (lambda d: d["options"]["curriculum"].update(built=True), "runs: not what"),
         (lambda d: d["traffic_baselines"].pop("planner-radar"), "traffic_baselines"),
         (lambda d: d["baselines"].append("mvp_sideways"), "baselines: unknown"),
-        (lambda d: d["rules"].pop("traffic_target"), "rules: missing"),
+        (lambda d: d["rules"].pop("traffic_target"), "rules.traffic_target"),
+        (lambda d: d["rules"]["straight_target"]["least"].pop(8), "one value per straight"),
+        (lambda d: d["rules"]["traffic_target"]["counts"].append(2), "a kind's test count"),
         (lambda d: d["options"].update(base=d["options"]["long"]), "neither 'base'"),
         (lambda d: d["base"].update(built=False), "must be built"),
         (lambda d: d["options"]["long"].update(tests_on="some"), "tests_on"),

@@ -11,7 +11,8 @@
 # and change no rule: `train_intruders` (its training counts; default 1-4), `tests_on` (`own`:
 # the base's rule in base.test; `every`: every set), `data` (its training sets' folder; default
 # data/scenarios) and `built` (an option whose code is not written yet has no stages); and the
-# list `baselines` (the four named in the test rule below). The matrices at the end are derived
+# list `baselines` (the four named in the test rule below); the rules' numbers as data beside
+# their texts (`counts`, `least`, `path_factor`: the same numbers). The matrices at the end are derived
 # from them (`python -m cdr.study.ceiling` prints them; the plan is refused when they differ).
 # The report (`cdr ceiling report`: reports/ceiling/README.md) applies improves, straight_target,
 # traffic_target and stability; decision_time, the encounter classes of failures and next_best's
@@ -94,6 +95,7 @@ rules:
       An option improves on the base when its seed-mean test score (success rate +
       tune.tie_break_weight x CRR, the ablation's and the tune stage's objective) beats the
       base's on the straight test sets, averaged over 1-4 intruders, the counts both train for.
+    counts: [1, 2, 3, 4]            # the straight counts scored (added with the pipeline)
   next_best:
     text: >-
       The improving options are combined into the next `best` by the ablation's selection
@@ -107,12 +109,15 @@ rules:
       rate and of CRR are both at least 0.99 at 1, 2, 3 and 4 intruders, and at least 0.95 at
       6 and 8; and the seed mean of the extra path (%) is at most 1.5 times the planner's on
       the same test set. Each count's safety and each count's path is a cell: 12 cells.
+    least: {1: 0.99, 2: 0.99, 3: 0.99, 4: 0.99, 6: 0.95, 8: 0.95}  # (added with the pipeline)
+    path_factor: 1.5                # x the planner's extra path (added with the pipeline)
   traffic_target:
     text: >-
       Manoeuvring and noisy traffic, per kind and count (4 and 8 intruders): met when the 95%
       stratified bootstrap interval of the policy's seed mean (rliable; the main report's
       intervals) lies entirely above the planner's 95% bootstrap interval over its test
       episodes, on success rate and on CRR both (the main report's rule). Six cells.
+    counts: [4, 8]                  # each kind's counts judged (added with the pipeline)
   decision_time:
     text: >-
       Measured in one run on one machine (`cdr bench`, the CPU model beside it): the median

@@ -40,16 +40,6 @@ BASE = "base"
 BASELINES_GROUP = "baselines"
 #: The name of the straight (exactly seen, straight-flying) test sets, beside the kinds'.
 STRAIGHT = "straight"
-#: The rules the report will apply, by name (plan.yaml's ``rules``).
-RULES = (
-    "improves",
-    "next_best",
-    "straight_target",
-    "traffic_target",
-    "decision_time",
-    "failures",
-    "stability",
-)
 #: Where the default pipeline's straight test sets and the ceiling's dense training sets are.
 STRAIGHT_DATA = "data/scenarios"
 TRAFFIC_DATA = "data/scenarios_traffic"
@@ -60,6 +50,33 @@ class Rule(StrictModel):
 
     text: str
     added_after_data: bool = False
+
+
+class CountsRule(Rule):
+    """A rule over some intruder counts (``improves``' straight counts, ``traffic_target``'s
+    counts of each kind): its text's numbers as data."""
+
+    counts: list[PositiveInt] = Field(min_length=1)
+
+
+class StraightRule(Rule):
+    """``straight_target``: the least seed-mean success and CRR per straight count, and the
+    most extra path as a multiple of the planner's."""
+
+    least: dict[PositiveInt, float] = Field(min_length=1)
+    path_factor: float = Field(gt=0)
+
+
+class Rules(StrictModel):
+    """plan.yaml's ``rules``: every rule the report applies or names, by name."""
+
+    improves: CountsRule
+    next_best: Rule
+    straight_target: StraightRule
+    traffic_target: CountsRule
+    decision_time: Rule
+    failures: Rule
+    stability: Rule
 
 
 class Arm(StrictModel):
@@ -147,7 +164,7 @@ class PlanSpec(StrictModel):
     test: SetsSpec
     baselines: list[str] = Field(min_length=1)
     options: dict[str, OptionSpec]
-    rules: dict[str, Rule]
+    rules: Rules
 
     @model_validator(mode="after")
     def _names(self) -> PlanSpec:
@@ -160,9 +177,13 @@ class PlanSpec(StrictModel):
         known = set(BASELINES) | set(BASELINES_ERRATUM)
         if set(self.baselines) - known:
             raise ValueError(f"baselines: unknown {sorted(set(self.baselines) - known)}")
-        missing = set(RULES) - set(self.rules)
-        if missing:
-            raise ValueError(f"rules: missing {sorted(missing)}")
+        straight, kinds = set(self.test.straight), set(self.test.kind_intruders)
+        if set(self.rules.straight_target.least) != straight:
+            raise ValueError("rules.straight_target.least: one value per straight test count")
+        if set(self.rules.improves.counts) - straight:
+            raise ValueError("rules.improves.counts: each must be a straight test count")
+        if set(self.rules.traffic_target.counts) - kinds:
+            raise ValueError("rules.traffic_target.counts: each must be a kind's test count")
         for name, arm in self.arms().items():
             if name == BASE and not arm.built:
                 raise ValueError("base: every option departs from it, so it must be built")

@@ -10,13 +10,12 @@ its 95% stratified bootstrap interval, rliable), and a baseline keeps its episod
 interval. The rules are the plan's, applied as written there:
 
 * ``straight_target``: per straight count, a safety cell (the seed means of success and CRR at
-  least :data:`SAFETY` of the count) and a path cell (the seed mean of the extra path at most
-  :data:`PATH_FACTOR` times the planner's on the same set): 12 cells;
-* ``traffic_target``: per kind at :data:`TRAFFIC_COUNTS`, met when the arm's interval lies
-  entirely above the planner's on success and on CRR (the main report's interval rule): 6
-  cells;
+  least the rule's ``least`` of the count) and a path cell (the seed mean of the extra path at
+  most ``path_factor`` times the planner's on the same set);
+* ``traffic_target``: per kind at the rule's ``counts``, met when the arm's interval lies
+  entirely above the planner's on success and on CRR (the main report's interval rule);
 * ``improves``: an option's seed-mean score (success + ``tune.tie_break_weight`` x CRR) on the
-  straight sets, averaged over 1-4 intruders, above the base's;
+  straight sets, averaged over the rule's ``counts``, above the base's;
 * ``stability``: every cell recomputed with each seed left out; one that changes is fragile.
 
 A cell whose tests have not all finished (every seed) is "not run"; the rules not built yet
@@ -48,14 +47,6 @@ from cdr.study.ceiling import (
 from cdr.study.report.claims import compare_intervals, interval
 from cdr.study.report.text import fmt, fmt_duration, intruders, markdown_table, not_run, row_text
 
-#: plan.yaml's ``straight_target``: the least seed-mean success and CRR at each straight count.
-SAFETY = {1: 0.99, 2: 0.99, 3: 0.99, 4: 0.99, 6: 0.95, 8: 0.95}
-#: ... and the most extra path, as a multiple of the planner's on the same set.
-PATH_FACTOR = 1.5
-#: plan.yaml's ``traffic_target``: the counts of each kind it judges.
-TRAFFIC_COUNTS = (4, 8)
-#: plan.yaml's ``improves``: the straight counts every arm is scored on.
-SCORED_COUNTS = (1, 2, 3, 4)
 #: The baseline every target is measured against.
 PLANNER = "planner"
 #: The results tables' columns, with their headings (the failures among them).
@@ -67,18 +58,6 @@ TABLE_COLUMNS = (
     ("timeout_rate", "Timeout"),
     ("out_of_bounds_rate", "Out of bounds"),
     ("extra_path_pct", "Extra path %"),
-)
-#: The straight target's table's columns.
-STRAIGHT_HEADER = (
-    "Arm",
-    "Intruders",
-    "Success",
-    "CRR",
-    "At least",
-    "Safety",
-    "Extra path %",
-    f"{PATH_FACTOR} x planner's",
-    "Path",
 )
 #: What a cell's state reads as in the tables.
 MET, NOT_MET = "met", "not met"
@@ -162,17 +141,18 @@ def straight_cells(
 ) -> dict[tuple[str, int], bool | None]:
     """Return ``{("safety" | "path", n): met}`` for each straight count (None: not run)."""
     cells: dict[tuple[str, int], bool | None] = {}
+    factor = plan.rules.straight_target.path_factor
     for n in plan.test.straight:
         row = _arm(arms, arm, STRAIGHT, n)
         planner = _row(baselines, "policy", PLANNER, STRAIGHT, n)
-        least = SAFETY[n]
+        least = plan.rules.straight_target.least[n]
         cells[("safety", n)] = (
             None if row is None else bool(row["success_rate"] >= least and row["crr"] >= least)
         )
         cells[("path", n)] = (
             None
             if row is None or planner is None
-            else bool(row["extra_path_pct"] <= PATH_FACTOR * planner["extra_path_pct"])
+            else bool(row["extra_path_pct"] <= factor * planner["extra_path_pct"])
         )
     return cells
 
@@ -180,10 +160,10 @@ def straight_cells(
 def traffic_cells(
     plan: Plan, arms: pd.DataFrame, baselines: pd.DataFrame, arm: str
 ) -> dict[tuple[str, int], bool | None]:
-    """Return ``{(kind, n): met}`` for each kind at :data:`TRAFFIC_COUNTS` (None: not run)."""
+    """Return ``{(kind, n): met}`` for each kind at the rule's counts (None: not run)."""
     cells: dict[tuple[str, int], bool | None] = {}
     for kind in plan.test.kinds:
-        for n in TRAFFIC_COUNTS:
+        for n in plan.rules.traffic_target.counts:
             row = _arm(arms, arm, kind, n)
             planner = _row(baselines, "policy", PLANNER, kind, n)
             if row is None or planner is None:
@@ -199,7 +179,7 @@ def traffic_cells(
 def score(plan: Plan, arms: pd.DataFrame, arm: str, weight: float) -> float | None:
     """Return the rule ``improves``'s score of an arm (None until its straight 1-4 tests have
     every seed)."""
-    rows = [_arm(arms, arm, STRAIGHT, n) for n in SCORED_COUNTS]
+    rows = [_arm(arms, arm, STRAIGHT, n) for n in plan.rules.improves.counts]
     if any(r is None for r in rows):
         return None
     return sum(r["success_rate"] + weight * r["crr"] for r in rows) / len(rows)
@@ -224,7 +204,7 @@ def fragile_cells(
 
 
 def _rule(plan: Plan, name: str) -> str:
-    rule = plan.rules[name]
+    rule = getattr(plan.rules, name)
     label = " (**a rule added after the data**)" if rule.added_after_data else ""
     return f"Rule{label}: {rule.text}"
 
@@ -253,6 +233,9 @@ def targets_section(
 ) -> str:
     """Return the summary of the targets per arm, then each target's cells."""
     summary, straight, traffic = [], [], []
+    rule = plan.rules.straight_target
+    header = ["Arm", "Intruders", "Success", "CRR", "At least", "Safety", "Extra path %",
+              f"{rule.path_factor:g} x planner's", "Path"]  # fmt: skip
     for arm in _built(plan):
         s_cells = straight_cells(plan, arms, baselines, arm)
         t_cells = traffic_cells(plan, arms, baselines, arm)
@@ -268,10 +251,10 @@ def targets_section(
                     str(n),
                     row_text(row, "success_rate") if row is not None else "",
                     row_text(row, "crr") if row is not None else "",
-                    f"{SAFETY[n]:.2f}",
+                    f"{rule.least[n]:.2f}",
                     _cell(s_cells[("safety", n)], ("safety", n) in fragile),
                     fmt(row["extra_path_pct"], 1) if row is not None else "",
-                    fmt(PATH_FACTOR * planner["extra_path_pct"], 1) if planner is not None else "",
+                    "" if planner is None else fmt(rule.path_factor * planner["extra_path_pct"], 1),
                     _cell(s_cells[("path", n)], ("path", n) in fragile),
                 ]
             )
@@ -289,17 +272,25 @@ def targets_section(
     parts = [
         "## The targets",
         "",
-        "Cells met per arm (the plan's `straight_target`: 12 cells, `traffic_target`: 6; "
+        "Cells met per arm (the plan's `straight_target` and `traffic_target`; "
         "`decision_time`'s one cell is not measured yet). A cell is fragile when leaving any "
         "one seed out changes it (`stability`).",
         "",
-        markdown_table(["Arm", "Straight (12)", "Traffic (6)", "Fragile cells"], summary),
+        markdown_table(
+            [
+                "Arm",
+                f"Straight ({2 * len(rule.least)})",
+                f"Traffic ({len(plan.test.kinds) * len(plan.rules.traffic_target.counts)})",
+                "Fragile cells",
+            ],
+            summary,
+        ),
         "",
         "### Straight, exactly seen traffic",
         "",
         _rule(plan, "straight_target"),
         "",
-        markdown_table(STRAIGHT_HEADER, straight),
+        markdown_table(header, straight),
         "",
         "### Manoeuvring and noisy traffic",
         "",
