@@ -299,9 +299,11 @@ stages:
       - ../../src/cdr/sim/vertical.py
       - ../../src/cdr/study/__init__.py
       - ../../src/cdr/study/ceiling.py
+      - ../../src/cdr/study/plan.py
       - ../../src/cdr/study/report/__init__.py
       - ../../src/cdr/study/report/ceiling.py
       - ../../src/cdr/study/report/claims.py
+      - ../../src/cdr/study/report/plans.py
       - ../../src/cdr/study/report/render.py
       - ../../src/cdr/study/report/stability.py
       - ../../src/cdr/study/report/text.py

@@ -237,6 +237,7 @@ stages:
       - ../../src/cdr/sim/traffic.py
       - ../../src/cdr/sim/vertical.py
       - ../../src/cdr/study/__init__.py
+      - ../../src/cdr/study/plan.py
       - ../../src/cdr/study/plots.py
       - ../../src/cdr/study/vertical.py
       - ../../src/cdr/study/vertical_figures.py
@@ -277,8 +278,10 @@ stages:
       - ../../src/cdr/sim/traffic.py
       - ../../src/cdr/sim/vertical.py
       - ../../src/cdr/study/__init__.py
+      - ../../src/cdr/study/plan.py
       - ../../src/cdr/study/report/__init__.py
       - ../../src/cdr/study/report/claims.py
+      - ../../src/cdr/study/report/plans.py
       - ../../src/cdr/study/report/render.py
       - ../../src/cdr/study/report/stability.py
       - ../../src/cdr/study/report/text.py

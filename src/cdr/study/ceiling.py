@@ -33,6 +33,7 @@ from pydantic import Field, NonNegativeInt, PositiveInt, model_validator
 
 from cdr.common.config import StrictModel, read_yaml, validate
 from cdr.common.names import BASELINES, BASELINES_ERRATUM, PresetName
+from cdr.study.plan import Rule
 
 #: The option every other departs from, as a stage and folder name.
 BASE = "base"
@@ -43,13 +44,6 @@ STRAIGHT = "straight"
 #: Where the default pipeline's straight test sets and the ceiling's dense training sets are.
 STRAIGHT_DATA = "data/scenarios"
 TRAFFIC_DATA = "data/scenarios_traffic"
-
-
-class Rule(StrictModel):
-    """A rule of the report, as text; one added after the data is labelled so."""
-
-    text: str
-    added_after_data: bool = False
 
 
 class CountsRule(Rule):

@@ -21,6 +21,7 @@ from cdr.common.config import StrictModel, read_yaml, validate
 from cdr.common.names import BASELINES, BASELINES_ERRATUM, STATISTICS, STATISTICS_3D, PresetName
 from cdr.sim.baselines import BASELINES_3D
 from cdr.sim.env import ACTIONS_OF
+from cdr.study.plan import Rule
 
 #: The folder of the baselines' test metrics, beside the agents' (:func:`baseline_metrics_dir`).
 BASELINES_GROUP = "baselines"
@@ -40,13 +41,6 @@ class Statistic(StrictModel):
 
     name: str
     lower: bool = False
-
-
-class Rule(StrictModel):
-    """A rule of the report, as text; one added after the data is labelled so."""
-
-    text: str
-    added_after_data: bool = False
 
 
 class BaselineSpec(StrictModel):

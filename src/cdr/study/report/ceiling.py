@@ -25,7 +25,6 @@ other reports it is deterministic: the same files give the same bytes.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 
@@ -45,6 +44,7 @@ from cdr.study.ceiling import (
     run_dir,
 )
 from cdr.study.report.claims import compare_intervals, interval
+from cdr.study.report.plans import rule_text, training_seconds
 from cdr.study.report.text import fmt, fmt_duration, intruders, markdown_table, not_run, row_text
 
 #: The baseline every target is measured against.
@@ -204,9 +204,7 @@ def fragile_cells(
 
 
 def _rule(plan: Plan, name: str) -> str:
-    rule = getattr(plan.rules, name)
-    label = " (**a rule added after the data**)" if rule.added_after_data else ""
-    return f"Rule{label}: {rule.text}"
+    return rule_text(getattr(plan.rules, name))
 
 
 def _cell(met: bool | None, fragile: bool) -> str:
@@ -396,17 +394,6 @@ def results_section(plan: Plan, arms: pd.DataFrame, baselines: pd.DataFrame) -> 
     return "\n".join(parts)
 
 
-def training_seconds(plan: Plan, runs: Path) -> tuple[int, float]:
-    """Return (finished runs, their training time summed, seconds) from the runs' summaries."""
-    done, seconds = 0, 0.0
-    for run in plan.runs.values():
-        path = run_dir(runs, run) / SUMMARY
-        if path.is_file():
-            done += 1
-            seconds += float(json.loads(path.read_text()).get("train_seconds") or 0.0)
-    return done, seconds
-
-
 def _listing(items: Iterable[str]) -> str:
     return ", ".join(f"`{i}`" for i in items)
 
@@ -415,7 +402,7 @@ def render(plan: Plan, tests: pd.DataFrame, baselines: pd.DataFrame, runs: Path,
            weight: float) -> str:  # fmt: skip
     """Return the report's markdown."""
     arms = aggregate(plan, tests)
-    done, seconds = training_seconds(plan, runs)
+    done, seconds = training_seconds(run_dir(runs, r) / SUMMARY for r in plan.runs.values())
     n_baseline_tests = (len(plan.straight_baselines) * len(plan.test.straight)) + len(
         plan.traffic_baselines
     ) * len(plan.test.kind_intruders)

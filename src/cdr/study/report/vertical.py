@@ -15,7 +15,6 @@ the same bytes.
 
 from __future__ import annotations
 
-import json
 import os
 from collections.abc import Mapping
 from pathlib import Path
@@ -27,6 +26,7 @@ from cdr.common.names import STATISTICS, STATISTICS_3D, SUMMARY
 from cdr.outputs.aggregates import own_test_results
 from cdr.outputs.results import list_figures, load_test_metrics
 from cdr.study.report.claims import Comparison, compare_intervals, interval
+from cdr.study.report.plans import rule_text, training_seconds
 from cdr.study.report.render import compared
 from cdr.study.report.text import fmt_duration, intruders, markdown_table, not_run, row_text
 from cdr.study.vertical import (
@@ -163,9 +163,7 @@ def results_section(plan: Plan, table: pd.DataFrame) -> str:
 
 
 def _rule(plan: Plan, name: str) -> str:
-    rule = plan.rules[name]
-    label = " (**a rule added after the data**)" if rule.added_after_data else ""
-    return f"Rule{label}: {rule.text}"
+    return rule_text(plan.rules[name])
 
 
 def adds_section(plan: Plan, table: pd.DataFrame, verdicts: Mapping) -> str:
@@ -272,21 +270,10 @@ def figures_section(figures: Path, report_dir: Path) -> str:
     return "\n".join(lines).rstrip()
 
 
-def training_seconds(plan: Plan, runs: Path) -> tuple[int, float]:
-    """Return (finished runs, their training time summed, seconds) from the runs' summaries."""
-    done, seconds = 0, 0.0
-    for run in plan.runs.values():
-        path = run_dir(runs, run) / SUMMARY
-        if path.is_file():
-            done += 1
-            seconds += float(json.loads(path.read_text()).get("train_seconds") or 0.0)
-    return done, seconds
-
-
 def render(plan: Plan, table: pd.DataFrame, runs: Path, figures: str = "") -> str:
     """Return the report's markdown; ``figures`` its figures section (:func:`figures_section`)."""
     verdicts = adds(plan, table)
-    done, seconds = training_seconds(plan, runs)
+    done, seconds = training_seconds(run_dir(runs, r) / SUMMARY for r in plan.runs.values())
     flown = table[~table["learned"].astype(bool)] if not table.empty else table
     agents = [f"- `{name}`: {spec.about}." for name, spec in plan.agents.items()]
     sets = [f"- `{name}`: {about}." for name, about in plan.action_sets.items()]
