@@ -12,7 +12,7 @@ from pathlib import Path
 import yaml
 from repro_runs import pipeline_repo
 from scratch_repo import ROOT, dvc
-from test_dvc_stages import pipelines
+from test_dvc_stages import cdr_command, pipelines
 
 sys.path.insert(0, str(ROOT / "tools"))
 
@@ -47,6 +47,32 @@ def test_every_pipeline_has_real_stages():
     recorded by `record`: every dvc.yaml of the repository is there."""
     found = {p.relative_to(ROOT).as_posix() for p in pipelines()}
     assert found == set(golden.REAL_STAGES)
+
+
+def _command(pipeline: str, kind: str) -> str | None:
+    stage = yaml.safe_load((ROOT / pipeline).read_text())["stages"][kind]
+    return cdr_command((stage.get("do") or stage)["cmd"])
+
+
+def test_every_kind_of_stage_that_a_record_can_renew_is_built_or_runs_built_code():
+    """A record commits the stale stages of every kind whose built outputs did not differ: a
+    kind that no build runs would be recorded unproven. Each kind that has run (a lock entry)
+    is built (the tiny profile builds the whole default pipeline), is a measurement that
+    record reruns, or calls the same `cdr` command as a built kind (SAME_CODE_AS)."""
+    for pipeline, real in golden.REAL_STAGES.items():
+        kinds = set(yaml.safe_load((ROOT / pipeline).read_text())["stages"])
+        built = {golden.kind(s) for s in real} | (kinds if pipeline == "dvc.yaml" else set())
+        locked = {golden.kind(s) for s in golden._locked(pipeline)}
+        same = golden.SAME_CODE_AS.get(pipeline, {})
+        for kind in sorted(kinds & locked - built - golden.MEASURED):
+            assert kind in same, f"{pipeline}:{kind} is neither built nor in SAME_CODE_AS"
+        for kind, other in same.items():
+            other_pipeline, _, other_kind = other.rpartition(":")
+            other_pipeline = other_pipeline or pipeline
+            assert other_kind in {golden.kind(s) for s in golden.REAL_STAGES[other_pipeline]} or (
+                other_pipeline == "dvc.yaml"
+            ), other
+            assert _command(pipeline, kind) == _command(other_pipeline, other_kind), kind
 
 
 def test_every_pipeline_of_the_real_stages_is_an_input_of_the_build_key():

@@ -28,7 +28,8 @@ output this checkout's cache lacks; the recorded hashes of such outputs are kept
 kind of stage whose outputs were byte-identical. A change that alters any output must rerun
 the affected stages instead: ``record`` reruns them itself where they are figures or report
 stages (minutes, from git-tracked files), and refuses to record anything when another kind's
-output differs (a train, an evaluate, ...).
+output differs (a train, an evaluate, ...). A measurement of the machine (the ceiling's
+``decision_time``, ``MEASURED``) is never the same bytes twice: it is rerun, never recorded.
 
 Usage::
 
@@ -82,6 +83,7 @@ VOLATILE_KEYS = frozenset(
 REAL_STAGES = {
     "dvc.yaml": [
         "generate",
+        "generate_traffic",
         "train@mlp-1-0",
         "evaluate@mlp-1-0",
         "baselines@mvp_turn",
@@ -111,9 +113,31 @@ REAL_STAGES = {
         "train@base-1-s0",
         "test@base-1-s0-straight-1",
         "baselines@direct-straight",
+        "failures",
         "report",
     ],
 }
+#: Kinds of stage that no real stage builds, each with a built kind whose ``cdr`` command it
+#: calls (the same code on other params or data): a kind of the same pipeline, or
+#: ``<pipeline>:<kind>``. The default pipeline needs none: the tiny profile's whole pipeline
+#: builds every kind of it. Checked by tests/test_golden.py, with the kinds never run.
+SAME_CODE_AS = {
+    "ablation/dvc.yaml": {"train_best": "train", "evaluate_best": "evaluate"},
+    "studies/paper/dvc.yaml": {
+        "train_best": "train",
+        "evaluate_best": "evaluate",
+        "train_table1": "train",
+        "evaluate_table1": "evaluate",
+    },
+    "studies/ceiling/dvc.yaml": {
+        "baselines_traffic": "baselines",
+        "generate_dense": "dvc.yaml:generate",
+    },
+}
+#: Kinds of stage whose output is a measurement of the machine (a timing), never the same
+#: bytes twice: ``record`` reruns them when they are stale instead of recording them, and no
+#: build proves them.
+MEASURED = frozenset({"decision_time"})
 #: Kinds of stage that read only git-tracked files and take minutes: where only their outputs
 #: differ (a report's wording), ``record`` reruns them instead of refusing.
 RERUNNABLE = frozenset({"figures", "report"})
@@ -503,6 +527,7 @@ def record(diffs: list[tuple[str, str]]) -> tuple[list[str], list[str]]:
     trained on another machine), so only the code and params hashes are renewed. A stage whose
     kind did differ is rerun (``dvc repro --single-item``), which only :data:`RERUNNABLE`
     kinds may be here: any other difference refuses the whole record before anything is done.
+    A stale stage of a :data:`MEASURED` kind (a timing) is rerun too: no build can prove it.
     """
     from dvc.repo import Repo
 
@@ -516,8 +541,8 @@ def record(diffs: list[tuple[str, str]]) -> tuple[list[str], list[str]]:
     with Repo(str(ROOT)) as repo:
         for pipeline in REAL_STAGES:
             renewed = stale(repo.status(targets=[pipeline]), _locked(pipeline))
-            rerun += [n for n in renewed if kind(n) in changed]
-            names = [n for n in renewed if kind(n) not in changed]
+            rerun += [n for n in renewed if kind(n) in changed | MEASURED]
+            names = [n for n in renewed if kind(n) not in changed | MEASURED]
             if names:
                 log(f"dvc commit of {len(names)} stages of {pipeline}")
                 _commit(repo, pipeline, names)
