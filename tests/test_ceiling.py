@@ -115,6 +115,9 @@ def test_the_rules_numbers_are_the_numbers_of_their_texts():
     assert "(4 and 8 intruders)" in rules.traffic_target.text
     assert rules.traffic_target.counts == [4, 8]
     assert rules.improves.counts == [1, 2, 3, 4] and "over 1-4 intruders" in rules.improves.text
+    decision = rules.decision_time
+    assert decision.counts == [1, 4, 8] and "at 1, 4 and 8 intruders" in decision.text
+    assert f"at most {decision.growth} times its median at 1" in decision.text
 
 
 def test_the_stored_matrices_are_what_the_module_prints():
@@ -347,3 +350,86 @@ def test_an_empty_study_reports_every_cell_not_run(tmp_path: Path):
     text = _report(_study(tmp_path, lambda test: None))
     assert "Runs finished: 0 of 51" in text and "tests: 0 of 225" in text
     assert _line(text, "| `base` |", "not run | not run | 0 |")
+    assert "`decision_time`'s one cell, for the network every built arm flies: **not run**" in text
+    assert "_Not run: `cdr ceiling failures` has not run._" in text
+
+
+# The failures by encounter class and the decision time, on synthetic records -----------------
+
+
+def _counts(episodes: dict[str, int], failures: dict[str, int]) -> dict:
+    from cdr.study.failures import CLASSES
+
+    return {c: {"episodes": episodes.get(c, 0), "failures": failures.get(c, 0), "collision": 0,
+                "out_of_bounds": failures.get(c, 0), "timeout": 0} for c in CLASSES}  # fmt: skip
+
+
+def test_failures_by_class_pool_an_arms_seeds_and_name_a_one_sided_seed(tmp_path: Path):
+    study = _study(tmp_path, lambda test: None)
+    sides = {"crossing-left": 100, "crossing-right": 100}
+    classes = {"head-on": 50, **sides, "converging": 0, "overtaking": 0}
+    record = {"straight": {"1": {
+        "classes": {**classes, "no conflict": 0, "not detected": 0},
+        "policies": {
+            # seed 0 blind on the right (30 of 100 against 2 of 100), seed 1 even
+            "base/cnn_1_s0": _counts(classes, {"crossing-left": 2, "crossing-right": 30}),
+            "base/cnn_1_s1": _counts(classes, {"crossing-left": 10, "crossing-right": 10}),
+            "baselines/planner": _counts(classes, {}),
+        },
+    }}}  # fmt: skip
+    reports = tmp_path / "reports" / "ceiling"
+    (reports / "failures.json").write_text(json.dumps({"sets": record}))
+    text = _report(study)
+    section = text[text.index("## Failures by encounter class") :]
+    assert "| Policy | head-on (50) | crossing-left (100) | crossing-right (100) |" in section
+    # The arm pools its two seeds: 12 of 200 from the left, 40 of 200 from the right.
+    base = _line(section, "| `base` |")
+    assert "| 0.060 [" in base and "| 0.200 [" in base and base.endswith("| right (s0) |")
+    assert _line(section, "| `planner` |").endswith("| no |")
+    assert "_Not run: this set has not been classed._" in section  # every other set
+    # A set classed but not in the record's policies: no row.
+    assert "`long`" not in section
+
+
+def _decision_record(policy_1: float, policy_8: float, planner_8: float) -> dict:
+    def row(name, n, median, learned):
+        return {"policy": name, "n_intruders": n, "learned": learned, "decisions": 100,
+                "median_ms": median, "p90_ms": median * 1.2,
+                "network_ms": median * 0.8 if learned else None,
+                "observation_ms": median * 0.2 if learned else None}  # fmt: skip
+
+    results = [row("cnn_4_s0", 1, policy_1, True), row("cnn_4_s0", 8, policy_8, True),
+               row("planner", 1, 0.3, False), row("planner", 8, planner_8, False)]  # fmt: skip
+    return {"cpu": "Test CPU", "cores": 2, "torch_threads": 1, "model": "m.zip",
+            "observation": "ssd", "episodes": 100, "results": results}  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("medians", "cell"),
+    [
+        ((1.0, 1.2, 1.5), "met"),  # grows 1.2 times, below the planner's 1.5
+        ((1.0, 1.6, 2.0), "not met"),  # grows more than 1.5 times
+        ((1.0, 1.2, 1.1), "not met"),  # above the planner's at 8
+    ],
+)
+def test_the_decision_time_cell_follows_its_rule(tmp_path: Path, medians, cell):
+    study = _study(tmp_path, lambda test: None)
+    path = tmp_path / "reports" / "ceiling" / "decision_time.json"
+    path.write_text(json.dumps(_decision_record(*medians)))
+    text = _report(study)
+    assert f"for the network every built arm flies: **{cell}**" in text
+    assert f"Cell: **{cell}**. Measured on Test CPU (2 cores" in text
+    assert _line(text, "| `planner` | 8 | 100 |")
+
+
+def test_a_decision_time_record_that_is_not_one_is_refused_by_name(tmp_path: Path):
+    study = _study(tmp_path, lambda test: None)
+    path = tmp_path / "reports" / "ceiling" / "decision_time.json"
+    record = _decision_record(1.0, 1.2, 1.5)
+    del record["results"][0]["median_ms"]
+    path.write_text(json.dumps(record))
+    with pytest.raises(ValueError, match=r"decision_time\.json: a decision-time record without"):
+        _report(study)
+    path.write_text("{not json")
+    with pytest.raises(ValueError, match=r"decision_time\.json: not a record"):
+        _report(study)

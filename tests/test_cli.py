@@ -463,6 +463,43 @@ def test_bench_env_prints_steps_per_second_of_every_observation(tiny: Tiny) -> N
 
 
 # --------------------------------------------------------------------------------------------
+# bench decision
+# --------------------------------------------------------------------------------------------
+
+
+def test_bench_decision_refuses_a_missing_model_by_name(tiny: Tiny) -> None:
+    missing = tiny.root / "models" / "nope.zip"
+    result = cdr("bench", "decision", "--model", missing, "--params", tiny.params)
+    assert result.exit_code != 0
+    assert "model file not found" in result.output and "nope.zip" in result.output
+
+
+def test_bench_decision_times_the_model_and_the_planner_on_each_count(
+    tiny: Tiny, mlp_model: Path
+) -> None:
+    out = tiny.root / "bench" / "decision.json"
+    result = ok(
+        cdr("bench", "decision", "--model", mlp_model, "--network", "mlp", "--intruders", "1",
+            "--episodes", "2", "--baseline", "planner", "--baseline", "mvp", "--out", out,
+            "--params", tiny.params)
+    )  # fmt: skip
+    assert result.output.startswith("CPU: ")
+    record = json.loads(out.read_text())
+    assert record["observation"] == "positions" and record["episodes"] == 2
+    rows = [(r["policy"], r["n_intruders"], r["learned"]) for r in record["results"]]
+    assert rows == [("models", 1, True), ("planner", 1, False), ("mvp", 1, False)]
+    for r in record["results"]:
+        assert r["decisions"] > 0 and 0 < r["median_ms"] <= r["p90_ms"]
+        assert (r["network_ms"] is not None) == r["learned"]
+
+
+def test_bench_decision_refuses_an_unknown_network(tiny: Tiny, mlp_model: Path) -> None:
+    result = cdr("bench", "decision", "--model", mlp_model, "--network", "rnn",
+                 "--params", tiny.params)  # fmt: skip
+    assert result.exit_code != 0 and "--network must be one of" in result.output
+
+
+# --------------------------------------------------------------------------------------------
 # bench train
 # --------------------------------------------------------------------------------------------
 

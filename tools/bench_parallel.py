@@ -35,6 +35,8 @@ sys.path.insert(0, str(ROOT / "tests"))
 
 from scratch_repo import env, tracked_files  # noqa: E402
 
+from cdr.bench import cpu_model  # noqa: E402
+
 BIN = Path(sys.executable).parent
 STAGES = ["train@mlp-1-0", "evaluate@mlp-1-0", "train@mlp-2-0", "evaluate@mlp-2-0"]
 
@@ -93,11 +95,7 @@ def main() -> None:
     work.mkdir(parents=True, exist_ok=True)
     repo = copy(work / "repo")
     set_threads(repo, 1)
-    cpu = subprocess.run(["lscpu"], capture_output=True, text=True).stdout
-    model = next(
-        (ln.split(":", 1)[1].strip() for ln in cpu.splitlines() if "Model name" in ln), "?"
-    )
-    print(f"CPU: {model}, {os.cpu_count()} cores; work in {work}", flush=True)
+    print(f"CPU: {cpu_model()}, {os.cpu_count()} cores; work in {work}", flush=True)
     timed(repo, str(BIN / "dvc"), "repro", "generate")
 
     sequential = {}

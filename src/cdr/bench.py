@@ -25,6 +25,21 @@ BENCH_OBSERVATIONS = ("positions", "image", "ego_image", "ssd", "ego_positions")
 BENCH_ACTIONS_3D = "heading_altitude"
 
 
+def cpu_model() -> str:
+    """Return the CPU's model name as ``lscpu`` gives it (what absolute timings are quoted
+    beside), or the platform's processor string where ``lscpu`` is missing."""
+    import platform
+    import shutil
+    import subprocess
+
+    if shutil.which("lscpu"):
+        out = subprocess.run(["lscpu"], capture_output=True, text=True, check=False).stdout
+        for line in out.splitlines():
+            if line.strip().startswith("Model name"):
+                return line.split(":", 1)[1].strip()
+    return platform.processor() or platform.machine() or "?"
+
+
 @dataclass(frozen=True)
 class EnvBenchResult:
     """Throughput of one (observation mode, intruder count) configuration."""
@@ -260,4 +275,70 @@ def bench_train(
         run_steps_per_second=float(np.median(run_sps)),
         bare_steps_per_second=float(np.median(bare_sps)),
         repeats=repeats,
+    )
+
+
+@dataclass(frozen=True)
+class DecisionBenchResult:
+    """The wall time of one greedy decision of one policy at one intruder count."""
+
+    policy: str
+    n_intruders: int
+    decisions: int
+    #: Milliseconds per decision: the median and the 90th percentile.
+    median_ms: float
+    p90_ms: float
+    #: A learned policy's two parts (medians, ms): the network's forward pass (batch 1), and
+    #: the environment step that builds its next observation (its kinematics, about 0.03 ms,
+    #: counted against the policy). None for a geometric policy, whose decision is its
+    #: ``act`` on the traffic picture.
+    network_ms: float | None = None
+    observation_ms: float | None = None
+
+
+def bench_decisions(policy, name: str, scenarios, observation: str, env_config: EnvConfig,
+                    episodes: int) -> DecisionBenchResult:  # fmt: skip
+    """Return the decision time of ``policy`` flown greedily on the first ``episodes``
+    scenarios of ``scenarios`` (every episode to its end).
+
+    A geometric policy (``act(traffic)``, :mod:`cdr.sim.baselines`) is timed over ``act`` on
+    :meth:`~cdr.sim.env.ConflictEnv.traffic`, the picture it reads. A learned one (``predict``)
+    is timed over what a deployed network pays per decision from the state: its forward pass
+    on the observation (``predict``, deterministic, batch 1) plus the environment step that
+    builds the next observation in its ``observation`` mode.
+    """
+    if episodes < 1:
+        raise ValueError(f"episodes must be >= 1, got {episodes}")
+    n = min(episodes, len(scenarios))
+    env = ConflictEnv(scenarios.n_intruders, observation, config=env_config, scenarios=scenarios)
+    learned = not hasattr(policy, "act")
+    decision, network, step = [], [], []
+    clock = time.perf_counter
+    for i in range(n):
+        obs, _ = env.reset(options={"scenario": scenarios[i]})
+        done = False
+        while not done:
+            start = clock()
+            if learned:
+                action, _ = policy.predict(obs, deterministic=True)
+                action = int(action)
+            else:
+                action = action_index(env_config.actions, policy.act(env.traffic()))
+            chosen = clock()
+            obs, _, terminated, truncated, _ = env.step(action)
+            stepped = clock()
+            done = terminated or truncated
+            network.append(chosen - start)
+            step.append(stepped - chosen)
+            decision.append((stepped - start) if learned else (chosen - start))
+    env.close()
+    ms = np.asarray(decision) * 1e3
+    return DecisionBenchResult(
+        policy=name,
+        n_intruders=scenarios.n_intruders,
+        decisions=len(ms),
+        median_ms=float(np.median(ms)),
+        p90_ms=float(np.percentile(ms, 90)),
+        network_ms=float(np.median(network) * 1e3) if learned else None,
+        observation_ms=float(np.median(step) * 1e3) if learned else None,
     )

@@ -269,6 +269,92 @@ stages:
         - ../../reports/ceiling/metrics/${item.set}/baselines/${item.policy}:
             cache: false
 
+  # The failures by encounter class (the plan's failures rule): each test scenario's class at
+  # its first conflict's detection (a direct replay, seconds per set) and every finished test's
+  # failures counted per class. Its deps are every episode table, so it follows the tests.
+  failures:
+    cmd: >-
+      cd ../.. && cdr ceiling failures --plan studies/ceiling/plan.yaml
+      --out reports/ceiling/failures.json
+    deps:
+      - plan.yaml
+      - params.yaml
+      - episodes
+      - ../../data/scenarios
+      - ../../data/scenarios_traffic
+      - ../../src/cdr/__init__.py
+      - ../../src/cdr/cli/__init__.py
+      - ../../src/cdr/cli/app.py
+      - ../../src/cdr/cli/commands/__init__.py
+      - ../../src/cdr/cli/commands/ceiling/__init__.py
+      - ../../src/cdr/cli/commands/ceiling/failures.py
+      - ../../src/cdr/cli/common.py
+      - ../../src/cdr/common/__init__.py
+      - ../../src/cdr/common/atomic.py
+      - ../../src/cdr/common/config.py
+      - ../../src/cdr/common/names.py
+      - ../../src/cdr/sim/__init__.py
+      - ../../src/cdr/sim/encounters.py
+      - ../../src/cdr/sim/env
+      - ../../src/cdr/sim/geometry.py
+      - ../../src/cdr/sim/scenarios.py
+      - ../../src/cdr/sim/scenarios_3d.py
+      - ../../src/cdr/sim/traffic.py
+      - ../../src/cdr/sim/vertical.py
+      - ../../src/cdr/study/__init__.py
+      - ../../src/cdr/study/ceiling.py
+      - ../../src/cdr/study/failures.py
+      - ../../src/cdr/study/plan.py
+    outs:
+      - ../../reports/ceiling/failures.json:
+          cache: false
+      - ../../reports/ceiling/encounters:
+          cache: false
+
+  # The decision time (the plan's decision_time rule): the base's 4-intruder seed-0 network
+  # (every built arm flies the same SSD CNN) against the planner and the strongest MVP, on the
+  # same 100 test scenarios per count, one torch thread. A measurement of the machine that runs
+  # it (its CPU is written beside it); the rule compares within this one run.
+  decision_time:
+    cmd: >-
+      cd ../.. && cdr bench decision
+      --model studies/ceiling/models/base/cnn_4_s0/model_best.zip
+      --params studies/ceiling/params.yaml --intruders 1 --intruders 4 --intruders 8
+      --baseline planner --baseline mvp_turn_erratum --episodes 100 --torch-threads 1
+      --out reports/ceiling/decision_time.json
+    deps:
+      - models/base/cnn_4_s0/model_best.zip
+      - models/base/cnn_4_s0/run.json
+      - params.yaml
+      - ../../data/scenarios
+      - ../../src/cdr/__init__.py
+      - ../../src/cdr/agents
+      - ../../src/cdr/bench.py
+      - ../../src/cdr/cli/__init__.py
+      - ../../src/cdr/cli/app.py
+      - ../../src/cdr/cli/commands/__init__.py
+      - ../../src/cdr/cli/commands/bench/__init__.py
+      - ../../src/cdr/cli/commands/bench/decision.py
+      - ../../src/cdr/cli/common.py
+      - ../../src/cdr/common
+      - ../../src/cdr/learn/__init__.py
+      - ../../src/cdr/learn/evaluation.py
+      - ../../src/cdr/learn/tracking.py
+      - ../../src/cdr/learn/training.py
+      - ../../src/cdr/outputs/__init__.py
+      - ../../src/cdr/outputs/records.py
+      - ../../src/cdr/sim/__init__.py
+      - ../../src/cdr/sim/baselines.py
+      - ../../src/cdr/sim/env
+      - ../../src/cdr/sim/geometry.py
+      - ../../src/cdr/sim/scenarios.py
+      - ../../src/cdr/sim/scenarios_3d.py
+      - ../../src/cdr/sim/traffic.py
+      - ../../src/cdr/sim/vertical.py
+    outs:
+      - ../../reports/ceiling/decision_time.json:
+          cache: false
+
   # The report: the plan's rules applied to whatever tests have finished (a cell whose tests
   # have not all finished shows as not run).
   report:
@@ -281,17 +367,22 @@ stages:
       - params.yaml
       - runs
       - ../../reports/ceiling/metrics
+      - ../../reports/ceiling/failures.json
+      - ../../reports/ceiling/decision_time.json
       - ../../src/cdr/__init__.py
       - ../../src/cdr/cli/__init__.py
       - ../../src/cdr/cli/app.py
       - ../../src/cdr/cli/commands/__init__.py
-      - ../../src/cdr/cli/commands/ceiling
+      - ../../src/cdr/cli/commands/ceiling/__init__.py
+      - ../../src/cdr/cli/commands/ceiling/report.py
       - ../../src/cdr/cli/common.py
       - ../../src/cdr/common
       - ../../src/cdr/learn/__init__.py
       - ../../src/cdr/learn/tracking.py
       - ../../src/cdr/outputs
       - ../../src/cdr/sim/__init__.py
+      - ../../src/cdr/sim/encounters.py
+      - ../../src/cdr/sim/env
       - ../../src/cdr/sim/geometry.py
       - ../../src/cdr/sim/scenarios.py
       - ../../src/cdr/sim/scenarios_3d.py
@@ -299,6 +390,7 @@ stages:
       - ../../src/cdr/sim/vertical.py
       - ../../src/cdr/study/__init__.py
       - ../../src/cdr/study/ceiling.py
+      - ../../src/cdr/study/failures.py
       - ../../src/cdr/study/plan.py
       - ../../src/cdr/study/report/__init__.py
       - ../../src/cdr/study/report/ceiling.py

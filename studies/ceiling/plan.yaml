@@ -12,11 +12,12 @@
 # the base's rule in base.test; `every`: every set), `data` (its training sets' folder; default
 # data/scenarios) and `built` (an option whose code is not written yet has no stages); and the
 # list `baselines` (the four named in the test rule below); the rules' numbers as data beside
-# their texts (`counts`, `least`, `path_factor`: the same numbers). The matrices at the end are derived
-# from them (`python -m cdr.study.ceiling` prints them; the plan is refused when they differ).
-# The report (`cdr ceiling report`: reports/ceiling/README.md) applies improves, straight_target,
-# traffic_target and stability; decision_time, the encounter classes of failures and next_best's
-# combined run are not built yet, and it says so.
+# their texts (`counts`, `least`, `path_factor`, `growth`: the same numbers). The matrices at the
+# end are derived from them (`python -m cdr.study.ceiling` prints them; the plan is refused when
+# they differ). The report (`cdr ceiling report`: reports/ceiling/README.md) applies improves,
+# straight_target, traffic_target, decision_time (`cdr bench decision`, stage decision_time),
+# failures (`cdr ceiling failures`, stage failures) and stability; next_best's combined run is
+# not built yet, and it says so.
 
 # What every option departs from: the ablation's `best` (reports/ablation/best.yaml), the CNN-DQN
 # on the solution space diagram, trained and tested as the ablation trained and tested it.
@@ -124,6 +125,8 @@ rules:
       wall time of one greedy decision (batch 1, one torch thread) of the policy and of the
       planner, on the same episodes at 1, 4 and 8 intruders. Met when the policy's median at
       8 intruders is at most 1.5 times its median at 1 and below the planner's at 8. One cell.
+    counts: [1, 4, 8]               # the counts measured (added with the report's cell)
+    growth: 1.5                     # x its median at 1, at most, at 8 (added with the cell)
   failures:
     text: >-
       For every policy and test set: the ablation report's failures table (collision, loss of

@@ -61,6 +61,14 @@ class StraightRule(Rule):
     path_factor: float = Field(gt=0)
 
 
+class DecisionRule(Rule):
+    """``decision_time``: the counts measured, and the most the policy's median may grow from
+    the first count to the last (its text's numbers as data)."""
+
+    counts: list[PositiveInt] = Field(min_length=2)
+    growth: float = Field(gt=0)
+
+
 class Rules(StrictModel):
     """plan.yaml's ``rules``: every rule the report applies or names, by name."""
 
@@ -68,7 +76,7 @@ class Rules(StrictModel):
     next_best: Rule
     straight_target: StraightRule
     traffic_target: CountsRule
-    decision_time: Rule
+    decision_time: DecisionRule
     failures: Rule
     stability: Rule
 

@@ -16,26 +16,39 @@ interval. The rules are the plan's, applied as written there:
   entirely above the planner's on success and on CRR (the main report's interval rule);
 * ``improves``: an option's seed-mean score (success + ``tune.tie_break_weight`` x CRR) on the
   straight sets, averaged over the rule's ``counts``, above the base's;
-* ``stability``: every cell recomputed with each seed left out; one that changes is fragile.
+* ``stability``: every cell recomputed with each seed left out; one that changes is fragile;
+* ``decision_time``: one cell from ``cdr bench decision``'s record (``<report
+  folder>/decision_time.json``, the stage ``decision_time``): the policy's median decision
+  time at the rule's last count at most ``growth`` times its median at the first, and below
+  the planner's at the last;
+* ``failures``: the failure rate by encounter class of every policy on every set, from ``cdr
+  ceiling failures``' counts (``<report folder>/failures.json``; :mod:`cdr.study.failures`),
+  each with its 95% Wilson interval (scipy's ``binomtest``), and the side a policy is
+  one-sided on.
 
-A cell whose tests have not all finished (every seed) is "not run"; the rules not built yet
-(the decision time, the failures by encounter class, the combined ``best``) say so. Like the
-other reports it is deterministic: the same files give the same bytes.
+A cell whose tests have not all finished (every seed) is "not run", as is a section whose
+record is absent; the combined ``best`` (``next_best``) waits for the options and says so.
+Like the other reports it is deterministic: the same files give the same bytes (the decision
+times are a record of the machine that measured them, read as they are).
 """
 
 from __future__ import annotations
 
+import json
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 
 import pandas as pd
+from scipy.stats import binomtest
 
 from cdr.common.atomic import write_text
 from cdr.common.config import load_params
 from cdr.common.names import STATISTICS, SUMMARY
 from cdr.outputs.aggregates import seed_aggregate
 from cdr.outputs.results import load_test_metrics
+from cdr.sim.encounters import ENCOUNTER_CLASSES
 from cdr.study.ceiling import (
+    BASELINES_GROUP,
     STRAIGHT,
     Plan,
     baseline_metrics_dir,
@@ -43,9 +56,18 @@ from cdr.study.ceiling import (
     metrics_dir,
     run_dir,
 )
+from cdr.study.failures import CLASSES, load_failures
 from cdr.study.report.claims import compare_intervals, interval
 from cdr.study.report.plans import rule_text, training_seconds
-from cdr.study.report.text import fmt, fmt_duration, intruders, markdown_table, not_run, row_text
+from cdr.study.report.text import (
+    fmt,
+    fmt_ci,
+    fmt_duration,
+    intruders,
+    markdown_table,
+    not_run,
+    row_text,
+)
 
 #: The baseline every target is measured against.
 PLANNER = "planner"
@@ -59,6 +81,11 @@ TABLE_COLUMNS = (
     ("out_of_bounds_rate", "Out of bounds"),
     ("extra_path_pct", "Extra path %"),
 )
+#: The two sides of the failures rule's one-sidedness test.
+CROSSING = ("crossing-left", "crossing-right")
+#: What every measurement of a decision-time record holds.
+DECISION_KEYS = ("policy", "n_intruders", "learned", "decisions", "median_ms", "p90_ms",
+                 "network_ms", "observation_ms")  # fmt: skip
 #: What a cell's state reads as in the tables.
 MET, NOT_MET = "met", "not met"
 
@@ -227,9 +254,14 @@ def _built(plan: Plan) -> list[str]:
 
 
 def targets_section(
-    plan: Plan, tests: pd.DataFrame, arms: pd.DataFrame, baselines: pd.DataFrame
+    plan: Plan,
+    tests: pd.DataFrame,
+    arms: pd.DataFrame,
+    baselines: pd.DataFrame,
+    decision: bool | None = None,
 ) -> str:
-    """Return the summary of the targets per arm, then each target's cells."""
+    """Return the summary of the targets per arm, then each target's cells; ``decision`` is
+    the decision-time cell (:func:`decision_cell`)."""
     summary, straight, traffic = [], [], []
     rule = plan.rules.straight_target
     header = ["Arm", "Intruders", "Success", "CRR", "At least", "Safety", "Extra path %",
@@ -270,9 +302,10 @@ def targets_section(
     parts = [
         "## The targets",
         "",
-        "Cells met per arm (the plan's `straight_target` and `traffic_target`; "
-        "`decision_time`'s one cell is not measured yet). A cell is fragile when leaving any "
-        "one seed out changes it (`stability`).",
+        "Cells met per arm (the plan's `straight_target` and `traffic_target`). A cell is "
+        "fragile when leaving any one seed out changes it (`stability`). `decision_time`'s one "
+        f"cell, for the network every built arm flies: **{_cell(decision, False)}** "
+        "([Decision time](#decision-time)).",
         "",
         markdown_table(
             [
@@ -332,30 +365,164 @@ def improves_section(plan: Plan, arms: pd.DataFrame, weight: float) -> str:
     return "\n".join(parts)
 
 
-def not_built_section(plan: Plan) -> str:
-    """Return the rules whose measurements are not built yet, each with its text."""
-    return "\n".join(
+def load_decision_time(path: Path) -> dict | None:
+    """Return ``cdr bench decision``'s record at ``path`` (None where absent: not run);
+    ValueError naming a file that is not one."""
+    if not path.exists():
+        return None
+    try:
+        record = json.loads(path.read_text(encoding="utf-8"))
+        lacking = {k for r in record["results"] for k in DECISION_KEYS if k not in r}
+        lacking |= {k for k in ("cpu", "cores", "torch_threads", "episodes") if k not in record}
+    except (json.JSONDecodeError, KeyError, TypeError) as err:
+        raise ValueError(f"{path}: not a record of `cdr bench decision --out` ({err})") from err
+    if lacking:
+        raise ValueError(f"{path}: a decision-time record without {sorted(lacking)}")
+    return record
+
+
+def decision_cell(plan: Plan, record: Mapping | None) -> bool | None:
+    """Return the decision-time cell: the policy's median at the rule's last count at most
+    ``growth`` times its median at the first, and below the planner's at the last; None when
+    a median is missing (not run)."""
+    if record is None:
+        return None
+    rule = plan.rules.decision_time
+    first, last = rule.counts[0], rule.counts[-1]
+
+    def median(learned: bool, n: int, name: str | None = None) -> float | None:
+        hits = [r["median_ms"] for r in record["results"] if r["learned"] == learned
+                and r["n_intruders"] == n and (name is None or r["policy"] == name)]  # fmt: skip
+        return hits[0] if len(hits) == 1 else None
+
+    at_first, at_last = median(True, first), median(True, last)
+    planner = median(False, last, PLANNER)
+    if at_first is None or at_last is None or planner is None:
+        return None
+    return at_last <= rule.growth * at_first and at_last < planner
+
+
+def decision_section(plan: Plan, record: Mapping | None) -> str:
+    """Return the decision-time rule, its cell and the measurements."""
+    parts = ["## Decision time", "", _rule(plan, "decision_time"), ""]
+    if record is None:
+        return "\n".join([*parts, not_run("the stage `decision_time` has not run")])
+    met = decision_cell(plan, record)
+    parts += [
+        f"Cell: **{_cell(met, False)}**. Measured on {record['cpu']} ({record['cores']} cores, "
+        f"{record['torch_threads']} torch thread(s)), {record['episodes']} test scenarios per "
+        f"count, each policy flying them to the end; the learned policy is `{record['model']}` "
+        f"on its `{record['observation']}` observation (every built arm flies the same "
+        "network). Its decision is the network's forward pass plus the environment step that "
+        "builds its next observation (the step's kinematics count against it); a geometric "
+        "policy's is its `act` on the traffic picture. Absolute times are this machine's.",
+        "",
+    ]
+    rows = [
         [
-            "## Not measured yet",
-            "",
-            "### Decision time",
-            "",
-            _rule(plan, "decision_time"),
-            "",
-            not_run("needs the `cdr bench` measurement of the policies and the planner"),
-            "",
-            "### Failures by encounter class",
-            "",
-            _rule(plan, "failures"),
-            "",
-            "The failures table (collision, LoS, timeout and out of bounds with their intervals)"
-            " is in the results below. "
-            + not_run(
-                "the breakdown by encounter class needs each scenario's class at its first "
-                "detection; the per-episode tables it reads are in studies/ceiling/episodes"
-            ),
+            f"`{r['policy']}`",
+            str(r["n_intruders"]),
+            f"{r['decisions']:,}",
+            f"{r['median_ms']:.3f}",
+            f"{r['p90_ms']:.3f}",
+            "–" if r["network_ms"] is None else f"{r['network_ms']:.3f}",
+            "–" if r["observation_ms"] is None else f"{r['observation_ms']:.3f}",
         ]
-    )
+        for r in sorted(
+            record["results"], key=lambda r: (not r["learned"], r["policy"], r["n_intruders"])
+        )
+    ]
+    header = ["Policy", "Intruders", "Decisions", "Median ms", "p90 ms", "Network ms",
+              "Observation + step ms"]  # fmt: skip
+    return "\n".join([*parts, markdown_table(header, rows)])
+
+
+def wilson(failures: int, episodes: int) -> tuple[float, float, float]:
+    """Return the failure rate with its 95% Wilson score interval (NaN for no episodes)."""
+    if episodes == 0:
+        return (float("nan"),) * 3
+    ci = binomtest(failures, episodes).proportion_ci(confidence_level=0.95, method="wilson")
+    return failures / episodes, float(ci.low), float(ci.high)
+
+
+def one_sided(counts: Mapping[str, Mapping[str, int]]) -> str | None:
+    """Return the side (``left`` or ``right``) whose crossing failure rate's Wilson interval
+    lies entirely above the other's, or None (the plan's failures rule)."""
+    left, right = (wilson(counts[c]["failures"], counts[c]["episodes"]) for c in CROSSING)
+    if left[1] > right[2]:
+        return "left"
+    if right[1] > left[2]:
+        return "right"
+    return None
+
+
+def _pooled(tables: Iterable[Mapping[str, Mapping[str, int]]]) -> dict[str, dict[str, int]]:
+    """Return the per-class counts of several runs summed (an arm's seeds)."""
+    out: dict[str, dict[str, int]] = {}
+    for table in tables:
+        for c, counts in table.items():
+            into = out.setdefault(c, dict.fromkeys(counts, 0))
+            for k, v in counts.items():
+                into[k] += v
+    return out
+
+
+def _policies_by_row(plan: Plan, found: Mapping[str, Mapping]) -> list[tuple[str, list[str]]]:
+    """Return each row of a failures-by-class table: an arm with its finished runs' names (in
+    seed order), then each finished baseline."""
+    rows = []
+    for arm in _built(plan):
+        runs = sorted(name for name in found if name.split("/")[0] == arm)
+        if runs:
+            rows.append((f"`{arm}`", runs))
+    rows += [(f"`{p}`", [f"{BASELINES_GROUP}/{p}"]) for p in plan.baselines
+             if f"{BASELINES_GROUP}/{p}" in found]  # fmt: skip
+    return rows
+
+
+def failures_section(plan: Plan, failures: Mapping[str, Mapping[str, Mapping]]) -> str:
+    """Return the failure rates by encounter class of every policy on every set (the plan's
+    failures rule), from ``cdr ceiling failures``' counts."""
+    parts = [
+        "## Failures by encounter class",
+        "",
+        _rule(plan, "failures"),
+        "",
+        "How it is built ([cdr.study.failures](../../src/cdr/study/failures.py)): the class "
+        "is taken on a replay of the scenario flown `direct`; a nominal conflict that replay "
+        "never detects (possible only with noise) is classed `not detected`, a case and a name "
+        "added with the implementation, after the rule. Each cell is the failure rate (not a "
+        "success) of the episodes of that class with its 95% Wilson interval; an arm's row "
+        "pools its finished seeds' episodes (added with the implementation), and its "
+        "`One-sided` column names, per seed, the side whose crossing failures' interval lies "
+        "above the other's. Each scenario's class and angles: "
+        "[encounters/](encounters/).",
+    ]
+    if not failures:
+        return "\n".join([*parts, "", not_run("`cdr ceiling failures` has not run")])
+    for test_set in [STRAIGHT, *plan.test.kinds]:
+        counts = plan.test.straight if test_set == STRAIGHT else plan.test.kind_intruders
+        for n in counts:
+            entry = failures.get(test_set, {}).get(str(n))
+            title = f"### `{test_set}`, {intruders(n)}"
+            if entry is None:
+                parts += ["", title, "", not_run("this set has not been classed")]
+                continue
+            classes = [c for c in CLASSES if entry["classes"][c] or c in ENCOUNTER_CLASSES]
+            header = ["Policy", *(f"{c} ({entry['classes'][c]})" for c in classes), "One-sided"]
+            rows = []
+            for label, names in _policies_by_row(plan, entry["policies"]):
+                pooled = _pooled(entry["policies"][name] for name in names)
+                cells = [fmt_ci(*wilson(pooled[c]["failures"], pooled[c]["episodes"]))
+                         for c in classes]  # fmt: skip
+                sides = [(name.split("_")[-1], one_sided(entry["policies"][name]))
+                         for name in names]  # fmt: skip
+                marked = ", ".join(f"{side} ({seed})" if len(names) > 1 else side
+                                   for seed, side in sides if side)  # fmt: skip
+                rows.append([label, *cells, marked or "no"])
+            body = markdown_table(header, rows) if rows else not_run("no test of this set")
+            parts += ["", title, "", body]
+    return "\n".join(parts)
 
 
 def results_section(plan: Plan, arms: pd.DataFrame, baselines: pd.DataFrame) -> str:
@@ -399,8 +566,10 @@ def _listing(items: Iterable[str]) -> str:
 
 
 def render(plan: Plan, tests: pd.DataFrame, baselines: pd.DataFrame, runs: Path,
-           weight: float) -> str:  # fmt: skip
-    """Return the report's markdown."""
+           weight: float, failures: Mapping | None = None,
+           decision: Mapping | None = None) -> str:  # fmt: skip
+    """Return the report's markdown; ``failures`` is :func:`cdr.study.failures.load_failures`'
+    and ``decision`` :func:`load_decision_time`'s (none: not run)."""
     arms = aggregate(plan, tests)
     done, seconds = training_seconds(run_dir(runs, r) / SUMMARY for r in plan.runs.values())
     n_baseline_tests = (len(plan.straight_baselines) * len(plan.test.straight)) + len(
@@ -432,10 +601,11 @@ def render(plan: Plan, tests: pd.DataFrame, baselines: pd.DataFrame, runs: Path,
     ]
     sections = [
         "\n".join(head),
-        targets_section(plan, tests, arms, baselines),
+        targets_section(plan, tests, arms, baselines, decision_cell(plan, decision)),
         improves_section(plan, arms, weight),
-        not_built_section(plan),
+        decision_section(plan, decision),
         results_section(plan, arms, baselines),
+        failures_section(plan, failures or {}),
     ]
     return "\n\n".join(sections) + "\n"
 
@@ -450,6 +620,8 @@ def write_report(plan_path: str | Path, out: str | Path) -> list[Path]:
     weight = load_params(plan_path.parent / "params.yaml").tune.tie_break_weight
     metrics = out.parent / "metrics"
     tests, baselines = arm_tests(plan, metrics), baseline_rows(plan, metrics)
-    text = render(plan, tests, baselines, plan_path.parent / "runs", weight)
+    failures = load_failures(out.parent / "failures.json")
+    decision = load_decision_time(out.parent / "decision_time.json")
+    text = render(plan, tests, baselines, plan_path.parent / "runs", weight, failures, decision)
     write_text(out, text)
     return [out]
