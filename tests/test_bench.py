@@ -46,11 +46,16 @@ def test_every_decision_of_every_episode_is_timed_once():
     learned = bench_decisions(network, "net", SET, "ssd", ENV, episodes=10)
     # Ten asked for, four in the set: each flown to its end, one time per decision.
     assert geometric.decisions == learned.decisions == network.calls == flown
+    assert geometric.episodes == learned.episodes == 4
+    assert learned.learned and not geometric.learned
     assert geometric.n_intruders == 2 and geometric.network_ms is None
     assert geometric.observation_ms is None
     assert learned.network_ms is not None and learned.observation_ms is not None
     for r in (geometric, learned):
         assert 0 < r.median_ms <= r.p90_ms
+    # A learned decision is the sum of its two non-negative parts: its median is at least
+    # each part's (a swapped or dropped timer breaks this).
+    assert learned.median_ms >= max(learned.network_ms, learned.observation_ms)
 
 
 def test_a_benchmark_of_no_episode_is_refused():
@@ -58,5 +63,12 @@ def test_a_benchmark_of_no_episode_is_refused():
         bench_decisions(DirectPolicy(), "direct", SET, "positions", ENV, episodes=0)
 
 
-def test_the_cpu_model_is_named():
-    assert cpu_model().strip()
+def test_the_cpu_model_is_lscpus_model_name(monkeypatch):
+    import subprocess
+
+    class Done:
+        stdout = "Architecture:   x86_64\n  Model name:     Test CPU 9000\nThread(s): 2\n"
+
+    monkeypatch.setattr("shutil.which", lambda name: "/usr/bin/lscpu")
+    monkeypatch.setattr(subprocess, "run", lambda *a, **k: Done())
+    assert cpu_model() == "Test CPU 9000"

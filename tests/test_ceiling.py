@@ -364,7 +364,9 @@ def _counts(episodes: dict[str, int], failures: dict[str, int]) -> dict:
                 "out_of_bounds": failures.get(c, 0), "timeout": 0} for c in CLASSES}  # fmt: skip
 
 
-def test_failures_by_class_pool_an_arms_seeds_and_name_a_one_sided_seed(tmp_path: Path):
+def test_failures_by_class_are_a_row_per_run_with_wilson_intervals_and_a_one_sided_mark(
+    tmp_path: Path,
+):
     study = _study(tmp_path, lambda test: None)
     sides = {"crossing-left": 100, "crossing-right": 100}
     classes = {"head-on": 50, **sides, "converging": 0, "overtaking": 0}
@@ -382,18 +384,36 @@ def test_failures_by_class_pool_an_arms_seeds_and_name_a_one_sided_seed(tmp_path
     text = _report(study)
     section = text[text.index("## Failures by encounter class") :]
     assert "| Policy | head-on (50) | crossing-left (100) | crossing-right (100) |" in section
-    # The arm pools its two seeds: 12 of 200 from the left, 40 of 200 from the right.
-    base = _line(section, "| `base` |")
-    assert "| 0.060 [" in base and "| 0.200 [" in base and base.endswith("| right (s0) |")
-    assert _line(section, "| `planner` |").endswith("| no |")
+    # Wilson's 95% intervals, by hand: 2 of 100 is [0.0055, 0.0700], 30 of 100 [0.2190, 0.3959].
+    seed_0 = _line(section, "| `base` cnn_1_s0 |")
+    assert "| 0.020 [0.006, 0.070] | 0.300 [0.219, 0.396] |" in seed_0
+    assert seed_0.endswith("| right |")
+    assert _line(section, "| `base` cnn_1_s1 |").endswith("| no |")
+    # 0 of 100 is [0, 0.037]; a class without episodes has no rate.
+    assert _line(section, "| `planner` |").endswith("| 0.000 [0.000, 0.037] | n/a | n/a | no |")
     assert "_Not run: this set has not been classed._" in section  # every other set
-    # A set classed but not in the record's policies: no row.
-    assert "`long`" not in section
+    assert "`long`" not in section  # no test of it in the record: no row
+
+
+def test_a_failures_file_that_is_not_one_is_refused_by_name(tmp_path: Path):
+    study = _study(tmp_path, lambda test: None)
+    path = tmp_path / "reports" / "ceiling" / "failures.json"
+    classes = {"head-on": 5, "crossing-left": 5, "crossing-right": 0, "converging": 0,
+               "overtaking": 0, "no conflict": 0, "not detected": 0}  # fmt: skip
+    over = _counts(classes, {"head-on": 6})  # 6 failures of 5 episodes
+    path.write_text(json.dumps({"sets": {"straight": {"1": {
+        "classes": classes, "policies": {"baselines/planner": over}}}}}))  # fmt: skip
+    with pytest.raises(ValueError, match=r"failures\.json: baselines/planner, head-on: counts"):
+        _report(study)
+    path.write_text(json.dumps({"sets": {"straight": {"1": {"classes": classes}}}}))
+    with pytest.raises(ValueError, match=r"failures\.json: not a failures file"):
+        _report(study)
 
 
 def _decision_record(policy_1: float, policy_8: float, planner_8: float) -> dict:
     def row(name, n, median, learned):
-        return {"policy": name, "n_intruders": n, "learned": learned, "decisions": 100,
+        return {"policy": name, "n_intruders": n, "learned": learned, "episodes": 10,
+                "decisions": 100,
                 "median_ms": median, "p90_ms": median * 1.2,
                 "network_ms": median * 0.8 if learned else None,
                 "observation_ms": median * 0.2 if learned else None}  # fmt: skip
@@ -410,6 +430,8 @@ def _decision_record(policy_1: float, policy_8: float, planner_8: float) -> dict
         ((1.0, 1.2, 1.5), "met"),  # grows 1.2 times, below the planner's 1.5
         ((1.0, 1.6, 2.0), "not met"),  # grows more than 1.5 times
         ((1.0, 1.2, 1.1), "not met"),  # above the planner's at 8
+        ((1.0, 1.5, 1.6), "met"),  # exactly 1.5 times: "at most"
+        ((1.0, 1.2, 1.2), "not met"),  # equal to the planner's: not below it
     ],
 )
 def test_the_decision_time_cell_follows_its_rule(tmp_path: Path, medians, cell):
@@ -419,7 +441,7 @@ def test_the_decision_time_cell_follows_its_rule(tmp_path: Path, medians, cell):
     text = _report(study)
     assert f"for the network every built arm flies: **{cell}**" in text
     assert f"Cell: **{cell}**. Measured on Test CPU (2 cores" in text
-    assert _line(text, "| `planner` | 8 | 100 |")
+    assert _line(text, "| `planner` | 8 | 10 | 100 |")
 
 
 def test_a_decision_time_record_that_is_not_one_is_refused_by_name(tmp_path: Path):
@@ -433,3 +455,11 @@ def test_a_decision_time_record_that_is_not_one_is_refused_by_name(tmp_path: Pat
     path.write_text("{not json")
     with pytest.raises(ValueError, match=r"decision_time\.json: not a record"):
         _report(study)
+
+
+def test_the_reports_decision_keys_are_the_benchmarks_fields():
+    from dataclasses import fields
+
+    from cdr.bench import DecisionBenchResult
+
+    assert report.DECISION_KEYS == tuple(f.name for f in fields(DecisionBenchResult))

@@ -483,20 +483,20 @@ def test_bench_decision_times_the_model_and_the_planner_on_each_count(
             "--episodes", "2", "--baseline", "planner", "--baseline", "mvp", "--out", out,
             "--params", tiny.params)
     )  # fmt: skip
-    assert result.output.startswith("CPU: ")
+    assert "CPU: " in result.output and "planner" in result.output
     record = json.loads(out.read_text())
     assert record["observation"] == "positions" and record["episodes"] == 2
     rows = [(r["policy"], r["n_intruders"], r["learned"]) for r in record["results"]]
     assert rows == [("models", 1, True), ("planner", 1, False), ("mvp", 1, False)]
     for r in record["results"]:
-        assert r["decisions"] > 0 and 0 < r["median_ms"] <= r["p90_ms"]
+        assert r["episodes"] == 2 and r["decisions"] > 0 and 0 < r["median_ms"] <= r["p90_ms"]
         assert (r["network_ms"] is not None) == r["learned"]
 
 
 def test_bench_decision_refuses_an_unknown_network(tiny: Tiny, mlp_model: Path) -> None:
     result = cdr("bench", "decision", "--model", mlp_model, "--network", "rnn",
                  "--params", tiny.params)  # fmt: skip
-    assert result.exit_code != 0 and "--network must be one of" in result.output
+    assert result.exit_code != 0 and "the network must be one of" in result.output
 
 
 # --------------------------------------------------------------------------------------------

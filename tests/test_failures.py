@@ -12,6 +12,7 @@ import pytest
 from cdr.common.config import (
     EnvConfig,
     ManoeuvreConfig,
+    NoiseConfig,
     ScenarioConfig,
     TrafficConfig,
     VerticalConfig,
@@ -99,11 +100,14 @@ def test_a_manoeuvring_sets_first_conflict_is_the_one_the_environment_counts():
     for i in range(len(traffic)):
         _, info = env.reset(options={"scenario": traffic[i]})
         assert info["nominal_conflicts"] == int(np.isfinite(t_los[i]).sum())
+        # The very steps the environment resolves its nominal conflicts against.
+        np.testing.assert_array_equal(env._nominal_t_los, t_los[i])
     classes = first_detections(traffic, ENV)
     none = ~np.isfinite(t_los).any(axis=1)
+    assert none.any() and (~none).any()  # the manoeuvres remove some first conflicts
     assert (classes["encounter"][none] == NO_CONFLICT).all()
     assert (classes["intruder"][none] == -1).all()
-    assert classes["encounter"][~none].isin(CLASSES).all()
+    assert (classes["intruder"][~none] == np.argmin(t_los[~none], axis=1)).all()
 
 
 def test_a_scenario_without_a_nominal_conflict_is_its_own_class():
@@ -167,3 +171,16 @@ def test_an_episode_table_of_another_set_or_cut_short_is_refused_by_name():
         failure_counts(_classes(), _episodes(scenario_id=[0, 1, 2, 3, 3]), "t.csv")
     with pytest.raises(ValueError, match=r"t\.csv: an episode table without .*timeout"):
         failure_counts(_classes(), _episodes().drop(columns="timeout"), "t.csv")
+    blank = _episodes(success=[True, None, True, False, True])  # a blank read as a success
+    with pytest.raises(ValueError, match=r"t\.csv: its column 'success' is not true/false"):
+        failure_counts(_classes(), blank, "t.csv")
+
+
+def test_a_noisy_kinds_class_is_taken_from_what_the_ownship_sees():
+    noise = NoiseConfig(position_sigma_px=2.0, track_sigma_deg=5.0, speed_sigma_frac=0.05)
+    radar = generate_traffic(40, 2, 9, TrafficConfig(kind="radar", noise=noise))
+    seen, true = first_detections(radar, ENV), first_detections(radar.horizontal, ENV)
+    assert (seen["intruder"] == true["intruder"]).all()  # the same first conflict
+    # Noise moves the angles at detection (and now and then the decision or the class).
+    assert not np.allclose(seen["beta_deg"], true["beta_deg"])
+    assert set(seen["encounter"]) <= set(CLASSES)

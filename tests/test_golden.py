@@ -38,6 +38,13 @@ def test_a_stage_never_run_is_left_alone_whatever_its_status():
     assert golden.stale(status, {"train@done"}) == [f"{PIPELINE}:train@done"]
 
 
+def test_a_measurement_that_lacks_its_deps_is_seen_before_anything_is_recorded():
+    lacking = [{"changed deps": {"models/m.zip": "deleted", "../../src/cdr/bench.py": "modified"}}]
+    assert golden._lacks_deps(lacking)
+    assert not golden._lacks_deps(CODE_CHANGED)
+    assert not golden._lacks_deps([{"changed outs": {"t.json": "not in cache"}}])
+
+
 def test_stages_of_the_root_pipeline_are_named_without_a_file():
     assert golden.stale({"report": CODE_CHANGED}, {"report"}) == ["report"]
 

@@ -518,6 +518,30 @@ def _locked(pipeline: str) -> set[str]:
     return set(yaml.safe_load(lock.read_text())["stages"]) if lock.exists() else set()
 
 
+def _lacks_deps(changes: list[Any]) -> bool:
+    """Return whether a stage's ``dvc status`` shows a dep this checkout lacks (``deleted``)."""
+    return any(
+        isinstance(change, dict)
+        and isinstance(change.get("changed deps"), dict)
+        and "deleted" in change["changed deps"].values()
+        for change in changes
+    )
+
+
+def _repro(name: str, why: str) -> None:
+    """Rerun one stage (``dvc repro --single-item``); SystemExit naming it where it fails."""
+    log(f"dvc repro --single-item {name} ({why})")
+    # The stage commands call `cdr`: this environment's scripts first on PATH.
+    env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}
+    done = subprocess.run(
+        [str(Path(sys.executable).parent / "dvc"), "repro", "--single-item", name],
+        cwd=ROOT,
+        env=env,
+    )
+    if done.returncode:
+        raise SystemExit(f"golden: dvc repro {name} failed (exit {done.returncode})")
+
+
 def record(diffs: list[tuple[str, str]]) -> tuple[list[str], list[str]]:
     """Record the stale stages of the pipelines of :data:`REAL_STAGES`; return (committed,
     rerun).
@@ -527,7 +551,9 @@ def record(diffs: list[tuple[str, str]]) -> tuple[list[str], list[str]]:
     trained on another machine), so only the code and params hashes are renewed. A stage whose
     kind did differ is rerun (``dvc repro --single-item``), which only :data:`RERUNNABLE`
     kinds may be here: any other difference refuses the whole record before anything is done.
-    A stale stage of a :data:`MEASURED` kind (a timing) is rerun too: no build can prove it.
+    A stale stage of a :data:`MEASURED` kind (a timing) is rerun too, first, since no build can
+    prove it; one whose deps this checkout lacks (the model it times) refuses the record before
+    anything is done, and the report stages that read a rerun measurement are rerun after it.
     """
     from dvc.repo import Repo
 
@@ -537,31 +563,41 @@ def record(diffs: list[tuple[str, str]]) -> tuple[list[str], list[str]]:
         raise SystemExit(
             f"golden: outputs of {refused} stages differ: rerun them (dvc repro); nothing recorded"
         )
-    committed, rerun = [], []
+    committed, measured, rerun, plans = [], [], [], []
     with Repo(str(ROOT)) as repo:
         for pipeline in REAL_STAGES:
-            renewed = stale(repo.status(targets=[pipeline]), _locked(pipeline))
-            rerun += [n for n in renewed if kind(n) in changed | MEASURED]
-            names = [n for n in renewed if kind(n) not in changed | MEASURED]
+            status = repo.status(targets=[pipeline])
+            renewed = stale(status, _locked(pipeline))
+            timed = [n for n in renewed if kind(n) in MEASURED]
+            lacking = [n for n in timed if _lacks_deps(status[n])]
+            if lacking:
+                raise SystemExit(
+                    f"golden: {lacking} must be rerun (a measurement) but this checkout lacks "
+                    "their deps (dvc status names them): record on the machine whose DVC cache "
+                    "holds them; nothing recorded"
+                )
+            measured += timed
+            rerun += [n for n in renewed if kind(n) in changed]
+            plans.append((pipeline, [n for n in renewed if kind(n) not in changed | MEASURED]))
+        for pipeline, names in plans:
             if names:
                 log(f"dvc commit of {len(names)} stages of {pipeline}")
                 _commit(repo, pipeline, names)
                 committed += names
+    for name in measured:
+        _repro(name, "a measurement: rerun, never recorded")
     for name in rerun:
-        log(f"dvc repro --single-item {name} (its kind's outputs changed)")
-        # The stage commands call `cdr`: this environment's scripts first on PATH.
-        env = {
-            **os.environ,
-            "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}",
-        }
-        done = subprocess.run(
-            [str(Path(sys.executable).parent / "dvc"), "repro", "--single-item", name],
-            cwd=ROOT,
-            env=env,
-        )
-        if done.returncode:
-            raise SystemExit(f"golden: dvc repro {name} failed (exit {done.returncode})")
-    return committed, rerun
+        _repro(name, "its kind's outputs changed")
+    if measured:
+        # A report that reads a measurement is stale again once the measurement is rerun.
+        with Repo(str(ROOT)) as repo:
+            for pipeline in REAL_STAGES:
+                renewed = stale(repo.status(targets=[pipeline]), _locked(pipeline))
+                again = [n for n in renewed if kind(n) in RERUNNABLE and n not in rerun]
+                for name in again:
+                    _repro(name, "it reads a measurement rerun above")
+                rerun += again
+    return committed, measured + rerun
 
 
 def main() -> None:

@@ -2,15 +2,31 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from cdr.common.config import EnvConfig, ScenarioConfig, VerticalConfig, VerticalScenarioConfig
+from cdr.common.config import (
+    PAPER_OBSERVATIONS,
+    EnvConfig,
+    ObservationMode,
+    Params,
+    ScenarioConfig,
+    VerticalConfig,
+    VerticalScenarioConfig,
+)
 from cdr.sim.env import ACTIONS_OF, Action, ConflictEnv, action_index
-from cdr.sim.scenarios import generate_scenarios
+from cdr.sim.scenarios import ScenarioSet, generate_scenarios
 from cdr.sim.scenarios_3d import generate_scenarios_3d
+from cdr.sim.traffic import TrafficSet
+
+if TYPE_CHECKING:  # annotations only: the evaluation layer imports SB3
+    from cdr.learn.evaluation import Predictor
+    from cdr.sim.baselines import Baseline
 
 #: Decisions per episode of the trivial environment (about a nominal flight).
 _TRIVIAL_EPISODE = 20
@@ -284,6 +300,10 @@ class DecisionBenchResult:
 
     policy: str
     n_intruders: int
+    #: Whether it is the learned policy (else a geometric one).
+    learned: bool
+    #: Scenarios flown (each to its end) and the decisions timed in them.
+    episodes: int
     decisions: int
     #: Milliseconds per decision: the median and the 90th percentile.
     median_ms: float
@@ -296,8 +316,14 @@ class DecisionBenchResult:
     observation_ms: float | None = None
 
 
-def bench_decisions(policy, name: str, scenarios, observation: str, env_config: EnvConfig,
-                    episodes: int) -> DecisionBenchResult:  # fmt: skip
+def bench_decisions(
+    policy: Baseline | Predictor,
+    name: str,
+    scenarios: ScenarioSet | TrafficSet,
+    observation: ObservationMode,
+    env_config: EnvConfig,
+    episodes: int,
+) -> DecisionBenchResult:
     """Return the decision time of ``policy`` flown greedily on the first ``episodes``
     scenarios of ``scenarios`` (every episode to its end).
 
@@ -310,35 +336,105 @@ def bench_decisions(policy, name: str, scenarios, observation: str, env_config: 
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
     n = min(episodes, len(scenarios))
-    env = ConflictEnv(scenarios.n_intruders, observation, config=env_config, scenarios=scenarios)
     learned = not hasattr(policy, "act")
     decision, network, step = [], [], []
     clock = time.perf_counter
-    for i in range(n):
-        obs, _ = env.reset(options={"scenario": scenarios[i]})
-        done = False
-        while not done:
-            start = clock()
-            if learned:
-                action, _ = policy.predict(obs, deterministic=True)
-                action = int(action)
-            else:
-                action = action_index(env_config.actions, policy.act(env.traffic()))
-            chosen = clock()
-            obs, _, terminated, truncated, _ = env.step(action)
-            stepped = clock()
-            done = terminated or truncated
-            network.append(chosen - start)
-            step.append(stepped - chosen)
-            decision.append((stepped - start) if learned else (chosen - start))
-    env.close()
+    env = ConflictEnv(scenarios.n_intruders, observation, config=env_config, scenarios=scenarios)
+    try:
+        for i in range(n):
+            obs, _ = env.reset(options={"scenario": scenarios[i]})
+            done = False
+            while not done:
+                start = clock()
+                if learned:
+                    action, _ = policy.predict(obs, deterministic=True)
+                    action = int(action)
+                else:
+                    action = action_index(env_config.actions, policy.act(env.traffic()))
+                chosen = clock()
+                obs, _, terminated, truncated, _ = env.step(action)
+                stepped = clock()
+                done = terminated or truncated
+                network.append(chosen - start)
+                step.append(stepped - chosen)
+                decision.append((stepped - start) if learned else (chosen - start))
+    finally:
+        env.close()
     ms = np.asarray(decision) * 1e3
     return DecisionBenchResult(
         policy=name,
         n_intruders=scenarios.n_intruders,
+        learned=learned,
+        episodes=n,
         decisions=len(ms),
         median_ms=float(np.median(ms)),
         p90_ms=float(np.percentile(ms, 90)),
         network_ms=float(np.median(network) * 1e3) if learned else None,
         observation_ms=float(np.median(step) * 1e3) if learned else None,
     )
+
+
+def trained_policy(model: Path, params: Params, network: str | None = None):
+    """Return ``(agent, observation)`` of the trained model zip ``model``: the network and
+    observation of the run.json beside it (a bare zip: ``network``, else the CNN, on the
+    paper's observation for it). ValueError for an unknown network, and for a model trained
+    with other actions than ``params.env.actions`` (its action numbers would mean others)."""
+    from cdr.agents import load_model
+    from cdr.outputs.records import RunInfo
+
+    trained = RunInfo.read(model.parent)
+    kind = network or (trained.model if trained else "cnn")
+    if kind not in PAPER_OBSERVATIONS:
+        raise ValueError(f"the network must be one of {sorted(PAPER_OBSERVATIONS)}, got {kind!r}")
+    agent = load_model(model, kind)
+    actions = trained.actions if trained else "heading"
+    if actions != params.env.actions:
+        raise ValueError(
+            f"{model} was trained with env.actions {actions!r}, but the params set env.actions "
+            f"{params.env.actions!r}: time it with the params it was trained with"
+        )
+    return agent, (trained and trained.observation) or PAPER_OBSERVATIONS[kind]
+
+
+def decision_record(
+    model: Path,
+    params: Params,
+    counts: list[int],
+    baselines: list[str],
+    episodes: int,
+    network: str | None = None,
+) -> dict:
+    """Return ``cdr bench decision``'s record: this machine (CPU model, cores, torch threads),
+    what was timed, and one :class:`DecisionBenchResult` (as a mapping) per policy and count:
+    the model, then each of ``baselines``, on the same first ``episodes`` test scenarios of
+    each count (``params.generate.out_dir``)."""
+    import os
+
+    import torch
+    from tqdm import tqdm
+
+    from cdr.sim.baselines import make_baseline
+    from cdr.sim.scenarios import dataset_path
+    from cdr.sim.scenarios_3d import load_scenario_set
+
+    agent, observation = trained_policy(model, params, network)
+    env = params.env
+    geometric = {b: make_baseline(b, env.world, env.vertical, env.actions) for b in baselines}
+    sets = {n: load_scenario_set(dataset_path(params.generate.out_dir, "test", n), env)
+            for n in counts}  # fmt: skip
+    results = []
+    for n in tqdm(counts, desc="decision time", unit="count"):
+        runs = [(observation, agent, model.parent.name)]
+        runs += [("positions", policy, name) for name, policy in geometric.items()]
+        for mode, policy, name in runs:
+            result = bench_decisions(policy, name, sets[n], mode, env, episodes)
+            results.append(dataclasses.asdict(result))
+    return {
+        "cpu": cpu_model(),
+        "cores": os.cpu_count(),
+        "torch_threads": torch.get_num_threads(),
+        "model": str(model),
+        "observation": observation,
+        "episodes": episodes,
+        "results": results,
+    }

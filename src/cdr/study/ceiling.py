@@ -114,6 +114,11 @@ class SetsSpec(StrictModel):
     scenarios: PositiveInt
 
 
+def run_label(intruders: int, seed: int) -> str:
+    """Return the folder name of the run trained on ``intruders`` with ``seed``: ``cnn_4_s2``."""
+    return f"cnn_{intruders}_s{seed}"
+
+
 class Run(StrictModel):
     """One training run: an option (or the base) at an intruder count and a seed."""
 
@@ -128,7 +133,7 @@ class Run(StrictModel):
 
     def label(self) -> str:
         """Return the run's folder name under its option: ``cnn_4_s2``."""
-        return f"cnn_{self.intruders}_s{self.seed}"
+        return run_label(self.intruders, self.seed)
 
 
 class RunTest(StrictModel):
@@ -140,6 +145,10 @@ class RunTest(StrictModel):
     set: str
     n: PositiveInt
     scenarios: str
+
+    def run_label(self) -> str:
+        """Return the folder name of the run it tests (:func:`run_label`)."""
+        return run_label(self.intruders, self.seed)
 
     def key(self) -> str:
         """Return the stage item name: ``long-4-s2-radar-8``."""

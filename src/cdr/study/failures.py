@@ -17,9 +17,10 @@ built as follows.
   (:meth:`cdr.sim.env.ConflictEnv.traffic`: with the noisy kinds' noise, with a manoeuvring
   intruder's current velocity). The class is taken from the relative track and bearing of
   what is seen at the first decision that detects it.
-* A conflict that this replay never detects (it can happen only where the ownship sees
-  noise) is classed :data:`UNDETECTED`. This case and its name were added with the
-  implementation, after the rule.
+* A conflict that this replay never detects is classed :data:`UNDETECTED`: where the ownship
+  sees noise, or where a loss of separation begins and ends between two decisions unpredicted
+  at the first (after an intruder's manoeuvre, or of an intruder spawned since). This case and
+  its name were added with the implementation, after the rule.
 
 Every policy's test episodes (``studies/ceiling/episodes``: one table per run or baseline, set
 and count, DVC's cache) are then counted per class: episodes, failures (not a success), and the
@@ -53,7 +54,7 @@ from cdr.study.ceiling import BASELINES_GROUP, STRAIGHT, Plan, load_plan, scenar
 
 #: The class of a scenario without a nominal conflict.
 NO_CONFLICT = "no conflict"
-#: The class of a nominal conflict that the direct replay never detects (noise only).
+#: The class of a nominal conflict that the direct replay never detects.
 UNDETECTED = "not detected"
 #: Every class a scenario can have, in the report's order.
 CLASSES = (*ENCOUNTER_CLASSES, NO_CONFLICT, UNDETECTED)
@@ -148,6 +149,12 @@ def failure_counts(classes: pd.DataFrame, episodes: pd.DataFrame, source: str) -
     missing = [c for c in _EPISODE_COLUMNS if c not in episodes.columns]
     if missing:
         raise ValueError(f"{source}: an episode table without the column(s) {missing}")
+    for column in _EPISODE_COLUMNS[1:]:
+        if episodes[column].dtype != bool:
+            raise ValueError(
+                f"{source}: its column {column!r} is not true/false throughout (a blank or "
+                "another value): a damaged episode table"
+            )
     ids = np.sort(episodes["scenario_id"].to_numpy())
     if ids.shape != classes["scenario_id"].shape or (ids != classes["scenario_id"]).any():
         raise ValueError(
@@ -172,7 +179,7 @@ def _policy_tables(plan: Plan, episodes: Path, test_set: str, n: int) -> Iterato
     ``<arm>/cnn_<k>_s<seed>``, a baseline as ``baselines/<policy>``, in the plan's order."""
     for t in plan.tests.values():
         if t.set == test_set and t.n == n:
-            name = f"{t.option}/cnn_{t.intruders}_s{t.seed}"
+            name = f"{t.option}/{t.run_label()}"
             yield name, episodes / test_set / name / f"test_{n}.csv"
     for policy in plan.baselines:
         name = f"{BASELINES_GROUP}/{policy}"
@@ -225,16 +232,38 @@ def write_failures(plan_path: str | Path, out: str | Path, root: str | Path = ".
 
 def load_failures(path: str | Path) -> dict[str, dict[str, dict]]:
     """Return the counts :func:`write_failures` wrote (``{set: {count: {...}}}``), or an empty
-    mapping where the file is absent (not run yet); ValueError naming a file that is not one."""
+    mapping where the file is absent (not run yet); ValueError naming a file that is not one
+    (a class or count missing, more failures than episodes)."""
     path = Path(path)
     if not path.exists():
         return {}
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-        sets_ = data["sets"]
-    except (json.JSONDecodeError, KeyError, TypeError) as err:
-        raise ValueError(f"{path}: not a failures file of `cdr ceiling failures` ({err})") from err
+        sets_ = json.loads(path.read_text(encoding="utf-8"))["sets"]
+        for by_count in sets_.values():
+            for entry in by_count.values():
+                _check_counts(entry["classes"], entry["policies"])
+    except (json.JSONDecodeError, KeyError, TypeError, AttributeError) as err:
+        raise ValueError(
+            f"{path}: not a failures file of `cdr ceiling failures` ({err!r})"
+        ) from err
+    except ValueError as err:
+        raise ValueError(f"{path}: {err}") from err
     return sets_
+
+
+def _check_counts(classes: dict, policies: dict) -> None:
+    """Raise ValueError unless every class is counted, in every policy with every kind, and no
+    count exceeds its episodes."""
+    if set(classes) != set(CLASSES):
+        raise ValueError(f"the classes {sorted(classes)} are not {sorted(CLASSES)}")
+    for name, table in policies.items():
+        if set(table) != set(CLASSES):
+            raise ValueError(f"{name}: the classes {sorted(table)} are not {sorted(CLASSES)}")
+        for c, counts in table.items():
+            episodes = int(counts["episodes"])
+            kinds = [int(counts[k]) for k in ("failures", *FAILURE_KINDS)]
+            if min([*kinds, episodes]) < 0 or max(kinds) > episodes:
+                raise ValueError(f"{name}, {c}: counts {counts} beyond its {episodes} episodes")
 
 
 __all__ = [

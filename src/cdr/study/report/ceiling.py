@@ -44,7 +44,7 @@ from scipy.stats import binomtest
 from cdr.common.atomic import write_text
 from cdr.common.config import load_params
 from cdr.common.names import STATISTICS, SUMMARY
-from cdr.outputs.aggregates import seed_aggregate
+from cdr.outputs.aggregates import CONFIDENCE, seed_aggregate
 from cdr.outputs.results import load_test_metrics
 from cdr.sim.encounters import ENCOUNTER_CLASSES
 from cdr.study.ceiling import (
@@ -56,7 +56,7 @@ from cdr.study.ceiling import (
     metrics_dir,
     run_dir,
 )
-from cdr.study.failures import CLASSES, load_failures
+from cdr.study.failures import CLASSES, load_failures, plan_sets
 from cdr.study.report.claims import compare_intervals, interval
 from cdr.study.report.plans import rule_text, training_seconds
 from cdr.study.report.text import (
@@ -84,8 +84,11 @@ TABLE_COLUMNS = (
 #: The two sides of the failures rule's one-sidedness test.
 CROSSING = ("crossing-left", "crossing-right")
 #: What every measurement of a decision-time record holds.
-DECISION_KEYS = ("policy", "n_intruders", "learned", "decisions", "median_ms", "p90_ms",
-                 "network_ms", "observation_ms")  # fmt: skip
+#: (cdr.bench.DecisionBenchResult's fields, which a test holds them to).
+DECISION_KEYS = ("policy", "n_intruders", "learned", "episodes", "decisions", "median_ms",
+                 "p90_ms", "network_ms", "observation_ms")  # fmt: skip
+#: What a decision-time record holds beside its measurements.
+RECORD_KEYS = ("cpu", "cores", "torch_threads", "model", "observation", "episodes")
 #: What a cell's state reads as in the tables.
 MET, NOT_MET = "met", "not met"
 
@@ -373,7 +376,7 @@ def load_decision_time(path: Path) -> dict | None:
     try:
         record = json.loads(path.read_text(encoding="utf-8"))
         lacking = {k for r in record["results"] for k in DECISION_KEYS if k not in r}
-        lacking |= {k for k in ("cpu", "cores", "torch_threads", "episodes") if k not in record}
+        lacking |= {k for k in RECORD_KEYS if k not in record}
     except (json.JSONDecodeError, KeyError, TypeError) as err:
         raise ValueError(f"{path}: not a record of `cdr bench decision --out` ({err})") from err
     if lacking:
@@ -410,18 +413,21 @@ def decision_section(plan: Plan, record: Mapping | None) -> str:
     met = decision_cell(plan, record)
     parts += [
         f"Cell: **{_cell(met, False)}**. Measured on {record['cpu']} ({record['cores']} cores, "
-        f"{record['torch_threads']} torch thread(s)), {record['episodes']} test scenarios per "
-        f"count, each policy flying them to the end; the learned policy is `{record['model']}` "
-        f"on its `{record['observation']}` observation (every built arm flies the same "
-        "network). Its decision is the network's forward pass plus the environment step that "
-        "builds its next observation (the step's kinematics count against it); a geometric "
-        "policy's is its `act` on the traffic picture. Absolute times are this machine's.",
+        f"{record['torch_threads']} torch thread(s)), up to {record['episodes']} test scenarios "
+        "per count, each policy flying the same ones to the end; the learned policy is "
+        f"`{record['model']}` on its `{record['observation']}` observation (every built arm "
+        "flies the same network, so one run's timing stands for all, and `stability`'s "
+        "leave-one-seed-out does not apply to this cell). Its decision is the network's "
+        "forward pass plus the environment step that builds its next observation (the step's "
+        "kinematics count against it); a geometric policy's is its `act` on the traffic "
+        "picture. Absolute times are this machine's.",
         "",
     ]
     rows = [
         [
             f"`{r['policy']}`",
             str(r["n_intruders"]),
+            str(r["episodes"]),
             f"{r['decisions']:,}",
             f"{r['median_ms']:.3f}",
             f"{r['p90_ms']:.3f}",
@@ -432,16 +438,17 @@ def decision_section(plan: Plan, record: Mapping | None) -> str:
             record["results"], key=lambda r: (not r["learned"], r["policy"], r["n_intruders"])
         )
     ]
-    header = ["Policy", "Intruders", "Decisions", "Median ms", "p90 ms", "Network ms",
-              "Observation + step ms"]  # fmt: skip
+    header = ["Policy", "Intruders", "Scenarios", "Decisions", "Median ms", "p90 ms",
+              "Network ms", "Observation + step ms"]  # fmt: skip
     return "\n".join([*parts, markdown_table(header, rows)])
 
 
 def wilson(failures: int, episodes: int) -> tuple[float, float, float]:
-    """Return the failure rate with its 95% Wilson score interval (NaN for no episodes)."""
+    """Return the failure rate with its Wilson score interval at the reports' confidence
+    (NaN for no episodes)."""
     if episodes == 0:
         return (float("nan"),) * 3
-    ci = binomtest(failures, episodes).proportion_ci(confidence_level=0.95, method="wilson")
+    ci = binomtest(failures, episodes).proportion_ci(confidence_level=CONFIDENCE, method="wilson")
     return failures / episodes, float(ci.low), float(ci.high)
 
 
@@ -456,72 +463,52 @@ def one_sided(counts: Mapping[str, Mapping[str, int]]) -> str | None:
     return None
 
 
-def _pooled(tables: Iterable[Mapping[str, Mapping[str, int]]]) -> dict[str, dict[str, int]]:
-    """Return the per-class counts of several runs summed (an arm's seeds)."""
-    out: dict[str, dict[str, int]] = {}
-    for table in tables:
-        for c, counts in table.items():
-            into = out.setdefault(c, dict.fromkeys(counts, 0))
-            for k, v in counts.items():
-                into[k] += v
-    return out
-
-
-def _policies_by_row(plan: Plan, found: Mapping[str, Mapping]) -> list[tuple[str, list[str]]]:
-    """Return each row of a failures-by-class table: an arm with its finished runs' names (in
-    seed order), then each finished baseline."""
-    rows = []
-    for arm in _built(plan):
-        runs = sorted(name for name in found if name.split("/")[0] == arm)
-        if runs:
-            rows.append((f"`{arm}`", runs))
-    rows += [(f"`{p}`", [f"{BASELINES_GROUP}/{p}"]) for p in plan.baselines
-             if f"{BASELINES_GROUP}/{p}" in found]  # fmt: skip
-    return rows
+def _policy_label(name: str) -> str:
+    """Return a failures table's row label: ``base/cnn_4_s0`` as ```base` cnn_4_s0``, a
+    baseline (``baselines/planner``) as ```planner```."""
+    group, _, run = name.partition("/")
+    return f"`{run}`" if group == BASELINES_GROUP else f"`{group}` {run}"
 
 
 def failures_section(plan: Plan, failures: Mapping[str, Mapping[str, Mapping]]) -> str:
     """Return the failure rates by encounter class of every policy on every set (the plan's
-    failures rule), from ``cdr ceiling failures``' counts."""
+    failures rule), from ``cdr ceiling failures``' counts: one row per run (each seed's
+    network is a policy of its own) and per baseline, in the plan's order."""
     parts = [
         "## Failures by encounter class",
         "",
         _rule(plan, "failures"),
         "",
         "How it is built ([cdr.study.failures](../../src/cdr/study/failures.py)): the class "
-        "is taken on a replay of the scenario flown `direct`; a nominal conflict that replay "
-        "never detects (possible only with noise) is classed `not detected`, a case and a name "
-        "added with the implementation, after the rule. Each cell is the failure rate (not a "
-        "success) of the episodes of that class with its 95% Wilson interval; an arm's row "
-        "pools its finished seeds' episodes (added with the implementation), and its "
-        "`One-sided` column names, per seed, the side whose crossing failures' interval lies "
-        "above the other's. Each scenario's class and angles: "
+        "is taken on a replay of the scenario flown `direct`. A nominal conflict that replay "
+        "never detects (with noise, or a loss of separation that begins and ends between two "
+        "decisions) is classed `not detected`, a case and a name added with the "
+        "implementation, after the rule. Each cell is the failure rate (not a success) of the "
+        f"episodes of that class with its {CONFIDENCE:.0%} Wilson interval; each run (one "
+        "seed) is a row, and `One-sided` names the side whose crossing failures' interval "
+        "lies entirely above the other side's. Each scenario's class and angles: "
         "[encounters/](encounters/).",
     ]
     if not failures:
         return "\n".join([*parts, "", not_run("`cdr ceiling failures` has not run")])
-    for test_set in [STRAIGHT, *plan.test.kinds]:
-        counts = plan.test.straight if test_set == STRAIGHT else plan.test.kind_intruders
-        for n in counts:
-            entry = failures.get(test_set, {}).get(str(n))
-            title = f"### `{test_set}`, {intruders(n)}"
-            if entry is None:
-                parts += ["", title, "", not_run("this set has not been classed")]
-                continue
-            classes = [c for c in CLASSES if entry["classes"][c] or c in ENCOUNTER_CLASSES]
-            header = ["Policy", *(f"{c} ({entry['classes'][c]})" for c in classes), "One-sided"]
-            rows = []
-            for label, names in _policies_by_row(plan, entry["policies"]):
-                pooled = _pooled(entry["policies"][name] for name in names)
-                cells = [fmt_ci(*wilson(pooled[c]["failures"], pooled[c]["episodes"]))
-                         for c in classes]  # fmt: skip
-                sides = [(name.split("_")[-1], one_sided(entry["policies"][name]))
-                         for name in names]  # fmt: skip
-                marked = ", ".join(f"{side} ({seed})" if len(names) > 1 else side
-                                   for seed, side in sides if side)  # fmt: skip
-                rows.append([label, *cells, marked or "no"])
-            body = markdown_table(header, rows) if rows else not_run("no test of this set")
-            parts += ["", title, "", body]
+    for test_set, n in plan_sets(plan):
+        entry = failures.get(test_set, {}).get(str(n))
+        title = f"### `{test_set}`, {intruders(n)}"
+        if entry is None:
+            parts += ["", title, "", not_run("this set has not been classed")]
+            continue
+        classes = [c for c in CLASSES if entry["classes"][c] or c in ENCOUNTER_CLASSES]
+        header = ["Policy", *(f"{c} ({entry['classes'][c]})" for c in classes), "One-sided"]
+        rows = [
+            [
+                _policy_label(name),
+                *(fmt_ci(*wilson(table[c]["failures"], table[c]["episodes"])) for c in classes),
+                one_sided(table) or "no",
+            ]
+            for name, table in entry["policies"].items()
+        ]
+        body = markdown_table(header, rows) if rows else not_run("no test of this set")
+        parts += ["", title, "", body]
     return "\n".join(parts)
 
 
