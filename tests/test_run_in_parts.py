@@ -121,3 +121,48 @@ def test_a_finished_stage_whose_outputs_another_machine_holds_is_not_run_again(t
     assert again.returncode == 0, again.stdout + again.stderr
     assert (repo / "ran.log").read_text().count("x") == 1  # not trained again
     assert not (repo / "first-1.txt").exists()
+
+
+def test_a_second_driver_in_the_same_repository_is_refused_while_one_runs(tmp_path: Path):
+    repo = _scratch(tmp_path)
+    first = subprocess.Popen(
+        _driver("first"), cwd=repo, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+    )
+    assert first.stdout is not None
+    lines = []
+    for line in first.stdout:
+        lines.append(line)
+        if "] run work@first-1" in line:  # the first driver's part is running
+            break
+    second = subprocess.run(_driver("second"), cwd=repo, capture_output=True, text=True)
+    rest, _ = first.communicate(timeout=300)
+    assert second.returncode != 0
+    assert f"another run_in_parts.py (pid {first.pid}) is running" in second.stderr
+    assert first.returncode == 0, "".join(lines) + rest
+    assert "work@second" not in yaml.safe_load(_git(repo, "show", "HEAD:dvc.lock"))["stages"]
+
+
+def test_a_failed_part_commits_what_it_finished_under_its_failure(tmp_path: Path):
+    repo = _scratch(tmp_path)
+    pipeline = yaml.safe_load((repo / "dvc.yaml").read_text())
+    # One part of two stages: one finishes, the other fails.
+    pipeline["stages"]["mixed"] = {
+        "foreach": {"bad-ok": {"code": 0}, "bad-fail": {"code": 3}},
+        "do": {
+            "cmd": (
+                "python -c \"import sys; open('${key}.txt', 'w').write('x'); "
+                'sys.exit(${item.code})"'
+            ),
+            "deps": ["input.txt"],
+            "outs": [{"${key}.txt": {"cache": False}}],
+        },
+    }
+    (repo / "dvc.yaml").write_text(yaml.safe_dump(pipeline, sort_keys=False))
+    _git(repo, "commit", "-qam", "a part that fails half-way")
+    driver = _driver("bad")
+    driver[-3:] = ["dvc.lock", "bad-ok.txt"]  # --commit's paths
+    done = subprocess.run(driver, cwd=repo, capture_output=True, text=True, check=False)
+    assert done.returncode == 1, done.stdout + done.stderr
+    assert "failed parts: bad" in done.stdout
+    assert _git(repo, "log", "-1", "--format=%s").startswith("repo: part bad failed (exit ")
+    assert set(yaml.safe_load(_git(repo, "show", "HEAD:dvc.lock"))["stages"]) == {"mixed@bad-ok"}

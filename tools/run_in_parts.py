@@ -26,13 +26,17 @@ and is committed, and no other starts (Ctrl-C stops the running part at once, re
 of what it had not finished). ``--cpus N`` passes ``cdr repro --cpus N`` on, to leave cores to
 other work.
 Commits name only the paths given (``git commit -- PATHS``), so that whatever else is staged
-stays out of them.
+stays out of them. A part that fails is committed too (the stages it finished), as "part X
+failed (exit N)". One driver runs in a repository at a time: a second one, which would race
+the first for DVC's lock and commit the first's stages under its own parts' names, is refused
+(``.dvc/tmp/run_in_parts.lock``).
 """
 
 from __future__ import annotations
 
 import argparse
 import datetime as dt
+import os
 import signal
 import subprocess
 import sys
@@ -73,6 +77,33 @@ def _commit(paths: list[str], message: str) -> None:
     raise SystemExit(f"could not commit {existing}")
 
 
+#: The lock that keeps a second driver out of the repository while one runs.
+LOCK = ROOT / ".dvc" / "tmp" / "run_in_parts.lock"
+
+
+def _hold_lock() -> object:
+    """Return the open lock file, held exclusively until this process ends; SystemExit naming
+    the driver that holds it."""
+    import fcntl
+
+    LOCK.parent.mkdir(parents=True, exist_ok=True)
+    handle = LOCK.open("a+")
+    try:
+        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        handle.seek(0)
+        holder = handle.read().strip() or "?"
+        raise SystemExit(
+            f"another run_in_parts.py (pid {holder}) is running in {ROOT}: wait for it, or stop "
+            "it with kill -TERM (it finishes its running part first)"
+        ) from None
+    handle.seek(0)
+    handle.truncate()
+    handle.write(f"{os.getpid()}\n")
+    handle.flush()
+    return handle
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--pipeline", required=True, help="The dvc.yaml of the study.")
@@ -93,6 +124,7 @@ def main(argv: list[str] | None = None) -> int:
         stopping.append(signum)
         print(f"[parts {_now()}] asked to stop: the running part finishes first", flush=True)
 
+    lock = _hold_lock()  # noqa: F841 (held until the process ends)
     signal.signal(signal.SIGTERM, stop_after_this_part)
     failed = []
     for part in args.parts:
@@ -114,7 +146,8 @@ def main(argv: list[str] | None = None) -> int:
         if code.returncode != 0:
             failed.append(part)
         study = Path(args.pipeline).parent.name or ROOT.name  # the root's dvc.yaml: the repo
-        _commit(args.commit, f"{study}: part {part} recorded")
+        outcome = "recorded" if code.returncode == 0 else f"failed (exit {code.returncode})"
+        _commit(args.commit, f"{study}: part {part} {outcome}")
         print(f"[parts {_now()}] {part}: exit {code.returncode}", flush=True)
     if failed:
         print(f"[parts {_now()}] failed parts: {' '.join(failed)}", flush=True)
