@@ -223,8 +223,11 @@ def fragile_cells(
     fragile = set()
     if len(plan.seeds) < 2:
         return fragile
+    # Only this arm's cells are recomputed, so only its tests are aggregated (each aggregate is
+    # seeded per call: the other arms' rows never changed this arm's numbers).
+    mine = tests[tests["arm"] == arm]
     for seed in plan.seeds:
-        arms = aggregate(plan, tests, leave_out=seed)
+        arms = aggregate(plan, mine, leave_out=seed)
         again = {
             **straight_cells(plan, arms, baselines, arm),
             **traffic_cells(plan, arms, baselines, arm),
