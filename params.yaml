@@ -148,6 +148,9 @@ train:                        # the run matrix and its budget
   seeds: [0, 1, 2]
   traffic: straight           # the traffic runs train in: straight, or a kind of `traffic`
                               #   (manoeuvring | adsb | radar; docs/traffic.md)
+  pretrain: null              # behaviour cloning on a baseline's episodes before DQN: {teacher,
+                              #   scenarios, epochs, batch_size, learning_rate}
+                              #   (cdr.learn.pretrain; the ceiling's pretrain option)
   preset: tuned               # the tune stage's best values (reports/tuned/<model>.yaml)
   best_preset: reports/ablation/best.yaml  # `--preset best`: the ablation's combination
   timesteps:                  # environment steps (decisions) per run; the MLP's step costs

@@ -29,6 +29,7 @@ stages:
         - ../src/cdr/common
         - ../src/cdr/learn/__init__.py
         - ../src/cdr/learn/evaluation.py
+        - ../src/cdr/learn/pretrain.py
         - ../src/cdr/learn/tracking.py
         - ../src/cdr/learn/training.py
         - ../src/cdr/outputs
@@ -80,6 +81,7 @@ stages:
         - ../src/cdr/common
         - ../src/cdr/learn/__init__.py
         - ../src/cdr/learn/evaluation.py
+        - ../src/cdr/learn/pretrain.py
         - ../src/cdr/learn/tracking.py
         - ../src/cdr/learn/training.py
         - ../src/cdr/outputs
@@ -124,6 +126,7 @@ stages:
       - ../src/cdr/common
       - ../src/cdr/learn/__init__.py
       - ../src/cdr/learn/evaluation.py
+      - ../src/cdr/learn/pretrain.py
       - ../src/cdr/learn/tracking.py
       - ../src/cdr/learn/training.py
       - ../src/cdr/outputs
@@ -169,6 +172,7 @@ stages:
       - ../src/cdr/common
       - ../src/cdr/learn/__init__.py
       - ../src/cdr/learn/evaluation.py
+      - ../src/cdr/learn/pretrain.py
       - ../src/cdr/learn/tracking.py
       - ../src/cdr/learn/training.py
       - ../src/cdr/outputs
@@ -212,6 +216,7 @@ stages:
       - ../src/cdr/common
       - ../src/cdr/learn/__init__.py
       - ../src/cdr/learn/evaluation.py
+      - ../src/cdr/learn/pretrain.py
       - ../src/cdr/learn/tracking.py
       - ../src/cdr/learn/training.py
       - ../src/cdr/outputs
@@ -261,6 +266,7 @@ stages:
       - ../src/cdr/common
       - ../src/cdr/learn/__init__.py
       - ../src/cdr/learn/evaluation.py
+      - ../src/cdr/learn/pretrain.py
       - ../src/cdr/learn/tracking.py
       - ../src/cdr/learn/training.py
       - ../src/cdr/outputs
@@ -310,6 +316,7 @@ stages:
       - ../src/cdr/common
       - ../src/cdr/learn/__init__.py
       - ../src/cdr/learn/evaluation.py
+      - ../src/cdr/learn/pretrain.py
       - ../src/cdr/learn/tracking.py
       - ../src/cdr/learn/training.py
       - ../src/cdr/outputs

@@ -156,6 +156,7 @@ train:
   seeds:
   - 0
   traffic: straight
+  pretrain: null
   preset: tuned
   best_preset: reports/ablation/best.yaml
   timesteps: 300

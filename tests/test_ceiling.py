@@ -341,14 +341,43 @@ def test_a_cell_that_one_seed_decides_is_fragile_and_a_missing_seed_is_not_run(t
     assert "| `long` | 2 | 0.999 " in text  # the results: two of its three seeds
     # The base's seed 2 lowers its score: every option with all its seeds scores above it.
     assert _line(text, "| `manoeuvring` |", "**improves**")
-    assert "Improving so far: `dense`, `manoeuvring`, `radar`." in text
+    assert "Improving so far: `dense`, `pretrain`, `manoeuvring`, `radar`." in text
     # The report is deterministic: the same files give the same bytes.
     assert _report(tmp_path / "studies" / "ceiling") == text
 
 
+def test_the_cells_read_only_the_cell_statistics_and_each_aggregate_stands_alone(tmp_path: Path):
+    """A left-out seed's aggregate holds only ``CELL_STATISTICS``: the cells must come out the
+    same from it as from every statistic, and a statistic's numbers must not depend on which
+    others were aggregated with it (each bootstrap is seeded on its own)."""
+
+    def values(test):
+        spread = 0.01 * test.seed
+        return {"success_rate": 0.97 + spread, "crr": 0.96 + spread,
+                "extra_path_pct": 11.0 + test.seed, "collision_rate": 0.02 - spread}  # fmt: skip
+
+    study = _study(tmp_path, values, _planner)
+    plan = load_plan(study / "plan.yaml")
+    tests = report.arm_tests(plan, tmp_path / "reports" / "ceiling" / "metrics")
+    baselines = report.baseline_rows(plan, tmp_path / "reports" / "ceiling" / "metrics")
+    every = report.aggregate(plan, tests, leave_out=1, statistics=STATISTICS)
+    cells = report.aggregate(plan, tests, leave_out=1, statistics=report.CELL_STATISTICS)
+    assert set(report.CELL_STATISTICS) < set(report.REPORTED) <= set(STATISTICS)
+    for arm in plan.arms():
+        assert report.straight_cells(plan, cells, baselines, arm) == report.straight_cells(
+            plan, every, baselines, arm
+        )
+        assert report.traffic_cells(plan, cells, baselines, arm) == report.traffic_cells(
+            plan, every, baselines, arm
+        )
+    assert not cells.empty and cells.equals(every[list(cells.columns)])
+
+
 def test_an_empty_study_reports_every_cell_not_run(tmp_path: Path):
     text = _report(_study(tmp_path, lambda test: None))
-    assert "Runs finished: 0 of 51" in text and "tests: 0 of 225" in text
+    plan = load_plan(PLAN)
+    assert f"Runs finished: 0 of {len(plan.runs)}" in text
+    assert f"tests: 0 of {len(plan.tests)}" in text
     assert _line(text, "| `base` |", "not run | not run | 0 |")
     assert "`decision_time`'s one cell, for the network every built arm flies: **not run**" in text
     assert "_Not run: `cdr ceiling failures` has not run._" in text

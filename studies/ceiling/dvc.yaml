@@ -68,6 +68,7 @@ stages:
         - ../../src/cdr/common
         - ../../src/cdr/learn/__init__.py
         - ../../src/cdr/learn/evaluation.py
+        - ../../src/cdr/learn/pretrain.py
         - ../../src/cdr/learn/tracking.py
         - ../../src/cdr/learn/training.py
         - ../../src/cdr/outputs/__init__.py
@@ -294,6 +295,7 @@ stages:
       - ../../src/cdr/common/config.py
       - ../../src/cdr/common/names.py
       - ../../src/cdr/sim/__init__.py
+      - ../../src/cdr/sim/baselines.py
       - ../../src/cdr/sim/encounters.py
       - ../../src/cdr/sim/env
       - ../../src/cdr/sim/geometry.py
@@ -339,6 +341,7 @@ stages:
       - ../../src/cdr/common
       - ../../src/cdr/learn/__init__.py
       - ../../src/cdr/learn/evaluation.py
+      - ../../src/cdr/learn/pretrain.py
       - ../../src/cdr/learn/tracking.py
       - ../../src/cdr/learn/training.py
       - ../../src/cdr/outputs/__init__.py
@@ -381,6 +384,7 @@ stages:
       - ../../src/cdr/learn/tracking.py
       - ../../src/cdr/outputs
       - ../../src/cdr/sim/__init__.py
+      - ../../src/cdr/sim/baselines.py
       - ../../src/cdr/sim/encounters.py
       - ../../src/cdr/sim/env
       - ../../src/cdr/sim/geometry.py

@@ -81,6 +81,7 @@ options:
   pretrain:
     about: behaviour-cloning pre-training on the planner's episodes, then DQN
     trains_on: each count in 1-4, as the base
+    built: true
   manoeuvring:
     about: training on the manoeuvring kind's traffic (drawn on the training split)
     trains_on: each count in 1-4, as the base
@@ -176,6 +177,18 @@ runs:
   dense-8-s0: {option: dense, intruders: 8, seed: 0, data: data/scenarios_dense}
   dense-8-s1: {option: dense, intruders: 8, seed: 1, data: data/scenarios_dense}
   dense-8-s2: {option: dense, intruders: 8, seed: 2, data: data/scenarios_dense}
+  pretrain-1-s0: {option: pretrain, intruders: 1, seed: 0, data: data/scenarios}
+  pretrain-1-s1: {option: pretrain, intruders: 1, seed: 1, data: data/scenarios}
+  pretrain-1-s2: {option: pretrain, intruders: 1, seed: 2, data: data/scenarios}
+  pretrain-2-s0: {option: pretrain, intruders: 2, seed: 0, data: data/scenarios}
+  pretrain-2-s1: {option: pretrain, intruders: 2, seed: 1, data: data/scenarios}
+  pretrain-2-s2: {option: pretrain, intruders: 2, seed: 2, data: data/scenarios}
+  pretrain-3-s0: {option: pretrain, intruders: 3, seed: 0, data: data/scenarios}
+  pretrain-3-s1: {option: pretrain, intruders: 3, seed: 1, data: data/scenarios}
+  pretrain-3-s2: {option: pretrain, intruders: 3, seed: 2, data: data/scenarios}
+  pretrain-4-s0: {option: pretrain, intruders: 4, seed: 0, data: data/scenarios}
+  pretrain-4-s1: {option: pretrain, intruders: 4, seed: 1, data: data/scenarios}
+  pretrain-4-s2: {option: pretrain, intruders: 4, seed: 2, data: data/scenarios}
   manoeuvring-1-s0: {option: manoeuvring, intruders: 1, seed: 0, data: data/scenarios}
   manoeuvring-1-s1: {option: manoeuvring, intruders: 1, seed: 1, data: data/scenarios}
   manoeuvring-1-s2: {option: manoeuvring, intruders: 1, seed: 2, data: data/scenarios}
@@ -336,6 +349,51 @@ tests:
   dense-8-s2-radar-1: {option: dense, intruders: 8, seed: 2, set: radar, n: 1, scenarios: data/scenarios_traffic/radar/test_1.parquet}
   dense-8-s2-radar-4: {option: dense, intruders: 8, seed: 2, set: radar, n: 4, scenarios: data/scenarios_traffic/radar/test_4.parquet}
   dense-8-s2-radar-8: {option: dense, intruders: 8, seed: 2, set: radar, n: 8, scenarios: data/scenarios_traffic/radar/test_8.parquet}
+  pretrain-1-s0-straight-1: {option: pretrain, intruders: 1, seed: 0, set: straight, n: 1, scenarios: data/scenarios/test_1.parquet}
+  pretrain-1-s0-manoeuvring-1: {option: pretrain, intruders: 1, seed: 0, set: manoeuvring, n: 1, scenarios: data/scenarios_traffic/manoeuvring/test_1.parquet}
+  pretrain-1-s0-adsb-1: {option: pretrain, intruders: 1, seed: 0, set: adsb, n: 1, scenarios: data/scenarios_traffic/adsb/test_1.parquet}
+  pretrain-1-s0-radar-1: {option: pretrain, intruders: 1, seed: 0, set: radar, n: 1, scenarios: data/scenarios_traffic/radar/test_1.parquet}
+  pretrain-1-s1-straight-1: {option: pretrain, intruders: 1, seed: 1, set: straight, n: 1, scenarios: data/scenarios/test_1.parquet}
+  pretrain-1-s1-manoeuvring-1: {option: pretrain, intruders: 1, seed: 1, set: manoeuvring, n: 1, scenarios: data/scenarios_traffic/manoeuvring/test_1.parquet}
+  pretrain-1-s1-adsb-1: {option: pretrain, intruders: 1, seed: 1, set: adsb, n: 1, scenarios: data/scenarios_traffic/adsb/test_1.parquet}
+  pretrain-1-s1-radar-1: {option: pretrain, intruders: 1, seed: 1, set: radar, n: 1, scenarios: data/scenarios_traffic/radar/test_1.parquet}
+  pretrain-1-s2-straight-1: {option: pretrain, intruders: 1, seed: 2, set: straight, n: 1, scenarios: data/scenarios/test_1.parquet}
+  pretrain-1-s2-manoeuvring-1: {option: pretrain, intruders: 1, seed: 2, set: manoeuvring, n: 1, scenarios: data/scenarios_traffic/manoeuvring/test_1.parquet}
+  pretrain-1-s2-adsb-1: {option: pretrain, intruders: 1, seed: 2, set: adsb, n: 1, scenarios: data/scenarios_traffic/adsb/test_1.parquet}
+  pretrain-1-s2-radar-1: {option: pretrain, intruders: 1, seed: 2, set: radar, n: 1, scenarios: data/scenarios_traffic/radar/test_1.parquet}
+  pretrain-2-s0-straight-2: {option: pretrain, intruders: 2, seed: 0, set: straight, n: 2, scenarios: data/scenarios/test_2.parquet}
+  pretrain-2-s1-straight-2: {option: pretrain, intruders: 2, seed: 1, set: straight, n: 2, scenarios: data/scenarios/test_2.parquet}
+  pretrain-2-s2-straight-2: {option: pretrain, intruders: 2, seed: 2, set: straight, n: 2, scenarios: data/scenarios/test_2.parquet}
+  pretrain-3-s0-straight-3: {option: pretrain, intruders: 3, seed: 0, set: straight, n: 3, scenarios: data/scenarios/test_3.parquet}
+  pretrain-3-s1-straight-3: {option: pretrain, intruders: 3, seed: 1, set: straight, n: 3, scenarios: data/scenarios/test_3.parquet}
+  pretrain-3-s2-straight-3: {option: pretrain, intruders: 3, seed: 2, set: straight, n: 3, scenarios: data/scenarios/test_3.parquet}
+  pretrain-4-s0-straight-4: {option: pretrain, intruders: 4, seed: 0, set: straight, n: 4, scenarios: data/scenarios/test_4.parquet}
+  pretrain-4-s0-straight-6: {option: pretrain, intruders: 4, seed: 0, set: straight, n: 6, scenarios: data/scenarios/test_6.parquet}
+  pretrain-4-s0-straight-8: {option: pretrain, intruders: 4, seed: 0, set: straight, n: 8, scenarios: data/scenarios/test_8.parquet}
+  pretrain-4-s0-manoeuvring-4: {option: pretrain, intruders: 4, seed: 0, set: manoeuvring, n: 4, scenarios: data/scenarios_traffic/manoeuvring/test_4.parquet}
+  pretrain-4-s0-manoeuvring-8: {option: pretrain, intruders: 4, seed: 0, set: manoeuvring, n: 8, scenarios: data/scenarios_traffic/manoeuvring/test_8.parquet}
+  pretrain-4-s0-adsb-4: {option: pretrain, intruders: 4, seed: 0, set: adsb, n: 4, scenarios: data/scenarios_traffic/adsb/test_4.parquet}
+  pretrain-4-s0-adsb-8: {option: pretrain, intruders: 4, seed: 0, set: adsb, n: 8, scenarios: data/scenarios_traffic/adsb/test_8.parquet}
+  pretrain-4-s0-radar-4: {option: pretrain, intruders: 4, seed: 0, set: radar, n: 4, scenarios: data/scenarios_traffic/radar/test_4.parquet}
+  pretrain-4-s0-radar-8: {option: pretrain, intruders: 4, seed: 0, set: radar, n: 8, scenarios: data/scenarios_traffic/radar/test_8.parquet}
+  pretrain-4-s1-straight-4: {option: pretrain, intruders: 4, seed: 1, set: straight, n: 4, scenarios: data/scenarios/test_4.parquet}
+  pretrain-4-s1-straight-6: {option: pretrain, intruders: 4, seed: 1, set: straight, n: 6, scenarios: data/scenarios/test_6.parquet}
+  pretrain-4-s1-straight-8: {option: pretrain, intruders: 4, seed: 1, set: straight, n: 8, scenarios: data/scenarios/test_8.parquet}
+  pretrain-4-s1-manoeuvring-4: {option: pretrain, intruders: 4, seed: 1, set: manoeuvring, n: 4, scenarios: data/scenarios_traffic/manoeuvring/test_4.parquet}
+  pretrain-4-s1-manoeuvring-8: {option: pretrain, intruders: 4, seed: 1, set: manoeuvring, n: 8, scenarios: data/scenarios_traffic/manoeuvring/test_8.parquet}
+  pretrain-4-s1-adsb-4: {option: pretrain, intruders: 4, seed: 1, set: adsb, n: 4, scenarios: data/scenarios_traffic/adsb/test_4.parquet}
+  pretrain-4-s1-adsb-8: {option: pretrain, intruders: 4, seed: 1, set: adsb, n: 8, scenarios: data/scenarios_traffic/adsb/test_8.parquet}
+  pretrain-4-s1-radar-4: {option: pretrain, intruders: 4, seed: 1, set: radar, n: 4, scenarios: data/scenarios_traffic/radar/test_4.parquet}
+  pretrain-4-s1-radar-8: {option: pretrain, intruders: 4, seed: 1, set: radar, n: 8, scenarios: data/scenarios_traffic/radar/test_8.parquet}
+  pretrain-4-s2-straight-4: {option: pretrain, intruders: 4, seed: 2, set: straight, n: 4, scenarios: data/scenarios/test_4.parquet}
+  pretrain-4-s2-straight-6: {option: pretrain, intruders: 4, seed: 2, set: straight, n: 6, scenarios: data/scenarios/test_6.parquet}
+  pretrain-4-s2-straight-8: {option: pretrain, intruders: 4, seed: 2, set: straight, n: 8, scenarios: data/scenarios/test_8.parquet}
+  pretrain-4-s2-manoeuvring-4: {option: pretrain, intruders: 4, seed: 2, set: manoeuvring, n: 4, scenarios: data/scenarios_traffic/manoeuvring/test_4.parquet}
+  pretrain-4-s2-manoeuvring-8: {option: pretrain, intruders: 4, seed: 2, set: manoeuvring, n: 8, scenarios: data/scenarios_traffic/manoeuvring/test_8.parquet}
+  pretrain-4-s2-adsb-4: {option: pretrain, intruders: 4, seed: 2, set: adsb, n: 4, scenarios: data/scenarios_traffic/adsb/test_4.parquet}
+  pretrain-4-s2-adsb-8: {option: pretrain, intruders: 4, seed: 2, set: adsb, n: 8, scenarios: data/scenarios_traffic/adsb/test_8.parquet}
+  pretrain-4-s2-radar-4: {option: pretrain, intruders: 4, seed: 2, set: radar, n: 4, scenarios: data/scenarios_traffic/radar/test_4.parquet}
+  pretrain-4-s2-radar-8: {option: pretrain, intruders: 4, seed: 2, set: radar, n: 8, scenarios: data/scenarios_traffic/radar/test_8.parquet}
   manoeuvring-1-s0-straight-1: {option: manoeuvring, intruders: 1, seed: 0, set: straight, n: 1, scenarios: data/scenarios/test_1.parquet}
   manoeuvring-1-s0-manoeuvring-1: {option: manoeuvring, intruders: 1, seed: 0, set: manoeuvring, n: 1, scenarios: data/scenarios_traffic/manoeuvring/test_1.parquet}
   manoeuvring-1-s0-adsb-1: {option: manoeuvring, intruders: 1, seed: 0, set: adsb, n: 1, scenarios: data/scenarios_traffic/adsb/test_1.parquet}

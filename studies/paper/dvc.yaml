@@ -48,6 +48,7 @@ stages:
       - ../../src/cdr/common
       - ../../src/cdr/learn/__init__.py
       - ../../src/cdr/learn/evaluation.py
+      - ../../src/cdr/learn/pretrain.py
       - ../../src/cdr/learn/tracking.py
       - ../../src/cdr/learn/training.py
       - ../../src/cdr/outputs/__init__.py
@@ -187,6 +188,7 @@ stages:
       - ../../src/cdr/common
       - ../../src/cdr/learn/__init__.py
       - ../../src/cdr/learn/evaluation.py
+      - ../../src/cdr/learn/pretrain.py
       - ../../src/cdr/learn/tracking.py
       - ../../src/cdr/learn/training.py
       - ../../src/cdr/outputs/__init__.py
@@ -328,6 +330,7 @@ stages:
       - ../../src/cdr/common
       - ../../src/cdr/learn/__init__.py
       - ../../src/cdr/learn/evaluation.py
+      - ../../src/cdr/learn/pretrain.py
       - ../../src/cdr/learn/tracking.py
       - ../../src/cdr/learn/training.py
       - ../../src/cdr/outputs/__init__.py

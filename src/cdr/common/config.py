@@ -843,6 +843,25 @@ class AgentConfig(StrictModel):
 PAPER_OBSERVATIONS: dict[str, ObservationMode] = {"cnn": "image", "mlp": "positions"}
 
 
+class PretrainConfig(StrictModel):
+    """``train.pretrain``: behaviour cloning on a geometric teacher's episodes before DQN
+    (:mod:`cdr.learn.pretrain`; the ceiling ablation's ``pretrain`` option)."""
+
+    teacher: Baseline2D = Field(
+        "planner", description="The baseline whose decisions the network imitates."
+    )
+    scenarios: PositiveInt = Field(
+        500,
+        description="The teacher flies the first this many scenarios of the run's training "
+        "split; each of its decisions is a demonstration.",
+    )
+    epochs: PositiveInt = Field(10, description="Passes over the demonstrations.")
+    batch_size: PositiveInt = Field(64, description="Demonstrations per gradient step.")
+    learning_rate: float = Field(
+        1e-3, gt=0, description="Adam's learning rate for the cloning (a fresh optimizer)."
+    )
+
+
 class TrainConfig(StrictModel):
     """The ``train`` stage: the run matrix, its budget, evaluation and checkpoints."""
 
@@ -863,6 +882,11 @@ class TrainConfig(StrictModel):
         "traffic kind of params' traffic (manoeuvring, adsb, radar), its fields drawn on the "
         "stored training and validation splits from each split's seed "
         "(cdr.sim.traffic.draw_traffic; the ceiling ablation's manoeuvring and radar options).",
+    )
+    pretrain: PretrainConfig | None = Field(
+        None,
+        description="Behaviour cloning on a geometric teacher's episodes before DQN "
+        "(cdr.learn.pretrain; the ceiling ablation's pretrain option). Off: null.",
     )
     preset: Literal["paper", "tuned", "best"] = Field(
         "tuned",

@@ -64,6 +64,7 @@ from cdr.common.names import (
 )
 from cdr.learn import tracking
 from cdr.learn.evaluation import run_episodes, summarize
+from cdr.learn.pretrain import pretrain
 from cdr.outputs.records import RunInfo
 from cdr.sim.env import ConflictEnv
 from cdr.sim.scenarios import ScenarioSet, dataset_path, split_seed
@@ -79,6 +80,8 @@ EXPERIMENT = "train"
 MLFLOW_EPISODE_KEYS = ("return", "length", "success", "epsilon", "success_rate", "crr")
 #: The run directory's checkpoint folder (removed when the run finishes).
 CHECKPOINT_DIR = "checkpoint"
+#: What ``train.pretrain`` did, kept in the checkpoint folder for a resumed run's summary.
+PRETRAIN_FILE = "pretrain.json"
 #: Folders of a run directory that only the run itself writes: SB3's logger CSV and the
 #: checkpoints. Neither is a DVC output (.dvcignore).
 WORK_DIRS = ("sb3", CHECKPOINT_DIR)
@@ -252,6 +255,8 @@ class _Build:
     budget_steps: int
     run_info: dict[str, Any]
     mlflow_params: dict[str, Any]
+    #: What ``train.pretrain`` did before the first decision (None: not set).
+    pretrain: dict[str, Any] | None = None
 
 
 @dataclass
@@ -298,6 +303,7 @@ def _build(spec: RunSpec, params: Params, ckpt: Checkpoint | None) -> _Build:
             spec.out / CHECKPOINT_DIR, env, spec.models / MODEL_BEST, device=device
         )
         _rewind_run_dir(spec.out, ckpt)
+    pretrained = _pretrain(spec, params, model, train_set, ckpt)
     budget_steps = spec.timesteps or cfg.budget(spec.model)
     if spec.episodes is not None:
         # An upper bound; StopTrainingOnMaxEpisodes stops at the episode count.
@@ -319,7 +325,23 @@ def _build(spec: RunSpec, params: Params, ckpt: Checkpoint | None) -> _Build:
         "env": params.env.model_dump(),
         "train": cfg.model_dump(),
     }
-    return _Build(model, val_set, budget_steps, run_info, mlflow_params)
+    return _Build(model, val_set, budget_steps, run_info, mlflow_params, pretrained)
+
+
+def _pretrain(
+    spec: RunSpec, params: Params, model: Agent, train_set: Any, ckpt: Checkpoint | None
+) -> dict[str, Any] | None:
+    """Clone ``params.train.pretrain``'s teacher into a new model (:mod:`cdr.learn.pretrain`)
+    and keep what was done beside the checkpoints; a resumed run reads it back from there."""
+    if params.train.pretrain is None:
+        return None
+    kept = spec.out / CHECKPOINT_DIR / PRETRAIN_FILE
+    if ckpt is not None:
+        return json.loads(kept.read_text()) if kept.exists() else None
+    done = pretrain(model, train_set, spec.n_intruders, spec.observation, params, spec.seed)
+    kept.parent.mkdir(parents=True, exist_ok=True)
+    _write_json(kept, done)
+    return done
 
 
 def _rewind_run_dir(out: Path, ckpt: Checkpoint) -> None:
@@ -437,6 +459,7 @@ def _finish(
         "train_seconds": round(seconds, 1),
         "final_val": {k: v for k, v in final.items() if k != "evaluation"},
         "best_val_score": list(evaluation.best_score) if evaluation.best_score else None,
+        **({} if build.pretrain is None else {"pretrain": build.pretrain}),
     }
     _write_json(out / SUMMARY, summary)
     for path in [*(out / n for n in RUN_ARTIFACTS), *(models / n for n in MODEL_FILES)]:

@@ -11,9 +11,9 @@ built as follows.
   (:func:`nominal_los_steps`; a manoeuvring intruder's on its manoeuvred track). A scenario
   without one is classed :data:`NO_CONFLICT`.
 * **Its first detection**: the scenario is replayed with ``direct`` (the nominal route) in the
-  environment, and at each decision the straight-line detector of MVP
-  (:func:`cdr.sim.geometry.in_conflict`, ``env.world.lookahead_steps`` ahead, on the ownship's
-  current velocity) is applied to that intruder *as the ownship sees it*
+  environment, and at each decision MVP's straight-line detector
+  (:meth:`cdr.sim.baselines.MVPPolicy.conflicts`, ``env.world.lookahead_steps`` ahead, on the
+  ownship's current heading) is applied to that intruder *as the ownship sees it*
   (:meth:`cdr.sim.env.ConflictEnv.traffic`: with the noisy kinds' noise, with a manoeuvring
   intruder's current velocity). The class is taken from the relative track and bearing of
   what is seen at the first decision that detects it.
@@ -44,7 +44,7 @@ from numpy.typing import NDArray
 
 from cdr.common.atomic import write_text
 from cdr.common.config import EnvConfig, WorldConfig, load_params
-from cdr.sim import geometry
+from cdr.sim.baselines import MVPPolicy
 from cdr.sim.encounters import ENCOUNTER_CLASSES, classify_encounters, relative_angles
 from cdr.sim.env import Action, ConflictEnv, action_index
 from cdr.sim.scenarios import ScenarioSet, nominal_encounters
@@ -112,17 +112,19 @@ def first_detections(scenarios: ScenarioSet | TrafficSet, env: EnvConfig) -> pd.
 
 
 def _detect(sim: ConflictEnv, scenario, j: int, direct: int, world: WorldConfig) -> dict:
-    """Fly ``scenario`` direct until intruder ``j`` is detected; return its detection's fields."""
+    """Fly ``scenario`` direct until intruder ``j`` is detected; return its detection's fields.
+
+    The detector is MVP's own (:meth:`cdr.sim.baselines.MVPPolicy.conflicts` on the current
+    heading), so that a class names what MVP would have seen at the same decision."""
+    detector = MVPPolicy(world)
     sim.reset(options={"scenario": scenario})
     decision = 0
     while True:
         t = sim.traffic()
         if t.intruder_active[j]:
-            hx, hy = geometry.heading_vector(t.own_heading_deg)
-            dx, dy = t.intruder_x[j] - t.own_x, t.intruder_y[j] - t.own_y
-            dvx = t.intruder_vx[j] - t.own_speed * float(hx)
-            dvy = t.intruder_vy[j] - t.own_speed * float(hy)
-            if geometry.in_conflict(dx, dy, dvx, dvy, world.separation_px, world.lookahead_steps):
+            seen = int(np.count_nonzero(t.intruder_active[:j]))  # j's column among the active
+            if detector.conflicts(t, [t.own_heading_deg])[0, seen]:
+                dx, dy = t.intruder_x[j] - t.own_x, t.intruder_y[j] - t.own_y
                 track = np.degrees(np.arctan2(t.intruder_vy[j], t.intruder_vx[j]))
                 dpsi, beta = relative_angles(dx, dy, t.own_heading_deg, track)
                 return {

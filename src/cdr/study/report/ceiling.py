@@ -43,7 +43,7 @@ from scipy.stats import binomtest
 
 from cdr.common.atomic import write_text
 from cdr.common.config import load_params
-from cdr.common.names import STATISTICS, SUMMARY
+from cdr.common.names import SUMMARY
 from cdr.outputs.aggregates import CONFIDENCE, seed_aggregate
 from cdr.outputs.results import load_test_metrics
 from cdr.sim.encounters import ENCOUNTER_CLASSES
@@ -81,6 +81,10 @@ TABLE_COLUMNS = (
     ("out_of_bounds_rate", "Out of bounds"),
     ("extra_path_pct", "Extra path %"),
 )
+#: The statistics the report shows (the tables' columns): the only ones it aggregates.
+REPORTED = tuple(stat for stat, _ in TABLE_COLUMNS)
+#: The statistics the target cells read: all that a left-out seed's aggregate needs.
+CELL_STATISTICS = ("success_rate", "crr", "extra_path_pct")
 #: The two sides of the failures rule's one-sidedness test.
 CROSSING = ("crossing-left", "crossing-right")
 #: What every measurement of a decision-time record holds.
@@ -93,12 +97,16 @@ RECORD_KEYS = ("cpu", "cores", "torch_threads", "model", "observation", "episode
 MET, NOT_MET = "met", "not met"
 
 
+def _set_names(plan: Plan) -> list[str]:
+    """Return the plan's test sets, in :func:`~cdr.study.failures.plan_sets`' order."""
+    return list(dict.fromkeys(test_set for test_set, _ in plan_sets(plan)))
+
+
 def arm_tests(plan: Plan, metrics: Path) -> pd.DataFrame:
     """Return one row per finished test of an arm: ``arm, set, n, seed`` and every statistic
-    of :data:`STATISTICS` with its interval (the run's own, over test episodes)."""
+    of :data:`cdr.common.names.STATISTICS` with its interval (the run's own, over test episodes)."""
     frames = []
-    sets = [STRAIGHT, *plan.test.kinds]
-    for test_set in sets:
+    for test_set in _set_names(plan):
         for arm in plan.arms():
             found = load_test_metrics(metrics_dir(metrics, test_set, arm))
             if not found.empty:
@@ -118,7 +126,7 @@ def arm_tests(plan: Plan, metrics: Path) -> pd.DataFrame:
 def baseline_rows(plan: Plan, metrics: Path) -> pd.DataFrame:
     """Return one row per finished baseline test: ``policy, set, n`` and the statistics."""
     frames = []
-    for test_set in [STRAIGHT, *plan.test.kinds]:
+    for test_set in _set_names(plan):
         found = load_test_metrics(baseline_metrics_dir(metrics, test_set))
         if not found.empty:
             frames.append(found.assign(set=test_set).rename(columns={"n_intruders": "n"}))
@@ -128,10 +136,16 @@ def baseline_rows(plan: Plan, metrics: Path) -> pd.DataFrame:
     return table[table["policy"].isin(plan.baselines)]
 
 
-def aggregate(plan: Plan, tests: pd.DataFrame, leave_out: int | None = None) -> pd.DataFrame:
-    """Return one row per (arm, set, n): each statistic's seed mean with its 95% stratified
-    bootstrap interval, ``n_seeds`` and ``complete`` (every seed of the plan, less
-    ``leave_out``)."""
+def aggregate(
+    plan: Plan,
+    tests: pd.DataFrame,
+    leave_out: int | None = None,
+    statistics: Iterable[str] = REPORTED,
+) -> pd.DataFrame:
+    """Return one row per (arm, set, n): each of ``statistics``' seed mean with its 95%
+    stratified bootstrap interval, ``n_seeds`` and ``complete`` (every seed of the plan, less
+    ``leave_out``). Each aggregate is seeded on its own, so a statistic's numbers do not depend
+    on which others are asked for."""
     seeds = [s for s in plan.seeds if s != leave_out]
     rows = []
     if not tests.empty:
@@ -140,7 +154,7 @@ def aggregate(plan: Plan, tests: pd.DataFrame, leave_out: int | None = None) -> 
             row = {"arm": arm, "set": test_set, "n": int(n), "n_seeds": len(group)}
             row["complete"] = sorted(int(s) for s in group["seed"]) == seeds
             row["n_episodes"] = group["n_episodes"].mean()
-            for stat in STATISTICS:
+            for stat in statistics:
                 first = group.iloc[0]
                 own = (first[f"{stat}_ci_low"], first[f"{stat}_ci_high"])
                 agg = seed_aggregate(group[stat].to_numpy(), own)
@@ -227,7 +241,7 @@ def fragile_cells(
     # seeded per call: the other arms' rows never changed this arm's numbers).
     mine = tests[tests["arm"] == arm]
     for seed in plan.seeds:
-        arms = aggregate(plan, mine, leave_out=seed)
+        arms = aggregate(plan, mine, leave_out=seed, statistics=CELL_STATISTICS)
         again = {
             **straight_cells(plan, arms, baselines, arm),
             **traffic_cells(plan, arms, baselines, arm),
@@ -526,28 +540,26 @@ def results_section(plan: Plan, arms: pd.DataFrame, baselines: pd.DataFrame) -> 
         f" test flies all {plan.test.scenarios:,} scenarios of its set. An arm's row at a count"
         " it does not train on comes from the runs of its largest training count (dense: 8).",
     ]
-    for test_set in [STRAIGHT, *plan.test.kinds]:
-        counts = plan.test.straight if test_set == STRAIGHT else plan.test.kind_intruders
-        for n in counts:
-            rows = []
-            for arm in _built(plan):
-                row = _row(arms, "arm", arm, test_set, n)
-                if row is None:
-                    rows.append([f"`{arm}`", "not run"] + [""] * len(TABLE_COLUMNS))
-                    continue
-                seeds = str(int(row["n_seeds"]))
-                rows.append([f"`{arm}`", seeds, *(row_text(row, s) for s, _ in TABLE_COLUMNS)])
-            for policy in plan.baselines:
-                row = _row(baselines, "policy", policy, test_set, n)
-                cells = (
-                    [row_text(row, s) for s, _ in TABLE_COLUMNS]
-                    if row is not None
-                    else ["not run"] + [""] * (len(TABLE_COLUMNS) - 1)
-                )
-                rows.append([f"`{policy}`", "–", *cells])
-            header = ["Policy", "Seeds", *(name for _, name in TABLE_COLUMNS)]
-            title = f"`{test_set}`, {intruders(n)}"
-            parts += ["", f"### {title}", "", markdown_table(header, rows)]
+    for test_set, n in plan_sets(plan):
+        rows = []
+        for arm in _built(plan):
+            row = _row(arms, "arm", arm, test_set, n)
+            if row is None:
+                rows.append([f"`{arm}`", "not run"] + [""] * len(TABLE_COLUMNS))
+                continue
+            seeds = str(int(row["n_seeds"]))
+            rows.append([f"`{arm}`", seeds, *(row_text(row, s) for s, _ in TABLE_COLUMNS)])
+        for policy in plan.baselines:
+            row = _row(baselines, "policy", policy, test_set, n)
+            cells = (
+                [row_text(row, s) for s, _ in TABLE_COLUMNS]
+                if row is not None
+                else ["not run"] + [""] * (len(TABLE_COLUMNS) - 1)
+            )
+            rows.append([f"`{policy}`", "–", *cells])
+        header = ["Policy", "Seeds", *(name for _, name in TABLE_COLUMNS)]
+        title = f"`{test_set}`, {intruders(n)}"
+        parts += ["", f"### {title}", "", markdown_table(header, rows)]
     return "\n".join(parts)
 
 
