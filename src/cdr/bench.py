@@ -375,25 +375,19 @@ def bench_decisions(
 
 
 def trained_policy(model: Path, params: Params, network: str | None = None):
-    """Return ``(agent, observation)`` of the trained model zip ``model``: the network and
-    observation of the run.json beside it (a bare zip: ``network``, else the CNN, on the
-    paper's observation for it). ValueError for an unknown network, and for a model trained
-    with other actions than ``params.env.actions`` (its action numbers would mean others)."""
-    from cdr.agents import load_model
+    """Return ``(agent, observation)`` of the trained model zip ``model``: the network of the
+    run.json beside it (a bare zip: ``network``, else the CNN) and its observation
+    (:func:`cdr.learn.evaluation.trained_agent`, which refuses other actions than
+    ``params.env.actions``). ValueError for an unknown network."""
+    from cdr.learn.evaluation import trained_agent
     from cdr.outputs.records import RunInfo
 
     trained = RunInfo.read(model.parent)
     kind = network or (trained.model if trained else "cnn")
     if kind not in PAPER_OBSERVATIONS:
         raise ValueError(f"the network must be one of {sorted(PAPER_OBSERVATIONS)}, got {kind!r}")
-    agent = load_model(model, kind)
-    actions = trained.actions if trained else "heading"
-    if actions != params.env.actions:
-        raise ValueError(
-            f"{model} was trained with env.actions {actions!r}, but the params set env.actions "
-            f"{params.env.actions!r}: time it with the params it was trained with"
-        )
-    return agent, (trained and trained.observation) or PAPER_OBSERVATIONS[kind]
+    agent, observation, _ = trained_agent(model, kind, params, "time")
+    return agent, observation
 
 
 def decision_record(

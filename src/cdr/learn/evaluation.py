@@ -533,6 +533,27 @@ def evaluation_jobs(
     return [EvaluationJob(scenarios, out, episodes_csv, trajectory)]
 
 
+def trained_agent(
+    model_path: str | Path, model: str, params: Params, verb: str = "evaluate"
+) -> tuple[Any, ObservationMode, RunInfo | None]:
+    """Return ``(agent, observation, run info)`` of the trained ``model`` zip at ``model_path``:
+    the observation it was trained on (the run.json beside it; a bare zip: the paper's for
+    ``model``). ValueError for a model trained with other actions than ``params.env.actions``
+    (its action numbers would mean others), which names ``verb``, what was asked of it."""
+    from cdr.agents import load_model
+
+    agent = load_model(model_path, model)
+    trained = RunInfo.read(Path(model_path).parent)
+    observation = (trained and trained.observation) or PAPER_OBSERVATIONS[model]
+    actions = trained.actions if trained else "heading"
+    if actions != params.env.actions:
+        raise ValueError(
+            f"{model_path} was trained with env.actions {actions!r}, but the params set "
+            f"env.actions {params.env.actions!r}: {verb} it with the params it was trained with"
+        )
+    return agent, observation, trained
+
+
 def evaluate_policy(
     policy: str,
     scenarios_path: str | Path,
@@ -551,7 +572,6 @@ def evaluate_policy(
     (what figure 6 and the GIFs draw). All are written atomically, so a failed run leaves no
     partial file.
     """
-    from cdr.agents import load_model
     from cdr.learn import tracking
     from cdr.sim.baselines import BASELINES, BASELINES_3D, BASELINES_ERRATUM, make_baseline
     from cdr.sim.scenarios_3d import load_scenario_set
@@ -576,17 +596,7 @@ def evaluate_policy(
     if limit is not None and limit < len(scenarios):
         scenarios = scenarios.head(limit)
     if policy in MODELS:
-        agent = load_model(model_path, policy)
-        trained = RunInfo.read(Path(model_path).parent)
-        # The observation the model was trained on (run.json); a bare model zip: the paper's.
-        observation = (trained and trained.observation) or PAPER_OBSERVATIONS[policy]
-        actions = trained.actions if trained else "heading"
-        if actions != params.env.actions:
-            raise ValueError(
-                f"{model_path} was trained with env.actions {actions!r}, but the params set "
-                f"env.actions {params.env.actions!r}: evaluate it with the params it was "
-                "trained with"
-            )
+        agent, observation, trained = trained_agent(model_path, policy, params, "evaluate")
     else:
         agent = make_baseline(policy, params.env.world, params.env.vertical, params.env.actions)
         # A baseline reads the traffic picture, not the observation: the cheapest mode the

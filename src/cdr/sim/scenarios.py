@@ -169,6 +169,25 @@ def nominal_relative_motion(s: ScenarioSet, world: WorldConfig) -> tuple[np.ndar
     return dx, dy, ivx - ovx, ivy - ovy, spawn, t1, t_nom
 
 
+def one_scenario_set(s: Scenario) -> ScenarioSet:
+    """Return ``s`` as a set of one (its intruders not marked aimed: a scenario does not hold
+    that)."""
+    return ScenarioSet(
+        own_x=np.array([s.own_x]),
+        own_y=np.array([s.own_y]),
+        own_heading_deg=np.array([s.own_heading_deg]),
+        own_speed=np.array([s.own_speed]),
+        target_x=np.array([s.target_x]),
+        target_y=np.array([s.target_y]),
+        intruder_x=s.intruder_x[None],
+        intruder_y=s.intruder_y[None],
+        intruder_heading_deg=s.intruder_heading_deg[None],
+        intruder_speed=s.intruder_speed[None],
+        intruder_spawn=s.intruder_spawn[None],
+        intruder_aimed=np.zeros((1, s.n_intruders), dtype=bool),
+    )
+
+
 def nominal_encounters(s: ScenarioSet, world: WorldConfig) -> NominalEncounters:
     """Return the exact encounter geometry of every intruder against the nominal route."""
     dx, dy, dvx, dvy, t0, t1, t_nom = nominal_relative_motion(s, world)

@@ -101,7 +101,9 @@ from cdr.sim.scenarios import (
     generate_scenarios,
     intruder_exit_step,
     load_scenarios,
+    nominal_encounters,
     nominal_flight,
+    one_scenario_set,
     read_columns,
     set_info,
     write_scenarios,
@@ -310,6 +312,21 @@ def nominal_first_los(
                 out[i] = float(t)
                 break
     return out
+
+
+def nominal_los(
+    given: Scenario | TrafficScenario, world: WorldConfig
+) -> tuple[NDArray[np.float64], TrafficTracks | None]:
+    """Return the step of each intruder's nominal loss of separation in a 2-D scenario (the
+    ownship flying its nominal route; ``inf``: none), as :class:`cdr.sim.env.ConflictEnv`
+    counts nominal conflicts, with the tracks it was found on: a traffic kind's scenario whose
+    intruders manoeuvre on its manoeuvred tracks (:func:`traffic_tracks`), any other on the
+    straight ones (``None``)."""
+    if isinstance(given, TrafficScenario) and given.manoeuvres:
+        tracks = traffic_tracks(given.horizontal, given.fields, given.config, world)
+        return nominal_first_los(given.horizontal, tracks, world), tracks
+    s = given.horizontal if isinstance(given, TrafficScenario) else given
+    return nominal_encounters(one_scenario_set(s), world).t_los[0], None
 
 
 # --------------------------------------------------------------------------------------------

@@ -47,9 +47,9 @@ from cdr.common.config import EnvConfig, WorldConfig, load_params
 from cdr.sim.baselines import MVPPolicy
 from cdr.sim.encounters import ENCOUNTER_CLASSES, classify_encounters, relative_angles
 from cdr.sim.env import Action, ConflictEnv, action_index
-from cdr.sim.scenarios import ScenarioSet, nominal_encounters
+from cdr.sim.scenarios import ScenarioSet
 from cdr.sim.scenarios_3d import load_scenario_set
-from cdr.sim.traffic import TrafficSet, nominal_first_los, traffic_tracks
+from cdr.sim.traffic import TrafficSet, nominal_los
 from cdr.study.ceiling import BASELINES_GROUP, STRAIGHT, Plan, load_plan, scenario_path
 
 #: The class of a scenario without a nominal conflict.
@@ -68,17 +68,11 @@ _EPISODE_COLUMNS = ("scenario_id", "success", *FAILURE_KINDS)
 
 def nominal_los_steps(scenarios: ScenarioSet | TrafficSet, world: WorldConfig) -> NDArray:
     """Return the step of each intruder's nominal loss of separation (``N x M``, ``inf`` for
-    none), as :class:`cdr.sim.env.ConflictEnv` counts nominal conflicts: on the straight tracks,
-    or for a traffic kind's scenario whose intruders manoeuvre, on the manoeuvred ones."""
-    if isinstance(scenarios, ScenarioSet):
-        return nominal_encounters(scenarios, world).t_los
-    out = nominal_encounters(scenarios.horizontal, world).t_los.copy()
-    for i in range(len(scenarios)):
-        s = scenarios[i]
-        if s.manoeuvres:
-            tracks = traffic_tracks(s.horizontal, s.fields, s.config, world)
-            out[i] = nominal_first_los(s.horizontal, tracks, world)
-    return out
+    none), as :class:`cdr.sim.env.ConflictEnv` counts nominal conflicts
+    (:func:`cdr.sim.traffic.nominal_los`: on the straight tracks, or for a traffic kind's
+    scenario whose intruders manoeuvre, on the manoeuvred ones)."""
+    rows = [nominal_los(scenarios[i], world)[0] for i in range(len(scenarios))]
+    return np.stack(rows) if rows else np.empty((0, scenarios.n_intruders))
 
 
 def first_detections(scenarios: ScenarioSet | TrafficSet, env: EnvConfig) -> pd.DataFrame:

@@ -42,8 +42,8 @@ from cdr.sim.scenarios import (
     ScenarioSet,
     generate_scenarios,
     intruder_exit_step,
-    nominal_encounters,
     nominal_flight,
+    one_scenario_set,
 )
 from cdr.sim.scenarios_3d import (
     Scenario3D,
@@ -51,7 +51,12 @@ from cdr.sim.scenarios_3d import (
     generate_scenarios_3d,
     nominal_conflicts_3d,
 )
-from cdr.sim.traffic import TrafficScenario, TrafficSet, nominal_first_los, observe, traffic_tracks
+from cdr.sim.traffic import (
+    TrafficScenario,
+    TrafficSet,
+    nominal_los,
+    observe,
+)
 
 #: Heading change of the turn actions, degrees (the paper's +-30 degrees).
 TURN_DEG = 30.0
@@ -592,15 +597,11 @@ class ConflictEnv(gym.Env):
         self._legs = None
         self._noise = None if kind is None else kind.config.noise
         self._noise_seed = 0 if kind is None else kind.fields.noise_seed
-        if kind is not None and kind.manoeuvres:
-            self._legs = traffic_tracks(s, kind.fields, kind.config, world)
-            self._exit = self._legs.exit
-            t_los = nominal_first_los(s, self._legs, world)
+        if self._vertical is None:
+            t_los, self._legs = nominal_los(given, world)
+            if self._legs is not None:
+                self._exit = self._legs.exit
             self._nominal_conflict, self._nominal_t_los = np.isfinite(t_los), t_los
-        elif self._vertical is None:
-            nominal = nominal_encounters(_as_set(s), world)
-            self._nominal_conflict = nominal.conflict[0]
-            self._nominal_t_los = nominal.t_los[0]
         else:
             self._vertical.reset(given, self._spawn)
             t_los = nominal_conflicts_3d(_as_set_3d(given), world, self.cfg.vertical)[0]
@@ -1110,26 +1111,9 @@ def _pct_over(actual: float, nominal: float) -> float:
 
 def _as_set_3d(s: Scenario3D) -> ScenarioSet3D:
     return ScenarioSet3D(
-        _as_set(s.horizontal),
+        one_scenario_set(s.horizontal),
         np.array([s.own_altitude_ft]),
         s.intruder_altitude_ft[None],
         s.intruder_vz_fpm[None],
         s.intruder_level_ft[None],
-    )
-
-
-def _as_set(s: Scenario) -> ScenarioSet:
-    return ScenarioSet(
-        own_x=np.array([s.own_x]),
-        own_y=np.array([s.own_y]),
-        own_heading_deg=np.array([s.own_heading_deg]),
-        own_speed=np.array([s.own_speed]),
-        target_x=np.array([s.target_x]),
-        target_y=np.array([s.target_y]),
-        intruder_x=s.intruder_x[None],
-        intruder_y=s.intruder_y[None],
-        intruder_heading_deg=s.intruder_heading_deg[None],
-        intruder_speed=s.intruder_speed[None],
-        intruder_spawn=s.intruder_spawn[None],
-        intruder_aimed=np.zeros((1, s.n_intruders), dtype=bool),
     )
