@@ -21,6 +21,7 @@ stages:
       - src/cdr/common/names.py
       - src/cdr/sim/__init__.py
       - src/cdr/sim/geometry.py
+      - src/cdr/sim/mvp.py
       - src/cdr/sim/scenarios.py
       - src/cdr/sim/scenarios_3d.py
       - src/cdr/sim/traffic.py
@@ -53,6 +54,7 @@ stages:
         - src/cdr/sim/baselines.py
         - src/cdr/sim/env
         - src/cdr/sim/geometry.py
+        - src/cdr/sim/mvp.py
         - src/cdr/sim/scenarios.py
         - src/cdr/sim/scenarios_3d.py
         - src/cdr/sim/traffic.py
@@ -125,6 +127,7 @@ stages:
       - src/cdr/sim/baselines.py
       - src/cdr/sim/env
       - src/cdr/sim/geometry.py
+      - src/cdr/sim/mvp.py
       - src/cdr/sim/scenarios.py
       - src/cdr/sim/scenarios_3d.py
       - src/cdr/sim/traffic.py
@@ -211,6 +214,7 @@ stages:
       - src/cdr/sim/baselines.py
       - src/cdr/sim/env
       - src/cdr/sim/geometry.py
+      - src/cdr/sim/mvp.py
       - src/cdr/sim/scenarios.py
       - src/cdr/sim/scenarios_3d.py
       - src/cdr/sim/traffic.py
@@ -264,6 +268,7 @@ stages:
         - src/cdr/sim/baselines.py
         - src/cdr/sim/env
         - src/cdr/sim/geometry.py
+        - src/cdr/sim/mvp.py
         - src/cdr/sim/scenarios.py
         - src/cdr/sim/scenarios_3d.py
         - src/cdr/sim/traffic.py
@@ -301,6 +306,7 @@ stages:
       - src/cdr/common/names.py
       - src/cdr/sim/__init__.py
       - src/cdr/sim/geometry.py
+      - src/cdr/sim/mvp.py
       - src/cdr/sim/scenarios.py
       - src/cdr/sim/scenarios_3d.py
       - src/cdr/sim/traffic.py
@@ -309,7 +315,11 @@ stages:
       - env.world
       - scenarios
       - generate.splits
-      - traffic
+      - traffic.out_dir
+      - traffic.kinds
+      - traffic.intruders
+      - traffic.manoeuvres
+      - traffic.noise
     outs:
       - data/scenarios_traffic
 
@@ -349,6 +359,7 @@ stages:
       - src/cdr/sim/baselines.py
       - src/cdr/sim/env
       - src/cdr/sim/geometry.py
+      - src/cdr/sim/mvp.py
       - src/cdr/sim/scenarios.py
       - src/cdr/sim/scenarios_3d.py
       - src/cdr/sim/traffic.py
@@ -363,6 +374,91 @@ stages:
     metrics:
       - reports/traffic/metrics/${item.kind}/${item.policy}:
           cache: false
+
+  # The third kind (cdr.sim.traffic, "Cooperative intruders"): every intruder resolves too, with
+  # MVP on the four heading actions, and returns to its route when clear. Its sets go to a folder
+  # of their own, so that the stages that read data/scenarios_traffic keep their inputs.
+  generate_cooperative:
+    cmd: cdr generate --cooperative --params params.yaml
+    deps:
+      - src/cdr/__init__.py
+      - src/cdr/cli/__init__.py
+      - src/cdr/cli/app.py
+      - src/cdr/cli/commands/__init__.py
+      - src/cdr/cli/commands/generate.py
+      - src/cdr/cli/common.py
+      - src/cdr/common/__init__.py
+      - src/cdr/common/atomic.py
+      - src/cdr/common/config.py
+      - src/cdr/common/names.py
+      - src/cdr/sim/__init__.py
+      - src/cdr/sim/geometry.py
+      - src/cdr/sim/mvp.py
+      - src/cdr/sim/scenarios.py
+      - src/cdr/sim/scenarios_3d.py
+      - src/cdr/sim/traffic.py
+      - src/cdr/sim/vertical.py
+    params:
+      - env.world
+      - scenarios
+      - generate.splits
+      - traffic.cooperative
+      - traffic.cooperative_out_dir
+      - traffic.intruders
+      - traffic.manoeuvres
+    outs:
+      - data/scenarios_cooperative
+
+  baselines_cooperative:
+    foreach: ${traffic.baselines}
+    do:
+      cmd: >-
+        cdr evaluate --policy ${item} --traffic cooperative
+        --all-tests reports/traffic/metrics/cooperative/${item}
+        --episodes-dir data/episodes_traffic/cooperative/${item} --params params.yaml
+      deps:
+        - data/scenarios_cooperative
+        - src/cdr/__init__.py
+        - src/cdr/agents/__init__.py
+        - src/cdr/agents/dqn.py
+        - src/cdr/agents/exploration.py
+        - src/cdr/agents/modules.py
+        - src/cdr/agents/networks.py
+        - src/cdr/agents/presets.py
+        - src/cdr/agents/replay.py
+        - src/cdr/cli/__init__.py
+        - src/cdr/cli/app.py
+        - src/cdr/cli/commands/__init__.py
+        - src/cdr/cli/commands/evaluate.py
+        - src/cdr/cli/common.py
+        - src/cdr/common/__init__.py
+        - src/cdr/common/atomic.py
+        - src/cdr/common/config.py
+        - src/cdr/common/names.py
+        - src/cdr/learn/__init__.py
+        - src/cdr/learn/evaluation.py
+        - src/cdr/learn/tracking.py
+        - src/cdr/outputs/__init__.py
+        - src/cdr/outputs/records.py
+        - src/cdr/sim/__init__.py
+        - src/cdr/sim/baselines.py
+        - src/cdr/sim/env
+        - src/cdr/sim/geometry.py
+        - src/cdr/sim/mvp.py
+        - src/cdr/sim/scenarios.py
+        - src/cdr/sim/scenarios_3d.py
+        - src/cdr/sim/traffic.py
+        - src/cdr/sim/vertical.py
+      params:
+        - env
+        - evaluate
+        - traffic.cooperative_out_dir
+        - traffic.intruders
+      outs:
+        - data/episodes_traffic/cooperative/${item}
+      metrics:
+        - reports/traffic/metrics/cooperative/${item}:
+            cache: false
 
   figures:
     cmd: cdr figures --params params.yaml
@@ -381,6 +477,7 @@ stages:
       - src/cdr/sim/__init__.py
       - src/cdr/sim/env
       - src/cdr/sim/geometry.py
+      - src/cdr/sim/mvp.py
       - src/cdr/sim/scenarios.py
       - src/cdr/sim/scenarios_3d.py
       - src/cdr/sim/traffic.py
@@ -417,6 +514,7 @@ stages:
       - src/cdr/outputs
       - src/cdr/sim/__init__.py
       - src/cdr/sim/geometry.py
+      - src/cdr/sim/mvp.py
       - src/cdr/sim/scenarios.py
       - src/cdr/sim/scenarios_3d.py
       - src/cdr/sim/traffic.py

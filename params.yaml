@@ -102,6 +102,12 @@ traffic:                      # traffic that does not fly straight (issue 25; cd
   noise:                      # on what the ownship sees (agents and baselines), 1 sigma
     adsb: {position_sigma_px: 0.2, track_sigma_deg: 1.0, speed_sigma_frac: 0.01}
     radar: {position_sigma_px: 2.0, track_sigma_deg: 5.0, speed_sigma_frac: 0.05}
+  cooperative:                # the third kind: every intruder resolves too, with MVP on the
+                              # four heading actions (cdr.sim.traffic, "Cooperative intruders")
+    turn_in_conflict: true    # mvp_turn's rule: a 30-degree turn for every detected conflict
+    margin_factor: 1.05       # BlueSky's resofach
+    erratum: false            # BlueSky's erratum factor (cdr.sim.mvp.mvp_velocity_change)
+  cooperative_out_dir: data/scenarios_cooperative  # its own folder: out_dir's readers stay put
 
 agent:                        # DQN hyperparameters: the `paper` preset (Table 1 where it has them)
   learning_rate: 0.025        # Table 1

@@ -37,6 +37,7 @@ stages:
         - ../src/cdr/sim/baselines.py
         - ../src/cdr/sim/env
         - ../src/cdr/sim/geometry.py
+        - ../src/cdr/sim/mvp.py
         - ../src/cdr/sim/scenarios.py
         - ../src/cdr/sim/scenarios_3d.py
         - ../src/cdr/sim/traffic.py
@@ -89,6 +90,7 @@ stages:
         - ../src/cdr/sim/baselines.py
         - ../src/cdr/sim/env
         - ../src/cdr/sim/geometry.py
+        - ../src/cdr/sim/mvp.py
         - ../src/cdr/sim/scenarios.py
         - ../src/cdr/sim/scenarios_3d.py
         - ../src/cdr/sim/traffic.py
@@ -134,6 +136,7 @@ stages:
       - ../src/cdr/sim/baselines.py
       - ../src/cdr/sim/env
       - ../src/cdr/sim/geometry.py
+      - ../src/cdr/sim/mvp.py
       - ../src/cdr/sim/scenarios.py
       - ../src/cdr/sim/scenarios_3d.py
       - ../src/cdr/sim/traffic.py
@@ -180,6 +183,7 @@ stages:
       - ../src/cdr/sim/baselines.py
       - ../src/cdr/sim/env
       - ../src/cdr/sim/geometry.py
+      - ../src/cdr/sim/mvp.py
       - ../src/cdr/sim/scenarios.py
       - ../src/cdr/sim/scenarios_3d.py
       - ../src/cdr/sim/traffic.py
@@ -224,6 +228,7 @@ stages:
       - ../src/cdr/sim/baselines.py
       - ../src/cdr/sim/env
       - ../src/cdr/sim/geometry.py
+      - ../src/cdr/sim/mvp.py
       - ../src/cdr/sim/scenarios.py
       - ../src/cdr/sim/scenarios_3d.py
       - ../src/cdr/sim/traffic.py
@@ -274,6 +279,7 @@ stages:
       - ../src/cdr/sim/baselines.py
       - ../src/cdr/sim/env
       - ../src/cdr/sim/geometry.py
+      - ../src/cdr/sim/mvp.py
       - ../src/cdr/sim/scenarios.py
       - ../src/cdr/sim/scenarios_3d.py
       - ../src/cdr/sim/traffic.py
@@ -324,6 +330,7 @@ stages:
       - ../src/cdr/sim/baselines.py
       - ../src/cdr/sim/env
       - ../src/cdr/sim/geometry.py
+      - ../src/cdr/sim/mvp.py
       - ../src/cdr/sim/scenarios.py
       - ../src/cdr/sim/scenarios_3d.py
       - ../src/cdr/sim/traffic.py

@@ -112,6 +112,11 @@ traffic:
       position_sigma_px: 2.0
       track_sigma_deg: 5.0
       speed_sigma_frac: 0.05
+  cooperative:
+    turn_in_conflict: true
+    margin_factor: 1.05
+    erratum: false
+  cooperative_out_dir: data/scenarios_cooperative
 agent:
   learning_rate: 0.025
   gamma: 0.95

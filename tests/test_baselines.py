@@ -12,13 +12,12 @@ from cdr.sim import geometry
 from cdr.sim.baselines import (
     BASELINES,
     BASELINES_ERRATUM,
-    HEAD_ON_FRACTION,
     DirectPolicy,
     MVPPolicy,
     make_baseline,
-    mvp_velocity_change,
 )
 from cdr.sim.env import Action, Traffic
+from cdr.sim.mvp import HEAD_ON_FRACTION, mvp_velocity_change
 
 WORLD = WorldConfig()  # R = 40 px, look-ahead 120 steps
 R_MARGIN = 1.05 * WORLD.separation_px  # 42 px

@@ -45,6 +45,16 @@ def test_a_measurement_that_lacks_its_deps_is_seen_before_anything_is_recorded()
     assert not golden._lacks_deps([{"changed outs": {"t.json": "not in cache"}}])
 
 
+def test_a_file_of_a_kind_of_stage_the_change_added_is_new_and_one_of_a_known_kind_differs():
+    before = {"data/a.parquet": "dvc.yaml:generate_traffic", "m/x.json": "dvc.yaml:baselines@mvp"}
+    # generate_cooperative and baselines_cooperative@mvp: kinds the earlier build never ran
+    assert golden.of_new_kind("dvc.yaml:generate_cooperative", before)
+    assert golden.of_new_kind("dvc.yaml:baselines_cooperative@mvp", before)
+    # a file that a known kind now writes, and did not before, is a difference
+    assert not golden.of_new_kind("dvc.yaml:baselines@planner", before)
+    assert not golden.of_new_kind("dvc.yaml:generate_traffic", before)
+
+
 def test_stages_of_the_root_pipeline_are_named_without_a_file():
     assert golden.stale({"report": CODE_CHANGED}, {"report"}) == ["report"]
 

@@ -410,10 +410,20 @@ def kind(stage: str) -> str:
     return stage.rsplit(":", 1)[-1].split("@")[0]
 
 
+def of_new_kind(stage: str, before: dict[str, str]) -> bool:
+    """Return whether ``stage`` (the owner of a file only the later build has) is of a kind
+    of stage that the earlier build's files ``before`` (file -> owner) have none of: a stage
+    the change added, which has no recorded result to renew (it is run, never recorded)."""
+    return kind(stage) not in {kind(owner) for owner in before.values()}
+
+
 def compare(before: Path, after: Path) -> tuple[int, int, list[tuple[str, str]]]:
     """Return (files compared, bytes compared, differences as (stage, what)) of two builds.
 
     The files are every output of the stages each build ran, listed from its own pipelines.
+    The files of a kind of stage that only the later build has (:func:`of_new_kind`: the
+    change added it) are listed, not counted as differences: no stage of that kind has a
+    result on record that the change could have moved.
     """
     old_owner, new_owner = stage_files(before), stage_files(after)
     n_files = n_bytes = 0
@@ -422,6 +432,9 @@ def compare(before: Path, after: Path) -> tuple[int, int, list[tuple[str, str]]]
         old, new = old_owner[part], new_owner[part]
         for name in sorted(old.keys() | new.keys()):
             stage = new.get(name) or old[name]
+            if name not in old and of_new_kind(stage, old):
+                log(f"new {part}/{name} (stage {stage}, a kind the change added)")
+                continue
             if name not in old or name not in new:
                 diffs.append((stage, f"{part}/{name}: only {'after' if name in new else 'before'}"))
                 continue

@@ -30,6 +30,7 @@ stages:
       - ../../src/cdr/common/names.py
       - ../../src/cdr/sim/__init__.py
       - ../../src/cdr/sim/geometry.py
+      - ../../src/cdr/sim/mvp.py
       - ../../src/cdr/sim/scenarios.py
       - ../../src/cdr/sim/scenarios_3d.py
       - ../../src/cdr/sim/traffic.py
@@ -77,6 +78,7 @@ stages:
         - ../../src/cdr/sim/baselines.py
         - ../../src/cdr/sim/env
         - ../../src/cdr/sim/geometry.py
+        - ../../src/cdr/sim/mvp.py
         - ../../src/cdr/sim/scenarios.py
         - ../../src/cdr/sim/scenarios_3d.py
         - ../../src/cdr/sim/traffic.py
@@ -145,6 +147,7 @@ stages:
         - ../../src/cdr/sim/baselines.py
         - ../../src/cdr/sim/env
         - ../../src/cdr/sim/geometry.py
+        - ../../src/cdr/sim/mvp.py
         - ../../src/cdr/sim/scenarios.py
         - ../../src/cdr/sim/scenarios_3d.py
         - ../../src/cdr/sim/traffic.py
@@ -198,6 +201,7 @@ stages:
         - ../../src/cdr/sim/baselines.py
         - ../../src/cdr/sim/env
         - ../../src/cdr/sim/geometry.py
+        - ../../src/cdr/sim/mvp.py
         - ../../src/cdr/sim/scenarios.py
         - ../../src/cdr/sim/scenarios_3d.py
         - ../../src/cdr/sim/traffic.py
@@ -253,6 +257,7 @@ stages:
         - ../../src/cdr/sim/baselines.py
         - ../../src/cdr/sim/env
         - ../../src/cdr/sim/geometry.py
+        - ../../src/cdr/sim/mvp.py
         - ../../src/cdr/sim/scenarios.py
         - ../../src/cdr/sim/scenarios_3d.py
         - ../../src/cdr/sim/traffic.py
@@ -299,6 +304,7 @@ stages:
       - ../../src/cdr/sim/encounters.py
       - ../../src/cdr/sim/env
       - ../../src/cdr/sim/geometry.py
+      - ../../src/cdr/sim/mvp.py
       - ../../src/cdr/sim/scenarios.py
       - ../../src/cdr/sim/scenarios_3d.py
       - ../../src/cdr/sim/traffic.py
@@ -350,6 +356,7 @@ stages:
       - ../../src/cdr/sim/baselines.py
       - ../../src/cdr/sim/env
       - ../../src/cdr/sim/geometry.py
+      - ../../src/cdr/sim/mvp.py
       - ../../src/cdr/sim/scenarios.py
       - ../../src/cdr/sim/scenarios_3d.py
       - ../../src/cdr/sim/traffic.py
@@ -388,6 +395,7 @@ stages:
       - ../../src/cdr/sim/encounters.py
       - ../../src/cdr/sim/env
       - ../../src/cdr/sim/geometry.py
+      - ../../src/cdr/sim/mvp.py
       - ../../src/cdr/sim/scenarios.py
       - ../../src/cdr/sim/scenarios_3d.py
       - ../../src/cdr/sim/traffic.py

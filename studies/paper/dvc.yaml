@@ -57,6 +57,7 @@ stages:
       - ../../src/cdr/sim/baselines.py
       - ../../src/cdr/sim/env
       - ../../src/cdr/sim/geometry.py
+      - ../../src/cdr/sim/mvp.py
       - ../../src/cdr/sim/scenarios.py
       - ../../src/cdr/sim/scenarios_3d.py
       - ../../src/cdr/sim/traffic.py
@@ -143,6 +144,7 @@ stages:
       - ../../src/cdr/sim/baselines.py
       - ../../src/cdr/sim/env
       - ../../src/cdr/sim/geometry.py
+      - ../../src/cdr/sim/mvp.py
       - ../../src/cdr/sim/scenarios.py
       - ../../src/cdr/sim/scenarios_3d.py
       - ../../src/cdr/sim/traffic.py
@@ -197,6 +199,7 @@ stages:
       - ../../src/cdr/sim/baselines.py
       - ../../src/cdr/sim/env
       - ../../src/cdr/sim/geometry.py
+      - ../../src/cdr/sim/mvp.py
       - ../../src/cdr/sim/scenarios.py
       - ../../src/cdr/sim/scenarios_3d.py
       - ../../src/cdr/sim/traffic.py
@@ -285,6 +288,7 @@ stages:
       - ../../src/cdr/sim/baselines.py
       - ../../src/cdr/sim/env
       - ../../src/cdr/sim/geometry.py
+      - ../../src/cdr/sim/mvp.py
       - ../../src/cdr/sim/scenarios.py
       - ../../src/cdr/sim/scenarios_3d.py
       - ../../src/cdr/sim/traffic.py
@@ -339,6 +343,7 @@ stages:
       - ../../src/cdr/sim/baselines.py
       - ../../src/cdr/sim/env
       - ../../src/cdr/sim/geometry.py
+      - ../../src/cdr/sim/mvp.py
       - ../../src/cdr/sim/scenarios.py
       - ../../src/cdr/sim/scenarios_3d.py
       - ../../src/cdr/sim/traffic.py
@@ -427,6 +432,7 @@ stages:
       - ../../src/cdr/sim/baselines.py
       - ../../src/cdr/sim/env
       - ../../src/cdr/sim/geometry.py
+      - ../../src/cdr/sim/mvp.py
       - ../../src/cdr/sim/scenarios.py
       - ../../src/cdr/sim/scenarios_3d.py
       - ../../src/cdr/sim/traffic.py
@@ -488,6 +494,7 @@ stages:
       - ../../src/cdr/sim/baselines.py
       - ../../src/cdr/sim/env
       - ../../src/cdr/sim/geometry.py
+      - ../../src/cdr/sim/mvp.py
       - ../../src/cdr/sim/scenarios.py
       - ../../src/cdr/sim/scenarios_3d.py
       - ../../src/cdr/sim/traffic.py
@@ -531,6 +538,7 @@ stages:
         - ../../src/cdr/sim/__init__.py
         - ../../src/cdr/sim/env
         - ../../src/cdr/sim/geometry.py
+        - ../../src/cdr/sim/mvp.py
         - ../../src/cdr/sim/scenarios.py
         - ../../src/cdr/sim/scenarios_3d.py
         - ../../src/cdr/sim/traffic.py
@@ -575,6 +583,7 @@ stages:
         - ../../src/cdr/outputs
         - ../../src/cdr/sim/__init__.py
         - ../../src/cdr/sim/geometry.py
+        - ../../src/cdr/sim/mvp.py
         - ../../src/cdr/sim/scenarios.py
         - ../../src/cdr/sim/scenarios_3d.py
         - ../../src/cdr/sim/traffic.py

@@ -45,6 +45,7 @@ stages:
         - ../../src/cdr/sim/baselines.py
         - ../../src/cdr/sim/env
         - ../../src/cdr/sim/geometry.py
+        - ../../src/cdr/sim/mvp.py
         - ../../src/cdr/sim/scenarios.py
         - ../../src/cdr/sim/scenarios_3d.py
         - ../../src/cdr/sim/traffic.py
@@ -133,6 +134,7 @@ stages:
         - ../../src/cdr/sim/baselines.py
         - ../../src/cdr/sim/env
         - ../../src/cdr/sim/geometry.py
+        - ../../src/cdr/sim/mvp.py
         - ../../src/cdr/sim/scenarios.py
         - ../../src/cdr/sim/scenarios_3d.py
         - ../../src/cdr/sim/traffic.py
@@ -178,6 +180,7 @@ stages:
       - ../../src/cdr/outputs
       - ../../src/cdr/sim/__init__.py
       - ../../src/cdr/sim/geometry.py
+      - ../../src/cdr/sim/mvp.py
       - ../../src/cdr/sim/scenarios.py
       - ../../src/cdr/sim/scenarios_3d.py
       - ../../src/cdr/sim/traffic.py

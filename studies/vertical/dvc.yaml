@@ -28,6 +28,7 @@ stages:
       - ../../src/cdr/common/names.py
       - ../../src/cdr/sim/__init__.py
       - ../../src/cdr/sim/geometry.py
+      - ../../src/cdr/sim/mvp.py
       - ../../src/cdr/sim/scenarios.py
       - ../../src/cdr/sim/scenarios_3d.py
       - ../../src/cdr/sim/traffic.py
@@ -75,6 +76,7 @@ stages:
         - ../../src/cdr/sim/baselines.py
         - ../../src/cdr/sim/env
         - ../../src/cdr/sim/geometry.py
+        - ../../src/cdr/sim/mvp.py
         - ../../src/cdr/sim/scenarios.py
         - ../../src/cdr/sim/scenarios_3d.py
         - ../../src/cdr/sim/traffic.py
@@ -141,6 +143,7 @@ stages:
         - ../../src/cdr/sim/baselines.py
         - ../../src/cdr/sim/env
         - ../../src/cdr/sim/geometry.py
+        - ../../src/cdr/sim/mvp.py
         - ../../src/cdr/sim/scenarios.py
         - ../../src/cdr/sim/scenarios_3d.py
         - ../../src/cdr/sim/traffic.py
@@ -194,6 +197,7 @@ stages:
         - ../../src/cdr/sim/baselines.py
         - ../../src/cdr/sim/env
         - ../../src/cdr/sim/geometry.py
+        - ../../src/cdr/sim/mvp.py
         - ../../src/cdr/sim/scenarios.py
         - ../../src/cdr/sim/scenarios_3d.py
         - ../../src/cdr/sim/traffic.py
@@ -233,6 +237,7 @@ stages:
       - ../../src/cdr/sim/baselines.py
       - ../../src/cdr/sim/env
       - ../../src/cdr/sim/geometry.py
+      - ../../src/cdr/sim/mvp.py
       - ../../src/cdr/sim/scenarios.py
       - ../../src/cdr/sim/scenarios_3d.py
       - ../../src/cdr/sim/traffic.py
@@ -274,6 +279,7 @@ stages:
       - ../../src/cdr/sim/baselines.py
       - ../../src/cdr/sim/env
       - ../../src/cdr/sim/geometry.py
+      - ../../src/cdr/sim/mvp.py
       - ../../src/cdr/sim/scenarios.py
       - ../../src/cdr/sim/scenarios_3d.py
       - ../../src/cdr/sim/traffic.py

@@ -496,9 +496,10 @@ class GenerateConfig(StrictModel):
         ]
 
 
-TrafficKind = Literal["straight", "manoeuvring", "adsb", "radar"]
-#: Traffic that does not fly straight, or is not seen exactly (issue 25; cdr.sim.traffic).
-TRAFFIC_KINDS: tuple[TrafficKind, ...] = ("straight", "manoeuvring", "adsb", "radar")
+TrafficKind = Literal["straight", "manoeuvring", "adsb", "radar", "cooperative"]
+#: Traffic that does not fly straight, or is not seen exactly, or resolves too (issue 25;
+#: cdr.sim.traffic).
+TRAFFIC_KINDS: tuple[TrafficKind, ...] = ("straight", "manoeuvring", "adsb", "radar", "cooperative")
 NOISY_TRAFFIC_KINDS: tuple[TrafficKind, ...] = ("adsb", "radar")
 
 
@@ -574,6 +575,23 @@ class NoiseLevels(StrictModel):
     )
 
 
+class CooperativeConfig(StrictModel):
+    """How the intruders of the kind ``cooperative`` resolve (cdr.sim.traffic's docstring,
+    "Cooperative intruders"): MVP on the four heading actions, as the ownship's baselines."""
+
+    turn_in_conflict: bool = Field(
+        True,
+        description="Answer every detected conflict with a 30-degree turn (mvp_turn's rule); "
+        "false: the nearest of the four headings to MVP's (mvp's).",
+    )
+    margin_factor: float = Field(
+        1.05, ge=1, description="MVP's margin: BlueSky's resofach (default 1.05)."
+    )
+    erratum: bool = Field(
+        False, description="BlueSky's erratum factor (cdr.sim.mvp.mvp_velocity_change)."
+    )
+
+
 class TrafficConfig(StrictModel):
     """One traffic kind and its parameters, as a traffic set stores them."""
 
@@ -581,6 +599,9 @@ class TrafficConfig(StrictModel):
     manoeuvres: ManoeuvreConfig = Field(default_factory=ManoeuvreConfig)
     noise: NoiseConfig | None = Field(
         None, description="What the ownship's picture is off by: the noisy kinds' only."
+    )
+    cooperative: CooperativeConfig | None = Field(
+        None, description="How the intruders resolve: the kind cooperative's only."
     )
 
     @model_validator(mode="after")
@@ -590,7 +611,23 @@ class TrafficConfig(StrictModel):
             raise ValueError(f"traffic kind {self.kind!r} is seen with noise: give its noise")
         if not noisy and self.noise is not None:
             raise ValueError(f"traffic kind {self.kind!r} is seen exactly: it takes no noise")
+        resolving = self.kind == "cooperative"
+        if resolving and self.cooperative is None:
+            raise ValueError("traffic kind 'cooperative' resolves: give its cooperative")
+        if not resolving and self.cooperative is not None:
+            raise ValueError(
+                f"traffic kind {self.kind!r} does not resolve: it takes no cooperative"
+            )
         return self
+
+    def stored(self) -> dict[str, Any]:
+        """Return the parameters as a set's metadata stores them: the JSON form, without
+        ``cooperative`` where it is None, so that a kind's sets keep the bytes they had before
+        the cooperative kind existed."""
+        data = self.model_dump(mode="json")
+        if data["cooperative"] is None:
+            del data["cooperative"]
+        return data
 
 
 class TrafficSetsConfig(StrictModel):
@@ -605,7 +642,9 @@ class TrafficSetsConfig(StrictModel):
         "data/scenarios_traffic", description="Where the sets go: <out_dir>/<kind>/test_<n>."
     )
     kinds: list[Literal["manoeuvring", "adsb", "radar"]] = Field(
-        ["manoeuvring", "adsb", "radar"], min_length=1, description="The kinds with test sets."
+        ["manoeuvring", "adsb", "radar"],
+        min_length=1,
+        description="The kinds with test sets in out_dir (cooperative has a folder of its own).",
     )
     intruders: list[PositiveInt] = Field(
         [1, 4, 8], min_length=1, description="Intruder counts of the kinds' test sets."
@@ -618,11 +657,30 @@ class TrafficSetsConfig(StrictModel):
     )
     manoeuvres: ManoeuvreConfig = Field(default_factory=ManoeuvreConfig)
     noise: NoiseLevels = Field(default_factory=NoiseLevels)
+    cooperative: CooperativeConfig = Field(default_factory=CooperativeConfig)
+    cooperative_out_dir: str = Field(
+        "data/scenarios_cooperative",
+        description="Where the kind cooperative's sets go (<dir>/cooperative/test_<n>): a "
+        "folder of their own, so that the stages that read out_dir's sets stay as they are.",
+    )
+
+    @property
+    def set_kinds(self) -> tuple[TrafficKind, ...]:
+        """Return every kind with test sets: ``kinds`` (in ``out_dir``) and ``cooperative``
+        (in ``cooperative_out_dir``)."""
+        return (*self.kinds, "cooperative")
+
+    def out_dir_of(self, kind: TrafficKind) -> str:
+        """Return the folder of ``kind``'s test sets."""
+        return self.cooperative_out_dir if kind == "cooperative" else self.out_dir
 
     def of_kind(self, kind: TrafficKind) -> TrafficConfig:
         """Return the parameters of ``kind`` as its sets store them."""
         noise = getattr(self.noise, kind) if kind in NOISY_TRAFFIC_KINDS else None
-        return TrafficConfig(kind=kind, manoeuvres=self.manoeuvres, noise=noise)
+        cooperative = self.cooperative if kind == "cooperative" else None
+        return TrafficConfig(
+            kind=kind, manoeuvres=self.manoeuvres, noise=noise, cooperative=cooperative
+        )
 
 
 class AgentConfig(StrictModel):
@@ -879,8 +937,8 @@ class TrainConfig(StrictModel):
     traffic: TrafficKind = Field(
         "straight",
         description="The traffic a run trains and validates in: straight (the study's), or a "
-        "traffic kind of params' traffic (manoeuvring, adsb, radar), its fields drawn on the "
-        "stored training and validation splits from each split's seed "
+        "traffic kind of params' traffic (manoeuvring, adsb, radar, cooperative), its fields "
+        "drawn on the stored training and validation splits from each split's seed "
         "(cdr.sim.traffic.draw_traffic; the ceiling ablation's manoeuvring and radar options).",
     )
     pretrain: PretrainConfig | None = Field(

@@ -35,7 +35,7 @@ PRESETS: tuple[PresetName, ...] = ("paper", "tuned", "best")
 #: The geometric baselines over the same actions (:mod:`cdr.sim.baselines`), in order.
 BASELINES = ("direct", "mvp", "mvp_turn", "planner")
 #: ``mvp`` and ``mvp_turn`` with BlueSky's erratum factor
-#: (:func:`cdr.sim.baselines.mvp_velocity_change`), flown where a params list names them. Kept
+#: (:func:`cdr.sim.mvp.mvp_velocity_change`), flown where a params list names them. Kept
 #: out of :data:`BASELINES`, which sets the order and the colours of the committed tables and
 #: figures, so that those stay as they are.
 BASELINES_ERRATUM = ("mvp_erratum", "mvp_turn_erratum")

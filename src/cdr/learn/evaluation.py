@@ -489,7 +489,8 @@ def evaluation_jobs(
     With ``all_tests`` (a folder), every test set of ``generate.test_intruders``: ``test_<k>``
     to ``all_tests/test_<k>.json``, its episodes to ``episodes_dir/test_<k>.csv`` and its
     showcase to ``trajectories_dir/test_<k>.json`` where those are given; with ``traffic`` (a
-    kind of ``params.traffic.kinds``) that kind's test sets of ``traffic.intruders`` instead.
+    kind of ``params.traffic.set_kinds``: ``traffic.kinds`` and ``cooperative``) that kind's
+    test sets of ``traffic.intruders`` instead.
     ValueError for a combination that mixes the two forms or lacks a path, and for a kind
     params do not have.
     """
@@ -499,10 +500,10 @@ def evaluation_jobs(
     if traffic is not None:
         if all_tests is None:
             raise ValueError("--traffic KIND goes with --all-tests DIR")
-        if traffic not in params.traffic.kinds:
+        if traffic not in params.traffic.set_kinds:
             raise ValueError(
-                f"unknown traffic kind {traffic!r}: params' traffic.kinds are "
-                f"{params.traffic.kinds}"
+                f"unknown traffic kind {traffic!r}: params' traffic has sets of "
+                f"{list(params.traffic.set_kinds)}"
             )
         if trajectories_dir is not None:
             raise ValueError(
@@ -519,7 +520,7 @@ def evaluation_jobs(
             EvaluationJob(
                 dataset_path(params.generate.out_dir, "test", k)
                 if traffic is None
-                else traffic_set_path(params.traffic.out_dir, traffic, k),
+                else traffic_set_path(params.traffic.out_dir_of(traffic), traffic, k),
                 all_tests / f"test_{k}.json",
                 episodes_dir / f"test_{k}.csv" if episodes_dir else None,
                 trajectories_dir / f"test_{k}.json" if trajectories_dir else None,

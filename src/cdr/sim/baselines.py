@@ -31,8 +31,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from cdr.common.config import ALTITUDE_ACTION_SETS, VerticalConfig, WorldConfig
 from cdr.common.names import BASELINES, BASELINES_ERRATUM
-from cdr.sim import geometry, vertical
+from cdr.sim import geometry, mvp, vertical
 from cdr.sim.env import TURN_DEG, Action, Traffic
+from cdr.sim.mvp import mvp_velocity_change
 
 #: The 3-D world's MVP variants (docs/vertical.md, Baselines): vertical resolution only, and
 #: the horizontal and vertical resolution together; ``mvp`` resolves horizontally there.
@@ -42,14 +43,6 @@ MVP_RESOLUTIONS = ("horizontal", "vertical", "both")
 #: Vertical MVP climbs or descends when the vertical-speed change it wants exceeds this share
 #: of the climb rate; a smaller change is too small for a level change to follow it.
 VERTICAL_SNAP_FRACTION = 1.0 / 3.0
-
-#: BlueSky treats a conflict as head-on when the distance at CPA is at most 10 m, against its
-#: default protected zone of 5 NM (9260 m); the same fraction of this world's separation minimum.
-HEAD_ON_FRACTION = 10.0 / 9260.0
-#: BlueSky divides by |tcpa| unguarded; at the closest point of a loss of separation that is a
-#: division by zero. A floor of one step keeps the change finite and pointing the same way
-#: (straight away from the intruder's closest point).
-MIN_TCPA_STEPS = 1.0
 
 
 class Baseline(Protocol):
@@ -68,96 +61,11 @@ class DirectPolicy:
         return Action.DIRECT
 
 
-def mvp_velocity_change(
-    dx: NDArray[np.float64],
-    dy: NDArray[np.float64],
-    dvx: NDArray[np.float64],
-    dvy: NDArray[np.float64],
-    separation: float,
-    margin_factor: float = 1.05,
-    erratum: bool = False,
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Return the ownship's MVP velocity change ``(dvx_own, dvy_own)`` for each intruder (px/step).
-
-    ``(dx, dy)`` is each intruder's position relative to the ownship and ``(dvx, dvy)`` its
-    velocity relative to the ownship (the :mod:`cdr.sim.geometry` convention). With the relative
-    position at the closest point of approach ``d_cpa = d + dv tcpa`` (intruder minus ownship),
-    MVP moves the predicted CPA radially out of the protected zone of radius
-    ``R_m = margin_factor * separation`` within the time left until it::
-
-        dv_mvp = (R_m - |d_cpa|) d_cpa / (|tcpa| |d_cpa|)
-
-    and the ownship's change is ``-dv_mvp``, away from the intruder's closest point. For a
-    head-on geometry (``|d_cpa| <= HEAD_ON_FRACTION * separation``) the direction of ``d_cpa`` is
-    undefined and, as in BlueSky, the line of sight rotated 90 degrees clockwise takes its place:
-    the ownship then turns counter-clockwise (left).
-
-    ``erratum`` (off by default: the study's MVP, which the committed results were flown with)
-    applies the correction of BlueSky's ``MVP.MVP`` in ``bluesky/traffic/asas/mvp.py`` (its form
-    since October 2019; TUDelft-CNS-ATM/bluesky commits b0b409f and 856ffb9). Pushing the CPA
-    to ``R_m`` at the old tcpa does not keep the intruder out of the margin zone: the new
-    relative track runs from the current position through that point, so it cuts into the
-    circle of radius ``R_m`` (in the hand case of ``tests/test_baselines.py`` the new miss
-    distance is 77.6 px against ``R_m`` = 80). The relative track has to turn by the angle
-    between the old track and the tangent to the circle, both seen from the intruder's current
-    distance ``D = |d|``, and the CPA point is pushed to ``R_m / e`` instead::
-
-        e = cos(arcsin(R_m / D) - arcsin(|d_cpa| / D))
-        dv_mvp = (R_m / e - |d_cpa|) d_cpa / (|tcpa| |d_cpa|)
-
-    which makes the new relative track tangent to the margin circle (its miss distance is
-    ``R_m``). As in BlueSky it applies only where ``R_m < D`` and ``|d_cpa| < D`` (an intruder
-    outside the margin zone, whose arcsines exist); elsewhere the plain change stands. In a
-    head-on geometry BlueSky has by then replaced ``|d_cpa|`` by its head-on floor (10 m, here
-    ``HEAD_ON_FRACTION * separation``), and so does this function, in ``e`` and in the
-    intrusion. ``e`` tends to 0 as the turn it needs nears 90 degrees (a near head-on intruder
-    just outside ``R_m``): the change then grows without bound, as in BlueSky.
-    """
-    tcpa, dcpa = geometry.cpa(dx, dy, dvx, dvy)
-    cx, cy = dx + dvx * tcpa, dy + dvy * tcpa
-    dist = np.hypot(dx, dy)
-    head_on = dcpa <= HEAD_ON_FRACTION * separation
-    safe_dcpa = np.where(head_on, 1.0, dcpa)
-    safe_dist = np.where(dist > 0.0, dist, 1.0)
-    ux = np.where(head_on, dy / safe_dist, cx / safe_dcpa)
-    uy = np.where(head_on, -dx / safe_dist, cy / safe_dcpa)
-    intrusion = margin_factor * separation - dcpa
-    if erratum:
-        intrusion = _erratum_intrusion(intrusion, dcpa, dist, head_on, separation, margin_factor)
-    scale = intrusion / np.maximum(np.abs(tcpa), MIN_TCPA_STEPS)
-    return -scale * ux, -scale * uy
-
-
-def _erratum_intrusion(
-    intrusion: NDArray[np.float64],
-    dcpa: NDArray[np.float64],
-    dist: NDArray[np.float64],
-    head_on: NDArray[np.bool_],
-    separation: float,
-    margin_factor: float,
-) -> NDArray[np.float64]:
-    """Return MVP's intrusion with BlueSky's erratum, ``R_m / e - |d_cpa|`` where it applies and
-    the plain ``intrusion`` elsewhere (:func:`mvp_velocity_change`)."""
-    r_m = margin_factor * separation
-    # BlueSky's head-on guard has already floored |d_cpa| when the erratum reads it.
-    d_h = np.where(head_on, HEAD_ON_FRACTION * separation, dcpa)
-    outside = (r_m < dist) & (d_h < dist)
-    safe_dist = np.where(outside, dist, 1.0)
-    tangent = np.arcsin(np.where(outside, r_m / safe_dist, 0.0))
-    track = np.arcsin(np.where(outside, d_h / safe_dist, 0.0))
-    return np.where(outside, r_m / np.cos(tangent - track) - d_h, intrusion)
-
-
 def _bearing_deg(traffic: Traffic) -> float:
     """Return the bearing from the ownship to its target, degrees (DIRECT's heading)."""
     return float(
         np.degrees(np.arctan2(traffic.target_y - traffic.own_y, traffic.target_x - traffic.own_x))
     )
-
-
-def _angle_between_deg(a: NDArray[np.float64], b: float) -> NDArray[np.float64]:
-    """Return the absolute angle between headings ``a`` and ``b`` in degrees (0 to 180)."""
-    return np.abs((np.asarray(a) - b + 180.0) % 360.0 - 180.0)
 
 
 class MVPPolicy:
@@ -183,10 +91,10 @@ class MVPPolicy:
     back into the conflict it has just left.
 
     Deviations from BlueSky: the speed is fixed, so only the heading of the resolution velocity
-    is used; |tcpa| is floored at :data:`MIN_TCPA_STEPS`; and by default BlueSky's "erratum"
-    factor, which enlarges the change for an intruder still outside the margin zone so that the
-    new relative track is tangent to it (:func:`mvp_velocity_change`), is not applied: the
-    study's MVP, which its committed results were flown with. ``erratum=True`` applies it, as
+    is used; |tcpa| is floored at :data:`cdr.sim.mvp.MIN_TCPA_STEPS`; and by default BlueSky's
+    "erratum" factor, which enlarges the change for an intruder still outside the margin zone so
+    that the new relative track is tangent to it (:func:`mvp_velocity_change`), is not applied:
+    the study's MVP, which its committed results were flown with. ``erratum=True`` applies it, as
     BlueSky does (``make_baseline``'s ``mvp_erratum`` and ``mvp_turn_erratum``). It lengthens
     the change without turning it, so with one intruder it can only make a turn of a heading
     that nearest snapping kept: it does so in about 1% of random single-intruder conflicts,
@@ -231,13 +139,17 @@ class MVPPolicy:
 
         With ``k`` headings the arrays are ``k x m`` (one row per heading, ``m`` active intruders).
         """
-        hx, hy = geometry.heading_vector(np.asarray(heading_deg, dtype=np.float64)[..., None])
         on = traffic.intruder_active
-        dx = traffic.intruder_x[on] - traffic.own_x
-        dy = traffic.intruder_y[on] - traffic.own_y
-        dvx = traffic.intruder_vx[on] - traffic.own_speed * hx
-        dvy = traffic.intruder_vy[on] - traffic.own_speed * hy
-        return np.broadcast_to(dx, dvx.shape), np.broadcast_to(dy, dvy.shape), dvx, dvy
+        return mvp.relative_tracks(
+            traffic.own_x,
+            traffic.own_y,
+            traffic.own_speed,
+            heading_deg,
+            traffic.intruder_x[on],
+            traffic.intruder_y[on],
+            traffic.intruder_vx[on],
+            traffic.intruder_vy[on],
+        )
 
     def conflicts(self, traffic: Traffic, heading_deg: ArrayLike) -> NDArray[np.bool_]:
         """Return, per heading and active intruder, whether that heading leads to a conflict."""
@@ -250,14 +162,15 @@ class MVPPolicy:
         self, traffic: Traffic, rel: tuple[NDArray[np.float64], ...], conflict: NDArray[np.bool_]
     ) -> float:
         """Return the MVP resolution heading (degrees) for the conflicts on the current heading."""
-        dx, dy, dvx, dvy = (a[conflict] for a in rel)
-        own_dvx, own_dvy = mvp_velocity_change(
-            dx, dy, dvx, dvy, self.world.separation_px, self.margin_factor, self.erratum
+        return mvp.resolution_heading_deg(
+            traffic.own_heading_deg,
+            traffic.own_speed,
+            rel,
+            conflict,
+            self.world.separation_px,
+            self.margin_factor,
+            self.erratum,
         )
-        hx, hy = geometry.heading_vector(traffic.own_heading_deg)
-        vx = traffic.own_speed * hx + own_dvx.sum()
-        vy = traffic.own_speed * hy + own_dvy.sum()
-        return float(np.degrees(np.arctan2(vy, vx)) % 360.0)
 
     def resolution_heading(self, traffic: Traffic) -> float | None:
         """Return the MVP resolution heading in degrees, or ``None`` without a conflict."""
@@ -266,29 +179,38 @@ class MVPPolicy:
         return self._resolution(traffic, rel, conflict) if conflict.any() else None
 
     def act(self, traffic: Traffic) -> Action:
-        """Return the action nearest to the MVP resolution, or the resume action."""
+        """Return the action nearest to the MVP resolution, or the resume action
+        (:func:`cdr.sim.mvp.choose_heading`, which the cooperative intruders fly too)."""
         if traffic.own_altitude_ft is not None:
             return self._act_3d(traffic)
-        heading, bearing = traffic.own_heading_deg, _bearing_deg(traffic)
-        # One detection for both headings: row 0 the current one, row 1 the one to the target.
-        rel = self._relative(traffic, [heading, bearing])
-        conflict = geometry.in_conflict(*rel, self.world.separation_px, self.world.lookahead_steps)
-        if not conflict[0].any():
-            return Action.KEEP if conflict[1].any() else Action.DIRECT
-        wanted = self._resolution(traffic, tuple(a[0] for a in rel), conflict[0])
-        return self._nearest_heading_action(heading, bearing, wanted)
+        on = traffic.intruder_active
+        return Action(
+            mvp.choose_heading(
+                traffic.own_x,
+                traffic.own_y,
+                traffic.own_heading_deg,
+                traffic.own_speed,
+                _bearing_deg(traffic),
+                traffic.intruder_x[on],
+                traffic.intruder_y[on],
+                traffic.intruder_vx[on],
+                traffic.intruder_vy[on],
+                self.world.separation_px,
+                self.world.lookahead_steps,
+                TURN_DEG,
+                self.margin_factor,
+                self.turn_in_conflict,
+                self.erratum,
+            )
+        )
 
     def _nearest_heading_action(self, heading: float, bearing: float, wanted: float) -> Action:
         """Return the heading action nearest to the ``wanted`` heading (degrees): a turn only
         where :attr:`turn_in_conflict` says so. Ties go to the first, in the order KEEP, LEFT,
         RIGHT, DIRECT."""
-        if self.turn_in_conflict:
-            actions = (Action.LEFT, Action.RIGHT)
-            options = np.array([heading + TURN_DEG, heading - TURN_DEG])
-        else:
-            actions = (Action.KEEP, Action.LEFT, Action.RIGHT, Action.DIRECT)
-            options = np.array([heading, heading + TURN_DEG, heading - TURN_DEG, bearing])
-        return actions[int(np.argmin(_angle_between_deg(options, wanted)))]
+        return Action(
+            mvp.nearest_heading(heading, bearing, wanted, TURN_DEG, self.turn_in_conflict)
+        )
 
     def _first_losses(
         self, traffic: Traffic, rel: tuple[np.ndarray, ...], own_vz: float, own_level: float

@@ -10,6 +10,8 @@ kind          what differs from ``straight``
 manoeuvring   a share of the intruders turns or changes speed once, at a bounded rate
 adsb          every intruder is seen with ADS-B-like noise on position, track and speed
 radar         every intruder is seen with radar-like noise (a few px, a few degrees)
+cooperative   every intruder resolves too: MVP on the four heading actions, against every other
+              aircraft, back to its route when clear
 ============  =================================================================================
 
 The scale is docs/vertical.md's: **8 px per NM** (the 40 px separation minimum as BlueSky's
@@ -55,6 +57,37 @@ radar         2 px (0.25 NM, 463 m)       5 deg        5%          this study's 
                                                                     secondary radar's tracker
 ============  ==========================  ===========  ==========  ===============================
 
+Cooperative intruders (:class:`cdr.common.config.CooperativeConfig`)
+--------------------------------------------------------------------
+The classic case in which both aircraft of a conflict resolve, for every aircraft: each
+intruder flies MVP (:func:`cdr.sim.mvp.choose_heading`, the function the ownship's ``mvp`` and
+``mvp_turn`` baselines fly) on the ownship's four heading actions, relative to its own heading
+and route, as :class:`CooperativeTraffic` says:
+
+* **When.** At each of the ownship's decisions (every ``env.decision_steps`` steps), every
+  intruder on the canvas decides at the same instant as the ownship, from the same state: it
+  sees every other aircraft (the ownship and the other intruders on the canvas) exactly, at its
+  current position and velocity, the ownship's being the one it flew in the decision just ended
+  (it does not know what the ownship is about to do, nor the ownship what it will do).
+* **What.** MVP's detection over ``world.lookahead_steps`` and its resolution heading, snapped
+  as ``mvp_turn`` snaps it (``turn_in_conflict: true``, the default: a 30-degree turn for every
+  detected conflict; ``false``: the nearest of the four headings, as ``mvp``), with BlueSky's
+  margin ``margin_factor`` (1.05) and, where ``erratum`` says so, its erratum factor. A turn is
+  instantaneous, as the ownship's is, so that every track stays piecewise straight with its
+  bends at decisions, and the environment's exact geometry holds on every leg.
+* **Its route.** An intruder's route is its straight track across the canvas, and its target
+  the point where that track leaves it. Clear of conflict, it flies ``DIRECT`` to that point
+  when that heading is conflict-free (else it keeps its heading): MVP's resume rule, as the
+  ownship's. Its speed never changes.
+* **Nominal conflicts** are those of the straight tracks (the scenario as generated), so a
+  cooperative set's episodes are classed, and their CRR counted, as the straight test set's.
+
+Nothing is drawn: a cooperative episode depends only on its scenario and on what the ownship
+does. The sets store no field of their own (the manoeuvre fields are those of no manoeuvre).
+They go to a folder of their own, ``traffic.cooperative_out_dir``
+(``data/scenarios_cooperative/cooperative/``), so that the stages that read
+``data/scenarios_traffic`` keep their inputs.
+
 Sets
 ----
 A traffic set is a 2-D set drawn by the paper's generator from the same seed, byte for byte
@@ -92,7 +125,7 @@ from cdr.common.config import (
     TrafficConfig,
     WorldConfig,
 )
-from cdr.sim import geometry
+from cdr.sim import geometry, mvp
 from cdr.sim.scenarios import (
     Scenario,
     ScenarioFileError,
@@ -364,6 +397,109 @@ def observe(
 
 
 # --------------------------------------------------------------------------------------------
+# Cooperative intruders
+# --------------------------------------------------------------------------------------------
+
+#: Heading changes smaller than this (rad) make no new leg: ``DIRECT`` on the route itself.
+_HEADING_TOL_RAD = 1e-6
+
+
+class CooperativeTraffic:
+    """The intruders of one scenario of the kind ``cooperative``, resolving as they fly (the
+    module docstring, "Cooperative intruders").
+
+    :attr:`tracks` starts as the straight tracks; :meth:`decide`, called at each of the
+    ownship's decisions, lets every intruder on the canvas choose its heading and returns the
+    tracks with a new leg from then for each intruder that turned. ``turn_deg`` is the heading
+    actions' turn (the environment's ``TURN_DEG``, which this module, below it, cannot import).
+    """
+
+    def __init__(
+        self, s: Scenario, config: TrafficConfig, world: WorldConfig, turn_deg: float
+    ) -> None:
+        if config.cooperative is None:
+            raise ValueError(
+                f"traffic kind {config.kind!r} does not resolve: CooperativeTraffic flies the "
+                "kind 'cooperative'"
+            )
+        self._rule = config.cooperative
+        self._world = world
+        self._turn_deg = float(turn_deg)
+        self.tracks = traffic_tracks(s, None, config, world)
+        self._legs = [list(legs) for legs in self.tracks.legs]
+        self._exit = self.tracks.exit.copy()
+        self._speed = [float(v) for v in s.intruder_speed]
+        #: Each intruder's route target: where its straight track leaves the canvas.
+        self.route_end = [
+            (leg.x0 + leg.vx * gone, leg.y0 + leg.vy * gone)
+            for (leg,), gone in zip(
+                self._legs,
+                np.where(np.isfinite(self._exit), self._exit, self.tracks.spawn + 1e6).tolist(),
+                strict=True,
+            )
+        ]
+        #: The heading changes the intruders have made in the episode so far.
+        self.heading_changes = 0
+
+    def decide(
+        self, t: float, own_x: float, own_y: float, own_vx: float, own_vy: float
+    ) -> TrafficTracks:
+        """Let every intruder on the canvas at step ``t`` choose its heading, the ownship at
+        ``(own_x, own_y)`` flying ``(own_vx, own_vy)``; return the tracks from then."""
+        xs, ys, active = self.tracks.positions(t)
+        vxs, vys = self.tracks.velocities(t)
+        # Everyone's picture: index 0 the ownship, 1 + j intruder j.
+        x = np.array([own_x, *xs])
+        y = np.array([own_y, *ys])
+        vx = np.concatenate([[own_vx], vxs])
+        vy = np.concatenate([[own_vy], vys])
+        seen = np.array([True, *active])
+        w, rule, turn = self._world, self._rule, self._turn_deg
+        turned = []
+        for j in (j for j, on in enumerate(active) if on):
+            others = seen.copy()
+            others[1 + j] = False
+            heading = math.degrees(math.atan2(vys[j], vxs[j]))
+            ex, ey = self.route_end[j]
+            bearing = math.degrees(math.atan2(ey - ys[j], ex - xs[j]))
+            choice = mvp.choose_heading(
+                xs[j],
+                ys[j],
+                heading,
+                self._speed[j],
+                bearing,
+                x[others],
+                y[others],
+                vx[others],
+                vy[others],
+                w.separation_px,
+                w.lookahead_steps,
+                turn,
+                rule.margin_factor,
+                rule.turn_in_conflict,
+                rule.erratum,
+            )
+            new = {mvp.KEEP: heading, mvp.LEFT: heading + turn, mvp.RIGHT: heading - turn}.get(
+                choice, bearing
+            )
+            if abs((math.radians(new - heading) + math.pi) % (2 * math.pi) - math.pi) > (
+                _HEADING_TOL_RAD
+            ):
+                turned.append((j, new))
+        for j, new in turned:
+            hx, hy = geometry.heading_vector(new)
+            nvx, nvy = float(hx) * self._speed[j], float(hy) * self._speed[j]
+            self._legs[j].append(Leg(t, xs[j] - nvx * t, ys[j] - nvy * t, nvx, nvy))
+            self._exit[j] = _exit_step(self._legs[j], float(self.tracks.spawn[j]), w)
+        if turned:
+            self.heading_changes += len(turned)
+            self.tracks = TrafficTracks(
+                tuple(tuple(legs) for legs in self._legs), self.tracks.spawn, self._exit.copy()
+            )
+        return self.tracks
+
+
+# --------------------------------------------------------------------------------------------
 # Sets: generator and Parquet storage
 # --------------------------------------------------------------------------------------------
 
@@ -526,7 +662,7 @@ def write_traffic_set(s: TrafficSet, path: str | Path, info: dict | None = None)
         )
         meta = dict(table.schema.metadata or {})
         meta[_META_TRAFFIC] = json.dumps(
-            {"version": TRAFFIC_SCHEMA_VERSION, "config": s.config.model_dump(mode="json")},
+            {"version": TRAFFIC_SCHEMA_VERSION, "config": s.config.stored()},
             sort_keys=True,
         ).encode()
         pq.write_table(table.replace_schema_metadata(meta), tmp, compression="zstd")
@@ -600,6 +736,7 @@ def load_traffic_set(path: str | Path, world: WorldConfig | None = None) -> Traf
 
 
 __all__ = [
+    "CooperativeTraffic",
     "Leg",
     "TrafficFields",
     "TrafficScenario",

@@ -28,11 +28,20 @@ def generate(
             help="Write the test sets of params' traffic kinds instead (cdr.sim.traffic).",
         ),
     ] = False,
+    cooperative: Annotated[
+        bool,
+        typer.Option(
+            "--cooperative",
+            help="Write the test sets of the traffic kind cooperative instead, in params' "
+            "traffic.cooperative_out_dir (cdr.sim.traffic).",
+        ),
+    ] = False,
 ) -> None:
     """Generate scenario datasets as Parquet: one set (--out), or all train/val/test sets.
 
     In a 3-D world (params' env.vertical) the sets are 3-D (docs/vertical.md); with --traffic,
-    the traffic kinds' test sets are written instead (docs/traffic.md).
+    the traffic kinds' test sets are written instead, and with --cooperative the cooperative
+    kind's, in a folder of their own (docs/traffic.md).
     """
     import numpy as np
 
@@ -41,10 +50,13 @@ def generate(
 
     p = load(params)
     world, gen = p.env.world, p.scenarios
-    if traffic:
+    if traffic and cooperative:
+        fail("--traffic and --cooperative write different sets: give one of them")
+    if traffic or cooperative:
+        flag = "--traffic" if traffic else "--cooperative"
         if any(v is not None for v in (intruders, count, seed, out)):
-            fail("--traffic writes every set of params' traffic: it takes no --out/--intruders")
-        _generate_traffic(p)
+            fail(f"{flag} writes every set of params' traffic: it takes no --out/--intruders")
+        _generate_traffic(p, ["cooperative"] if cooperative else p.traffic.kinds)
         return
     if out is not None:
         if intruders is None or count is None or seed is None:
@@ -83,15 +95,16 @@ def generate(
         )
 
 
-def _generate_traffic(p) -> None:
-    """Write every traffic kind's test sets (params' traffic), each from the test split's seed."""
+def _generate_traffic(p, kinds: list[str]) -> None:
+    """Write the test sets of the traffic ``kinds`` (params' traffic), each from the test
+    split's seed, in each kind's folder."""
     from cdr.sim.scenarios import split_seed
     from cdr.sim.traffic import generate_traffic_set, traffic_set_path
 
     test = p.generate.splits["test"]
-    for kind in p.traffic.kinds:
+    for kind in kinds:
         for n in p.traffic.intruders:
-            path = traffic_set_path(p.traffic.out_dir, kind, n)
+            path = traffic_set_path(p.traffic.out_dir_of(kind), kind, n)
             seed = split_seed(test.seed, n)
             try:
                 written, s = generate_traffic_set(
@@ -100,7 +113,11 @@ def _generate_traffic(p) -> None:
             except ValueError as err:
                 fail(str(err))
             moved = ((s.intruder_turn_deg != 0) | (s.intruder_speed_factor != 1)).mean()
+            what = (
+                "every intruder resolves with MVP"
+                if kind == "cooperative"
+                else f"{moved:.1%} of the intruders manoeuvre"
+            )
             typer.echo(
-                f"{written}: {test.count} scenarios, {n} intruder(s), seed {seed}, {kind}: "
-                f"{moved:.1%} of the intruders manoeuvre"
+                f"{written}: {test.count} scenarios, {n} intruder(s), seed {seed}, {kind}: {what}"
             )

@@ -52,6 +52,7 @@ from cdr.sim.scenarios_3d import (
     nominal_conflicts_3d,
 )
 from cdr.sim.traffic import (
+    CooperativeTraffic,
     TrafficScenario,
     TrafficSet,
     nominal_los,
@@ -505,6 +506,7 @@ class ConflictEnv(gym.Env):
         self._pool_next = 0
         self.scenario: Scenario | Scenario3D | TrafficScenario | None = None
         self._legs = None
+        self._cooperative: CooperativeTraffic | None = None
 
     def _check_dimensions(
         self,
@@ -597,8 +599,17 @@ class ConflictEnv(gym.Env):
         self._legs = None
         self._noise = None if kind is None else kind.config.noise
         self._noise_seed = 0 if kind is None else kind.fields.noise_seed
+        # Cooperative intruders decide at every decision; their nominal conflicts are the
+        # straight tracks' (nominal_los finds no manoeuvre in their fields).
+        self._cooperative = (
+            None
+            if kind is None or kind.config.cooperative is None
+            else CooperativeTraffic(s, kind.config, world, TURN_DEG)
+        )
         if self._vertical is None:
             t_los, self._legs = nominal_los(given, world)
+            if self._cooperative is not None:
+                self._legs = self._cooperative.tracks
             if self._legs is not None:
                 self._exit = self._legs.exit
             self._nominal_conflict, self._nominal_t_los = np.isfinite(t_los), t_los
@@ -754,6 +765,12 @@ class ConflictEnv(gym.Env):
 
     def step(self, action: int) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         self._require_reset("step")
+        if self._cooperative is not None:  # they see the ownship as it flew until now
+            own_vx, own_vy = (
+                self._speed * math.cos(self._heading),
+                self._speed * math.sin(self._heading),
+            )
+            self._legs = self._cooperative.decide(self._t, self._x, self._y, own_vx, own_vy)
         vx, vy = self._apply_action(action)
         x, y = self._x, self._y
         events = self._decision_events(vx, vy)
