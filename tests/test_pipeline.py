@@ -152,9 +152,11 @@ def test_mlflow_holds_every_run(reproduced: Path):
         assert all("dvc.stage" in r.data.tags for r in train)
         evaluate = client.search_runs([client.get_experiment_by_name("evaluate").experiment_id])
         # One MLflow run per (policy, test set): 4 trained runs and 4 baselines, 2 test sets;
-        # and each traffic kind's baselines, one per test set of that kind.
+        # and each traffic kind's baselines (traffic.kinds' and the cooperative kind's), one per
+        # test set of that kind.
         traffic = yaml.safe_load((reproduced / "params.yaml").read_text())["traffic"]
-        flown = len(traffic["kinds"]) * len(traffic["baselines"]) * len(traffic["intruders"])
+        kinds = len(traffic["kinds"]) + 1
+        flown = kinds * len(traffic["baselines"]) * len(traffic["intruders"])
         assert len(evaluate) == 4 * 2 + 4 * 2 + flown
         tune_runs = client.search_runs([client.get_experiment_by_name("tune").experiment_id])
         parents = [r for r in tune_runs if "mlflow.parentRunId" not in r.data.tags]

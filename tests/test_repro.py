@@ -81,10 +81,10 @@ def test_the_cluster_run_used_both_nodes_and_reported_each_stage(on_cluster):
     repo, _, output = on_cluster
     table = output[output.index("\nstage ") :]
     rows = [line.split() for line in table.splitlines()[2:] if line.strip() and "(" not in line]
-    # Every stage of the tiny pipeline, as its lock records them (19: the default pipeline's 17
-    # and the traffic kind's two).
+    # Every stage of the tiny pipeline, as its lock records them (21: the default pipeline's 17,
+    # the traffic kind's two and the cooperative kind's two).
     n = len(yaml.safe_load((repo / "dvc.lock").read_text())["stages"])
-    assert n == 19
+    assert n == 21
     assert len(rows) == n and all(r[-1] == "done" for r in rows), table
     assert len({r[1] for r in rows}) == 2, table  # stage, node, wall, result
     assert f"{n}/{n} done" in output
