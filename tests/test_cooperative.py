@@ -17,7 +17,7 @@ from test_env import HEAD_ON, scenario
 from test_env_traffic import _brute_min_separation, _fly
 
 from cdr.common.config import CooperativeConfig, TrafficConfig, TrafficSetsConfig, WorldConfig
-from cdr.sim import geometry
+from cdr.sim import geometry, mvp
 from cdr.sim.baselines import MVPPolicy, make_baseline
 from cdr.sim.env import TURN_DEG, Action, Traffic
 from cdr.sim.env.conflict_env import ConflictEnv
@@ -92,13 +92,16 @@ def test_a_head_on_intruder_resolves_and_returns_to_its_route():
 
 
 def test_an_intruder_never_in_conflict_flies_the_straight_episode_bit_for_bit():
-    far = (790.0, 590.0, 45.0, 2.5, 0)
+    # Along the canvas's top edge, on the canvas for 316 steps: the ownship's wiggles below keep
+    # its heading within 30 degrees of east, never within 130 px of the intruder's line.
+    far = (10.0, 580.0, 0.0, 2.5, 0)
     s = scenario(intruders=(far,))
     env = ConflictEnv(n_intruders=1, observation="positions")
     actions = [0, 1, 0, 2, 3] * 20
     a, ma, _ = _fly(env, s, actions)
-    b, mb, _ = _fly(env, as_cooperative(s), actions)
+    b, mb, pictures = _fly(env, as_cooperative(s), actions)
     assert len(env._legs.legs[0]) == 1
+    assert sum(bool(p.intruder_active[0]) for p in pictures) > 10  # it decided, and kept going
     assert ma == mb
     for (oa, ra), (ob, rb) in zip(a, b, strict=True):
         np.testing.assert_array_equal(oa, ob)
@@ -109,12 +112,15 @@ def test_an_intruder_never_in_conflict_flies_the_straight_episode_bit_for_bit():
 def test_every_intruder_decides_as_mvp_would_in_its_place(turn_in_conflict):
     config = TrafficSetsConfig(cooperative={"turn_in_conflict": turn_in_conflict})
     ts = generate_traffic(12, 3, 9, config.of_kind("cooperative"))
-    mvp = MVPPolicy(WORLD, turn_in_conflict=turn_in_conflict)
+    policy = MVPPolicy(WORLD, turn_in_conflict=turn_in_conflict)
     env = ConflictEnv(n_intruders=3, observation="positions")
-    checked = turns = 0
+    # The ownship turns too, so that the velocity it flew and the one it chooses differ: the
+    # intruders must see the one it flew.
+    actions = [Action.LEFT, Action.DIRECT, Action.RIGHT, Action.KEEP, Action.DIRECT]
+    checked = turns = distinguished = 0
     for i in range(len(ts)):
         env.reset(options={"scenario": ts[i]})
-        while True:
+        for k in range(10_000):
             picture, t0 = env.traffic(), env._t
             own_v = (env._speed * math.cos(env._heading), env._speed * math.sin(env._heading))
             wanted = {}
@@ -136,7 +142,7 @@ def test_every_intruder_decides_as_mvp_would_in_its_place(turn_in_conflict):
                     intruder_vy=np.r_[own_v[1], picture.intruder_vy[others]],
                     intruder_active=np.ones(len(others) + 1, dtype=bool),
                 )
-                action = mvp.act(in_place)
+                action = policy.act(in_place)
                 bearing = math.degrees(math.atan2(end[1] - in_place.own_y, end[0] - in_place.own_x))
                 wanted[j] = {
                     Action.KEEP: heading,
@@ -145,7 +151,9 @@ def test_every_intruder_decides_as_mvp_would_in_its_place(turn_in_conflict):
                     Action.DIRECT: bearing,
                 }[action]
                 turns += action in (Action.LEFT, Action.RIGHT)
-            _, _, term, trunc, _ = env.step(int(Action.DIRECT))
+            _, _, term, trunc, _ = env.step(int(actions[k % len(actions)]))
+            chosen = (env._speed * math.cos(env._heading), env._speed * math.sin(env._heading))
+            distinguished += bool(wanted) and not np.allclose(own_v, chosen)
             vx, vy = env._legs.velocities(t0)  # the legs flown from this decision
             for j, heading in wanted.items():
                 got = math.degrees(math.atan2(vy[j], vx[j]))
@@ -153,12 +161,12 @@ def test_every_intruder_decides_as_mvp_would_in_its_place(turn_in_conflict):
                 checked += 1
             if term or trunc:
                 break
-    assert checked > 100 and turns > 0
+    assert checked > 100 and turns > 0 and distinguished > 10
 
 
 @settings(max_examples=25, deadline=None)
 @given(seed=st.integers(0, 2**31), policy=st.integers(0, 2**31))
-def test_separation_among_cooperative_intruders_is_exact_against_a_sampler(seed, policy):
+def test_min_separation_on_cooperative_tracks_is_exact_against_a_sampler(seed, policy):
     scenario_ = generate_traffic(1, 3, seed, COOPERATIVE)[0]
     env = ConflictEnv(n_intruders=3, observation="positions")
     rng = np.random.default_rng(policy)
@@ -166,6 +174,8 @@ def test_separation_among_cooperative_intruders_is_exact_against_a_sampler(seed,
     sampled = _brute_min_separation(env, env._legs)  # the tracks as the intruders flew them
     exact = metrics["min_separation"]
     if math.isfinite(sampled):
+        # exact is the true minimum: never above a sample, and close to the fine sampling
+        # (relative speed at most 7 px/step over a 0.4-step sampling interval)
         assert exact <= sampled + 1e-9
         assert exact >= sampled - 7.0 * 0.4
     if metrics["collision"]:
@@ -180,13 +190,14 @@ def test_a_replay_flies_the_same_episode():
         a, ma, _ = _fly(env, ts[i], actions)
         b, mb, _ = _fly(env, ts[i], actions)
         assert ma == mb
-        for (oa, _), (ob, _) in zip(a, b, strict=True):
+        for (oa, ra), (ob, rb) in zip(a, b, strict=True):
             np.testing.assert_array_equal(oa, ob)
+            assert ra == rb
 
 
 def test_cooperative_intruders_resolve_what_direct_flies_into():
-    # Measured on 50 scenarios at 4 intruders (seed 3): direct succeeds in 0.04 of the
-    # straight episodes and 0.98 of the cooperative ones. Asserted with a wide margin.
+    # Measured on these 30 scenarios at 4 intruders (seed 3): direct succeeds in none of the
+    # straight episodes and in all 30 cooperative ones. Asserted with a wide margin.
     ts = generate_traffic(30, 4, 3, COOPERATIVE)
     env = ConflictEnv(n_intruders=4, observation="positions")
     direct = make_baseline("direct", WORLD)
@@ -223,17 +234,24 @@ def test_the_gymnasium_checker_passes_with_cooperative_intruders(n, observation)
 
 
 def test_choose_heading_resumes_direct_when_clear_and_keeps_when_direct_is_not():
+    sep, ahead_steps = WORLD.separation_px, WORLD.lookahead_steps
+    assert (mvp.KEEP, mvp.LEFT, mvp.RIGHT, mvp.DIRECT) == tuple(
+        Action[a] for a in ("KEEP", "LEFT", "RIGHT", "DIRECT")
+    )
     far = np.array([1e4]), np.array([1e4]), np.array([0.0]), np.array([0.0])
-    assert choose_heading(0.0, 0.0, 0.0, 2.5, 90.0, *far, 40.0, 120.0, TURN_DEG) == 3
+    assert choose_heading(0.0, 0.0, 0.0, 2.5, 90.0, *far, sep, ahead_steps, TURN_DEG) == mvp.DIRECT
     # an intruder ahead on the bearing to the target (north), none ahead on the heading (east)
     north = np.array([0.0]), np.array([200.0]), np.array([0.0]), np.array([-2.5])
-    assert choose_heading(0.0, 0.0, 0.0, 2.5, 90.0, *north, 40.0, 120.0, TURN_DEG) == 0
-    # head-on on the heading: a turn under turn_in_conflict
+    assert choose_heading(0.0, 0.0, 0.0, 2.5, 90.0, *north, sep, ahead_steps, TURN_DEG) == mvp.KEEP
+    # head-on on the heading: BlueSky's head-on rule turns counter-clockwise, LEFT (by hand:
+    # the wanted velocity is about (2.5, 1.05), 23 degrees, nearer LEFT's 30 than RIGHT's -30)
     ahead = np.array([200.0]), np.array([0.0]), np.array([-2.5]), np.array([0.0])
-    assert geometry.in_conflict(200.0, 0.0, -5.0, 0.0, 40.0, 120.0)
-    assert choose_heading(
-        0.0, 0.0, 0.0, 2.5, 90.0, *ahead, 40.0, 120.0, TURN_DEG, turn_in_conflict=True
-    ) in (1, 2)
+    assert geometry.in_conflict(200.0, 0.0, -5.0, 0.0, sep, ahead_steps)
+    chosen = choose_heading(
+        0.0, 0.0, 0.0, 2.5, 90.0, *ahead, sep, ahead_steps, TURN_DEG, turn_in_conflict=True
+    )
+    assert chosen == mvp.LEFT
+    assert mvp.choice_headings(0.0, 90.0, TURN_DEG)[chosen] == TURN_DEG
 
 
 def test_cdr_generates_the_cooperative_sets_in_their_own_folder_and_flies_them(tmp_path):
@@ -252,6 +270,8 @@ def test_cdr_generates_the_cooperative_sets_in_their_own_folder_and_flies_them(t
     assert not (tmp_path / "traffic").exists()  # the other kinds' folder is not touched
     both = cdr("generate", "--traffic", "--cooperative", "--params", params)
     assert both.exit_code == 2 and "give one of them" in both.output
+    one = cdr("generate", "--cooperative", "--intruders", "2", "--params", params)
+    assert one.exit_code == 2 and "--cooperative writes the cooperative kind's sets" in one.output
     with isolated_mlflow(tmp_path):
         flown = ok(cdr("evaluate", "--policy", "mvp_turn", "--traffic", "cooperative",
                        "--all-tests", tmp_path / "m", "--params", params)).output  # fmt: skip

@@ -310,7 +310,7 @@ def test_cdr_generates_every_kind_on_the_test_traffic_and_flies_a_baseline_on_it
         # the kind flies the straight test set's traffic, byte for byte
         assert_sets_equal(s.horizontal, load_scenarios(dataset_path(tmp_path / "data", "test", 2)))
     bad = cdr("generate", "--traffic", "--out", tmp_path / "x.parquet", "--params", params)
-    assert bad.exit_code == 2 and "--traffic writes every set" in bad.output
+    assert bad.exit_code == 2 and "--traffic writes every traffic kind's sets" in bad.output
 
     with isolated_mlflow(tmp_path):
         flown = ok(cdr("evaluate", "--policy", "mvp_erratum", "--traffic", "radar",

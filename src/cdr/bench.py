@@ -11,7 +11,6 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from cdr.common.config import (
-    PAPER_OBSERVATIONS,
     EnvConfig,
     ObservationMode,
     Params,
@@ -380,13 +379,8 @@ def trained_policy(model: Path, params: Params, network: str | None = None):
     (:func:`cdr.learn.evaluation.trained_agent`, which refuses other actions than
     ``params.env.actions``). ValueError for an unknown network."""
     from cdr.learn.evaluation import trained_agent
-    from cdr.outputs.records import RunInfo
 
-    trained = RunInfo.read(model.parent)
-    kind = network or (trained.model if trained else "cnn")
-    if kind not in PAPER_OBSERVATIONS:
-        raise ValueError(f"the network must be one of {sorted(PAPER_OBSERVATIONS)}, got {kind!r}")
-    agent, observation, _ = trained_agent(model, kind, params, "time")
+    agent, observation, _ = trained_agent(model, network, params, "time")
     return agent, observation
 
 

@@ -36,6 +36,10 @@ MIN_IMAGE_SIZE = 36
 #: BlueSky's 300 s, the 40 px separation minimum as BlueSky's 5 NM zone.
 SECONDS_PER_STEP = 2.5
 PX_PER_NM = 8.0
+#: MVP's resolution margin: the predicted closest approach is pushed to this factor times the
+#: separation minimum (BlueSky's ``resofach``, default 1.05). The one definition that MVP, its
+#: vertical part, the planner and the cooperative intruders default to.
+MVP_MARGIN_FACTOR = 1.05
 _NM_PER_KT_S = 1.0 / 3600.0
 
 
@@ -585,7 +589,7 @@ class CooperativeConfig(StrictModel):
         "false: the nearest of the four headings to MVP's (mvp's).",
     )
     margin_factor: float = Field(
-        1.05, ge=1, description="MVP's margin: BlueSky's resofach (default 1.05)."
+        MVP_MARGIN_FACTOR, ge=1, description="MVP's margin: BlueSky's resofach (default 1.05)."
     )
     erratum: bool = Field(
         False, description="BlueSky's erratum factor (cdr.sim.mvp.mvp_velocity_change)."
@@ -613,10 +617,13 @@ class TrafficConfig(StrictModel):
             raise ValueError(f"traffic kind {self.kind!r} is seen exactly: it takes no noise")
         resolving = self.kind == "cooperative"
         if resolving and self.cooperative is None:
-            raise ValueError("traffic kind 'cooperative' resolves: give its cooperative")
+            raise ValueError(
+                "traffic kind 'cooperative' resolves: give its rule (traffic.cooperative, "
+                "a CooperativeConfig)"
+            )
         if not resolving and self.cooperative is not None:
             raise ValueError(
-                f"traffic kind {self.kind!r} does not resolve: it takes no cooperative"
+                f"traffic kind {self.kind!r} does not resolve: it takes no traffic.cooperative"
             )
         return self
 

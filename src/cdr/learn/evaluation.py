@@ -535,16 +535,22 @@ def evaluation_jobs(
 
 
 def trained_agent(
-    model_path: str | Path, model: str, params: Params, verb: str = "evaluate"
+    model_path: str | Path, model: str | None, params: Params, verb: str = "evaluate"
 ) -> tuple[Any, ObservationMode, RunInfo | None]:
-    """Return ``(agent, observation, run info)`` of the trained ``model`` zip at ``model_path``:
-    the observation it was trained on (the run.json beside it; a bare zip: the paper's for
-    ``model``). ValueError for a model trained with other actions than ``params.env.actions``
-    (its action numbers would mean others), which names ``verb``, what was asked of it."""
+    """Return ``(agent, observation, run info)`` of the trained ``model`` zip at ``model_path``
+    (``model`` None: the network the run.json beside it names, a bare zip's the CNN): the
+    observation it was trained on (that run.json's; a bare zip: the paper's for ``model``).
+    ValueError for an unknown network, or for a model trained with other actions than
+    ``params.env.actions`` (its action numbers would mean others), which names ``verb``, what
+    was asked of it."""
     from cdr.agents import load_model
 
-    agent = load_model(model_path, model)
     trained = RunInfo.read(Path(model_path).parent)
+    if model is None:
+        model = trained.model if trained else "cnn"
+    if model not in PAPER_OBSERVATIONS:
+        raise ValueError(f"the network must be one of {sorted(PAPER_OBSERVATIONS)}, got {model!r}")
+    agent = load_model(model_path, model)
     observation = (trained and trained.observation) or PAPER_OBSERVATIONS[model]
     actions = trained.actions if trained else "heading"
     if actions != params.env.actions:

@@ -29,7 +29,12 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from cdr.common.config import ALTITUDE_ACTION_SETS, VerticalConfig, WorldConfig
+from cdr.common.config import (
+    ALTITUDE_ACTION_SETS,
+    MVP_MARGIN_FACTOR,
+    VerticalConfig,
+    WorldConfig,
+)
 from cdr.common.names import BASELINES, BASELINES_ERRATUM
 from cdr.sim import geometry, mvp, vertical
 from cdr.sim.env import TURN_DEG, Action, Traffic
@@ -113,7 +118,7 @@ class MVPPolicy:
     def __init__(
         self,
         world: WorldConfig,
-        margin_factor: float = 1.05,
+        margin_factor: float = MVP_MARGIN_FACTOR,
         turn_in_conflict: bool = False,
         vertical_world: VerticalConfig | None = None,
         resolve: str = "horizontal",
@@ -254,7 +259,7 @@ class MVPPolicy:
             back = self._resume_level(traffic, row)
             if back is not None:
                 return back
-            return Action.KEEP if conflict[1].any() else Action.DIRECT
+            return Action(mvp.resume(conflict[1]))
         if self.resolve == "horizontal":
             wanted = self._resolution(traffic, row, conflict[0])
             return self._nearest_heading_action(heading, bearing, wanted)
@@ -286,8 +291,7 @@ class MVPPolicy:
         )
         actions = (Action.KEEP, Action.LEFT, Action.RIGHT, Action.DIRECT, Action.CLIMB,
                    Action.DESCEND)  # fmt: skip
-        headings = np.array([heading, heading + TURN_DEG, heading - TURN_DEG, bearing,
-                             heading, heading])  # fmt: skip
+        headings = np.array([*mvp.choice_headings(heading, bearing, TURN_DEG), heading, heading])
         ux, uy = geometry.heading_vector(headings)
         speeds = np.array([vz] * 4 + [rate, -rate])
         scale = np.array([w.separation_px, w.separation_px, h_sep])
@@ -316,7 +320,7 @@ class MVPPolicy:
 #: The predicted closest approach must keep this factor times the separation minimum: BlueSky's
 #: resolution margin ``resofach`` (default 1.05), as in :class:`MVPPolicy`; a plan that grazes R
 #: leaves no room for an intruder that appears later.
-MARGIN_FACTOR = 1.05
+MARGIN_FACTOR = MVP_MARGIN_FACTOR
 
 
 def candidate_plans(

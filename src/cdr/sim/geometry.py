@@ -10,6 +10,7 @@ Conventions: ``(dx, dy)`` is the intruder's position *relative to the ownship* a
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -19,6 +20,10 @@ FloatArray = NDArray[np.float64]
 
 #: Relative speeds squared below this are treated as zero (parallel flight at equal speed).
 _EPS_SPEED2 = 1e-12
+#: Heading changes smaller than this (rad) are no change: stored scenarios are rounded to 1e-6,
+#: so "head for the target" on the nominal route differs from the stored heading by ~1e-8 rad.
+HEADING_TOL_RAD = 1e-6
+_TWO_PI = 2.0 * math.pi
 
 
 def cpa(
@@ -136,6 +141,13 @@ def heading_vector(heading_deg: ArrayLike) -> tuple[FloatArray, FloatArray]:
     """Return the unit vector ``(cos, sin)`` of a heading in degrees (0 = +x, counter-clockwise)."""
     rad = np.deg2rad(np.asarray(heading_deg, dtype=np.float64))
     return np.cos(rad), np.sin(rad)
+
+
+def heading_changed(delta_rad: float) -> bool:
+    """Return whether a heading change of ``delta_rad`` (any size; wrapped to [-pi, pi)) is
+    one: larger than :data:`HEADING_TOL_RAD`. The ownship's and the cooperative intruders'
+    heading changes are counted by it."""
+    return abs((delta_rad + math.pi) % _TWO_PI - math.pi) > HEADING_TOL_RAD
 
 
 def time_to_exit_box(

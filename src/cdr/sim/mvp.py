@@ -20,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from cdr.common.config import MVP_MARGIN_FACTOR
 from cdr.sim import geometry
 
 #: BlueSky treats a conflict as head-on when the distance at CPA is at most 10 m, against its
@@ -41,7 +42,7 @@ def mvp_velocity_change(
     dvx: NDArray[np.float64],
     dvy: NDArray[np.float64],
     separation: float,
-    margin_factor: float = 1.05,
+    margin_factor: float = MVP_MARGIN_FACTOR,
     erratum: bool = False,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Return the ownship's MVP velocity change ``(dvx_own, dvy_own)`` for each intruder (px/step).
@@ -147,7 +148,7 @@ def resolution_heading_deg(
     rel: tuple[NDArray[np.float64], ...],
     conflict: NDArray[np.bool_],
     separation: float,
-    margin_factor: float = 1.05,
+    margin_factor: float = MVP_MARGIN_FACTOR,
     erratum: bool = False,
 ) -> float:
     """Return MVP's resolution heading (degrees) for the conflicts ``conflict`` among the
@@ -166,15 +167,26 @@ def nearest_heading(
 ) -> int:
     """Return the heading choice nearest to ``wanted_deg``: of ``KEEP``, ``LEFT``, ``RIGHT``
     and ``DIRECT`` (ties to the first), or with ``turn_only`` of ``LEFT`` and ``RIGHT``."""
-    if turn_only:
-        choices = (LEFT, RIGHT)
-        options = np.array([heading_deg + turn_deg, heading_deg - turn_deg])
-    else:
-        choices = (KEEP, LEFT, RIGHT, DIRECT)
-        options = np.array(
-            [heading_deg, heading_deg + turn_deg, heading_deg - turn_deg, bearing_deg]
-        )
+    headings = choice_headings(heading_deg, bearing_deg, turn_deg)
+    choices = (LEFT, RIGHT) if turn_only else (KEEP, LEFT, RIGHT, DIRECT)
+    options = np.array([headings[c] for c in choices])
     return choices[int(np.argmin(angle_between_deg(options, wanted_deg)))]
+
+
+def choice_headings(
+    heading_deg: float, bearing_deg: float, turn_deg: float
+) -> tuple[float, float, float, float]:
+    """Return the heading (degrees) that each choice flies, indexed by the choice: ``KEEP``
+    the current heading, ``LEFT`` it plus ``turn_deg``, ``RIGHT`` it minus ``turn_deg`` and
+    ``DIRECT`` the bearing to the target."""
+    return (heading_deg, heading_deg + turn_deg, heading_deg - turn_deg, bearing_deg)
+
+
+def resume(route_conflict: NDArray[np.bool_]) -> int:
+    """Return the choice of an aircraft with no conflict on its current heading, resuming its
+    route: ``DIRECT`` where the heading to the target is itself conflict-free
+    (``route_conflict``: the conflicts on it), otherwise ``KEEP``."""
+    return KEEP if route_conflict.any() else DIRECT
 
 
 def choose_heading(
@@ -190,7 +202,7 @@ def choose_heading(
     separation: float,
     lookahead: float,
     turn_deg: float,
-    margin_factor: float = 1.05,
+    margin_factor: float = MVP_MARGIN_FACTOR,
     turn_in_conflict: bool = False,
     erratum: bool = False,
 ) -> int:
@@ -201,13 +213,14 @@ def choose_heading(
     2. Resolution: :func:`resolution_heading_deg` of those conflicts.
     3. The choice nearest to it (:func:`nearest_heading`; ``turn_in_conflict``: a turn).
 
-    With no conflict on the current heading the aircraft resumes its route: ``DIRECT`` (toward
-    ``bearing_deg``) if that heading would itself be conflict-free, otherwise ``KEEP``.
+    With no conflict on the current heading the aircraft resumes its route (:func:`resume`):
+    ``DIRECT`` (toward ``bearing_deg``) if that heading would itself be conflict-free,
+    otherwise ``KEEP``.
     """
     rel = relative_tracks(own_x, own_y, own_speed, [own_heading_deg, bearing_deg], x, y, vx, vy)
     conflict = geometry.in_conflict(*rel, separation, lookahead)
     if not conflict[0].any():
-        return KEEP if conflict[1].any() else DIRECT
+        return resume(conflict[1])
     wanted = resolution_heading_deg(
         own_heading_deg,
         own_speed,

@@ -64,7 +64,7 @@ intruder flies MVP (:func:`cdr.sim.mvp.choose_heading`, the function the ownship
 ``mvp_turn`` baselines fly) on the ownship's four heading actions, relative to its own heading
 and route, as :class:`CooperativeTraffic` says:
 
-* **When.** At each of the ownship's decisions (every ``env.decision_steps`` steps), every
+* **When.** At each of the ownship's decisions (every ``env.world.steps_per_action`` steps), every
   intruder on the canvas decides at the same instant as the ownship, from the same state: it
   sees every other aircraft (the ownship and the other intruders on the canvas) exactly, at its
   current position and velocity, the ownship's being the one it flew in the decision just ended
@@ -96,11 +96,12 @@ of their own: per intruder ``intruder_manoeuvre_step``, ``intruder_turn_deg`` (0
 ``intruder_speed_factor`` (1: no speed change), and per scenario ``noise_seed``. The kind and its
 parameters are stored in the file (``cdr.traffic`` metadata) and read back with it, so a test set
 stays frozen when params.yaml changes. Sets go to a folder of their own
-(``data/scenarios_traffic/<kind>/``); a file of the straight 2-D sets asked for as a traffic set
-is refused by name (:func:`load_traffic_set`). params.yaml's ``traffic`` section
-(:class:`cdr.common.config.TrafficSetsConfig`) holds every parameter above; its sets fly the
-test split's traffic (its seeds), so that a kind and the straight test set differ only in what
-the kind changes.
+(``data/scenarios_traffic/<kind>/``, the cooperative kind's ``data/scenarios_cooperative/``:
+``traffic.out_dir`` and ``traffic.cooperative_out_dir``); a file of the straight 2-D sets asked for
+as a traffic set is refused by name (:func:`load_traffic_set`). params.yaml's ``traffic`` section
+(:class:`cdr.common.config.TrafficSetsConfig`) holds every parameter above; its sets fly the test
+split's traffic (its seeds), so that a kind and the straight test set differ only in what the kind
+changes.
 """
 
 from __future__ import annotations
@@ -400,8 +401,10 @@ def observe(
 # Cooperative intruders
 # --------------------------------------------------------------------------------------------
 
-#: Heading changes smaller than this (rad) make no new leg: ``DIRECT`` on the route itself.
-_HEADING_TOL_RAD = 1e-6
+
+#: Steps after its spawn at which an intruder whose straight track never leaves the canvas has
+#: its route's end: a point far along that track, so that "direct" keeps its heading.
+_ROUTE_END_FAR_STEPS = 1e6
 
 
 class CooperativeTraffic:
@@ -434,7 +437,9 @@ class CooperativeTraffic:
             (leg.x0 + leg.vx * gone, leg.y0 + leg.vy * gone)
             for (leg,), gone in zip(
                 self._legs,
-                np.where(np.isfinite(self._exit), self._exit, self.tracks.spawn + 1e6).tolist(),
+                np.where(
+                    np.isfinite(self._exit), self._exit, self.tracks.spawn + _ROUTE_END_FAR_STEPS
+                ).tolist(),
                 strict=True,
             )
         ]
@@ -479,12 +484,9 @@ class CooperativeTraffic:
                 rule.turn_in_conflict,
                 rule.erratum,
             )
-            new = {mvp.KEEP: heading, mvp.LEFT: heading + turn, mvp.RIGHT: heading - turn}.get(
-                choice, bearing
-            )
-            if abs((math.radians(new - heading) + math.pi) % (2 * math.pi) - math.pi) > (
-                _HEADING_TOL_RAD
-            ):
+            new = mvp.choice_headings(heading, bearing, turn)[choice]
+            # A change below geometry's tolerance makes no new leg: DIRECT on the route itself.
+            if geometry.heading_changed(math.radians(new - heading)):
                 turned.append((j, new))
         for j, new in turned:
             hx, hy = geometry.heading_vector(new)
@@ -705,7 +707,7 @@ def load_traffic_set(path: str | Path, world: WorldConfig | None = None) -> Traf
         raise ScenarioFileError(
             f"{path}: a scenario file without a traffic kind (no {_META_TRAFFIC.decode()} "
             "metadata): the traffic kinds' sets are written by cdr.sim.traffic, in "
-            "data/scenarios_traffic/<kind>/"
+            "data/scenarios_traffic/<kind>/ (the cooperative kind's in data/scenarios_cooperative/)"
         )
     stored = json.loads(meta[_META_TRAFFIC])
     if stored.get("version") != TRAFFIC_SCHEMA_VERSION:

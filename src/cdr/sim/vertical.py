@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from cdr.common.config import MVP_MARGIN_FACTOR
 from cdr.sim.geometry import FloatArray, min_distance_on_interval, zone_crossing
 
 #: Relative vertical speeds below this (height units per step) count as zero: the pair keeps
@@ -291,7 +292,7 @@ def mvp_vertical_change(
     vertical_separation: ArrayLike,
     t_los: ArrayLike,
     lookahead: ArrayLike,
-    margin_factor: float = 1.05,
+    margin_factor: float = MVP_MARGIN_FACTOR,
     min_time_steps: float = 1.0,
 ) -> FloatArray:
     """Return the ownship's MVP vertical-speed change for each conflict (height units/step).

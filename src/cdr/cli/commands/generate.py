@@ -53,9 +53,13 @@ def generate(
     if traffic and cooperative:
         fail("--traffic and --cooperative write different sets: give one of them")
     if traffic or cooperative:
-        flag = "--traffic" if traffic else "--cooperative"
+        flag, sets = (
+            ("--traffic", "every traffic kind's sets of params")
+            if traffic
+            else ("--cooperative", "the cooperative kind's sets of params")
+        )
         if any(v is not None for v in (intruders, count, seed, out)):
-            fail(f"{flag} writes every set of params' traffic: it takes no --out/--intruders")
+            fail(f"{flag} writes {sets}: it takes no --out/--intruders/--count/--seed")
         _generate_traffic(p, ["cooperative"] if cooperative else p.traffic.kinds)
         return
     if out is not None:

@@ -63,9 +63,6 @@ from cdr.sim.traffic import (
 TURN_DEG = 30.0
 _TURN_RAD = math.radians(TURN_DEG)
 _TWO_PI = 2.0 * math.pi
-#: Heading changes smaller than this are not counted: stored scenarios are rounded to 1e-6, so
-#: "head for the target" on the nominal route differs from the stored heading by ~1e-8 rad.
-_HEADING_TOL_RAD = 1e-6
 REWARD_TERMS = (
     "proximity",
     "collision",
@@ -826,7 +823,7 @@ class ConflictEnv(gym.Env):
             self._heading = old - _TURN_RAD
         elif a == Action.DIRECT:
             self._heading = math.atan2(self._target[1] - self._y, self._target[0] - self._x)
-        if abs((self._heading - old + math.pi) % _TWO_PI - math.pi) > _HEADING_TOL_RAD:
+        if geometry.heading_changed(self._heading - old):
             self._heading_changes += 1
         self._heading %= _TWO_PI
         return self._speed * math.cos(self._heading), self._speed * math.sin(self._heading)
