@@ -45,6 +45,29 @@ def test_a_measurement_that_lacks_its_deps_is_seen_before_anything_is_recorded()
     assert not golden._lacks_deps([{"changed outs": {"t.json": "not in cache"}}])
 
 
+def test_a_measurement_that_lacks_its_deps_is_left_stale_and_the_rest_is_still_recorded():
+    # A fresh clone lacks the model that the ceiling's decision_time times: it can be neither
+    # rerun nor recorded here, and that must not hold back the record of every other stage.
+    ceiling = "studies/ceiling/dvc.yaml"
+    lacking = [{"changed deps": {"models/m.zip": "deleted", "../../src/cdr/bench.py": "modified"}}]
+    names = [f"{ceiling}:train@base-1-s0", f"{ceiling}:decision_time", f"{ceiling}:report"]
+    status = dict(zip(names, [CODE_CHANGED, lacking, CODE_CHANGED], strict=True))
+    assert golden.plan(names, status, set()) == {
+        "commit": [names[0], names[2]],
+        "measure": [],
+        "left": [names[1]],
+        "rerun": [],
+    }
+    # With its model here it is rerun, and a report whose wording changed is rerun too.
+    status[names[1]] = CODE_CHANGED
+    assert golden.plan(names, status, {"report"}) == {
+        "commit": [names[0]],
+        "measure": [names[1]],
+        "left": [],
+        "rerun": [names[2]],
+    }
+
+
 def test_a_file_of_a_kind_of_stage_the_change_added_is_new_and_one_of_a_known_kind_differs():
     before = {"data/a.parquet": "dvc.yaml:generate_traffic", "m/x.json": "dvc.yaml:baselines@mvp"}
     # generate_cooperative and baselines_cooperative@mvp: kinds the earlier build never ran

@@ -29,7 +29,9 @@ kind of stage whose outputs were byte-identical. A change that alters any output
 the affected stages instead: ``record`` reruns them itself where they are figures or report
 stages (minutes, from git-tracked files), and refuses to record anything when another kind's
 output differs (a train, an evaluate, ...). A measurement of the machine (the ceiling's
-``decision_time``, ``MEASURED``) is never the same bytes twice: it is rerun, never recorded.
+``decision_time``, ``MEASURED``) is never the same bytes twice: it is rerun, never recorded,
+and where this checkout lacks what it measures (the model, in another machine's DVC cache) it is
+left stale and named.
 
 Usage::
 
@@ -555,9 +557,31 @@ def _repro(name: str, why: str) -> None:
         raise SystemExit(f"golden: dvc repro {name} failed (exit {done.returncode})")
 
 
-def record(diffs: list[tuple[str, str]]) -> tuple[list[str], list[str]]:
+def plan(
+    renewed: list[str], status: dict[str, list[Any]], changed: set[str]
+) -> dict[str, list[str]]:
+    """Sort the stale stages ``renewed`` of one pipeline (``status``: its ``dvc status``) by
+    what :func:`record` does with each, ``changed`` being the kinds whose outputs differed:
+
+    * ``commit``: recorded with ``dvc commit`` (its kind's outputs were byte-identical);
+    * ``measure``: a measurement (:data:`MEASURED`), rerun first;
+    * ``left``: a measurement whose deps this checkout lacks (the model it times, in another
+      machine's DVC cache): it can be neither rerun nor recorded here, so it stays stale, named;
+    * ``rerun``: its kind's outputs changed (only :data:`RERUNNABLE` kinds reach here).
+    """
+    timed = [n for n in renewed if kind(n) in MEASURED]
+    left = [n for n in timed if _lacks_deps(status[n])]
+    return {
+        "commit": [n for n in renewed if kind(n) not in changed | MEASURED],
+        "measure": [n for n in timed if n not in left],
+        "left": left,
+        "rerun": [n for n in renewed if kind(n) in changed and kind(n) not in MEASURED],
+    }
+
+
+def record(diffs: list[tuple[str, str]]) -> tuple[list[str], list[str], list[str]]:
     """Record the stale stages of the pipelines of :data:`REAL_STAGES`; return (committed,
-    rerun).
+    rerun, left stale).
 
     A stale stage whose kind had no differing output is recorded with ``dvc commit``:
     ``allow_missing`` keeps the recorded hash of an output this checkout's cache lacks (a model
@@ -565,8 +589,9 @@ def record(diffs: list[tuple[str, str]]) -> tuple[list[str], list[str]]:
     kind did differ is rerun (``dvc repro --single-item``), which only :data:`RERUNNABLE`
     kinds may be here: any other difference refuses the whole record before anything is done.
     A stale stage of a :data:`MEASURED` kind (a timing) is rerun too, first, since no build can
-    prove it; one whose deps this checkout lacks (the model it times) refuses the record before
-    anything is done, and the report stages that read a rerun measurement are rerun after it.
+    prove it; one whose deps this checkout lacks (the model it times) is left stale and named,
+    for a machine whose DVC cache holds them, and the report stages that read a rerun
+    measurement are rerun after it (:func:`plan` sorts the stages).
     """
     from dvc.repo import Repo
 
@@ -576,27 +601,25 @@ def record(diffs: list[tuple[str, str]]) -> tuple[list[str], list[str]]:
         raise SystemExit(
             f"golden: outputs of {refused} stages differ: rerun them (dvc repro); nothing recorded"
         )
-    committed, measured, rerun, plans = [], [], [], []
+    committed, measured, rerun, left, plans = [], [], [], [], []
     with Repo(str(ROOT)) as repo:
         for pipeline in REAL_STAGES:
             status = repo.status(targets=[pipeline])
-            renewed = stale(status, _locked(pipeline))
-            timed = [n for n in renewed if kind(n) in MEASURED]
-            lacking = [n for n in timed if _lacks_deps(status[n])]
-            if lacking:
-                raise SystemExit(
-                    f"golden: {lacking} must be rerun (a measurement) but this checkout lacks "
-                    "their deps (dvc status names them): record on the machine whose DVC cache "
-                    "holds them; nothing recorded"
-                )
-            measured += timed
-            rerun += [n for n in renewed if kind(n) in changed]
-            plans.append((pipeline, [n for n in renewed if kind(n) not in changed | MEASURED]))
+            sorted_ = plan(stale(status, _locked(pipeline)), status, changed)
+            measured += sorted_["measure"]
+            rerun += sorted_["rerun"]
+            left += sorted_["left"]
+            plans.append((pipeline, sorted_["commit"]))
         for pipeline, names in plans:
             if names:
                 log(f"dvc commit of {len(names)} stages of {pipeline}")
                 _commit(repo, pipeline, names)
                 committed += names
+    for name in left:
+        log(
+            f"left stale: {name}, a measurement whose deps this checkout lacks (dvc status "
+            "names them): rerun it on a machine whose DVC cache holds them"
+        )
     for name in measured:
         _repro(name, "a measurement: rerun, never recorded")
     for name in rerun:
@@ -610,7 +633,7 @@ def record(diffs: list[tuple[str, str]]) -> tuple[list[str], list[str]]:
                 for name in again:
                     _repro(name, "it reads a measurement rerun above")
                 rerun += again
-    return committed, measured + rerun
+    return committed, measured + rerun, left
 
 
 def main() -> None:
@@ -627,8 +650,11 @@ def main() -> None:
     diffs = check(args.base, args.head)
     if args.action == "check":
         raise SystemExit(1 if diffs else 0)
-    committed, rerun = record(diffs)
-    log(f"recorded {len(committed)} stages with dvc commit, reran {len(rerun)}: {rerun}")
+    committed, rerun, left = record(diffs)
+    log(
+        f"recorded {len(committed)} stages with dvc commit, reran {len(rerun)}: {rerun}"
+        + (f"; left stale (their deps are not here): {left}" if left else "")
+    )
 
 
 if __name__ == "__main__":
