@@ -2,14 +2,21 @@
 
 from __future__ import annotations
 
+import datetime as dt
 import shutil
 import signal
 import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 import yaml
+from hypothesis import given
+from hypothesis import strategies as st
 from scratch_repo import ROOT
+
+sys.path.insert(0, str(ROOT / "tools"))
+from run_in_parts import deadline
 
 CDR = Path(sys.executable).parent / "cdr"
 
@@ -166,3 +173,29 @@ def test_a_failed_part_commits_what_it_finished_under_its_failure(tmp_path: Path
     assert "failed parts: bad" in done.stdout
     assert _git(repo, "log", "-1", "--format=%s").startswith("repo: part bad failed (exit ")
     assert set(yaml.safe_load(_git(repo, "show", "HEAD:dvc.lock"))["stages"]) == {"mixed@bad-ok"}
+
+
+@given(
+    now=st.datetimes(
+        min_value=dt.datetime(2026, 1, 1),
+        max_value=dt.datetime(2027, 12, 31),
+        timezones=st.just(dt.UTC),
+    ),
+    hour=st.integers(0, 23),
+    minute=st.integers(0, 59),
+)
+def test_the_deadline_is_the_next_such_time_even_across_midnight(now, hour, minute):
+    at = deadline(f"{hour:02d}:{minute:02d}", now)
+    assert (at.hour, at.minute, at.second) == (hour, minute, 0)
+    assert now < at <= now + dt.timedelta(days=1)
+
+
+def test_a_deadline_past_midnight_is_tomorrows_not_already_passed():
+    now = dt.datetime(2026, 12, 23, 23, 56, tzinfo=dt.UTC)
+    assert deadline("02:20", now) == dt.datetime(2026, 12, 24, 2, 20, tzinfo=dt.UTC)
+
+
+@pytest.mark.parametrize("stop", ["2pm", "25:00", "12:61", "12"])
+def test_a_stop_time_that_is_not_hh_mm_is_refused_by_name(stop):
+    with pytest.raises(SystemExit, match=f"--stop-after {stop!r}"):
+        deadline(stop, dt.datetime(2026, 12, 23, 12, 0, tzinfo=dt.UTC))

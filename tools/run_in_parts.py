@@ -20,10 +20,11 @@ the ``@`` is the part, or starts with the part and a dash: ``lr_atari`` is a who
 upstream stages of other pipelines
 (the scenario data, the tuning) are not rerun from here, even while a code change that the
 golden protocol is proving leaves them stale (``--with-upstream`` runs them).
-``--stop-after HH:MM`` (UTC) starts no part after that time, so that a sitting ends at a part
-boundary; so does ``kill -TERM <pid of this driver>`` at any time: the running part finishes
-and is committed, and no other starts (Ctrl-C stops the running part at once, recording none
-of what it had not finished). ``--cpus N`` passes ``cdr repro --cpus N`` on, to leave cores to
+``--stop-after HH:MM`` (UTC) starts no part after the next such time (02:20 given at 23:50 is
+the next day's), so that a sitting ends at a part boundary; so does
+``kill -TERM <pid of this driver>`` at any time: the running part finishes and is committed,
+and no other starts (Ctrl-C stops the running part at once, recording none of what it had not
+finished). ``--cpus N`` passes ``cdr repro --cpus N`` on, to leave cores to
 other work.
 Commits name only the paths given (``git commit -- PATHS``), so that whatever else is staged
 stays out of them. A part that fails is committed too (the stages it finished), as "part X
@@ -50,12 +51,17 @@ def _now() -> str:
     return dt.datetime.now(dt.UTC).strftime("%H:%M:%S")
 
 
-def _past(stop: str | None) -> bool:
-    if stop is None:
-        return False
-    hour, minute = (int(x) for x in stop.split(":"))
-    now = dt.datetime.now(dt.UTC)
-    return (now.hour, now.minute) >= (hour, minute)
+def deadline(stop: str, now: dt.datetime) -> dt.datetime:
+    """The first moment at UTC ``HH:MM`` after ``now``: 02:20 asked at 23:50 is tomorrow's.
+
+    Resolved once, when the driver starts, so a run that crosses midnight keeps its deadline.
+    """
+    try:
+        hour, minute = (int(x) for x in stop.split(":"))
+        at = now.replace(hour=hour, minute=minute, second=0, microsecond=0)
+    except ValueError as error:
+        raise SystemExit(f"--stop-after {stop!r}: expected UTC HH:MM ({error})") from None
+    return at if at > now else at + dt.timedelta(days=1)
 
 
 def _commit(paths: list[str], message: str) -> None:
@@ -109,7 +115,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--pipeline", required=True, help="The dvc.yaml of the study.")
     parser.add_argument("--parts", nargs="+", required=True, help="Stage-name prefixes, in order.")
     parser.add_argument("--commit", nargs="+", required=True, help="Paths each commit takes.")
-    parser.add_argument("--stop-after", help="UTC HH:MM after which no part starts.")
+    parser.add_argument(
+        "--stop-after",
+        help="UTC HH:MM after which no part starts (the next such time: past midnight if need be).",
+    )
     parser.add_argument("--with-upstream", action="store_true", help="Also run stale upstream.")
     parser.add_argument(
         "--cpus",
@@ -118,6 +127,8 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--cdr", default=str(ROOT / ".venv" / "bin" / "cdr"))
     args = parser.parse_args(argv)
+    now = dt.datetime.now(dt.UTC)
+    stop_at = None if args.stop_after is None else deadline(args.stop_after, now)
     stopping: list[int] = []
 
     def stop_after_this_part(signum: int, frame: object) -> None:
@@ -131,7 +142,7 @@ def main(argv: list[str] | None = None) -> int:
         if stopping:
             print(f"[parts {_now()}] stopped: not starting {part}", flush=True)
             break
-        if _past(args.stop_after):
+        if stop_at is not None and dt.datetime.now(dt.UTC) >= stop_at:
             print(f"[parts {_now()}] past {args.stop_after}: not starting {part}", flush=True)
             break
         targets = [f"{args.pipeline}:*@{part}", f"{args.pipeline}:*@{part}-*"]
