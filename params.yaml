@@ -157,6 +157,8 @@ train:                        # the run matrix and its budget
   pretrain: null              # behaviour cloning on a baseline's episodes before DQN: {teacher,
                               #   scenarios, epochs, batch_size, learning_rate}
                               #   (cdr.learn.pretrain; the ceiling's pretrain option)
+  curriculum: null            # intruder counts in order, the budget in equal parts, the last
+                              #   the run's own (cdr.learn.curriculum; the ceiling's option)
   preset: tuned               # the tune stage's best values (reports/tuned/<model>.yaml)
   best_preset: reports/ablation/best.yaml  # `--preset best`: the ablation's combination
   timesteps:                  # environment steps (decisions) per run; the MLP's step costs

@@ -28,6 +28,7 @@ stages:
         - ../src/cdr/cli/common.py
         - ../src/cdr/common
         - ../src/cdr/learn/__init__.py
+        - ../src/cdr/learn/curriculum.py
         - ../src/cdr/learn/evaluation.py
         - ../src/cdr/learn/pretrain.py
         - ../src/cdr/learn/tracking.py
@@ -81,6 +82,7 @@ stages:
         - ../src/cdr/cli/common.py
         - ../src/cdr/common
         - ../src/cdr/learn/__init__.py
+        - ../src/cdr/learn/curriculum.py
         - ../src/cdr/learn/evaluation.py
         - ../src/cdr/learn/pretrain.py
         - ../src/cdr/learn/tracking.py
@@ -127,6 +129,7 @@ stages:
       - ../src/cdr/cli/common.py
       - ../src/cdr/common
       - ../src/cdr/learn/__init__.py
+      - ../src/cdr/learn/curriculum.py
       - ../src/cdr/learn/evaluation.py
       - ../src/cdr/learn/pretrain.py
       - ../src/cdr/learn/tracking.py
@@ -174,6 +177,7 @@ stages:
       - ../src/cdr/cli/common.py
       - ../src/cdr/common
       - ../src/cdr/learn/__init__.py
+      - ../src/cdr/learn/curriculum.py
       - ../src/cdr/learn/evaluation.py
       - ../src/cdr/learn/pretrain.py
       - ../src/cdr/learn/tracking.py
@@ -219,6 +223,7 @@ stages:
       - ../src/cdr/cli/common.py
       - ../src/cdr/common
       - ../src/cdr/learn/__init__.py
+      - ../src/cdr/learn/curriculum.py
       - ../src/cdr/learn/evaluation.py
       - ../src/cdr/learn/pretrain.py
       - ../src/cdr/learn/tracking.py
@@ -270,6 +275,7 @@ stages:
       - ../src/cdr/cli/common.py
       - ../src/cdr/common
       - ../src/cdr/learn/__init__.py
+      - ../src/cdr/learn/curriculum.py
       - ../src/cdr/learn/evaluation.py
       - ../src/cdr/learn/pretrain.py
       - ../src/cdr/learn/tracking.py
@@ -321,6 +327,7 @@ stages:
       - ../src/cdr/cli/common.py
       - ../src/cdr/common
       - ../src/cdr/learn/__init__.py
+      - ../src/cdr/learn/curriculum.py
       - ../src/cdr/learn/evaluation.py
       - ../src/cdr/learn/pretrain.py
       - ../src/cdr/learn/tracking.py

@@ -140,7 +140,8 @@ def test_the_stored_matrices_are_what_the_module_prints():
         (lambda d: d["runs"]["long-2-s1"].update(seed=7), "runs: not what the plan makes"),
         (lambda d: d["tests"].pop("base-4-s0-straight-8"), "tests: not what"),
         (lambda d: d["options"]["long"].update(train_intruders=[5]), "tests_on own needs"),
-        (lambda d: d["options"]["curriculum"].update(built=True), "runs: not what"),
+        (lambda d: d["options"]["attention"].update(built=True), "runs: not what"),
+        (lambda d: d["options"]["curriculum"].update(curriculum=[1, 4]), "must be \\[4\\]"),
         (lambda d: d["traffic_baselines"].pop("planner-radar"), "traffic_baselines"),
         (lambda d: d["baselines"].append("mvp_sideways"), "baselines: unknown"),
         (lambda d: d["rules"].pop("traffic_target"), "rules.traffic_target"),
@@ -178,8 +179,16 @@ def test_the_pipeline_iterates_over_the_plans_matrices():
     assert "--scenarios ${item.scenarios}" in test["cmd"]
     assert "../../${item.scenarios}" in test["deps"]
     # The dense arm's sets are the output of the stage that makes them.
-    dense = {r.data for r in load_plan(PLAN).runs.values() if r.option == "dense"}
-    assert [f"../../{d}" for d in dense] == stages["generate_dense"]["outs"]
+    runs = load_plan(PLAN).runs.values()
+    for arm in ("dense", "curriculum"):
+        data = {r.data for r in runs if r.option == arm}
+        assert [f"../../{d}" for d in data] == stages[f"generate_{arm}"]["outs"]
+    # A run depends on what it trains on: its count's set, or a curriculum's whole folder.
+    assert "../../${item.train_data}" in train["deps"]
+    assert {r.train_data for r in runs if r.option == "curriculum"} == {"data/scenarios_curriculum"}
+    assert {r.train_data for r in runs if r.option == "base" and r.intruders == 2} == {
+        "data/scenarios/train_2.parquet"
+    }
 
 
 def test_each_built_arm_has_a_params_file_that_states_its_departure():
@@ -197,10 +206,17 @@ def test_each_built_arm_has_a_params_file_that_states_its_departure():
     assert p["dense"].generate.out_dir == plan.options["dense"].data
     assert p["dense"].train.intruders == plan.options["dense"].train_intruders
     assert (p["manoeuvring"].train.traffic, p["radar"].train.traffic) == ("manoeuvring", "radar")
+    curriculum = plan.options["curriculum"]
+    assert p["curriculum"].train.curriculum == curriculum.curriculum
+    assert p["curriculum"].train.intruders == curriculum.train_intruders
+    assert p["curriculum"].generate.out_dir == curriculum.data
+    # Every count of the curriculum has a training set in its folder.
+    assert set(curriculum.curriculum) <= set(p["curriculum"].generate.intruders)
     # Everything else is the base's: each file changes only what its option names.
     for arm, changed in {
         "long": {"train"},
         "dense": {"generate", "train"},
+        "curriculum": {"generate", "train"},
         "manoeuvring": {"train"},
         "radar": {"train"},
     }.items():
@@ -341,7 +357,7 @@ def test_a_cell_that_one_seed_decides_is_fragile_and_a_missing_seed_is_not_run(t
     assert "| `long` | 2 | 0.999 " in text  # the results: two of its three seeds
     # The base's seed 2 lowers its score: every option with all its seeds scores above it.
     assert _line(text, "| `manoeuvring` |", "**improves**")
-    assert "Improving so far: `dense`, `pretrain`, `manoeuvring`, `radar`." in text
+    assert "Improving so far: `dense`, `curriculum`, `pretrain`, `manoeuvring`, `radar`." in text
     # The report is deterministic: the same files give the same bytes.
     assert _report(tmp_path / "studies" / "ceiling") == text
 

@@ -45,6 +45,38 @@ stages:
     outs:
       - ../../data/scenarios_dense
 
+  # The `curriculum` option's training and validation sets at each of its counts (and test sets
+  # no stage reads).
+  generate_curriculum:
+    cmd: cd ../.. && cdr generate --params studies/ceiling/params/curriculum.yaml
+    deps:
+      - ../../src/cdr/__init__.py
+      - ../../src/cdr/cli/__init__.py
+      - ../../src/cdr/cli/app.py
+      - ../../src/cdr/cli/commands/__init__.py
+      - ../../src/cdr/cli/commands/generate.py
+      - ../../src/cdr/cli/common.py
+      - ../../src/cdr/common/__init__.py
+      - ../../src/cdr/common/atomic.py
+      - ../../src/cdr/common/config.py
+      - ../../src/cdr/common/names.py
+      - ../../src/cdr/sim/__init__.py
+      - ../../src/cdr/sim/geometry.py
+      - ../../src/cdr/sim/mvp.py
+      - ../../src/cdr/sim/scenarios.py
+      - ../../src/cdr/sim/scenarios_3d.py
+      - ../../src/cdr/sim/traffic.py
+      - ../../src/cdr/sim/vertical.py
+    params:
+      - ../../params.yaml:
+          - env
+          - scenarios
+          - generate
+      - params.yaml:
+      - params/curriculum.yaml:
+    outs:
+      - ../../data/scenarios_curriculum
+
   train:
     foreach: ${runs}
     do:
@@ -55,7 +87,7 @@ stages:
         --models-out studies/ceiling/models/${item.option}/cnn_${item.intruders}_s${item.seed}
         --params studies/ceiling/params/${item.option}.yaml
       deps:
-        - ../../${item.data}/train_${item.intruders}.parquet
+        - ../../${item.train_data}
         - ../../${item.data}/val_${item.intruders}.parquet
         - ../../reports/tuned/cnn.yaml
         - ../../reports/ablation/best.yaml
@@ -68,6 +100,7 @@ stages:
         - ../../src/cdr/cli/common.py
         - ../../src/cdr/common
         - ../../src/cdr/learn/__init__.py
+        - ../../src/cdr/learn/curriculum.py
         - ../../src/cdr/learn/evaluation.py
         - ../../src/cdr/learn/pretrain.py
         - ../../src/cdr/learn/tracking.py
@@ -346,6 +379,7 @@ stages:
       - ../../src/cdr/cli/common.py
       - ../../src/cdr/common
       - ../../src/cdr/learn/__init__.py
+      - ../../src/cdr/learn/curriculum.py
       - ../../src/cdr/learn/evaluation.py
       - ../../src/cdr/learn/pretrain.py
       - ../../src/cdr/learn/tracking.py

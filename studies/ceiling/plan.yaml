@@ -67,6 +67,11 @@ options:
     trains_on: one run per seed, tested on every count
     train_intruders: [8]   # the last part's count; it trains on all six in turn
     tests_on: every
+    # Added when the option was built (before any of its runs): the counts as data, and its
+    # training sets, every count's in one folder (stage generate_curriculum).
+    curriculum: [1, 2, 3, 4, 6, 8]
+    data: data/scenarios_curriculum
+    built: true
   attention:
     about: >-
       a network over a variable set of intruders: a small transformer encoder (2 layers, 4
@@ -150,69 +155,72 @@ rules:
 # runs (arm x train_intruders x seeds), each run's tests (cdr.study.ceiling.sets_of), and each
 # baseline on the straight sets and on each kind's.
 runs:
-  base-1-s0: {option: base, intruders: 1, seed: 0, data: data/scenarios}
-  base-1-s1: {option: base, intruders: 1, seed: 1, data: data/scenarios}
-  base-1-s2: {option: base, intruders: 1, seed: 2, data: data/scenarios}
-  base-2-s0: {option: base, intruders: 2, seed: 0, data: data/scenarios}
-  base-2-s1: {option: base, intruders: 2, seed: 1, data: data/scenarios}
-  base-2-s2: {option: base, intruders: 2, seed: 2, data: data/scenarios}
-  base-3-s0: {option: base, intruders: 3, seed: 0, data: data/scenarios}
-  base-3-s1: {option: base, intruders: 3, seed: 1, data: data/scenarios}
-  base-3-s2: {option: base, intruders: 3, seed: 2, data: data/scenarios}
-  base-4-s0: {option: base, intruders: 4, seed: 0, data: data/scenarios}
-  base-4-s1: {option: base, intruders: 4, seed: 1, data: data/scenarios}
-  base-4-s2: {option: base, intruders: 4, seed: 2, data: data/scenarios}
-  long-1-s0: {option: long, intruders: 1, seed: 0, data: data/scenarios}
-  long-1-s1: {option: long, intruders: 1, seed: 1, data: data/scenarios}
-  long-1-s2: {option: long, intruders: 1, seed: 2, data: data/scenarios}
-  long-2-s0: {option: long, intruders: 2, seed: 0, data: data/scenarios}
-  long-2-s1: {option: long, intruders: 2, seed: 1, data: data/scenarios}
-  long-2-s2: {option: long, intruders: 2, seed: 2, data: data/scenarios}
-  long-3-s0: {option: long, intruders: 3, seed: 0, data: data/scenarios}
-  long-3-s1: {option: long, intruders: 3, seed: 1, data: data/scenarios}
-  long-3-s2: {option: long, intruders: 3, seed: 2, data: data/scenarios}
-  long-4-s0: {option: long, intruders: 4, seed: 0, data: data/scenarios}
-  long-4-s1: {option: long, intruders: 4, seed: 1, data: data/scenarios}
-  long-4-s2: {option: long, intruders: 4, seed: 2, data: data/scenarios}
-  dense-8-s0: {option: dense, intruders: 8, seed: 0, data: data/scenarios_dense}
-  dense-8-s1: {option: dense, intruders: 8, seed: 1, data: data/scenarios_dense}
-  dense-8-s2: {option: dense, intruders: 8, seed: 2, data: data/scenarios_dense}
-  pretrain-1-s0: {option: pretrain, intruders: 1, seed: 0, data: data/scenarios}
-  pretrain-1-s1: {option: pretrain, intruders: 1, seed: 1, data: data/scenarios}
-  pretrain-1-s2: {option: pretrain, intruders: 1, seed: 2, data: data/scenarios}
-  pretrain-2-s0: {option: pretrain, intruders: 2, seed: 0, data: data/scenarios}
-  pretrain-2-s1: {option: pretrain, intruders: 2, seed: 1, data: data/scenarios}
-  pretrain-2-s2: {option: pretrain, intruders: 2, seed: 2, data: data/scenarios}
-  pretrain-3-s0: {option: pretrain, intruders: 3, seed: 0, data: data/scenarios}
-  pretrain-3-s1: {option: pretrain, intruders: 3, seed: 1, data: data/scenarios}
-  pretrain-3-s2: {option: pretrain, intruders: 3, seed: 2, data: data/scenarios}
-  pretrain-4-s0: {option: pretrain, intruders: 4, seed: 0, data: data/scenarios}
-  pretrain-4-s1: {option: pretrain, intruders: 4, seed: 1, data: data/scenarios}
-  pretrain-4-s2: {option: pretrain, intruders: 4, seed: 2, data: data/scenarios}
-  manoeuvring-1-s0: {option: manoeuvring, intruders: 1, seed: 0, data: data/scenarios}
-  manoeuvring-1-s1: {option: manoeuvring, intruders: 1, seed: 1, data: data/scenarios}
-  manoeuvring-1-s2: {option: manoeuvring, intruders: 1, seed: 2, data: data/scenarios}
-  manoeuvring-2-s0: {option: manoeuvring, intruders: 2, seed: 0, data: data/scenarios}
-  manoeuvring-2-s1: {option: manoeuvring, intruders: 2, seed: 1, data: data/scenarios}
-  manoeuvring-2-s2: {option: manoeuvring, intruders: 2, seed: 2, data: data/scenarios}
-  manoeuvring-3-s0: {option: manoeuvring, intruders: 3, seed: 0, data: data/scenarios}
-  manoeuvring-3-s1: {option: manoeuvring, intruders: 3, seed: 1, data: data/scenarios}
-  manoeuvring-3-s2: {option: manoeuvring, intruders: 3, seed: 2, data: data/scenarios}
-  manoeuvring-4-s0: {option: manoeuvring, intruders: 4, seed: 0, data: data/scenarios}
-  manoeuvring-4-s1: {option: manoeuvring, intruders: 4, seed: 1, data: data/scenarios}
-  manoeuvring-4-s2: {option: manoeuvring, intruders: 4, seed: 2, data: data/scenarios}
-  radar-1-s0: {option: radar, intruders: 1, seed: 0, data: data/scenarios}
-  radar-1-s1: {option: radar, intruders: 1, seed: 1, data: data/scenarios}
-  radar-1-s2: {option: radar, intruders: 1, seed: 2, data: data/scenarios}
-  radar-2-s0: {option: radar, intruders: 2, seed: 0, data: data/scenarios}
-  radar-2-s1: {option: radar, intruders: 2, seed: 1, data: data/scenarios}
-  radar-2-s2: {option: radar, intruders: 2, seed: 2, data: data/scenarios}
-  radar-3-s0: {option: radar, intruders: 3, seed: 0, data: data/scenarios}
-  radar-3-s1: {option: radar, intruders: 3, seed: 1, data: data/scenarios}
-  radar-3-s2: {option: radar, intruders: 3, seed: 2, data: data/scenarios}
-  radar-4-s0: {option: radar, intruders: 4, seed: 0, data: data/scenarios}
-  radar-4-s1: {option: radar, intruders: 4, seed: 1, data: data/scenarios}
-  radar-4-s2: {option: radar, intruders: 4, seed: 2, data: data/scenarios}
+  base-1-s0: {option: base, intruders: 1, seed: 0, data: data/scenarios, train_data: data/scenarios/train_1.parquet}
+  base-1-s1: {option: base, intruders: 1, seed: 1, data: data/scenarios, train_data: data/scenarios/train_1.parquet}
+  base-1-s2: {option: base, intruders: 1, seed: 2, data: data/scenarios, train_data: data/scenarios/train_1.parquet}
+  base-2-s0: {option: base, intruders: 2, seed: 0, data: data/scenarios, train_data: data/scenarios/train_2.parquet}
+  base-2-s1: {option: base, intruders: 2, seed: 1, data: data/scenarios, train_data: data/scenarios/train_2.parquet}
+  base-2-s2: {option: base, intruders: 2, seed: 2, data: data/scenarios, train_data: data/scenarios/train_2.parquet}
+  base-3-s0: {option: base, intruders: 3, seed: 0, data: data/scenarios, train_data: data/scenarios/train_3.parquet}
+  base-3-s1: {option: base, intruders: 3, seed: 1, data: data/scenarios, train_data: data/scenarios/train_3.parquet}
+  base-3-s2: {option: base, intruders: 3, seed: 2, data: data/scenarios, train_data: data/scenarios/train_3.parquet}
+  base-4-s0: {option: base, intruders: 4, seed: 0, data: data/scenarios, train_data: data/scenarios/train_4.parquet}
+  base-4-s1: {option: base, intruders: 4, seed: 1, data: data/scenarios, train_data: data/scenarios/train_4.parquet}
+  base-4-s2: {option: base, intruders: 4, seed: 2, data: data/scenarios, train_data: data/scenarios/train_4.parquet}
+  long-1-s0: {option: long, intruders: 1, seed: 0, data: data/scenarios, train_data: data/scenarios/train_1.parquet}
+  long-1-s1: {option: long, intruders: 1, seed: 1, data: data/scenarios, train_data: data/scenarios/train_1.parquet}
+  long-1-s2: {option: long, intruders: 1, seed: 2, data: data/scenarios, train_data: data/scenarios/train_1.parquet}
+  long-2-s0: {option: long, intruders: 2, seed: 0, data: data/scenarios, train_data: data/scenarios/train_2.parquet}
+  long-2-s1: {option: long, intruders: 2, seed: 1, data: data/scenarios, train_data: data/scenarios/train_2.parquet}
+  long-2-s2: {option: long, intruders: 2, seed: 2, data: data/scenarios, train_data: data/scenarios/train_2.parquet}
+  long-3-s0: {option: long, intruders: 3, seed: 0, data: data/scenarios, train_data: data/scenarios/train_3.parquet}
+  long-3-s1: {option: long, intruders: 3, seed: 1, data: data/scenarios, train_data: data/scenarios/train_3.parquet}
+  long-3-s2: {option: long, intruders: 3, seed: 2, data: data/scenarios, train_data: data/scenarios/train_3.parquet}
+  long-4-s0: {option: long, intruders: 4, seed: 0, data: data/scenarios, train_data: data/scenarios/train_4.parquet}
+  long-4-s1: {option: long, intruders: 4, seed: 1, data: data/scenarios, train_data: data/scenarios/train_4.parquet}
+  long-4-s2: {option: long, intruders: 4, seed: 2, data: data/scenarios, train_data: data/scenarios/train_4.parquet}
+  dense-8-s0: {option: dense, intruders: 8, seed: 0, data: data/scenarios_dense, train_data: data/scenarios_dense/train_8.parquet}
+  dense-8-s1: {option: dense, intruders: 8, seed: 1, data: data/scenarios_dense, train_data: data/scenarios_dense/train_8.parquet}
+  dense-8-s2: {option: dense, intruders: 8, seed: 2, data: data/scenarios_dense, train_data: data/scenarios_dense/train_8.parquet}
+  curriculum-8-s0: {option: curriculum, intruders: 8, seed: 0, data: data/scenarios_curriculum, train_data: data/scenarios_curriculum}
+  curriculum-8-s1: {option: curriculum, intruders: 8, seed: 1, data: data/scenarios_curriculum, train_data: data/scenarios_curriculum}
+  curriculum-8-s2: {option: curriculum, intruders: 8, seed: 2, data: data/scenarios_curriculum, train_data: data/scenarios_curriculum}
+  pretrain-1-s0: {option: pretrain, intruders: 1, seed: 0, data: data/scenarios, train_data: data/scenarios/train_1.parquet}
+  pretrain-1-s1: {option: pretrain, intruders: 1, seed: 1, data: data/scenarios, train_data: data/scenarios/train_1.parquet}
+  pretrain-1-s2: {option: pretrain, intruders: 1, seed: 2, data: data/scenarios, train_data: data/scenarios/train_1.parquet}
+  pretrain-2-s0: {option: pretrain, intruders: 2, seed: 0, data: data/scenarios, train_data: data/scenarios/train_2.parquet}
+  pretrain-2-s1: {option: pretrain, intruders: 2, seed: 1, data: data/scenarios, train_data: data/scenarios/train_2.parquet}
+  pretrain-2-s2: {option: pretrain, intruders: 2, seed: 2, data: data/scenarios, train_data: data/scenarios/train_2.parquet}
+  pretrain-3-s0: {option: pretrain, intruders: 3, seed: 0, data: data/scenarios, train_data: data/scenarios/train_3.parquet}
+  pretrain-3-s1: {option: pretrain, intruders: 3, seed: 1, data: data/scenarios, train_data: data/scenarios/train_3.parquet}
+  pretrain-3-s2: {option: pretrain, intruders: 3, seed: 2, data: data/scenarios, train_data: data/scenarios/train_3.parquet}
+  pretrain-4-s0: {option: pretrain, intruders: 4, seed: 0, data: data/scenarios, train_data: data/scenarios/train_4.parquet}
+  pretrain-4-s1: {option: pretrain, intruders: 4, seed: 1, data: data/scenarios, train_data: data/scenarios/train_4.parquet}
+  pretrain-4-s2: {option: pretrain, intruders: 4, seed: 2, data: data/scenarios, train_data: data/scenarios/train_4.parquet}
+  manoeuvring-1-s0: {option: manoeuvring, intruders: 1, seed: 0, data: data/scenarios, train_data: data/scenarios/train_1.parquet}
+  manoeuvring-1-s1: {option: manoeuvring, intruders: 1, seed: 1, data: data/scenarios, train_data: data/scenarios/train_1.parquet}
+  manoeuvring-1-s2: {option: manoeuvring, intruders: 1, seed: 2, data: data/scenarios, train_data: data/scenarios/train_1.parquet}
+  manoeuvring-2-s0: {option: manoeuvring, intruders: 2, seed: 0, data: data/scenarios, train_data: data/scenarios/train_2.parquet}
+  manoeuvring-2-s1: {option: manoeuvring, intruders: 2, seed: 1, data: data/scenarios, train_data: data/scenarios/train_2.parquet}
+  manoeuvring-2-s2: {option: manoeuvring, intruders: 2, seed: 2, data: data/scenarios, train_data: data/scenarios/train_2.parquet}
+  manoeuvring-3-s0: {option: manoeuvring, intruders: 3, seed: 0, data: data/scenarios, train_data: data/scenarios/train_3.parquet}
+  manoeuvring-3-s1: {option: manoeuvring, intruders: 3, seed: 1, data: data/scenarios, train_data: data/scenarios/train_3.parquet}
+  manoeuvring-3-s2: {option: manoeuvring, intruders: 3, seed: 2, data: data/scenarios, train_data: data/scenarios/train_3.parquet}
+  manoeuvring-4-s0: {option: manoeuvring, intruders: 4, seed: 0, data: data/scenarios, train_data: data/scenarios/train_4.parquet}
+  manoeuvring-4-s1: {option: manoeuvring, intruders: 4, seed: 1, data: data/scenarios, train_data: data/scenarios/train_4.parquet}
+  manoeuvring-4-s2: {option: manoeuvring, intruders: 4, seed: 2, data: data/scenarios, train_data: data/scenarios/train_4.parquet}
+  radar-1-s0: {option: radar, intruders: 1, seed: 0, data: data/scenarios, train_data: data/scenarios/train_1.parquet}
+  radar-1-s1: {option: radar, intruders: 1, seed: 1, data: data/scenarios, train_data: data/scenarios/train_1.parquet}
+  radar-1-s2: {option: radar, intruders: 1, seed: 2, data: data/scenarios, train_data: data/scenarios/train_1.parquet}
+  radar-2-s0: {option: radar, intruders: 2, seed: 0, data: data/scenarios, train_data: data/scenarios/train_2.parquet}
+  radar-2-s1: {option: radar, intruders: 2, seed: 1, data: data/scenarios, train_data: data/scenarios/train_2.parquet}
+  radar-2-s2: {option: radar, intruders: 2, seed: 2, data: data/scenarios, train_data: data/scenarios/train_2.parquet}
+  radar-3-s0: {option: radar, intruders: 3, seed: 0, data: data/scenarios, train_data: data/scenarios/train_3.parquet}
+  radar-3-s1: {option: radar, intruders: 3, seed: 1, data: data/scenarios, train_data: data/scenarios/train_3.parquet}
+  radar-3-s2: {option: radar, intruders: 3, seed: 2, data: data/scenarios, train_data: data/scenarios/train_3.parquet}
+  radar-4-s0: {option: radar, intruders: 4, seed: 0, data: data/scenarios, train_data: data/scenarios/train_4.parquet}
+  radar-4-s1: {option: radar, intruders: 4, seed: 1, data: data/scenarios, train_data: data/scenarios/train_4.parquet}
+  radar-4-s2: {option: radar, intruders: 4, seed: 2, data: data/scenarios, train_data: data/scenarios/train_4.parquet}
 tests:
   base-1-s0-straight-1: {option: base, intruders: 1, seed: 0, set: straight, n: 1, scenarios: data/scenarios/test_1.parquet}
   base-1-s0-manoeuvring-1: {option: base, intruders: 1, seed: 0, set: manoeuvring, n: 1, scenarios: data/scenarios_traffic/manoeuvring/test_1.parquet}
@@ -349,6 +357,51 @@ tests:
   dense-8-s2-radar-1: {option: dense, intruders: 8, seed: 2, set: radar, n: 1, scenarios: data/scenarios_traffic/radar/test_1.parquet}
   dense-8-s2-radar-4: {option: dense, intruders: 8, seed: 2, set: radar, n: 4, scenarios: data/scenarios_traffic/radar/test_4.parquet}
   dense-8-s2-radar-8: {option: dense, intruders: 8, seed: 2, set: radar, n: 8, scenarios: data/scenarios_traffic/radar/test_8.parquet}
+  curriculum-8-s0-straight-1: {option: curriculum, intruders: 8, seed: 0, set: straight, n: 1, scenarios: data/scenarios/test_1.parquet}
+  curriculum-8-s0-straight-2: {option: curriculum, intruders: 8, seed: 0, set: straight, n: 2, scenarios: data/scenarios/test_2.parquet}
+  curriculum-8-s0-straight-3: {option: curriculum, intruders: 8, seed: 0, set: straight, n: 3, scenarios: data/scenarios/test_3.parquet}
+  curriculum-8-s0-straight-4: {option: curriculum, intruders: 8, seed: 0, set: straight, n: 4, scenarios: data/scenarios/test_4.parquet}
+  curriculum-8-s0-straight-6: {option: curriculum, intruders: 8, seed: 0, set: straight, n: 6, scenarios: data/scenarios/test_6.parquet}
+  curriculum-8-s0-straight-8: {option: curriculum, intruders: 8, seed: 0, set: straight, n: 8, scenarios: data/scenarios/test_8.parquet}
+  curriculum-8-s0-manoeuvring-1: {option: curriculum, intruders: 8, seed: 0, set: manoeuvring, n: 1, scenarios: data/scenarios_traffic/manoeuvring/test_1.parquet}
+  curriculum-8-s0-manoeuvring-4: {option: curriculum, intruders: 8, seed: 0, set: manoeuvring, n: 4, scenarios: data/scenarios_traffic/manoeuvring/test_4.parquet}
+  curriculum-8-s0-manoeuvring-8: {option: curriculum, intruders: 8, seed: 0, set: manoeuvring, n: 8, scenarios: data/scenarios_traffic/manoeuvring/test_8.parquet}
+  curriculum-8-s0-adsb-1: {option: curriculum, intruders: 8, seed: 0, set: adsb, n: 1, scenarios: data/scenarios_traffic/adsb/test_1.parquet}
+  curriculum-8-s0-adsb-4: {option: curriculum, intruders: 8, seed: 0, set: adsb, n: 4, scenarios: data/scenarios_traffic/adsb/test_4.parquet}
+  curriculum-8-s0-adsb-8: {option: curriculum, intruders: 8, seed: 0, set: adsb, n: 8, scenarios: data/scenarios_traffic/adsb/test_8.parquet}
+  curriculum-8-s0-radar-1: {option: curriculum, intruders: 8, seed: 0, set: radar, n: 1, scenarios: data/scenarios_traffic/radar/test_1.parquet}
+  curriculum-8-s0-radar-4: {option: curriculum, intruders: 8, seed: 0, set: radar, n: 4, scenarios: data/scenarios_traffic/radar/test_4.parquet}
+  curriculum-8-s0-radar-8: {option: curriculum, intruders: 8, seed: 0, set: radar, n: 8, scenarios: data/scenarios_traffic/radar/test_8.parquet}
+  curriculum-8-s1-straight-1: {option: curriculum, intruders: 8, seed: 1, set: straight, n: 1, scenarios: data/scenarios/test_1.parquet}
+  curriculum-8-s1-straight-2: {option: curriculum, intruders: 8, seed: 1, set: straight, n: 2, scenarios: data/scenarios/test_2.parquet}
+  curriculum-8-s1-straight-3: {option: curriculum, intruders: 8, seed: 1, set: straight, n: 3, scenarios: data/scenarios/test_3.parquet}
+  curriculum-8-s1-straight-4: {option: curriculum, intruders: 8, seed: 1, set: straight, n: 4, scenarios: data/scenarios/test_4.parquet}
+  curriculum-8-s1-straight-6: {option: curriculum, intruders: 8, seed: 1, set: straight, n: 6, scenarios: data/scenarios/test_6.parquet}
+  curriculum-8-s1-straight-8: {option: curriculum, intruders: 8, seed: 1, set: straight, n: 8, scenarios: data/scenarios/test_8.parquet}
+  curriculum-8-s1-manoeuvring-1: {option: curriculum, intruders: 8, seed: 1, set: manoeuvring, n: 1, scenarios: data/scenarios_traffic/manoeuvring/test_1.parquet}
+  curriculum-8-s1-manoeuvring-4: {option: curriculum, intruders: 8, seed: 1, set: manoeuvring, n: 4, scenarios: data/scenarios_traffic/manoeuvring/test_4.parquet}
+  curriculum-8-s1-manoeuvring-8: {option: curriculum, intruders: 8, seed: 1, set: manoeuvring, n: 8, scenarios: data/scenarios_traffic/manoeuvring/test_8.parquet}
+  curriculum-8-s1-adsb-1: {option: curriculum, intruders: 8, seed: 1, set: adsb, n: 1, scenarios: data/scenarios_traffic/adsb/test_1.parquet}
+  curriculum-8-s1-adsb-4: {option: curriculum, intruders: 8, seed: 1, set: adsb, n: 4, scenarios: data/scenarios_traffic/adsb/test_4.parquet}
+  curriculum-8-s1-adsb-8: {option: curriculum, intruders: 8, seed: 1, set: adsb, n: 8, scenarios: data/scenarios_traffic/adsb/test_8.parquet}
+  curriculum-8-s1-radar-1: {option: curriculum, intruders: 8, seed: 1, set: radar, n: 1, scenarios: data/scenarios_traffic/radar/test_1.parquet}
+  curriculum-8-s1-radar-4: {option: curriculum, intruders: 8, seed: 1, set: radar, n: 4, scenarios: data/scenarios_traffic/radar/test_4.parquet}
+  curriculum-8-s1-radar-8: {option: curriculum, intruders: 8, seed: 1, set: radar, n: 8, scenarios: data/scenarios_traffic/radar/test_8.parquet}
+  curriculum-8-s2-straight-1: {option: curriculum, intruders: 8, seed: 2, set: straight, n: 1, scenarios: data/scenarios/test_1.parquet}
+  curriculum-8-s2-straight-2: {option: curriculum, intruders: 8, seed: 2, set: straight, n: 2, scenarios: data/scenarios/test_2.parquet}
+  curriculum-8-s2-straight-3: {option: curriculum, intruders: 8, seed: 2, set: straight, n: 3, scenarios: data/scenarios/test_3.parquet}
+  curriculum-8-s2-straight-4: {option: curriculum, intruders: 8, seed: 2, set: straight, n: 4, scenarios: data/scenarios/test_4.parquet}
+  curriculum-8-s2-straight-6: {option: curriculum, intruders: 8, seed: 2, set: straight, n: 6, scenarios: data/scenarios/test_6.parquet}
+  curriculum-8-s2-straight-8: {option: curriculum, intruders: 8, seed: 2, set: straight, n: 8, scenarios: data/scenarios/test_8.parquet}
+  curriculum-8-s2-manoeuvring-1: {option: curriculum, intruders: 8, seed: 2, set: manoeuvring, n: 1, scenarios: data/scenarios_traffic/manoeuvring/test_1.parquet}
+  curriculum-8-s2-manoeuvring-4: {option: curriculum, intruders: 8, seed: 2, set: manoeuvring, n: 4, scenarios: data/scenarios_traffic/manoeuvring/test_4.parquet}
+  curriculum-8-s2-manoeuvring-8: {option: curriculum, intruders: 8, seed: 2, set: manoeuvring, n: 8, scenarios: data/scenarios_traffic/manoeuvring/test_8.parquet}
+  curriculum-8-s2-adsb-1: {option: curriculum, intruders: 8, seed: 2, set: adsb, n: 1, scenarios: data/scenarios_traffic/adsb/test_1.parquet}
+  curriculum-8-s2-adsb-4: {option: curriculum, intruders: 8, seed: 2, set: adsb, n: 4, scenarios: data/scenarios_traffic/adsb/test_4.parquet}
+  curriculum-8-s2-adsb-8: {option: curriculum, intruders: 8, seed: 2, set: adsb, n: 8, scenarios: data/scenarios_traffic/adsb/test_8.parquet}
+  curriculum-8-s2-radar-1: {option: curriculum, intruders: 8, seed: 2, set: radar, n: 1, scenarios: data/scenarios_traffic/radar/test_1.parquet}
+  curriculum-8-s2-radar-4: {option: curriculum, intruders: 8, seed: 2, set: radar, n: 4, scenarios: data/scenarios_traffic/radar/test_4.parquet}
+  curriculum-8-s2-radar-8: {option: curriculum, intruders: 8, seed: 2, set: radar, n: 8, scenarios: data/scenarios_traffic/radar/test_8.parquet}
   pretrain-1-s0-straight-1: {option: pretrain, intruders: 1, seed: 0, set: straight, n: 1, scenarios: data/scenarios/test_1.parquet}
   pretrain-1-s0-manoeuvring-1: {option: pretrain, intruders: 1, seed: 0, set: manoeuvring, n: 1, scenarios: data/scenarios_traffic/manoeuvring/test_1.parquet}
   pretrain-1-s0-adsb-1: {option: pretrain, intruders: 1, seed: 0, set: adsb, n: 1, scenarios: data/scenarios_traffic/adsb/test_1.parquet}

@@ -47,6 +47,7 @@ stages:
       - ../../src/cdr/cli/common.py
       - ../../src/cdr/common
       - ../../src/cdr/learn/__init__.py
+      - ../../src/cdr/learn/curriculum.py
       - ../../src/cdr/learn/evaluation.py
       - ../../src/cdr/learn/pretrain.py
       - ../../src/cdr/learn/tracking.py
@@ -189,6 +190,7 @@ stages:
       - ../../src/cdr/cli/common.py
       - ../../src/cdr/common
       - ../../src/cdr/learn/__init__.py
+      - ../../src/cdr/learn/curriculum.py
       - ../../src/cdr/learn/evaluation.py
       - ../../src/cdr/learn/pretrain.py
       - ../../src/cdr/learn/tracking.py
@@ -333,6 +335,7 @@ stages:
       - ../../src/cdr/cli/common.py
       - ../../src/cdr/common
       - ../../src/cdr/learn/__init__.py
+      - ../../src/cdr/learn/curriculum.py
       - ../../src/cdr/learn/evaluation.py
       - ../../src/cdr/learn/pretrain.py
       - ../../src/cdr/learn/tracking.py

@@ -953,6 +953,15 @@ class TrainConfig(StrictModel):
         description="Behaviour cloning on a geometric teacher's episodes before DQN "
         "(cdr.learn.pretrain; the ceiling ablation's pretrain option). Off: null.",
     )
+    curriculum: list[PositiveInt] | None = Field(
+        None,
+        min_length=2,
+        description="A curriculum over intruder counts (cdr.learn.curriculum; the ceiling "
+        "ablation's curriculum option): the run's step budget in as many equal parts, each "
+        "part on its count's training split, moving on at the first episode start after a "
+        "part's end; the last count is the run's own (--intruders: its validation set and "
+        "its name). Needs a step budget. Off: null.",
+    )
     preset: Literal["paper", "tuned", "best"] = Field(
         "tuned",
         description="Agent preset: the tuning stage's ('tuned', default), Table 1's "

@@ -24,6 +24,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import mlflow
 import numpy as np
 import torch
@@ -63,11 +64,12 @@ from cdr.common.names import (
     run_label,
 )
 from cdr.learn import tracking
+from cdr.learn.curriculum import IntruderCurriculum, Part, part_starts
 from cdr.learn.evaluation import run_episodes, summarize
 from cdr.learn.pretrain import pretrain
 from cdr.outputs.records import RunInfo
 from cdr.sim.env import ConflictEnv
-from cdr.sim.scenarios import ScenarioSet, dataset_path, split_seed
+from cdr.sim.scenarios import ScenarioFileError, ScenarioSet, dataset_path, split_seed
 from cdr.sim.scenarios_3d import ScenarioSet3D, load_scenario_set
 from cdr.sim.traffic import TrafficSet, draw_traffic
 
@@ -257,6 +259,8 @@ class _Build:
     mlflow_params: dict[str, Any]
     #: What ``train.pretrain`` did before the first decision (None: not set).
     pretrain: dict[str, Any] | None = None
+    #: ``train.curriculum``'s parts, each count and first step (None: not set).
+    curriculum: list[dict[str, int]] | None = None
 
 
 @dataclass
@@ -273,6 +277,8 @@ def _build(spec: RunSpec, params: Params, ckpt: Checkpoint | None) -> _Build:
     cfg = params.train
     train_set = load_split(params, "train", spec.n_intruders)
     val_set = load_split(params, "val", spec.n_intruders, cfg.eval_episodes)
+    budget_steps = spec.timesteps or cfg.budget(spec.model)
+    curriculum = _curriculum(spec, params, budget_steps, train_set)
     agent = load_preset(
         spec.preset, spec.model, tuned_params_path(params, spec.model), params.agent.model_dump()
     )
@@ -282,16 +288,15 @@ def _build(spec: RunSpec, params: Params, ckpt: Checkpoint | None) -> _Build:
             (spec.models / name).unlink(missing_ok=True)
     spec.out.mkdir(parents=True, exist_ok=True)
     spec.models.mkdir(parents=True, exist_ok=True)
+    conflict_env: gym.Env = ConflictEnv(
+        spec.n_intruders, spec.observation, config=params.env, scenarios=train_set
+    )
+    if curriculum is not None:
+        conflict_env = IntruderCurriculum(
+            conflict_env, curriculum, steps_done=ckpt.num_timesteps if ckpt else 0
+        )
     env = learned_reward_wrapper(
-        Monitor(
-            ReplayableReset(
-                ConflictEnv(
-                    spec.n_intruders, spec.observation, config=params.env, scenarios=train_set
-                )
-            )
-        ),
-        agent.reward_scale,
-        agent.action_change_penalty,
+        Monitor(ReplayableReset(conflict_env)), agent.reward_scale, agent.action_change_penalty
     )
     device = resolve_device(cfg.device)
     if ckpt is None:
@@ -304,7 +309,6 @@ def _build(spec: RunSpec, params: Params, ckpt: Checkpoint | None) -> _Build:
         )
         _rewind_run_dir(spec.out, ckpt)
     pretrained = _pretrain(spec, params, model, train_set, ckpt)
-    budget_steps = spec.timesteps or cfg.budget(spec.model)
     if spec.episodes is not None:
         # An upper bound; StopTrainingOnMaxEpisodes stops at the episode count.
         budget_steps = spec.episodes * _max_decisions_bound(params)
@@ -325,7 +329,53 @@ def _build(spec: RunSpec, params: Params, ckpt: Checkpoint | None) -> _Build:
         "env": params.env.model_dump(),
         "train": cfg.model_dump(),
     }
-    return _Build(model, val_set, budget_steps, run_info, mlflow_params, pretrained)
+    parts = None if curriculum is None else [part.describe() for part in curriculum]
+    return _Build(model, val_set, budget_steps, run_info, mlflow_params, pretrained, parts)
+
+
+def _curriculum(
+    spec: RunSpec, params: Params, budget_steps: int, own_set: Any
+) -> list[Part] | None:
+    """Return ``train.curriculum``'s parts (:mod:`cdr.learn.curriculum`), each with its
+    count's training split (the run's own count's is ``own_set``); None when it is not set.
+    Refused by name, before the run directory is touched: an episode budget, or a last count
+    that is not the run's."""
+    counts = params.train.curriculum
+    if counts is None:
+        return None
+    if spec.episodes is not None:
+        raise ValueError(
+            "train.curriculum splits the step budget into equal parts, but the run has an "
+            f"episode budget ({spec.episodes} episodes): drop --episodes, or set "
+            "train.episodes: null"
+        )
+    if counts[-1] != spec.n_intruders:
+        raise ValueError(
+            f"train.curriculum {counts} ends with {counts[-1]} intruders, but the run trains "
+            f"--intruders {spec.n_intruders}: its last count is the run's own (its validation "
+            "set and its name)"
+        )
+    if budget_steps < len(counts):
+        raise ValueError(
+            f"train.curriculum has {len(counts)} parts, more than the run's {budget_steps} "
+            "steps (train.timesteps or --timesteps)"
+        )
+    sets = {}
+    for n in counts:
+        try:
+            sets[n] = own_set if n == spec.n_intruders else load_split(params, "train", n)
+        except ScenarioFileError as error:
+            raise ScenarioFileError(
+                f"train.curriculum trains on {n} intruders (generate.intruders must have "
+                f"them): {error}"
+            ) from None
+    # Every set must fly in the run's environment: refused now, before the run folder is
+    # touched, not when its part comes.
+    probe = ConflictEnv(spec.n_intruders, spec.observation, config=params.env, scenarios=own_set)
+    for n in counts:
+        probe.use_scenarios(sets[n])
+    starts = part_starts(budget_steps, len(counts))
+    return [Part(n, start, sets[n]) for n, start in zip(counts, starts, strict=True)]
 
 
 def _pretrain(
@@ -460,6 +510,7 @@ def _finish(
         "final_val": {k: v for k, v in final.items() if k != "evaluation"},
         "best_val_score": list(evaluation.best_score) if evaluation.best_score else None,
         **({} if build.pretrain is None else {"pretrain": build.pretrain}),
+        **({} if build.curriculum is None else {"curriculum": build.curriculum}),
     }
     _write_json(out / SUMMARY, summary)
     for path in [*(out / n for n in RUN_ARTIFACTS), *(models / n for n in MODEL_FILES)]:

@@ -82,12 +82,33 @@ class Rules(StrictModel):
 
 
 class Arm(StrictModel):
-    """What the pipeline needs of the base or an option (added when the pipeline was built)."""
+    """What the pipeline needs of the base or an option (added when the pipeline was built;
+    ``curriculum`` when that option was built)."""
 
     train_intruders: list[PositiveInt] = Field([1, 2, 3, 4], min_length=1)
     tests_on: Literal["own", "every"] = "own"
     data: str = STRAIGHT_DATA
     built: bool = False
+    curriculum: list[PositiveInt] | None = Field(
+        None,
+        min_length=2,
+        description="The counts a run trains on in turn (train.curriculum), its last the run's "
+        "own: a run then reads every count's training set of ``data``, not one.",
+    )
+
+    @model_validator(mode="after")
+    def _curriculum_ends_with_the_runs_count(self) -> Arm:
+        if self.curriculum is not None and self.train_intruders != [self.curriculum[-1]]:
+            raise ValueError(
+                f"curriculum {self.curriculum}: its runs train on its last count, so "
+                f"train_intruders must be [{self.curriculum[-1]}], not {self.train_intruders}"
+            )
+        return self
+
+    def train_data(self, k: int) -> str:
+        """Return what a run of ``k`` intruders trains on: its count's training set of
+        ``data``, or with a curriculum the whole folder (every count's set)."""
+        return self.data if self.curriculum is not None else f"{self.data}/train_{k}.parquet"
 
 
 class BaseSpec(Arm):
@@ -126,6 +147,8 @@ class Run(StrictModel):
     intruders: PositiveInt
     seed: NonNegativeInt
     data: str
+    train_data: str
+    """What the run trains on, the train stage's dep (:meth:`Arm.train_data`)."""
 
     def key(self) -> str:
         """Return the stage item name: ``long-4-s2``."""
@@ -258,7 +281,7 @@ def scenario_path(test_set: str, n: int) -> str:
 def expected_runs(plan: PlanSpec) -> dict[str, Run]:
     """Return every training run of the built arms: arm x its training counts x seeds."""
     runs = [
-        Run(option=name, intruders=k, seed=seed, data=arm.data)
+        Run(option=name, intruders=k, seed=seed, data=arm.data, train_data=arm.train_data(k))
         for name, arm in plan.arms().items()
         if arm.built
         for k, seed in itertools.product(arm.train_intruders, plan.seeds)

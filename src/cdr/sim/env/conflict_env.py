@@ -483,19 +483,7 @@ class ConflictEnv(gym.Env):
         self._r_sep, self._r_col = w.separation_px, w.collision_radius_px
         self._d_crit, self._r_tgt = w.d_critical_px, w.target_radius_px
         self._W, self._H = w.width, w.height
-        o = self.cfg.observation
-        if self._vertical is not None:
-            self._obs = _observation_3d(observation, o, w, self.n_intruders, self.cfg.vertical)
-        elif observation == "image":
-            self._obs = ImageObservation(o, w)
-        elif observation == "positions":
-            self._obs = PositionObservation(o, w, self.n_intruders)
-        elif observation == "ego_image":
-            self._obs = EgoImageObservation(o, w)
-        elif observation == "ssd":
-            self._obs = SsdObservation(o, w)
-        else:
-            self._obs = EgoPositionObservation(o, w, self.n_intruders)
+        self._obs = self._observation(self.n_intruders)
         self.observation_space = self._obs.space
         self._actions = ACTIONS_OF[self.cfg.actions]
         self.action_space = spaces.Discrete(len(self._actions))
@@ -504,6 +492,43 @@ class ConflictEnv(gym.Env):
         self.scenario: Scenario | Scenario3D | TrafficScenario | None = None
         self._legs = None
         self._cooperative: CooperativeTraffic | None = None
+
+    def _observation(self, n_intruders: int) -> Any:
+        """Return the observation builder of this environment's mode for ``n_intruders``."""
+        o, w, mode = self.cfg.observation, self.cfg.world, self.observation_mode
+        if self._vertical is not None:
+            return _observation_3d(mode, o, w, n_intruders, self.cfg.vertical)
+        if mode == "image":
+            return ImageObservation(o, w)
+        if mode == "positions":
+            return PositionObservation(o, w, n_intruders)
+        if mode == "ego_image":
+            return EgoImageObservation(o, w)
+        if mode == "ssd":
+            return SsdObservation(o, w)
+        return EgoPositionObservation(o, w, n_intruders)
+
+    def use_scenarios(self, scenarios: ScenarioSet | ScenarioSet3D | TrafficSet) -> None:
+        """Draw the episodes from ``scenarios`` from the next ``reset()`` on, whatever their
+        intruder count (a curriculum over counts: :mod:`cdr.learn.curriculum`).
+
+        Call it between episodes. Refused, with nothing changed, when the set is of the other
+        world's dimensions, when the observation cannot show its count (the positions modes
+        have ``observation.max_intruders`` slots), or when its count would change the
+        observation space (a network reads one shape; no mode's does today).
+        """
+        self._check_dimensions(self.observation_mode, scenarios)
+        obs = self._observation(int(scenarios.n_intruders))
+        if obs.space != self.observation_space:
+            raise ValueError(
+                f"scenarios of {scenarios.n_intruders} intruders change the "
+                f"{self.observation_mode!r} observation's space ({self.observation_space} -> "
+                f"{obs.space}); a run's network reads one shape"
+            )
+        self.n_intruders = int(scenarios.n_intruders)
+        self.scenarios = scenarios
+        self._obs = obs
+        self._pool = None
 
     def _check_dimensions(
         self,
