@@ -177,6 +177,28 @@ def test_the_report_judges_each_reading_and_answers_the_question(synthetic: Path
     assert again.read_text() == text
 
 
+def test_the_answer_says_so_far_only_while_a_planned_run_has_not_finished(synthetic: Path):
+    from cdr.study.report.readings import write_report
+
+    path = synthetic / "studies/readings/plan.yaml"
+    data = yaml.safe_load(path.read_text())
+    data["runs"] = {k: r for k, r in data["runs"].items() if r["reading"] in ("base", "lr_atari")}
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    runs = synthetic / "studies/readings/runs/lr_atari"
+    shutil.rmtree(runs)
+    for label in ("cnn_1_s0", "cnn_1_s1", "mlp_1_s0", "mlp_1_s1"):
+        _run(runs, label, None)  # lr_atari never converges now: no reading reproduces
+
+    text = write_report("studies/readings/plan.yaml", "reports/readings/README.md")[0].read_text()
+    assert "Every planned run finished." in text
+    assert "No reading reproduces the paper's curves: none has its CNN converge" in text
+
+    (runs / "mlp_1_s1" / "summary.json").unlink()  # one run back to unfinished
+    text = write_report("studies/readings/plan.yaml", "reports/readings/README.md")[0].read_text()
+    assert "Not finished yet: `lr_atari`" in text
+    assert "No reading run so far reproduces the paper's curves" in text
+
+
 def _plan_the_confirm(root: Path, reading: str) -> list[Run]:
     """Add ``reading``'s confirm to the synthetic plan's runs; return the runs it adds."""
     path = root / "studies/readings/plan.yaml"

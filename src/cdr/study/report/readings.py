@@ -372,8 +372,13 @@ def _first_commit(path: Path) -> str:
 
 
 def _answer(
-    plan: Plan, a: Assessment, numbers: Mapping[str, Mapping[str, Any]], claims: Claims
+    plan: Plan,
+    a: Assessment,
+    numbers: Mapping[str, Mapping[str, Any]],
+    claims: Claims,
+    every_run_finished: bool,
 ) -> str:
+    """The answer sentence; "so far" only while some planned run has not finished."""
     if a.closest is None:
         return "No reading has finished all its runs yet, so the question has no answer yet."
     if a.reproduces:
@@ -382,7 +387,8 @@ def _answer(
         lead = f"Yes: {first} {verb} the paper's 1-intruder curves (claims 1 and 3)."
     else:
         lead = (
-            "No reading run so far reproduces the paper's curves: none has its CNN converge "
+            f"No reading{'' if every_run_finished else ' run so far'} reproduces the paper's "
+            "curves: none has its CNN converge "
             f"to 100% (>= {claims.converged:.2f}) with 1 intruder by about "
             f"{claims.spec('success_speed')['episodes']:,} episodes."
         )
@@ -476,6 +482,8 @@ def render(
         ]
     )
     confirm_of = {r.name: r for r in confirms}
+    everything = [*rows, *confirms]
+    not_run = [r.heading for r in everything if r.finished < r.planned]
     claim_list = [f"{i}. {spec['title'].format(**spec)}" for i, spec in enumerate(claims.claims, 1)]
     base_params = reading_params(plan_path, plan.base)
     lines = [
@@ -531,7 +539,7 @@ def render(
         "",
         "## The answer",
         "",
-        _answer(plan, a, numbers, claims),
+        _answer(plan, a, numbers, claims, every_run_finished=not not_run),
         "",
         "## Key numbers (1 intruder)",
         "",
@@ -579,8 +587,6 @@ def render(
             + ("moves a claim (" + "; ".join(why) + ")" if why else "moves no claim")
             + (going or ".")
         )
-    everything = [*rows, *confirms]
-    not_run = [r.heading for r in everything if r.finished < r.planned]
     lines += [
         "",
         "The confirm runs the readings that go to it with seeds "
