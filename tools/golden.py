@@ -134,6 +134,7 @@ SAME_CODE_AS = {
     "studies/ceiling/dvc.yaml": {
         "baselines_traffic": "baselines",
         "generate_dense": "dvc.yaml:generate",
+        "generate_curriculum": "dvc.yaml:generate",
     },
 }
 #: Kinds of stage whose output is a measurement of the machine (a timing), never the same
