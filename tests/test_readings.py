@@ -192,6 +192,7 @@ def test_the_answer_says_so_far_only_while_a_planned_run_has_not_finished(synthe
     text = write_report("studies/readings/plan.yaml", "reports/readings/README.md")[0].read_text()
     assert "Every planned run finished." in text
     assert "No reading reproduces the paper's curves: none has its CNN converge" in text
+    assert "so the rule calls for no combination." in text
 
     (runs / "mlp_1_s1" / "summary.json").unlink()  # one run back to unfinished
     text = write_report("studies/readings/plan.yaml", "reports/readings/README.md")[0].read_text()

@@ -595,7 +595,7 @@ def render(
         + ", ".join(map(str, plan.confirm.counts()))
         + " intruders. The plan's run list says which runs exist."
         if a.confirm
-        else "No reading run so far goes to the confirm.",
+        else f"No reading{'' if not not_run else ' run so far'} goes to the confirm.",
         "",
         (
             "The combinations the rule calls for, readings that each move a claim the same way: "
@@ -607,8 +607,12 @@ def render(
             "the plan."
         )
         if a.combinations
-        else "No two readings judged so far move a claim the same way, so the rule calls for "
-        "no combination yet.",
+        else (
+            "No two readings move a claim the same way, so the rule calls for no combination."
+            if not not_run
+            else "No two readings judged so far move a claim the same way, so the rule calls "
+            "for no combination yet."
+        ),
         "",
         *_confirm_section(plan, confirms, window, claims),
         "## The points and their readings",
