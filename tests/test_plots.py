@@ -528,3 +528,20 @@ def test_figure6_and_the_gif_draw_an_episode_with_speed_actions(drawn, tmp_path)
     gif = plots.episode_gif(recorded, WORLD, out_path=tmp_path / "e.gif")
     with Image.open(gif) as im:
         assert im.n_frames == len(plots.episode_frames(recorded, WORLD))
+
+
+def test_an_episode_that_reaches_the_target_off_level_is_titled_so():
+    """A 3-D episode that ends at the target away from its cruise level is not a timeout."""
+    from cdr.study.plots import _outcome
+
+    episode = {
+        "success": False,
+        "collision": False,
+        "out_of_bounds": False,
+        "nominal_conflicts": 1,
+        "resolved_conflicts": 1,
+    }
+    assert _outcome(episode) == "timed out, 1/1 conflicts resolved"  # 2-D: no such field
+    off = {**episode, "reached_off_level": True, "altitude_deviation_ft": 2000.0}
+    assert _outcome(off) == "target reached off level (2,000 ft), 1/1 conflicts resolved"
+    assert _outcome({**off, "reached_off_level": False}).startswith("timed out")

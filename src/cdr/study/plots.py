@@ -474,6 +474,8 @@ def _outcome(episode: Mapping[str, Any]) -> str:
         end = "collision"
     elif episode["out_of_bounds"]:
         end = "left the canvas"
+    elif episode.get("reached_off_level"):  # 3-D only: the target, away from the cruise level
+        end = f"target reached off level ({episode['altitude_deviation_ft']:,.0f} ft)"
     else:
         end = "timed out"
     nominal = int(episode["nominal_conflicts"])
