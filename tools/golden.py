@@ -101,13 +101,15 @@ REAL_STAGES = {
         "report@tuned",
     ],
     "studies/readings/dvc.yaml": ["train@base-mlp-1-s0", "evaluate@base-mlp-1-s0", "report"],
-    # The 3-D world's code paths, which the tiny profile's 2-D pipeline does not run. Its
-    # figures and report join once the study's results are committed (they read them).
+    # The 3-D world's code paths, which the tiny profile's 2-D pipeline does not run, and the
+    # study's figures and report (they read its committed results).
     "studies/vertical/dvc.yaml": [
         "generate",
         "train@best-heading_altitude-1-s0",
         "evaluate@best-heading_altitude-1-s0",
         "baselines@mvp_both-heading_altitude",
+        "figures",
+        "report",
     ],
     # The ceiling ablation's own stage kinds (its train and test call the same commands as
     # the default pipeline's, with its params); its report reads the copy's tests.
