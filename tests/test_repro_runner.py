@@ -102,6 +102,25 @@ def test_ctrl_c_records_nothing_half_way_and_the_next_call_continues(subset: Pat
     assert clean(subset, "train@mlp-1-0") == "Data and pipelines are up to date."
 
 
+def _freeze(cwd: Path, needle: str) -> None:
+    """SIGSTOP the process group of the command running in ``cwd`` whose command line holds
+    ``needle``: the stage's shell and everything under it. The kill that follows (the lost
+    node's) ends a stopped group as it ends a running one."""
+    root = os.path.realpath(cwd)
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            cmdline = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode()
+            here = os.path.realpath(entry / "cwd") == root
+            if here and needle in cmdline:
+                os.killpg(os.getpgid(int(entry.name)), signal.SIGSTOP)
+                return
+        except (OSError, ProcessLookupError):
+            continue  # gone, or not ours to read
+    raise AssertionError(f"no process in {cwd} runs {needle!r}")
+
+
 def test_a_train_stage_lost_with_its_node_resumes_on_another_with_the_same_outputs(
     subset: Path,
 ):
@@ -145,6 +164,9 @@ def test_a_train_stage_lost_with_its_node_resumes_on_another_with_the_same_outpu
         while not state.exists() and proc.poll() is None and time.monotonic() < deadline:
             time.sleep(0.2)
         assert state.exists(), "no checkpoint appeared"
+        # Frozen, the run cannot finish while the node it moves to starts (a loaded machine
+        # once took longer to add that node than the run's last 7,000 steps took to train).
+        _freeze(subset, "--out runs/cnn_1_s0")
         cluster.add_node(num_cpus=1)
         cluster.remove_node(doomed, allow_graceful=False)
         # A lost machine takes every process with it; on loopback the Ray worker that runs the
