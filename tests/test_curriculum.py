@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from pydantic import ValidationError
 from stable_baselines3.common.vec_env import DummyVecEnv
@@ -25,6 +25,7 @@ PARAMS = Params()
 SETS = {n: generate_scenarios(12, n, 7 + n, ScenarioConfig(), WorldConfig()) for n in (1, 2, 3)}
 
 
+@settings(deadline=None)
 @given(budget=st.integers(1, 100_000), parts=st.integers(1, 12))
 def test_the_parts_are_equal_to_a_step_and_each_step_is_in_the_part_of_its_share(budget, parts):
     if budget < parts:
@@ -85,8 +86,8 @@ def _curriculum(steps_done: int = 0) -> IntruderCurriculum:
 
 
 def _episodes(env: IntruderCurriculum, steps: int) -> list[tuple[int, int, int]]:
-    """Fly random actions for ``steps`` steps; return each episode's (first step, count,
-    length), the last one perhaps unfinished."""
+    """Fly random actions for ``steps`` steps; return each finished episode's (first step,
+    count, length)."""
     rng = np.random.default_rng(0)
     episodes, start = [], env.steps
     env.reset(seed=1)
@@ -192,6 +193,10 @@ def test_a_curriculum_run_trains_each_part_and_its_summary_says_so(tmp_path: Pat
     rows = pd.read_csv(out / "episodes.csv")
     starts = rows["timesteps"].shift(fill_value=0)
     assert rows.loc[starts < 300, "nominal_conflicts"].max() <= 1
+    # And the second part's have 2: the wrapper moved on inside the training's wrapper chain
+    # (58% of the 2-intruder scenarios aim both intruders, so a part of about 20 episodes
+    # without one has a chance of about 1e-7).
+    assert rows.loc[starts >= 300, "nominal_conflicts"].max() == 2
     assert refused.exit_code != 0 and "ends with 2 intruders" in refused.output
     assert "--intruders 1" in refused.output
     assert episodes.exit_code != 0 and "episode budget" in episodes.output

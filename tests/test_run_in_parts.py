@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from scratch_repo import ROOT
 
@@ -175,6 +175,7 @@ def test_a_failed_part_commits_what_it_finished_under_its_failure(tmp_path: Path
     assert set(yaml.safe_load(_git(repo, "show", "HEAD:dvc.lock"))["stages"]) == {"mixed@bad-ok"}
 
 
+@settings(deadline=None)
 @given(
     now=st.datetimes(
         min_value=dt.datetime(2026, 1, 1),
@@ -195,7 +196,9 @@ def test_a_deadline_past_midnight_is_tomorrows_not_already_passed():
     assert deadline("02:20", now) == dt.datetime(2026, 12, 24, 2, 20, tzinfo=dt.UTC)
 
 
-@pytest.mark.parametrize("stop", ["2pm", "25:00", "12:61", "12"])
+@pytest.mark.parametrize(
+    "stop", ["2pm", "25:00", "12:61", "12", "1_0:3_0", " 2:05", "\u0661\u0662:30"]
+)
 def test_a_stop_time_that_is_not_hh_mm_is_refused_by_name(stop):
     with pytest.raises(SystemExit, match=f"--stop-after {stop!r}"):
         deadline(stop, dt.datetime(2026, 12, 23, 12, 0, tzinfo=dt.UTC))

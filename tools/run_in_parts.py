@@ -38,6 +38,7 @@ from __future__ import annotations
 import argparse
 import datetime as dt
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -56,8 +57,10 @@ def deadline(stop: str, now: dt.datetime) -> dt.datetime:
 
     Resolved once, when the driver starts, so a run that crosses midnight keeps its deadline.
     """
+    if not re.fullmatch(r"[0-9]{1,2}:[0-9]{2}", stop):
+        raise SystemExit(f"--stop-after {stop!r}: expected UTC HH:MM (digits, for example 02:20)")
+    hour, minute = (int(x) for x in stop.split(":"))
     try:
-        hour, minute = (int(x) for x in stop.split(":"))
         at = now.replace(hour=hour, minute=minute, second=0, microsecond=0)
     except ValueError as error:
         raise SystemExit(f"--stop-after {stop!r}: expected UTC HH:MM ({error})") from None
@@ -129,6 +132,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     now = dt.datetime.now(dt.UTC)
     stop_at = None if args.stop_after is None else deadline(args.stop_after, now)
+    if stop_at is not None:
+        print(f"[parts {_now()}] no part starts after {stop_at:%Y-%m-%d %H:%M} UTC", flush=True)
     stopping: list[int] = []
 
     def stop_after_this_part(signum: int, frame: object) -> None:
