@@ -4,6 +4,8 @@ detection, and a policy's failures counted per class (issue 25, part 3)."""
 from __future__ import annotations
 
 import dataclasses
+import json
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -23,13 +25,19 @@ from cdr.sim.encounters import ENCOUNTER_CLASSES, classify_encounters
 from cdr.sim.env import ConflictEnv
 from cdr.sim.scenarios import generate_scenarios, intruder_exit_step
 from cdr.sim.traffic import generate_traffic
+from cdr.study.encounter_classes import first_detections, nominal_los_steps
 from cdr.study.failures import (
+    CLASS_COLUMNS,
     CLASSES,
     NO_CONFLICT,
     class_counts,
+    classes_path,
+    counts_path,
     failure_counts,
-    first_detections,
-    nominal_los_steps,
+    load_failures,
+    plan_sets,
+    write_counts,
+    write_failures,
 )
 
 WORLD = WorldConfig()
@@ -184,3 +192,102 @@ def test_a_noisy_kinds_class_is_taken_from_what_the_ownship_sees():
     # Noise moves the angles at detection (and now and then the decision or the class).
     assert not np.allclose(seen["beta_deg"], true["beta_deg"])
     assert set(seen["encounter"]) <= set(CLASSES)
+
+
+# Counting each test to git, and gathering the counts -----------------------------------------
+
+PLAN = Path(__file__).resolve().parents[1] / "studies" / "ceiling" / "plan.yaml"
+
+
+def _classed(folder: Path, n: int) -> Path:
+    """Write the five-scenario classes of :func:`_classes` as set ``folder``'s test_<n>."""
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"test_{n}.csv"
+    classes = _classes().assign(intruder=0, decision=3, dpsi_deg=np.nan, beta_deg=12.5)
+    classes[list(CLASS_COLUMNS)].to_csv(path, index=False)
+    return path
+
+
+def test_a_tests_counts_are_its_tables_counted_on_its_sets_classes(tmp_path: Path):
+    encounters = tmp_path / "encounters" / "straight"
+    _classed(encounters, 1), _classed(encounters, 4)
+    runs = tmp_path / "episodes"
+    runs.mkdir()
+    _episodes().to_csv(runs / "test_1.csv", index=False)
+    _episodes(success=[True] * 5).to_csv(runs / "test_4.csv", index=False)
+    written = write_counts([runs / "test_1.csv"], encounters, tmp_path / "counts" / "one")
+    assert written == [tmp_path / "counts" / "one" / "test_1.json"]
+    counts = json.loads(written[0].read_text())
+    assert counts == failure_counts(_classes(), _episodes(), "t")
+    # A folder (a baseline's) is every test table in it, each on its own count's classes.
+    both = write_counts([runs], encounters, tmp_path / "counts" / "all")
+    assert [p.name for p in both] == ["test_1.json", "test_4.json"]
+    assert json.loads(both[1].read_text())["head-on"]["failures"] == 0
+
+
+def test_counts_of_a_bad_table_are_refused_by_name_and_nothing_is_written(tmp_path: Path):
+    encounters = tmp_path / "encounters"
+    _classed(encounters, 1)
+    runs = tmp_path / "episodes"
+    runs.mkdir()
+    _episodes().to_csv(runs / "test_1.csv", index=False)
+    _episodes().head(3).to_csv(runs / "test_2.csv", index=False)  # no classes of 2 intruders
+    out = tmp_path / "counts"
+    with pytest.raises(ValueError, match=r"test_2\.csv: no classes for .*test_2\.csv"):
+        write_counts([runs / "test_1.csv", runs / "test_2.csv"], encounters, out)
+    assert not out.exists()  # test_1's counts were not written half-way
+    with pytest.raises(ValueError, match=r"test_9\.csv: no such episode table"):
+        write_counts([runs / "test_9.csv"], encounters, out)
+    (runs / "table.csv").write_text("x\n")
+    with pytest.raises(ValueError, match=r"table\.csv: not a test table's name"):
+        write_counts([runs / "table.csv"], encounters, out)
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(ValueError, match=r"empty: a folder without a test table"):
+        write_counts([tmp_path / "empty"], encounters, out)
+
+
+def _gathered_study(tmp_path: Path) -> Path:
+    """Return the failures file of the real plan with every set classed (five scenarios each)
+    and two tests counted: ``base/cnn_1_s0`` and ``baselines/planner`` on the straight 1."""
+    from cdr.study.ceiling import load_plan
+
+    out = tmp_path / "reports" / "failures.json"
+    for test_set, n in plan_sets(load_plan(PLAN)):
+        _classed(classes_path(out, test_set, n).parent, n)
+    for name in ("base/cnn_1_s0", "baselines/planner"):
+        path = counts_path(out, "straight", name, 1)
+        path.parent.mkdir(parents=True)
+        path.write_text(json.dumps(failure_counts(_classes(), _episodes(), name), indent=1))
+    return out
+
+
+def test_the_failures_file_gathers_every_counted_test_and_leaves_out_the_rest(tmp_path: Path):
+    out = _gathered_study(tmp_path)
+    assert write_failures(PLAN, out) == [out]
+    sets_ = load_failures(out)
+    from cdr.study.ceiling import load_plan
+
+    assert [(s, int(n)) for s in sets_ for n in sets_[s]] == plan_sets(load_plan(PLAN))
+    one = sets_["straight"]["1"]
+    assert one["classes"] == class_counts(_classes())
+    assert list(one["policies"]) == ["base/cnn_1_s0", "baselines/planner"]  # the plan's order
+    assert one["policies"]["base/cnn_1_s0"] == failure_counts(_classes(), _episodes(), "t")
+    assert all(not sets_[s][n]["policies"] for s in sets_ for n in sets_[s] if (s, n) != (
+        "straight", "1"))  # fmt: skip
+
+
+def test_counts_made_on_other_classes_or_damaged_are_refused_by_name(tmp_path: Path):
+    out = _gathered_study(tmp_path)
+    planner = counts_path(out, "straight", "baselines/planner", 1)
+    other = _classes().assign(encounter=["head-on"] * 5)  # counted on other classes
+    planner.write_text(json.dumps(failure_counts(other, _episodes(), "p")))
+    with pytest.raises(ValueError, match=r"planner/test_1\.json: its episodes per class"):
+        write_failures(PLAN, out)
+    planner.write_text("{")
+    with pytest.raises(ValueError, match=r"planner/test_1\.json: not a counts file"):
+        write_failures(PLAN, out)
+    assert not out.exists()
+    planner.unlink()
+    classes_path(out, "radar", 8).unlink()
+    with pytest.raises(ValueError, match=r"radar/test_8\.csv: absent"):
+        write_failures(PLAN, out)

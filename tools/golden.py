@@ -117,6 +117,8 @@ REAL_STAGES = {
         "train@base-1-s0",
         "test@base-1-s0-straight-1",
         "baselines@direct-straight",
+        "encounters",
+        "counts@base-1-s0-straight-1",
         "failures",
         "report",
     ],
@@ -135,6 +137,8 @@ SAME_CODE_AS = {
     },
     "studies/ceiling/dvc.yaml": {
         "baselines_traffic": "baselines",
+        "counts_baselines": "counts",
+        "counts_baselines_traffic": "counts",
         "generate_dense": "dvc.yaml:generate",
         "generate_curriculum": "dvc.yaml:generate",
     },

@@ -9,7 +9,7 @@
 # writes them). The tests fly the default pipeline's test sets (data/scenarios and
 # data/scenarios_traffic, which its stages generate and this pipeline only reads), so that
 # every arm and baseline is judged on the same frozen episodes. Models and the per-episode
-# tables (for the failures by encounter class) go to DVC's cache; curves and summaries to git.
+# tables go to DVC's cache; curves, summaries and the failures counted from the tables to git.
 vars:
   - plan.yaml:runs,tests,straight_baselines,traffic_baselines
 
@@ -308,17 +308,17 @@ stages:
         - ../../reports/ceiling/metrics/${item.set}/baselines/${item.policy}:
             cache: false
 
-  # The failures by encounter class (the plan's failures rule): each test scenario's class at
-  # its first conflict's detection (a direct replay, seconds per set) and every finished test's
-  # failures counted per class. Its deps are every episode table, so it follows the tests.
-  failures:
+  # The failures by encounter class (the plan's failures rule; cdr.study.failures), in three
+  # steps whose outputs all go to git, so that the last reads no episode table and reruns on any
+  # machine. First each test scenario's class at its first conflict's detection (a direct
+  # replay, seconds per set).
+  encounters:
     cmd: >-
-      cd ../.. && cdr ceiling failures --plan studies/ceiling/plan.yaml
-      --out reports/ceiling/failures.json
+      cd ../.. && cdr ceiling encounters --plan studies/ceiling/plan.yaml
+      --out reports/ceiling/encounters
     deps:
       - plan.yaml
       - params.yaml
-      - episodes
       - ../../data/scenarios
       - ../../data/scenarios_traffic
       - ../../src/cdr/__init__.py
@@ -326,7 +326,7 @@ stages:
       - ../../src/cdr/cli/app.py
       - ../../src/cdr/cli/commands/__init__.py
       - ../../src/cdr/cli/commands/ceiling/__init__.py
-      - ../../src/cdr/cli/commands/ceiling/failures.py
+      - ../../src/cdr/cli/commands/ceiling/encounters.py
       - ../../src/cdr/cli/common.py
       - ../../src/cdr/common/__init__.py
       - ../../src/cdr/common/atomic.py
@@ -344,12 +344,138 @@ stages:
       - ../../src/cdr/sim/vertical.py
       - ../../src/cdr/study/__init__.py
       - ../../src/cdr/study/ceiling.py
+      - ../../src/cdr/study/encounter_classes.py
+      - ../../src/cdr/study/failures.py
+      - ../../src/cdr/study/plan.py
+    outs:
+      - ../../reports/ceiling/encounters:
+          cache: false
+
+  # Then each test's episodes counted per class (a few hundred bytes, to git), beside its test.
+  counts:
+    foreach: ${tests}
+    do:
+      cmd: >-
+        cd ../.. && cdr ceiling counts
+        studies/ceiling/episodes/${item.set}/${item.option}/cnn_${item.intruders}_s${item.seed}/test_${item.n}.csv
+        --encounters reports/ceiling/encounters/${item.set}
+        --out reports/ceiling/counts/${item.set}/${item.option}/cnn_${item.intruders}_s${item.seed}
+      deps:
+        - episodes/${item.set}/${item.option}/cnn_${item.intruders}_s${item.seed}/test_${item.n}.csv
+        - ../../reports/ceiling/encounters/${item.set}/test_${item.n}.csv
+        - ../../src/cdr/__init__.py
+        - ../../src/cdr/cli/__init__.py
+        - ../../src/cdr/cli/app.py
+        - ../../src/cdr/cli/commands/__init__.py
+        - ../../src/cdr/cli/commands/ceiling/__init__.py
+        - ../../src/cdr/cli/commands/ceiling/counts.py
+        - ../../src/cdr/cli/common.py
+        - ../../src/cdr/common/__init__.py
+        - ../../src/cdr/common/atomic.py
+        - ../../src/cdr/common/config.py
+        - ../../src/cdr/common/names.py
+        - ../../src/cdr/sim/__init__.py
+        - ../../src/cdr/sim/encounters.py
+        - ../../src/cdr/study/__init__.py
+        - ../../src/cdr/study/ceiling.py
+        - ../../src/cdr/study/failures.py
+        - ../../src/cdr/study/plan.py
+      outs:
+        - ../../reports/ceiling/counts/${item.set}/${item.option}/cnn_${item.intruders}_s${item.seed}/test_${item.n}.json:
+            cache: false
+
+  # Each baseline's, on the straight sets and on each kind's.
+  counts_baselines:
+    foreach: ${straight_baselines}
+    do:
+      cmd: >-
+        cd ../.. && cdr ceiling counts studies/ceiling/episodes/${item.set}/baselines/${item.policy}
+        --encounters reports/ceiling/encounters/${item.set}
+        --out reports/ceiling/counts/${item.set}/baselines/${item.policy}
+      deps:
+        - episodes/${item.set}/baselines/${item.policy}
+        - ../../reports/ceiling/encounters/${item.set}
+        - ../../src/cdr/__init__.py
+        - ../../src/cdr/cli/__init__.py
+        - ../../src/cdr/cli/app.py
+        - ../../src/cdr/cli/commands/__init__.py
+        - ../../src/cdr/cli/commands/ceiling/__init__.py
+        - ../../src/cdr/cli/commands/ceiling/counts.py
+        - ../../src/cdr/cli/common.py
+        - ../../src/cdr/common/__init__.py
+        - ../../src/cdr/common/atomic.py
+        - ../../src/cdr/common/config.py
+        - ../../src/cdr/common/names.py
+        - ../../src/cdr/sim/__init__.py
+        - ../../src/cdr/sim/encounters.py
+        - ../../src/cdr/study/__init__.py
+        - ../../src/cdr/study/ceiling.py
+        - ../../src/cdr/study/failures.py
+        - ../../src/cdr/study/plan.py
+      outs:
+        - ../../reports/ceiling/counts/${item.set}/baselines/${item.policy}:
+            cache: false
+
+  counts_baselines_traffic:
+    foreach: ${traffic_baselines}
+    do:
+      cmd: >-
+        cd ../.. && cdr ceiling counts studies/ceiling/episodes/${item.set}/baselines/${item.policy}
+        --encounters reports/ceiling/encounters/${item.set}
+        --out reports/ceiling/counts/${item.set}/baselines/${item.policy}
+      deps:
+        - episodes/${item.set}/baselines/${item.policy}
+        - ../../reports/ceiling/encounters/${item.set}
+        - ../../src/cdr/__init__.py
+        - ../../src/cdr/cli/__init__.py
+        - ../../src/cdr/cli/app.py
+        - ../../src/cdr/cli/commands/__init__.py
+        - ../../src/cdr/cli/commands/ceiling/__init__.py
+        - ../../src/cdr/cli/commands/ceiling/counts.py
+        - ../../src/cdr/cli/common.py
+        - ../../src/cdr/common/__init__.py
+        - ../../src/cdr/common/atomic.py
+        - ../../src/cdr/common/config.py
+        - ../../src/cdr/common/names.py
+        - ../../src/cdr/sim/__init__.py
+        - ../../src/cdr/sim/encounters.py
+        - ../../src/cdr/study/__init__.py
+        - ../../src/cdr/study/ceiling.py
+        - ../../src/cdr/study/failures.py
+        - ../../src/cdr/study/plan.py
+      outs:
+        - ../../reports/ceiling/counts/${item.set}/baselines/${item.policy}:
+            cache: false
+
+  # Last, every finished test's counts gathered in one file with each set's classes (a test not
+  # run yet is left out), which the report reads.
+  failures:
+    cmd: >-
+      cd ../.. && cdr ceiling failures --plan studies/ceiling/plan.yaml
+      --out reports/ceiling/failures.json
+    deps:
+      - plan.yaml
+      - ../../reports/ceiling/encounters
+      - ../../reports/ceiling/counts
+      - ../../src/cdr/__init__.py
+      - ../../src/cdr/cli/__init__.py
+      - ../../src/cdr/cli/app.py
+      - ../../src/cdr/cli/commands/__init__.py
+      - ../../src/cdr/cli/commands/ceiling/__init__.py
+      - ../../src/cdr/cli/commands/ceiling/failures.py
+      - ../../src/cdr/cli/common.py
+      - ../../src/cdr/common/__init__.py
+      - ../../src/cdr/common/atomic.py
+      - ../../src/cdr/common/config.py
+      - ../../src/cdr/common/names.py
+      - ../../src/cdr/sim/__init__.py
+      - ../../src/cdr/sim/encounters.py
+      - ../../src/cdr/study/__init__.py
+      - ../../src/cdr/study/ceiling.py
       - ../../src/cdr/study/failures.py
       - ../../src/cdr/study/plan.py
     outs:
       - ../../reports/ceiling/failures.json:
-          cache: false
-      - ../../reports/ceiling/encounters:
           cache: false
 
   # The decision time (the plan's decision_time rule): the base's 4-intruder seed-0 network
@@ -425,9 +551,7 @@ stages:
       - ../../src/cdr/learn/tracking.py
       - ../../src/cdr/outputs
       - ../../src/cdr/sim/__init__.py
-      - ../../src/cdr/sim/baselines.py
       - ../../src/cdr/sim/encounters.py
-      - ../../src/cdr/sim/env
       - ../../src/cdr/sim/geometry.py
       - ../../src/cdr/sim/mvp.py
       - ../../src/cdr/sim/scenarios.py

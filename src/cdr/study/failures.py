@@ -1,35 +1,27 @@
 """The ceiling ablation's failures by encounter class (issue 25, part 3; the plan's ``failures``
-rule, ``studies/ceiling/plan.yaml``).
+rule, ``studies/ceiling/plan.yaml``): each test's failures counted per class, and gathered.
 
-The plan's rule, committed before any run: an episode's class is its scenario's, the class
-(:mod:`cdr.sim.encounters`) of the intruder of its first nominal conflict, taken at that
-conflict's first detection, so that every policy is classed on the same episodes. Here that is
-built as follows.
+Each scenario's class is :mod:`cdr.study.encounter_classes`' (the rule's reading is there);
+this module reads the classes it wrote and the test episodes, and needs no environment.
 
-* **The first nominal conflict**: the intruder whose nominal loss of separation (the ownship
-  flying its nominal route) comes first, as the environment counts nominal conflicts
-  (:func:`nominal_los_steps`; a manoeuvring intruder's on its manoeuvred track). A scenario
-  without one is classed :data:`NO_CONFLICT`.
-* **Its first detection**: the scenario is replayed with ``direct`` (the nominal route) in the
-  environment, and at each decision MVP's straight-line detector
-  (:meth:`cdr.sim.baselines.MVPPolicy.conflicts`, ``env.world.lookahead_steps`` ahead, on the
-  ownship's current heading) is applied to that intruder *as the ownship sees it*
-  (:meth:`cdr.sim.env.ConflictEnv.traffic`: with the noisy kinds' noise, with a manoeuvring
-  intruder's current velocity). The class is taken from the relative track and bearing of
-  what is seen at the first decision that detects it.
-* A conflict that this replay never detects is classed :data:`UNDETECTED`: where the ownship
-  sees noise, or where a loss of separation begins and ends between two decisions unpredicted
-  at the first (after an intruder's manoeuvre, or of an intruder spawned since). This case and
-  its name were added with the implementation, after the rule.
+Three steps, three kinds of stage (``studies/ceiling/dvc.yaml``), every output in git:
 
-Every policy's test episodes (``studies/ceiling/episodes``: one table per run or baseline, set
-and count, DVC's cache) are then counted per class: episodes, failures (not a success), and the
-failures by kind (collision, out of bounds, timeout; an episode without a collision that lost
-separation and still reached the target is a success, so LoS is not a failure kind). The counts
-go to git (``reports/ceiling/failures.json``) and each scenario's class with its angles to
-``reports/ceiling/encounters/<set>/test_<n>.csv``, so that the report (and a reader) needs
-neither the cache nor a replay. A run or baseline whose table is absent is left out (not run
-yet); a table whose scenario ids are not its set's is refused by name.
+* ``encounters`` (:func:`cdr.study.encounter_classes.write_encounters`): each scenario's class
+  with its angles, one table per set, ``reports/ceiling/encounters/<set>/test_<n>.csv``.
+* ``counts`` (:func:`write_counts`), one stage per test or baseline: its test episodes
+  (``studies/ceiling/episodes``: one table per run or baseline, set and count, in DVC's cache)
+  counted per class: episodes, failures (not a success), and the failures by kind (collision,
+  out of bounds, timeout; an episode without a collision that lost separation and still
+  reached the target is a success, so LoS is not a failure kind), to
+  ``reports/ceiling/counts/<set>/<arm>/<run>/test_<n>.json`` (:func:`counts_path`).
+* ``failures`` (:func:`write_failures`): the counts of every test of the plan gathered in one
+  file, ``reports/ceiling/failures.json``, which the report reads.
+
+The episode tables stay in the cache of the machine that ran the tests; the counts are a few
+hundred bytes each, in git, so the failures file can be rebuilt on any machine (it reads no
+table and replays nothing). A run or baseline whose counts are absent is left out (not run
+yet); a table whose scenario ids are not its set's is refused by name, and so is a counts file
+whose episodes per class are not its set's classes (counted on other classes).
 """
 
 from __future__ import annotations
@@ -40,17 +32,10 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from numpy.typing import NDArray
 
 from cdr.common.atomic import write_text
-from cdr.common.config import EnvConfig, WorldConfig, load_params
-from cdr.sim.baselines import MVPPolicy
-from cdr.sim.encounters import ENCOUNTER_CLASSES, classify_encounters, relative_angles
-from cdr.sim.env import Action, ConflictEnv, action_index
-from cdr.sim.scenarios import ScenarioSet
-from cdr.sim.scenarios_3d import load_scenario_set
-from cdr.sim.traffic import TrafficSet, nominal_los
-from cdr.study.ceiling import BASELINES_GROUP, STRAIGHT, Plan, load_plan, scenario_path
+from cdr.sim.encounters import ENCOUNTER_CLASSES
+from cdr.study.ceiling import BASELINES_GROUP, STRAIGHT, Plan, load_plan
 
 #: The class of a scenario without a nominal conflict.
 NO_CONFLICT = "no conflict"
@@ -64,73 +49,6 @@ CLASS_COLUMNS = ("scenario_id", "intruder", "decision", "dpsi_deg", "beta_deg", 
 FAILURE_KINDS = ("collision", "out_of_bounds", "timeout")
 #: The episode tables' columns this module reads.
 _EPISODE_COLUMNS = ("scenario_id", "success", *FAILURE_KINDS)
-
-
-def nominal_los_steps(scenarios: ScenarioSet | TrafficSet, world: WorldConfig) -> NDArray:
-    """Return the step of each intruder's nominal loss of separation (``N x M``, ``inf`` for
-    none), as :class:`cdr.sim.env.ConflictEnv` counts nominal conflicts
-    (:func:`cdr.sim.traffic.nominal_los`: on the straight tracks, or for a traffic kind's
-    scenario whose intruders manoeuvre, on the manoeuvred ones)."""
-    rows = [nominal_los(scenarios[i], world)[0] for i in range(len(scenarios))]
-    return np.stack(rows) if rows else np.empty((0, scenarios.n_intruders))
-
-
-def first_detections(scenarios: ScenarioSet | TrafficSet, env: EnvConfig) -> pd.DataFrame:
-    """Return each scenario's class (:data:`CLASS_COLUMNS`, one row per scenario in order): the
-    intruder of its first nominal conflict, the decision of that conflict's first detection on
-    the direct replay, the relative track and bearing seen then (degrees), and the class."""
-    if env.vertical is not None:
-        raise ValueError("the encounter classes are 2-D: env.vertical must be unset")
-    world = env.world
-    t_los = nominal_los_steps(scenarios, world)
-    direct = action_index(env.actions, Action.DIRECT)
-    sim = ConflictEnv(
-        n_intruders=scenarios.n_intruders,
-        observation="positions",
-        config=env,
-        scenarios=scenarios,
-    )
-    rows = []
-    try:
-        for i in range(len(scenarios)):
-            row = {"scenario_id": i, "intruder": -1, "decision": -1,
-                   "dpsi_deg": np.nan, "beta_deg": np.nan}  # fmt: skip
-            if not np.isfinite(t_los[i]).any():
-                rows.append({**row, "encounter": NO_CONFLICT})
-                continue
-            j = int(np.argmin(t_los[i]))
-            rows.append({**row, "intruder": j, **_detect(sim, scenarios[i], j, direct, world)})
-    finally:
-        sim.close()
-    return pd.DataFrame(rows, columns=list(CLASS_COLUMNS))
-
-
-def _detect(sim: ConflictEnv, scenario, j: int, direct: int, world: WorldConfig) -> dict:
-    """Fly ``scenario`` direct until intruder ``j`` is detected; return its detection's fields.
-
-    The detector is MVP's own (:meth:`cdr.sim.baselines.MVPPolicy.conflicts` on the current
-    heading), so that a class names what MVP would have seen at the same decision."""
-    detector = MVPPolicy(world)
-    sim.reset(options={"scenario": scenario})
-    decision = 0
-    while True:
-        t = sim.traffic()
-        if t.intruder_active[j]:
-            seen = int(np.count_nonzero(t.intruder_active[:j]))  # j's column among the active
-            if detector.conflicts(t, [t.own_heading_deg])[0, seen]:
-                dx, dy = t.intruder_x[j] - t.own_x, t.intruder_y[j] - t.own_y
-                track = np.degrees(np.arctan2(t.intruder_vy[j], t.intruder_vx[j]))
-                dpsi, beta = relative_angles(dx, dy, t.own_heading_deg, track)
-                return {
-                    "decision": decision,
-                    "dpsi_deg": float(dpsi),
-                    "beta_deg": float(beta),
-                    "encounter": str(classify_encounters(dx, dy, t.own_heading_deg, track)),
-                }
-        _, _, terminated, truncated, _ = sim.step(direct)
-        decision += 1
-        if terminated or truncated:
-            return {"encounter": UNDETECTED}
 
 
 def class_counts(classes: pd.DataFrame) -> dict[str, int]:
@@ -170,16 +88,14 @@ def failure_counts(classes: pd.DataFrame, episodes: pd.DataFrame, source: str) -
     return out
 
 
-def _policy_tables(plan: Plan, episodes: Path, test_set: str, n: int) -> Iterator[tuple[str, Path]]:
-    """Yield ``(name, table)`` for every run test and baseline of ``(test_set, n)``: a run as
+def _policy_names(plan: Plan, test_set: str, n: int) -> Iterator[str]:
+    """Yield the name of every run test and baseline of ``(test_set, n)``: a run as
     ``<arm>/cnn_<k>_s<seed>``, a baseline as ``baselines/<policy>``, in the plan's order."""
     for t in plan.tests.values():
         if t.set == test_set and t.n == n:
-            name = f"{t.option}/{t.run_label()}"
-            yield name, episodes / test_set / name / f"test_{n}.csv"
+            yield f"{t.option}/{t.run_label()}"
     for policy in plan.baselines:
-        name = f"{BASELINES_GROUP}/{policy}"
-        yield name, episodes / test_set / name / f"test_{n}.csv"
+        yield f"{BASELINES_GROUP}/{policy}"
 
 
 def plan_sets(plan: Plan) -> list[tuple[str, int]]:
@@ -193,37 +109,93 @@ def classes_path(out: Path, test_set: str, n: int) -> Path:
     return out.parent / "encounters" / test_set / f"test_{n}.csv"
 
 
-def write_failures(plan_path: str | Path, out: str | Path, root: str | Path = ".") -> list[Path]:
-    """Class every test set of the plan at ``plan_path`` and count every finished test's
-    failures by class; write the counts to ``out`` (JSON) and the classes beside it
-    (:func:`classes_path`); return the paths written. The sets are read under ``root`` (the
-    repository), the world from ``<plan folder>/params.yaml``, the episode tables from
-    ``<plan folder>/episodes``."""
-    from tqdm import tqdm
+def counts_path(out: Path, test_set: str, name: str, n: int) -> Path:
+    """Return where a policy's counts on a set go, beside the failures file ``out``:
+    ``<out folder>/counts/<set>/<name>/test_<n>.json`` (``name`` as :func:`_policy_names`)."""
+    return out.parent / "counts" / test_set / name / f"test_{n}.json"
 
-    plan_path, out, root = Path(plan_path), Path(out), Path(root)
-    plan = load_plan(plan_path)
-    env = load_params(plan_path.parent / "params.yaml").env
-    episodes = plan_path.parent / "episodes"
-    result: dict[str, dict[str, dict]] = {}
+
+def _episode_tables(episodes: Path) -> list[Path]:
+    """Return the test tables ``test_<n>.csv`` that ``episodes`` names: itself, or a folder's."""
+    if episodes.is_dir():
+        tables = sorted(episodes.glob("test_*.csv"), key=lambda p: _table_count(p))
+        if not tables:
+            raise ValueError(f"{episodes}: a folder without a test table (test_<n>.csv)")
+        return tables
+    if not episodes.exists():
+        raise ValueError(f"{episodes}: no such episode table (is the test run, or pulled?)")
+    _table_count(episodes)
+    return [episodes]
+
+
+def _table_count(table: Path) -> int:
+    """Return the intruder count that a test table's name ``test_<n>.csv`` gives."""
+    stem = table.stem.removeprefix("test_")
+    if table.suffix != ".csv" or not table.stem.startswith("test_") or not stem.isdigit():
+        raise ValueError(f"{table}: not a test table's name (test_<n>.csv)")
+    return int(stem)
+
+
+def write_counts(episodes: list[str | Path], encounters: str | Path, out: str | Path) -> list[Path]:
+    """Count each test table of ``episodes`` (files ``test_<n>.csv``, or folders of them) per
+    class of its set's classes ``<encounters>/test_<n>.csv`` (:func:`failure_counts`), and
+    write each to ``<out>/test_<n>.json``; return the paths written (none before all are
+    counted)."""
+    encounters, out = Path(encounters), Path(out)
+    tables = [t for e in episodes for t in _episode_tables(Path(e))]
     texts: dict[Path, str] = {}
-    for test_set, n in tqdm(plan_sets(plan), desc="encounter classes", unit="set"):
-        scenarios = load_scenario_set(root / scenario_path(test_set, n), env)
-        classes = first_detections(scenarios, env)
-        texts[classes_path(out, test_set, n)] = classes.to_csv(index=False, float_format="%.6g")
-        policies = {
-            name: failure_counts(classes, pd.read_csv(table), str(table))
-            for name, table in _policy_tables(plan, episodes, test_set, n)
-            if table.exists()
-        }
-        result.setdefault(test_set, {})[str(n)] = {
-            "classes": class_counts(classes),
-            "policies": policies,
-        }
-    texts[out] = json.dumps({"sets": result}, indent=1, sort_keys=False) + "\n"
-    for path, text in texts.items():  # every table computed before the first is written
+    for table in tables:
+        n = _table_count(table)
+        classes_file = encounters / f"test_{n}.csv"
+        if not classes_file.exists():
+            raise ValueError(
+                f"{classes_file}: no classes for {table} (run `cdr ceiling encounters`)"
+            )
+        classes = pd.read_csv(classes_file, keep_default_na=False, na_values=[""])
+        counts = failure_counts(classes, pd.read_csv(table), str(table))
+        texts[out / f"test_{n}.json"] = json.dumps(counts, indent=1) + "\n"
+    for path, text in texts.items():
         write_text(path, text)
     return list(texts)
+
+
+def write_failures(plan_path: str | Path, out: str | Path) -> list[Path]:
+    """Gather the counts of every test and baseline of the plan at ``plan_path`` that has them
+    (:func:`counts_path`, beside ``out``) with each set's class sizes (:func:`classes_path`)
+    into ``out`` (JSON); return the paths written. ValueError names a counts file that is not
+    one, or whose episodes per class are not its set's classes."""
+    plan_path, out = Path(plan_path), Path(out)
+    plan = load_plan(plan_path)
+    result: dict[str, dict[str, dict]] = {}
+    for test_set, n in plan_sets(plan):
+        classes_file = classes_path(out, test_set, n)
+        if not classes_file.exists():
+            raise ValueError(f"{classes_file}: absent (run `cdr ceiling encounters`)")
+        classes = class_counts(pd.read_csv(classes_file, keep_default_na=False, na_values=[""]))
+        policies = {}
+        for name in _policy_names(plan, test_set, n):
+            path = counts_path(out, test_set, name, n)
+            if path.exists():
+                policies[name] = _load_counts(path, classes)
+        result.setdefault(test_set, {})[str(n)] = {"classes": classes, "policies": policies}
+    write_text(out, json.dumps({"sets": result}, indent=1, sort_keys=False) + "\n")
+    return [out]
+
+
+def _load_counts(path: Path, classes: dict[str, int]) -> dict:
+    """Return one counts file of :func:`write_counts`, checked against its set's class sizes."""
+    try:
+        counts = json.loads(path.read_text(encoding="utf-8"))
+        _check_counts(classes, {path.parent.name: counts})
+    except (json.JSONDecodeError, KeyError, TypeError, AttributeError, ValueError) as err:
+        raise ValueError(f"{path}: not a counts file of `cdr ceiling counts` ({err})") from err
+    episodes = {c: int(counts[c]["episodes"]) for c in CLASSES}
+    if episodes != classes:
+        raise ValueError(
+            f"{path}: its episodes per class {episodes} are not its set's classes {classes} "
+            "(counted on other classes: rerun its counts stage)"
+        )
+    return counts
 
 
 def load_failures(path: str | Path) -> dict[str, dict[str, dict]]:
@@ -270,10 +242,10 @@ __all__ = [
     "UNDETECTED",
     "class_counts",
     "classes_path",
+    "counts_path",
     "failure_counts",
-    "first_detections",
     "load_failures",
-    "nominal_los_steps",
     "plan_sets",
+    "write_counts",
     "write_failures",
 ]

@@ -496,15 +496,17 @@ def failures_section(plan: Plan, failures: Mapping[str, Mapping[str, Mapping]]) 
         "",
         _rule(plan, "failures"),
         "",
-        "How it is built ([cdr.study.failures](../../src/cdr/study/failures.py)): the class "
-        "is taken on a replay of the scenario flown `direct`. A nominal conflict that replay "
+        "How it is built ([cdr.study.encounter_classes]"
+        "(../../src/cdr/study/encounter_classes.py), [cdr.study.failures]"
+        "(../../src/cdr/study/failures.py)): the class is taken on a replay of the scenario "
+        "flown `direct`. A nominal conflict that replay "
         "never detects (with noise, or a loss of separation that begins and ends between two "
         "decisions) is classed `not detected`, a case and a name added with the "
         "implementation, after the rule. Each cell is the failure rate (not a success) of the "
         f"episodes of that class with its {CONFIDENCE:.0%} Wilson interval; each run (one "
         "seed) is a row, and `One-sided` names the side whose crossing failures' interval "
         "lies entirely above the other side's. Each scenario's class and angles: "
-        "[encounters/](encounters/).",
+        "[encounters/](encounters/); each test's counts: [counts/](counts/).",
     ]
     if not failures:
         return "\n".join([*parts, "", not_run("`cdr ceiling failures` has not run")])

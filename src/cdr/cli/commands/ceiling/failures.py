@@ -1,4 +1,4 @@
-"""``cdr ceiling failures``: the ceiling ablation's failures by encounter class."""
+"""``cdr ceiling failures``: the ceiling ablation's failures by encounter class, gathered."""
 
 from __future__ import annotations
 
@@ -15,11 +15,12 @@ def failures(
         Path, typer.Option(help="The ceiling ablation's plan: arms, sets, rules, matrices.")
     ] = Path("studies/ceiling/plan.yaml"),
     out: Annotated[
-        Path, typer.Option(help="The counts (JSON); the classes go to encounters/ beside it.")
+        Path,
+        typer.Option(help="The failures file (JSON); read from encounters/ and counts/ beside it."),
     ] = Path("reports/ceiling/failures.json"),
 ) -> None:
-    """Class every test scenario by its first conflict's geometry at detection, and count each
-    finished test's failures by class (the plan's failures rule)."""
+    """Gather every finished test's failures by encounter class (`cdr ceiling counts`) with
+    each set's classes (`cdr ceiling encounters`) into one file (the plan's failures rule)."""
     from cdr.study.failures import write_failures
 
     with reported():
