@@ -157,6 +157,9 @@ train:                        # the run matrix and its budget
   pretrain: null              # behaviour cloning on a baseline's episodes before DQN: {teacher,
                               #   scenarios, epochs, batch_size, learning_rate}
                               #   (cdr.learn.pretrain; the ceiling's pretrain option)
+  demonstrations: null        # a baseline's episodes in the replay buffer with DQfD's margin
+                              #   loss: {teacher, scenarios, margin, weight, pretrain_updates}
+                              #   (cdr.learn.demonstrations; the ceiling's option)
   curriculum: null            # intruder counts in order, the budget in equal parts, the last
                               #   the run's own (cdr.learn.curriculum; the ceiling's option)
   preset: tuned               # the tune stage's best values (reports/tuned/<model>.yaml)

@@ -29,6 +29,7 @@ stages:
         - ../src/cdr/common
         - ../src/cdr/learn/__init__.py
         - ../src/cdr/learn/curriculum.py
+        - ../src/cdr/learn/demonstrations.py
         - ../src/cdr/learn/evaluation.py
         - ../src/cdr/learn/pretrain.py
         - ../src/cdr/learn/tracking.py
@@ -83,6 +84,7 @@ stages:
         - ../src/cdr/common
         - ../src/cdr/learn/__init__.py
         - ../src/cdr/learn/curriculum.py
+        - ../src/cdr/learn/demonstrations.py
         - ../src/cdr/learn/evaluation.py
         - ../src/cdr/learn/pretrain.py
         - ../src/cdr/learn/tracking.py
@@ -130,6 +132,7 @@ stages:
       - ../src/cdr/common
       - ../src/cdr/learn/__init__.py
       - ../src/cdr/learn/curriculum.py
+      - ../src/cdr/learn/demonstrations.py
       - ../src/cdr/learn/evaluation.py
       - ../src/cdr/learn/pretrain.py
       - ../src/cdr/learn/tracking.py
@@ -178,6 +181,7 @@ stages:
       - ../src/cdr/common
       - ../src/cdr/learn/__init__.py
       - ../src/cdr/learn/curriculum.py
+      - ../src/cdr/learn/demonstrations.py
       - ../src/cdr/learn/evaluation.py
       - ../src/cdr/learn/pretrain.py
       - ../src/cdr/learn/tracking.py
@@ -224,6 +228,7 @@ stages:
       - ../src/cdr/common
       - ../src/cdr/learn/__init__.py
       - ../src/cdr/learn/curriculum.py
+      - ../src/cdr/learn/demonstrations.py
       - ../src/cdr/learn/evaluation.py
       - ../src/cdr/learn/pretrain.py
       - ../src/cdr/learn/tracking.py
@@ -276,6 +281,7 @@ stages:
       - ../src/cdr/common
       - ../src/cdr/learn/__init__.py
       - ../src/cdr/learn/curriculum.py
+      - ../src/cdr/learn/demonstrations.py
       - ../src/cdr/learn/evaluation.py
       - ../src/cdr/learn/pretrain.py
       - ../src/cdr/learn/tracking.py
@@ -328,6 +334,7 @@ stages:
       - ../src/cdr/common
       - ../src/cdr/learn/__init__.py
       - ../src/cdr/learn/curriculum.py
+      - ../src/cdr/learn/demonstrations.py
       - ../src/cdr/learn/evaluation.py
       - ../src/cdr/learn/pretrain.py
       - ../src/cdr/learn/tracking.py

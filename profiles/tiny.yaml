@@ -162,6 +162,7 @@ train:
   - 0
   traffic: straight
   pretrain: null
+  demonstrations: null
   curriculum: null
   preset: tuned
   best_preset: reports/ablation/best.yaml

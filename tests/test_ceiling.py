@@ -357,7 +357,10 @@ def test_a_cell_that_one_seed_decides_is_fragile_and_a_missing_seed_is_not_run(t
     assert "| `long` | 2 | 0.999 " in text  # the results: two of its three seeds
     # The base's seed 2 lowers its score: every option with all its seeds scores above it.
     assert _line(text, "| `manoeuvring` |", "**improves**")
-    assert "Improving so far: `dense`, `curriculum`, `pretrain`, `manoeuvring`, `radar`." in text
+    assert (
+        "Improving so far: `dense`, `curriculum`, `demonstrations`, `pretrain`, `manoeuvring`, "
+        "`radar`." in text
+    )
     # The report is deterministic: the same files give the same bytes.
     assert _report(tmp_path / "studies" / "ceiling") == text
 

@@ -101,6 +101,7 @@ stages:
         - ../../src/cdr/common
         - ../../src/cdr/learn/__init__.py
         - ../../src/cdr/learn/curriculum.py
+        - ../../src/cdr/learn/demonstrations.py
         - ../../src/cdr/learn/evaluation.py
         - ../../src/cdr/learn/pretrain.py
         - ../../src/cdr/learn/tracking.py
@@ -506,6 +507,7 @@ stages:
       - ../../src/cdr/common
       - ../../src/cdr/learn/__init__.py
       - ../../src/cdr/learn/curriculum.py
+      - ../../src/cdr/learn/demonstrations.py
       - ../../src/cdr/learn/evaluation.py
       - ../../src/cdr/learn/pretrain.py
       - ../../src/cdr/learn/tracking.py

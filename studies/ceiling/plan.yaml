@@ -83,6 +83,7 @@ options:
       learning from the planner: its episodes on the training split in the replay buffer with
       DQfD's large-margin loss (margin 0.8, weight 1.0) on them
     trains_on: each count in 1-4, as the base
+    built: true
   pretrain:
     about: behaviour-cloning pre-training on the planner's episodes, then DQN
     trains_on: each count in 1-4, as the base
@@ -185,6 +186,18 @@ runs:
   curriculum-8-s0: {option: curriculum, intruders: 8, seed: 0, data: data/scenarios_curriculum, train_data: data/scenarios_curriculum}
   curriculum-8-s1: {option: curriculum, intruders: 8, seed: 1, data: data/scenarios_curriculum, train_data: data/scenarios_curriculum}
   curriculum-8-s2: {option: curriculum, intruders: 8, seed: 2, data: data/scenarios_curriculum, train_data: data/scenarios_curriculum}
+  demonstrations-1-s0: {option: demonstrations, intruders: 1, seed: 0, data: data/scenarios, train_data: data/scenarios/train_1.parquet}
+  demonstrations-1-s1: {option: demonstrations, intruders: 1, seed: 1, data: data/scenarios, train_data: data/scenarios/train_1.parquet}
+  demonstrations-1-s2: {option: demonstrations, intruders: 1, seed: 2, data: data/scenarios, train_data: data/scenarios/train_1.parquet}
+  demonstrations-2-s0: {option: demonstrations, intruders: 2, seed: 0, data: data/scenarios, train_data: data/scenarios/train_2.parquet}
+  demonstrations-2-s1: {option: demonstrations, intruders: 2, seed: 1, data: data/scenarios, train_data: data/scenarios/train_2.parquet}
+  demonstrations-2-s2: {option: demonstrations, intruders: 2, seed: 2, data: data/scenarios, train_data: data/scenarios/train_2.parquet}
+  demonstrations-3-s0: {option: demonstrations, intruders: 3, seed: 0, data: data/scenarios, train_data: data/scenarios/train_3.parquet}
+  demonstrations-3-s1: {option: demonstrations, intruders: 3, seed: 1, data: data/scenarios, train_data: data/scenarios/train_3.parquet}
+  demonstrations-3-s2: {option: demonstrations, intruders: 3, seed: 2, data: data/scenarios, train_data: data/scenarios/train_3.parquet}
+  demonstrations-4-s0: {option: demonstrations, intruders: 4, seed: 0, data: data/scenarios, train_data: data/scenarios/train_4.parquet}
+  demonstrations-4-s1: {option: demonstrations, intruders: 4, seed: 1, data: data/scenarios, train_data: data/scenarios/train_4.parquet}
+  demonstrations-4-s2: {option: demonstrations, intruders: 4, seed: 2, data: data/scenarios, train_data: data/scenarios/train_4.parquet}
   pretrain-1-s0: {option: pretrain, intruders: 1, seed: 0, data: data/scenarios, train_data: data/scenarios/train_1.parquet}
   pretrain-1-s1: {option: pretrain, intruders: 1, seed: 1, data: data/scenarios, train_data: data/scenarios/train_1.parquet}
   pretrain-1-s2: {option: pretrain, intruders: 1, seed: 2, data: data/scenarios, train_data: data/scenarios/train_1.parquet}
@@ -402,6 +415,51 @@ tests:
   curriculum-8-s2-radar-1: {option: curriculum, intruders: 8, seed: 2, set: radar, n: 1, scenarios: data/scenarios_traffic/radar/test_1.parquet}
   curriculum-8-s2-radar-4: {option: curriculum, intruders: 8, seed: 2, set: radar, n: 4, scenarios: data/scenarios_traffic/radar/test_4.parquet}
   curriculum-8-s2-radar-8: {option: curriculum, intruders: 8, seed: 2, set: radar, n: 8, scenarios: data/scenarios_traffic/radar/test_8.parquet}
+  demonstrations-1-s0-straight-1: {option: demonstrations, intruders: 1, seed: 0, set: straight, n: 1, scenarios: data/scenarios/test_1.parquet}
+  demonstrations-1-s0-manoeuvring-1: {option: demonstrations, intruders: 1, seed: 0, set: manoeuvring, n: 1, scenarios: data/scenarios_traffic/manoeuvring/test_1.parquet}
+  demonstrations-1-s0-adsb-1: {option: demonstrations, intruders: 1, seed: 0, set: adsb, n: 1, scenarios: data/scenarios_traffic/adsb/test_1.parquet}
+  demonstrations-1-s0-radar-1: {option: demonstrations, intruders: 1, seed: 0, set: radar, n: 1, scenarios: data/scenarios_traffic/radar/test_1.parquet}
+  demonstrations-1-s1-straight-1: {option: demonstrations, intruders: 1, seed: 1, set: straight, n: 1, scenarios: data/scenarios/test_1.parquet}
+  demonstrations-1-s1-manoeuvring-1: {option: demonstrations, intruders: 1, seed: 1, set: manoeuvring, n: 1, scenarios: data/scenarios_traffic/manoeuvring/test_1.parquet}
+  demonstrations-1-s1-adsb-1: {option: demonstrations, intruders: 1, seed: 1, set: adsb, n: 1, scenarios: data/scenarios_traffic/adsb/test_1.parquet}
+  demonstrations-1-s1-radar-1: {option: demonstrations, intruders: 1, seed: 1, set: radar, n: 1, scenarios: data/scenarios_traffic/radar/test_1.parquet}
+  demonstrations-1-s2-straight-1: {option: demonstrations, intruders: 1, seed: 2, set: straight, n: 1, scenarios: data/scenarios/test_1.parquet}
+  demonstrations-1-s2-manoeuvring-1: {option: demonstrations, intruders: 1, seed: 2, set: manoeuvring, n: 1, scenarios: data/scenarios_traffic/manoeuvring/test_1.parquet}
+  demonstrations-1-s2-adsb-1: {option: demonstrations, intruders: 1, seed: 2, set: adsb, n: 1, scenarios: data/scenarios_traffic/adsb/test_1.parquet}
+  demonstrations-1-s2-radar-1: {option: demonstrations, intruders: 1, seed: 2, set: radar, n: 1, scenarios: data/scenarios_traffic/radar/test_1.parquet}
+  demonstrations-2-s0-straight-2: {option: demonstrations, intruders: 2, seed: 0, set: straight, n: 2, scenarios: data/scenarios/test_2.parquet}
+  demonstrations-2-s1-straight-2: {option: demonstrations, intruders: 2, seed: 1, set: straight, n: 2, scenarios: data/scenarios/test_2.parquet}
+  demonstrations-2-s2-straight-2: {option: demonstrations, intruders: 2, seed: 2, set: straight, n: 2, scenarios: data/scenarios/test_2.parquet}
+  demonstrations-3-s0-straight-3: {option: demonstrations, intruders: 3, seed: 0, set: straight, n: 3, scenarios: data/scenarios/test_3.parquet}
+  demonstrations-3-s1-straight-3: {option: demonstrations, intruders: 3, seed: 1, set: straight, n: 3, scenarios: data/scenarios/test_3.parquet}
+  demonstrations-3-s2-straight-3: {option: demonstrations, intruders: 3, seed: 2, set: straight, n: 3, scenarios: data/scenarios/test_3.parquet}
+  demonstrations-4-s0-straight-4: {option: demonstrations, intruders: 4, seed: 0, set: straight, n: 4, scenarios: data/scenarios/test_4.parquet}
+  demonstrations-4-s0-straight-6: {option: demonstrations, intruders: 4, seed: 0, set: straight, n: 6, scenarios: data/scenarios/test_6.parquet}
+  demonstrations-4-s0-straight-8: {option: demonstrations, intruders: 4, seed: 0, set: straight, n: 8, scenarios: data/scenarios/test_8.parquet}
+  demonstrations-4-s0-manoeuvring-4: {option: demonstrations, intruders: 4, seed: 0, set: manoeuvring, n: 4, scenarios: data/scenarios_traffic/manoeuvring/test_4.parquet}
+  demonstrations-4-s0-manoeuvring-8: {option: demonstrations, intruders: 4, seed: 0, set: manoeuvring, n: 8, scenarios: data/scenarios_traffic/manoeuvring/test_8.parquet}
+  demonstrations-4-s0-adsb-4: {option: demonstrations, intruders: 4, seed: 0, set: adsb, n: 4, scenarios: data/scenarios_traffic/adsb/test_4.parquet}
+  demonstrations-4-s0-adsb-8: {option: demonstrations, intruders: 4, seed: 0, set: adsb, n: 8, scenarios: data/scenarios_traffic/adsb/test_8.parquet}
+  demonstrations-4-s0-radar-4: {option: demonstrations, intruders: 4, seed: 0, set: radar, n: 4, scenarios: data/scenarios_traffic/radar/test_4.parquet}
+  demonstrations-4-s0-radar-8: {option: demonstrations, intruders: 4, seed: 0, set: radar, n: 8, scenarios: data/scenarios_traffic/radar/test_8.parquet}
+  demonstrations-4-s1-straight-4: {option: demonstrations, intruders: 4, seed: 1, set: straight, n: 4, scenarios: data/scenarios/test_4.parquet}
+  demonstrations-4-s1-straight-6: {option: demonstrations, intruders: 4, seed: 1, set: straight, n: 6, scenarios: data/scenarios/test_6.parquet}
+  demonstrations-4-s1-straight-8: {option: demonstrations, intruders: 4, seed: 1, set: straight, n: 8, scenarios: data/scenarios/test_8.parquet}
+  demonstrations-4-s1-manoeuvring-4: {option: demonstrations, intruders: 4, seed: 1, set: manoeuvring, n: 4, scenarios: data/scenarios_traffic/manoeuvring/test_4.parquet}
+  demonstrations-4-s1-manoeuvring-8: {option: demonstrations, intruders: 4, seed: 1, set: manoeuvring, n: 8, scenarios: data/scenarios_traffic/manoeuvring/test_8.parquet}
+  demonstrations-4-s1-adsb-4: {option: demonstrations, intruders: 4, seed: 1, set: adsb, n: 4, scenarios: data/scenarios_traffic/adsb/test_4.parquet}
+  demonstrations-4-s1-adsb-8: {option: demonstrations, intruders: 4, seed: 1, set: adsb, n: 8, scenarios: data/scenarios_traffic/adsb/test_8.parquet}
+  demonstrations-4-s1-radar-4: {option: demonstrations, intruders: 4, seed: 1, set: radar, n: 4, scenarios: data/scenarios_traffic/radar/test_4.parquet}
+  demonstrations-4-s1-radar-8: {option: demonstrations, intruders: 4, seed: 1, set: radar, n: 8, scenarios: data/scenarios_traffic/radar/test_8.parquet}
+  demonstrations-4-s2-straight-4: {option: demonstrations, intruders: 4, seed: 2, set: straight, n: 4, scenarios: data/scenarios/test_4.parquet}
+  demonstrations-4-s2-straight-6: {option: demonstrations, intruders: 4, seed: 2, set: straight, n: 6, scenarios: data/scenarios/test_6.parquet}
+  demonstrations-4-s2-straight-8: {option: demonstrations, intruders: 4, seed: 2, set: straight, n: 8, scenarios: data/scenarios/test_8.parquet}
+  demonstrations-4-s2-manoeuvring-4: {option: demonstrations, intruders: 4, seed: 2, set: manoeuvring, n: 4, scenarios: data/scenarios_traffic/manoeuvring/test_4.parquet}
+  demonstrations-4-s2-manoeuvring-8: {option: demonstrations, intruders: 4, seed: 2, set: manoeuvring, n: 8, scenarios: data/scenarios_traffic/manoeuvring/test_8.parquet}
+  demonstrations-4-s2-adsb-4: {option: demonstrations, intruders: 4, seed: 2, set: adsb, n: 4, scenarios: data/scenarios_traffic/adsb/test_4.parquet}
+  demonstrations-4-s2-adsb-8: {option: demonstrations, intruders: 4, seed: 2, set: adsb, n: 8, scenarios: data/scenarios_traffic/adsb/test_8.parquet}
+  demonstrations-4-s2-radar-4: {option: demonstrations, intruders: 4, seed: 2, set: radar, n: 4, scenarios: data/scenarios_traffic/radar/test_4.parquet}
+  demonstrations-4-s2-radar-8: {option: demonstrations, intruders: 4, seed: 2, set: radar, n: 8, scenarios: data/scenarios_traffic/radar/test_8.parquet}
   pretrain-1-s0-straight-1: {option: pretrain, intruders: 1, seed: 0, set: straight, n: 1, scenarios: data/scenarios/test_1.parquet}
   pretrain-1-s0-manoeuvring-1: {option: pretrain, intruders: 1, seed: 0, set: manoeuvring, n: 1, scenarios: data/scenarios_traffic/manoeuvring/test_1.parquet}
   pretrain-1-s0-adsb-1: {option: pretrain, intruders: 1, seed: 0, set: adsb, n: 1, scenarios: data/scenarios_traffic/adsb/test_1.parquet}

@@ -48,6 +48,7 @@ stages:
       - ../../src/cdr/common
       - ../../src/cdr/learn/__init__.py
       - ../../src/cdr/learn/curriculum.py
+      - ../../src/cdr/learn/demonstrations.py
       - ../../src/cdr/learn/evaluation.py
       - ../../src/cdr/learn/pretrain.py
       - ../../src/cdr/learn/tracking.py
@@ -191,6 +192,7 @@ stages:
       - ../../src/cdr/common
       - ../../src/cdr/learn/__init__.py
       - ../../src/cdr/learn/curriculum.py
+      - ../../src/cdr/learn/demonstrations.py
       - ../../src/cdr/learn/evaluation.py
       - ../../src/cdr/learn/pretrain.py
       - ../../src/cdr/learn/tracking.py
@@ -336,6 +338,7 @@ stages:
       - ../../src/cdr/common
       - ../../src/cdr/learn/__init__.py
       - ../../src/cdr/learn/curriculum.py
+      - ../../src/cdr/learn/demonstrations.py
       - ../../src/cdr/learn/evaluation.py
       - ../../src/cdr/learn/pretrain.py
       - ../../src/cdr/learn/tracking.py

@@ -33,7 +33,12 @@ from cdr.agents.exploration import (
     ExplorationKind,
     PaperEpsilonSchedule,
 )
-from cdr.agents.replay import PrioritizedReplayBuffer, PrioritizedReplayBufferSamples
+from cdr.agents.replay import (
+    DemonstrationReplayBuffer,
+    DemonstrationSamples,
+    PrioritizedReplayBuffer,
+    PrioritizedReplayBufferSamples,
+)
 
 
 class EpisodicEpsilon:
@@ -176,6 +181,24 @@ def weighted_huber(
     return per_sample.mean()
 
 
+def large_margin_loss(
+    q_values: th.Tensor, actions: th.Tensor, is_demo: th.Tensor, margin: float
+) -> th.Tensor:
+    """Return DQfD's supervised loss (Hester et al. 2018, eq. 2) averaged over the batch's
+    demonstrations: ``max_a [Q(s, a) + l(a_E, a)] - Q(s, a_E)``, where ``l`` is ``margin`` for
+    every action but the teacher's ``a_E`` and 0 for it; 0 for a batch without one.
+
+    ``q_values`` is ``(batch, actions)``, ``actions`` and ``is_demo`` ``(batch, 1)``."""
+    chosen = actions.long()
+    margins = th.full_like(q_values, margin).scatter_(1, chosen, 0.0)
+    per_sample = (q_values + margins).max(dim=1, keepdim=True).values
+    per_sample = per_sample - th.gather(q_values, dim=1, index=chosen)
+    demo = is_demo.reshape(-1) > 0
+    if not demo.any():
+        return q_values.new_zeros(())
+    return per_sample[demo].mean()
+
+
 class EpisodicEpsilonDQN(EpisodicEpsilon, DQN):
     """SB3's :class:`~stable_baselines3.DQN` with :class:`EpisodicEpsilon` and two options.
 
@@ -188,6 +211,10 @@ class EpisodicEpsilonDQN(EpisodicEpsilon, DQN):
     :param per_beta0: with a :class:`~cdr.agents.replay.PrioritizedReplayBuffer`
         (``replay_buffer_class``), the importance-sampling exponent at the start, annealed
         linearly to 1 over the run (Schaul et al. 2016); priorities are the absolute TD errors.
+
+    With a :class:`~cdr.agents.replay.DemonstrationReplayBuffer` the loss adds, on the batch's
+    demonstrations, the buffer's ``weight`` times :func:`large_margin_loss` at its ``margin``
+    (DQfD, Hester et al. 2018).
     """
 
     def __init__(
@@ -211,32 +238,42 @@ class EpisodicEpsilonDQN(EpisodicEpsilon, DQN):
         if prioritized:
             progress = 1.0 - self._current_progress_remaining
             self.replay_buffer.beta = self.per_beta0 + (1.0 - self.per_beta0) * progress
-        losses = []
-        for _ in range(gradient_steps):
-            data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
-            discounts = data.discounts if data.discounts is not None else self.gamma
-            with th.no_grad():
-                target_q = td_targets(
-                    data.rewards,
-                    data.dones,
-                    discounts,
-                    self.q_net_target(data.next_observations),
-                    self.q_net(data.next_observations) if self.double_q else None,
-                )
-            current_q = th.gather(self.q_net(data.observations), dim=1, index=data.actions.long())
-            weights = data.weights if isinstance(data, PrioritizedReplayBufferSamples) else None
-            loss = weighted_huber(current_q, target_q, weights)
-            losses.append(loss.item())
-            self.policy.optimizer.zero_grad()
-            loss.backward()
-            th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
-            self.policy.optimizer.step()
-            if prioritized:
-                td_errors = (current_q - target_q).detach().abs().flatten().cpu().numpy()
-                self.replay_buffer.update_priorities(data.indices, td_errors)  # type: ignore[union-attr]
+        losses = [self.gradient_step(batch_size, prioritized) for _ in range(gradient_steps)]
         self._n_updates += gradient_steps
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         self.logger.record("train/loss", np.mean(losses))
+
+    def gradient_step(self, batch_size: int, prioritized: bool = False) -> float:
+        """Take one gradient step of :meth:`train` on a batch of ``batch_size``; return its loss
+        (without the optimizer's learning-rate update, the step count or the logger, so that
+        DQfD's pre-training on the demonstrations can call it before the first decision)."""
+        data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
+        discounts = data.discounts if data.discounts is not None else self.gamma
+        with th.no_grad():
+            target_q = td_targets(
+                data.rewards,
+                data.dones,
+                discounts,
+                self.q_net_target(data.next_observations),
+                self.q_net(data.next_observations) if self.double_q else None,
+            )
+        q_values = self.q_net(data.observations)
+        current_q = th.gather(q_values, dim=1, index=data.actions.long())
+        weights = data.weights if isinstance(data, PrioritizedReplayBufferSamples) else None
+        loss = weighted_huber(current_q, target_q, weights)
+        if isinstance(data, DemonstrationSamples):
+            buffer = self.replay_buffer
+            assert isinstance(buffer, DemonstrationReplayBuffer)
+            margin = large_margin_loss(q_values, data.actions, data.is_demo, buffer.margin)
+            loss = loss + buffer.weight * margin
+        self.policy.optimizer.zero_grad()
+        loss.backward()
+        th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
+        self.policy.optimizer.step()
+        if prioritized:
+            td_errors = (current_q - target_q).detach().abs().flatten().cpu().numpy()
+            self.replay_buffer.update_priorities(data.indices, td_errors)  # type: ignore[union-attr]
+        return loss.item()
 
 
 class EpisodicEpsilonQRDQN(EpisodicEpsilon, QRDQN):

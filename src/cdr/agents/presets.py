@@ -28,11 +28,12 @@ from cdr.agents.modules import (
     ShiftedNatureCNN,
 )
 from cdr.agents.networks import MODELS, Model, policy_kwargs, policy_name
-from cdr.agents.replay import PrioritizedReplayBuffer
+from cdr.agents.replay import DemonstrationReplayBuffer, PrioritizedReplayBuffer
 from cdr.common.config import (
     IMAGE_OBSERVATIONS,
     AgentConfig,
     ConfigError,
+    DemonstrationsConfig,
     Params,
     StrictModel,
     merge,
@@ -126,6 +127,7 @@ def build_model(
     device: str = "cpu",
     verbose: int = 0,
     channels_last: bool = False,
+    demonstrations: DemonstrationsConfig | None = None,
 ) -> Agent:
     """Return an untrained DQN of ``model`` (``"cnn"`` or ``"mlp"``) on ``env`` set up by ``agent``.
 
@@ -136,6 +138,10 @@ def build_model(
     replay buffer (``prioritized_replay``) and the targets (``double_q``); the reward options
     are the training environment's (:mod:`cdr.agents.wrappers`). ``channels_last`` runs the
     CNN's convolutions in channels-last format (the same network; see ``train.channels_last``).
+    ``demonstrations`` (``train.demonstrations``) gives the DQN a
+    :class:`~cdr.agents.replay.DemonstrationReplayBuffer` with its loss's margin and weight, for
+    a teacher's transitions to be added before the first step (:mod:`cdr.learn.demonstrations`);
+    it needs ``algorithm`` dqn without prioritized replay.
     """
     kwargs = policy_kwargs(model, channels_last=channels_last, architecture=agent.cnn_architecture)
     space = env.observation_space
@@ -187,6 +193,13 @@ def build_model(
         "device": device,
         "verbose": verbose,
     }
+    if demonstrations is not None and (agent.algorithm != "dqn" or agent.prioritized_replay):
+        raise ValueError(
+            "train.demonstrations keeps a teacher's transitions in DQN's replay buffer with "
+            "DQfD's large-margin loss: it needs agent.algorithm dqn without "
+            f"agent.prioritized_replay (got {agent.algorithm!r}, prioritized_replay "
+            f"{agent.prioritized_replay})"
+        )
     if agent.algorithm == "qrdqn":
         kwargs["n_quantiles"] = agent.n_quantiles
         return EpisodicEpsilonQRDQN(
@@ -196,16 +209,26 @@ def build_model(
             policy_kwargs=kwargs,
             **common,
         )
+    buffer_class: type[PrioritizedReplayBuffer | DemonstrationReplayBuffer] | None = None
     if agent.prioritized_replay:
+        buffer_class = PrioritizedReplayBuffer
         buffer_kwargs.update(
             n_steps=agent.n_steps, gamma=agent.gamma, alpha=agent.per_alpha, beta=agent.per_beta0
+        )
+    if demonstrations is not None:
+        buffer_class = DemonstrationReplayBuffer
+        buffer_kwargs.update(
+            n_steps=agent.n_steps,
+            gamma=agent.gamma,
+            margin=demonstrations.margin,
+            weight=demonstrations.weight,
         )
     return EpisodicEpsilonDQN(
         _dqn_policy(model, agent),
         env,
         double_q=agent.double_q,
         per_beta0=agent.per_beta0,
-        replay_buffer_class=PrioritizedReplayBuffer if agent.prioritized_replay else None,
+        replay_buffer_class=buffer_class,
         replay_buffer_kwargs=buffer_kwargs,
         policy_kwargs=kwargs,
         **common,

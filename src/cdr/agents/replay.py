@@ -1,4 +1,6 @@
-"""Proportional prioritized experience replay (Schaul et al., ICLR 2016) on SB3's buffer.
+"""Replay buffers on SB3's: proportional prioritized experience replay (Schaul et al., ICLR 2016),
+and a teacher's demonstrations kept beside the agent's transitions (DQfD, Hester et al., AAAI
+2018; :class:`DemonstrationReplayBuffer`, at the end).
 
 Transition ``i`` is drawn with probability ``P(i) = p_i^alpha / sum_k p_k^alpha`` over the stored
 transitions, where its priority ``p_i = |delta_i| + epsilon`` is its last absolute TD error, and
@@ -208,3 +210,142 @@ class PrioritizedReplayBuffer(NStepReplayBuffer):
         self.priorities[positions] = new_priorities
         if new_priorities.size:
             self.max_priority = max(self.max_priority, float(new_priorities.max()))
+
+
+class DemonstrationSamples(NamedTuple):
+    """A batch of SB3's ``ReplayBufferSamples`` fields plus ``is_demo``: ``(batch, 1)`` float32,
+    1 for a teacher's demonstration and 0 for one of the agent's own transitions."""
+
+    observations: th.Tensor
+    actions: th.Tensor
+    next_observations: th.Tensor
+    dones: th.Tensor
+    rewards: th.Tensor
+    discounts: th.Tensor | None
+    is_demo: th.Tensor
+
+
+class DemonstrationReplayBuffer(NStepReplayBuffer):
+    """SB3's n-step replay buffer with a teacher's demonstrations kept beside it for good (DQfD).
+
+    The demonstrations (:meth:`add_demonstrations`, the teacher's episodes in full, in order)
+    go to a store of their own, an SB3 n-step buffer of exactly their size, so that they are
+    never overwritten and their n-step returns stop at their own episodes' ends; the agent's
+    transitions go to this buffer as in SB3. A batch draws uniformly, with replacement, over
+    the union (as Hester et al. keep the demonstrations in the replay buffer; without their
+    prioritized replay and its demonstration bonus: a decision of this module), and marks the
+    demonstrations (:class:`DemonstrationSamples`) for the large-margin loss
+    (:func:`cdr.agents.dqn.large_margin_loss`). The loss's ``margin`` and ``weight`` are kept
+    here, so that a DQN without demonstrations has no attribute more. With
+    ``demonstrations_only`` set, batches are drawn from the demonstrations alone (DQfD's
+    pre-training). Draws use numpy's global generator, as SB3's ``sample`` does.
+
+    :param margin: the large-margin loss's margin between the teacher's action and another.
+    :param weight: the weight of the large-margin loss beside the TD loss.
+    The other parameters are :class:`PrioritizedReplayBuffer`'s (``n_envs`` 1 only).
+    """
+
+    def __init__(
+        self,
+        buffer_size: int,
+        observation_space: spaces.Space,
+        action_space: spaces.Space,
+        device: th.device | str = "auto",
+        n_envs: int = 1,
+        optimize_memory_usage: bool = False,
+        handle_timeout_termination: bool = True,
+        n_steps: int = 1,
+        gamma: float = 0.99,
+        margin: float = 0.8,
+        weight: float = 1.0,
+    ) -> None:
+        if n_envs != 1:
+            raise ValueError(f"n_envs must be 1 for DemonstrationReplayBuffer, got {n_envs}")
+        if not margin > 0:
+            raise ValueError(f"margin must be > 0, got {margin}")
+        if not weight >= 0:
+            raise ValueError(f"weight must be >= 0, got {weight}")
+        super().__init__(
+            buffer_size,
+            observation_space,
+            action_space,
+            device=device,
+            n_envs=n_envs,
+            optimize_memory_usage=optimize_memory_usage,
+            handle_timeout_termination=handle_timeout_termination,
+            n_steps=n_steps,
+            gamma=gamma,
+        )
+        self.margin = margin
+        self.weight = weight
+        self.demonstrations: NStepReplayBuffer | None = None
+        self.demonstrations_only = False
+
+    def add_demonstrations(
+        self,
+        observations: np.ndarray,
+        next_observations: np.ndarray,
+        actions: np.ndarray,
+        rewards: np.ndarray,
+        terminated: np.ndarray,
+        truncated: np.ndarray,
+    ) -> None:
+        """Keep a teacher's transitions, one row each and in episode order, for the whole run.
+
+        The last transition must end an episode (terminated or truncated), so that no n-step
+        return runs past the store's end. A second call replaces the first's."""
+        n = len(actions)
+        columns = (observations, next_observations, rewards, terminated, truncated)
+        if n == 0 or any(len(c) != n for c in columns):
+            raise ValueError(
+                f"demonstrations need one row per transition in every array, got {n} actions "
+                f"and {[len(c) for c in columns]} rows"
+            )
+        if not (terminated[-1] or truncated[-1]):
+            raise ValueError("the last demonstration must end its episode")
+        store = NStepReplayBuffer(
+            n,
+            self.observation_space,
+            self.action_space,
+            device=self.device,
+            n_envs=1,
+            handle_timeout_termination=self.handle_timeout_termination,
+            n_steps=self.n_steps,
+            gamma=self.gamma,
+        )
+        for i in range(n):
+            store.add(
+                observations[i : i + 1],
+                next_observations[i : i + 1],
+                np.asarray(actions[i : i + 1]).reshape(1, -1),
+                np.asarray(rewards[i : i + 1], dtype=np.float32),
+                np.asarray([bool(terminated[i] or truncated[i])]),
+                [{"TimeLimit.truncated": bool(truncated[i] and not terminated[i])}],
+            )
+        self.demonstrations = store
+
+    def demonstration_count(self) -> int:
+        """Return how many demonstrations are kept (0 before :meth:`add_demonstrations`)."""
+        return 0 if self.demonstrations is None else self.demonstrations.size()
+
+    def sample(self, batch_size: int, env: VecNormalize | None = None) -> DemonstrationSamples:
+        """Draw ``batch_size`` transitions uniformly over the agent's and the demonstrations
+        (the demonstrations alone with ``demonstrations_only``), the agent's first."""
+        own = 0 if self.demonstrations_only else self.size()
+        total = own + self.demonstration_count()
+        if total == 0:
+            raise ValueError("cannot sample from an empty DemonstrationReplayBuffer")
+        draws = np.random.randint(0, total, size=batch_size)  # noqa: NPY002
+        demo = draws >= own
+        parts, flags = [], []
+        if (~demo).any():
+            parts.append(self._get_samples(draws[~demo], env=env))
+            flags.append(np.zeros(int((~demo).sum()), dtype=np.float32))
+        if demo.any():
+            assert self.demonstrations is not None
+            parts.append(self.demonstrations._get_samples(draws[demo] - own, env=env))
+            flags.append(np.ones(int(demo.sum()), dtype=np.float32))
+        columns = zip(*parts, strict=True)
+        fields = [th.cat(list(c)) if c[0] is not None else None for c in columns]
+        is_demo = self.to_torch(np.concatenate(flags).reshape(-1, 1))
+        return DemonstrationSamples(*fields, is_demo=is_demo)

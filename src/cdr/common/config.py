@@ -25,7 +25,15 @@ from pathlib import Path
 from typing import Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, PositiveInt, ValidationError, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    NonNegativeInt,
+    PositiveInt,
+    ValidationError,
+    model_validator,
+)
 
 from cdr.common.names import MODELS, Baseline2D, CnnArchitecture, ExplorationKind, Model
 
@@ -927,6 +935,37 @@ class PretrainConfig(StrictModel):
     )
 
 
+class DemonstrationsConfig(StrictModel):
+    """``train.demonstrations``: a geometric teacher's episodes kept in DQN's replay buffer with
+    DQfD's large-margin loss on them (Hester et al., AAAI 2018; :mod:`cdr.learn.demonstrations`;
+    the ceiling ablation's demonstrations option)."""
+
+    teacher: Baseline2D = Field(
+        "planner", description="The baseline whose episodes are the demonstrations."
+    )
+    scenarios: PositiveInt = Field(
+        500,
+        description="The teacher flies the first this many scenarios of the run's training "
+        "split; each of its transitions is a demonstration, kept for the whole run.",
+    )
+    margin: float = Field(
+        0.8,
+        gt=0,
+        description="The large-margin loss's margin between the teacher's action and any other "
+        "(Hester et al.'s 0.8).",
+    )
+    weight: float = Field(
+        1.0, ge=0, description="The large-margin loss's weight beside the TD loss (theirs: 1)."
+    )
+    pretrain_updates: NonNegativeInt = Field(
+        1500,
+        description="Gradient steps on the demonstrations alone before the first decision "
+        "(DQfD's pre-training; the target network is synced every agent.target_update_interval "
+        "of them); 0: none. The default is about the run's own count of updates (12,000 "
+        "decisions at train_freq 8).",
+    )
+
+
 class TrainConfig(StrictModel):
     """The ``train`` stage: the run matrix, its budget, evaluation and checkpoints."""
 
@@ -952,6 +991,12 @@ class TrainConfig(StrictModel):
         None,
         description="Behaviour cloning on a geometric teacher's episodes before DQN "
         "(cdr.learn.pretrain; the ceiling ablation's pretrain option). Off: null.",
+    )
+    demonstrations: DemonstrationsConfig | None = Field(
+        None,
+        description="A geometric teacher's episodes in DQN's replay buffer with DQfD's "
+        "large-margin loss (cdr.learn.demonstrations; the ceiling ablation's demonstrations "
+        "option). Off: null.",
     )
     curriculum: list[PositiveInt] | None = Field(
         None,

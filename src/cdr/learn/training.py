@@ -50,7 +50,7 @@ from cdr.agents.dqn import Agent
 from cdr.agents.presets import best_params, resolve_device
 from cdr.agents.wrappers import learned_reward_wrapper
 from cdr.common.atomic import atomic_path, write_text
-from cdr.common.config import ObservationMode, Params
+from cdr.common.config import AgentConfig, ObservationMode, Params
 from cdr.common.names import (
     EPISODES,
     EVALUATIONS,
@@ -65,6 +65,7 @@ from cdr.common.names import (
 )
 from cdr.learn import tracking
 from cdr.learn.curriculum import IntruderCurriculum, Part, part_starts
+from cdr.learn.demonstrations import demonstrate
 from cdr.learn.evaluation import run_episodes, summarize
 from cdr.learn.pretrain import pretrain
 from cdr.outputs.records import RunInfo
@@ -84,6 +85,8 @@ MLFLOW_EPISODE_KEYS = ("return", "length", "success", "epsilon", "success_rate",
 CHECKPOINT_DIR = "checkpoint"
 #: What ``train.pretrain`` did, kept in the checkpoint folder for a resumed run's summary.
 PRETRAIN_FILE = "pretrain.json"
+#: What ``train.demonstrations`` did, kept there for the same reason.
+DEMONSTRATIONS_FILE = "demonstrations.json"
 #: Folders of a run directory that only the run itself writes: SB3's logger CSV and the
 #: checkpoints. Neither is a DVC output (.dvcignore).
 WORK_DIRS = ("sb3", CHECKPOINT_DIR)
@@ -261,6 +264,8 @@ class _Build:
     pretrain: dict[str, Any] | None = None
     #: ``train.curriculum``'s parts, each count and first step (None: not set).
     curriculum: list[dict[str, int]] | None = None
+    #: What ``train.demonstrations`` did before the first decision (None: not set).
+    demonstrations: dict[str, Any] | None = None
 
 
 @dataclass
@@ -279,6 +284,7 @@ def _build(spec: RunSpec, params: Params, ckpt: Checkpoint | None) -> _Build:
     val_set = load_split(params, "val", spec.n_intruders, cfg.eval_episodes)
     budget_steps = spec.timesteps or cfg.budget(spec.model)
     curriculum = _curriculum(spec, params, budget_steps, train_set)
+    _check_demonstrations(params)
     agent = load_preset(
         spec.preset, spec.model, tuned_params_path(params, spec.model), params.agent.model_dump()
     )
@@ -301,7 +307,13 @@ def _build(spec: RunSpec, params: Params, ckpt: Checkpoint | None) -> _Build:
     device = resolve_device(cfg.device)
     if ckpt is None:
         model = build_model(
-            spec.model, env, agent, seed=spec.seed, device=device, channels_last=cfg.channels_last
+            spec.model,
+            env,
+            agent,
+            seed=spec.seed,
+            device=device,
+            channels_last=cfg.channels_last,
+            demonstrations=cfg.demonstrations,
         )
     else:
         model = ckpt.restore(
@@ -309,6 +321,7 @@ def _build(spec: RunSpec, params: Params, ckpt: Checkpoint | None) -> _Build:
         )
         _rewind_run_dir(spec.out, ckpt)
     pretrained = _pretrain(spec, params, model, train_set, ckpt)
+    demonstrated = _demonstrations(spec, params, agent, model, train_set, ckpt)
     if spec.episodes is not None:
         # An upper bound; StopTrainingOnMaxEpisodes stops at the episode count.
         budget_steps = spec.episodes * _max_decisions_bound(params)
@@ -330,7 +343,9 @@ def _build(spec: RunSpec, params: Params, ckpt: Checkpoint | None) -> _Build:
         "train": cfg.model_dump(),
     }
     parts = None if curriculum is None else [part.describe() for part in curriculum]
-    return _Build(model, val_set, budget_steps, run_info, mlflow_params, pretrained, parts)
+    return _Build(
+        model, val_set, budget_steps, run_info, mlflow_params, pretrained, parts, demonstrated
+    )
 
 
 def _curriculum(
@@ -389,6 +404,47 @@ def _pretrain(
     if ckpt is not None:
         return json.loads(kept.read_text()) if kept.exists() else None
     done = pretrain(model, train_set, spec.n_intruders, spec.observation, params, spec.seed)
+    kept.parent.mkdir(parents=True, exist_ok=True)
+    _write_json(kept, done)
+    return done
+
+
+def _check_demonstrations(params: Params) -> None:
+    """Refuse ``train.demonstrations`` by name, before the run folder is touched, beside
+    ``train.pretrain`` (one teacher's option at a time) or without the replay buffer's
+    checkpoint (where a resumed run finds its demonstrations)."""
+    cfg = params.train
+    if cfg.demonstrations is None:
+        return
+    if cfg.pretrain is not None:
+        raise ValueError(
+            "train.demonstrations and train.pretrain are both set: each is a way to learn from "
+            "the teacher (DQfD, behaviour cloning); set one of them"
+        )
+    if not cfg.checkpoint_replay_buffer:
+        raise ValueError(
+            "train.demonstrations keeps the teacher's transitions in the replay buffer, which a "
+            "resumed run reads back from its checkpoint: set train.checkpoint_replay_buffer"
+        )
+
+
+def _demonstrations(
+    spec: RunSpec,
+    params: Params,
+    agent: AgentConfig,
+    model: Agent,
+    train_set: Any,
+    ckpt: Checkpoint | None,
+) -> dict[str, Any] | None:
+    """Put ``params.train.demonstrations``' teacher's transitions in a new model's replay buffer
+    and pre-train on them (:mod:`cdr.learn.demonstrations`), keeping what was done beside the
+    checkpoints; a resumed run has them in its restored buffer and reads the record back."""
+    if params.train.demonstrations is None:
+        return None
+    kept = spec.out / CHECKPOINT_DIR / DEMONSTRATIONS_FILE
+    if ckpt is not None:
+        return json.loads(kept.read_text()) if kept.exists() else None
+    done = demonstrate(model, train_set, spec.n_intruders, spec.observation, params, agent)
     kept.parent.mkdir(parents=True, exist_ok=True)
     _write_json(kept, done)
     return done
@@ -511,6 +567,7 @@ def _finish(
         "best_val_score": list(evaluation.best_score) if evaluation.best_score else None,
         **({} if build.pretrain is None else {"pretrain": build.pretrain}),
         **({} if build.curriculum is None else {"curriculum": build.curriculum}),
+        **({} if build.demonstrations is None else {"demonstrations": build.demonstrations}),
     }
     _write_json(out / SUMMARY, summary)
     for path in [*(out / n for n in RUN_ARTIFACTS), *(models / n for n in MODEL_FILES)]:
