@@ -527,6 +527,71 @@ stages:
       - ../../reports/ceiling/decision_time.json:
           cache: false
 
+  # The rule next_best's combination (added after data, with the option `combined`): the
+  # options that improve on the base (rule improves, from the base's and the options' straight
+  # tests), merged the larger gain first, into the params the option `combined` trains with.
+  # Refused while an option has not finished, or when plan.yaml's `combined` does not train
+  # and test as the selection says.
+  select:
+    cmd: >-
+      cd ../.. && cdr ceiling select --plan studies/ceiling/plan.yaml
+      --metrics reports/ceiling/metrics --out studies/ceiling/params/combined.yaml
+    deps:
+      - plan.yaml
+      - params.yaml
+      - params/base.yaml
+      - params/long.yaml
+      - params/dense.yaml
+      - params/curriculum.yaml
+      - params/demonstrations.yaml
+      - params/pretrain.yaml
+      - params/manoeuvring.yaml
+      - params/radar.yaml
+      - ../../reports/ceiling/metrics/straight/base
+      - ../../reports/ceiling/metrics/straight/long
+      - ../../reports/ceiling/metrics/straight/dense
+      - ../../reports/ceiling/metrics/straight/curriculum
+      - ../../reports/ceiling/metrics/straight/demonstrations
+      - ../../reports/ceiling/metrics/straight/pretrain
+      - ../../reports/ceiling/metrics/straight/manoeuvring
+      - ../../reports/ceiling/metrics/straight/radar
+      - ../../src/cdr/__init__.py
+      - ../../src/cdr/cli/__init__.py
+      - ../../src/cdr/cli/app.py
+      - ../../src/cdr/cli/commands/__init__.py
+      - ../../src/cdr/cli/commands/ceiling/__init__.py
+      - ../../src/cdr/cli/commands/ceiling/select.py
+      - ../../src/cdr/cli/common.py
+      - ../../src/cdr/common
+      - ../../src/cdr/learn/__init__.py
+      - ../../src/cdr/learn/tracking.py
+      - ../../src/cdr/outputs
+      - ../../src/cdr/sim/__init__.py
+      - ../../src/cdr/sim/encounters.py
+      - ../../src/cdr/sim/geometry.py
+      - ../../src/cdr/sim/mvp.py
+      - ../../src/cdr/sim/scenarios.py
+      - ../../src/cdr/sim/scenarios_3d.py
+      - ../../src/cdr/sim/traffic.py
+      - ../../src/cdr/sim/vertical.py
+      - ../../src/cdr/study/__init__.py
+      - ../../src/cdr/study/ceiling.py
+      - ../../src/cdr/study/failures.py
+      - ../../src/cdr/study/plan.py
+      - ../../src/cdr/study/report/__init__.py
+      - ../../src/cdr/study/report/ceiling.py
+      - ../../src/cdr/study/report/claims.py
+      - ../../src/cdr/study/report/plans.py
+      - ../../src/cdr/study/report/render.py
+      - ../../src/cdr/study/report/stability.py
+      - ../../src/cdr/study/report/text.py
+    params:
+      - ../../params.yaml:
+          - tune.tie_break_weight
+    outs:
+      - params/combined.yaml:
+          cache: false
+
   # The report: the plan's rules applied to whatever tests have finished (a cell whose tests
   # have not all finished shows as not run).
   report:

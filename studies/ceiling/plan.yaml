@@ -16,8 +16,9 @@
 # end are derived from them (`python -m cdr.study.ceiling` prints them; the plan is refused when
 # they differ). The report (`cdr ceiling report`: reports/ceiling/README.md) applies improves,
 # straight_target, traffic_target, decision_time (`cdr bench decision`, stage decision_time),
-# failures (`cdr ceiling failures`, stage failures) and stability; next_best's combined run is
-# not built yet, and it says so.
+# failures (`cdr ceiling failures`, stage failures) and stability. next_best's combined run is
+# the option `combined` (added after data; `cdr ceiling select`, stage select, writes its
+# params).
 
 # What every option departs from: the ablation's `best` (reports/ablation/best.yaml), the CNN-DQN
 # on the solution space diagram, trained and tested as the ablation trained and tested it.
@@ -95,6 +96,25 @@ options:
   radar:
     about: training on the radar-noise kind's traffic (drawn on the training split)
     trains_on: each count in 1-4, as the base
+    built: true
+  # Added after data (2026-12-24, session 28), when every built option had run: the rule
+  # next_best's combined run, trained and tested as the base. Not a departure: `improves` does
+  # not score it; the targets judge it, and next_best's verdict compares its cells with the
+  # base's. Its params (params/combined.yaml) are written by `cdr ceiling select` (stage
+  # select) from the options' tests by the rule's selection, and that command refuses this
+  # entry unless its fields are the selection's: the curriculum's counts, data and tests on
+  # every set, since `curriculum` is among the chosen; `about` names the chosen options.
+  # Built before `attention`: were that option to improve, the selection (and this entry)
+  # would change, and DVC would call the combined run stale.
+  combined:
+    about: >-
+      the rule next_best's combination of the improving options, the larger gain first:
+      long + demonstrations + curriculum
+    trains_on: one run per seed, through the curriculum's counts to 8, tested on every count
+    train_intruders: [8]
+    tests_on: every
+    curriculum: [1, 2, 3, 4, 6, 8]
+    data: data/scenarios_curriculum
     built: true
 
 rules:
@@ -234,6 +254,9 @@ runs:
   radar-4-s0: {option: radar, intruders: 4, seed: 0, data: data/scenarios, train_data: data/scenarios/train_4.parquet}
   radar-4-s1: {option: radar, intruders: 4, seed: 1, data: data/scenarios, train_data: data/scenarios/train_4.parquet}
   radar-4-s2: {option: radar, intruders: 4, seed: 2, data: data/scenarios, train_data: data/scenarios/train_4.parquet}
+  combined-8-s0: {option: combined, intruders: 8, seed: 0, data: data/scenarios_curriculum, train_data: data/scenarios_curriculum}
+  combined-8-s1: {option: combined, intruders: 8, seed: 1, data: data/scenarios_curriculum, train_data: data/scenarios_curriculum}
+  combined-8-s2: {option: combined, intruders: 8, seed: 2, data: data/scenarios_curriculum, train_data: data/scenarios_curriculum}
 tests:
   base-1-s0-straight-1: {option: base, intruders: 1, seed: 0, set: straight, n: 1, scenarios: data/scenarios/test_1.parquet}
   base-1-s0-manoeuvring-1: {option: base, intruders: 1, seed: 0, set: manoeuvring, n: 1, scenarios: data/scenarios_traffic/manoeuvring/test_1.parquet}
@@ -595,6 +618,51 @@ tests:
   radar-4-s2-adsb-8: {option: radar, intruders: 4, seed: 2, set: adsb, n: 8, scenarios: data/scenarios_traffic/adsb/test_8.parquet}
   radar-4-s2-radar-4: {option: radar, intruders: 4, seed: 2, set: radar, n: 4, scenarios: data/scenarios_traffic/radar/test_4.parquet}
   radar-4-s2-radar-8: {option: radar, intruders: 4, seed: 2, set: radar, n: 8, scenarios: data/scenarios_traffic/radar/test_8.parquet}
+  combined-8-s0-straight-1: {option: combined, intruders: 8, seed: 0, set: straight, n: 1, scenarios: data/scenarios/test_1.parquet}
+  combined-8-s0-straight-2: {option: combined, intruders: 8, seed: 0, set: straight, n: 2, scenarios: data/scenarios/test_2.parquet}
+  combined-8-s0-straight-3: {option: combined, intruders: 8, seed: 0, set: straight, n: 3, scenarios: data/scenarios/test_3.parquet}
+  combined-8-s0-straight-4: {option: combined, intruders: 8, seed: 0, set: straight, n: 4, scenarios: data/scenarios/test_4.parquet}
+  combined-8-s0-straight-6: {option: combined, intruders: 8, seed: 0, set: straight, n: 6, scenarios: data/scenarios/test_6.parquet}
+  combined-8-s0-straight-8: {option: combined, intruders: 8, seed: 0, set: straight, n: 8, scenarios: data/scenarios/test_8.parquet}
+  combined-8-s0-manoeuvring-1: {option: combined, intruders: 8, seed: 0, set: manoeuvring, n: 1, scenarios: data/scenarios_traffic/manoeuvring/test_1.parquet}
+  combined-8-s0-manoeuvring-4: {option: combined, intruders: 8, seed: 0, set: manoeuvring, n: 4, scenarios: data/scenarios_traffic/manoeuvring/test_4.parquet}
+  combined-8-s0-manoeuvring-8: {option: combined, intruders: 8, seed: 0, set: manoeuvring, n: 8, scenarios: data/scenarios_traffic/manoeuvring/test_8.parquet}
+  combined-8-s0-adsb-1: {option: combined, intruders: 8, seed: 0, set: adsb, n: 1, scenarios: data/scenarios_traffic/adsb/test_1.parquet}
+  combined-8-s0-adsb-4: {option: combined, intruders: 8, seed: 0, set: adsb, n: 4, scenarios: data/scenarios_traffic/adsb/test_4.parquet}
+  combined-8-s0-adsb-8: {option: combined, intruders: 8, seed: 0, set: adsb, n: 8, scenarios: data/scenarios_traffic/adsb/test_8.parquet}
+  combined-8-s0-radar-1: {option: combined, intruders: 8, seed: 0, set: radar, n: 1, scenarios: data/scenarios_traffic/radar/test_1.parquet}
+  combined-8-s0-radar-4: {option: combined, intruders: 8, seed: 0, set: radar, n: 4, scenarios: data/scenarios_traffic/radar/test_4.parquet}
+  combined-8-s0-radar-8: {option: combined, intruders: 8, seed: 0, set: radar, n: 8, scenarios: data/scenarios_traffic/radar/test_8.parquet}
+  combined-8-s1-straight-1: {option: combined, intruders: 8, seed: 1, set: straight, n: 1, scenarios: data/scenarios/test_1.parquet}
+  combined-8-s1-straight-2: {option: combined, intruders: 8, seed: 1, set: straight, n: 2, scenarios: data/scenarios/test_2.parquet}
+  combined-8-s1-straight-3: {option: combined, intruders: 8, seed: 1, set: straight, n: 3, scenarios: data/scenarios/test_3.parquet}
+  combined-8-s1-straight-4: {option: combined, intruders: 8, seed: 1, set: straight, n: 4, scenarios: data/scenarios/test_4.parquet}
+  combined-8-s1-straight-6: {option: combined, intruders: 8, seed: 1, set: straight, n: 6, scenarios: data/scenarios/test_6.parquet}
+  combined-8-s1-straight-8: {option: combined, intruders: 8, seed: 1, set: straight, n: 8, scenarios: data/scenarios/test_8.parquet}
+  combined-8-s1-manoeuvring-1: {option: combined, intruders: 8, seed: 1, set: manoeuvring, n: 1, scenarios: data/scenarios_traffic/manoeuvring/test_1.parquet}
+  combined-8-s1-manoeuvring-4: {option: combined, intruders: 8, seed: 1, set: manoeuvring, n: 4, scenarios: data/scenarios_traffic/manoeuvring/test_4.parquet}
+  combined-8-s1-manoeuvring-8: {option: combined, intruders: 8, seed: 1, set: manoeuvring, n: 8, scenarios: data/scenarios_traffic/manoeuvring/test_8.parquet}
+  combined-8-s1-adsb-1: {option: combined, intruders: 8, seed: 1, set: adsb, n: 1, scenarios: data/scenarios_traffic/adsb/test_1.parquet}
+  combined-8-s1-adsb-4: {option: combined, intruders: 8, seed: 1, set: adsb, n: 4, scenarios: data/scenarios_traffic/adsb/test_4.parquet}
+  combined-8-s1-adsb-8: {option: combined, intruders: 8, seed: 1, set: adsb, n: 8, scenarios: data/scenarios_traffic/adsb/test_8.parquet}
+  combined-8-s1-radar-1: {option: combined, intruders: 8, seed: 1, set: radar, n: 1, scenarios: data/scenarios_traffic/radar/test_1.parquet}
+  combined-8-s1-radar-4: {option: combined, intruders: 8, seed: 1, set: radar, n: 4, scenarios: data/scenarios_traffic/radar/test_4.parquet}
+  combined-8-s1-radar-8: {option: combined, intruders: 8, seed: 1, set: radar, n: 8, scenarios: data/scenarios_traffic/radar/test_8.parquet}
+  combined-8-s2-straight-1: {option: combined, intruders: 8, seed: 2, set: straight, n: 1, scenarios: data/scenarios/test_1.parquet}
+  combined-8-s2-straight-2: {option: combined, intruders: 8, seed: 2, set: straight, n: 2, scenarios: data/scenarios/test_2.parquet}
+  combined-8-s2-straight-3: {option: combined, intruders: 8, seed: 2, set: straight, n: 3, scenarios: data/scenarios/test_3.parquet}
+  combined-8-s2-straight-4: {option: combined, intruders: 8, seed: 2, set: straight, n: 4, scenarios: data/scenarios/test_4.parquet}
+  combined-8-s2-straight-6: {option: combined, intruders: 8, seed: 2, set: straight, n: 6, scenarios: data/scenarios/test_6.parquet}
+  combined-8-s2-straight-8: {option: combined, intruders: 8, seed: 2, set: straight, n: 8, scenarios: data/scenarios/test_8.parquet}
+  combined-8-s2-manoeuvring-1: {option: combined, intruders: 8, seed: 2, set: manoeuvring, n: 1, scenarios: data/scenarios_traffic/manoeuvring/test_1.parquet}
+  combined-8-s2-manoeuvring-4: {option: combined, intruders: 8, seed: 2, set: manoeuvring, n: 4, scenarios: data/scenarios_traffic/manoeuvring/test_4.parquet}
+  combined-8-s2-manoeuvring-8: {option: combined, intruders: 8, seed: 2, set: manoeuvring, n: 8, scenarios: data/scenarios_traffic/manoeuvring/test_8.parquet}
+  combined-8-s2-adsb-1: {option: combined, intruders: 8, seed: 2, set: adsb, n: 1, scenarios: data/scenarios_traffic/adsb/test_1.parquet}
+  combined-8-s2-adsb-4: {option: combined, intruders: 8, seed: 2, set: adsb, n: 4, scenarios: data/scenarios_traffic/adsb/test_4.parquet}
+  combined-8-s2-adsb-8: {option: combined, intruders: 8, seed: 2, set: adsb, n: 8, scenarios: data/scenarios_traffic/adsb/test_8.parquet}
+  combined-8-s2-radar-1: {option: combined, intruders: 8, seed: 2, set: radar, n: 1, scenarios: data/scenarios_traffic/radar/test_1.parquet}
+  combined-8-s2-radar-4: {option: combined, intruders: 8, seed: 2, set: radar, n: 4, scenarios: data/scenarios_traffic/radar/test_4.parquet}
+  combined-8-s2-radar-8: {option: combined, intruders: 8, seed: 2, set: radar, n: 8, scenarios: data/scenarios_traffic/radar/test_8.parquet}
 straight_baselines:
   direct-straight: {policy: direct, set: straight}
   mvp_turn-straight: {policy: mvp_turn, set: straight}

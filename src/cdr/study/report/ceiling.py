@@ -37,17 +37,30 @@ from __future__ import annotations
 import json
 from collections.abc import Iterable, Mapping
 from pathlib import Path
+from typing import Any
 
 import pandas as pd
+import yaml
 from scipy.stats import binomtest
 
 from cdr.common.atomic import write_text
-from cdr.common.config import load_params
+from cdr.common.config import (
+    EXTENDS,
+    ConfigError,
+    Params,
+    flatten,
+    load_params,
+    merge,
+    read_params_data,
+    read_yaml,
+    validate,
+)
 from cdr.common.names import SUMMARY
 from cdr.outputs.aggregates import CONFIDENCE, seed_aggregate
 from cdr.outputs.results import load_test_metrics
 from cdr.sim.encounters import ENCOUNTER_CLASSES
 from cdr.study.ceiling import (
+    BASE,
     BASELINES_GROUP,
     STRAIGHT,
     Plan,
@@ -93,6 +106,9 @@ DECISION_KEYS = ("policy", "n_intruders", "learned", "episodes", "decisions", "m
                  "p90_ms", "network_ms", "observation_ms")  # fmt: skip
 #: What a decision-time record holds beside its measurements.
 RECORD_KEYS = ("cpu", "cores", "torch_threads", "model", "observation", "episodes")
+#: The option that the rule ``next_best`` trains: the improving options combined (its params
+#: written by :func:`write_combined`); scored by the targets, not by ``improves``.
+COMBINED = "combined"
 #: What a cell's state reads as in the tables.
 MET, NOT_MET = "met", "not met"
 
@@ -102,12 +118,19 @@ def _set_names(plan: Plan) -> list[str]:
     return list(dict.fromkeys(test_set for test_set, _ in plan_sets(plan)))
 
 
-def arm_tests(plan: Plan, metrics: Path) -> pd.DataFrame:
+def arm_tests(
+    plan: Plan,
+    metrics: Path,
+    arms: Iterable[str] | None = None,
+    sets: Iterable[str] | None = None,
+) -> pd.DataFrame:
     """Return one row per finished test of an arm: ``arm, set, n, seed`` and every statistic
-    of :data:`cdr.common.names.STATISTICS` with its interval (the run's own, over test episodes)."""
+    of :data:`cdr.common.names.STATISTICS` with its interval (the run's own, over test episodes);
+    only ``arms``' tests on ``sets`` where they are given (only their files are read)."""
     frames = []
-    for test_set in _set_names(plan):
-        for arm in plan.arms():
+    arms = list(plan.arms() if arms is None else arms)
+    for test_set in _set_names(plan) if sets is None else sets:
+        for arm in arms:
             found = load_test_metrics(metrics_dir(metrics, test_set, arm))
             if not found.empty:
                 frames.append(
@@ -227,6 +250,163 @@ def score(plan: Plan, arms: pd.DataFrame, arm: str, weight: float) -> float | No
     if any(r is None for r in rows):
         return None
     return sum(r["success_rate"] + weight * r["crr"] for r in rows) / len(rows)
+
+
+def scored_options(plan: Plan) -> list[str]:
+    """Return the built options the rule ``improves`` scores: every one but :data:`COMBINED`,
+    which is the rule ``next_best``'s run, not a departure."""
+    return [name for name in _built(plan)[1:] if name != COMBINED]
+
+
+def improving(plan: Plan, arms: pd.DataFrame, weight: float) -> list[tuple[str, float]]:
+    """Return ``(option, gain over the base's score)`` of each option that improves on the
+    base (rule ``improves``), the larger gain first (ties in the plan's order); refused by
+    name while the base or any option has not finished its scored tests."""
+    base = score(plan, arms, BASE, weight)
+    scores = {name: score(plan, arms, name, weight) for name in scored_options(plan)}
+    unfinished = [name for name, value in {BASE: base, **scores}.items() if value is None]
+    if unfinished or base is None:
+        raise ValueError(
+            f"rule next_best: {unfinished} have not finished their straight tests at "
+            f"{plan.rules.improves.counts} intruders (every seed), so which options improve is "
+            "not known yet"
+        )
+    gains = [(name, value - base) for name, value in scores.items() if value is not None]
+    return sorted((g for g in gains if g[1] > 0), key=lambda g: -g[1])
+
+
+def departure_overrides(params_dir: Path, option: str) -> dict[str, Any]:
+    """Return what ``params/<option>.yaml`` changes: its keys but ``extends``, which must name
+    the study's ``../params.yaml`` (so that every option departs from the same file)."""
+    path = params_dir / "params" / f"{option}.yaml"
+    data = read_yaml(path, f"option {option!r}'s params file")
+    if data.pop(EXTENDS, None) != "../params.yaml":
+        raise ValueError(f"{path}: an option's params must extend ../params.yaml, the study's")
+    return data
+
+
+def combine(
+    study: Mapping[str, Any], departures: Iterable[tuple[str, Mapping[str, Any]]]
+) -> tuple[dict[str, Any], list[str], dict[str, str]]:
+    """Return ``(overrides, chosen, skipped)``: ``departures`` merged one by one in the order
+    given (the larger gain first), one left out, with the reason, when it sets a key that one
+    merged before it set, or when :class:`cdr.common.config.Params` refuses the merge over
+    ``study`` (the study's params, as data). The rule ``next_best``'s combination, the one of
+    :func:`cdr.study.ablation.select_best` (the ablation's shift rule aside, which no option
+    here touches)."""
+    params: dict[str, Any] = {}
+    chosen: list[str] = []
+    skipped: dict[str, str] = {}
+    for name, overrides in departures:
+        shared = sorted(flatten(params).keys() & flatten(dict(overrides)).keys())
+        if shared:
+            skipped[name] = f"sets {', '.join(shared)}, as {', '.join(chosen)} did"
+            continue
+        merged = merge(params, dict(overrides))
+        try:
+            validate(Params, merge(dict(study), merged), source=" + ".join([*chosen, name]))
+        except ConfigError as err:
+            skipped[name] = str(err)
+            continue
+        params, chosen = merged, [*chosen, name]
+    return params, chosen, skipped
+
+
+#: The fields of an arm that say how it is trained and tested (:class:`cdr.study.ceiling.Arm`).
+ARM_FIELDS = ("train_intruders", "tests_on", "data", "curriculum")
+
+
+def combined_arm(plan: Plan, chosen: Iterable[str]) -> dict[str, Any]:
+    """Return the arm fields the combination of ``chosen`` trains and tests with: the base's,
+    with each field that a chosen option sets otherwise (a curriculum: its counts, its data,
+    tests on every set); refused when two chosen options set one field apart."""
+    out = {f: getattr(plan.base, f) for f in ARM_FIELDS}
+    set_by: dict[str, str] = {}
+    for name in chosen:
+        option = plan.options[name]
+        for field in ARM_FIELDS:
+            value = getattr(option, field)
+            if value == getattr(plan.base, field):
+                continue
+            if field in set_by and out[field] != value:
+                raise ValueError(
+                    f"rule next_best: {set_by[field]} and {name} set the arm's {field} apart "
+                    f"({out[field]!r}, {value!r}); they cannot be trained as one run"
+                )
+            out[field], set_by[field] = value, name
+    return out
+
+
+def select_next_best(plan: Plan, plan_dir: Path, metrics: Path, weight: float) -> dict[str, Any]:
+    """Return the rule ``next_best``'s combination: ``chosen``, ``skipped`` (with reasons),
+    ``gains`` (each improving option's), ``params`` (the merged overrides) and ``arm`` (its
+    fields, :func:`combined_arm`), from the base's and the options' straight tests at the rule
+    ``improves``' counts (only those files are read) and ``<plan_dir>/params/``."""
+    scored = [BASE, *scored_options(plan)]
+    tests = arm_tests(plan, metrics, arms=scored, sets=[STRAIGHT])
+    arms = aggregate(plan, tests, statistics=("success_rate", "crr"))
+    gains = improving(plan, arms, weight)
+    study = read_params_data(plan_dir / "params.yaml")
+    params, chosen, skipped = combine(
+        study, ((name, departure_overrides(plan_dir, name)) for name, _ in gains)
+    )
+    return {
+        "chosen": chosen,
+        "skipped": skipped,
+        "gains": {name: round(gain, 6) for name, gain in gains},
+        "params": params,
+        "arm": combined_arm(plan, chosen),
+    }
+
+
+def check_combined(plan: Plan, selection: Mapping[str, Any]) -> None:
+    """Refuse, naming what to change, a plan whose :data:`COMBINED` option does not train and
+    test as ``selection`` says (its arm fields, ``built``, and its ``about`` naming the chosen
+    options joined by `` + ``)."""
+    if COMBINED not in plan.options:
+        raise ValueError(f"rule next_best: plan.yaml has no option {COMBINED!r} to train it")
+    option = plan.options[COMBINED]
+    wrong = [
+        f"{field}: {value!r} (it has {getattr(option, field)!r})"
+        for field, value in selection["arm"].items()
+        if getattr(option, field) != value
+    ]
+    if not option.built:
+        wrong.append("built: true")
+    names = " + ".join(selection["chosen"])
+    if names not in option.about:
+        wrong.append(f"about: naming {names!r}")
+    if wrong:
+        raise ValueError(
+            f"rule next_best combines {selection['chosen'] or 'nothing'}: plan.yaml's option "
+            f"{COMBINED!r} must have " + "; ".join(wrong)
+        )
+
+
+def write_combined(plan_path: str | Path, metrics: str | Path, out: str | Path) -> list[Path]:
+    """Write the rule ``next_best``'s params (``studies/ceiling/params/combined.yaml``: the
+    study's ``../params.yaml`` extended by the chosen options' overrides, merged) from the plan
+    at ``plan_path`` and the test metrics under ``metrics`` (``reports/ceiling/metrics``);
+    return ``[out]``. Refused, with nothing written, while a scored option has not finished or
+    when the plan's :data:`COMBINED` option does not match the selection
+    (:func:`check_combined`)."""
+    plan_path, out = Path(plan_path), Path(out)
+    plan = load_plan(plan_path)
+    weight = load_params(plan_path.parent / "params.yaml").tune.tie_break_weight
+    selection = select_next_best(plan, plan_path.parent, Path(metrics), weight)
+    check_combined(plan, selection)
+    gains = ", ".join(f"{n} +{g:.4f}" for n, g in selection["gains"].items())
+    skipped = "; ".join(f"{n}: {why}" for n, why in selection["skipped"].items()) or "none"
+    header = (
+        "# The rule next_best's combined run (studies/ceiling/plan.yaml, option `combined`):\n"
+        "# written by `cdr ceiling select` from the options' tests. Generated; do not edit.\n"
+        f"# Improving options, by gain in score over the base: {gains or 'none'}.\n"
+        f"# Combined, the larger gain first: {' + '.join(selection['chosen']) or 'none'}. "
+        f"Left out: {skipped}.\n"
+    )
+    body = yaml.safe_dump({EXTENDS: "../params.yaml", **selection["params"]}, sort_keys=False)
+    write_text(out, header + body)
+    return [out]
 
 
 def fragile_cells(
@@ -354,20 +534,20 @@ def targets_section(
     return "\n".join(parts)
 
 
-def improves_section(plan: Plan, arms: pd.DataFrame, weight: float) -> str:
-    """Return the rule ``improves``'s table and the rule ``next_best``'s state."""
-    base = score(plan, arms, "base", weight)
-    rows, improving = [], []
-    for arm in _built(plan)[1:]:
+def improves_section(plan: Plan, arms: pd.DataFrame, baselines: pd.DataFrame, weight: float) -> str:
+    """Return the rule ``improves``'s table and the rule ``next_best``'s state: which options
+    combine, and whether the combined run meets more cells than the base."""
+    base = score(plan, arms, BASE, weight)
+    rows, improving_names = [], []
+    for arm in scored_options(plan):
         mine = score(plan, arms, arm, weight)
         if mine is None or base is None:
             verdict = "not run"
         else:
             verdict = "**improves**" if mine > base else "does not improve"
             if mine > base:
-                improving.append(arm)
+                improving_names.append(arm)
         rows.append([f"`{arm}`", fmt(mine, 4), fmt(base, 4), verdict])
-    unbuilt = [f"`{n}`" for n, a in plan.options.items() if not a.built]
     parts = [
         "## Which options improve on the base",
         "",
@@ -377,12 +557,52 @@ def improves_section(plan: Plan, arms: pd.DataFrame, weight: float) -> str:
         "",
         _rule(plan, "next_best"),
         "",
-        "Improving so far: " + (", ".join(f"`{a}`" for a in improving) or "none") + ". "
-        "The combined `best` is not run yet: it waits for the options not built ("
-        + ", ".join(unbuilt)
-        + ").",
+        next_best_text(plan, arms, baselines, improving_names),
     ]
     return "\n".join(parts)
+
+
+def _met(plan: Plan, arms: pd.DataFrame, baselines: pd.DataFrame, arm: str) -> list[bool | None]:
+    """Return every straight and traffic cell of ``arm`` (None: not run)."""
+    return [
+        *straight_cells(plan, arms, baselines, arm).values(),
+        *traffic_cells(plan, arms, baselines, arm).values(),
+    ]
+
+
+def next_best_text(
+    plan: Plan, arms: pd.DataFrame, baselines: pd.DataFrame, improving_names: list[str]
+) -> str:
+    """Return the rule ``next_best``'s state in words: the options that improve, the combined
+    run's cells against the base's (every cell but the decision time, which every arm shares),
+    and the verdict."""
+    listed = ", ".join(f"`{a}`" for a in improving_names) or "none"
+    unbuilt = [f"`{n}`" for n, a in plan.options.items() if not a.built]
+    waiting = (
+        f" Options not built yet, which the combination cannot hold: {', '.join(unbuilt)}."
+        if unbuilt
+        else ""
+    )
+    option = plan.options.get(COMBINED)
+    if option is None or not option.built:
+        return f"Improving so far: {listed}. The combined run is not built yet.{waiting}"
+    text = (
+        f"Improving: {listed}. The combined run, `{COMBINED}`: {option.about} "
+        f"(`studies/ceiling/params/{COMBINED}.yaml`, written by `cdr ceiling select`).{waiting}"
+    )
+    mine, theirs = _met(plan, arms, baselines, COMBINED), _met(plan, arms, baselines, BASE)
+    if any(m is None for m in mine + theirs):
+        return text + " Its cells are not all judged yet: no verdict."
+    met, base_met = sum(bool(m) for m in mine), sum(bool(m) for m in theirs)
+    verdict = (
+        f"it meets {met} of {len(mine)} cells against the base's {base_met}, so it **replaces "
+        f"`{plan.base.preset}`** as the best preset (`cdr train --preset {plan.base.preset} "
+        f"--params studies/ceiling/params/{COMBINED}.yaml`)"
+        if met > base_met
+        else f"it meets {met} of {len(mine)} cells against the base's {base_met}, so it does "
+        f"not replace `{plan.base.preset}`: no option meets more cells combined"
+    )
+    return f"{text} Verdict: {verdict}."
 
 
 def load_decision_time(path: Path) -> dict | None:
@@ -606,7 +826,7 @@ def render(plan: Plan, tests: pd.DataFrame, baselines: pd.DataFrame, runs: Path,
     sections = [
         "\n".join(head),
         targets_section(plan, tests, arms, baselines, decision_cell(plan, decision)),
-        improves_section(plan, arms, weight),
+        improves_section(plan, arms, baselines, weight),
         decision_section(plan, decision),
         results_section(plan, arms, baselines),
         failures_section(plan, failures or {}),
