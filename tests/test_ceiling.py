@@ -337,7 +337,7 @@ def test_the_targets_cells_follow_the_plans_rules(tmp_path: Path):
     assert _line(text, "| `radar` | `adsb` | 4 |", "| not met |")
     # Every option scores against the base on the straight sets at 1-4 intruders.
     assert _line(text, "| `long` |", "does not improve")
-    assert "Improving so far: none." in text
+    assert "Improving: none." in text
 
 
 def test_a_cell_that_one_seed_decides_is_fragile_and_a_missing_seed_is_not_run(tmp_path: Path):
@@ -358,7 +358,7 @@ def test_a_cell_that_one_seed_decides_is_fragile_and_a_missing_seed_is_not_run(t
     # The base's seed 2 lowers its score: every option with all its seeds scores above it.
     assert _line(text, "| `manoeuvring` |", "**improves**")
     assert (
-        "Improving so far: `dense`, `curriculum`, `demonstrations`, `pretrain`, `manoeuvring`, "
+        "Improving: `dense`, `curriculum`, `demonstrations`, `pretrain`, `manoeuvring`, "
         "`radar`." in text
     )
     # The report is deterministic: the same files give the same bytes.
@@ -390,6 +390,137 @@ def test_the_cells_read_only_the_cell_statistics_and_each_aggregate_stands_alone
             plan, every, baselines, arm
         )
     assert not cells.empty and cells.equals(every[list(cells.columns)])
+
+
+# The rule next_best: the improving options combined, and its verdict ----------------------
+
+#: Seed-mean scores per option (success and CRR alike) that make long, demonstrations and
+#: curriculum improve on the base, in that order of gain, and the others not.
+NEXT_BEST_SCORES = {"base": 0.94, "long": 0.99, "demonstrations": 0.97, "curriculum": 0.96}
+
+
+def _scored(test) -> dict:
+    rate = NEXT_BEST_SCORES.get(test.option, 0.90)
+    return {"success_rate": rate, "crr": rate, "extra_path_pct": 12.0}
+
+
+def _select(study: Path) -> Path:
+    out = study / "params" / "combined.yaml"
+    out.unlink(missing_ok=True)
+    metrics = study.parents[1] / "reports" / "ceiling" / "metrics"
+    return report.write_combined(study / "plan.yaml", metrics, out)[0]
+
+
+def test_the_improving_options_are_combined_the_larger_gain_first(tmp_path: Path):
+    study = _study(tmp_path, _scored, _planner)
+    written = yaml.safe_load(_select(study).read_text())
+    parts = {n: load_params(study / "params" / f"{n}.yaml") for n in ("long", "demonstrations",
+             "curriculum", "combined")}  # fmt: skip
+    combined = parts["combined"]
+    assert written["extends"] == "../params.yaml"
+    # Each chosen option's departure, and nothing else changed from the study's params.
+    assert combined.train.timesteps == parts["long"].train.timesteps
+    assert combined.train.demonstrations == parts["demonstrations"].train.demonstrations
+    assert combined.train.curriculum == parts["curriculum"].train.curriculum
+    assert combined.generate == parts["curriculum"].generate
+    assert set(written) == {"extends", "train", "generate"}
+    header = (study / "params" / "combined.yaml").read_text().splitlines()[:4]
+    assert "long + demonstrations + curriculum" in header[3]
+    assert header[2].index("long") < header[2].index("demonstrations") < header[2].index("curr")
+    # The selection is the plan's option, which trains as a curriculum run.
+    plan = load_plan(study / "plan.yaml")
+    plan_dir, metrics = study, tmp_path / "reports" / "ceiling" / "metrics"
+    selection = report.select_next_best(plan, plan_dir, metrics, 0.5)
+    assert selection["chosen"] == ["long", "demonstrations", "curriculum"]
+    assert selection["arm"]["curriculum"] == plan.options["curriculum"].curriculum
+    assert selection["arm"]["train_intruders"] == plan.options["combined"].train_intruders
+
+
+def test_a_departure_that_sets_a_key_a_larger_gain_set_is_left_out():
+    params, chosen, skipped = report.combine(
+        load_params(STUDY / "params.yaml").model_dump(mode="json"),
+        [
+            ("long", {"train": {"timesteps": {"cnn": 48000}}}),
+            ("longer", {"train": {"timesteps": {"cnn": 96000}}}),
+            ("bad", {"train": {"timesteps": {"cnn": -1}}}),
+            ("dueling", {"agent": {"dueling": True}}),
+        ],
+    )
+    assert chosen == ["long", "dueling"]
+    assert skipped["longer"] == "sets train.timesteps.cnn, as long did"
+    assert "train.timesteps" in skipped["bad"]  # the params refuse it, by name
+    assert params == {"train": {"timesteps": {"cnn": 48000}}, "agent": {"dueling": True}}
+
+
+def test_a_plan_whose_combined_option_is_not_the_selection_is_refused(tmp_path: Path):
+    # Only long improves: the combination is long alone, trained at 1-4 as the base, not the
+    # plan's curriculum run through 8.
+    def values(test):
+        rate = {"base": 0.95, "long": 0.99}.get(test.option, 0.90)
+        return {"success_rate": rate, "crr": rate, "extra_path_pct": 12.0}
+
+    study = _study(tmp_path, values, _planner)
+    with pytest.raises(ValueError, match="combines \\['long'\\]") as err:
+        _select(study)
+    for field in ("train_intruders: [1, 2, 3, 4]", "tests_on: 'own'", "curriculum: None",
+                  "about: ending ': long'"):  # fmt: skip
+        assert field in str(err.value)
+    assert not (study / "params" / "combined.yaml").exists()  # nothing written
+
+
+def test_a_selection_of_nothing_is_refused(tmp_path: Path):
+    study = _study(tmp_path, lambda test: {"success_rate": 0.9, "crr": 0.9}, _planner)
+    with pytest.raises(ValueError, match="no option improves on the base"):
+        _select(study)
+    assert not (study / "params" / "combined.yaml").exists()
+
+
+def test_the_selection_waits_for_every_option(tmp_path: Path):
+    def values(test):
+        return None if test.option == "pretrain" and test.seed == 1 else _scored(test)
+
+    study = _study(tmp_path, values, _planner)
+    with pytest.raises(ValueError, match="\\['pretrain'\\] have not finished"):
+        _select(study)
+    assert not (study / "params" / "combined.yaml").exists()
+
+
+@pytest.mark.parametrize(("combined", "path", "verdict"), [
+    (0.999, 12.0, "it meets 18 of 18 cells against the base's 6, so it **replaces `best`**"),
+    (0.93, 50.0, "it meets 6 of 18 cells against the base's 6, so it does not replace `best`"),
+])  # fmt: skip
+def test_the_combined_run_replaces_best_only_if_it_meets_more_cells(
+    tmp_path: Path, combined: float, path: float, verdict: str
+):
+    # Every arm but the combined one flies 50% extra path (no path cell, the planner's bound
+    # being 15%) and is above the planner's 0.80 on the traffic kinds (their 6 cells); the
+    # base at 0.94 meets no safety cell.
+    def values(test):
+        if test.option == "combined":
+            return {"success_rate": combined, "crr": combined, "extra_path_pct": path}
+        return {**_scored(test), "extra_path_pct": 50.0}
+
+    text = _report(_study(tmp_path, values, _planner))
+    assert _line(text, "| `base` |", "0 of 12", "6 of 6")
+    assert "Improving: `long`, `curriculum`, `demonstrations`." in text
+    assert f"Verdict: {verdict}" in text
+    # The combined run is no option of the rule improves: it is not scored against the base.
+    improves = text.split("## Which options improve")[1].split("## Decision time")[0]
+    assert "| `combined` |" not in improves
+
+
+def test_the_select_stage_reads_every_scored_option_and_the_combined_run_trains_on_its_output():
+    plan, stages = load_plan(PLAN), _pipeline()["stages"]
+    deps = stages["select"]["deps"]
+    scored = ["base", *report.scored_options(plan)]
+    assert [d for d in deps if d.startswith("../../reports/")] == [
+        f"../../reports/ceiling/metrics/{STRAIGHT}/{arm}" for arm in scored
+    ]
+    assert [d for d in deps if d.startswith("params/")] == [f"params/{a}.yaml" for a in scored]
+    assert stages["select"]["outs"] == [{f"params/{report.COMBINED}.yaml": {"cache": False}}]
+    # The combined runs read the params it writes, as every run reads its option's.
+    assert {r.option for r in plan.runs.values()} >= {report.COMBINED}
+    assert "--params studies/ceiling/params/${item.option}.yaml" in stages["train"]["do"]["cmd"]
 
 
 def test_an_empty_study_reports_every_cell_not_run(tmp_path: Path):

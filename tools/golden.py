@@ -120,6 +120,7 @@ REAL_STAGES = {
         "encounters",
         "counts@base-1-s0-straight-1",
         "failures",
+        "select",
         "report",
     ],
 }
