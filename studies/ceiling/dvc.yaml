@@ -479,20 +479,23 @@ stages:
       - ../../reports/ceiling/failures.json:
           cache: false
 
-  # The decision time (the plan's decision_time rule): the base's 4-intruder seed-0 network
-  # (every built arm flies the same SSD CNN) against the planner and the strongest MVP, on the
-  # same 100 test scenarios per count, one torch thread. A measurement of the machine that runs
-  # it (its CPU is written beside it); the rule compares within this one run.
+  # The decision time (the plan's decision_time rule): the `long` arm's 4-intruder seed-0
+  # network (every built arm flies the same SSD CNN, so one network's timing stands for all)
+  # against the planner and the strongest MVP, on the same 100 test scenarios per count, one
+  # torch thread. A measurement of the machine that runs it (its CPU is written beside it); the
+  # rule compares within this one run. Until session 28 it timed the base's network, whose
+  # model is only in the DVC cache of the machine that trained it, so that the stage could not
+  # be rerun on this one; `long`'s was trained here.
   decision_time:
     cmd: >-
       cd ../.. && cdr bench decision
-      --model studies/ceiling/models/base/cnn_4_s0/model_best.zip
+      --model studies/ceiling/models/long/cnn_4_s0/model_best.zip
       --params studies/ceiling/params.yaml --intruders 1 --intruders 4 --intruders 8
       --baseline planner --baseline mvp_turn_erratum --episodes 100 --torch-threads 1
       --out reports/ceiling/decision_time.json
     deps:
-      - models/base/cnn_4_s0/model_best.zip
-      - models/base/cnn_4_s0/run.json
+      - models/long/cnn_4_s0/model_best.zip
+      - models/long/cnn_4_s0/run.json
       - params.yaml
       - ../../data/scenarios
       - ../../src/cdr/__init__.py
