@@ -361,8 +361,8 @@ def select_next_best(plan: Plan, plan_dir: Path, metrics: Path, weight: float) -
 
 def check_combined(plan: Plan, selection: Mapping[str, Any]) -> None:
     """Refuse, naming what to change, a plan whose :data:`COMBINED` option does not train and
-    test as ``selection`` says (its arm fields, ``built``, and its ``about`` naming the chosen
-    options joined by `` + ``)."""
+    test as ``selection`` says (its arm fields, ``built``, and its ``about`` ending in ``: ``
+    and the chosen options joined by `` + ``), or a selection that chose nothing."""
     if COMBINED not in plan.options:
         raise ValueError(f"rule next_best: plan.yaml has no option {COMBINED!r} to train it")
     option = plan.options[COMBINED]
@@ -371,11 +371,16 @@ def check_combined(plan: Plan, selection: Mapping[str, Any]) -> None:
         for field, value in selection["arm"].items()
         if getattr(option, field) != value
     ]
+    if not selection["chosen"]:
+        raise ValueError(
+            "rule next_best: no option improves on the base, so there is nothing to combine: "
+            f"plan.yaml's option {COMBINED!r} must not be built"
+        )
     if not option.built:
         wrong.append("built: true")
     names = " + ".join(selection["chosen"])
-    if names not in option.about:
-        wrong.append(f"about: naming {names!r}")
+    if not option.about.endswith(f": {names}"):
+        wrong.append(f"about: ending ': {names}'")
     if wrong:
         raise ValueError(
             f"rule next_best combines {selection['chosen'] or 'nothing'}: plan.yaml's option "
