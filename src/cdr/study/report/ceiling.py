@@ -63,6 +63,7 @@ from cdr.study.ceiling import (
     BASE,
     BASELINES_GROUP,
     STRAIGHT,
+    Arm,
     Plan,
     baseline_metrics_dir,
     load_plan,
@@ -258,21 +259,29 @@ def scored_options(plan: Plan) -> list[str]:
     return [name for name in _built(plan)[1:] if name != COMBINED]
 
 
+def option_scores(
+    plan: Plan, arms: pd.DataFrame, weight: float
+) -> tuple[float | None, dict[str, float | None]]:
+    """Return the rule ``improves``'s scores: the base's, and each scored option's (None until
+    its straight tests at the rule's counts have every seed), in the plan's order."""
+    options = {name: score(plan, arms, name, weight) for name in scored_options(plan)}
+    return score(plan, arms, BASE, weight), options
+
+
 def improving(plan: Plan, arms: pd.DataFrame, weight: float) -> list[tuple[str, float]]:
     """Return ``(option, gain over the base's score)`` of each option that improves on the
     base (rule ``improves``), the larger gain first (ties in the plan's order); refused by
     name while the base or any option has not finished its scored tests."""
-    base = score(plan, arms, BASE, weight)
-    scores = {name: score(plan, arms, name, weight) for name in scored_options(plan)}
+    base, scores = option_scores(plan, arms, weight)
     unfinished = [name for name, value in {BASE: base, **scores}.items() if value is None]
-    if unfinished or base is None:
+    if base is None or unfinished:
         raise ValueError(
             f"rule next_best: {unfinished} have not finished their straight tests at "
             f"{plan.rules.improves.counts} intruders (every seed), so which options improve is "
             "not known yet"
         )
-    gains = [(name, value - base) for name, value in scores.items() if value is not None]
-    return sorted((g for g in gains if g[1] > 0), key=lambda g: -g[1])
+    gains = [(name, value - base) for name, value in scores.items() if value > base]
+    return sorted(gains, key=lambda g: -g[1])
 
 
 def departure_overrides(params_dir: Path, option: str) -> dict[str, Any]:
@@ -312,8 +321,9 @@ def combine(
     return params, chosen, skipped
 
 
-#: The fields of an arm that say how it is trained and tested (:class:`cdr.study.ceiling.Arm`).
-ARM_FIELDS = ("train_intruders", "tests_on", "data", "curriculum")
+#: The fields of an arm that say how it is trained and tested: every field of
+#: :class:`cdr.study.ceiling.Arm` but ``built``.
+ARM_FIELDS = tuple(field for field in Arm.model_fields if field != "built")
 
 
 def combined_arm(plan: Plan, chosen: Iterable[str]) -> dict[str, Any]:
@@ -365,17 +375,17 @@ def check_combined(plan: Plan, selection: Mapping[str, Any]) -> None:
     and the chosen options joined by `` + ``), or a selection that chose nothing."""
     if COMBINED not in plan.options:
         raise ValueError(f"rule next_best: plan.yaml has no option {COMBINED!r} to train it")
+    if not selection["chosen"]:
+        raise ValueError(
+            "rule next_best: no option improves on the base, so there is nothing to combine: "
+            f"plan.yaml's option {COMBINED!r} must not be built"
+        )
     option = plan.options[COMBINED]
     wrong = [
         f"{field}: {value!r} (it has {getattr(option, field)!r})"
         for field, value in selection["arm"].items()
         if getattr(option, field) != value
     ]
-    if not selection["chosen"]:
-        raise ValueError(
-            "rule next_best: no option improves on the base, so there is nothing to combine: "
-            f"plan.yaml's option {COMBINED!r} must not be built"
-        )
     if not option.built:
         wrong.append("built: true")
     names = " + ".join(selection["chosen"])
@@ -383,7 +393,7 @@ def check_combined(plan: Plan, selection: Mapping[str, Any]) -> None:
         wrong.append(f"about: ending ': {names}'")
     if wrong:
         raise ValueError(
-            f"rule next_best combines {selection['chosen'] or 'nothing'}: plan.yaml's option "
+            f"rule next_best combines {selection['chosen']}: plan.yaml's option "
             f"{COMBINED!r} must have " + "; ".join(wrong)
         )
 
@@ -542,10 +552,9 @@ def targets_section(
 def improves_section(plan: Plan, arms: pd.DataFrame, baselines: pd.DataFrame, weight: float) -> str:
     """Return the rule ``improves``'s table and the rule ``next_best``'s state: which options
     combine, and whether the combined run meets more cells than the base."""
-    base = score(plan, arms, BASE, weight)
+    base, scores = option_scores(plan, arms, weight)
     rows, improving_names = [], []
-    for arm in scored_options(plan):
-        mine = score(plan, arms, arm, weight)
+    for arm, mine in scores.items():
         if mine is None or base is None:
             verdict = "not run"
         else:
