@@ -161,3 +161,37 @@ def test_a_record_renews_the_named_stages_only_and_keeps_an_output_this_checkout
         for v in change.get("changed outs", {}).values()
     )
     assert not any("changed deps" in c for c in status.get("make@a", []))
+
+
+# A build that a sitting leaves unfinished goes on from its last finished step -------------
+
+
+def test_a_builds_steps_survive_the_process_and_name_the_one_cut_off(tmp_path: Path):
+    steps = golden.Steps(tmp_path)
+    steps.start("tiny:export")
+    steps.finish("tiny:export")
+    steps.start("real:dvc.yaml:train@mlp-1-0")  # and the sitting ends here
+    again = golden.Steps(tmp_path)
+    assert again.done == ["tiny:export"]
+    assert again.cut_off("real:dvc.yaml:train@mlp-1-0")
+    assert not again.cut_off("tiny:export")
+    again.finish("real:dvc.yaml:train@mlp-1-0")
+    final = golden.Steps(tmp_path)
+    assert final.done == ["tiny:export", "real:dvc.yaml:train@mlp-1-0"]
+    assert final.started is None and final.total() >= 0.0
+
+
+def test_a_cut_off_steps_outputs_are_put_back_as_the_revision_holds_them(tmp_path: Path):
+    sha = golden.git("rev-parse", "HEAD")
+    tracked = "reports/ablation/best.yaml"  # a stage's output that git tracks
+    (tmp_path / "reports" / "ablation").mkdir(parents=True)
+    (tmp_path / tracked).write_text("half written")
+    (tmp_path / "reports" / "ablation" / "stray.json").write_text("{}")
+    untracked = tmp_path / "models" / "mlp_1_s0"  # one that only DVC's cache holds
+    untracked.mkdir(parents=True)
+    (untracked / "model_best.zip").write_bytes(b"partial")
+    golden._restore(sha, tmp_path, [tracked, "models/mlp_1_s0"])
+    assert (tmp_path / tracked).read_text() == golden.git("show", f"{sha}:{tracked}") + "\n"
+    assert not untracked.exists()
+    # Only the outputs named are touched.
+    assert (tmp_path / "reports" / "ablation" / "stray.json").exists()

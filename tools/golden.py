@@ -265,28 +265,101 @@ def build_key(sha: str) -> str:
     return hashlib.sha256("\n".join(kept).encode()).hexdigest()[:20]
 
 
+def _restore(sha: str, tree: Path, paths: list[str]) -> None:
+    """Put ``paths`` (relative to ``tree``) back as ``sha`` holds them: delete what is there,
+    then write the revision's tracked files under them (none, for an output git does not
+    track), so that a step that was cut off starts again from what the export gave it."""
+    for rel in paths:
+        path = tree / rel
+        if path.is_dir() and not path.is_symlink():
+            shutil.rmtree(path)
+        else:
+            path.unlink(missing_ok=True)
+    listed = git("ls-tree", "-r", "--name-only", sha, "--", *paths).splitlines()
+    if listed:
+        archive = subprocess.run(
+            ["git", "archive", "--format=tar", sha, "--", *listed],
+            cwd=ROOT, check=True, capture_output=True,
+        ).stdout  # fmt: skip
+        with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
+            tar.extractall(tree, filter="data")
+
+
+class Steps:
+    """What a build has done (``<build>/steps.json``), so that a build cut off (a sitting that
+    ends, a kill) goes on from its last finished step when it is asked for again, instead of
+    from nothing: the steps are the exports, the tiny profile's ``dvc repro`` (which DVC itself
+    resumes: it reruns only the stages its lock lacks) and each real stage. A step is marked
+    started before it runs and done after; one found started and not done is run again from
+    the export's state of its outputs (:func:`_restore`). The seconds spent are summed over
+    the sittings."""
+
+    def __init__(self, folder: Path) -> None:
+        self.path = folder / "steps.json"
+        state = json.loads(self.path.read_text()) if self.path.exists() else {}
+        self.done: list[str] = state.get("done", [])
+        self.started: str | None = state.get("started")
+        self.seconds: float = state.get("seconds", 0.0)
+        self._since = time.monotonic()
+
+    def _write(self) -> None:
+        now = time.monotonic()
+        self.seconds, self._since = self.seconds + now - self._since, now
+        state = {"done": self.done, "started": self.started, "seconds": self.seconds}
+        tmp = self.path.with_suffix(".tmp")
+        tmp.write_text(json.dumps(state, indent=1))
+        tmp.replace(self.path)
+
+    def cut_off(self, step: str) -> bool:
+        """Return whether ``step`` was started and not finished, by an earlier sitting."""
+        return self.started == step
+
+    def start(self, step: str) -> None:
+        self.started = step
+        self._write()
+
+    def finish(self, step: str) -> None:
+        self.done.append(step)
+        self.started = None
+        self._write()
+
+    def total(self) -> float:
+        """Return the seconds spent on the build, every sitting's summed."""
+        self._write()
+        return self.seconds
+
+
 def build(rev: str) -> Path:
-    """Return the folder of ``rev``'s golden outputs, building it where it is missing."""
+    """Return the folder of ``rev``'s golden outputs, building it where it is missing, and
+    going on with a build that an earlier sitting left unfinished (:class:`Steps`)."""
     sha = git("rev-parse", "--verify", f"{rev}^{{commit}}")
     folder = CACHE / build_key(sha)
     if (folder / "done.json").exists():
         log(f"{rev} ({sha[:8]}): outputs already built in {folder}")
         return folder
-    if folder.exists():
-        shutil.rmtree(folder)
-    folder.mkdir(parents=True)
+    folder.mkdir(parents=True, exist_ok=True)
+    steps = Steps(folder)
+    if steps.done or steps.started:
+        log(f"{rev}: going on with the build in {folder} after {', '.join(steps.done)}")
     logfile = folder / "log.txt"
-    started = time.monotonic()
     # The tiny profile's whole default pipeline, from scratch.
     tiny = folder / "tiny"
-    export(sha, tiny)
-    for name in generated(tiny):
-        path = tiny / name
-        shutil.rmtree(path) if path.is_dir() else path.unlink(missing_ok=True)
-    shutil.copy2(tiny / "profiles" / "tiny.yaml", tiny / "params.yaml")
-    run(["git", "init", "-q"], tiny, tiny, logfile)
-    log(f"{rev}: tiny profile, dvc repro (log: {logfile})")
-    run([str(Path(sys.executable).parent / "dvc"), "repro"], tiny, tiny, logfile)
+    if "tiny:export" not in steps.done:
+        steps.start("tiny:export")
+        if tiny.exists():
+            shutil.rmtree(tiny)
+        export(sha, tiny)
+        for name in generated(tiny):
+            path = tiny / name
+            shutil.rmtree(path) if path.is_dir() else path.unlink(missing_ok=True)
+        shutil.copy2(tiny / "profiles" / "tiny.yaml", tiny / "params.yaml")
+        run(["git", "init", "-q"], tiny, tiny, logfile)
+        steps.finish("tiny:export")
+    if "tiny:repro" not in steps.done:
+        steps.start("tiny:repro")
+        log(f"{rev}: tiny profile, dvc repro (log: {logfile})")
+        run([str(Path(sys.executable).parent / "dvc"), "repro"], tiny, tiny, logfile)
+        steps.finish("tiny:repro")
     from dvc.repo import Repo
 
     outputs: dict[str, list[str]] = {"tiny": []}
@@ -295,19 +368,31 @@ def build(rev: str) -> Path:
             outputs["tiny"] += [os.path.relpath(o.fs_path, tiny) for o in stage.outs]
     # One real stage of each kind of every pipeline, with the committed params.
     real = folder / "real"
-    export(sha, real)
-    own_repo(real)
+    if "real:export" not in steps.done:
+        steps.start("real:export")
+        if real.exists():
+            shutil.rmtree(real)
+        export(sha, real)
+        own_repo(real)
+        steps.finish("real:export")
     outputs["real"] = []
     for pipeline, stages in REAL_STAGES.items():
         for name in stages:
+            step = f"real:{pipeline}:{name}"
             cmd, outs = stage_outputs(real, pipeline, name)
-            log(f"{rev}: {pipeline}:{name}")
-            run(cmd, (real / pipeline).parent, real, logfile)
+            if step not in steps.done:
+                if steps.cut_off(step):
+                    _restore(sha, real, outs)
+                steps.start(step)
+                log(f"{rev}: {pipeline}:{name}")
+                run(cmd, (real / pipeline).parent, real, logfile)
+                steps.finish(step)
             outputs["real"] += outs
+    seconds = steps.total()
     (folder / "done.json").write_text(
-        json.dumps({"rev": sha, "outputs": outputs, "seconds": time.monotonic() - started})
+        json.dumps({"rev": sha, "outputs": outputs, "seconds": seconds})
     )
-    log(f"{rev}: built in {time.monotonic() - started:.0f} s")
+    log(f"{rev}: built in {seconds:.0f} s")
     return folder
 
 
