@@ -46,6 +46,7 @@ stages:
         - ../src/cdr/sim/vertical.py
         - ../src/cdr/study/__init__.py
         - ../src/cdr/study/ablation.py
+        - ../src/cdr/study/plan.py
       params:
         - ../params.yaml:
             - env
@@ -101,6 +102,7 @@ stages:
         - ../src/cdr/sim/vertical.py
         - ../src/cdr/study/__init__.py
         - ../src/cdr/study/ablation.py
+        - ../src/cdr/study/plan.py
       params:
         - ../params.yaml:
             - env
@@ -149,6 +151,7 @@ stages:
       - ../src/cdr/sim/vertical.py
       - ../src/cdr/study/__init__.py
       - ../src/cdr/study/ablation.py
+      - ../src/cdr/study/plan.py
     params:
       - ../params.yaml:
           - env
@@ -198,6 +201,7 @@ stages:
       - ../src/cdr/sim/vertical.py
       - ../src/cdr/study/__init__.py
       - ../src/cdr/study/ablation.py
+      - ../src/cdr/study/plan.py
     params:
       - ../params.yaml:
           - train.rolling_window
@@ -245,6 +249,7 @@ stages:
       - ../src/cdr/sim/vertical.py
       - ../src/cdr/study/__init__.py
       - ../src/cdr/study/ablation.py
+      - ../src/cdr/study/plan.py
     params:
       - ../params.yaml:
           - env
@@ -298,6 +303,7 @@ stages:
       - ../src/cdr/sim/vertical.py
       - ../src/cdr/study/__init__.py
       - ../src/cdr/study/ablation.py
+      - ../src/cdr/study/plan.py
     params:
       - ../params.yaml:
           - env
@@ -351,6 +357,7 @@ stages:
       - ../src/cdr/sim/vertical.py
       - ../src/cdr/study/__init__.py
       - ../src/cdr/study/ablation.py
+      - ../src/cdr/study/plan.py
       - ../src/cdr/study/plots.py
       - ../src/cdr/study/report/__init__.py
       - ../src/cdr/study/report/ablation.py

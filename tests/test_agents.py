@@ -144,7 +144,7 @@ def test_policy_settings_by_model_name():
 
 def test_cnn_refuses_the_positions_observation():
     env = ConflictEnv(n_intruders=1, observation="positions")
-    with pytest.raises(ValueError, match="use an image mode \\(image, ego_image, ssd\\)"):
+    with pytest.raises(ValueError, match="use one of image, ego_image, ssd, ssd_set"):
         build_model("cnn", env, AgentConfig(buffer_size=100), seed=0)
 
 

@@ -13,10 +13,11 @@ import pytest
 import yaml
 from scratch_repo import ROOT
 
-from cdr.common.config import ConfigError, load_params
+from cdr.common.config import ConfigError, load_params, merge
 from cdr.common.names import STATISTICS
 from cdr.study import ceiling
 from cdr.study.ceiling import STRAIGHT, load_plan, sets_of
+from cdr.study.plan import combine
 from cdr.study.report import ceiling as report
 
 STUDY = ROOT / "studies" / "ceiling"
@@ -140,7 +141,7 @@ def test_the_stored_matrices_are_what_the_module_prints():
         (lambda d: d["runs"]["long-2-s1"].update(seed=7), "runs: not what the plan makes"),
         (lambda d: d["tests"].pop("base-4-s0-straight-8"), "tests: not what"),
         (lambda d: d["options"]["long"].update(train_intruders=[5]), "tests_on own needs"),
-        (lambda d: d["options"]["attention"].update(built=True), "runs: not what"),
+        (lambda d: d["options"]["attention"].update(built=False), "runs: not what"),
         (lambda d: d["options"]["curriculum"].update(curriculum=[1, 4]), "must be \\[4\\]"),
         (lambda d: d["traffic_baselines"].pop("planner-radar"), "traffic_baselines"),
         (lambda d: d["baselines"].append("mvp_sideways"), "baselines: unknown"),
@@ -206,6 +207,8 @@ def test_each_built_arm_has_a_params_file_that_states_its_departure():
     assert p["dense"].generate.out_dir == plan.options["dense"].data
     assert p["dense"].train.intruders == plan.options["dense"].train_intruders
     assert (p["manoeuvring"].train.traffic, p["radar"].train.traffic) == ("manoeuvring", "radar")
+    assert p["attention"].train.observation_of("cnn") == "ssd_set"
+    assert p["attention"].env.observation.max_intruders >= max(plan.test.straight)
     curriculum = plan.options["curriculum"]
     assert p["curriculum"].train.curriculum == curriculum.curriculum
     assert p["curriculum"].train.intruders == curriculum.train_intruders
@@ -219,6 +222,7 @@ def test_each_built_arm_has_a_params_file_that_states_its_departure():
         "curriculum": {"generate", "train"},
         "manoeuvring": {"train"},
         "radar": {"train"},
+        "attention": {"train"},
     }.items():
         same = set(type(base).model_fields) - changed
         assert all(getattr(p[arm], f) == getattr(base, f) for f in same), arm
@@ -358,8 +362,8 @@ def test_a_cell_that_one_seed_decides_is_fragile_and_a_missing_seed_is_not_run(t
     # The base's seed 2 lowers its score: every option with all its seeds scores above it.
     assert _line(text, "| `manoeuvring` |", "**improves**")
     assert (
-        "Improving: `dense`, `curriculum`, `demonstrations`, `pretrain`, `manoeuvring`, "
-        "`radar`." in text
+        "Improving: `dense`, `curriculum`, `attention`, `demonstrations`, `pretrain`, "
+        "`manoeuvring`, `radar`." in text
     )
     # The report is deterministic: the same files give the same bytes.
     assert _report(tmp_path / "studies" / "ceiling") == text
@@ -436,20 +440,26 @@ def test_the_improving_options_are_combined_the_larger_gain_first(tmp_path: Path
     assert selection["arm"]["train_intruders"] == plan.options["combined"].train_intruders
 
 
-def test_a_departure_that_sets_a_key_a_larger_gain_set_is_left_out():
-    params, chosen, skipped = report.combine(
-        load_params(STUDY / "params.yaml").model_dump(mode="json"),
+def test_a_departure_that_sets_a_key_a_larger_gain_set_or_that_is_refused_is_left_out():
+    study = load_params(STUDY / "params.yaml").model_dump(mode="json")
+    params, chosen, skipped = combine(
         [
             ("long", {"train": {"timesteps": {"cnn": 48000}}}),
             ("longer", {"train": {"timesteps": {"cnn": 96000}}}),
             ("bad", {"train": {"timesteps": {"cnn": -1}}}),
+            ("teachers", {"train": {"pretrain": {}}}),
             ("dueling", {"agent": {"dueling": True}}),
+            ("demos", {"train": {"demonstrations": {}}}),
         ],
+        lambda merged: merge(study, merged),
     )
-    assert chosen == ["long", "dueling"]
+    assert chosen == ["long", "teachers", "dueling"]
     assert skipped["longer"] == "sets train.timesteps.cnn, as long did"
     assert "train.timesteps" in skipped["bad"]  # the params refuse it, by name
-    assert params == {"train": {"timesteps": {"cnn": 48000}}, "agent": {"dueling": True}}
+    # Two ways to learn from the teacher are refused when the params are read, so here too.
+    assert "train.demonstrations and train.pretrain are both set" in skipped["demos"]
+    assert params["agent"] == {"dueling": True}
+    assert set(params["train"]) == {"timesteps", "pretrain"}
 
 
 def test_a_plan_whose_combined_option_is_not_the_selection_is_refused(tmp_path: Path):

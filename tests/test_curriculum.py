@@ -147,8 +147,14 @@ def test_a_curriculum_is_refused_by_name_where_it_cannot_run():
         IntruderCurriculum(env, [Part(1, 5, SETS[1])])
     with pytest.raises(ValueError, match="must start in order"):
         IntruderCurriculum(env, [Part(1, 0, SETS[1]), Part(2, 50, SETS[2]), Part(3, 40, SETS[3])])
+    # A set that cannot fly is refused before any is put in, and the environment is left with
+    # its own set (it was checked, not flown).
+    positions = _positions_env(2)
     with pytest.raises(ValueError, match=r"exceeds observation\.max_intruders"):
-        IntruderCurriculum(_positions_env(1), [Part(1, 0, SETS[1]), Part(3, 40, SETS[3])])
+        IntruderCurriculum(positions, [Part(1, 0, SETS[1]), Part(3, 40, SETS[3])])
+    assert positions.n_intruders == 2 and positions.scenarios is SETS[2]
+    positions.check_scenarios(SETS[1])  # a check only: nothing changes
+    assert positions.n_intruders == 2 and positions.scenarios is SETS[2]
 
 
 def test_a_curriculum_run_trains_each_part_and_its_summary_says_so(tmp_path: Path):

@@ -30,10 +30,9 @@ from cdr.learn.demonstrations import (
     add_demonstrations,
     demonstrate,
     pretrain_on_demonstrations,
-    teacher_transitions,
 )
 from cdr.learn.evaluation import run_episodes
-from cdr.learn.pretrain import accuracy, demonstrations
+from cdr.learn.pretrain import accuracy, demonstrations, teacher_transitions
 from cdr.sim.baselines import make_baseline
 from cdr.sim.env import ConflictEnv
 from cdr.sim.scenarios import generate_scenarios
@@ -139,7 +138,7 @@ def test_bad_demonstrations_are_refused_by_name():
         _buffer().add_demonstrations(**{**episodes, "terminated": np.zeros(3, dtype=bool)})
     with pytest.raises(ValueError, match="one row per transition"):
         _buffer().add_demonstrations(**{**episodes, "rewards": np.ones(2, dtype=np.float32)})
-    for bad in ({"margin": 0.0}, {"weight": -1.0}):
+    for bad in ({"margin": 0.0}, {"weight": -1.0}, {"n_envs": 2}):
         with pytest.raises(ValueError, match=next(iter(bad))):
             DemonstrationReplayBuffer(
                 10, spaces.Box(0, 1, (1,)), spaces.Discrete(2), device="cpu", **bad
@@ -149,8 +148,15 @@ def test_bad_demonstrations_are_refused_by_name():
 # The teacher's transitions, the pre-training, the run ------------------------------------
 
 
+def _transitions():
+    """The planner's transitions on SET with the agent's learned reward."""
+    return teacher_transitions(
+        SET, 2, "positions", PARAMS, "planner", AGENT.reward_scale, AGENT.action_change_penalty
+    )
+
+
 def test_the_transitions_are_the_teachers_own_episodes_as_the_agent_would_store_them():
-    demos = teacher_transitions(SET, 2, "positions", PARAMS, AGENT, "planner")
+    demos = _transitions()
     flown = run_episodes(
         make_baseline("planner", PARAMS.env.world), SET, "positions", PARAMS.env, n_envs=1
     )
@@ -171,7 +177,7 @@ def test_the_transitions_are_the_teachers_own_episodes_as_the_agent_would_store_
 
 def test_pretraining_on_the_demonstrations_learns_the_teachers_actions():
     model = _model()
-    demos = teacher_transitions(SET, 2, "positions", PARAMS, AGENT, "planner")
+    demos = _transitions()
     add_demonstrations(model, demos)
     before = accuracy(model, demos.decisions)
     losses = pretrain_on_demonstrations(model, 400)

@@ -13,7 +13,6 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 from test_scenarios_3d import CRUISE, one_3d
 
 from cdr.common.config import (
-    OBSERVATION_MODES,
     EnvConfig,
     ObservationConfig,
     VerticalConfig,
@@ -22,6 +21,7 @@ from cdr.common.config import (
 )
 from cdr.sim import vertical
 from cdr.sim.env import Action, ConflictEnv
+from cdr.sim.env.conflict_env import OBSERVATIONS_3D
 from cdr.sim.env.ssd import velocity_grid
 from cdr.sim.scenarios import generate_scenarios
 from cdr.sim.scenarios_3d import generate_scenarios_3d
@@ -138,7 +138,7 @@ def test_traffic_states_altitudes_in_3d_and_none_in_2d(env):
     assert flat.traffic().own_altitude_ft is None
 
 
-@pytest.mark.parametrize("mode", OBSERVATION_MODES)
+@pytest.mark.parametrize("mode", OBSERVATIONS_3D)
 @pytest.mark.parametrize("n_intruders", [1, 4, 8])
 def test_the_3d_world_passes_the_gymnasium_and_sb3_checkers(mode, n_intruders):
     check_env(ConflictEnv(n_intruders, mode, config=VERTICAL), skip_render_check=True)

@@ -379,8 +379,8 @@ def test_an_unknown_mode_is_refused_with_the_allowed_ones():
     with pytest.raises(ValueError) as err:
         ConflictEnv(1, "bogus")
     assert str(err.value) == (
-        "observation must be one of ('image', 'positions', 'ego_image', 'ssd', 'ego_positions'), "
-        "got 'bogus'"
+        "observation must be one of ('image', 'positions', 'ego_image', 'ssd', 'ego_positions', "
+        "'ssd_set'), got 'bogus'"
     )
 
 

@@ -39,6 +39,7 @@ from cdr.agents.replay import (
     PrioritizedReplayBuffer,
     PrioritizedReplayBufferSamples,
 )
+from cdr.sim.env.observations import SsdSetSpace
 
 
 class EpisodicEpsilon:
@@ -316,7 +317,9 @@ def load_model(path: str | Path, model: str, device: str = "cpu") -> Agent:
         loaded = algorithm_of(path).load(path, device=device)
     except (zipfile.BadZipFile, KeyError, ValueError, EOFError, pickle.UnpicklingError) as err:
         raise ValueError(f"{path}: not a stable-baselines3 model file ({err})") from None
-    is_cnn = is_image_space(loaded.observation_space)
+    is_cnn = is_image_space(loaded.observation_space) or isinstance(
+        loaded.observation_space, SsdSetSpace
+    )
     if (model == "cnn") != is_cnn:
         kind = "cnn (image observation)" if is_cnn else "mlp (positions observation)"
         raise ValueError(f"{path}: is a model for {kind}, but --policy {model} was asked for")

@@ -37,12 +37,14 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import numpy as np
 import torch
 from gymnasium import spaces
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, FlattenExtractor, NatureCNN
 from torch import nn
 
 from cdr.common.names import CNN_ARCHITECTURES, MODELS, CnnArchitecture, Model
+from cdr.sim.env.observations import SsdSetSpace
 
 #: Units of the hidden fully connected layer (figure 2; Mnih et al. 2015).
 HIDDEN_UNITS = 512
@@ -154,6 +156,87 @@ class LargeKernelCNN(BaseFeaturesExtractor):
         if self.channels_last:
             observations = observations.contiguous(memory_format=torch.channels_last)
         return self.linear(self.cnn(observations))
+
+
+#: The set encoder of :class:`SsdSetExtractor`, the ceiling plan's ``attention`` option:
+#: "a small transformer encoder (2 layers, 4 heads, masked)"; its width is this module's.
+SET_LAYERS, SET_HEADS, SET_WIDTH = 2, 4, 64
+
+
+class SsdSetExtractor(BaseFeaturesExtractor):
+    """The solution space diagram's CNN beside a transformer encoder over the intruders' slots
+    (the ceiling's ``attention`` option, issue 25), for the ``ssd_set`` observation
+    (:class:`cdr.sim.env.observations.SsdSetSpace`: the diagram's frames in [0, 1], the
+    target's features, one slot per intruder with ``present`` first).
+
+    The frames go through :class:`NatureCNN` (the ``ssd`` model's network, ``features_dim``
+    wide). Each slot is embedded linearly to ``width`` and the present slots attend to each
+    other through a :class:`torch.nn.TransformerEncoder` of ``layers`` layers and ``heads``
+    heads (absent slots masked out as keys; no dropout, as DQN's networks have none), then are
+    pooled: the mean and the maximum over the present slots (zero where there is none), so
+    that any number of intruders, up to the slots, gives features of one width. The CNN's
+    features, the pooled set and the target's features are joined by ``Linear`` and ReLU to
+    ``features_dim``, the width the Q head reads. With no intruder present the encoder attends
+    to the first (all-zero) slot, whose output the pooling leaves out, so that no row is NaN.
+    """
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        features_dim: int = HIDDEN_UNITS,
+        width: int = SET_WIDTH,
+        layers: int = SET_LAYERS,
+        heads: int = SET_HEADS,
+    ) -> None:
+        if not isinstance(observation_space, SsdSetSpace):
+            raise TypeError(
+                "SsdSetExtractor reads the ssd_set observation (SsdSetSpace), got "
+                f"{observation_space}"
+            )
+        super().__init__(observation_space, features_dim)
+        self.layout = observation_space
+        frames = spaces.Box(
+            0, 255, (observation_space.frames, observation_space.size, observation_space.size),
+            dtype=np.uint8,
+        )  # fmt: skip
+        self.cnn = NatureCNN(frames, features_dim=features_dim)
+        self.embed = nn.Linear(observation_space.slot_features, width)
+        layer = nn.TransformerEncoderLayer(
+            width, heads, dim_feedforward=2 * width, dropout=0.0, batch_first=True
+        )
+        self.encoder = nn.TransformerEncoder(layer, layers, enable_nested_tensor=False)
+        self.join = nn.Sequential(
+            nn.Linear(features_dim + 2 * width + observation_space.own, features_dim), nn.ReLU()
+        )
+
+    def forward(self, observations: torch.Tensor) -> torch.Tensor:
+        """Return the features of a batch of flat ``ssd_set`` observations."""
+        sp, batch = self.layout, observations.shape[0]
+        image = observations[:, : sp.image_length].reshape(batch, sp.frames, sp.size, sp.size)
+        own = observations[:, sp.image_length : sp.image_length + sp.own]
+        slots = observations[:, sp.image_length + sp.own :].reshape(
+            batch, sp.slots, sp.slot_features
+        )
+        present = slots[..., 0] > 0.5
+        ignored = ~present
+        ignored[:, 0] &= present.any(dim=1)  # a row without intruders attends to its first slot
+        encoded = self.encoder(self.embed(slots), src_key_padding_mask=ignored)
+        weight = present.unsqueeze(-1).to(encoded.dtype)
+        mean = (encoded * weight).sum(dim=1) / weight.sum(dim=1).clamp(min=1.0)
+        peak = encoded.masked_fill(~present.unsqueeze(-1), float("-inf")).amax(dim=1)
+        peak = torch.where(present.any(dim=1, keepdim=True), peak, torch.zeros_like(peak))
+        return self.join(torch.cat([self.cnn(image), mean, peak, own], dim=1))
+
+
+def set_policy_kwargs() -> dict[str, Any]:
+    """Return the ``policy_kwargs`` of the ``cnn`` model on the ``ssd_set`` observation:
+    :class:`SsdSetExtractor` (``features_dim=512``) and the empty head, so the Q-network is
+    the extractor -> Linear(512, 4), as the ``ssd`` model's is its CNN -> Linear(512, 4)."""
+    return {
+        "features_extractor_class": SsdSetExtractor,
+        "features_extractor_kwargs": {"features_dim": HIDDEN_UNITS},
+        "net_arch": [],
+    }
 
 
 def policy_kwargs(

@@ -27,10 +27,10 @@ from cdr.agents.modules import (
     DuelingDrQDQNPolicy,
     ShiftedNatureCNN,
 )
-from cdr.agents.networks import MODELS, Model, policy_kwargs, policy_name
+from cdr.agents.networks import MODELS, Model, policy_kwargs, policy_name, set_policy_kwargs
 from cdr.agents.replay import DemonstrationReplayBuffer, PrioritizedReplayBuffer
 from cdr.common.config import (
-    IMAGE_OBSERVATIONS,
+    CNN_OBSERVATIONS,
     AgentConfig,
     ConfigError,
     DemonstrationsConfig,
@@ -41,6 +41,7 @@ from cdr.common.config import (
     validate,
 )
 from cdr.common.names import PRESETS, PresetName
+from cdr.sim.env.observations import SsdSetSpace
 
 
 def _read_tuned(model: Model, tuned_path: Path) -> dict[str, Any]:
@@ -145,10 +146,17 @@ def build_model(
     """
     kwargs = policy_kwargs(model, channels_last=channels_last, architecture=agent.cnn_architecture)
     space = env.observation_space
-    if model == "cnn" and not is_image_space(space):
+    if model == "cnn" and isinstance(space, SsdSetSpace):
+        if agent.cnn_architecture != "nature":
+            raise ValueError(
+                f"the ssd_set observation's network is the ssd CNN beside a set encoder: "
+                f"cnn_architecture {agent.cnn_architecture!r} has no such variant, use nature"
+            )
+        kwargs = set_policy_kwargs()
+    elif model == "cnn" and not is_image_space(space):
         raise ValueError(
-            f"model 'cnn' needs an image observation (uint8 Box of shape (frames, H, W)), "
-            f"got {space}; use an image mode ({', '.join(IMAGE_OBSERVATIONS)})"
+            f"model 'cnn' needs an image observation (uint8 Box of shape (frames, H, W)) or "
+            f"the ssd_set one, got {space}; use one of {', '.join(CNN_OBSERVATIONS)}"
         )
     if model == "mlp" and not isinstance(space, spaces.Box):
         raise ValueError(f"model 'mlp' needs a Box observation, got {space}")

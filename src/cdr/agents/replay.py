@@ -59,25 +59,15 @@ class PrioritizedReplayBufferSamples(NamedTuple):
     indices: np.ndarray
 
 
-class PrioritizedReplayBuffer(NStepReplayBuffer):
-    """SB3's n-step replay buffer that samples in proportion to ``priority ** alpha``.
+class SingleEnvNStepReplayBuffer(NStepReplayBuffer):
+    """SB3's n-step replay buffer for one environment, the base of this module's buffers.
 
-    :param buffer_size: the most transitions kept; the oldest are overwritten first.
-    :param observation_space: the environment's observation space.
-    :param action_space: the environment's action space.
-    :param device: the torch device of the sampled tensors.
-    :param n_envs: number of parallel environments; only 1 is supported, because a priority
-        belongs to one stored transition and SB3 stores ``n_envs`` of them per position.
-    :param optimize_memory_usage: not supported (``NStepReplayBuffer`` refuses it too).
-    :param handle_timeout_termination: treat time-limit truncations as non-terminal, as in SB3.
-    :param n_steps: steps of the n-step return (1: one-step Q-learning).
-    :param gamma: discount of the n-step return; must equal the algorithm's ``gamma``.
-    :param alpha: how much prioritization is used, 0 being uniform; 0.6 is Schaul et al.'s
-        value for the proportional variant (Table 3 of the paper).
-    :param beta: importance-sampling exponent, 1 correcting the bias fully; Schaul et al.
-        start it at 0.4 and anneal it linearly to 1. It is a plain attribute for the algorithm
-        to set during training.
-    :param epsilon: added to ``|td_error|`` so that no transition has priority 0.
+    Each of them keeps something per stored transition (a priority) or beside the stored
+    transitions (a teacher's), which SB3 stores ``n_envs`` to a position: so ``n_envs`` must be
+    1, and ``optimize_memory_usage`` off (``NStepReplayBuffer`` refuses it too). Both are refused
+    by name, with the subclass's. The parameters are SB3's: ``buffer_size``, the spaces, the
+    ``device``, ``handle_timeout_termination`` (time-limit truncations are not terminal), and
+    the n-step return's ``n_steps`` and ``gamma`` (the algorithm's).
     """
 
     def __init__(
@@ -91,22 +81,12 @@ class PrioritizedReplayBuffer(NStepReplayBuffer):
         handle_timeout_termination: bool = True,
         n_steps: int = 1,
         gamma: float = 0.99,
-        alpha: float = 0.6,
-        beta: float = 0.4,
-        epsilon: float = 1e-6,
     ) -> None:
+        name = type(self).__name__
         if n_envs != 1:
-            raise ValueError(f"n_envs must be 1 for PrioritizedReplayBuffer, got {n_envs}")
+            raise ValueError(f"n_envs must be 1 for {name}, got {n_envs}")
         if optimize_memory_usage:
-            raise ValueError(
-                "optimize_memory_usage must be False for PrioritizedReplayBuffer, got True"
-            )
-        if not alpha >= 0:
-            raise ValueError(f"alpha must be >= 0, got {alpha}")
-        if not 0 <= beta <= 1:
-            raise ValueError(f"beta must be in [0, 1], got {beta}")
-        if not epsilon > 0:
-            raise ValueError(f"epsilon must be > 0, got {epsilon}")
+            raise ValueError(f"optimize_memory_usage must be False for {name}, got True")
         super().__init__(
             buffer_size,
             observation_space,
@@ -118,6 +98,40 @@ class PrioritizedReplayBuffer(NStepReplayBuffer):
             n_steps=n_steps,
             gamma=gamma,
         )
+
+
+class PrioritizedReplayBuffer(SingleEnvNStepReplayBuffer):
+    """SB3's n-step replay buffer that samples in proportion to ``priority ** alpha``.
+
+    The storage parameters (``buffer_size``, the spaces, ``device``, ``n_steps``, ``gamma``,
+    ...) are :class:`SingleEnvNStepReplayBuffer`'s, passed by keyword after the spaces as SB3
+    passes them (``n_envs`` 1 only: a priority belongs to one stored transition).
+
+    :param alpha: how much prioritization is used, 0 being uniform; 0.6 is Schaul et al.'s
+        value for the proportional variant (Table 3 of the paper).
+    :param beta: importance-sampling exponent, 1 correcting the bias fully; Schaul et al.
+        start it at 0.4 and anneal it linearly to 1. It is a plain attribute for the algorithm
+        to set during training.
+    :param epsilon: added to ``|td_error|`` so that no transition has priority 0.
+    """
+
+    def __init__(
+        self,
+        buffer_size: int,
+        observation_space: spaces.Space,
+        action_space: spaces.Space,
+        alpha: float = 0.6,
+        beta: float = 0.4,
+        epsilon: float = 1e-6,
+        **storage: Any,
+    ) -> None:
+        if not alpha >= 0:
+            raise ValueError(f"alpha must be >= 0, got {alpha}")
+        if not 0 <= beta <= 1:
+            raise ValueError(f"beta must be in [0, 1], got {beta}")
+        if not epsilon > 0:
+            raise ValueError(f"epsilon must be > 0, got {epsilon}")
+        super().__init__(buffer_size, observation_space, action_space, **storage)
         self.alpha = alpha
         self.beta = beta
         self.epsilon = epsilon
@@ -225,7 +239,7 @@ class DemonstrationSamples(NamedTuple):
     is_demo: th.Tensor
 
 
-class DemonstrationReplayBuffer(NStepReplayBuffer):
+class DemonstrationReplayBuffer(SingleEnvNStepReplayBuffer):
     """SB3's n-step replay buffer with a teacher's demonstrations kept beside it for good (DQfD).
 
     The demonstrations (:meth:`add_demonstrations`, the teacher's episodes in full, in order)
@@ -242,7 +256,7 @@ class DemonstrationReplayBuffer(NStepReplayBuffer):
 
     :param margin: the large-margin loss's margin between the teacher's action and another.
     :param weight: the weight of the large-margin loss beside the TD loss.
-    The other parameters are :class:`PrioritizedReplayBuffer`'s (``n_envs`` 1 only).
+    The storage parameters are :class:`SingleEnvNStepReplayBuffer`'s (``n_envs`` 1 only).
     """
 
     def __init__(
@@ -250,32 +264,15 @@ class DemonstrationReplayBuffer(NStepReplayBuffer):
         buffer_size: int,
         observation_space: spaces.Space,
         action_space: spaces.Space,
-        device: th.device | str = "auto",
-        n_envs: int = 1,
-        optimize_memory_usage: bool = False,
-        handle_timeout_termination: bool = True,
-        n_steps: int = 1,
-        gamma: float = 0.99,
         margin: float = 0.8,
         weight: float = 1.0,
+        **storage: Any,
     ) -> None:
-        if n_envs != 1:
-            raise ValueError(f"n_envs must be 1 for DemonstrationReplayBuffer, got {n_envs}")
         if not margin > 0:
             raise ValueError(f"margin must be > 0, got {margin}")
         if not weight >= 0:
             raise ValueError(f"weight must be >= 0, got {weight}")
-        super().__init__(
-            buffer_size,
-            observation_space,
-            action_space,
-            device=device,
-            n_envs=n_envs,
-            optimize_memory_usage=optimize_memory_usage,
-            handle_timeout_termination=handle_timeout_termination,
-            n_steps=n_steps,
-            gamma=gamma,
-        )
+        super().__init__(buffer_size, observation_space, action_space, **storage)
         self.margin = margin
         self.weight = weight
         self.demonstrations: NStepReplayBuffer | None = None

@@ -190,20 +190,27 @@ class ObservationConfig(StrictModel):
         return self
 
 
-ObservationMode = Literal["image", "positions", "ego_image", "ssd", "ego_positions"]
-#: The paper's two states first; the ego-centric ones of issue 11 (not the paper's) after them.
+ObservationMode = Literal["image", "positions", "ego_image", "ssd", "ego_positions", "ssd_set"]
+#: The paper's two states first; the ego-centric ones of issue 11 (not the paper's) after them,
+#: and the ceiling's ``ssd_set`` (issue 25: the diagram beside the set of intruders) last.
 OBSERVATION_MODES: tuple[ObservationMode, ...] = (
     "image",
     "positions",
     "ego_image",
     "ssd",
     "ego_positions",
+    "ssd_set",
 )
-#: Observation modes drawn as ``uint8`` frame stacks (for the CNN); the others are vectors (MLP).
+#: Observation modes drawn as ``uint8`` frame stacks (for the CNN); the others are vectors.
 IMAGE_OBSERVATIONS: tuple[ObservationMode, ...] = ("image", "ego_image", "ssd")
+#: Modes of an image beside a set of intruders, one flat float Box (for the CNN with its set
+#: encoder, :class:`cdr.agents.networks.SsdSetExtractor`).
+SET_OBSERVATIONS: tuple[ObservationMode, ...] = ("ssd_set",)
+#: The observation modes the CNN reads: the frame stacks, and the image-and-set modes.
+CNN_OBSERVATIONS: tuple[ObservationMode, ...] = IMAGE_OBSERVATIONS + SET_OBSERVATIONS
 #: The vector observation modes (for the MLP).
 VECTOR_OBSERVATIONS: tuple[ObservationMode, ...] = tuple(
-    m for m in OBSERVATION_MODES if m not in IMAGE_OBSERVATIONS
+    m for m in OBSERVATION_MODES if m not in CNN_OBSERVATIONS
 )
 
 
@@ -1087,12 +1094,33 @@ class TrainConfig(StrictModel):
     def _observations_fit_the_models(self) -> TrainConfig:
         for model in self.models:
             mode = self.observation_of(model)
-            if (model == "cnn") != is_image_observation(mode):
-                kinds = IMAGE_OBSERVATIONS if model == "cnn" else VECTOR_OBSERVATIONS
+            kinds = CNN_OBSERVATIONS if model == "cnn" else VECTOR_OBSERVATIONS
+            if mode not in kinds:
                 raise ValueError(
                     f"observations.{model} is {mode!r}, which the {model} cannot read: "
                     f"expected one of {kinds}"
                 )
+        return self
+
+    @model_validator(mode="after")
+    def _one_teacher_and_the_demonstrations_kept(self) -> TrainConfig:
+        """Refuse ``demonstrations`` beside ``pretrain`` (one way to learn from the teacher at a
+        time), or without ``checkpoint_replay_buffer`` (where a resumed run finds them): here,
+        so that every params file that sets them is refused when it is read, a combination of
+        options (the ceiling's rule next_best) included."""
+        if self.demonstrations is None:
+            return self
+        if self.pretrain is not None:
+            raise ValueError(
+                "train.demonstrations and train.pretrain are both set: each is a way to learn "
+                "from the teacher (DQfD, behaviour cloning); set one of them"
+            )
+        if not self.checkpoint_replay_buffer:
+            raise ValueError(
+                "train.demonstrations keeps the teacher's transitions in the replay buffer, "
+                "which a resumed run reads back from its checkpoint: set "
+                "train.checkpoint_replay_buffer"
+            )
         return self
 
     def observation_of(self, model: str) -> ObservationMode:

@@ -76,8 +76,8 @@ class IntruderCurriculum(gym.Wrapper):
         self.parts = list(parts)
         self.steps = int(steps_done)
         self.current: int | None = None
-        for part in self.parts:  # refuse a set that cannot fly here now, not in the middle
-            env.unwrapped.use_scenarios(part.scenarios)
+        for part in self.parts:  # refuse a set that cannot fly here now, not in the middle,
+            env.unwrapped.check_scenarios(part.scenarios)  # the environment left as it was
         self._move_to(self.part_at(self.steps))
 
     def part_at(self, step: int) -> int:

@@ -41,86 +41,13 @@ A resumed run finds its demonstrations in the replay buffer's checkpoint, so the
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
-from numpy.typing import NDArray
-
 from cdr.agents.replay import DemonstrationReplayBuffer
-from cdr.agents.wrappers import learned_reward_wrapper
 from cdr.common.config import AgentConfig, Params
-from cdr.learn.pretrain import Demonstrations, accuracy
-from cdr.sim.baselines import make_baseline
-from cdr.sim.env import ConflictEnv, action_index
+from cdr.learn.pretrain import Transitions, accuracy, teacher_transitions
 from cdr.sim.scenarios import ScenarioSet
 from cdr.sim.traffic import TrafficSet
-
-
-@dataclass(frozen=True)
-class Transitions:
-    """A teacher's transitions in episode order, as the agent's replay buffer stores its own."""
-
-    observations: NDArray
-    next_observations: NDArray
-    actions: NDArray[np.int64]
-    rewards: NDArray[np.float32]
-    terminated: NDArray[np.bool_]
-    truncated: NDArray[np.bool_]
-    episodes: int
-    successes: int
-
-    def __len__(self) -> int:
-        return len(self.actions)
-
-    @property
-    def decisions(self) -> Demonstrations:
-        """The transitions as :mod:`cdr.learn.pretrain`'s decisions (observation, action)."""
-        return Demonstrations(self.observations, self.actions, self.episodes, self.successes)
-
-
-def teacher_transitions(
-    scenarios: ScenarioSet | TrafficSet,
-    n_intruders: int,
-    observation: str,
-    params: Params,
-    agent: AgentConfig,
-    teacher: str,
-) -> Transitions:
-    """Fly ``teacher`` on every scenario of ``scenarios`` in the run's environment, with the
-    agent's learned reward, and return each of its transitions."""
-    env_cfg = params.env
-    policy = make_baseline(teacher, env_cfg.world, env_cfg.vertical, env_cfg.actions)
-    conflict = ConflictEnv(n_intruders, observation, config=env_cfg, scenarios=scenarios)
-    env = learned_reward_wrapper(conflict, agent.reward_scale, agent.action_change_penalty)
-    rows: dict[str, list[Any]] = {k: [] for k in ("obs", "next", "action", "reward", "end", "cut")}
-    successes = 0
-    try:
-        for i in range(len(scenarios)):
-            obs, _ = env.reset(options={"scenario": scenarios[i]})
-            while True:
-                action = action_index(env_cfg.actions, policy.act(conflict.traffic()))
-                next_obs, reward, terminated, truncated, info = env.step(action)
-                for key, value in zip(
-                    rows, (obs, next_obs, action, reward, terminated, truncated), strict=True
-                ):
-                    rows[key].append(value)
-                if terminated or truncated:
-                    successes += int(bool(info["episode_metrics"]["success"]))
-                    break
-                obs = next_obs
-    finally:
-        env.close()
-    return Transitions(
-        observations=np.stack(rows["obs"]),
-        next_observations=np.stack(rows["next"]),
-        actions=np.asarray(rows["action"], dtype=np.int64),
-        rewards=np.asarray(rows["reward"], dtype=np.float32),
-        terminated=np.asarray(rows["end"], dtype=bool),
-        truncated=np.asarray(rows["cut"], dtype=bool),
-        episodes=len(scenarios),
-        successes=successes,
-    )
 
 
 def _buffer(model: Any) -> DemonstrationReplayBuffer:
@@ -181,7 +108,13 @@ def demonstrate(
         raise ValueError("train.demonstrations is not set")
     started = time.perf_counter()
     demos = teacher_transitions(
-        scenarios.head(cfg.scenarios), n_intruders, observation, params, agent, cfg.teacher
+        scenarios.head(cfg.scenarios),
+        n_intruders,
+        observation,
+        params,
+        cfg.teacher,
+        agent.reward_scale,
+        agent.action_change_penalty,
     )
     add_demonstrations(model, demos)
     flown = time.perf_counter()
@@ -203,9 +136,7 @@ def demonstrate(
 
 
 __all__ = [
-    "Transitions",
     "add_demonstrations",
     "demonstrate",
     "pretrain_on_demonstrations",
-    "teacher_transitions",
 ]

@@ -33,6 +33,7 @@ import torch
 from numpy.typing import NDArray
 from torch import nn
 
+from cdr.agents.wrappers import learned_reward_wrapper
 from cdr.common.config import Params, PretrainConfig
 from cdr.sim.baselines import make_baseline
 from cdr.sim.env import ConflictEnv, action_index
@@ -53,6 +54,74 @@ class Demonstrations:
         return len(self.actions)
 
 
+@dataclass(frozen=True)
+class Transitions:
+    """A teacher's transitions in episode order, as the agent's replay buffer stores its own."""
+
+    observations: NDArray
+    next_observations: NDArray
+    actions: NDArray[np.int64]
+    rewards: NDArray[np.float32]
+    terminated: NDArray[np.bool_]
+    truncated: NDArray[np.bool_]
+    episodes: int
+    successes: int
+
+    def __len__(self) -> int:
+        return len(self.actions)
+
+    @property
+    def decisions(self) -> Demonstrations:
+        """The transitions as decisions (observation, action), the ones behaviour cloning fits."""
+        return Demonstrations(self.observations, self.actions, self.episodes, self.successes)
+
+
+def teacher_transitions(
+    scenarios: ScenarioSet | TrafficSet,
+    n_intruders: int,
+    observation: str,
+    params: Params,
+    teacher: str,
+    reward_scale: float = 1.0,
+    action_change_penalty: float = 0.0,
+) -> Transitions:
+    """Fly ``teacher`` on every scenario of ``scenarios`` in the run's environment, with the
+    learned reward of ``reward_scale`` and ``action_change_penalty`` (the agent's; by default
+    the environment's own), and return each of its transitions."""
+    env_cfg = params.env
+    policy = make_baseline(teacher, env_cfg.world, env_cfg.vertical, env_cfg.actions)
+    conflict = ConflictEnv(n_intruders, observation, config=env_cfg, scenarios=scenarios)
+    env = learned_reward_wrapper(conflict, reward_scale, action_change_penalty)
+    rows: dict[str, list[Any]] = {k: [] for k in ("obs", "next", "action", "reward", "end", "cut")}
+    successes = 0
+    try:
+        for i in range(len(scenarios)):
+            obs, _ = env.reset(options={"scenario": scenarios[i]})
+            while True:
+                action = action_index(env_cfg.actions, policy.act(conflict.traffic()))
+                next_obs, reward, terminated, truncated, info = env.step(action)
+                for key, value in zip(
+                    rows, (obs, next_obs, action, reward, terminated, truncated), strict=True
+                ):
+                    rows[key].append(value)
+                if terminated or truncated:
+                    successes += int(bool(info["episode_metrics"]["success"]))
+                    break
+                obs = next_obs
+    finally:
+        env.close()
+    return Transitions(
+        observations=np.stack(rows["obs"]),
+        next_observations=np.stack(rows["next"]),
+        actions=np.asarray(rows["action"], dtype=np.int64),
+        rewards=np.asarray(rows["reward"], dtype=np.float32),
+        terminated=np.asarray(rows["end"], dtype=bool),
+        truncated=np.asarray(rows["cut"], dtype=bool),
+        episodes=len(scenarios),
+        successes=successes,
+    )
+
+
 def demonstrations(
     scenarios: ScenarioSet | TrafficSet,
     n_intruders: int,
@@ -62,26 +131,7 @@ def demonstrations(
 ) -> Demonstrations:
     """Fly ``teacher`` on every scenario of ``scenarios`` in the run's environment and return
     its decisions, each with the observation that the agent would have seen at it."""
-    env_cfg = params.env
-    policy = make_baseline(teacher, env_cfg.world, env_cfg.vertical, env_cfg.actions)
-    env = ConflictEnv(n_intruders, observation, config=env_cfg, scenarios=scenarios)
-    observations, actions, successes = [], [], 0
-    try:
-        for i in range(len(scenarios)):
-            obs, _ = env.reset(options={"scenario": scenarios[i]})
-            while True:
-                action = action_index(env_cfg.actions, policy.act(env.traffic()))
-                observations.append(obs)
-                actions.append(action)
-                obs, _, terminated, truncated, info = env.step(action)
-                if terminated or truncated:
-                    successes += int(bool(info["episode_metrics"]["success"]))
-                    break
-    finally:
-        env.close()
-    return Demonstrations(
-        np.stack(observations), np.asarray(actions, dtype=np.int64), len(scenarios), successes
-    )
+    return teacher_transitions(scenarios, n_intruders, observation, params, teacher).decisions
 
 
 def _q_values(model: Any, observations: NDArray) -> torch.Tensor:

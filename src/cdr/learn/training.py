@@ -284,16 +284,11 @@ def _build(spec: RunSpec, params: Params, ckpt: Checkpoint | None) -> _Build:
     val_set = load_split(params, "val", spec.n_intruders, cfg.eval_episodes)
     budget_steps = spec.timesteps or cfg.budget(spec.model)
     curriculum = _curriculum(spec, params, budget_steps, train_set)
-    _check_demonstrations(params)
     agent = load_preset(
         spec.preset, spec.model, tuned_params_path(params, spec.model), params.agent.model_dump()
     )
-    if ckpt is None:
-        _clear_run_dir(spec.out)
-        for name in MODEL_FILES:  # a fresh run's models are its own, never an older run's
-            (spec.models / name).unlink(missing_ok=True)
-    spec.out.mkdir(parents=True, exist_ok=True)
-    spec.models.mkdir(parents=True, exist_ok=True)
+    # The environment first: a curriculum set that cannot fly in it is refused here, before
+    # the run folder is touched.
     conflict_env: gym.Env = ConflictEnv(
         spec.n_intruders, spec.observation, config=params.env, scenarios=train_set
     )
@@ -301,6 +296,12 @@ def _build(spec: RunSpec, params: Params, ckpt: Checkpoint | None) -> _Build:
         conflict_env = IntruderCurriculum(
             conflict_env, curriculum, steps_done=ckpt.num_timesteps if ckpt else 0
         )
+    if ckpt is None:
+        _clear_run_dir(spec.out)
+        for name in MODEL_FILES:  # a fresh run's models are its own, never an older run's
+            (spec.models / name).unlink(missing_ok=True)
+    spec.out.mkdir(parents=True, exist_ok=True)
+    spec.models.mkdir(parents=True, exist_ok=True)
     env = learned_reward_wrapper(
         Monitor(ReplayableReset(conflict_env)), agent.reward_scale, agent.action_change_penalty
     )
@@ -384,11 +385,8 @@ def _curriculum(
                 f"train.curriculum trains on {n} intruders (generate.intruders must have "
                 f"them): {error}"
             ) from None
-    # Every set must fly in the run's environment: refused now, before the run folder is
-    # touched, not when its part comes.
-    probe = ConflictEnv(spec.n_intruders, spec.observation, config=params.env, scenarios=own_set)
-    for n in counts:
-        probe.use_scenarios(sets[n])
+    # Whether every set flies in the run's environment is IntruderCurriculum's check, made
+    # when _build wraps the environment, before the run folder is touched.
     starts = part_starts(budget_steps, len(counts))
     return [Part(n, start, sets[n]) for n, start in zip(counts, starts, strict=True)]
 
@@ -407,25 +405,6 @@ def _pretrain(
     kept.parent.mkdir(parents=True, exist_ok=True)
     _write_json(kept, done)
     return done
-
-
-def _check_demonstrations(params: Params) -> None:
-    """Refuse ``train.demonstrations`` by name, before the run folder is touched, beside
-    ``train.pretrain`` (one teacher's option at a time) or without the replay buffer's
-    checkpoint (where a resumed run finds its demonstrations)."""
-    cfg = params.train
-    if cfg.demonstrations is None:
-        return
-    if cfg.pretrain is not None:
-        raise ValueError(
-            "train.demonstrations and train.pretrain are both set: each is a way to learn from "
-            "the teacher (DQfD, behaviour cloning); set one of them"
-        )
-    if not cfg.checkpoint_replay_buffer:
-        raise ValueError(
-            "train.demonstrations keeps the teacher's transitions in the replay buffer, which a "
-            "resumed run reads back from its checkpoint: set train.checkpoint_replay_buffer"
-        )
 
 
 def _demonstrations(

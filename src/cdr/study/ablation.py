@@ -42,7 +42,6 @@ from cdr.common.config import (
     ConfigError,
     Params,
     StrictModel,
-    flatten,
     read_yaml,
     shift_conflict,
     validate,
@@ -50,6 +49,7 @@ from cdr.common.config import (
 from cdr.common.names import EPISODES, MODEL_BEST, MODELS, Model, run_label
 from cdr.outputs.aggregates import seed_aggregate
 from cdr.outputs.results import read_episodes, read_test_summary, training_curve
+from cdr.study.plan import combine
 
 # The best preset's reading lives with the other presets (cdr.agents.presets), so that the
 # default study's train stage does not depend on this module; re-exported here.
@@ -352,14 +352,13 @@ def select_best(
     A departure *improves* when its seed-mean test score (success rate +
     ``tune.tie_break_weight`` x CRR, the tune stage's objective) on the ablation's intruder
     count beats its model's base. The model whose best single configuration scored highest gives
-    the preset. Its improving departures are merged one by one, the larger gain first, and one
-    is left out (under ``skipped``, with the reason) when it sets a key that a larger gain set
-    (two observation modes, say), or when the merge is refused: by
-    :class:`cdr.common.config.Params`,
-    or by :func:`cdr.common.config.shift_conflict` (random shift on the diagram, whose gain was
-    measured on the paper's image). If no departure improved, the preset is that model's base.
-    A greedy, documented choice: combinations are not searched, and whether the merged ones add
-    up is what the best runs measure.
+    the preset. Its improving departures are merged by :func:`cdr.study.plan.combine`, the
+    larger gain first, one left out (under ``skipped``, with the reason) when it sets a key that
+    a larger gain set (two observation modes, say), or when the merge is refused: by
+    :func:`cdr.common.config.shift_conflict` (random shift on the diagram, whose gain was
+    measured on the paper's image) or by :class:`cdr.common.config.Params`. If no departure
+    improved, the preset is that model's base. Whether the merged ones add up is what the best
+    runs measure.
     """
     scores = {name: score(rows[0], base.tune.tie_break_weight) for name, rows in results.items()}
     best_model = max(
@@ -375,33 +374,16 @@ def select_best(
         ),
         reverse=True,
     )
-    params: dict[str, Any] = {}
-    chosen: list[str] = []
-    skipped: dict[str, str] = {}
-    for _, name in gains:
-        overrides = ablation.configs[name].params
-        shared = sorted(flatten(params).keys() & flatten(overrides).keys())
-        if shared:
-            skipped[name] = f"sets {', '.join(shared)}, as {', '.join(chosen)} did"
-            continue
-        merged = merge(params, overrides)
-        source = " + ".join([*chosen, name])
-        data = _combined(base, best_model, merged)
-        # The shift rule first, in its own words (the reason best.yaml records), then the rest.
-        why = shift_conflict(
+    # The shift rule first, in its own words (the reason best.yaml records), then the params.
+    params, chosen, skipped = combine(
+        ((name, ablation.configs[name].params) for _, name in gains),
+        lambda merged: _combined(base, best_model, merged),
+        lambda data: shift_conflict(
             data["agent"]["augmentation"],
             data["train"]["observations"].get(best_model, PAPER_OBSERVATIONS[best_model]),
             best_model,
-        )
-        if why is not None:
-            skipped[name] = f"{source}: {why}"
-            continue
-        try:
-            validate(Params, data, source=source)
-        except ConfigError as err:
-            skipped[name] = str(err)
-            continue
-        params, chosen = merged, [*chosen, name]
+        ),
+    )
     about = (
         f"{best_model} with " + ", ".join(chosen)
         if chosen

@@ -109,6 +109,13 @@ def classes_path(out: Path, test_set: str, n: int) -> Path:
     return out.parent / "encounters" / test_set / f"test_{n}.csv"
 
 
+def read_classes(path: Path) -> pd.DataFrame:
+    """Return the classes table at ``path`` (``cdr ceiling encounters``): only an empty cell
+    (a scenario without angles) is read as missing; every other cell keeps its text, even one
+    that pandas would take for a missing value by default (``NA``, ``null``)."""
+    return pd.read_csv(path, keep_default_na=False, na_values=[""])
+
+
 def counts_path(out: Path, test_set: str, name: str, n: int) -> Path:
     """Return where a policy's counts on a set go, beside the failures file ``out``:
     ``<out folder>/counts/<set>/<name>/test_<n>.json`` (``name`` as :func:`_policy_names`)."""
@@ -151,8 +158,7 @@ def write_counts(episodes: list[str | Path], encounters: str | Path, out: str | 
             raise ValueError(
                 f"{classes_file}: no classes for {table} (run `cdr ceiling encounters`)"
             )
-        classes = pd.read_csv(classes_file, keep_default_na=False, na_values=[""])
-        counts = failure_counts(classes, pd.read_csv(table), str(table))
+        counts = failure_counts(read_classes(classes_file), pd.read_csv(table), str(table))
         texts[out / f"test_{n}.json"] = json.dumps(counts, indent=1) + "\n"
     for path, text in texts.items():
         write_text(path, text)
@@ -171,7 +177,7 @@ def write_failures(plan_path: str | Path, out: str | Path) -> list[Path]:
         classes_file = classes_path(out, test_set, n)
         if not classes_file.exists():
             raise ValueError(f"{classes_file}: absent (run `cdr ceiling encounters`)")
-        classes = class_counts(pd.read_csv(classes_file, keep_default_na=False, na_values=[""]))
+        classes = class_counts(read_classes(classes_file))
         policies = {}
         for name in _policy_names(plan, test_set, n):
             path = counts_path(out, test_set, name, n)

@@ -34,6 +34,7 @@ from cdr.sim.env.observations import (
     PositionObservation3D,
     SsdObservation,
     SsdObservation3D,
+    SsdSetObservation,
 )
 from cdr.sim.env.rendering import render_frame
 from cdr.sim.env.vertical_motion import VerticalMotion
@@ -122,8 +123,9 @@ def action_index(action_set: str, action: Action) -> int:
         raise ValueError(f"action {action.name} is not in the {action_set!r} action set") from None
 
 
-#: The observation modes of the 3-D world: every mode, each with its altitude (docs/vertical.md).
-OBSERVATIONS_3D: tuple[ObservationMode, ...] = OBSERVATION_MODES
+#: The observation modes of the 3-D world: every mode, each with its altitude (docs/vertical.md),
+#: but ``ssd_set`` (the ceiling's, 2-D only).
+OBSERVATIONS_3D: tuple[ObservationMode, ...] = tuple(m for m in OBSERVATION_MODES if m != "ssd_set")
 #: Speed changes smaller than this (px/step) are not counted: a clipped action changes nothing.
 _SPEED_TOL = 1e-9
 
@@ -346,7 +348,10 @@ class ConflictEnv(gym.Env):
 
     ``image``, ``ego_image`` and ``ssd`` are frame stacks for the CNN
     (:func:`cdr.sim.env.observations.is_image_observation`); ``positions`` and ``ego_positions``
-    are vectors for the MLP.
+    are vectors for the MLP. ``ssd_set`` (the ceiling's ``attention`` option, 2-D only) is the
+    ``ssd`` frames divided by 255 and then the ``ego_positions`` vector, in one flat ``float32``
+    Box (:class:`cdr.sim.env.observations.SsdSetSpace`, which names its layout), for the CNN
+    with a set encoder beside it (:class:`cdr.agents.networks.SsdSetExtractor`).
 
     ## Rewards
 
@@ -506,17 +511,33 @@ class ConflictEnv(gym.Env):
             return EgoImageObservation(o, w)
         if mode == "ssd":
             return SsdObservation(o, w)
+        if mode == "ssd_set":
+            return SsdSetObservation(o, w, n_intruders)
         return EgoPositionObservation(o, w, n_intruders)
 
     def use_scenarios(self, scenarios: ScenarioSet | ScenarioSet3D | TrafficSet) -> None:
         """Draw the episodes from ``scenarios`` from the next ``reset()`` on, whatever their
         intruder count (a curriculum over counts: :mod:`cdr.learn.curriculum`).
 
-        Call it between episodes. Refused, with nothing changed, when the set is of the other
-        world's dimensions, when the observation cannot show its count (the positions modes
-        have ``observation.max_intruders`` slots), or when its count would change the
-        observation space (a network reads one shape; no mode's does today).
+        Call it between episodes. Refused, with nothing changed, as :meth:`check_scenarios`
+        refuses.
         """
+        obs = self._observation_for(scenarios)
+        self.n_intruders = int(scenarios.n_intruders)
+        self.scenarios = scenarios
+        self._obs = obs
+        self._pool = None
+
+    def check_scenarios(self, scenarios: ScenarioSet | ScenarioSet3D | TrafficSet) -> None:
+        """Refuse, changing nothing, a set that :meth:`use_scenarios` could not fly: one of the
+        other world's dimensions, one whose count the observation cannot show (the positions
+        modes have ``observation.max_intruders`` slots), or one whose count would change the
+        observation space (a network reads one shape; no mode's does today)."""
+        self._observation_for(scenarios)
+
+    def _observation_for(self, scenarios: ScenarioSet | ScenarioSet3D | TrafficSet) -> Any:
+        """Return the observation that ``scenarios`` would be flown with (refused as
+        :meth:`check_scenarios` says), changing nothing."""
         self._check_dimensions(self.observation_mode, scenarios)
         obs = self._observation(int(scenarios.n_intruders))
         if obs.space != self.observation_space:
@@ -525,10 +546,7 @@ class ConflictEnv(gym.Env):
                 f"{self.observation_mode!r} observation's space ({self.observation_space} -> "
                 f"{obs.space}); a run's network reads one shape"
             )
-        self.n_intruders = int(scenarios.n_intruders)
-        self.scenarios = scenarios
-        self._obs = obs
-        self._pool = None
+        return obs
 
     def _check_dimensions(
         self,
@@ -543,6 +561,11 @@ class ConflictEnv(gym.Env):
                     "env.vertical, or pass the 2-D set (its .horizontal) knowingly"
                 )
             return
+        if observation not in OBSERVATIONS_3D:
+            raise ValueError(
+                f"the {observation!r} observation is 2-D only, but the world is 3-D "
+                f"(env.vertical): use one of {OBSERVATIONS_3D}"
+            )
         if scenarios is not None and not isinstance(scenarios, ScenarioSet3D):
             raise ValueError(
                 "the world is 3-D (env.vertical), but scenarios are a 2-D set: load a 3-D set "

@@ -492,6 +492,79 @@ class EgoPositionObservation:
         return self._fill(own, target, ix, iy, active, motion)
 
 
+class SsdSetSpace(spaces.Box):
+    """The ``ssd_set`` observation's space: one flat ``float32`` Box that holds the diagram's
+    frames (scaled to [0, 1]) and then the ``ego_positions`` vector (target, then the intruders'
+    slots), with the layout as attributes, so that a network can split it
+    (:class:`cdr.agents.networks.SsdSetExtractor`). One Box, not a ``Dict``: SB3's n-step replay
+    buffer refuses ``Dict`` observations.
+
+    :param frames: the diagram's stacked frames.
+    :param size: the diagram's side, px.
+    :param own: the target's features before the slots (:data:`EGO_TARGET_FEATURES`).
+    :param slots: the intruder slots (``observation.max_intruders``).
+    :param slot_features: features per slot (:data:`EGO_INTRUDER_FEATURES`: ``present`` first).
+    """
+
+    def __init__(self, frames: int, size: int, own: int, slots: int, slot_features: int) -> None:
+        self.frames, self.size, self.own = frames, size, own
+        self.slots, self.slot_features = slots, slot_features
+        self.image_length = frames * size * size
+        n = self.image_length + own + slots * slot_features
+        super().__init__(-1.0, 1.0, shape=(n,), dtype=np.float32)
+
+    def __repr__(self) -> str:
+        return (
+            f"SsdSetSpace(frames={self.frames}, size={self.size}, own={self.own}, "
+            f"slots={self.slots}, slot_features={self.slot_features})"
+        )
+
+    def __eq__(self, other: object) -> bool:
+        layout = ("frames", "size", "own", "slots", "slot_features")
+        return isinstance(other, SsdSetSpace) and all(
+            getattr(self, k) == getattr(other, k) for k in layout
+        )
+
+    __hash__ = spaces.Box.__hash__
+
+
+class SsdSetObservation:
+    """The ceiling's ``attention`` option's state (issue 25): the solution space diagram
+    (:class:`SsdObservation`'s frames, divided by 255) beside the set of intruders as
+    ``ego_positions`` shows them (:class:`EgoPositionObservation`: the target, then one slot per
+    intruder, nearest first, ``present`` 1 or 0), in one flat ``float32`` vector
+    (:class:`SsdSetSpace`). The diagram's CNN and an encoder over the present slots read it
+    (:class:`cdr.agents.networks.SsdSetExtractor`); the slots are ``observation.max_intruders``,
+    so that runs trained on 1-4 intruders are tested on 6 and 8."""
+
+    def __init__(self, obs: ObservationConfig, world: WorldConfig, n_intruders: int) -> None:
+        self.ssd = SsdObservation(obs, world)
+        self.ego = EgoPositionObservation(obs, world, n_intruders)
+        self.space = SsdSetSpace(
+            obs.n_frames,
+            obs.ssd_size_px,
+            len(EGO_TARGET_FEATURES),
+            obs.max_intruders,
+            len(EGO_INTRUDER_FEATURES),
+        )
+
+    def _join(self, image: np.ndarray, ego: np.ndarray) -> np.ndarray:
+        out = np.empty(self.space.shape, dtype=np.float32)
+        np.multiply(image.reshape(-1), np.float32(1.0 / 255.0), out=out[: self.space.image_length])
+        out[self.space.image_length :] = ego
+        return out
+
+    def reset(self, own, target, ix, iy, active, motion: Motion) -> np.ndarray:
+        """Return the observation at the episode's start."""
+        args = (own, target, ix, iy, active, motion)
+        return self._join(self.ssd.reset(*args), self.ego.reset(*args))
+
+    def step(self, own, target, ix, iy, active, motion: Motion) -> np.ndarray:
+        """Return the observation after a decision."""
+        args = (own, target, ix, iy, active, motion)
+        return self._join(self.ssd.step(*args), self.ego.step(*args))
+
+
 # --------------------------------------------------------------------------------------------
 # The 3-D world's image modes (docs/vertical.md, "Observations")
 # --------------------------------------------------------------------------------------------

@@ -27,7 +27,10 @@ interval. The rules are the plan's, applied as written there:
   one-sided on.
 
 A cell whose tests have not all finished (every seed) is "not run", as is a section whose
-record is absent; the combined ``best`` (``next_best``) waits for the options and says so.
+record is absent. The rule ``next_best``: the improving options combined
+(:func:`select_next_best`, by :func:`cdr.study.plan.combine`, the ablation's combination) into
+the params of the option ``combined`` (``cdr ceiling select``), whose cells the report sets
+beside the base's.
 Like the other reports it is deterministic: the same files give the same bytes (the decision
 times are a record of the machine that measured them, read as they are).
 """
@@ -46,14 +49,10 @@ from scipy.stats import binomtest
 from cdr.common.atomic import write_text
 from cdr.common.config import (
     EXTENDS,
-    ConfigError,
-    Params,
-    flatten,
     load_params,
     merge,
     read_params_data,
     read_yaml,
-    validate,
 )
 from cdr.common.names import SUMMARY
 from cdr.outputs.aggregates import CONFIDENCE, seed_aggregate
@@ -71,6 +70,7 @@ from cdr.study.ceiling import (
     run_dir,
 )
 from cdr.study.failures import CLASSES, load_failures, plan_sets
+from cdr.study.plan import combine
 from cdr.study.report.claims import compare_intervals, interval
 from cdr.study.report.plans import rule_text, training_seconds
 from cdr.study.report.text import (
@@ -294,33 +294,6 @@ def departure_overrides(params_dir: Path, option: str) -> dict[str, Any]:
     return data
 
 
-def combine(
-    study: Mapping[str, Any], departures: Iterable[tuple[str, Mapping[str, Any]]]
-) -> tuple[dict[str, Any], list[str], dict[str, str]]:
-    """Return ``(overrides, chosen, skipped)``: ``departures`` merged one by one in the order
-    given (the larger gain first), one left out, with the reason, when it sets a key that one
-    merged before it set, or when :class:`cdr.common.config.Params` refuses the merge over
-    ``study`` (the study's params, as data). The rule ``next_best``'s combination, the one of
-    :func:`cdr.study.ablation.select_best` (the ablation's shift rule aside, which no option
-    here touches)."""
-    params: dict[str, Any] = {}
-    chosen: list[str] = []
-    skipped: dict[str, str] = {}
-    for name, overrides in departures:
-        shared = sorted(flatten(params).keys() & flatten(dict(overrides)).keys())
-        if shared:
-            skipped[name] = f"sets {', '.join(shared)}, as {', '.join(chosen)} did"
-            continue
-        merged = merge(params, dict(overrides))
-        try:
-            validate(Params, merge(dict(study), merged), source=" + ".join([*chosen, name]))
-        except ConfigError as err:
-            skipped[name] = str(err)
-            continue
-        params, chosen = merged, [*chosen, name]
-    return params, chosen, skipped
-
-
 #: The fields of an arm that say how it is trained and tested: every field of
 #: :class:`cdr.study.ceiling.Arm` but ``built``.
 ARM_FIELDS = tuple(field for field in Arm.model_fields if field != "built")
@@ -349,7 +322,8 @@ def combined_arm(plan: Plan, chosen: Iterable[str]) -> dict[str, Any]:
 
 def select_next_best(plan: Plan, plan_dir: Path, metrics: Path, weight: float) -> dict[str, Any]:
     """Return the rule ``next_best``'s combination: ``chosen``, ``skipped`` (with reasons),
-    ``gains`` (each improving option's), ``params`` (the merged overrides) and ``arm`` (its
+    ``gains`` (each improving option's), ``params`` (the merged overrides, by
+    :func:`cdr.study.plan.combine` over the study's params) and ``arm`` (its
     fields, :func:`combined_arm`), from the base's and the options' straight tests at the rule
     ``improves``' counts (only those files are read) and ``<plan_dir>/params/``."""
     scored = [BASE, *scored_options(plan)]
@@ -358,7 +332,8 @@ def select_next_best(plan: Plan, plan_dir: Path, metrics: Path, weight: float) -
     gains = improving(plan, arms, weight)
     study = read_params_data(plan_dir / "params.yaml")
     params, chosen, skipped = combine(
-        study, ((name, departure_overrides(plan_dir, name)) for name, _ in gains)
+        ((name, departure_overrides(plan_dir, name)) for name, _ in gains),
+        lambda merged: merge(study, merged),
     )
     return {
         "chosen": chosen,
