@@ -66,7 +66,7 @@ def test_the_space_names_its_layout_and_is_refused_where_it_cannot_be_read():
     assert a.shape == (4 * 36 * 36 + 3 + 64,)
     # The CNN reads it, the MLP does not; a 3-D world has no ssd_set.
     TrainConfig(models=["cnn"], observations={"cnn": "ssd_set"})
-    with pytest.raises(ValidationError, match="observations.mlp is 'ssd_set'"):
+    with pytest.raises(ValidationError, match=r"observations\.mlp is 'ssd_set'"):
         TrainConfig(models=["mlp"], observations={"mlp": "ssd_set"})
     with pytest.raises(ValueError, match="'ssd_set' observation is 2-D only"):
         ConflictEnv(1, "ssd_set", config=EnvConfig(vertical=VerticalConfig()))

@@ -355,8 +355,8 @@ def test_a_cell_that_one_seed_decides_is_fragile_and_a_missing_seed_is_not_run(t
 
     text = _report(_study(tmp_path, values, _planner))
     assert _line(text, "| `base` | 1 |", "| not met (fragile) |")
-    assert _line(text, "| `base` | 11 of 12 | 6 of 6 | 1 |")  # one cell, fragile
-    assert _line(text, "| `long` | not run | not run | 0 |")
+    assert _line(text, "| `base` | 11 of 12 | 6 of 6 | not run | 1 |")  # one cell, fragile
+    assert _line(text, "| `long` | not run | not run | not run | 0 |")
     assert _line(text, "| `long` | 2 |", "| not run |")
     assert "| `long` | 2 | 0.999 " in text  # the results: two of its three seeds
     # The base's seed 2 lowers its score: every option with all its seeds scores above it.
@@ -538,8 +538,8 @@ def test_an_empty_study_reports_every_cell_not_run(tmp_path: Path):
     plan = load_plan(PLAN)
     assert f"Runs finished: 0 of {len(plan.runs)}" in text
     assert f"tests: 0 of {len(plan.tests)}" in text
-    assert _line(text, "| `base` |", "not run | not run | 0 |")
-    assert "`decision_time`'s one cell, for the network every built arm flies: **not run**" in text
+    assert _line(text, "| `base` |", "not run | not run | not run | 0 |")
+    assert "_Not run: no run has finished and the stage `decision_time` has not run._" in text
     assert "_Not run: `cdr ceiling failures` has not run._" in text
 
 
@@ -613,6 +613,21 @@ def _decision_record(policy_1: float, policy_8: float, planner_8: float) -> dict
             "observation": "ssd", "episodes": 100, "results": results}  # fmt: skip
 
 
+def _flew(study: Path, arm: str, observation: str) -> None:
+    """Write the run.json of every run of ``arm``, as a run that flew ``observation`` does."""
+    for run in load_plan(PLAN).runs.values():
+        if run.option == arm:
+            path = ceiling.run_dir(study / "runs", run) / "run.json"
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(json.dumps({"observation": observation, "seed": run.seed}))
+
+
+def _timed(study: Path, observation: str, record: dict) -> None:
+    folder = study.parents[1] / "reports" / "ceiling" / "decision_time"
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / f"{observation}.json").write_text(json.dumps({**record, "observation": observation}))
+
+
 @pytest.mark.parametrize(
     ("medians", "cell"),
     [
@@ -625,24 +640,63 @@ def _decision_record(policy_1: float, policy_8: float, planner_8: float) -> dict
 )
 def test_the_decision_time_cell_follows_its_rule(tmp_path: Path, medians, cell):
     study = _study(tmp_path, lambda test: None)
-    path = tmp_path / "reports" / "ceiling" / "decision_time.json"
-    path.write_text(json.dumps(_decision_record(*medians)))
+    _flew(study, "base", "ssd")
+    _timed(study, "ssd", _decision_record(*medians))
     text = _report(study)
-    assert f"for the network every built arm flies: **{cell}**" in text
+    assert _line(text, "| `base` |", f"| {cell} (`ssd`) |")
     assert f"Cell: **{cell}**. Measured on Test CPU (2 cores" in text
     assert _line(text, "| `planner` | 8 | 10 | 100 |")
 
 
+def test_each_arm_gets_the_decision_time_cell_of_the_network_it_flies(tmp_path: Path):
+    study = _study(tmp_path, lambda test: None)
+    _flew(study, "base", "ssd")
+    _flew(study, "long", "ssd")
+    _flew(study, "attention", "ssd_set")
+    _timed(study, "ssd", _decision_record(1.0, 1.2, 1.5))  # met
+    text = _report(study)
+    assert _line(text, "| `base` |", "| met (`ssd`) |")
+    assert _line(text, "| `long` |", "| met (`ssd`) |")
+    # The attention network is not timed yet: its arm's cell is not run, not the SSD CNN's.
+    assert _line(text, "| `attention` |", "| not run (`ssd_set`) |")
+    assert _line(text, "| `dense` | not run | not run | not run | 0 |")  # no run has finished
+    section = text.split("## Decision time")[1].split("\n## ")[0]
+    assert "### `ssd`\n\nArms that fly it: `base`, `long`." in section
+    assert "_Not run: the stage `decision_time@ssd_set` has not run._" in section
+    _timed(study, "ssd_set", _decision_record(1.0, 1.6, 2.0))  # grows too much: not met
+    text = _report(study)
+    assert _line(text, "| `attention` |", "| not met (`ssd_set`) |")
+    assert _line(text, "| `base` |", "| met (`ssd`) |")
+
+
 def test_a_decision_time_record_that_is_not_one_is_refused_by_name(tmp_path: Path):
     study = _study(tmp_path, lambda test: None)
-    path = tmp_path / "reports" / "ceiling" / "decision_time.json"
     record = _decision_record(1.0, 1.2, 1.5)
     del record["results"][0]["median_ms"]
-    path.write_text(json.dumps(record))
-    with pytest.raises(ValueError, match=r"decision_time\.json: a decision-time record without"):
+    _timed(study, "ssd", record)
+    path = tmp_path / "reports" / "ceiling" / "decision_time" / "ssd.json"
+    with pytest.raises(ValueError, match=r"ssd\.json: a decision-time record without"):
         _report(study)
     path.write_text("{not json")
-    with pytest.raises(ValueError, match=r"decision_time\.json: not a record"):
+    with pytest.raises(ValueError, match=r"ssd\.json: not a record"):
+        _report(study)
+    # A record filed under another network's name.
+    path.write_text(json.dumps(_decision_record(1.0, 1.2, 1.5)))
+    path.rename(path.with_name("ssd_set.json"))
+    with pytest.raises(ValueError, match=r"ssd_set\.json: the record of a network on 'ssd'"):
+        _report(study)
+
+
+def test_an_arm_whose_runs_flew_two_observations_is_refused_by_name(tmp_path: Path):
+    study = _study(tmp_path, lambda test: None)
+    _flew(study, "long", "ssd")
+    path = ceiling.run_dir(study / "runs", next(
+        r for r in load_plan(PLAN).runs.values() if r.option == "long")) / "run.json"  # fmt: skip
+    path.write_text(json.dumps({"observation": "image"}))
+    with pytest.raises(ValueError, match=r"runs/long: the arm's runs flew \['image', 'ssd'\]"):
+        _report(study)
+    path.write_text("{not json")
+    with pytest.raises(ValueError, match=r"run\.json: not a run's record of its observation"):
         _report(study)
 
 

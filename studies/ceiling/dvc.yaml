@@ -479,56 +479,60 @@ stages:
       - ../../reports/ceiling/failures.json:
           cache: false
 
-  # The decision time (the plan's decision_time rule): the `long` arm's 4-intruder seed-0
-  # network (every built arm flies the same SSD CNN, so one network's timing stands for all)
-  # against the planner and the strongest MVP, on the same 100 test scenarios per count, one
-  # torch thread. A measurement of the machine that runs it (its CPU is written beside it); the
-  # rule compares within this one run. Until session 28 it timed the base's network, whose
-  # model is only in the DVC cache of the machine that trained it, so that the stage could not
-  # be rerun on this one; `long`'s was trained here.
+  # The decision time (the plan's decision_time rule), one item per network, named by the
+  # observation that feeds it: a 4-intruder seed-0 run of an arm that flies it, against the
+  # planner and the strongest MVP, on the same 100 test scenarios per count, one torch thread.
+  # `ssd` is the SSD CNN of every built arm but `attention`, timed on `long`'s run (the base's
+  # model is only in the DVC cache of the machine that trained it; `long`'s was trained here);
+  # `ssd_set` is `attention`'s network (added with that option). A measurement of the machine
+  # that runs it (its CPU is written beside it); the rule compares within one item's run.
   decision_time:
-    cmd: >-
-      cd ../.. && cdr bench decision
-      --model studies/ceiling/models/long/cnn_4_s0/model_best.zip
-      --params studies/ceiling/params.yaml --intruders 1 --intruders 4 --intruders 8
-      --baseline planner --baseline mvp_turn_erratum --episodes 100 --torch-threads 1
-      --out reports/ceiling/decision_time.json
-    deps:
-      - models/long/cnn_4_s0/model_best.zip
-      - models/long/cnn_4_s0/run.json
-      - params.yaml
-      - ../../data/scenarios
-      - ../../src/cdr/__init__.py
-      - ../../src/cdr/agents
-      - ../../src/cdr/bench.py
-      - ../../src/cdr/cli/__init__.py
-      - ../../src/cdr/cli/app.py
-      - ../../src/cdr/cli/commands/__init__.py
-      - ../../src/cdr/cli/commands/bench/__init__.py
-      - ../../src/cdr/cli/commands/bench/decision.py
-      - ../../src/cdr/cli/common.py
-      - ../../src/cdr/common
-      - ../../src/cdr/learn/__init__.py
-      - ../../src/cdr/learn/curriculum.py
-      - ../../src/cdr/learn/demonstrations.py
-      - ../../src/cdr/learn/evaluation.py
-      - ../../src/cdr/learn/pretrain.py
-      - ../../src/cdr/learn/tracking.py
-      - ../../src/cdr/learn/training.py
-      - ../../src/cdr/outputs/__init__.py
-      - ../../src/cdr/outputs/records.py
-      - ../../src/cdr/sim/__init__.py
-      - ../../src/cdr/sim/baselines.py
-      - ../../src/cdr/sim/env
-      - ../../src/cdr/sim/geometry.py
-      - ../../src/cdr/sim/mvp.py
-      - ../../src/cdr/sim/scenarios.py
-      - ../../src/cdr/sim/scenarios_3d.py
-      - ../../src/cdr/sim/traffic.py
-      - ../../src/cdr/sim/vertical.py
-    outs:
-      - ../../reports/ceiling/decision_time.json:
-          cache: false
+    foreach:
+      ssd: long/cnn_4_s0
+      ssd_set: attention/cnn_4_s0
+    do:
+      cmd: >-
+        cd ../.. && cdr bench decision
+        --model studies/ceiling/models/${item}/model_best.zip
+        --params studies/ceiling/params.yaml --intruders 1 --intruders 4 --intruders 8
+        --baseline planner --baseline mvp_turn_erratum --episodes 100 --torch-threads 1
+        --out reports/ceiling/decision_time/${key}.json
+      deps:
+        - models/${item}/model_best.zip
+        - models/${item}/run.json
+        - params.yaml
+        - ../../data/scenarios
+        - ../../src/cdr/__init__.py
+        - ../../src/cdr/agents
+        - ../../src/cdr/bench.py
+        - ../../src/cdr/cli/__init__.py
+        - ../../src/cdr/cli/app.py
+        - ../../src/cdr/cli/commands/__init__.py
+        - ../../src/cdr/cli/commands/bench/__init__.py
+        - ../../src/cdr/cli/commands/bench/decision.py
+        - ../../src/cdr/cli/common.py
+        - ../../src/cdr/common
+        - ../../src/cdr/learn/__init__.py
+        - ../../src/cdr/learn/curriculum.py
+        - ../../src/cdr/learn/demonstrations.py
+        - ../../src/cdr/learn/evaluation.py
+        - ../../src/cdr/learn/pretrain.py
+        - ../../src/cdr/learn/tracking.py
+        - ../../src/cdr/learn/training.py
+        - ../../src/cdr/outputs/__init__.py
+        - ../../src/cdr/outputs/records.py
+        - ../../src/cdr/sim/__init__.py
+        - ../../src/cdr/sim/baselines.py
+        - ../../src/cdr/sim/env
+        - ../../src/cdr/sim/geometry.py
+        - ../../src/cdr/sim/mvp.py
+        - ../../src/cdr/sim/scenarios.py
+        - ../../src/cdr/sim/scenarios_3d.py
+        - ../../src/cdr/sim/traffic.py
+        - ../../src/cdr/sim/vertical.py
+      outs:
+        - ../../reports/ceiling/decision_time/${key}.json:
+            cache: false
 
   # The rule next_best's combination (added after data, with the option `combined`): the
   # options that improve on the base (rule improves, from the base's and the options' straight
@@ -546,6 +550,7 @@ stages:
       - params/long.yaml
       - params/dense.yaml
       - params/curriculum.yaml
+      - params/attention.yaml
       - params/demonstrations.yaml
       - params/pretrain.yaml
       - params/manoeuvring.yaml
@@ -554,6 +559,7 @@ stages:
       - ../../reports/ceiling/metrics/straight/long
       - ../../reports/ceiling/metrics/straight/dense
       - ../../reports/ceiling/metrics/straight/curriculum
+      - ../../reports/ceiling/metrics/straight/attention
       - ../../reports/ceiling/metrics/straight/demonstrations
       - ../../reports/ceiling/metrics/straight/pretrain
       - ../../reports/ceiling/metrics/straight/manoeuvring
@@ -608,7 +614,7 @@ stages:
       - runs
       - ../../reports/ceiling/metrics
       - ../../reports/ceiling/failures.json
-      - ../../reports/ceiling/decision_time.json
+      - ../../reports/ceiling/decision_time
       - ../../src/cdr/__init__.py
       - ../../src/cdr/cli/__init__.py
       - ../../src/cdr/cli/app.py

@@ -79,6 +79,7 @@ options:
       heads, masked) over ego-centric intruder features beside the SSD image's CNN, one flat
       Box observation so that n-step returns stay
     trains_on: each count in 1-4, as the base
+    built: true
   demonstrations:
     about: >-
       learning from the planner: its episodes on the training split in the replay buffer with
@@ -151,7 +152,11 @@ rules:
       Measured in one run on one machine (`cdr bench`, the CPU model beside it): the median
       wall time of one greedy decision (batch 1, one torch thread) of the policy and of the
       planner, on the same episodes at 1, 4 and 8 intruders. Met when the policy's median at
-      8 intruders is at most 1.5 times its median at 1 and below the planner's at 8. One cell.
+      8 intruders is at most 1.5 times its median at 1 and below the planner's at 8. One cell
+      per network, an arm's cell being that of the network its observation feeds, timed on
+      one run of an arm that flies it (the stage decision_time names the runs; one cell per
+      network added with the option `attention`, the first arm on another network than the
+      SSD CNN, before any of its timings; until then one cell stood for every arm).
     counts: [1, 4, 8]               # the counts measured (added with the report's cell)
     growth: 1.5                     # x its median at 1, at most, at 8 (added with the cell)
   failures:
@@ -206,6 +211,18 @@ runs:
   curriculum-8-s0: {option: curriculum, intruders: 8, seed: 0, data: data/scenarios_curriculum, train_data: data/scenarios_curriculum}
   curriculum-8-s1: {option: curriculum, intruders: 8, seed: 1, data: data/scenarios_curriculum, train_data: data/scenarios_curriculum}
   curriculum-8-s2: {option: curriculum, intruders: 8, seed: 2, data: data/scenarios_curriculum, train_data: data/scenarios_curriculum}
+  attention-1-s0: {option: attention, intruders: 1, seed: 0, data: data/scenarios, train_data: data/scenarios/train_1.parquet}
+  attention-1-s1: {option: attention, intruders: 1, seed: 1, data: data/scenarios, train_data: data/scenarios/train_1.parquet}
+  attention-1-s2: {option: attention, intruders: 1, seed: 2, data: data/scenarios, train_data: data/scenarios/train_1.parquet}
+  attention-2-s0: {option: attention, intruders: 2, seed: 0, data: data/scenarios, train_data: data/scenarios/train_2.parquet}
+  attention-2-s1: {option: attention, intruders: 2, seed: 1, data: data/scenarios, train_data: data/scenarios/train_2.parquet}
+  attention-2-s2: {option: attention, intruders: 2, seed: 2, data: data/scenarios, train_data: data/scenarios/train_2.parquet}
+  attention-3-s0: {option: attention, intruders: 3, seed: 0, data: data/scenarios, train_data: data/scenarios/train_3.parquet}
+  attention-3-s1: {option: attention, intruders: 3, seed: 1, data: data/scenarios, train_data: data/scenarios/train_3.parquet}
+  attention-3-s2: {option: attention, intruders: 3, seed: 2, data: data/scenarios, train_data: data/scenarios/train_3.parquet}
+  attention-4-s0: {option: attention, intruders: 4, seed: 0, data: data/scenarios, train_data: data/scenarios/train_4.parquet}
+  attention-4-s1: {option: attention, intruders: 4, seed: 1, data: data/scenarios, train_data: data/scenarios/train_4.parquet}
+  attention-4-s2: {option: attention, intruders: 4, seed: 2, data: data/scenarios, train_data: data/scenarios/train_4.parquet}
   demonstrations-1-s0: {option: demonstrations, intruders: 1, seed: 0, data: data/scenarios, train_data: data/scenarios/train_1.parquet}
   demonstrations-1-s1: {option: demonstrations, intruders: 1, seed: 1, data: data/scenarios, train_data: data/scenarios/train_1.parquet}
   demonstrations-1-s2: {option: demonstrations, intruders: 1, seed: 2, data: data/scenarios, train_data: data/scenarios/train_1.parquet}
@@ -438,6 +455,51 @@ tests:
   curriculum-8-s2-radar-1: {option: curriculum, intruders: 8, seed: 2, set: radar, n: 1, scenarios: data/scenarios_traffic/radar/test_1.parquet}
   curriculum-8-s2-radar-4: {option: curriculum, intruders: 8, seed: 2, set: radar, n: 4, scenarios: data/scenarios_traffic/radar/test_4.parquet}
   curriculum-8-s2-radar-8: {option: curriculum, intruders: 8, seed: 2, set: radar, n: 8, scenarios: data/scenarios_traffic/radar/test_8.parquet}
+  attention-1-s0-straight-1: {option: attention, intruders: 1, seed: 0, set: straight, n: 1, scenarios: data/scenarios/test_1.parquet}
+  attention-1-s0-manoeuvring-1: {option: attention, intruders: 1, seed: 0, set: manoeuvring, n: 1, scenarios: data/scenarios_traffic/manoeuvring/test_1.parquet}
+  attention-1-s0-adsb-1: {option: attention, intruders: 1, seed: 0, set: adsb, n: 1, scenarios: data/scenarios_traffic/adsb/test_1.parquet}
+  attention-1-s0-radar-1: {option: attention, intruders: 1, seed: 0, set: radar, n: 1, scenarios: data/scenarios_traffic/radar/test_1.parquet}
+  attention-1-s1-straight-1: {option: attention, intruders: 1, seed: 1, set: straight, n: 1, scenarios: data/scenarios/test_1.parquet}
+  attention-1-s1-manoeuvring-1: {option: attention, intruders: 1, seed: 1, set: manoeuvring, n: 1, scenarios: data/scenarios_traffic/manoeuvring/test_1.parquet}
+  attention-1-s1-adsb-1: {option: attention, intruders: 1, seed: 1, set: adsb, n: 1, scenarios: data/scenarios_traffic/adsb/test_1.parquet}
+  attention-1-s1-radar-1: {option: attention, intruders: 1, seed: 1, set: radar, n: 1, scenarios: data/scenarios_traffic/radar/test_1.parquet}
+  attention-1-s2-straight-1: {option: attention, intruders: 1, seed: 2, set: straight, n: 1, scenarios: data/scenarios/test_1.parquet}
+  attention-1-s2-manoeuvring-1: {option: attention, intruders: 1, seed: 2, set: manoeuvring, n: 1, scenarios: data/scenarios_traffic/manoeuvring/test_1.parquet}
+  attention-1-s2-adsb-1: {option: attention, intruders: 1, seed: 2, set: adsb, n: 1, scenarios: data/scenarios_traffic/adsb/test_1.parquet}
+  attention-1-s2-radar-1: {option: attention, intruders: 1, seed: 2, set: radar, n: 1, scenarios: data/scenarios_traffic/radar/test_1.parquet}
+  attention-2-s0-straight-2: {option: attention, intruders: 2, seed: 0, set: straight, n: 2, scenarios: data/scenarios/test_2.parquet}
+  attention-2-s1-straight-2: {option: attention, intruders: 2, seed: 1, set: straight, n: 2, scenarios: data/scenarios/test_2.parquet}
+  attention-2-s2-straight-2: {option: attention, intruders: 2, seed: 2, set: straight, n: 2, scenarios: data/scenarios/test_2.parquet}
+  attention-3-s0-straight-3: {option: attention, intruders: 3, seed: 0, set: straight, n: 3, scenarios: data/scenarios/test_3.parquet}
+  attention-3-s1-straight-3: {option: attention, intruders: 3, seed: 1, set: straight, n: 3, scenarios: data/scenarios/test_3.parquet}
+  attention-3-s2-straight-3: {option: attention, intruders: 3, seed: 2, set: straight, n: 3, scenarios: data/scenarios/test_3.parquet}
+  attention-4-s0-straight-4: {option: attention, intruders: 4, seed: 0, set: straight, n: 4, scenarios: data/scenarios/test_4.parquet}
+  attention-4-s0-straight-6: {option: attention, intruders: 4, seed: 0, set: straight, n: 6, scenarios: data/scenarios/test_6.parquet}
+  attention-4-s0-straight-8: {option: attention, intruders: 4, seed: 0, set: straight, n: 8, scenarios: data/scenarios/test_8.parquet}
+  attention-4-s0-manoeuvring-4: {option: attention, intruders: 4, seed: 0, set: manoeuvring, n: 4, scenarios: data/scenarios_traffic/manoeuvring/test_4.parquet}
+  attention-4-s0-manoeuvring-8: {option: attention, intruders: 4, seed: 0, set: manoeuvring, n: 8, scenarios: data/scenarios_traffic/manoeuvring/test_8.parquet}
+  attention-4-s0-adsb-4: {option: attention, intruders: 4, seed: 0, set: adsb, n: 4, scenarios: data/scenarios_traffic/adsb/test_4.parquet}
+  attention-4-s0-adsb-8: {option: attention, intruders: 4, seed: 0, set: adsb, n: 8, scenarios: data/scenarios_traffic/adsb/test_8.parquet}
+  attention-4-s0-radar-4: {option: attention, intruders: 4, seed: 0, set: radar, n: 4, scenarios: data/scenarios_traffic/radar/test_4.parquet}
+  attention-4-s0-radar-8: {option: attention, intruders: 4, seed: 0, set: radar, n: 8, scenarios: data/scenarios_traffic/radar/test_8.parquet}
+  attention-4-s1-straight-4: {option: attention, intruders: 4, seed: 1, set: straight, n: 4, scenarios: data/scenarios/test_4.parquet}
+  attention-4-s1-straight-6: {option: attention, intruders: 4, seed: 1, set: straight, n: 6, scenarios: data/scenarios/test_6.parquet}
+  attention-4-s1-straight-8: {option: attention, intruders: 4, seed: 1, set: straight, n: 8, scenarios: data/scenarios/test_8.parquet}
+  attention-4-s1-manoeuvring-4: {option: attention, intruders: 4, seed: 1, set: manoeuvring, n: 4, scenarios: data/scenarios_traffic/manoeuvring/test_4.parquet}
+  attention-4-s1-manoeuvring-8: {option: attention, intruders: 4, seed: 1, set: manoeuvring, n: 8, scenarios: data/scenarios_traffic/manoeuvring/test_8.parquet}
+  attention-4-s1-adsb-4: {option: attention, intruders: 4, seed: 1, set: adsb, n: 4, scenarios: data/scenarios_traffic/adsb/test_4.parquet}
+  attention-4-s1-adsb-8: {option: attention, intruders: 4, seed: 1, set: adsb, n: 8, scenarios: data/scenarios_traffic/adsb/test_8.parquet}
+  attention-4-s1-radar-4: {option: attention, intruders: 4, seed: 1, set: radar, n: 4, scenarios: data/scenarios_traffic/radar/test_4.parquet}
+  attention-4-s1-radar-8: {option: attention, intruders: 4, seed: 1, set: radar, n: 8, scenarios: data/scenarios_traffic/radar/test_8.parquet}
+  attention-4-s2-straight-4: {option: attention, intruders: 4, seed: 2, set: straight, n: 4, scenarios: data/scenarios/test_4.parquet}
+  attention-4-s2-straight-6: {option: attention, intruders: 4, seed: 2, set: straight, n: 6, scenarios: data/scenarios/test_6.parquet}
+  attention-4-s2-straight-8: {option: attention, intruders: 4, seed: 2, set: straight, n: 8, scenarios: data/scenarios/test_8.parquet}
+  attention-4-s2-manoeuvring-4: {option: attention, intruders: 4, seed: 2, set: manoeuvring, n: 4, scenarios: data/scenarios_traffic/manoeuvring/test_4.parquet}
+  attention-4-s2-manoeuvring-8: {option: attention, intruders: 4, seed: 2, set: manoeuvring, n: 8, scenarios: data/scenarios_traffic/manoeuvring/test_8.parquet}
+  attention-4-s2-adsb-4: {option: attention, intruders: 4, seed: 2, set: adsb, n: 4, scenarios: data/scenarios_traffic/adsb/test_4.parquet}
+  attention-4-s2-adsb-8: {option: attention, intruders: 4, seed: 2, set: adsb, n: 8, scenarios: data/scenarios_traffic/adsb/test_8.parquet}
+  attention-4-s2-radar-4: {option: attention, intruders: 4, seed: 2, set: radar, n: 4, scenarios: data/scenarios_traffic/radar/test_4.parquet}
+  attention-4-s2-radar-8: {option: attention, intruders: 4, seed: 2, set: radar, n: 8, scenarios: data/scenarios_traffic/radar/test_8.parquet}
   demonstrations-1-s0-straight-1: {option: demonstrations, intruders: 1, seed: 0, set: straight, n: 1, scenarios: data/scenarios/test_1.parquet}
   demonstrations-1-s0-manoeuvring-1: {option: demonstrations, intruders: 1, seed: 0, set: manoeuvring, n: 1, scenarios: data/scenarios_traffic/manoeuvring/test_1.parquet}
   demonstrations-1-s0-adsb-1: {option: demonstrations, intruders: 1, seed: 0, set: adsb, n: 1, scenarios: data/scenarios_traffic/adsb/test_1.parquet}

@@ -17,10 +17,11 @@ interval. The rules are the plan's, applied as written there:
 * ``improves``: an option's seed-mean score (success + ``tune.tie_break_weight`` x CRR) on the
   straight sets, averaged over the rule's ``counts``, above the base's;
 * ``stability``: every cell recomputed with each seed left out; one that changes is fragile;
-* ``decision_time``: one cell from ``cdr bench decision``'s record (``<report
-  folder>/decision_time.json``, the stage ``decision_time``): the policy's median decision
-  time at the rule's last count at most ``growth`` times its median at the first, and below
-  the planner's at the last;
+* ``decision_time``: one cell per network from ``cdr bench decision``'s records (``<report
+  folder>/decision_time/<observation>.json``, the stage ``decision_time``'s items, each named
+  by the observation that feeds its network): the policy's median decision time at the rule's
+  last count at most ``growth`` times its median at the first, and below the planner's at the
+  last; an arm's cell is that of the observation its runs flew (their ``run.json``);
 * ``failures``: the failure rate by encounter class of every policy on every set, from ``cdr
   ceiling failures``' counts (``<report folder>/failures.json``; :mod:`cdr.study.failures`),
   each with its 95% Wilson interval (scipy's ``binomtest``), and the side a policy is
@@ -54,7 +55,7 @@ from cdr.common.config import (
     read_params_data,
     read_yaml,
 )
-from cdr.common.names import SUMMARY
+from cdr.common.names import RUN_INFO, SUMMARY
 from cdr.outputs.aggregates import CONFIDENCE, seed_aggregate
 from cdr.outputs.results import load_test_metrics
 from cdr.sim.encounters import ENCOUNTER_CLASSES
@@ -448,10 +449,13 @@ def targets_section(
     tests: pd.DataFrame,
     arms: pd.DataFrame,
     baselines: pd.DataFrame,
-    decision: bool | None = None,
+    decisions: Mapping[str, bool | None] | None = None,
+    observations: Mapping[str, str | None] | None = None,
 ) -> str:
-    """Return the summary of the targets per arm, then each target's cells; ``decision`` is
-    the decision-time cell (:func:`decision_cell`)."""
+    """Return the summary of the targets per arm, then each target's cells; ``decisions`` are
+    the decision-time cells by observation (:func:`decision_cell`), ``observations`` each
+    arm's (:func:`arm_observations`; an arm absent or None has no decision-time cell yet)."""
+    decisions, observations = decisions or {}, observations or {}
     summary, straight, traffic = [], [], []
     rule = plan.rules.straight_target
     header = ["Arm", "Intruders", "Success", "CRR", "At least", "Safety", "Extra path %",
@@ -461,7 +465,12 @@ def targets_section(
         t_cells = traffic_cells(plan, arms, baselines, arm)
         fragile = fragile_cells(plan, tests, baselines, arm, {**s_cells, **t_cells})
         n_fragile = len(fragile)
-        summary.append([f"`{arm}`", _count(s_cells), _count(t_cells), str(n_fragile)])
+        observation = observations.get(arm)
+        decision = _cell(decisions.get(observation) if observation else None, False)
+        network = f" (`{observation}`)" if observation else ""
+        summary.append(
+            [f"`{arm}`", _count(s_cells), _count(t_cells), decision + network, str(n_fragile)]
+        )
         for n in plan.test.straight:
             row = _arm(arms, arm, STRAIGHT, n)
             planner = _row(baselines, "policy", PLANNER, STRAIGHT, n)
@@ -492,16 +501,18 @@ def targets_section(
     parts = [
         "## The targets",
         "",
-        "Cells met per arm (the plan's `straight_target` and `traffic_target`). A cell is "
-        "fragile when leaving any one seed out changes it (`stability`). `decision_time`'s one "
-        f"cell, for the network every built arm flies: **{_cell(decision, False)}** "
-        "([Decision time](#decision-time)).",
+        "Cells met per arm (the plan's `straight_target` and `traffic_target`), and the "
+        "`decision_time` cell of the network the arm flies, named by the observation that "
+        "feeds it ([Decision time](#decision-time)). A cell is fragile when leaving any one "
+        "seed out changes it (`stability`; it does not apply to the decision time, one run's "
+        "timing).",
         "",
         markdown_table(
             [
                 "Arm",
                 f"Straight ({2 * len(rule.least)})",
                 f"Traffic ({len(plan.test.kinds) * len(plan.rules.traffic_target.counts)})",
+                "Decision time",
                 "Fragile cells",
             ],
             summary,
@@ -563,8 +574,8 @@ def next_best_text(
     plan: Plan, arms: pd.DataFrame, baselines: pd.DataFrame, improving_names: list[str]
 ) -> str:
     """Return the rule ``next_best``'s state in words: the options that improve, the combined
-    run's cells against the base's (every cell but the decision time, which every arm shares),
-    and the verdict."""
+    run's cells against the base's (every cell but the decision time, which the combined run
+    shares with the base while it flies the base's network), and the verdict."""
     listed = ", ".join(f"`{a}`" for a in improving_names) or "none"
     unbuilt = [f"`{n}`" for n, a in plan.options.items() if not a.built]
     waiting = (
@@ -610,6 +621,40 @@ def load_decision_time(path: Path) -> dict | None:
     return record
 
 
+def load_decision_times(folder: Path) -> dict[str, dict]:
+    """Return the stage ``decision_time``'s records in ``folder`` (:func:`load_decision_time`),
+    by the observation that feeds each timed network, which names its file
+    (``<observation>.json``); ValueError naming a file whose record is of another observation.
+    None are there before the stage has run."""
+    records = {}
+    for path in sorted(folder.glob("*.json")) if folder.is_dir() else []:
+        record = load_decision_time(path)
+        if record["observation"] != path.stem:
+            raise ValueError(
+                f"{path}: the record of a network on {record['observation']!r}, not on "
+                f"{path.stem!r} as its name says"
+            )
+        records[path.stem] = record
+    return records
+
+
+def arm_observations(plan: Plan, runs: Path) -> dict[str, str | None]:
+    """Return the observation each built arm's runs flew, from their ``run.json`` (None: none
+    of its runs has finished); ValueError naming an arm whose runs flew two."""
+    seen: dict[str, set[str]] = {arm: set() for arm in _built(plan)}
+    for run in plan.runs.values():
+        path = run_dir(runs, run) / RUN_INFO
+        if path.is_file():
+            try:
+                seen[run.option].add(json.loads(path.read_text(encoding="utf-8"))["observation"])
+            except (json.JSONDecodeError, KeyError, TypeError) as err:
+                raise ValueError(f"{path}: not a run's record of its observation ({err})") from err
+    for arm, modes in seen.items():
+        if len(modes) > 1:
+            raise ValueError(f"{runs / arm}: the arm's runs flew {sorted(modes)}, not one")
+    return {arm: next(iter(modes), None) for arm, modes in seen.items()}
+
+
 def decision_cell(plan: Plan, record: Mapping | None) -> bool | None:
     """Return the decision-time cell: the policy's median at the rule's last count at most
     ``growth`` times its median at the first, and below the planner's at the last; None when
@@ -631,24 +676,43 @@ def decision_cell(plan: Plan, record: Mapping | None) -> bool | None:
     return at_last <= rule.growth * at_first and at_last < planner
 
 
-def decision_section(plan: Plan, record: Mapping | None) -> str:
-    """Return the decision-time rule, its cell and the measurements."""
-    parts = ["## Decision time", "", _rule(plan, "decision_time"), ""]
-    if record is None:
-        return "\n".join([*parts, not_run("the stage `decision_time` has not run")])
-    met = decision_cell(plan, record)
-    parts += [
-        f"Cell: **{_cell(met, False)}**. Measured on {record['cpu']} ({record['cores']} cores, "
-        f"{record['torch_threads']} torch thread(s)), up to {record['episodes']} test scenarios "
-        "per count, each policy flying the same ones to the end; the learned policy is "
-        f"`{record['model']}` on its `{record['observation']}` observation (every built arm "
-        "flies the same network, so one run's timing stands for all, and `stability`'s "
-        "leave-one-seed-out does not apply to this cell). Its decision is the network's "
-        "forward pass plus the environment step that builds its next observation (the step's "
-        "kinematics count against it); a geometric policy's is its `act` on the traffic "
-        "picture. Absolute times are this machine's.",
-        "",
-    ]
+def decision_section(
+    plan: Plan, records: Mapping[str, Mapping], observations: Mapping[str, str | None]
+) -> str:
+    """Return the decision-time rule, then per network (by observation: every one an arm flies
+    or a record holds) its cell and its measurements."""
+    parts = ["## Decision time", "", _rule(plan, "decision_time")]
+    flown = {o for o in observations.values() if o is not None}
+    for observation in sorted(flown | set(records)):
+        flyers = _listing(a for a, o in observations.items() if o == observation) or "none yet"
+        parts += ["", f"### `{observation}`", "", f"Arms that fly it: {flyers}.", ""]
+        record = records.get(observation)
+        if record is None:
+            parts.append(not_run(f"the stage `decision_time@{observation}` has not run"))
+            continue
+        parts += [decision_text(plan, record), "", decision_table(record)]
+    if not flown and not records:
+        parts += ["", not_run("no run has finished and the stage `decision_time` has not run")]
+    return "\n".join(parts)
+
+
+def decision_text(plan: Plan, record: Mapping) -> str:
+    """Return one network's decision-time cell and how it was measured."""
+    return (
+        f"Cell: **{_cell(decision_cell(plan, record), False)}**. Measured on {record['cpu']} "
+        f"({record['cores']} cores, {record['torch_threads']} torch thread(s)), up to "
+        f"{record['episodes']} test scenarios per count, each policy flying the same ones to the "
+        f"end; the learned policy is `{record['model']}` on its `{record['observation']}` "
+        "observation (every arm on this observation flies the same network, so one run's "
+        "timing stands for all). Its decision is the network's forward pass plus the "
+        "environment step that builds its next observation (the step's kinematics count "
+        "against it); a geometric policy's is its `act` on the traffic picture. Absolute times "
+        "are this machine's."
+    )
+
+
+def decision_table(record: Mapping) -> str:
+    """Return one decision-time record's measurements, the learned policy first."""
     rows = [
         [
             f"`{r['policy']}`",
@@ -666,7 +730,7 @@ def decision_section(plan: Plan, record: Mapping | None) -> str:
     ]
     header = ["Policy", "Intruders", "Scenarios", "Decisions", "Median ms", "p90 ms",
               "Network ms", "Observation + step ms"]  # fmt: skip
-    return "\n".join([*parts, markdown_table(header, rows)])
+    return markdown_table(header, rows)
 
 
 def wilson(failures: int, episodes: int) -> tuple[float, float, float]:
@@ -780,10 +844,13 @@ def _listing(items: Iterable[str]) -> str:
 
 def render(plan: Plan, tests: pd.DataFrame, baselines: pd.DataFrame, runs: Path,
            weight: float, failures: Mapping | None = None,
-           decision: Mapping | None = None) -> str:  # fmt: skip
+           decisions: Mapping[str, Mapping] | None = None) -> str:  # fmt: skip
     """Return the report's markdown; ``failures`` is :func:`cdr.study.failures.load_failures`'
-    and ``decision`` :func:`load_decision_time`'s (none: not run)."""
+    and ``decisions`` :func:`load_decision_times`' (none: not run)."""
     arms = aggregate(plan, tests)
+    decisions = decisions or {}
+    observations = arm_observations(plan, runs)
+    cells = {o: decision_cell(plan, r) for o, r in decisions.items()}
     done, seconds = training_seconds(run_dir(runs, r) / SUMMARY for r in plan.runs.values())
     n_baseline_tests = (len(plan.straight_baselines) * len(plan.test.straight)) + len(
         plan.traffic_baselines
@@ -814,9 +881,9 @@ def render(plan: Plan, tests: pd.DataFrame, baselines: pd.DataFrame, runs: Path,
     ]
     sections = [
         "\n".join(head),
-        targets_section(plan, tests, arms, baselines, decision_cell(plan, decision)),
+        targets_section(plan, tests, arms, baselines, cells, observations),
         improves_section(plan, arms, baselines, weight),
-        decision_section(plan, decision),
+        decision_section(plan, decisions, observations),
         results_section(plan, arms, baselines),
         failures_section(plan, failures or {}),
     ]
@@ -834,7 +901,7 @@ def write_report(plan_path: str | Path, out: str | Path) -> list[Path]:
     metrics = out.parent / "metrics"
     tests, baselines = arm_tests(plan, metrics), baseline_rows(plan, metrics)
     failures = load_failures(out.parent / "failures.json")
-    decision = load_decision_time(out.parent / "decision_time.json")
-    text = render(plan, tests, baselines, plan_path.parent / "runs", weight, failures, decision)
+    decisions = load_decision_times(out.parent / "decision_time")
+    text = render(plan, tests, baselines, plan_path.parent / "runs", weight, failures, decisions)
     write_text(out, text)
     return [out]
