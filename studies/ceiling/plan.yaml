@@ -106,11 +106,13 @@ options:
   # entry unless its fields are the selection's: the curriculum's counts, data and tests on
   # every set, since `curriculum` is among the chosen; `about` names the chosen options.
   # Built before `attention`: were that option to improve, the selection (and this entry)
-  # would change, and DVC would call the combined run stale.
+  # would change, and DVC would call the combined run stale. It did (session 30: `attention`
+  # gains 0.0032 over the base's 0.9603, the smallest of the four gains), so `about` names it
+  # last, as `cdr ceiling select` requires, and the combined run is rerun on its network.
   combined:
     about: >-
       the rule next_best's combination of the improving options, the larger gain first:
-      long + demonstrations + curriculum
+      long + demonstrations + curriculum + attention
     trains_on: one run per seed, through the curriculum's counts to 8, tested on every count
     train_intruders: [8]
     tests_on: every

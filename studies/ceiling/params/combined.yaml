@@ -1,7 +1,7 @@
 # The rule next_best's combined run (studies/ceiling/plan.yaml, option `combined`):
 # written by `cdr ceiling select` from the options' tests. Generated; do not edit.
-# Improving options, by gain in score over the base: long +0.0318, demonstrations +0.0107, curriculum +0.0037.
-# Combined, the larger gain first: long + demonstrations + curriculum. Left out: none.
+# Improving options, by gain in score over the base: long +0.0318, demonstrations +0.0107, curriculum +0.0037, attention +0.0032.
+# Combined, the larger gain first: long + demonstrations + curriculum + attention. Left out: none.
 extends: ../params.yaml
 train:
   timesteps:
@@ -21,6 +21,8 @@ train:
   - 4
   - 6
   - 8
+  observations:
+    cnn: ssd_set
 generate:
   intruders:
   - 1
