@@ -398,9 +398,12 @@ def test_the_cells_read_only_the_cell_statistics_and_each_aggregate_stands_alone
 
 # The rule next_best: the improving options combined, and its verdict ----------------------
 
-#: Seed-mean scores per option (success and CRR alike) that make long, demonstrations and
-#: curriculum improve on the base, in that order of gain, and the others not.
-NEXT_BEST_SCORES = {"base": 0.94, "long": 0.99, "demonstrations": 0.97, "curriculum": 0.96}
+#: Seed-mean scores per option (success and CRR alike) that make long, demonstrations,
+#: curriculum and attention improve on the base, in that order of gain, and the others not:
+#: the committed plan's `combined` entry, which `select` requires to match its selection.
+NEXT_BEST_SCORES = {
+    "base": 0.94, "long": 0.99, "demonstrations": 0.97, "curriculum": 0.96, "attention": 0.95,
+}  # fmt: skip
 
 
 def _scored(test) -> dict:
@@ -419,7 +422,7 @@ def test_the_improving_options_are_combined_the_larger_gain_first(tmp_path: Path
     study = _study(tmp_path, _scored, _planner)
     written = yaml.safe_load(_select(study).read_text())
     parts = {n: load_params(study / "params" / f"{n}.yaml") for n in ("long", "demonstrations",
-             "curriculum", "combined")}  # fmt: skip
+             "curriculum", "attention", "combined")}  # fmt: skip
     combined = parts["combined"]
     assert written["extends"] == "../params.yaml"
     # Each chosen option's departure, and nothing else changed from the study's params.
@@ -427,15 +430,22 @@ def test_the_improving_options_are_combined_the_larger_gain_first(tmp_path: Path
     assert combined.train.demonstrations == parts["demonstrations"].train.demonstrations
     assert combined.train.curriculum == parts["curriculum"].train.curriculum
     assert combined.generate == parts["curriculum"].generate
+    assert combined.train.observations == parts["attention"].train.observations
     assert set(written) == {"extends", "train", "generate"}
     header = (study / "params" / "combined.yaml").read_text().splitlines()[:4]
-    assert "long + demonstrations + curriculum" in header[3]
-    assert header[2].index("long") < header[2].index("demonstrations") < header[2].index("curr")
+    assert "long + demonstrations + curriculum + attention" in header[3]
+    gains = header[2]
+    assert (
+        gains.index("long")
+        < gains.index("demonstrations")
+        < gains.index("curr")
+        < gains.index("attention")
+    )
     # The selection is the plan's option, which trains as a curriculum run.
     plan = load_plan(study / "plan.yaml")
     plan_dir, metrics = study, tmp_path / "reports" / "ceiling" / "metrics"
     selection = report.select_next_best(plan, plan_dir, metrics, 0.5)
-    assert selection["chosen"] == ["long", "demonstrations", "curriculum"]
+    assert selection["chosen"] == ["long", "demonstrations", "curriculum", "attention"]
     assert selection["arm"]["curriculum"] == plan.options["curriculum"].curriculum
     assert selection["arm"]["train_intruders"] == plan.options["combined"].train_intruders
 
@@ -512,7 +522,7 @@ def test_the_combined_run_replaces_best_only_if_it_meets_more_cells(
 
     text = _report(_study(tmp_path, values, _planner))
     assert _line(text, "| `base` |", "0 of 12", "6 of 6")
-    assert "Improving: `long`, `curriculum`, `demonstrations`." in text
+    assert "Improving: `long`, `curriculum`, `attention`, `demonstrations`." in text
     assert f"Verdict: {verdict}" in text
     # The combined run is no option of the rule improves: it is not scored against the base.
     improves = text.split("## Which options improve")[1].split("## Decision time")[0]
