@@ -108,7 +108,9 @@ options:
   # Built before `attention`: were that option to improve, the selection (and this entry)
   # would change, and DVC would call the combined run stale. It did (session 30: `attention`
   # gains 0.0032 over the base's 0.9603, the smallest of the four gains), so `about` names it
-  # last, as `cdr ceiling select` requires, and the combined run is rerun on its network.
+  # last, as `cdr ceiling select` requires. But that gain is void: the `best` preset's merge
+  # overwrote the option's observation, so its runs flew `ssd` (docs/traffic.md, "What has
+  # run"). The arm is to be rerun on its network, and this entry follows whatever then improves.
   combined:
     about: >-
       the rule next_best's combination of the improving options, the larger gain first:
