@@ -249,6 +249,28 @@ def test_the_best_preset_before_the_ablation_is_refused_like_tuned(tmp_path):
         ab.best_params(Params(), tmp_path / "best.yaml", "mlp")
 
 
+def test_the_best_preset_sets_its_keys_but_a_params_departure_at_one_of_them_wins(tmp_path):
+    best = {
+        "model": "cnn",
+        "about": "x",
+        "params": {"train": {"observations": {"cnn": "ssd"}}, "agent": {"double_q": True}},
+    }
+    (tmp_path / "best.yaml").write_text(yaml.safe_dump(best))
+    # The project's params (Params() equals params.yaml): the preset's values are merged in.
+    plain = ab.best_params(Params(), tmp_path / "best.yaml", "cnn")
+    assert plain.train.observations["cnn"] == "ssd"
+    assert plain.agent.double_q is True
+    assert plain.train.observations["mlp"] == Params().train.observations["mlp"]
+    # Params that depart at one of the preset's keys keep their value there, and only there.
+    mine = Params.model_validate(
+        {"train": {"observations": {"cnn": "ssd_set", "mlp": "positions"}, "seeds": [7]}}
+    )
+    kept = ab.best_params(mine, tmp_path / "best.yaml", "cnn")
+    assert kept.train.observations["cnn"] == "ssd_set"
+    assert kept.agent.double_q is True
+    assert kept.train.seeds == [7]
+
+
 # --- a tiny ablation, end to end -------------------------------------------------------------
 
 

@@ -133,13 +133,6 @@ def test_a_dqn_on_the_set_observation_trains_saves_and_loads_as_a_cnn(tmp_path: 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known defect (session 30, docs/traffic.md): best_params merges the `best` preset's "
-    "overrides over the params file, so the ceiling's attention option (train.observations.cnn: "
-    "ssd_set) trains on the preset's ssd; its runs must be rerun once the merge lets the "
-    "departure win",
-)
 def test_the_attention_options_observation_survives_the_best_preset():
     from cdr.agents.presets import best_params
     from cdr.common.config import load_params

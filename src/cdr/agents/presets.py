@@ -10,6 +10,7 @@ behave is a finding, not a bug to fix here.
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 from typing import Any
 
@@ -36,12 +37,15 @@ from cdr.common.config import (
     DemonstrationsConfig,
     Params,
     StrictModel,
+    flatten,
     merge,
     read_yaml,
     validate,
 )
 from cdr.common.names import PRESETS, PresetName
 from cdr.sim.env.observations import SsdSetSpace
+
+_log = logging.getLogger(__name__)
 
 
 def _read_tuned(model: Model, tuned_path: Path) -> dict[str, Any]:
@@ -294,13 +298,39 @@ def read_best(path: str | Path) -> Departure:
 
 
 def best_params(params: Params, best_file: str | Path, model: str) -> Params:
-    """Return ``params`` with the ``best`` preset's overrides; refuse another model."""
+    """Return ``params`` with the ``best`` preset's overrides; refuse another model.
+
+    The preset's overrides are departures from the project's ``params.yaml`` (the ablation's
+    base, which ``Params()``'s defaults equal). Where ``params`` itself departs from that base at
+    a key the preset sets, the params' value is kept: a run of ``best`` plus one departure (an
+    option of the ceiling study, ``train.observations.cnn: ssd_set`` over the preset's ``ssd``)
+    flies its departure, not the preset's value. Elsewhere the preset's value is merged in. To
+    fly the preset without one of its values, use the ``tuned`` preset with the params wanted.
+    """
     best = read_best(best_file)
     if best.model != model:
         raise ConfigError(
             f"the 'best' preset in {best_file} is a {best.model} ({best.about}); "
             f"train it with --model {best.model}, not {model}"
         )
-    return validate(
-        Params, merge(params.model_dump(mode="json"), best.params), source=str(best_file)
-    )
+    data = params.model_dump(mode="json")
+    mine, base = flatten(data), flatten(Params().model_dump(mode="json"))
+    overrides: dict[str, Any] = {}
+    for key, value in flatten(best.params).items():
+        if key in mine and mine[key] != base.get(key):
+            _log.info(
+                "best preset: the params set %s to %r, the preset %r: the params' value is kept",
+                key,
+                mine[key],
+                value,
+            )
+            continue
+        overrides = merge(overrides, _nested(key, value))
+    return validate(Params, merge(data, overrides), source=str(best_file))
+
+
+def _nested(dotted: str, value: Any) -> dict[str, Any]:
+    """Return the nested mapping of one dotted key (``a.b``: ``{"a": {"b": value}}``)."""
+    for part in reversed(dotted.split(".")):
+        value = {part: value}
+    return value
