@@ -38,6 +38,26 @@ def test_a_stage_never_run_is_left_alone_whatever_its_status():
     assert golden.stale(status, {"train@done"}) == [f"{PIPELINE}:train@done"]
 
 
+def test_a_record_renews_only_what_the_change_made_stale():
+    # dvc status names deps from the repository's root; the change touched one code file.
+    ceiling = "studies/ceiling/dvc.yaml"
+    touched = {"src/cdr/agents/presets.py", "docs/agents.md"}
+    code = [{"changed deps": {str(golden.ROOT / "src/cdr/agents"): "modified"}}]
+    assert golden.explained(code, touched, ceiling)
+    assert golden.explained(code + ONLY_MISSING, touched, ceiling)
+    # A param edited before the change, its stage never rerun: the builds cannot prove it.
+    param = [{"changed deps": {"studies/ceiling/params/combined.yaml": "modified"}}]
+    assert not golden.explained(param, touched, ceiling)
+    study = {"studies/ceiling/params.yaml": {"train.seeds": "modified"}}
+    both = [{"changed deps": {"src/cdr/agents/presets.py": "modified", **study}}]
+    assert not golden.explained(both, touched, ceiling)
+    assert golden.explained(both, touched | {"studies/ceiling/params.yaml"}, ceiling)
+    # A changed command is the change's only when it touched the pipeline file.
+    assert not golden.explained(["changed command"], touched, ceiling)
+    assert golden.explained(["changed command"], touched | {ceiling}, ceiling)
+    assert not golden.explained(["always changed"], touched | {ceiling}, ceiling)
+
+
 def test_a_measurement_that_lacks_its_deps_is_seen_before_anything_is_recorded():
     lacking = [{"changed deps": {"models/m.zip": "deleted", "../../src/cdr/bench.py": "modified"}}]
     assert golden._lacks_deps(lacking)

@@ -618,6 +618,36 @@ def stale(status: dict[str, list[Any]], locked: set[str]) -> list[str]:
     ]
 
 
+def explained(changes: list[Any], touched: set[str], pipeline: str) -> bool:
+    """Return whether a stale stage's ``dvc status`` (``changes``) is all the change's doing.
+
+    ``touched``: the paths that differ between the two revisions (``git diff --name-only``,
+    from the repository's root). A record proves the change that the builds compare, and only
+    that: a stage that was already stale before it (a param or a plan edited and its stages not
+    rerun) must not be recorded on the change's proof, or its old outputs would be recorded as
+    the new params' results. So every dep that the status names (a file, a folder, a params
+    file) must be a touched path or hold one, and a changed command needs a touched pipeline
+    file; what this checkout merely lacks ("deleted", "not in cache") is no change.
+    """
+
+    def is_touched(path: str) -> bool:
+        rel = os.path.relpath(os.path.abspath(path), ROOT)
+        return rel in touched or any(t.startswith(rel.rstrip("/") + "/") for t in touched)
+
+    for change in changes:
+        if not isinstance(change, dict):  # "changed command", "always changed"
+            if change != "changed command" or pipeline not in touched:
+                return False
+            continue
+        for key, entries in change.items():
+            if key == "changed outs":
+                continue
+            for path, state in entries.items():
+                if state not in ("deleted", "not in cache") and not is_touched(path):
+                    return False
+    return True
+
+
 def _locked(pipeline: str) -> set[str]:
     """Return the names of the stages that ``pipeline``'s lock file records."""
     import yaml
@@ -672,9 +702,15 @@ def plan(
     }
 
 
-def record(diffs: list[tuple[str, str]]) -> tuple[list[str], list[str], list[str]]:
+def record(
+    diffs: list[tuple[str, str]], touched: set[str]
+) -> tuple[list[str], list[str], list[str]]:
     """Record the stale stages of the pipelines of :data:`REAL_STAGES`; return (committed,
     rerun, left stale).
+
+    Only the stages that the change made stale are renewed (:func:`explained`, ``touched``
+    being the paths the two revisions differ in); one stale for another reason is left stale
+    and named.
 
     A stale stage whose kind had no differing output is recorded with ``dvc commit``:
     ``allow_missing`` keeps the recorded hash of an output this checkout's cache lacks (a model
@@ -694,11 +730,20 @@ def record(diffs: list[tuple[str, str]]) -> tuple[list[str], list[str], list[str
         raise SystemExit(
             f"golden: outputs of {refused} stages differ: rerun them (dvc repro); nothing recorded"
         )
-    committed, measured, rerun, left, plans = [], [], [], [], []
+    committed, measured, rerun, left, plans, unproved = [], [], [], [], [], []
     with Repo(str(ROOT)) as repo:
         for pipeline in REAL_STAGES:
             status = repo.status(targets=[pipeline])
-            sorted_ = plan(stale(status, _locked(pipeline)), status, changed)
+            renewed = stale(status, _locked(pipeline))
+            other = [n for n in renewed if not explained(status[n], touched, pipeline)]
+            for name in other:
+                log(
+                    f"left stale: {name}, stale before this change (its status: "
+                    f"{status[name]}): rerun it (dvc repro), a record cannot prove it"
+                )
+            unproved += other
+            renewed = [n for n in renewed if n not in other]
+            sorted_ = plan(renewed, status, changed)
             measured += sorted_["measure"]
             rerun += sorted_["rerun"]
             left += sorted_["left"]
@@ -726,7 +771,7 @@ def record(diffs: list[tuple[str, str]]) -> tuple[list[str], list[str], list[str
                 for name in again:
                     _repro(name, "it reads a measurement rerun above")
                 rerun += again
-    return committed, measured + rerun, left
+    return committed, measured + rerun, left + unproved
 
 
 def main() -> None:
@@ -743,10 +788,11 @@ def main() -> None:
     diffs = check(args.base, args.head)
     if args.action == "check":
         raise SystemExit(1 if diffs else 0)
-    committed, rerun, left = record(diffs)
+    touched = set(git("diff", "--name-only", args.base, args.head).splitlines())
+    committed, rerun, left = record(diffs, touched)
     log(
         f"recorded {len(committed)} stages with dvc commit, reran {len(rerun)}: {rerun}"
-        + (f"; left stale (their deps are not here): {left}" if left else "")
+        + (f"; left stale (named above): {left}" if left else "")
     )
 
 
