@@ -51,7 +51,13 @@ def test_a_record_renews_only_what_the_change_made_stale():
     study = {"studies/ceiling/params.yaml": {"train.seeds": "modified"}}
     both = [{"changed deps": {"src/cdr/agents/presets.py": "modified", **study}}]
     assert not golden.explained(both, touched, ceiling)
-    assert golden.explained(both, touched | {"studies/ceiling/params.yaml"}, ceiling)
+    # No build runs the stages of every params file: a touched one proves nothing for them.
+    assert not golden.explained(both, touched | {"studies/ceiling/params.yaml"}, ceiling)
+    assert not golden.explained(param, touched | {"studies/ceiling/params/combined.yaml"}, ceiling)
+    # A module newly named by a rewritten pipeline file (its import closure) is the change's.
+    added = [{"changed deps": {"src/cdr/agents/dqn.py": "new"}}]
+    assert not golden.explained(added, touched, ceiling)
+    assert golden.explained(added, touched | {ceiling}, ceiling)
     # A changed command is the change's only when it touched the pipeline file.
     assert not golden.explained(["changed command"], touched, ceiling)
     assert golden.explained(["changed command"], touched | {ceiling}, ceiling)

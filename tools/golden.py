@@ -622,28 +622,37 @@ def explained(changes: list[Any], touched: set[str], pipeline: str) -> bool:
     """Return whether a stale stage's ``dvc status`` (``changes``) is all the change's doing.
 
     ``touched``: the paths that differ between the two revisions (``git diff --name-only``,
-    from the repository's root). A record proves the change that the builds compare, and only
-    that: a stage that was already stale before it (a param or a plan edited and its stages not
-    rerun) must not be recorded on the change's proof, or its old outputs would be recorded as
-    the new params' results. So every dep that the status names (a file, a folder, a params
-    file) must be a touched path or hold one, and a changed command needs a touched pipeline
-    file; what this checkout merely lacks ("deleted", "not in cache") is no change.
+    from the repository's root). A record proves a change of code, and only for that code: a
+    stage stale for anything else (a param, a plan or a params file edited, before the change
+    or in it, for stages that no build runs) must not be recorded on the change's proof, or its
+    old outputs would be recorded as the new params' results. So every dep that the status
+    names must be code (under ``src/``) that the change touched (a file, or a folder holding
+    one), or code that a touched pipeline file newly names (a dep ``new``: the stage's import
+    closure written by ``tools/stage_deps.py``); a changed command needs a touched pipeline
+    file. What this checkout merely lacks ("deleted", "not in cache") is no change.
     """
 
-    def is_touched(path: str) -> bool:
-        rel = os.path.relpath(os.path.abspath(path), ROOT)
+    def code(path: str) -> str | None:
+        rel = Path(os.path.relpath(os.path.abspath(path), ROOT)).as_posix()
+        return rel if rel.startswith("src/") else None
+
+    def is_touched(rel: str) -> bool:
         return rel in touched or any(t.startswith(rel.rstrip("/") + "/") for t in touched)
 
+    rewritten = pipeline in touched
     for change in changes:
         if not isinstance(change, dict):  # "changed command", "always changed"
-            if change != "changed command" or pipeline not in touched:
+            if change != "changed command" or not rewritten:
                 return False
             continue
         for key, entries in change.items():
             if key == "changed outs":
                 continue
             for path, state in entries.items():
-                if state not in ("deleted", "not in cache") and not is_touched(path):
+                if state in ("deleted", "not in cache"):
+                    continue
+                rel = code(path) if isinstance(state, str) else None
+                if rel is None or not (is_touched(rel) or (state == "new" and rewritten)):
                     return False
     return True
 
