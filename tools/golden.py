@@ -79,6 +79,9 @@ VOLATILE_KEYS = frozenset(
         "created",
         "timestamp",
         "steps_per_second",
+        "teacher_seconds",
+        "clone_seconds",
+        "pretrain_seconds",
     }
 )
 #: The real stages, per pipeline: one of each kind, the cheapest where there is a choice.
@@ -181,12 +184,14 @@ def git(*args: str, cwd: Path = ROOT) -> str:
     ).stdout.strip()
 
 
-def export(rev: str, dest: Path) -> None:
-    """Write the tree of ``rev`` (its tracked files) to ``dest``."""
+def export(rev: str, dest: Path, paths: list[str] | tuple[str, ...] = ()) -> None:
+    """Write the tree of ``rev`` (its tracked files; only those under ``paths``, if given) to
+    ``dest``."""
     archive = subprocess.run(
-        ["git", "archive", "--format=tar", rev], cwd=ROOT, check=True, capture_output=True
-    ).stdout
-    dest.mkdir(parents=True)
+        ["git", "archive", "--format=tar", rev, *(["--", *paths] if paths else [])],
+        cwd=ROOT, check=True, capture_output=True,
+    ).stdout  # fmt: skip
+    dest.mkdir(parents=True, exist_ok=bool(paths))
     with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
         tar.extractall(dest, filter="data")
 
@@ -277,12 +282,7 @@ def _restore(sha: str, tree: Path, paths: list[str]) -> None:
             path.unlink(missing_ok=True)
     listed = git("ls-tree", "-r", "--name-only", sha, "--", *paths).splitlines()
     if listed:
-        archive = subprocess.run(
-            ["git", "archive", "--format=tar", sha, "--", *listed],
-            cwd=ROOT, check=True, capture_output=True,
-        ).stdout  # fmt: skip
-        with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
-            tar.extractall(tree, filter="data")
+        export(sha, tree, listed)
 
 
 class Steps:
