@@ -710,6 +710,22 @@ def test_an_arm_whose_runs_flew_two_observations_is_refused_by_name(tmp_path: Pa
         _report(study)
 
 
+def test_an_arm_whose_runs_flew_another_observation_than_its_params_give_is_refused(
+    tmp_path: Path,
+):
+    # Session 30's attention runs: the best preset's merge gave them the base's ssd.
+    study = _study(tmp_path, lambda test: None)
+    _flew(study, "base", "ssd")
+    _flew(study, "attention", "ssd")
+    with pytest.raises(ValueError, match=r"runs/attention: the arm's runs flew 'ssd', but .*"
+                       r"attention\.yaml with the 'best' preset gives 'ssd_set'"):  # fmt: skip
+        _report(study)
+    _flew(study, "attention", "ssd_set")
+    _flew(study, "base", "ssd_set")
+    with pytest.raises(ValueError, match=r"runs/base: the arm's runs flew 'ssd_set'"):
+        _report(study)
+
+
 def test_the_reports_decision_keys_are_the_benchmarks_fields():
     from dataclasses import fields
 

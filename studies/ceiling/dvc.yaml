@@ -565,6 +565,13 @@ stages:
       - ../../reports/ceiling/metrics/straight/manoeuvring
       - ../../reports/ceiling/metrics/straight/radar
       - ../../src/cdr/__init__.py
+      - ../../src/cdr/agents/__init__.py
+      - ../../src/cdr/agents/dqn.py
+      - ../../src/cdr/agents/exploration.py
+      - ../../src/cdr/agents/modules.py
+      - ../../src/cdr/agents/networks.py
+      - ../../src/cdr/agents/presets.py
+      - ../../src/cdr/agents/replay.py
       - ../../src/cdr/cli/__init__.py
       - ../../src/cdr/cli/app.py
       - ../../src/cdr/cli/commands/__init__.py
@@ -577,6 +584,7 @@ stages:
       - ../../src/cdr/outputs
       - ../../src/cdr/sim/__init__.py
       - ../../src/cdr/sim/encounters.py
+      - ../../src/cdr/sim/env
       - ../../src/cdr/sim/geometry.py
       - ../../src/cdr/sim/mvp.py
       - ../../src/cdr/sim/scenarios.py
@@ -615,7 +623,15 @@ stages:
       - ../../reports/ceiling/metrics
       - ../../reports/ceiling/failures.json
       - ../../reports/ceiling/decision_time
+      - ../../reports/ablation/best.yaml
       - ../../src/cdr/__init__.py
+      - ../../src/cdr/agents/__init__.py
+      - ../../src/cdr/agents/dqn.py
+      - ../../src/cdr/agents/exploration.py
+      - ../../src/cdr/agents/modules.py
+      - ../../src/cdr/agents/networks.py
+      - ../../src/cdr/agents/presets.py
+      - ../../src/cdr/agents/replay.py
       - ../../src/cdr/cli/__init__.py
       - ../../src/cdr/cli/app.py
       - ../../src/cdr/cli/commands/__init__.py
@@ -628,6 +644,7 @@ stages:
       - ../../src/cdr/outputs
       - ../../src/cdr/sim/__init__.py
       - ../../src/cdr/sim/encounters.py
+      - ../../src/cdr/sim/env
       - ../../src/cdr/sim/geometry.py
       - ../../src/cdr/sim/mvp.py
       - ../../src/cdr/sim/scenarios.py

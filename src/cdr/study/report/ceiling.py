@@ -655,6 +655,33 @@ def arm_observations(plan: Plan, runs: Path) -> dict[str, str | None]:
     return {arm: next(iter(modes), None) for arm, modes in seen.items()}
 
 
+def check_observations(plan: Plan, plan_dir: Path, flown: Mapping[str, str | None]) -> None:
+    """Refuse an arm whose runs flew another observation than its params give it.
+
+    ``flown``: :func:`arm_observations`. What an arm is given is its ``params/<arm>.yaml`` as
+    ``cdr train --preset <the base's preset>`` reads it (the ``best`` preset's merge,
+    :func:`cdr.agents.presets.best_params`, with its file read as ``cdr train`` reads it, from
+    the working directory). Until session 31 that merge overwrote the ``attention`` option's
+    ``ssd_set`` with the preset's ``ssd``, unseen for a whole sitting: a report of such runs
+    would credit the option with what the base flew."""
+    from cdr.agents.presets import best_params
+
+    for arm, observation in flown.items():
+        if observation is None:
+            continue
+        path = plan_dir / "params" / f"{arm}.yaml"
+        params = load_params(path)
+        if plan.base.preset == "best":
+            params = best_params(params, params.train.best_preset, "cnn")
+        given = params.train.observation_of("cnn")
+        if observation != given:
+            raise ValueError(
+                f"{plan_dir / 'runs' / arm}: the arm's runs flew {observation!r}, but {path} "
+                f"with the {plan.base.preset!r} preset gives {given!r}: rerun its runs "
+                "(their train stages, dvc repro -f)"
+            )
+
+
 def decision_cell(plan: Plan, record: Mapping | None) -> bool | None:
     """Return the decision-time cell: the policy's median at the rule's last count at most
     ``growth`` times its median at the first, and below the planner's at the last; None when
@@ -850,6 +877,7 @@ def render(plan: Plan, tests: pd.DataFrame, baselines: pd.DataFrame, runs: Path,
     arms = aggregate(plan, tests)
     decisions = decisions or {}
     observations = arm_observations(plan, runs)
+    check_observations(plan, runs.parent, observations)
     cells = {o: decision_cell(plan, r) for o, r in decisions.items()}
     done, seconds = training_seconds(run_dir(runs, r) / SUMMARY for r in plan.runs.values())
     n_baseline_tests = (len(plan.straight_baselines) * len(plan.test.straight)) + len(
