@@ -269,6 +269,12 @@ def test_the_best_preset_sets_its_keys_but_a_params_departure_at_one_of_them_win
     assert kept.train.observations["cnn"] == "ssd_set"
     assert kept.agent.double_q is True
     assert kept.train.seeds == [7]
+    # An empty mapping of the preset still sets what a merge sets with it: the 3-D world.
+    best["params"]["env"] = {"vertical": {}}
+    (tmp_path / "best.yaml").write_text(yaml.safe_dump(best))
+    flat = Params.model_validate({"generate": {"out_dir": "data/scenarios_3d"}})
+    assert flat.env.vertical is None
+    assert ab.best_params(flat, tmp_path / "best.yaml", "cnn").env.vertical is not None
 
 
 # --- a tiny ablation, end to end -------------------------------------------------------------

@@ -10,6 +10,7 @@ behave is a finding, not a bug to fix here.
 
 from __future__ import annotations
 
+import copy
 import logging
 from pathlib import Path
 from typing import Any
@@ -315,7 +316,7 @@ def best_params(params: Params, best_file: str | Path, model: str) -> Params:
         )
     data = params.model_dump(mode="json")
     mine, base = flatten(data), flatten(Params().model_dump(mode="json"))
-    overrides: dict[str, Any] = {}
+    overrides = copy.deepcopy(best.params)
     for key, value in flatten(best.params).items():
         if key in mine and mine[key] != base.get(key):
             _log.info(
@@ -324,13 +325,14 @@ def best_params(params: Params, best_file: str | Path, model: str) -> Params:
                 mine[key],
                 value,
             )
-            continue
-        overrides = merge(overrides, _nested(key, value))
+            _drop(overrides, key)
     return validate(Params, merge(data, overrides), source=str(best_file))
 
 
-def _nested(dotted: str, value: Any) -> dict[str, Any]:
-    """Return the nested mapping of one dotted key (``a.b``: ``{"a": {"b": value}}``)."""
-    for part in reversed(dotted.split(".")):
-        value = {part: value}
-    return value
+def _drop(data: dict[str, Any], dotted: str) -> None:
+    """Remove one dotted key (``a.b``) from nested mappings; what holds it stays, if empty (a
+    preset's empty mapping, ``{vertical: {}}``, still sets what :func:`merge` sets with it)."""
+    *parents, leaf = dotted.split(".")
+    for part in parents:
+        data = data[part]
+    del data[leaf]
