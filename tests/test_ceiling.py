@@ -537,6 +537,8 @@ def test_the_select_stage_reads_every_scored_option_and_the_combined_run_trains_
         f"../../reports/ceiling/metrics/{STRAIGHT}/{arm}" for arm in scored
     ]
     assert [d for d in deps if d.startswith("params/")] == [f"params/{a}.yaml" for a in scored]
+    # Their runs' run.json: a run that flew another observation than its params give is refused.
+    assert [d for d in deps if d.startswith("runs/")] == [f"runs/{a}" for a in scored]
     assert stages["select"]["outs"] == [{f"params/{report.COMBINED}.yaml": {"cache": False}}]
     # The combined runs read the params it writes, as every run reads its option's.
     assert {r.option for r in plan.runs.values()} >= {report.COMBINED}
@@ -710,20 +712,28 @@ def test_an_arm_whose_runs_flew_two_observations_is_refused_by_name(tmp_path: Pa
         _report(study)
 
 
-def test_an_arm_whose_runs_flew_another_observation_than_its_params_give_is_refused(
+def test_an_arm_whose_runs_flew_another_observation_than_its_params_give_is_left_out(
     tmp_path: Path,
 ):
     # Session 30's attention runs: the best preset's merge gave them the base's ssd.
-    study = _study(tmp_path, lambda test: None)
+    study = _study(tmp_path, lambda test: {"success_rate": 0.9, "crr": 0.9, "extra_path_pct": 5})
     _flew(study, "base", "ssd")
     _flew(study, "attention", "ssd")
-    with pytest.raises(ValueError, match=r"runs/attention: the arm's runs flew 'ssd', but .*"
-                       r"attention\.yaml with the 'best' preset gives 'ssd_set'"):  # fmt: skip
-        _report(study)
+    text = _report(study)
+    assert (
+        "**Left out until rerun, their runs not being the arm's:** `attention` (its runs flew "
+        "`ssd`, but `params/attention.yaml` with the `best` preset gives `ssd_set`)." in text
+    )
+    assert _line(text, "| `attention` | not run | not run | not run | 0 |")
+    assert _line(text, "| `base` |", "0 of 12")
+    # The selection scores it: refused, naming it, with nothing written.
+    with pytest.raises(ValueError, match=r"rule next_best: \*\*Left out until rerun.*`attention`"):
+        _select(study)
+    assert not (study / "params" / "combined.yaml").exists()
     _flew(study, "attention", "ssd_set")
-    _flew(study, "base", "ssd_set")
-    with pytest.raises(ValueError, match=r"runs/base: the arm's runs flew 'ssd_set'"):
-        _report(study)
+    text = _report(study)
+    assert "Left out until rerun" not in text
+    assert not _line(text, "| `attention` |", "of 12").startswith("| `attention` | not run")
 
 
 def test_the_reports_decision_keys_are_the_benchmarks_fields():

@@ -555,6 +555,15 @@ stages:
       - params/pretrain.yaml
       - params/manoeuvring.yaml
       - params/radar.yaml
+      - runs/base
+      - runs/long
+      - runs/dense
+      - runs/curriculum
+      - runs/attention
+      - runs/demonstrations
+      - runs/pretrain
+      - runs/manoeuvring
+      - runs/radar
       - ../../reports/ceiling/metrics/straight/base
       - ../../reports/ceiling/metrics/straight/long
       - ../../reports/ceiling/metrics/straight/dense

@@ -378,12 +378,18 @@ def write_combined(plan_path: str | Path, metrics: str | Path, out: str | Path) 
     """Write the rule ``next_best``'s params (``studies/ceiling/params/combined.yaml``: the
     study's ``../params.yaml`` extended by the chosen options' overrides, merged) from the plan
     at ``plan_path`` and the test metrics under ``metrics`` (``reports/ceiling/metrics``);
-    return ``[out]``. Refused, with nothing written, while a scored option has not finished or
-    when the plan's :data:`COMBINED` option does not match the selection
-    (:func:`check_combined`)."""
+    return ``[out]``. Refused, with nothing written, while a scored option has not finished,
+    when the base's or a scored option's runs flew another observation than their params give
+    (:func:`miscast_arms`), or when the plan's :data:`COMBINED` option does not match the
+    selection (:func:`check_combined`)."""
     plan_path, out = Path(plan_path), Path(out)
     plan = load_plan(plan_path)
     weight = load_params(plan_path.parent / "params.yaml").tune.tie_break_weight
+    scored = {BASE, *scored_options(plan)}
+    flown = arm_observations(plan, plan_path.parent / "runs")
+    miscast = miscast_arms(plan, plan_path.parent, {a: flown[a] for a in scored if a in flown})
+    if miscast:
+        raise ValueError(f"rule next_best: {_miscast_text(plan, miscast)}")
     selection = select_next_best(plan, plan_path.parent, Path(metrics), weight)
     check_combined(plan, selection)
     gains = ", ".join(f"{n} +{g:.4f}" for n, g in selection["gains"].items())
@@ -655,31 +661,46 @@ def arm_observations(plan: Plan, runs: Path) -> dict[str, str | None]:
     return {arm: next(iter(modes), None) for arm, modes in seen.items()}
 
 
-def check_observations(plan: Plan, plan_dir: Path, flown: Mapping[str, str | None]) -> None:
-    """Refuse an arm whose runs flew another observation than its params give it.
+def miscast_arms(
+    plan: Plan, plan_dir: Path, flown: Mapping[str, str | None]
+) -> dict[str, tuple[str, str]]:
+    """Return each arm whose runs flew another observation than its params give it: ``{arm:
+    (flown, given)}``.
 
     ``flown``: :func:`arm_observations`. What an arm is given is its ``params/<arm>.yaml`` as
     ``cdr train --preset <the base's preset>`` reads it (the ``best`` preset's merge,
-    :func:`cdr.agents.presets.best_params`, with its file read as ``cdr train`` reads it, from
-    the working directory). Until session 31 that merge overwrote the ``attention`` option's
-    ``ssd_set`` with the preset's ``ssd``, unseen for a whole sitting: a report of such runs
-    would credit the option with what the base flew."""
+    :func:`cdr.agents.presets.best_params`, its file read from the working directory, as
+    ``cdr train`` reads it). Until session 31 that merge overwrote the ``attention`` option's
+    ``ssd_set`` with the preset's ``ssd``, unseen for a whole sitting; such an arm's runs are
+    not the arm's, and the report leaves them out, named, until they are rerun."""
     from cdr.agents.presets import best_params
 
+    out: dict[str, tuple[str, str]] = {}
     for arm, observation in flown.items():
         if observation is None:
             continue
-        path = plan_dir / "params" / f"{arm}.yaml"
-        params = load_params(path)
+        params = load_params(plan_dir / "params" / f"{arm}.yaml")
         if plan.base.preset == "best":
             params = best_params(params, params.train.best_preset, "cnn")
         given = params.train.observation_of("cnn")
         if observation != given:
-            raise ValueError(
-                f"{plan_dir / 'runs' / arm}: the arm's runs flew {observation!r}, but {path} "
-                f"with the {plan.base.preset!r} preset gives {given!r}: rerun its runs "
-                "(their train stages, dvc repro -f)"
-            )
+            out[arm] = (observation, given)
+    return out
+
+
+def _miscast_text(plan: Plan, miscast: Mapping[str, tuple[str, str]]) -> str:
+    """Return the report's line on the arms :func:`miscast_arms` found (none: empty)."""
+    if not miscast:
+        return ""
+    arms = "; ".join(
+        f"`{arm}` (its runs flew `{flown}`, but `params/{arm}.yaml` with the "
+        f"`{plan.base.preset}` preset gives `{given}`)"
+        for arm, (flown, given) in miscast.items()
+    )
+    return (
+        f"**Left out until rerun, their runs not being the arm's:** {arms}. Their tests and "
+        "failure counts are counted nowhere below; rerun their train stages (`dvc repro`)."
+    )
 
 
 def decision_cell(plan: Plan, record: Mapping | None) -> bool | None:
@@ -787,10 +808,14 @@ def _policy_label(name: str) -> str:
     return f"`{run}`" if group == BASELINES_GROUP else f"`{group}` {run}"
 
 
-def failures_section(plan: Plan, failures: Mapping[str, Mapping[str, Mapping]]) -> str:
+def failures_section(
+    plan: Plan, failures: Mapping[str, Mapping[str, Mapping]], left_out: Iterable[str] = ()
+) -> str:
     """Return the failure rates by encounter class of every policy on every set (the plan's
     failures rule), from ``cdr ceiling failures``' counts: one row per run (each seed's
-    network is a policy of its own) and per baseline, in the plan's order."""
+    network is a policy of its own) and per baseline, in the plan's order; the runs of the
+    arms ``left_out`` (:func:`miscast_arms`) are not shown."""
+    left_out = set(left_out)
     parts = [
         "## Failures by encounter class",
         "",
@@ -825,6 +850,7 @@ def failures_section(plan: Plan, failures: Mapping[str, Mapping[str, Mapping]]) 
                 one_sided(table) or "no",
             ]
             for name, table in entry["policies"].items()
+            if name.partition("/")[0] not in left_out
         ]
         body = markdown_table(header, rows) if rows else not_run("no test of this set")
         parts += ["", title, "", body]
@@ -874,10 +900,12 @@ def render(plan: Plan, tests: pd.DataFrame, baselines: pd.DataFrame, runs: Path,
            decisions: Mapping[str, Mapping] | None = None) -> str:  # fmt: skip
     """Return the report's markdown; ``failures`` is :func:`cdr.study.failures.load_failures`'
     and ``decisions`` :func:`load_decision_times`' (none: not run)."""
-    arms = aggregate(plan, tests)
     decisions = decisions or {}
     observations = arm_observations(plan, runs)
-    check_observations(plan, runs.parent, observations)
+    miscast = miscast_arms(plan, runs.parent, observations)
+    tests = tests[~tests["arm"].isin(list(miscast))]
+    observations = {a: None if a in miscast else o for a, o in observations.items()}
+    arms = aggregate(plan, tests)
     cells = {o: decision_cell(plan, r) for o, r in decisions.items()}
     done, seconds = training_seconds(run_dir(runs, r) / SUMMARY for r in plan.runs.values())
     n_baseline_tests = (len(plan.straight_baselines) * len(plan.test.straight)) + len(
@@ -906,6 +934,7 @@ def render(plan: Plan, tests: pd.DataFrame, baselines: pd.DataFrame, runs: Path,
         f"(training time {fmt_duration(seconds)}, the runs' own, summed); tests: "
         f"{len(tests)} of {len(plan.tests)}; baseline tests: {len(baselines)} of "
         f"{n_baseline_tests}.",
+        *(["", _miscast_text(plan, miscast)] if miscast else []),
     ]
     sections = [
         "\n".join(head),
@@ -913,7 +942,7 @@ def render(plan: Plan, tests: pd.DataFrame, baselines: pd.DataFrame, runs: Path,
         improves_section(plan, arms, baselines, weight),
         decision_section(plan, decisions, observations),
         results_section(plan, arms, baselines),
-        failures_section(plan, failures or {}),
+        failures_section(plan, failures or {}, left_out=miscast),
     ]
     return "\n\n".join(sections) + "\n"
 
