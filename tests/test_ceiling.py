@@ -699,14 +699,15 @@ def test_a_decision_time_record_that_is_not_one_is_refused_by_name(tmp_path: Pat
         _report(study)
 
 
-def test_an_arm_whose_runs_flew_two_observations_is_refused_by_name(tmp_path: Path):
+def test_an_arm_whose_runs_flew_two_observations_is_left_out_and_a_bad_record_refused(
+    tmp_path: Path,
+):
     study = _study(tmp_path, lambda test: None)
     _flew(study, "long", "ssd")
     path = ceiling.run_dir(study / "runs", next(
         r for r in load_plan(PLAN).runs.values() if r.option == "long")) / "run.json"  # fmt: skip
-    path.write_text(json.dumps({"observation": "image"}))
-    with pytest.raises(ValueError, match=r"runs/long: the arm's runs flew \['image', 'ssd'\]"):
-        _report(study)
+    path.write_text(json.dumps({"observation": "image"}))  # one run rerun after a change
+    assert "`long` (its runs flew `image`, `ssd`, but `params/long.yaml`" in _report(study)
     path.write_text("{not json")
     with pytest.raises(ValueError, match=r"run\.json: not a run's record of its observation"):
         _report(study)

@@ -644,9 +644,10 @@ def load_decision_times(folder: Path) -> dict[str, dict]:
     return records
 
 
-def arm_observations(plan: Plan, runs: Path) -> dict[str, str | None]:
-    """Return the observation each built arm's runs flew, from their ``run.json`` (None: none
-    of its runs has finished); ValueError naming an arm whose runs flew two."""
+def arm_observations(plan: Plan, runs: Path) -> dict[str, set[str]]:
+    """Return the observations each built arm's runs flew, from their ``run.json`` (empty:
+    none of its runs has finished; more than one: some were run before a change of what the
+    arm flies, :func:`miscast_arms`)."""
     seen: dict[str, set[str]] = {arm: set() for arm in _built(plan)}
     for run in plan.runs.values():
         path = run_dir(runs, run) / RUN_INFO
@@ -655,17 +656,14 @@ def arm_observations(plan: Plan, runs: Path) -> dict[str, str | None]:
                 seen[run.option].add(json.loads(path.read_text(encoding="utf-8"))["observation"])
             except (json.JSONDecodeError, KeyError, TypeError) as err:
                 raise ValueError(f"{path}: not a run's record of its observation ({err})") from err
-    for arm, modes in seen.items():
-        if len(modes) > 1:
-            raise ValueError(f"{runs / arm}: the arm's runs flew {sorted(modes)}, not one")
-    return {arm: next(iter(modes), None) for arm, modes in seen.items()}
+    return seen
 
 
 def miscast_arms(
-    plan: Plan, plan_dir: Path, flown: Mapping[str, str | None]
+    plan: Plan, plan_dir: Path, flown: Mapping[str, set[str]]
 ) -> dict[str, tuple[str, str]]:
-    """Return each arm whose runs flew another observation than its params give it: ``{arm:
-    (flown, given)}``.
+    """Return each arm some of whose runs flew another observation than its params give it:
+    ``{arm: (what they flew, joined by ", ", given)}``.
 
     ``flown``: :func:`arm_observations`. What an arm is given is its ``params/<arm>.yaml`` as
     ``cdr train --preset <the base's preset>`` reads it (the ``best`` preset's merge,
@@ -676,15 +674,15 @@ def miscast_arms(
     from cdr.agents.presets import best_params
 
     out: dict[str, tuple[str, str]] = {}
-    for arm, observation in flown.items():
-        if observation is None:
+    for arm, observations in flown.items():
+        if not observations:
             continue
         params = load_params(plan_dir / "params" / f"{arm}.yaml")
         if plan.base.preset == "best":
             params = best_params(params, params.train.best_preset, "cnn")
         given = params.train.observation_of("cnn")
-        if observation != given:
-            out[arm] = (observation, given)
+        if observations != {given}:
+            out[arm] = (", ".join(f"`{o}`" for o in sorted(observations)), given)
     return out
 
 
@@ -693,7 +691,7 @@ def _miscast_text(plan: Plan, miscast: Mapping[str, tuple[str, str]]) -> str:
     if not miscast:
         return ""
     arms = "; ".join(
-        f"`{arm}` (its runs flew `{flown}`, but `params/{arm}.yaml` with the "
+        f"`{arm}` (its runs flew {flown}, but `params/{arm}.yaml` with the "
         f"`{plan.base.preset}` preset gives `{given}`)"
         for arm, (flown, given) in miscast.items()
     )
@@ -904,7 +902,8 @@ def render(plan: Plan, tests: pd.DataFrame, baselines: pd.DataFrame, runs: Path,
     observations = arm_observations(plan, runs)
     miscast = miscast_arms(plan, runs.parent, observations)
     tests = tests[~tests["arm"].isin(list(miscast))]
-    observations = {a: None if a in miscast else o for a, o in observations.items()}
+    observations = {a: None if a in miscast else next(iter(o), None)
+                    for a, o in observations.items()}  # fmt: skip
     arms = aggregate(plan, tests)
     cells = {o: decision_cell(plan, r) for o, r in decisions.items()}
     done, seconds = training_seconds(run_dir(runs, r) / SUMMARY for r in plan.runs.values())
