@@ -398,12 +398,13 @@ def test_the_cells_read_only_the_cell_statistics_and_each_aggregate_stands_alone
 
 # The rule next_best: the improving options combined, and its verdict ----------------------
 
-#: Seed-mean scores per option (success and CRR alike) that make long, demonstrations,
-#: curriculum and attention improve on the base, in that order of gain, and the others not:
-#: the committed plan's `combined` entry, which `select` requires to match its selection.
-NEXT_BEST_SCORES = {
-    "base": 0.94, "long": 0.99, "demonstrations": 0.97, "curriculum": 0.96, "attention": 0.95,
-}  # fmt: skip
+#: The committed plan's combination, in its order of gain (its `combined` entry's `about`),
+#: which `select` requires to match its selection: the mechanism is tested on it, whatever
+#: the study's data made of it.
+CHOSEN = load_plan(PLAN).options["combined"].about.rsplit(": ", 1)[1].split(" + ")
+#: Seed-mean scores per option (success and CRR alike) that make the chosen options improve
+#: on the base, in that order of gain, and the others not.
+NEXT_BEST_SCORES = {"base": 0.94, **{n: round(0.99 - 0.01 * i, 2) for i, n in enumerate(CHOSEN)}}
 
 
 def _scored(test) -> dict:
@@ -433,19 +434,14 @@ def test_the_improving_options_are_combined_the_larger_gain_first(tmp_path: Path
     assert combined.train.observations == parts["attention"].train.observations
     assert set(written) == {"extends", "train", "generate"}
     header = (study / "params" / "combined.yaml").read_text().splitlines()[:4]
-    assert "long + demonstrations + curriculum + attention" in header[3]
+    assert " + ".join(CHOSEN) in header[3]
     gains = header[2]
-    assert (
-        gains.index("long")
-        < gains.index("demonstrations")
-        < gains.index("curr")
-        < gains.index("attention")
-    )
+    assert [gains.index(f"{n} +") for n in CHOSEN] == sorted(gains.index(f"{n} +") for n in CHOSEN)
     # The selection is the plan's option, which trains as a curriculum run.
     plan = load_plan(study / "plan.yaml")
     plan_dir, metrics = study, tmp_path / "reports" / "ceiling" / "metrics"
     selection = report.select_next_best(plan, plan_dir, metrics, 0.5)
-    assert selection["chosen"] == ["long", "demonstrations", "curriculum", "attention"]
+    assert selection["chosen"] == CHOSEN
     assert selection["arm"]["curriculum"] == plan.options["curriculum"].curriculum
     assert selection["arm"]["train_intruders"] == plan.options["combined"].train_intruders
 
@@ -522,7 +518,8 @@ def test_the_combined_run_replaces_best_only_if_it_meets_more_cells(
 
     text = _report(_study(tmp_path, values, _planner))
     assert _line(text, "| `base` |", "0 of 12", "6 of 6")
-    assert "Improving: `long`, `curriculum`, `attention`, `demonstrations`." in text
+    improving = [a for a in load_plan(PLAN).options if a in CHOSEN]  # in the plan's order
+    assert f"Improving: {', '.join(f'`{a}`' for a in improving)}." in text
     assert f"Verdict: {verdict}" in text
     # The combined run is no option of the rule improves: it is not scored against the base.
     improves = text.split("## Which options improve")[1].split("## Decision time")[0]
