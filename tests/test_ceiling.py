@@ -398,12 +398,13 @@ def test_the_cells_read_only_the_cell_statistics_and_each_aggregate_stands_alone
 
 # The rule next_best: the improving options combined, and its verdict ----------------------
 
-#: Seed-mean scores per option (success and CRR alike) that make long, demonstrations,
-#: curriculum and attention improve on the base, in that order of gain, and the others not:
-#: the committed plan's `combined` entry, which `select` requires to match its selection.
-NEXT_BEST_SCORES = {
-    "base": 0.94, "long": 0.99, "demonstrations": 0.97, "curriculum": 0.96, "attention": 0.95,
-}  # fmt: skip
+#: The committed plan's combination, in its order of gain (its `combined` entry's `about`),
+#: which `select` requires to match its selection: the mechanism is tested on it, whatever
+#: the study's data made of it.
+CHOSEN = load_plan(PLAN).options["combined"].about.rsplit(": ", 1)[1].split(" + ")
+#: Seed-mean scores per option (success and CRR alike) that make the chosen options improve
+#: on the base, in that order of gain, and the others not.
+NEXT_BEST_SCORES = {"base": 0.94, **{n: round(0.99 - 0.01 * i, 2) for i, n in enumerate(CHOSEN)}}
 
 
 def _scored(test) -> dict:
@@ -433,19 +434,14 @@ def test_the_improving_options_are_combined_the_larger_gain_first(tmp_path: Path
     assert combined.train.observations == parts["attention"].train.observations
     assert set(written) == {"extends", "train", "generate"}
     header = (study / "params" / "combined.yaml").read_text().splitlines()[:4]
-    assert "long + demonstrations + curriculum + attention" in header[3]
+    assert " + ".join(CHOSEN) in header[3]
     gains = header[2]
-    assert (
-        gains.index("long")
-        < gains.index("demonstrations")
-        < gains.index("curr")
-        < gains.index("attention")
-    )
+    assert [gains.index(f"{n} +") for n in CHOSEN] == sorted(gains.index(f"{n} +") for n in CHOSEN)
     # The selection is the plan's option, which trains as a curriculum run.
     plan = load_plan(study / "plan.yaml")
     plan_dir, metrics = study, tmp_path / "reports" / "ceiling" / "metrics"
     selection = report.select_next_best(plan, plan_dir, metrics, 0.5)
-    assert selection["chosen"] == ["long", "demonstrations", "curriculum", "attention"]
+    assert selection["chosen"] == CHOSEN
     assert selection["arm"]["curriculum"] == plan.options["curriculum"].curriculum
     assert selection["arm"]["train_intruders"] == plan.options["combined"].train_intruders
 
@@ -522,7 +518,8 @@ def test_the_combined_run_replaces_best_only_if_it_meets_more_cells(
 
     text = _report(_study(tmp_path, values, _planner))
     assert _line(text, "| `base` |", "0 of 12", "6 of 6")
-    assert "Improving: `long`, `curriculum`, `attention`, `demonstrations`." in text
+    improving = [a for a in load_plan(PLAN).options if a in CHOSEN]  # in the plan's order
+    assert f"Improving: {', '.join(f'`{a}`' for a in improving)}." in text
     assert f"Verdict: {verdict}" in text
     # The combined run is no option of the rule improves: it is not scored against the base.
     improves = text.split("## Which options improve")[1].split("## Decision time")[0]
@@ -537,6 +534,8 @@ def test_the_select_stage_reads_every_scored_option_and_the_combined_run_trains_
         f"../../reports/ceiling/metrics/{STRAIGHT}/{arm}" for arm in scored
     ]
     assert [d for d in deps if d.startswith("params/")] == [f"params/{a}.yaml" for a in scored]
+    # Their runs' run.json: a run that flew another observation than its params give is refused.
+    assert [d for d in deps if d.startswith("runs/")] == [f"runs/{a}" for a in scored]
     assert stages["select"]["outs"] == [{f"params/{report.COMBINED}.yaml": {"cache": False}}]
     # The combined runs read the params it writes, as every run reads its option's.
     assert {r.option for r in plan.runs.values()} >= {report.COMBINED}
@@ -697,17 +696,42 @@ def test_a_decision_time_record_that_is_not_one_is_refused_by_name(tmp_path: Pat
         _report(study)
 
 
-def test_an_arm_whose_runs_flew_two_observations_is_refused_by_name(tmp_path: Path):
+def test_an_arm_whose_runs_flew_two_observations_is_left_out_and_a_bad_record_refused(
+    tmp_path: Path,
+):
     study = _study(tmp_path, lambda test: None)
     _flew(study, "long", "ssd")
     path = ceiling.run_dir(study / "runs", next(
         r for r in load_plan(PLAN).runs.values() if r.option == "long")) / "run.json"  # fmt: skip
-    path.write_text(json.dumps({"observation": "image"}))
-    with pytest.raises(ValueError, match=r"runs/long: the arm's runs flew \['image', 'ssd'\]"):
-        _report(study)
+    path.write_text(json.dumps({"observation": "image"}))  # one run rerun after a change
+    assert "`long` (its runs flew `image`, `ssd`, but `params/long.yaml`" in _report(study)
     path.write_text("{not json")
     with pytest.raises(ValueError, match=r"run\.json: not a run's record of its observation"):
         _report(study)
+
+
+def test_an_arm_whose_runs_flew_another_observation_than_its_params_give_is_left_out(
+    tmp_path: Path,
+):
+    # Session 30's attention runs: the best preset's merge gave them the base's ssd.
+    study = _study(tmp_path, lambda test: {"success_rate": 0.9, "crr": 0.9, "extra_path_pct": 5})
+    _flew(study, "base", "ssd")
+    _flew(study, "attention", "ssd")
+    text = _report(study)
+    assert (
+        "**Left out until rerun, their runs not being the arm's:** `attention` (its runs flew "
+        "`ssd`, but `params/attention.yaml` with the `best` preset gives `ssd_set`)." in text
+    )
+    assert _line(text, "| `attention` | not run | not run | not run | 0 |")
+    assert _line(text, "| `base` |", "0 of 12")
+    # The selection scores it: refused, naming it, with nothing written.
+    with pytest.raises(ValueError, match=r"rule next_best: \*\*Left out until rerun.*`attention`"):
+        _select(study)
+    assert not (study / "params" / "combined.yaml").exists()
+    _flew(study, "attention", "ssd_set")
+    text = _report(study)
+    assert "Left out until rerun" not in text
+    assert not _line(text, "| `attention` |", "of 12").startswith("| `attention` | not run")
 
 
 def test_the_reports_decision_keys_are_the_benchmarks_fields():
