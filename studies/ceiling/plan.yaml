@@ -107,14 +107,15 @@ options:
   # every set, since `curriculum` is among the chosen; `about` names the chosen options.
   # Built before `attention`: were that option to improve, the selection (and this entry)
   # would change, and DVC would call the combined run stale. It did (session 30: `attention`
-  # gains 0.0032 over the base's 0.9603, the smallest of the four gains), so `about` names it
-  # last, as `cdr ceiling select` requires. But that gain is void: the `best` preset's merge
+  # gains 0.0032 over the base's 0.9603, the smallest of the four gains), so `about` named it
+  # last, as `cdr ceiling select` requires. But that gain was void: the `best` preset's merge
   # overwrote the option's observation, so its runs flew `ssd` (docs/traffic.md, "What has
-  # run"). The arm is to be rerun on its network, and this entry follows whatever then improves.
+  # run"). Session 31 fixed the merge and reran the arm on its network: it now has the second
+  # gain, after `long`'s, so `about` names it second; the combined runs are to be rerun on it.
   combined:
     about: >-
       the rule next_best's combination of the improving options, the larger gain first:
-      long + demonstrations + curriculum + attention
+      long + attention + demonstrations + curriculum
     trains_on: one run per seed, through the curriculum's counts to 8, tested on every count
     train_intruders: [8]
     tests_on: every

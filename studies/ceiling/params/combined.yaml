@@ -1,11 +1,13 @@
 # The rule next_best's combined run (studies/ceiling/plan.yaml, option `combined`):
 # written by `cdr ceiling select` from the options' tests. Generated; do not edit.
-# Improving options, by gain in score over the base: long +0.0318, demonstrations +0.0107, curriculum +0.0037, attention +0.0032.
-# Combined, the larger gain first: long + demonstrations + curriculum + attention. Left out: none.
+# Improving options, by gain in score over the base: long +0.0318, attention +0.0166, demonstrations +0.0107, curriculum +0.0037.
+# Combined, the larger gain first: long + attention + demonstrations + curriculum. Left out: none.
 extends: ../params.yaml
 train:
   timesteps:
     cnn: 48000
+  observations:
+    cnn: ssd_set
   demonstrations:
     teacher: planner
     scenarios: 500
@@ -21,8 +23,6 @@ train:
   - 4
   - 6
   - 8
-  observations:
-    cnn: ssd_set
 generate:
   intruders:
   - 1
