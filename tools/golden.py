@@ -747,8 +747,8 @@ def record(
             other = [n for n in renewed if not explained(status[n], touched, pipeline)]
             for name in other:
                 log(
-                    f"left stale: {name}, stale before this change (its status: "
-                    f"{status[name]}): rerun it (dvc repro), a record cannot prove it"
+                    f"left stale: {name}, stale for more than the change's code (its "
+                    f"status: {status[name]}): rerun it (dvc repro), a record cannot prove it"
                 )
             unproved += other
             renewed = [n for n in renewed if n not in other]

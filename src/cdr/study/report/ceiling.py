@@ -687,9 +687,7 @@ def miscast_arms(
 
 
 def _miscast_text(plan: Plan, miscast: Mapping[str, tuple[str, str]]) -> str:
-    """Return the report's line on the arms :func:`miscast_arms` found (none: empty)."""
-    if not miscast:
-        return ""
+    """Return the report's line on the arms :func:`miscast_arms` found."""
     arms = "; ".join(
         f"`{arm}` (its runs flew {flown}, but `params/{arm}.yaml` with the "
         f"`{plan.base.preset}` preset gives `{given}`)"
