@@ -221,3 +221,43 @@ def test_a_cut_off_steps_outputs_are_put_back_as_the_revision_holds_them(tmp_pat
     assert not untracked.exists()
     # Only the outputs named are touched.
     assert (tmp_path / "reports" / "ablation" / "stray.json").exists()
+
+
+# Both builds of a check read the later revision's results -------------------------------
+
+
+def test_a_builds_key_follows_the_results_it_reads_not_those_its_revision_holds(
+    tmp_path: Path, monkeypatch
+):
+    import subprocess
+
+    def commit(files: dict[str, str]) -> str:
+        for name, text in files.items():
+            (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+            (tmp_path / name).write_text(text)
+        subprocess.run(["git", "add", "-A"], cwd=tmp_path, check=True)
+        subprocess.run(
+            ["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "c"],
+            cwd=tmp_path, check=True,
+        )  # fmt: skip
+        return golden.git("rev-parse", "HEAD", cwd=tmp_path)
+
+    subprocess.run(["git", "init", "-q"], cwd=tmp_path, check=True)
+    real_git = golden.git
+    monkeypatch.setattr(golden, "git", lambda *a, cwd=tmp_path: real_git(*a, cwd=cwd))
+    golden.results.cache_clear()
+    lock = "stages:\n  report:\n    cmd: x\n    outs:\n    - path: reports/r.json\n      md5: {}\n"
+    code = commit({"src/a.py": "v1\n", "dvc.yaml": "stages: {}\n", "dvc.lock": lock.format(1),
+                   "reports/r.json": "1\n"})  # fmt: skip
+    rerun = commit({"reports/r.json": "2\n", "dvc.lock": lock.format(2)})  # results rerun
+    recorded_ = commit({"dvc.lock": lock.format(3)})  # a record: only the lock changes
+    edited = commit({"src/a.py": "v2\n"})  # a code change
+    key = golden.build_key
+    try:
+        # The results read, not the revision's own, are in the key.
+        assert key(code, rerun) == key(rerun, rerun) != key(code, code)
+        # A commit that only records stages reuses the build of the code it records.
+        assert key(rerun, recorded_) == key(rerun, rerun)
+        assert key(edited, edited) != key(recorded_, edited)
+    finally:
+        golden.results.cache_clear()

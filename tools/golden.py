@@ -43,6 +43,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import functools
 import hashlib
 import io
 import json
@@ -247,22 +248,41 @@ def stage_outputs(tree: Path, pipeline: str, name: str) -> tuple[str, list[str]]
         return stage.cmd, outs
 
 
-def build_key(sha: str) -> str:
-    """Return the name of a build: the git hashes of what the outputs can depend on at ``sha``
-    (the code, the params and pipeline files, the profiles), so that a commit that changes only
-    docs or tests reuses the build of the commit before it.
+@functools.cache
+def results(sha: str) -> list[str]:
+    """Return the recorded results at ``sha``: what its locks record
+    (:func:`scratch_repo.recorded`: the stores, each lock, and every output of its stages)."""
+    names = git("ls-tree", "-r", "--name-only", sha).splitlines()
+    locks = [p for p in names if Path(p).name == "dvc.lock"]
+    return recorded({p: git("show", f"{sha}:{p}") for p in locks})
 
-    Recorded results among them (a lock file, ``studies/paper/runs``: what ``sha``'s locks
-    record, :func:`scratch_repo.recorded`) are left out: a build deletes them before it runs,
-    so a commit that only records stages reuses the build of the code it records. The
-    procedure in use (:data:`PROCEDURE`) is part of the key."""
+
+def _under(path: str, folders: set[str]) -> bool:
+    """Return whether ``path`` is one of ``folders`` or lies under one."""
+    parts = path.split("/")
+    return any("/".join(parts[:i]) in folders for i in range(1, len(parts) + 1))
+
+
+def build_key(sha: str, results_of: str) -> str:
+    """Return the name of a build: the git hashes of what the outputs can depend on at ``sha``
+    (the code, the params and pipeline files, the profiles) and of the results its real stages
+    read (those of ``results_of``), so that a commit that changes only docs or tests reuses the
+    build of the commit before it.
+
+    ``sha``'s own recorded results (a lock file, ``studies/paper/runs``: :func:`results`) are
+    left out: a build replaces them with ``results_of``'s before it runs (:func:`build`). Of
+    ``results_of``'s, the lock files are left out too (no stage reads one), so a commit that
+    only records stages reuses the build of the code it records. The procedure in use
+    (:data:`PROCEDURE`) is part of the key."""
     lines = git("ls-tree", "-r", sha, "--", *INPUTS).splitlines()
-    paths = [line.split("\t", 1)[1] for line in lines]
-    results = recorded({p: git("show", f"{sha}:{p}") for p in paths if Path(p).name == "dvc.lock"})
-    kept = [
+    own = set(results(sha))
+    kept = [line for line in lines if not _under(line.split("\t", 1)[1], own)]
+    # The results that the real stages read, as the build puts them there.
+    read = {p for p in results(results_of) if Path(p).name != "dvc.lock"}
+    kept += [
         line
-        for line, path in zip(lines, paths, strict=True)
-        if not any(path == g or path.startswith(g + "/") for g in results)
+        for line in git("ls-tree", "-r", results_of).splitlines()
+        if _under(line.split("\t", 1)[1], read)
     ]
     # And the procedure that builds it (this file, the scratch copy's rules): a build made by
     # another procedure (one that ran other pipelines) is not comparable.
@@ -329,11 +349,18 @@ class Steps:
         return self.seconds
 
 
-def build(rev: str) -> Path:
+def build(rev: str, results_of: str) -> Path:
     """Return the folder of ``rev``'s golden outputs, building it where it is missing, and
-    going on with a build that an earlier sitting left unfinished (:class:`Steps`)."""
+    going on with a build that an earlier sitting left unfinished (:class:`Steps`).
+
+    The real stages read the recorded results of ``results_of`` (the check's later revision),
+    not ``rev``'s own: the two builds of a check then differ in their code, params and
+    pipeline files only. Results rerun between the two revisions (an arm's tests, a timing)
+    would otherwise make a stage that reads them (the ceiling's ``failures``, its ``report``)
+    differ, or fail, whatever the code change did."""
     sha = git("rev-parse", "--verify", f"{rev}^{{commit}}")
-    folder = CACHE / build_key(sha)
+    results_sha = git("rev-parse", "--verify", f"{results_of}^{{commit}}")
+    folder = CACHE / build_key(sha, results_sha)
     if (folder / "done.json").exists():
         log(f"{rev} ({sha[:8]}): outputs already built in {folder}")
         return folder
@@ -373,6 +400,8 @@ def build(rev: str) -> Path:
         if real.exists():
             shutil.rmtree(real)
         export(sha, real)
+        # The results the real stages read: ``results_of``'s, in place of ``rev``'s own.
+        _restore(results_sha, real, sorted(set(results(sha)) | set(results(results_sha))))
         own_repo(real)
         steps.finish("real:export")
     outputs["real"] = []
@@ -390,7 +419,7 @@ def build(rev: str) -> Path:
             outputs["real"] += outs
     seconds = steps.total()
     (folder / "done.json").write_text(
-        json.dumps({"rev": sha, "outputs": outputs, "seconds": seconds})
+        json.dumps({"rev": sha, "results_of": results_sha, "outputs": outputs, "seconds": seconds})
     )
     log(f"{rev}: built in {seconds:.0f} s")
     return folder
@@ -543,7 +572,7 @@ def compare(before: Path, after: Path) -> tuple[int, int, list[tuple[str, str]]]
 
 def check(base: str, head: str) -> list[tuple[str, str]]:
     """Build both revisions (or reuse their builds), compare; return the differences."""
-    before, after = build(base), build(head)
+    before, after = build(base, head), build(head, head)
     n_files, n_bytes, diffs = compare(before, after)
     for stage, what in diffs:
         log(f"DIFFERS {what} (stage {stage})")
@@ -786,11 +815,14 @@ def record(
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("action", choices=["build", "check", "record"])
-    parser.add_argument("base", help="the revision before the change")
-    parser.add_argument("head", nargs="?", default="HEAD", help="the revision after (HEAD)")
+    parser.add_argument("base", help="the revision before the change (build: the one to build)")
+    parser.add_argument(
+        "head", nargs="?", default="HEAD",
+        help="the revision after (HEAD): both builds' real stages read its recorded results",
+    )  # fmt: skip
     args = parser.parse_args()
     if args.action == "build":
-        build(args.base)
+        build(args.base, args.head)
         return
     if git("status", "--porcelain", "--untracked-files=no") and args.head == "HEAD":
         log("note: uncommitted changes are not part of HEAD and are not checked")
