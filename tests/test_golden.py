@@ -261,3 +261,66 @@ def test_a_builds_key_follows_the_results_it_reads_not_those_its_revision_holds(
         assert key(edited, edited) != key(recorded_, edited)
     finally:
         golden.results.cache_clear()
+
+
+# A record renews only outputs that BASE's code made -------------------------------------
+
+
+PIPELINE_ON_CODE = """\
+stages:
+  make:
+    cmd: python -c "open('out.txt', 'w').write('x')"
+    deps:
+      - src/pkg
+      - src/one.py
+    outs:
+      - out.txt
+"""
+
+
+def test_a_stage_made_by_other_code_than_bases_is_not_covered_by_its_proof(
+    tmp_path: Path, monkeypatch
+):
+    import subprocess
+
+    repo = pipeline_repo(tmp_path, PIPELINE_ON_CODE)
+    real_git = golden.git
+    monkeypatch.setattr(golden, "git", lambda *a, cwd=repo: real_git(*a, cwd=cwd))
+    monkeypatch.setattr(golden, "ROOT", repo)
+    golden.git_md5.cache_clear()
+
+    def commit(files: dict[str, str]) -> str:
+        for name, text in files.items():
+            (repo / name).parent.mkdir(parents=True, exist_ok=True)
+            (repo / name).write_text(text)
+        subprocess.run(["git", "add", "-A"], cwd=repo, check=True)
+        subprocess.run(
+            ["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "c"],
+            cwd=repo, check=True,
+        )  # fmt: skip
+        return golden.git("rev-parse", "HEAD")
+
+    try:
+        base = commit({"src/pkg/a.py": "v1\n", "src/pkg/b/c.py": "v1\n", "src/one.py": "v1\n"})
+        third = commit({"src/pkg/a.py": "v2\n"})  # the code the run is made on
+        assert dvc(repo, "repro").returncode == 0
+        entry = yaml.safe_load((repo / "dvc.lock").read_text())["stages"]["make"]
+        # The hashes are DVC's own, for a folder and for a file.
+        recorded = {d["path"]: d["md5"] for d in entry["deps"]}
+        assert recorded == {p: golden.git_md5(third, p) for p in ("src/pkg", "src/one.py")}
+        assert golden.git_md5(base, "src/pkg") != recorded["src/pkg"]
+        assert golden.git_md5(base, "src/none") is None
+        changed = {"src/pkg", "src/one.py"}
+        assert golden.made_on(entry, "dvc.yaml", third, changed)
+        # The run was made between BASE and HEAD: a proof against BASE does not cover it.
+        assert not golden.made_on(entry, "dvc.yaml", base, changed)
+        # Only the deps its status names changed are compared.
+        assert golden.made_on(entry, "dvc.yaml", base, {"src/one.py"})
+        # A base of HEAD's tree with BASE's code differs from HEAD in src/ alone.
+        commit({"docs.md": "a doc\n"})
+        synthetic = golden.code_base(base, "HEAD")
+        diff = golden.git("diff", "--name-only", synthetic, "HEAD").splitlines()
+        assert diff == ["src/pkg/a.py"]
+        assert golden.git("rev-parse", f"{synthetic}^") == golden.git("rev-parse", "HEAD")
+    finally:
+        golden.git_md5.cache_clear()

@@ -686,12 +686,73 @@ def explained(changes: list[Any], touched: set[str], pipeline: str) -> bool:
     return True
 
 
-def _locked(pipeline: str) -> set[str]:
-    """Return the names of the stages that ``pipeline``'s lock file records."""
+@functools.cache
+def git_md5(sha: str, rel: str) -> str | None:
+    """Return DVC's hash of ``rel`` (a file or a folder, from the repository's root) as the
+    revision ``sha`` holds it: a file's md5, or a folder's ``.dir`` hash (the md5 of the JSON
+    list of its files' md5 and relative paths, as DVC writes it); None where ``sha`` has no
+    such path."""
+    names = git("ls-tree", "-r", "--name-only", sha, "--", rel).splitlines()
+    if not names:
+        return None
+    if names == [rel]:
+        return hashlib.md5(_blob(sha, rel)).hexdigest()
+    entries = [
+        {"md5": hashlib.md5(_blob(sha, n)).hexdigest(), "relpath": n[len(rel) + 1 :]} for n in names
+    ]
+    entries.sort(key=lambda e: e["relpath"])
+    return hashlib.md5(json.dumps(entries, sort_keys=True).encode()).hexdigest() + ".dir"
+
+
+def _blob(sha: str, rel: str) -> bytes:
+    return subprocess.run(
+        ["git", "show", f"{sha}:{rel}"], cwd=ROOT, check=True, capture_output=True
+    ).stdout
+
+
+def made_on(entry: dict[str, Any], pipeline: str, base: str, paths: set[str]) -> bool:
+    """Return whether a stage's lock ``entry`` records, for each code dep among ``paths``
+    (from the repository's root: those its ``dvc status`` names changed), the hash that the
+    revision ``base`` gives it: whether its outputs were made by ``base``'s code.
+
+    A record renews a stage on the proof that ``base``'s code and HEAD's make the same
+    outputs; outputs made by a third revision's code (a run made between the two, on code
+    that a later commit changed again) are not covered by that proof, however the status
+    reads. Session 33 met it: the ceiling's attention runs were made on the code of
+    ``58c3665``, between ``74824c5`` and HEAD.
+    """
+    folder = (ROOT / pipeline).parent
+    for dep in entry.get("deps", []):
+        rel = Path(os.path.relpath(os.path.abspath(folder / dep["path"]), ROOT)).as_posix()
+        if rel in paths and rel.startswith("src/") and dep.get("md5") != git_md5(base, rel):
+            return False
+    return True
+
+
+def _changed_paths(changes: list[Any]) -> set[str]:
+    """Return the deps that a stage's ``dvc status`` names modified, from the repository's
+    root."""
+    return {
+        Path(os.path.relpath(os.path.abspath(path), ROOT)).as_posix()
+        for change in changes
+        if isinstance(change, dict)
+        for path, state in (change.get("changed deps") or {}).items()
+        if state == "modified"
+    }
+
+
+def _lock(pipeline: str) -> dict[str, Any]:
+    """Return the lock entries of ``pipeline`` by stage name (none where it has no lock)."""
     import yaml
 
     lock = (ROOT / pipeline).with_name("dvc.lock")
-    return set(yaml.safe_load(lock.read_text())["stages"]) if lock.exists() else set()
+    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+    return yaml.load(lock.read_text(), Loader=loader)["stages"] if lock.exists() else {}
+
+
+def _locked(pipeline: str) -> set[str]:
+    """Return the names of the stages that ``pipeline``'s lock file records."""
+    return set(_lock(pipeline))
 
 
 def _lacks_deps(changes: list[Any]) -> bool:
@@ -741,14 +802,15 @@ def plan(
 
 
 def record(
-    diffs: list[tuple[str, str]], touched: set[str]
+    diffs: list[tuple[str, str]], touched: set[str], base: str
 ) -> tuple[list[str], list[str], list[str]]:
     """Record the stale stages of the pipelines of :data:`REAL_STAGES`; return (committed,
     rerun, left stale).
 
     Only the stages that the change made stale are renewed (:func:`explained`, ``touched``
-    being the paths the two revisions differ in); one stale for another reason is left stale
-    and named.
+    being the paths the two revisions differ in), and of those only the ones whose outputs
+    ``base``'s code made (:func:`made_on`); one stale for another reason, or made by other
+    code, is left stale and named.
 
     A stale stage whose kind had no differing output is recorded with ``dvc commit``:
     ``allow_missing`` keeps the recorded hash of an output this checkout's cache lacks (a model
@@ -781,6 +843,22 @@ def record(
                 )
             unproved += other
             renewed = [n for n in renewed if n not in other]
+            lock = _lock(pipeline)
+            foreign = [
+                n
+                for n in renewed
+                if kind(n) not in MEASURED
+                and not made_on(
+                    lock[n.rsplit(":", 1)[-1]], pipeline, base, _changed_paths(status[n])
+                )
+            ]
+            for name in foreign:
+                log(
+                    f"left stale: {name}, its outputs made by other code than {base[:8]}'s "
+                    "(its lock's hashes): rerun it, or record it against that code's revision"
+                )
+            unproved += foreign
+            renewed = [n for n in renewed if n not in foreign]
             sorted_ = plan(renewed, status, changed)
             measured += sorted_["measure"]
             rerun += sorted_["rerun"]
@@ -812,6 +890,42 @@ def record(
     return committed, measured + rerun, left + unproved
 
 
+def code_base(base: str, head: str) -> str:
+    """Return a commit whose tree is ``head``'s with the code (``src/``) of ``base``, made with
+    git's plumbing (a throwaway index; the working tree is not touched) and kept under
+    ``refs/golden/``, so that a check against it compares the code alone.
+
+    Between two commits of a study there are often more than code: a plan entry, a params
+    file, a pipeline file, results. Their stages are stale for a reason a build cannot prove
+    (:func:`explained` leaves them), and a base build on its own pipeline files can fail on
+    HEAD's results (session 33: ``74824c5``'s plan named another combination than HEAD's
+    results, and its ``select`` refused).
+    """
+    base_sha, head_sha = git("rev-parse", base), git("rev-parse", head)
+    CACHE.mkdir(exist_ok=True)
+    env = {**os.environ, "GIT_INDEX_FILE": str(CACHE / "code_base.index")}
+    env.setdefault("GIT_AUTHOR_NAME", "golden")
+    env.setdefault("GIT_AUTHOR_EMAIL", "golden@localhost")
+    env.setdefault("GIT_COMMITTER_NAME", env["GIT_AUTHOR_NAME"])
+    env.setdefault("GIT_COMMITTER_EMAIL", env["GIT_AUTHOR_EMAIL"])
+
+    def plumb(*args: str) -> str:
+        return subprocess.run(
+            ["git", *args], cwd=ROOT, env=env, check=True, capture_output=True, text=True
+        ).stdout.strip()
+
+    plumb("read-tree", head_sha)
+    plumb("rm", "-r", "-q", "--cached", "--ignore-unmatch", "src")
+    plumb("read-tree", "--prefix=src/", f"{base_sha}:src")
+    tree = plumb("write-tree")
+    message = f"golden: the tree of {head_sha[:8]} with the code (src/) of {base_sha[:8]}"
+    commit = plumb("commit-tree", tree, "-p", head_sha, "-m", message)
+    plumb("update-ref", f"refs/golden/{base_sha[:8]}-{head_sha[:8]}", commit)
+    (CACHE / "code_base.index").unlink(missing_ok=True)
+    log(f"{message}: {commit[:8]} (refs/golden/{base_sha[:8]}-{head_sha[:8]})")
+    return commit
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("action", choices=["build", "check", "record"])
@@ -820,7 +934,13 @@ def main() -> None:
         "head", nargs="?", default="HEAD",
         help="the revision after (HEAD): both builds' real stages read its recorded results",
     )  # fmt: skip
+    parser.add_argument(
+        "--code-only", action="store_true",
+        help="compare HEAD with HEAD's tree with BASE's src/ (code_base), not with BASE itself",
+    )  # fmt: skip
     args = parser.parse_args()
+    if args.code_only:
+        args.base = code_base(args.base, args.head)
     if args.action == "build":
         build(args.base, args.head)
         return
@@ -830,7 +950,7 @@ def main() -> None:
     if args.action == "check":
         raise SystemExit(1 if diffs else 0)
     touched = set(git("diff", "--name-only", args.base, args.head).splitlines())
-    committed, rerun, left = record(diffs, touched)
+    committed, rerun, left = record(diffs, touched, git("rev-parse", args.base))
     log(
         f"recorded {len(committed)} stages with dvc commit, reran {len(rerun)}: {rerun}"
         + (f"; left stale (named above): {left}" if left else "")
