@@ -11,7 +11,7 @@ from pathlib import Path
 
 import yaml
 from repro_runs import pipeline_repo
-from scratch_repo import ROOT, dvc
+from scratch_repo import ROOT, dvc, git
 from test_dvc_stages import cdr_command, pipelines
 
 sys.path.insert(0, str(ROOT / "tools"))
@@ -226,23 +226,23 @@ def test_a_cut_off_steps_outputs_are_put_back_as_the_revision_holds_them(tmp_pat
 # Both builds of a check read the later revision's results -------------------------------
 
 
+def commit_files(repo: Path, files: dict[str, str]) -> str:
+    """Write ``files`` (text by path) in the git repository ``repo``, commit; return the sha."""
+    for name, text in files.items():
+        (repo / name).parent.mkdir(parents=True, exist_ok=True)
+        (repo / name).write_text(text)
+    git(repo, "add", "-A")
+    git(repo, "commit", "-qm", "c")
+    return golden.git("rev-parse", "HEAD", cwd=repo)
+
+
 def test_a_builds_key_follows_the_results_it_reads_not_those_its_revision_holds(
     tmp_path: Path, monkeypatch
 ):
-    import subprocess
-
     def commit(files: dict[str, str]) -> str:
-        for name, text in files.items():
-            (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
-            (tmp_path / name).write_text(text)
-        subprocess.run(["git", "add", "-A"], cwd=tmp_path, check=True)
-        subprocess.run(
-            ["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "c"],
-            cwd=tmp_path, check=True,
-        )  # fmt: skip
-        return golden.git("rev-parse", "HEAD", cwd=tmp_path)
+        return commit_files(tmp_path, files)
 
-    subprocess.run(["git", "init", "-q"], cwd=tmp_path, check=True)
+    git(tmp_path, "init", "-q")
     real_git = golden.git
     monkeypatch.setattr(golden, "git", lambda *a, cwd=tmp_path: real_git(*a, cwd=cwd))
     golden.results.cache_clear()
@@ -281,7 +281,6 @@ stages:
 def test_a_stage_made_by_other_code_than_bases_is_not_covered_by_its_proof(
     tmp_path: Path, monkeypatch
 ):
-    import subprocess
 
     repo = pipeline_repo(tmp_path, PIPELINE_ON_CODE)
     real_git = golden.git
@@ -290,15 +289,7 @@ def test_a_stage_made_by_other_code_than_bases_is_not_covered_by_its_proof(
     golden.git_md5.cache_clear()
 
     def commit(files: dict[str, str]) -> str:
-        for name, text in files.items():
-            (repo / name).parent.mkdir(parents=True, exist_ok=True)
-            (repo / name).write_text(text)
-        subprocess.run(["git", "add", "-A"], cwd=repo, check=True)
-        subprocess.run(
-            ["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "c"],
-            cwd=repo, check=True,
-        )  # fmt: skip
-        return golden.git("rev-parse", "HEAD")
+        return commit_files(repo, files)
 
     try:
         base = commit({"src/pkg/a.py": "v1\n", "src/pkg/b/c.py": "v1\n", "src/one.py": "v1\n"})
