@@ -37,6 +37,7 @@ Usage::
 
     python tools/golden.py check 7a6942c          # HEAD against 7a6942c
     python tools/golden.py record 7a6942c         # the check, then dvc commit of stale stages
+    python tools/golden.py record 7a6942c --code-only   # against HEAD's tree with 7a6942c's src/
     make golden BASE=7a6942c                      # the same as record
 """
 
@@ -647,6 +648,12 @@ def stale(status: dict[str, list[Any]], locked: set[str]) -> list[str]:
     ]
 
 
+def from_root(path: str | Path) -> str:
+    """Return ``path`` (absolute, or from the working directory, as DVC's status and a lock's
+    pipeline folder give it) as a path from the repository's root."""
+    return Path(os.path.relpath(os.path.abspath(path), ROOT)).as_posix()
+
+
 def explained(changes: list[Any], touched: set[str], pipeline: str) -> bool:
     """Return whether a stale stage's ``dvc status`` (``changes``) is all the change's doing.
 
@@ -662,7 +669,7 @@ def explained(changes: list[Any], touched: set[str], pipeline: str) -> bool:
     """
 
     def code(path: str) -> str | None:
-        rel = Path(os.path.relpath(os.path.abspath(path), ROOT)).as_posix()
+        rel = from_root(path)
         return rel if rel.startswith("src/") else None
 
     def is_touched(rel: str) -> bool:
@@ -723,7 +730,7 @@ def made_on(entry: dict[str, Any], pipeline: str, base: str, paths: set[str]) ->
     """
     folder = (ROOT / pipeline).parent
     for dep in entry.get("deps", []):
-        rel = Path(os.path.relpath(os.path.abspath(folder / dep["path"]), ROOT)).as_posix()
+        rel = from_root(folder / dep["path"])
         if rel in paths and rel.startswith("src/") and dep.get("md5") != git_md5(base, rel):
             return False
     return True
@@ -733,7 +740,7 @@ def _changed_paths(changes: list[Any]) -> set[str]:
     """Return the deps that a stage's ``dvc status`` names modified, from the repository's
     root."""
     return {
-        Path(os.path.relpath(os.path.abspath(path), ROOT)).as_posix()
+        from_root(path)
         for change in changes
         if isinstance(change, dict)
         for path, state in (change.get("changed deps") or {}).items()
