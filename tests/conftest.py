@@ -67,6 +67,13 @@ def _repro_tiny(repo: Path) -> None:
     assert done.returncode == 0, done.stdout[-4000:] + done.stderr[-4000:]
 
 
+@pytest.fixture
+def subset(tmp_path: Path) -> Path:
+    """Return a tiny-profile copy for ``cdr repro`` runs of a few stages (test_repro_runner,
+    test_repro_faults)."""
+    return scratch_copy(tmp_path / "repo")
+
+
 @pytest.fixture(scope="session")
 def tiny_reproduced(tmp_path_factory: pytest.TempPathFactory, worker_id: str) -> Path:
     """Return a scratch copy of the repository with the tiny profile after a plain, sequential

@@ -1,6 +1,6 @@
-"""Helpers of the ``cdr repro`` tests (test_repro, test_repro_runner): the command run in a
-scratch repository, its outputs in the golden protocol's canonical form, and Ray's health
-checks slowed for a starved 2-core machine."""
+"""Helpers of the ``cdr repro`` tests (test_repro, test_repro_runner, test_repro_faults): the
+command run in a scratch repository, its outputs in the golden protocol's canonical form, and
+Ray's health checks slowed for a starved 2-core machine."""
 
 from __future__ import annotations
 

@@ -1,8 +1,8 @@
 """``cdr repro`` end to end on a two-node Ray cluster, on the tiny profile: the stages run in
 parallel, recorded with DVC, equal to a sequential ``dvc repro``, and the results travel
 through a DVC remote to a fresh clone. The runner's other promises (embedded Ray, a failing
-stage, Ctrl-C, a lost node) are test_repro_runner's: two files, so that pytest-xdist can run
-them on two workers.
+stage, Ctrl-C, a lost node) are test_repro_runner's and test_repro_faults's: three files, so
+that pytest-xdist's two workers share them.
 
 Ray runs on loopback only: a two-node cluster of Ray's own ``cluster_utils`` in this process,
 with logical CPUs and health checks slowed down for a starved 2-core machine. Outputs are
