@@ -27,22 +27,15 @@ import argparse
 import importlib.util
 import itertools
 import shlex
-import subprocess
 import sys
 from collections.abc import Callable
-from pathlib import Path
+
+from golden import ROOT, _needs_record, git  # tools/golden.py, beside this script
 
 from cdr.agents.presets import best_params, read_best
 from cdr.common.config import Params, load_params, merge, validate
 
-ROOT = Path(__file__).resolve().parents[1]
 PRESETS = "src/cdr/agents/presets.py"
-
-
-def _git(*args: str) -> str:
-    return subprocess.run(
-        ["git", *args], cwd=ROOT, check=True, capture_output=True, text=True
-    ).stdout
 
 
 def merge_at(rev: str) -> Callable[..., Params]:
@@ -52,7 +45,7 @@ def merge_at(rev: str) -> Callable[..., Params]:
     from test_dvc_stages import closure
 
     imported = {f.relative_to(ROOT).as_posix() for f in closure({"cdr.agents.presets"})}
-    changed = set(_git("diff", "--name-only", rev, "HEAD", "--", "src").split())
+    changed = set(git("diff", "--name-only", rev, "HEAD", "--", "src").split())
     differ = sorted((imported & changed) - {PRESETS})
     if differ:
         raise SystemExit(f"check_best_merge: {differ} differ at {rev}: load {rev}'s tree instead")
@@ -60,13 +53,12 @@ def merge_at(rev: str) -> Callable[..., Params]:
     assert spec is not None
     module = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = module  # pydantic resolves the module's annotations through it
-    exec(compile(_git("show", f"{rev}:{PRESETS}"), f"{rev}:{PRESETS}", "exec"), module.__dict__)
+    exec(compile(git("show", f"{rev}:{PRESETS}"), f"{rev}:{PRESETS}", "exec"), module.__dict__)
     return module.best_params
 
 
 def main() -> None:
     from dvc.repo import Repo
-    from golden import _needs_record  # tools/golden.py, beside this script
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--against", metavar="REV", help="compare with REV's best_params")
